@@ -1,0 +1,121 @@
+// talus: landslide runout simulation. Subcommands: run, check, info.
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <filesystem>
+#include <fmt/format.h>
+#include <omp.h>
+#include <spdlog/version.h>
+#include <toml++/toml.h>
+
+#include "talus/build_info.hpp"
+#include "talus/core/error.hpp"
+#include "talus/core/log.hpp"
+#include "talus/io/run.hpp"
+#include "talus/scenario/build.hpp"
+#include "talus/scenario/default_scenario.hpp"
+
+namespace fs = std::filesystem;
+using namespace talus;
+
+namespace {
+
+scenario::Scenario load(const std::string& file) {
+    if (file.empty()) {
+        spdlog::info("no scenario given: running the embedded default scenario (a granular slope collapse; see `talus run --print-default`)");
+        return scenario::parse_scenario_text(scenario::embedded_scenario_text(), "<embedded>", fs::current_path());
+    }
+    return scenario::parse_scenario_file(file);
+}
+
+int print_info() {
+    fmt::print("talus {} (commit {}, {} build, {})\n", TALUS_VERSION, TALUS_GIT_COMMIT, TALUS_BUILD_TYPE, TALUS_COMPILER);
+#ifdef TALUS_HAVE_CUDA
+    fmt::print("backends: cpu (OpenMP {}), cuda (compiled)\n", _OPENMP);
+#else
+    fmt::print("backends: cpu (OpenMP {}); cuda not compiled (configure with -DTALUS_CUDA=ON)\n", _OPENMP);
+#endif
+    fmt::print("OpenMP threads available: {} (cores: {})\n", omp_get_max_threads(), omp_get_num_procs());
+    fmt::print("methods: dem (3D spheres, 2D disks)\n");
+    fmt::print("dependencies: toml++ {}.{}.{}, CLI11 {}, spdlog {}.{}.{}, fmt {}.{}.{}\n", TOML_LIB_MAJOR, TOML_LIB_MINOR, TOML_LIB_PATCH,
+               CLI11_VERSION, SPDLOG_VER_MAJOR, SPDLOG_VER_MINOR, SPDLOG_VER_PATCH, FMT_VERSION / 10000, FMT_VERSION / 100 % 100,
+               FMT_VERSION % 100);
+    return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    CLI::App app{"talus: landslide runout simulation (DEM)"};
+    app.set_version_flag("--version", std::string("talus ") + TALUS_VERSION);
+    app.require_subcommand(1);
+    int verbosity = 1;
+    app.add_flag_function("-q,--quiet", [&](std::int64_t) { verbosity = 0; }, "only warnings and errors");
+    app.add_flag_function("-v,--verbose", [&](std::int64_t) { verbosity = 2; }, "debug messages");
+
+    std::string scenario_file, out_dir, resume_dir;
+    int threads = 0;
+    bool overwrite = false, no_progress = false, print_default = false;
+    double stop_at = -1;
+    auto* run = app.add_subcommand("run", "run a scenario (without one: the embedded default scenario)");
+    run->add_option("SCENARIO", scenario_file, "scenario TOML file")->check(CLI::ExistingFile);
+    run->add_option("--threads", threads, "OpenMP threads (overrides simulation.threads; 0 = scenario or all cores)")->check(CLI::NonNegativeNumber);
+    run->add_option("--out", out_dir, "output directory (overrides output.dir)");
+    run->add_flag("--overwrite", overwrite, "replace an existing output directory");
+    run->add_option("--resume", resume_dir, "continue the run in this output directory from its latest checkpoint")->check(CLI::ExistingDirectory);
+    run->add_option("--stop-at", stop_at, "stop at this simulated time [s] and write a checkpoint (continue with --resume)");
+    run->add_flag("--no-progress", no_progress, "no progress line");
+    run->add_flag("--print-default", print_default, "print the embedded default scenario and exit");
+
+    std::string check_file;
+    int check_threads = 0;
+    auto* check = app.add_subcommand("check", "validate a scenario without running it");
+    check->add_option("SCENARIO", check_file, "scenario TOML file")->required()->check(CLI::ExistingFile);
+    check->add_option("--threads", check_threads, "threads (as for run)");
+
+    app.add_subcommand("info", "print the build: version, backends, threads, dependencies");
+
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+        const int code = app.exit(e);
+        return code == 0 ? 0 : 2;
+    }
+    configure_logging(verbosity);
+    try {
+        if (app.got_subcommand("info")) return print_info();
+        if (app.got_subcommand("check")) {
+            const auto sc = scenario::parse_scenario_file(check_file);
+            const auto built = scenario::build_simulation(sc, scenario::resolve_threads(check_threads, sc.simulation.threads));
+            fmt::print("{}: ok\n  {} particles in {} bodies, {} walls, {} contact classes\n  dt = {:.4g} s ({}, critical {:.4g} s), duration {} s\n",
+                       check_file, built.solver.particles.size(), built.bodies.size(), built.solver.planes.size() + built.solver.meshes.size(),
+                       built.solver.class_count(), built.solver.settings.dt, built.dt_auto ? "auto" : "given", built.critical_dt,
+                       sc.simulation.duration);
+            for (const auto& b : built.bodies)
+                fmt::print("  body {}: {} particles, porosity {:.3f} (region {:.4g} m3, solid {:.4g} m3)\n", b.name, b.particles, b.porosity,
+                           b.region_volume, b.particle_volume);
+            return 0;
+        }
+        if (print_default) {
+            std::fputs(scenario::embedded_scenario_text(), stdout);
+            return 0;
+        }
+        io::RunOptions opt;
+        opt.threads = threads;
+        opt.overwrite = overwrite;
+        opt.progress = !no_progress;
+        if (!out_dir.empty()) opt.output_dir = out_dir;
+        if (stop_at > 0) opt.stop_at = stop_at;
+        const io::RunResult res = resume_dir.empty() ? io::run_scenario(load(scenario_file), opt) : io::resume_run(resume_dir, opt);
+        spdlog::info("results in {}", res.dir.string());
+        return res.interrupted ? 130 : 0;
+    } catch (const InputError& e) {
+        for (const auto& d : e.diagnostics()) fmt::print(stderr, "error: {}\n", d.format());
+        return 2;
+    } catch (const SimulationError& e) {
+        fmt::print(stderr, "error: simulation failed: {}\n", e.what());
+        return 3;
+    } catch (const std::exception& e) {
+        fmt::print(stderr, "error: {}\n", e.what());
+        return 1;
+    }
+}

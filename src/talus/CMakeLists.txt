@@ -1,0 +1,29 @@
+add_library(talus
+  core/units.cpp
+  core/error.cpp
+  core/log.cpp
+  core/progress.cpp
+  geometry/mesh.cpp
+  dem/particles.cpp
+  dem/walls.cpp
+  dem/solver.cpp
+  dem/damping.cpp
+  scenario/toml_reader.cpp
+  scenario/scenario.cpp
+  scenario/build.cpp
+  scenario/default_scenario.cpp
+  io/vtk.cpp
+  io/json.cpp
+  io/run.cpp
+)
+target_include_directories(talus PUBLIC ${PROJECT_SOURCE_DIR}/src ${PROJECT_BINARY_DIR}/generated)
+target_compile_options(talus PRIVATE ${TALUS_WARNINGS})
+target_link_libraries(talus PUBLIC OpenMP::OpenMP_CXX fmt::fmt spdlog::spdlog PkgConfig::TOMLPP)
+target_compile_definitions(talus PUBLIC TALUS_VERSION="${PROJECT_VERSION}")
+if(TALUS_CUDA)
+  target_compile_definitions(talus PUBLIC TALUS_HAVE_CUDA=1)
+  target_link_libraries(talus PUBLIC talus_cuda)
+endif()
+execute_process(COMMAND git -C ${PROJECT_SOURCE_DIR} rev-parse --short HEAD
+                OUTPUT_VARIABLE TALUS_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+configure_file(${CMAKE_CURRENT_SOURCE_DIR}/core/build_info.hpp.in ${PROJECT_BINARY_DIR}/generated/talus/build_info.hpp @ONLY)

@@ -1,0 +1,41 @@
+#include "talus/dem/particles.hpp"
+
+namespace talus::dem {
+
+namespace {
+template <class T>
+void permute_one(std::vector<T>& v, const std::vector<std::int32_t>& order, std::vector<T>& scratch) {
+    scratch.resize(v.size());
+    for (std::size_t i = 0; i < order.size(); ++i) scratch[i] = v[static_cast<std::size_t>(order[i])];
+    v.swap(scratch);
+}
+
+template <class F>
+void for_each_array(Particles& p, F&& f) {
+    f(p.position); f(p.velocity); f(p.angular_velocity); f(p.force); f(p.torque); f(p.initial_position);
+    f(p.radius); f(p.mass); f(p.inertia); f(p.inv_mass); f(p.inv_inertia); f(p.path_length);
+    f(p.material); f(p.group); f(p.contact_class); f(p.fixed); f(p.id);
+}
+}  // namespace
+
+void Particles::resize(std::size_t n) {
+    for_each_array(*this, [n](auto& v) { v.resize(n); });
+}
+
+void Particles::permute(const std::vector<std::int32_t>& order) {
+    std::vector<Vec3> s3;
+    std::vector<Real> sr;
+    std::vector<std::int32_t> si;
+    std::vector<std::uint8_t> su;
+    std::vector<std::int64_t> sl;
+    for_each_array(*this, [&](auto& v) {
+        using T = typename std::decay_t<decltype(v)>::value_type;
+        if constexpr (std::is_same_v<T, Vec3>) permute_one(v, order, s3);
+        else if constexpr (std::is_same_v<T, Real>) permute_one(v, order, sr);
+        else if constexpr (std::is_same_v<T, std::int32_t>) permute_one(v, order, si);
+        else if constexpr (std::is_same_v<T, std::uint8_t>) permute_one(v, order, su);
+        else permute_one(v, order, sl);
+    });
+}
+
+}  // namespace talus::dem

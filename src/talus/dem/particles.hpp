@@ -1,0 +1,37 @@
+#pragma once
+// Particle store: one array per quantity (struct of arrays), in the solver's current order.
+#include <cstdint>
+#include <vector>
+
+#include "talus/core/vec3.hpp"
+
+namespace talus::dem {
+
+/// Bit flags for prescribed motion.
+enum FixedFlags : std::uint8_t {
+    fixed_none = 0,
+    fixed_translation = 1,  // velocity kept as given (zero for a fixed particle)
+    fixed_rotation = 2,     // angular velocity kept as given
+};
+
+struct Particles {
+    std::vector<Vec3> position, velocity, angular_velocity, force, torque;
+    std::vector<Vec3> initial_position;
+    std::vector<Real> radius, mass, inertia;
+    std::vector<Real> inv_mass, inv_inertia;  // 0 where the motion is fixed
+    std::vector<Real> path_length;            // distance travelled [m]
+    std::vector<std::int32_t> material;       // index into the solver's materials
+    std::vector<std::int32_t> group;          // index into the scenario's group names
+    std::vector<std::int32_t> contact_class;  // index into the contact property table
+    std::vector<std::uint8_t> fixed;          // FixedFlags
+    std::vector<std::int64_t> id;             // stable id (0-based, order of creation)
+
+    std::size_t size() const { return position.size(); }
+
+    void resize(std::size_t n);
+
+    /// Reorders every per-particle array: new[i] = old[order[i]].
+    void permute(const std::vector<std::int32_t>& order);
+};
+
+}  // namespace talus::dem

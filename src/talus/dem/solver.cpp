@@ -1,0 +1,791 @@
+#include "talus/dem/solver.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <istream>
+#include <limits>
+#include <ostream>
+#include <stdexcept>
+
+#include "talus/core/error.hpp"
+#include "talus/geometry/triangle.hpp"
+
+namespace talus::dem {
+
+namespace {
+
+constexpr Real infinity = std::numeric_limits<Real>::infinity();
+
+/// Feature key of a mesh contact: wall, kind (face/edge/vertex) and the feature's index.
+std::int64_t mesh_key(int wall, geometry::Feature kind, int index) {
+    return (static_cast<std::int64_t>(wall) << 40) | (static_cast<std::int64_t>(kind) << 32) |
+           static_cast<std::int64_t>(static_cast<std::uint32_t>(index));
+}
+
+}  // namespace
+
+std::int64_t Solver::index_of_id(std::int64_t id) const {
+    if (id < 0 || static_cast<std::size_t>(id) >= m_index_of_id.size()) return -1;
+    return m_index_of_id[static_cast<std::size_t>(id)];
+}
+
+void Solver::initialize() {
+    const std::size_t n = particles.size();
+    if (settings.threads < 1) settings.threads = 1;
+    if (settings.skin <= 0) {
+        Real mean_r = 0;
+        for (Real r : particles.radius) mean_r += r;
+        mean_r = n ? mean_r / static_cast<Real>(n) : 1;
+        settings.skin = 0.4 * mean_r;
+    }
+    m_rolling_enabled = std::any_of(contact_table.begin(), contact_table.end(),
+                                    [](const LinearContact::Params& p) { return p.rolling_friction > 0; });
+    m_wall_count.assign(n, 0);
+    m_wall_key.assign(n * wall_slots, -1);
+    m_wall_shear.assign(n * wall_slots, Vec3{});
+    m_wall_overlap.assign(n * wall_slots, 0);
+    if (m_rolling_enabled) m_wall_rolling.assign(n * wall_slots, Vec3{});
+    for (auto& m : meshes) {
+        Real rmax = 0;
+        for (Real r : particles.radius) rmax = std::max(rmax, r);
+        if (m.cell_start.empty()) m.build_grid(4 * rmax + settings.skin);
+    }
+    m_plane_loads.assign(planes.size(), WallLoad{});
+    m_mesh_loads.assign(meshes.size(), WallLoad{});
+    m_offsets.assign(n + 1, 0);
+    m_partners.clear();
+    m_shear.clear();
+    m_rolling.clear();
+    update_walls();
+    rebuild();
+    compute_forces();
+}
+
+Real Solver::critical_time_step() const {
+    const int nc = class_count();
+    std::vector<Real> kn_max(static_cast<std::size_t>(nc), 0), kt_max(static_cast<std::size_t>(nc), 0);
+    for (int a = 0; a < nc; ++a)
+        for (int b = 0; b < nc; ++b) {
+            kn_max[static_cast<std::size_t>(a)] = std::max(kn_max[static_cast<std::size_t>(a)], contact_params(a, b).normal_stiffness);
+            kt_max[static_cast<std::size_t>(a)] = std::max(kt_max[static_cast<std::size_t>(a)], contact_params(a, b).shear_stiffness);
+        }
+    Real dt = infinity;
+    for (std::size_t i = 0; i < particles.size(); ++i) {
+        const auto c = static_cast<std::size_t>(particles.contact_class[i]);
+        const Real m = particles.mass[i], r = particles.radius[i];
+        if (kn_max[c] > 0) dt = std::min(dt, std::sqrt(m / kn_max[c]));
+        if (kt_max[c] > 0) dt = std::min(dt, std::sqrt(particles.inertia[i] / (r * r * kt_max[c])));
+    }
+    return dt;
+}
+
+void Solver::update_walls() {
+    // An inactive wall is skipped, so its contact history is dropped at the next step.
+    for (auto& w : planes)
+        if (w.active && m_time >= w.until) w.active = false;
+    for (auto& m : meshes)
+        if (m.active && m_time >= m.until) m.active = false;
+}
+
+void Solver::rebuild() {
+    ++m_rebuilds;
+    const std::size_t n = particles.size();
+    const int threads = settings.threads;
+    Real rmax = 0;
+    Vec3 lo{infinity, infinity, infinity}, hi{-infinity, -infinity, -infinity};
+    for (std::size_t i = 0; i < n; ++i) {
+        const Vec3& x = particles.position[i];
+        lo = {std::min(lo.x, x.x), std::min(lo.y, x.y), std::min(lo.z, x.z)};
+        hi = {std::max(hi.x, x.x), std::max(hi.y, x.y), std::max(hi.z, x.z)};
+        rmax = std::max(rmax, particles.radius[i]);
+    }
+    if (n == 0) return;
+    for (std::size_t i = 0; i < n; ++i) {
+        if (!std::isfinite(particles.position[i].x + particles.position[i].y + particles.position[i].z)) {
+            throw SimulationError("a particle position became NaN or infinite (id " +
+                                  std::to_string(particles.id[i]) + "); the time step is probably too large");
+        }
+    }
+    // Cells at least one interaction range wide; coarser if particles are spread very far apart.
+    Real cell = 2 * rmax + settings.skin;
+    int nx, ny, nz;
+    for (;;) {
+        nx = static_cast<int>((hi.x - lo.x) / cell) + 1;
+        ny = static_cast<int>((hi.y - lo.y) / cell) + 1;
+        nz = static_cast<int>((hi.z - lo.z) / cell) + 1;
+        if (static_cast<double>(nx) * ny * nz <= 2.0 * static_cast<double>(n) + 64) break;
+        cell *= 1.26;
+    }
+    const std::size_t cells = static_cast<std::size_t>(nx) * ny * nz;
+    std::vector<std::int32_t> cell_of(n);
+    const Real inv_cell = 1 / cell;
+    for (std::size_t i = 0; i < n; ++i) {
+        const Vec3& x = particles.position[i];
+        const int cx = std::min(nx - 1, static_cast<int>((x.x - lo.x) * inv_cell));
+        const int cy = std::min(ny - 1, static_cast<int>((x.y - lo.y) * inv_cell));
+        const int cz = std::min(nz - 1, static_cast<int>((x.z - lo.z) * inv_cell));
+        cell_of[i] = (cz * ny + cy) * nx + cx;
+    }
+    // Stable counting sort by cell: particles that are near in space become near in memory.
+    std::vector<std::int32_t> cell_start(cells + 1, 0);
+    for (std::size_t i = 0; i < n; ++i) ++cell_start[static_cast<std::size_t>(cell_of[i]) + 1];
+    for (std::size_t c = 0; c < cells; ++c) cell_start[c + 1] += cell_start[c];
+    std::vector<std::int32_t>& order = m_order_scratch;  // order[new] = old
+    order.resize(n);
+    {
+        std::vector<std::int32_t> fill(cell_start.begin(), cell_start.end() - 1);
+        for (std::size_t i = 0; i < n; ++i)
+            order[static_cast<std::size_t>(fill[static_cast<std::size_t>(cell_of[i])]++)] = static_cast<std::int32_t>(i);
+    }
+    particles.permute(order);
+    {
+        std::vector<std::int32_t> sorted_cell(n);
+        for (std::size_t i = 0; i < n; ++i) sorted_cell[i] = cell_of[static_cast<std::size_t>(order[i])];
+        cell_of.swap(sorted_cell);
+    }
+    auto permute_slices = [&](std::vector<Vec3>& v, std::size_t slices, std::size_t width) {
+        (void)slices;
+        if (v.empty()) return;
+        std::vector<Vec3> out(v.size());
+        for (std::size_t s = 0; s < slices; ++s)
+            for (std::size_t i = 0; i < n; ++i)
+                for (std::size_t k = 0; k < width; ++k)
+                    out[(s * n + i) * width + k] = v[(s * n + static_cast<std::size_t>(order[i])) * width + k];
+        v.swap(out);
+    };
+    permute_slices(m_wall_shear, 1, wall_slots);
+    permute_slices(m_wall_rolling, 1, wall_slots);
+    {
+        std::vector<std::int64_t> keys(m_wall_key.size());
+        std::vector<Real> overlap(m_wall_overlap.size());
+        std::vector<std::uint8_t> count(n);
+        for (std::size_t i = 0; i < n; ++i) {
+            const auto o = static_cast<std::size_t>(order[i]);
+            count[i] = m_wall_count[o];
+            for (std::size_t k = 0; k < wall_slots; ++k) {
+                keys[i * wall_slots + k] = m_wall_key[o * wall_slots + k];
+                overlap[i * wall_slots + k] = m_wall_overlap[o * wall_slots + k];
+            }
+        }
+        m_wall_key.swap(keys);
+        m_wall_overlap.swap(overlap);
+        m_wall_count.swap(count);
+    }
+    m_index_of_id.assign(n, -1);
+    for (std::size_t i = 0; i < n; ++i) {
+        const auto id = particles.id[i];
+        if (id >= 0 && static_cast<std::size_t>(id) >= m_index_of_id.size()) m_index_of_id.resize(static_cast<std::size_t>(id) + 1, -1);
+        m_index_of_id[static_cast<std::size_t>(id)] = static_cast<std::int64_t>(i);
+    }
+
+    // New half list (j > i) from the 27 surrounding cells; history moves over by particle pair.
+    std::vector<std::int32_t> old_offsets, old_partners;
+    std::vector<Vec3> old_shear, old_rolling;
+    old_offsets.swap(m_offsets);
+    old_partners.swap(m_partners);
+    old_shear.swap(m_shear);
+    old_rolling.swap(m_rolling);
+    m_offsets.assign(n + 1, 0);
+    const Vec3* x = particles.position.data();
+    const Real* rad = particles.radius.data();
+    const Real skin = settings.skin;
+    auto for_each_neighbour = [&](std::size_t i, auto&& visit) {
+        const int c = cell_of[i];
+        const int cx = c % nx, cy = (c / nx) % ny, cz = c / (nx * ny);
+        for (int dz = -1; dz <= 1; ++dz) {
+            const int z = cz + dz;
+            if (z < 0 || z >= nz) continue;
+            for (int dy = -1; dy <= 1; ++dy) {
+                const int y = cy + dy;
+                if (y < 0 || y >= ny) continue;
+                const int x0 = std::max(cx - 1, 0), x1 = std::min(cx + 1, nx - 1);
+                // Cells x0..x1 in one row are contiguous in the sorted arrays.
+                const auto row = static_cast<std::size_t>((z * ny + y) * nx);
+                std::int32_t j0 = cell_start[row + static_cast<std::size_t>(x0)];
+                const std::int32_t j1 = cell_start[row + static_cast<std::size_t>(x1) + 1];
+                if (j0 <= static_cast<std::int32_t>(i)) j0 = static_cast<std::int32_t>(i) + 1;
+                for (std::int32_t j = j0; j < j1; ++j) {
+                    const Real cut = rad[i] + rad[j] + skin;
+                    if (norm2(x[i] - x[j]) < cut * cut) visit(j);
+                }
+            }
+        }
+    };
+#pragma omp parallel for schedule(static) num_threads(threads)
+    for (std::size_t i = 0; i < n; ++i) {
+        std::int32_t count = 0;
+        for_each_neighbour(i, [&](std::int32_t) { ++count; });
+        m_offsets[i + 1] = count;
+    }
+    for (std::size_t i = 0; i < n; ++i) m_offsets[i + 1] += m_offsets[i];
+    const auto entries = static_cast<std::size_t>(m_offsets[n]);
+    m_partners.resize(entries);
+    m_shear.assign(entries, Vec3{});
+    if (m_rolling_enabled) m_rolling.assign(entries, Vec3{});
+    const bool have_history = !old_partners.empty();
+#pragma omp parallel for schedule(static) num_threads(threads)
+    for (std::size_t i = 0; i < n; ++i) {
+        auto k = static_cast<std::size_t>(m_offsets[i]);
+        const std::int32_t oi = order[i];
+        for_each_neighbour(i, [&](std::int32_t j) {
+            m_partners[k] = j;
+            if (have_history) {
+                const std::int32_t oj = order[static_cast<std::size_t>(j)];
+                const std::int32_t owner = std::min(oi, oj), other = std::max(oi, oj);
+                for (std::int32_t e = old_offsets[static_cast<std::size_t>(owner)];
+                     e < old_offsets[static_cast<std::size_t>(owner) + 1]; ++e) {
+                    if (old_partners[static_cast<std::size_t>(e)] == other) {
+                        // The spring was stored from the lower old index's side; flip it if the
+                        // pair's orientation (which body is i) changed.
+                        const Real sign = (owner == oi) ? 1 : -1;
+                        m_shear[k] = sign * old_shear[static_cast<std::size_t>(e)];
+                        if (m_rolling_enabled) m_rolling[k] = sign * old_rolling[static_cast<std::size_t>(e)];
+                        break;
+                    }
+                }
+            }
+            ++k;
+        });
+    }
+    m_reference_position = particles.position;
+
+    // Mesh candidates: triangles within reach (radius + skin) of each particle.
+    m_mesh_cand_offsets.assign(n + 1, 0);
+    m_mesh_candidates.clear();
+    if (!meshes.empty()) {
+        std::vector<std::vector<std::int32_t>> per(n);
+#pragma omp parallel for schedule(static) num_threads(threads)
+        for (std::size_t i = 0; i < n; ++i) {
+            const Real reach = rad[i] + skin;
+            const Vec3 r3{reach, reach, reach};
+            for (std::size_t w = 0; w < meshes.size(); ++w) {
+                const MeshWall& m = meshes[w];
+                if (!m.active) continue;
+                m.for_each_candidate(x[i] - r3, x[i] + r3, [&](int t) {
+                    const auto& tri = m.mesh.triangles[static_cast<std::size_t>(t)];
+                    const auto cp = geometry::closest_point_on_triangle(
+                        x[i], m.mesh.vertices[static_cast<std::size_t>(tri[0])],
+                        m.mesh.vertices[static_cast<std::size_t>(tri[1])], m.mesh.vertices[static_cast<std::size_t>(tri[2])]);
+                    if (norm2(cp.point - x[i]) <= reach * reach) per[i].push_back(static_cast<std::int32_t>((w << 24) | static_cast<std::size_t>(t)));
+                });
+            }
+            std::sort(per[i].begin(), per[i].end());
+            per[i].erase(std::unique(per[i].begin(), per[i].end()), per[i].end());
+        }
+        for (std::size_t i = 0; i < n; ++i) m_mesh_cand_offsets[i + 1] = m_mesh_cand_offsets[i] + static_cast<std::int32_t>(per[i].size());
+        m_mesh_candidates.reserve(static_cast<std::size_t>(m_mesh_cand_offsets[n]));
+        for (auto& v : per) m_mesh_candidates.insert(m_mesh_candidates.end(), v.begin(), v.end());
+    }
+
+    // Thread partition balanced on list entries; per-thread buffers for forces on later ranges.
+    m_thread_begin.assign(static_cast<std::size_t>(threads) + 1, static_cast<std::int32_t>(n));
+    m_thread_begin[0] = 0;
+    for (int t = 1; t < threads; ++t) {
+        const auto target = static_cast<std::int32_t>((static_cast<std::int64_t>(entries) * t) / threads);
+        m_thread_begin[static_cast<std::size_t>(t)] = static_cast<std::int32_t>(
+            std::lower_bound(m_offsets.begin(), m_offsets.end() - 1, target) - m_offsets.begin());
+    }
+    m_thread_force.resize(static_cast<std::size_t>(threads));
+    m_thread_torque.resize(static_cast<std::size_t>(threads));
+    for (int t = 0; t < threads; ++t) {
+        if (threads > 1) {
+            m_thread_force[static_cast<std::size_t>(t)].resize(n);
+            m_thread_torque[static_cast<std::size_t>(t)].resize(n);
+        }
+    }
+}
+
+void Solver::pair_forces(int thread, std::int32_t lo, std::int32_t hi, Real& damping_work, Real& friction_work) {
+    const Vec3* x = particles.position.data();
+    const Vec3* v = particles.velocity.data();
+    const Vec3* w = particles.angular_velocity.data();
+    const Real* rad = particles.radius.data();
+    const Real* mass = particles.mass.data();
+    const std::int32_t* cls = particles.contact_class.data();
+    Vec3* f = particles.force.data();
+    Vec3* tq = particles.torque.data();
+    const bool buffered = settings.threads > 1;
+    Vec3* fb = buffered ? m_thread_force[static_cast<std::size_t>(thread)].data() : nullptr;
+    Vec3* tb = buffered ? m_thread_torque[static_cast<std::size_t>(thread)].data() : nullptr;
+    const std::int32_t* partners = m_partners.data();
+    const std::int32_t* offsets = m_offsets.data();
+    Vec3* shear = m_shear.data();
+    const LinearContact::Params* table = contact_table.data();
+    const int nc = class_count();
+    const Real dt = settings.dt;
+    const bool rolling = m_rolling_enabled;
+    Real dwork = 0, fwork = 0;
+    for (std::int32_t i = lo; i < hi; ++i) {
+        const Vec3 xi = x[i], vi = v[i], wi = w[i];
+        const Real ri = rad[i], mi = mass[i];
+        const LinearContact::Params* row = table + cls[i] * nc;
+        Vec3 fi{}, ti{};
+        for (std::int32_t k = offsets[i]; k < offsets[i + 1]; ++k) {
+            const std::int32_t j = partners[k];
+            const Vec3 d = xi - x[j];
+            const Real rsq = norm2(d);
+            const Real rj = rad[j];
+            const Real radsum = ri + rj;
+            if (rsq >= radsum * radsum) {
+                shear[k] = Vec3{};
+                if (rolling) m_rolling[static_cast<std::size_t>(k)] = Vec3{};
+                continue;
+            }
+            const Real r = std::sqrt(rsq);
+            const Vec3 nrm = d * (1 / r);
+            const LinearContact::Params& p = row[cls[j]];
+            const Vec3 vr = vi - v[j];
+            const Real vn = dot(vr, nrm);
+            const Vec3 vt = vr - vn * nrm - cross(ri * wi + rj * w[j], nrm);
+            const Real mj = mass[j];
+            const Real m_eff = mi * mj / (mi + mj);
+            const auto res = LinearContact::evaluate(p, radsum - r, nrm, vn, vt, m_eff, shear[k], dt);
+            dwork += res.damping_work;
+            fwork += res.friction_work;
+            const Vec3 fc = res.normal_force * nrm + res.tangential_force;
+            const Vec3 tor = cross(nrm, res.tangential_force);
+            Vec3 ti_c = -ri * tor, tj_c = -rj * tor;
+            if (rolling && p.rolling_friction > 0) {
+                Vec3& mr = m_rolling[static_cast<std::size_t>(k)];
+                fwork += RollingResistance::evaluate(p.rolling_friction, p.normal_stiffness, ri * rj / radsum,
+                                                     res.normal_force, nrm, wi - w[j], mr, dt);
+                ti_c += mr;
+                tj_c -= mr;
+            }
+            fi += fc;
+            ti += ti_c;
+            if (j < hi || !buffered) {
+                f[j] -= fc;
+                tq[j] += tj_c;
+            } else {
+                fb[j] -= fc;
+                tb[j] += tj_c;
+            }
+        }
+        f[i] += fi;
+        tq[i] += ti;
+    }
+    damping_work += dwork;
+    friction_work += fwork;
+}
+
+void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& damping_work, Real& friction_work) {
+    const Real dt = settings.dt;
+    const int nc = class_count();
+    const auto n_planes = static_cast<int>(planes.size());
+    auto& plane_loads = m_thread_plane_loads[static_cast<std::size_t>(thread)];
+    auto& mesh_loads = m_thread_mesh_loads[static_cast<std::size_t>(thread)];
+    // Scratch declared once per call: zero-filling it per particle cost more than the contacts.
+    std::int64_t new_key[wall_slots];
+    Vec3 new_shear[wall_slots], new_rolling[wall_slots];
+    Real new_overlap[wall_slots];
+    struct Touch {
+        int wall, tri;
+        geometry::Feature kind;
+        int feature;
+        int v0, v1;  // vertices of an edge, or v0 the vertex
+        Vec3 point;
+        Real dist2;
+    };
+    Touch touches[32];
+    for (std::int32_t ii = lo; ii < hi; ++ii) {
+        const auto i = static_cast<std::size_t>(ii);
+        const Vec3 xi = particles.position[i];
+        const Real ri = particles.radius[i];
+        const std::size_t base = i * wall_slots;
+        const int old_count = m_wall_count[i];
+        int nn = 0;
+        // One contact with a body of infinite mass at rest: history looked up by key.
+        auto wall_contact = [&](std::int64_t key, const LinearContact::Params& p, Real overlap, const Vec3& nrm, WallLoad& load) {
+            if (nn >= wall_slots) return;  // more simultaneous wall contacts than slots: ignored
+            Vec3 shear{}, rolling{};
+            for (int s = 0; s < old_count; ++s)
+                if (m_wall_key[base + static_cast<std::size_t>(s)] == key) {
+                    shear = m_wall_shear[base + static_cast<std::size_t>(s)];
+                    if (m_rolling_enabled) rolling = m_wall_rolling[base + static_cast<std::size_t>(s)];
+                    break;
+                }
+            const Vec3 vi = particles.velocity[i], wi = particles.angular_velocity[i];
+            const Real vn = dot(vi, nrm);
+            const Vec3 vt = vi - vn * nrm - cross(ri * wi, nrm);
+            const auto res = LinearContact::evaluate(p, overlap, nrm, vn, vt, particles.mass[i], shear, dt);
+            damping_work += res.damping_work;
+            friction_work += res.friction_work;
+            const Vec3 fc = res.normal_force * nrm + res.tangential_force;
+            particles.force[i] += fc;
+            particles.torque[i] -= ri * cross(nrm, res.tangential_force);
+            if (m_rolling_enabled && p.rolling_friction > 0) {
+                friction_work += RollingResistance::evaluate(p.rolling_friction, p.normal_stiffness, ri, res.normal_force, nrm, wi, rolling, dt);
+                particles.torque[i] += rolling;
+            }
+            const Vec3 cp = xi - (ri - overlap) * nrm;
+            load.force -= fc;
+            load.moment -= cross(cp, fc);
+            new_key[nn] = key;
+            new_shear[nn] = shear;
+            new_rolling[nn] = rolling;
+            new_overlap[nn] = overlap;
+            ++nn;
+        };
+        const int ci = particles.contact_class[i];
+        for (int w = 0; w < n_planes; ++w) {
+            const PlaneWall& wall = planes[static_cast<std::size_t>(w)];
+            if (!wall.active) continue;
+            const Real h = dot(xi - wall.point, wall.normal);
+            if (h >= ri || h <= -ri) continue;
+            wall_contact(mesh_key(w, geometry::Feature::face, 0), contact_table[static_cast<std::size_t>(ci * nc + wall.contact_class)],
+                         ri - h, wall.normal, plane_loads[static_cast<std::size_t>(w)]);
+        }
+        if (!meshes.empty() && m_mesh_cand_offsets[i] < m_mesh_cand_offsets[i + 1]) {
+            // Gather touching features, then keep one contact per feature: faces first, an edge only
+            // if no touching face owns it, a vertex only if no touching face or edge owns it, so a
+            // sphere rolling over a flat seam between facets feels one contact, not two.
+            int nt = 0;
+            for (std::int32_t c = m_mesh_cand_offsets[i]; c < m_mesh_cand_offsets[i + 1] && nt < 32; ++c) {
+                const std::int32_t code = m_mesh_candidates[static_cast<std::size_t>(c)];
+                const int wdx = code >> 24, t = code & 0xFFFFFF;
+                const MeshWall& m = meshes[static_cast<std::size_t>(wdx)];
+                if (!m.active) continue;
+                const auto& tri = m.mesh.triangles[static_cast<std::size_t>(t)];
+                const auto cp = geometry::closest_point_on_triangle(xi, m.mesh.vertices[static_cast<std::size_t>(tri[0])],
+                                                                    m.mesh.vertices[static_cast<std::size_t>(tri[1])],
+                                                                    m.mesh.vertices[static_cast<std::size_t>(tri[2])]);
+                const Real d2 = norm2(xi - cp.point);
+                if (d2 >= ri * ri) continue;
+                Touch tc{wdx, t, cp.feature, t, tri[0], tri[1], cp.point, d2};
+                if (cp.feature == geometry::Feature::edge) {
+                    tc.feature = m.mesh.triangle_edges[static_cast<std::size_t>(t)][static_cast<std::size_t>(cp.local)];
+                    tc.v0 = tri[static_cast<std::size_t>(cp.local)];
+                    tc.v1 = tri[static_cast<std::size_t>((cp.local + 1) % 3)];
+                } else if (cp.feature == geometry::Feature::vertex) {
+                    tc.feature = tri[static_cast<std::size_t>(cp.local)];
+                    tc.v0 = tc.v1 = tc.feature;
+                }
+                touches[nt++] = tc;
+            }
+            auto owned = [&](const Touch& e) {
+                for (int a = 0; a < nt; ++a) {
+                    const Touch& o = touches[a];
+                    if (o.wall != e.wall || &o == &e) continue;
+                    const auto& tri = meshes[static_cast<std::size_t>(o.wall)].mesh.triangles[static_cast<std::size_t>(o.tri)];
+                    const bool has0 = tri[0] == e.v0 || tri[1] == e.v0 || tri[2] == e.v0;
+                    const bool has1 = tri[0] == e.v1 || tri[1] == e.v1 || tri[2] == e.v1;
+                    if (o.kind == geometry::Feature::face && has0 && has1) return true;
+                    if (e.kind == geometry::Feature::vertex && o.kind == geometry::Feature::edge && (o.v0 == e.v0 || o.v1 == e.v0))
+                        return true;
+                }
+                return false;
+            };
+            for (int a = 0; a < nt; ++a) {
+                const Touch& e = touches[a];
+                if (e.kind != geometry::Feature::face && owned(e)) continue;
+                const std::int64_t key = mesh_key(n_planes + e.wall, e.kind, e.feature);
+                bool duplicate = false;
+                for (int s = 0; s < nn; ++s) duplicate = duplicate || new_key[s] == key;
+                if (duplicate) continue;
+                const MeshWall& m = meshes[static_cast<std::size_t>(e.wall)];
+                const Real dist = std::sqrt(e.dist2);
+                Vec3 nrm;
+                if (dist > 1e-12 * ri) {
+                    nrm = (xi - e.point) / dist;
+                } else {  // centre on the surface: push along the face normal
+                    const auto& tri = m.mesh.triangles[static_cast<std::size_t>(e.tri)];
+                    const Vec3& a0 = m.mesh.vertices[static_cast<std::size_t>(tri[0])];
+                    nrm = normalized(cross(m.mesh.vertices[static_cast<std::size_t>(tri[1])] - a0, m.mesh.vertices[static_cast<std::size_t>(tri[2])] - a0));
+                }
+                wall_contact(key, contact_table[static_cast<std::size_t>(ci * nc + m.contact_class)], ri - dist, nrm,
+                             mesh_loads[static_cast<std::size_t>(e.wall)]);
+            }
+        }
+        if (old_count == 0 && nn == 0) continue;
+        for (int s = 0; s < nn; ++s) {
+            m_wall_key[base + static_cast<std::size_t>(s)] = new_key[s];
+            m_wall_shear[base + static_cast<std::size_t>(s)] = new_shear[s];
+            m_wall_overlap[base + static_cast<std::size_t>(s)] = new_overlap[s];
+            if (m_rolling_enabled) m_wall_rolling[base + static_cast<std::size_t>(s)] = new_rolling[s];
+        }
+        for (int s = nn; s < old_count; ++s) m_wall_key[base + static_cast<std::size_t>(s)] = -1;
+        m_wall_count[i] = static_cast<std::uint8_t>(nn);
+    }
+}
+
+void Solver::compute_forces() {
+    const std::size_t n = particles.size();
+    const int threads = settings.threads;
+    const auto nt = static_cast<std::size_t>(threads);
+    m_thread_plane_loads.assign(nt, std::vector<WallLoad>(planes.size()));
+    m_thread_mesh_loads.assign(nt, std::vector<WallLoad>(meshes.size()));
+    std::vector<Real> dwork(nt * 8, 0), fwork(nt * 8, 0);  // padded against false sharing
+    const Vec3 g = settings.gravity;
+    const Real dt = settings.dt;
+    const bool planar = settings.dimension == 2;
+    // Three passes over virtual threads t = 0..threads-1 (the partition is fixed at rebuild, so
+    // results depend on `threads`, never on how many OS threads OpenMP actually gives us).
+#pragma omp parallel for schedule(static, 1) num_threads(threads)
+    for (int t = 0; t < threads; ++t) {
+        const std::int32_t lo = m_thread_begin[static_cast<std::size_t>(t)];
+        const std::int32_t hi = m_thread_begin[static_cast<std::size_t>(t) + 1];
+        for (std::int32_t i = lo; i < hi; ++i) {
+            particles.force[static_cast<std::size_t>(i)] = Vec3{};
+            particles.torque[static_cast<std::size_t>(i)] = Vec3{};
+        }
+        if (threads > 1) {
+            auto& fb = m_thread_force[static_cast<std::size_t>(t)];
+            auto& tb = m_thread_torque[static_cast<std::size_t>(t)];
+            std::fill(fb.begin() + hi, fb.end(), Vec3{});
+            std::fill(tb.begin() + hi, tb.end(), Vec3{});
+        }
+    }
+#pragma omp parallel for schedule(static, 1) num_threads(threads)
+    for (int t = 0; t < threads; ++t) {
+        pair_forces(t, m_thread_begin[static_cast<std::size_t>(t)], m_thread_begin[static_cast<std::size_t>(t) + 1],
+                    dwork[static_cast<std::size_t>(t) * 8], fwork[static_cast<std::size_t>(t) * 8]);
+    }
+#pragma omp parallel for schedule(static, 1) num_threads(threads)
+    for (int t = 0; t < threads; ++t) {
+        const std::int32_t lo = m_thread_begin[static_cast<std::size_t>(t)];
+        const std::int32_t hi = m_thread_begin[static_cast<std::size_t>(t) + 1];
+        Real& dw = dwork[static_cast<std::size_t>(t) * 8];
+        Real& fw = fwork[static_cast<std::size_t>(t) * 8];
+        // Forces on j particles owned by later threads, summed in thread order (deterministic).
+        for (int s = 0; s < t; ++s) {
+            const auto& fb = m_thread_force[static_cast<std::size_t>(s)];
+            const auto& tb = m_thread_torque[static_cast<std::size_t>(s)];
+            for (std::int32_t i = lo; i < hi; ++i) {
+                particles.force[static_cast<std::size_t>(i)] += fb[static_cast<std::size_t>(i)];
+                particles.torque[static_cast<std::size_t>(i)] += tb[static_cast<std::size_t>(i)];
+            }
+        }
+        wall_forces(lo, hi, t, dw, fw);
+        for (std::int32_t ii = lo; ii < hi; ++ii) {
+            const auto i = static_cast<std::size_t>(ii);
+            Vec3& f = particles.force[i];
+            f += particles.mass[i] * g;
+            const Real alpha = classes[static_cast<std::size_t>(particles.contact_class[i])].local_damping;
+            if (alpha > 0) {
+                // PFC local damping: a force -alpha |F| sign(v) per component, also on moments.
+                const Vec3& v = particles.velocity[i];
+                const Vec3& w = particles.angular_velocity[i];
+                Vec3& m = particles.torque[i];
+                for (int k = 0; k < 3; ++k) {
+                    if (v[k] != 0) {
+                        const Real fd = alpha * std::fabs(f[k]);
+                        f[k] -= std::copysign(fd, v[k]);
+                        dw += fd * std::fabs(v[k]) * dt;
+                    }
+                    if (w[k] != 0) {
+                        const Real md = alpha * std::fabs(m[k]);
+                        m[k] -= std::copysign(md, w[k]);
+                        dw += md * std::fabs(w[k]) * dt;
+                    }
+                }
+            }
+            if (planar) {
+                f.y = 0;
+                particles.torque[i].x = particles.torque[i].z = 0;
+            }
+        }
+    }
+    for (std::size_t t = 0; t < nt; ++t) {
+        m_damping_work += dwork[t * 8];
+        m_friction_work += fwork[t * 8];
+    }
+    for (std::size_t w = 0; w < planes.size(); ++w) {
+        WallLoad sum{};
+        for (std::size_t t = 0; t < nt; ++t) {
+            sum.force += m_thread_plane_loads[t][w].force;
+            sum.moment += m_thread_plane_loads[t][w].moment;
+        }
+        m_plane_loads[w] = sum;
+    }
+    for (std::size_t w = 0; w < meshes.size(); ++w) {
+        WallLoad sum{};
+        for (std::size_t t = 0; t < nt; ++t) {
+            sum.force += m_thread_mesh_loads[t][w].force;
+            sum.moment += m_thread_mesh_loads[t][w].moment;
+        }
+        m_mesh_loads[w] = sum;
+    }
+    (void)n;
+}
+
+void Solver::step() {
+    const std::size_t n = particles.size();
+    const Real dt = settings.dt, half = 0.5 * dt;
+    const Real trigger = 0.25 * settings.skin * settings.skin;  // (skin / 2)^2
+    const bool planar = settings.dimension == 2;
+    bool need_rebuild = false;
+    Particles& p = particles;
+#pragma omp parallel for schedule(static) num_threads(settings.threads) reduction(|| : need_rebuild)
+    for (std::size_t i = 0; i < n; ++i) {
+        Vec3& v = p.velocity[i];
+        Vec3& w = p.angular_velocity[i];
+        v += (half * p.inv_mass[i]) * p.force[i];
+        w += (half * p.inv_inertia[i]) * p.torque[i];
+        if (planar) {
+            v.y = 0;
+            w.x = w.z = 0;
+        }
+        p.position[i] += dt * v;
+        p.path_length[i] += dt * norm(v);
+        if (norm2(p.position[i] - m_reference_position[i]) > trigger) need_rebuild = true;
+    }
+    m_time += dt;
+    ++m_steps;
+    update_walls();
+    if (need_rebuild) rebuild();
+    compute_forces();
+#pragma omp parallel for schedule(static) num_threads(settings.threads)
+    for (std::size_t i = 0; i < n; ++i) {
+        p.velocity[i] += (half * p.inv_mass[i]) * p.force[i];
+        p.angular_velocity[i] += (half * p.inv_inertia[i]) * p.torque[i];
+    }
+}
+
+Energy Solver::energy() const {
+    Energy e;
+    const std::size_t n = particles.size();
+    for (std::size_t i = 0; i < n; ++i) {
+        e.kinetic += 0.5 * particles.mass[i] * norm2(particles.velocity[i]) +
+                     0.5 * particles.inertia[i] * norm2(particles.angular_velocity[i]);
+        e.potential -= particles.mass[i] * dot(settings.gravity, particles.position[i]);
+    }
+    const int nc = class_count();
+    for (std::size_t i = 0; i < n; ++i) {
+        for (std::int32_t k = m_offsets[i]; k < m_offsets[i + 1]; ++k) {
+            const auto j = static_cast<std::size_t>(m_partners[static_cast<std::size_t>(k)]);
+            const Real overlap = particles.radius[i] + particles.radius[j] - norm(particles.position[i] - particles.position[j]);
+            if (overlap <= 0) continue;
+            e.elastic += LinearContact::elastic_energy(
+                contact_table[static_cast<std::size_t>(particles.contact_class[i] * nc + particles.contact_class[j])], overlap,
+                m_shear[static_cast<std::size_t>(k)]);
+        }
+        for (int k = 0; k < m_wall_count[i]; ++k) {
+            const std::size_t slot = i * wall_slots + static_cast<std::size_t>(k);
+            const auto wall = static_cast<std::size_t>(m_wall_key[slot] >> 40);
+            const int cls = wall < planes.size() ? planes[wall].contact_class : meshes[wall - planes.size()].contact_class;
+            e.elastic += LinearContact::elastic_energy(
+                contact_table[static_cast<std::size_t>(particles.contact_class[i] * nc + cls)], m_wall_overlap[slot], m_wall_shear[slot]);
+        }
+    }
+    e.friction_dissipated = m_friction_work;
+    e.damping_dissipated = m_damping_work;
+    return e;
+}
+
+std::size_t Solver::contact_count() const {
+    std::size_t count = 0;
+    for (std::size_t i = 0; i < particles.size(); ++i)
+        for (std::int32_t k = m_offsets[i]; k < m_offsets[i + 1]; ++k) {
+            const auto j = static_cast<std::size_t>(m_partners[static_cast<std::size_t>(k)]);
+            const Real rs = particles.radius[i] + particles.radius[j];
+            if (norm2(particles.position[i] - particles.position[j]) < rs * rs) ++count;
+        }
+    return count;
+}
+
+// ---- checkpoint state -------------------------------------------------------------------------
+
+namespace {
+template <class T>
+void write_vec(std::ostream& out, const std::vector<T>& v) {
+    const std::uint64_t n = v.size();
+    out.write(reinterpret_cast<const char*>(&n), sizeof n);
+    out.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(n * sizeof(T)));
+}
+template <class T>
+void read_vec(std::istream& in, std::vector<T>& v) {
+    std::uint64_t n = 0;
+    in.read(reinterpret_cast<char*>(&n), sizeof n);
+    if (!in || n > (1ULL << 34)) throw std::runtime_error("checkpoint is truncated or corrupt");
+    v.resize(n);
+    in.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(n * sizeof(T)));
+}
+template <class T>
+void write_pod(std::ostream& out, const T& x) { out.write(reinterpret_cast<const char*>(&x), sizeof x); }
+template <class T>
+void read_pod(std::istream& in, T& x) { in.read(reinterpret_cast<char*>(&x), sizeof x); }
+constexpr std::uint64_t state_magic = 0x74616c7573444531ULL;  // "talusDE1"
+}  // namespace
+
+void Solver::save_state(std::ostream& out) const {
+    write_pod(out, state_magic);
+    write_pod(out, m_time);
+    write_pod(out, m_steps);
+    write_pod(out, m_rebuilds);
+    write_pod(out, m_friction_work);
+    write_pod(out, m_damping_work);
+    const Particles& p = particles;
+    write_vec(out, p.position); write_vec(out, p.velocity); write_vec(out, p.angular_velocity);
+    write_vec(out, p.force); write_vec(out, p.torque); write_vec(out, p.initial_position);
+    write_vec(out, p.radius); write_vec(out, p.mass); write_vec(out, p.inertia);
+    write_vec(out, p.inv_mass); write_vec(out, p.inv_inertia); write_vec(out, p.path_length);
+    write_vec(out, p.material); write_vec(out, p.group); write_vec(out, p.contact_class);
+    write_vec(out, p.fixed); write_vec(out, p.id);
+    write_vec(out, m_offsets); write_vec(out, m_partners); write_vec(out, m_shear); write_vec(out, m_rolling);
+    write_vec(out, m_reference_position);
+    write_vec(out, m_wall_count); write_vec(out, m_wall_key); write_vec(out, m_wall_shear);
+    write_vec(out, m_wall_overlap); write_vec(out, m_wall_rolling);
+    write_vec(out, m_mesh_cand_offsets); write_vec(out, m_mesh_candidates);
+    write_vec(out, m_thread_begin);
+    std::vector<std::uint8_t> active;
+    for (const auto& w : planes) active.push_back(w.active);
+    for (const auto& w : meshes) active.push_back(w.active);
+    write_vec(out, active);
+    write_vec(out, m_plane_loads); write_vec(out, m_mesh_loads);
+}
+
+void Solver::load_state(std::istream& in) {
+    std::uint64_t magic = 0;
+    read_pod(in, magic);
+    if (magic != state_magic) throw std::runtime_error("not a talus DEM checkpoint");
+    read_pod(in, m_time);
+    read_pod(in, m_steps);
+    read_pod(in, m_rebuilds);
+    read_pod(in, m_friction_work);
+    read_pod(in, m_damping_work);
+    Particles& p = particles;
+    read_vec(in, p.position); read_vec(in, p.velocity); read_vec(in, p.angular_velocity);
+    read_vec(in, p.force); read_vec(in, p.torque); read_vec(in, p.initial_position);
+    read_vec(in, p.radius); read_vec(in, p.mass); read_vec(in, p.inertia);
+    read_vec(in, p.inv_mass); read_vec(in, p.inv_inertia); read_vec(in, p.path_length);
+    read_vec(in, p.material); read_vec(in, p.group); read_vec(in, p.contact_class);
+    read_vec(in, p.fixed); read_vec(in, p.id);
+    read_vec(in, m_offsets); read_vec(in, m_partners); read_vec(in, m_shear); read_vec(in, m_rolling);
+    read_vec(in, m_reference_position);
+    read_vec(in, m_wall_count); read_vec(in, m_wall_key); read_vec(in, m_wall_shear);
+    read_vec(in, m_wall_overlap); read_vec(in, m_wall_rolling);
+    read_vec(in, m_mesh_cand_offsets); read_vec(in, m_mesh_candidates);
+    std::vector<std::int32_t> thread_begin;
+    read_vec(in, thread_begin);
+    std::vector<std::uint8_t> active;
+    read_vec(in, active);
+    if (active.size() != planes.size() + meshes.size()) throw std::runtime_error("checkpoint walls do not match the scenario");
+    for (std::size_t w = 0; w < planes.size(); ++w) planes[w].active = active[w];
+    for (std::size_t w = 0; w < meshes.size(); ++w) meshes[w].active = active[planes.size() + w];
+    read_vec(in, m_plane_loads); read_vec(in, m_mesh_loads);
+    if (!in) throw std::runtime_error("checkpoint is truncated");
+    if (static_cast<int>(thread_begin.size()) != settings.threads + 1) {
+        throw std::runtime_error("the checkpoint was written with " + std::to_string(thread_begin.size() - 1) +
+                                 " threads; resume with the same thread count for a bit-identical result");
+    }
+    m_thread_begin = thread_begin;
+    m_rolling_enabled = std::any_of(contact_table.begin(), contact_table.end(),
+                                    [](const LinearContact::Params& q) { return q.rolling_friction > 0; });
+    for (auto& m : meshes) {
+        Real rmax = 0;
+        for (Real r : particles.radius) rmax = std::max(rmax, r);
+        if (m.cell_start.empty()) m.build_grid(4 * rmax + settings.skin);
+    }
+    m_index_of_id.clear();
+    for (std::size_t i = 0; i < p.size(); ++i) {
+        const auto id = static_cast<std::size_t>(p.id[i]);
+        if (id >= m_index_of_id.size()) m_index_of_id.resize(id + 1, -1);
+        m_index_of_id[id] = static_cast<std::int64_t>(i);
+    }
+    m_thread_force.assign(static_cast<std::size_t>(settings.threads), std::vector<Vec3>(settings.threads > 1 ? p.size() : 0));
+    m_thread_torque.assign(static_cast<std::size_t>(settings.threads), std::vector<Vec3>(settings.threads > 1 ? p.size() : 0));
+}
+
+}  // namespace talus::dem

@@ -1,0 +1,108 @@
+#pragma once
+// The DEM solver: particles, walls, contact table, neighbour list with contact history,
+// velocity-Verlet integration. Observers read its state through the const accessors.
+#include <cstdint>
+#include <iosfwd>
+#include <string>
+#include <vector>
+
+#include "talus/dem/linear_contact.hpp"
+#include "talus/dem/particles.hpp"
+#include "talus/dem/walls.hpp"
+
+namespace talus::dem {
+
+struct Settings {
+    int dimension = 3;           // 3, or 2: disks of unit thickness moving in the x-z plane
+    Real dt = 0;                 // time step [s]
+    Vec3 gravity{0, 0, -9.81};   // [m/s2]
+    Real skin = 0;               // neighbour-list skin [m]; 0 = 0.2 x the mean diameter
+    int threads = 1;             // OpenMP threads used by the step
+};
+
+/// Energy figures [J]. Dissipated terms are cumulative since the start of the run.
+struct Energy {
+    Real kinetic = 0, potential = 0, elastic = 0, friction_dissipated = 0, damping_dissipated = 0;
+    Real total() const { return kinetic + potential + elastic + friction_dissipated + damping_dissipated; }
+};
+
+/// Per-class properties that are not pairwise.
+struct ClassProperties {
+    Real local_damping = 0;  // PFC local damping alpha [-]
+};
+
+class Solver {
+public:
+    Particles particles;
+    std::vector<PlaneWall> planes;
+    std::vector<MeshWall> meshes;
+    /// Contact properties for every pair of contact classes, row-major [a * classes + b].
+    std::vector<LinearContact::Params> contact_table;
+    std::vector<ClassProperties> classes;
+    Settings settings;
+
+    /// Builds neighbour structures and the first forces. Call once after filling the state.
+    void initialize();
+    void step();
+
+    Real time() const { return m_time; }
+    std::int64_t steps() const { return m_steps; }
+    std::int64_t rebuilds() const { return m_rebuilds; }
+    int class_count() const { return static_cast<int>(classes.size()); }
+    const LinearContact::Params& contact_params(int a, int b) const {
+        return contact_table[static_cast<std::size_t>(a * class_count() + b)];
+    }
+
+    /// Largest stable step: min over contact pairs of sqrt(m / k) (translation and rotation).
+    Real critical_time_step() const;
+    Energy energy() const;
+    const std::vector<WallLoad>& plane_loads() const { return m_plane_loads; }
+    const std::vector<WallLoad>& mesh_loads() const { return m_mesh_loads; }
+    /// Index of the particle with this id, or -1.
+    std::int64_t index_of_id(std::int64_t id) const;
+    std::size_t contact_count() const;  // particle-particle contacts with overlap
+
+    /// Binary state for checkpoints: everything the next step depends on, bit for bit.
+    void save_state(std::ostream& out) const;
+    void load_state(std::istream& in);
+
+private:
+    void rebuild();
+    void compute_forces();
+    void pair_forces(int thread, std::int32_t lo, std::int32_t hi, Real& damping_work, Real& friction_work);
+    void wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& damping_work, Real& friction_work);
+    void update_walls();
+    void enforce_plane(std::size_t i);
+
+    Real m_time = 0;
+    std::int64_t m_steps = 0;
+    std::int64_t m_rebuilds = 0;
+    Real m_friction_work = 0, m_damping_work = 0;
+
+    // Half neighbour list in CSR form over particle indices (j > i), with contact history.
+    std::vector<std::int32_t> m_offsets, m_partners;
+    std::vector<Vec3> m_shear;    // tangential history spring per list entry [m]
+    std::vector<Vec3> m_rolling;  // rolling moment per list entry [N m] (only with rolling)
+    std::vector<Vec3> m_reference_position;  // positions at the last rebuild
+    bool m_rolling_enabled = false;
+
+    // Wall contacts (planes and mesh features): up to wall_slots per particle, keyed by
+    // (wall, feature kind, feature index); m_wall_count[i] slots are in use.
+    static constexpr int wall_slots = 8;
+    std::vector<std::uint8_t> m_wall_count;
+    std::vector<std::int64_t> m_wall_key;
+    std::vector<Vec3> m_wall_shear, m_wall_rolling;
+    std::vector<Real> m_wall_overlap;
+    std::vector<std::int32_t> m_mesh_cand_offsets, m_mesh_candidates;  // (wall << 24 | triangle)
+
+    // Threads: static partition of particles balanced on list entries; buffers for forces on j
+    // particles owned by later threads (deterministic reduction, no atomics).
+    std::vector<std::int32_t> m_thread_begin;
+    std::vector<std::vector<Vec3>> m_thread_force, m_thread_torque;
+    std::vector<WallLoad> m_plane_loads, m_mesh_loads;
+    std::vector<std::vector<WallLoad>> m_thread_plane_loads, m_thread_mesh_loads;
+    std::vector<std::int64_t> m_index_of_id;
+    std::vector<std::int32_t> m_order_scratch;
+};
+
+}  // namespace talus::dem

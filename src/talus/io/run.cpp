@@ -1,0 +1,503 @@
+#include "talus/io/run.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <csignal>
+#include <cstring>
+#include <fmt/format.h>
+#include <fstream>
+#include <numeric>
+#include <sstream>
+
+#include "talus/core/error.hpp"
+#include "talus/core/log.hpp"
+#include "talus/core/progress.hpp"
+#include "talus/io/json.hpp"
+#include "talus/io/vtk.hpp"
+#include "talus/scenario/build.hpp"
+#include "talus/scenario/default_scenario.hpp"
+
+namespace talus::io {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+volatile std::sig_atomic_t g_interrupt = 0;
+extern "C" void on_signal(int) { g_interrupt = 1; }
+
+std::uint64_t fnv1a(const void* data, std::size_t n, std::uint64_t h = 1469598103934665603ULL) {
+    const auto* p = static_cast<const unsigned char*>(data);
+    for (std::size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ULL;
+    return h;
+}
+
+std::string csv_row(const std::vector<double>& values) {
+    std::string s;
+    for (std::size_t i = 0; i < values.size(); ++i) s += (i ? "," : "") + fmt::format("{:.10g}", values[i]);
+    return s + "\n";
+}
+
+/// Keeps the header and the rows up to time t (first column), for a resumed run.
+void truncate_csv(const fs::path& file, double t) {
+    std::ifstream in(file);
+    if (!in) return;
+    std::string line, out;
+    bool header = true;
+    while (std::getline(in, line)) {
+        if (header) { out += line + "\n"; header = false; continue; }
+        if (std::strtod(line.c_str(), nullptr) <= t * (1 + 1e-12) + 1e-15) out += line + "\n";
+    }
+    in.close();
+    std::ofstream(file, std::ios::trunc) << out;
+}
+
+struct Monitor {
+    scenario::MonitorSpec spec;
+    std::int64_t id = -1;   // particle target
+    int group = -1;         // group target (means)
+    double next = 0;
+    std::ofstream out;
+};
+
+struct Schedule {
+    double next_frame = 0, next_history = 0, next_checkpoint = 0;
+    long long frame = 0;
+    std::vector<PvdEntry> pvd;
+    std::vector<double> monitor_next;
+};
+
+class Runner {
+public:
+    Runner(const scenario::Scenario& sc, const RunOptions& opt, fs::path dir, bool resuming)
+        : m_sc(sc), m_opt(opt), m_dir(std::move(dir)), m_resuming(resuming) {}
+
+    RunResult run();
+
+private:
+    void open_outputs();
+    void write_history();
+    void write_monitors(bool force);
+    void write_frame();
+    void write_checkpoint();
+    void write_summary(const std::string& stopped_by, double wall);
+    bool load_checkpoint();
+    std::vector<std::string> monitor_columns(const Monitor& m) const;
+
+    const scenario::Scenario& m_sc;
+    RunOptions m_opt;
+    fs::path m_dir;
+    bool m_resuming;
+    scenario::BuiltSimulation m_sim;
+    std::vector<Monitor> m_monitors;
+    Schedule m_sched;
+    std::ofstream m_history;
+    double m_frame_every = 0, m_history_every = 0;
+    double m_resumed_from = -1;
+};
+
+std::uint64_t scenario_hash(const scenario::Scenario& sc) { return fnv1a(sc.source_text.data(), sc.source_text.size()); }
+
+void write_text(const fs::path& file, const std::string& text) {
+    std::ofstream out(file, std::ios::binary);
+    out << text;
+}
+
+std::vector<std::string> Runner::monitor_columns(const Monitor& m) const {
+    std::vector<std::string> c{"time", "x", "y", "z", "vx", "vy", "vz", "speed", "dx", "dy", "dz", "wx", "wy", "wz", "fx", "fy", "fz"};
+    if (m.group >= 0) c.push_back("max_speed");
+    return c;
+}
+
+void Runner::open_outputs() {
+    const auto mode = m_resuming ? std::ios::app : std::ios::trunc;
+    if (m_resuming) truncate_csv(m_dir / "history.csv", m_sim.solver.time());
+    m_history.open(m_dir / "history.csv", std::ios::out | mode);
+    if (!m_resuming)
+        m_history << "time,kinetic_energy,potential_energy,elastic_energy,friction_dissipated,damping_dissipated,mean_speed,max_speed,"
+                     "total_energy,contacts\n";
+    const dem::Solver& s = m_sim.solver;
+    for (std::size_t k = 0; k < m_sc.monitors.size(); ++k) {
+        Monitor m;
+        m.spec = m_sc.monitors[k];
+        if (m.spec.id) {
+            m.id = *m.spec.id;
+            if (s.index_of_id(m.id) < 0)
+                throw InputError(Diagnostic{m_sc.file.string(), 0, 0, fmt::format("monitor[{}].target.id", k),
+                                            fmt::format("{} is not a particle id; expected 0..{}", m.id, s.particles.size() - 1)});
+        } else if (m.spec.near) {
+            int group = -1;
+            if (m.spec.group) {
+                for (std::size_t g = 0; g < m_sim.group_names.size(); ++g)
+                    if (m_sim.group_names[g] == *m.spec.group) group = static_cast<int>(g);
+            }
+            double best = 1e300;
+            // The particle nearest the point at the start of the run (by initial position, so a
+            // resumed run picks the same one).
+            for (std::size_t i = 0; i < s.particles.size(); ++i) {
+                if (group >= 0 && s.particles.group[i] != group) continue;
+                const double d = norm2(s.particles.initial_position[i] - *m.spec.near);
+                if (d < best || (d == best && s.particles.id[i] < m.id)) { best = d; m.id = s.particles.id[i]; }
+            }
+            if (m.id < 0)
+                throw InputError(Diagnostic{m_sc.file.string(), 0, 0, fmt::format("monitor[{}].target", k), "no particle in that group to monitor"});
+        } else {
+            for (std::size_t g = 0; g < m_sim.group_names.size(); ++g)
+                if (m_sim.group_names[g] == *m.spec.group) m.group = static_cast<int>(g);
+        }
+        const fs::path file = m_dir / fmt::format("monitor_{}.csv", m.spec.name);
+        if (m_resuming) truncate_csv(file, s.time());
+        m.out.open(file, std::ios::out | mode);
+        if (!m_resuming) {
+            const auto cols = monitor_columns(m);
+            for (std::size_t c = 0; c < cols.size(); ++c) m.out << (c ? "," : "") << cols[c];
+            m.out << "\n";
+        }
+        m_monitors.push_back(std::move(m));
+    }
+    if (m_sched.monitor_next.size() != m_monitors.size()) m_sched.monitor_next.assign(m_monitors.size(), 0);
+}
+
+void Runner::write_history() {
+    const dem::Solver& s = m_sim.solver;
+    const dem::Energy e = s.energy();
+    double sum_speed = 0, max_speed = 0;
+    for (const auto& v : s.particles.velocity) {
+        const double sp = norm(v);
+        sum_speed += sp;
+        max_speed = std::max(max_speed, sp);
+    }
+    const double n = std::max<double>(1, static_cast<double>(s.particles.size()));
+    m_history << csv_row({s.time(), e.kinetic, e.potential, e.elastic, e.friction_dissipated, e.damping_dissipated, sum_speed / n,
+                          max_speed, e.total(), static_cast<double>(s.contact_count())});
+    m_history.flush();
+}
+
+void Runner::write_monitors(bool force) {
+    const dem::Solver& s = m_sim.solver;
+    const dem::Particles& p = s.particles;
+    for (std::size_t k = 0; k < m_monitors.size(); ++k) {
+        Monitor& m = m_monitors[k];
+        const double every = m.spec.every > 0 ? m.spec.every : m_history_every;
+        if (!force && s.time() + 0.5 * s.settings.dt < m_sched.monitor_next[k]) continue;
+        m_sched.monitor_next[k] += every;
+        while (m_sched.monitor_next[k] <= s.time()) m_sched.monitor_next[k] += every;
+        Vec3 x, v, d, w, f;
+        double max_speed = 0;
+        if (m.group < 0) {
+            const auto i = static_cast<std::size_t>(s.index_of_id(m.id));
+            x = p.position[i]; v = p.velocity[i]; d = p.position[i] - p.initial_position[i];
+            w = p.angular_velocity[i]; f = p.force[i];
+        } else {
+            double count = 0;
+            for (std::size_t i = 0; i < p.size(); ++i) {
+                if (p.group[i] != m.group) continue;
+                x += p.position[i]; v += p.velocity[i]; d += p.position[i] - p.initial_position[i];
+                w += p.angular_velocity[i]; f += p.force[i];
+                max_speed = std::max(max_speed, norm(p.velocity[i]));
+                ++count;
+            }
+            if (count > 0) { x *= 1 / count; v *= 1 / count; d *= 1 / count; w *= 1 / count; f *= 1 / count; }
+        }
+        std::vector<double> row{s.time(), x.x, x.y, x.z, v.x, v.y, v.z, norm(v), d.x, d.y, d.z, w.x, w.y, w.z, f.x, f.y, f.z};
+        if (m.group >= 0) row.push_back(max_speed);
+        m.out << csv_row(row);
+        m.out.flush();
+    }
+}
+
+void Runner::write_frame() {
+    if (!m_sc.output.frames) return;
+    const std::string name = fmt::format("frame_{:05}.vtp", m_sched.frame++);
+    write_particles_vtp(m_dir / name, m_sim.solver, m_sc.output.fields);
+    m_sched.pvd.push_back({m_sim.solver.time(), name});
+    write_pvd(m_dir / "frames.pvd", m_sched.pvd);
+}
+
+constexpr std::uint64_t checkpoint_magic = 0x74616c7573434b31ULL;  // "talusCK1"
+
+void Runner::write_checkpoint() {
+    const fs::path cdir = m_dir / "checkpoints";
+    fs::create_directories(cdir);
+    const dem::Solver& s = m_sim.solver;
+    const std::string name = fmt::format("checkpoint_{:012}.bin", s.steps());
+    std::ostringstream out(std::ios::binary);
+    auto pod = [&](const auto& x) { out.write(reinterpret_cast<const char*>(&x), sizeof x); };
+    auto str = [&](const std::string& t) { const std::uint64_t n = t.size(); pod(n); out.write(t.data(), static_cast<std::streamsize>(n)); };
+    pod(checkpoint_magic);
+    const std::uint64_t hash = scenario_hash(m_sc);
+    pod(hash);
+    str(m_sc.file.string());
+    pod(s.settings.threads);
+    pod(s.settings.dt);
+    pod(m_sched.next_frame); pod(m_sched.next_history); pod(m_sched.next_checkpoint); pod(m_sched.frame);
+    const std::uint64_t npvd = m_sched.pvd.size();
+    pod(npvd);
+    for (const auto& e : m_sched.pvd) { pod(e.time); str(e.file); }
+    const std::uint64_t nmon = m_sched.monitor_next.size();
+    pod(nmon);
+    for (double t : m_sched.monitor_next) pod(t);
+    s.save_state(out);
+    const fs::path tmp = cdir / (name + ".tmp");
+    write_text(tmp, out.str());
+    fs::rename(tmp, cdir / name);
+    write_text(cdir / "latest", name + "\n");
+    // Keep the newest `keep` checkpoints.
+    std::vector<fs::path> all;
+    for (const auto& e : fs::directory_iterator(cdir))
+        if (e.path().extension() == ".bin") all.push_back(e.path());
+    std::sort(all.begin(), all.end());
+    const auto keep = static_cast<std::size_t>(std::max(1, m_sc.checkpoint.keep));
+    for (std::size_t i = 0; i + keep < all.size(); ++i) fs::remove(all[i]);
+    spdlog::debug("checkpoint {} at t = {:.6g} s", name, s.time());
+}
+
+bool Runner::load_checkpoint() {
+    const fs::path cdir = m_dir / "checkpoints";
+    std::ifstream latest(cdir / "latest");
+    std::string name;
+    if (!latest || !(latest >> name)) throw InputError(Diagnostic{m_dir.string(), 0, 0, "", "no checkpoint to resume from (checkpoints/latest is missing)"});
+    std::ifstream in(cdir / name, std::ios::binary);
+    if (!in) throw InputError(Diagnostic{(cdir / name).string(), 0, 0, "", "cannot open the checkpoint"});
+    auto pod = [&](auto& x) { in.read(reinterpret_cast<char*>(&x), sizeof x); };
+    auto str = [&]() { std::uint64_t n = 0; pod(n); std::string t(n, '\0'); in.read(t.data(), static_cast<std::streamsize>(n)); return t; };
+    std::uint64_t magic = 0, hash = 0;
+    pod(magic);
+    if (magic != checkpoint_magic) throw InputError(Diagnostic{(cdir / name).string(), 0, 0, "", "not a talus checkpoint"});
+    pod(hash);
+    str();
+    int threads = 0;
+    double dt = 0;
+    pod(threads);
+    pod(dt);
+    if (hash != scenario_hash(m_sc))
+        throw InputError(Diagnostic{m_sc.file.string(), 0, 0, "", "the scenario changed since the checkpoint was written; resume needs the same scenario"});
+    if (threads != m_sim.solver.settings.threads)
+        throw InputError(Diagnostic{(cdir / name).string(), 0, 0, "threads",
+                                    fmt::format("the checkpoint was written with {} threads; resume with --threads {} (results depend on the thread count)",
+                                                threads, threads)});
+    m_sim.solver.settings.dt = dt;
+    pod(m_sched.next_frame); pod(m_sched.next_history); pod(m_sched.next_checkpoint); pod(m_sched.frame);
+    std::uint64_t npvd = 0;
+    pod(npvd);
+    m_sched.pvd.clear();
+    for (std::uint64_t k = 0; k < npvd; ++k) { PvdEntry e; pod(e.time); e.file = str(); m_sched.pvd.push_back(e); }
+    std::uint64_t nmon = 0;
+    pod(nmon);
+    m_sched.monitor_next.assign(nmon, 0);
+    for (auto& t : m_sched.monitor_next) pod(t);
+    m_sim.solver.load_state(in);
+    m_resumed_from = m_sim.solver.time();
+    return true;
+}
+
+void Runner::write_summary(const std::string& stopped_by, double wall) {
+    const dem::Solver& s = m_sim.solver;
+    JsonObject j;
+    j.add("talus_version", TALUS_VERSION);
+    j.add("scenario", m_sc.file.string());
+    j.add("method", m_sc.simulation.method);
+    j.add("dimension", m_sc.simulation.dimension);
+    j.add("particles", s.particles.size());
+    j.add("steps", static_cast<long long>(s.steps()));
+    j.add("dt", s.settings.dt);
+    j.add("dt_auto", m_sim.dt_auto);
+    j.add("dt_critical", m_sim.critical_dt);
+    j.add("simulated_time", s.time());
+    j.add("wall_seconds", wall);
+    j.add("threads", s.settings.threads);
+    const double steps_run = static_cast<double>(s.steps()) - (m_resumed_from >= 0 ? m_resumed_from / s.settings.dt : 0);
+    j.add("particle_steps_per_second", wall > 0 ? steps_run * static_cast<double>(s.particles.size()) / wall : 0.0);
+    j.add("stopped_by", stopped_by);
+    j.add("neighbour_rebuilds", static_cast<long long>(s.rebuilds()));
+    j.add("skin", s.settings.skin);
+    j.add("state_checksum", state_checksum(s));
+    if (m_resumed_from >= 0) j.add("resumed_from_time", m_resumed_from);
+    const dem::Energy e = s.energy();
+    JsonObject ej;
+    ej.add("kinetic", e.kinetic).add("potential", e.potential).add("elastic", e.elastic)
+      .add("friction_dissipated", e.friction_dissipated).add("damping_dissipated", e.damping_dissipated).add("total", e.total());
+    j.add("energy_J", ej);
+    std::vector<JsonObject> bodies;
+    for (const auto& b : m_sim.bodies) {
+        JsonObject bj;
+        bj.add("name", b.name).add("particles", b.particles).add("region_volume_m3", b.region_volume)
+          .add("particle_volume_m3", b.particle_volume).add("porosity", b.porosity);
+        bodies.push_back(bj);
+    }
+    j.add("bodies", bodies);
+    std::vector<JsonObject> walls;
+    for (std::size_t w = 0; w < s.planes.size(); ++w) {
+        JsonObject wj;
+        const Vec3 f = s.plane_loads()[w].force;
+        wj.add("name", s.planes[w].name).add("force_N", std::vector<double>{f.x, f.y, f.z}).add("active", s.planes[w].active);
+        walls.push_back(wj);
+    }
+    for (std::size_t w = 0; w < s.meshes.size(); ++w) {
+        JsonObject wj;
+        const Vec3 f = s.mesh_loads()[w].force;
+        wj.add("name", s.meshes[w].name).add("force_N", std::vector<double>{f.x, f.y, f.z}).add("active", s.meshes[w].active);
+        walls.push_back(wj);
+    }
+    j.add("walls", walls);
+    const fs::path tmp = m_dir / "summary.json.tmp";
+    write_text(tmp, j.str());
+    fs::rename(tmp, m_dir / "summary.json");
+}
+
+RunResult Runner::run() {
+    m_sim = scenario::build_simulation(m_sc, scenario::resolve_threads(m_opt.threads, m_sc.simulation.threads));
+    dem::Solver& s = m_sim.solver;
+    const double duration = m_sc.simulation.duration;
+    m_frame_every = m_sc.output.every > 0 ? m_sc.output.every : duration / 20;
+    m_history_every = m_sc.output.history_every.value_or(m_frame_every);
+    if (m_resuming) {
+        s.initialize();  // walls, grids, sizes; the state is then replaced by the checkpoint's
+        load_checkpoint();
+    } else {
+        fs::create_directories(m_dir);
+        write_text(m_dir / "scenario.toml", m_sc.source_text);
+        s.initialize();
+    }
+    spdlog::info("{} particles, {} walls, dt = {:.4g} s ({}; critical {:.4g} s), {} thread{}", s.particles.size(),
+                 s.planes.size() + s.meshes.size(), s.settings.dt, m_sim.dt_auto ? fmt::format("auto, safety {}", m_sc.simulation.dt_safety) : "given",
+                 m_sim.critical_dt, s.settings.threads, s.settings.threads > 1 ? "s" : "");
+    double extent = 1;
+    for (std::size_t i = 0; i < s.particles.size(); ++i) extent = std::max({extent, std::fabs(s.particles.position[i].x), std::fabs(s.particles.position[i].y), std::fabs(s.particles.position[i].z)});
+    if (!m_resuming && (!s.planes.empty() || !s.meshes.empty())) write_walls_vtp(m_dir / "walls.vtp", s, 2 * extent);
+    open_outputs();
+    if (!m_resuming) {
+        write_history();
+        write_monitors(true);
+        write_frame();
+        m_sched.next_frame = m_frame_every;
+        m_sched.next_history = m_history_every;
+        m_sched.next_checkpoint = m_sc.checkpoint.every;
+    }
+
+    g_interrupt = 0;
+    auto old_int = std::signal(SIGINT, on_signal);
+    auto old_term = std::signal(SIGTERM, on_signal);
+    Progress progress(duration, m_opt.progress && Progress::stderr_is_terminal());
+    const auto start = std::chrono::steady_clock::now();
+    const double dt = s.settings.dt;
+    const double eps = 0.5 * dt;
+    std::string stopped_by;
+    bool interrupted = false;
+    while (stopped_by.empty()) {
+        if (s.time() + eps >= duration) { stopped_by = "duration"; break; }
+        s.step();
+        const double t = s.time();
+        bool history_now = t + eps >= m_sched.next_history;
+        if (history_now) {
+            write_history();
+            while (m_sched.next_history <= t + eps) m_sched.next_history += m_history_every;
+            // Stop rules are checked at history intervals.
+            double vmax = 0;
+            for (const auto& v : s.particles.velocity) vmax = std::max(vmax, norm2(v));
+            vmax = std::sqrt(vmax);
+            if (!std::isfinite(vmax)) throw SimulationError(fmt::format("velocities became NaN at t = {:.6g} s; reduce dt or dt_safety", t));
+            for (const auto& rule : m_sc.stops) {
+                if (rule.time && t + eps >= *rule.time) stopped_by = "time";
+                if (rule.max_speed_below && t + eps >= rule.after && vmax < *rule.max_speed_below) stopped_by = "max_speed_below";
+            }
+        }
+        write_monitors(false);
+        if (t + eps >= m_sched.next_frame) {
+            write_frame();
+            while (m_sched.next_frame <= t + eps) m_sched.next_frame += m_frame_every;
+        }
+        if (m_sc.checkpoint.every > 0 && t + eps >= m_sched.next_checkpoint) {
+            while (m_sched.next_checkpoint <= t + eps) m_sched.next_checkpoint += m_sc.checkpoint.every;
+            write_checkpoint();
+        }
+        if (m_opt.stop_at && t + eps >= *m_opt.stop_at && stopped_by.empty()) { stopped_by = "interrupted"; }
+        if (g_interrupt) { stopped_by = "interrupted"; interrupted = true; }
+        progress.update(t, s.steps(), static_cast<double>(s.particles.size()));
+    }
+    progress.finish();
+    std::signal(SIGINT, old_int);
+    std::signal(SIGTERM, old_term);
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (stopped_by == "interrupted") {
+        write_checkpoint();
+        spdlog::info("stopped at t = {:.6g} s; continue with: talus run --resume {}", s.time(), m_dir.string());
+    } else {
+        const double t = s.time();
+        if (m_sched.pvd.empty() || m_sched.pvd.back().time < t - eps) write_frame();
+        write_history();
+    }
+    write_summary(stopped_by, wall);
+    spdlog::info("{} steps, t = {:.6g} s, stopped by {}, {:.2f} s wall, {:.3g} particle-steps/s", s.steps(), s.time(), stopped_by, wall,
+                 wall > 0 ? static_cast<double>(s.steps()) * static_cast<double>(s.particles.size()) / wall : 0.0);
+    RunResult res;
+    res.dir = m_dir;
+    res.stopped_by = stopped_by;
+    res.simulated_time = s.time();
+    res.steps = s.steps();
+    res.state_checksum = state_checksum(s);
+    res.interrupted = interrupted;
+    return res;
+}
+
+fs::path output_dir_for(const scenario::Scenario& sc, const RunOptions& opt) {
+    if (opt.output_dir) return *opt.output_dir;
+    const fs::path d(sc.output.dir);
+    if (d.is_absolute() || sc.file.string().find("<embedded>") != std::string::npos) return d;
+    return sc.file.parent_path() / d;
+}
+
+}  // namespace
+
+std::string state_checksum(const dem::Solver& solver) {
+    const dem::Particles& p = solver.particles;
+    std::vector<std::size_t> order(p.size());
+    std::iota(order.begin(), order.end(), 0);
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return p.id[a] < p.id[b]; });
+    std::uint64_t h = 1469598103934665603ULL;
+    for (std::size_t i : order) {
+        h = fnv1a(&p.position[i], sizeof(Vec3), h);
+        h = fnv1a(&p.velocity[i], sizeof(Vec3), h);
+        h = fnv1a(&p.angular_velocity[i], sizeof(Vec3), h);
+    }
+    return fmt::format("{:016x}", h);
+}
+
+RunResult run_scenario(const scenario::Scenario& sc, const RunOptions& opt) {
+    const fs::path dir = output_dir_for(sc, opt);
+    // Refuse to mix results: checked before anything is written.
+    if (fs::exists(dir) && !fs::is_directory(dir))
+        throw InputError(Diagnostic{sc.file.string(), 0, 0, "output.dir", fmt::format("\"{}\" exists and is not a directory", dir.string())});
+    if (fs::exists(dir) && !fs::is_empty(dir)) {
+        if (!(sc.output.overwrite || opt.overwrite))
+            throw InputError(Diagnostic{sc.file.string(), 0, 0, "output.dir",
+                                        fmt::format("\"{}\" exists and is not empty; expected a new directory, or output.overwrite = true (or --overwrite)", dir.string())});
+    }
+    // Build once first so that every input error surfaces before the directory is touched.
+    { auto probe = scenario::build_simulation(sc, 1); (void)probe; }
+    if (fs::exists(dir)) fs::remove_all(dir);
+    Runner runner(sc, opt, dir, false);
+    return runner.run();
+}
+
+RunResult resume_run(const fs::path& dir, const RunOptions& opt) {
+    const fs::path latest = dir / "checkpoints" / "latest";
+    std::ifstream l(latest);
+    std::string name;
+    if (!l || !(l >> name)) throw InputError(Diagnostic{dir.string(), 0, 0, "", "no checkpoint to resume from (checkpoints/latest is missing)"});
+    std::ifstream in(dir / "checkpoints" / name, std::ios::binary);
+    std::uint64_t magic = 0, hash = 0, n = 0;
+    in.read(reinterpret_cast<char*>(&magic), 8);
+    in.read(reinterpret_cast<char*>(&hash), 8);
+    in.read(reinterpret_cast<char*>(&n), 8);
+    if (!in || magic != checkpoint_magic || n > 4096) throw InputError(Diagnostic{(dir / "checkpoints" / name).string(), 0, 0, "", "not a talus checkpoint"});
+    std::string file(n, '\0');
+    in.read(file.data(), static_cast<std::streamsize>(n));
+    scenario::Scenario sc = file.find("<embedded>") != std::string::npos
+                                ? scenario::parse_scenario_text(scenario::embedded_scenario_text(), "<embedded>", fs::current_path())
+                                : scenario::parse_scenario_file(file);
+    Runner runner(sc, opt, dir, true);
+    return runner.run();
+}
+
+}  // namespace talus::io

@@ -1,0 +1,153 @@
+#include "talus/io/vtk.hpp"
+
+#include <cstdint>
+#include <cstring>
+#include <fmt/format.h>
+#include <fstream>
+#include <sstream>
+#include <cmath>
+
+namespace talus::io {
+
+namespace {
+
+std::string base64(const unsigned char* data, std::size_t n) {
+    static const char* tbl = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    std::string out;
+    out.reserve((n + 2) / 3 * 4);
+    for (std::size_t i = 0; i < n; i += 3) {
+        const std::uint32_t b = (std::uint32_t(data[i]) << 16) | (i + 1 < n ? std::uint32_t(data[i + 1]) << 8 : 0) |
+                                (i + 2 < n ? std::uint32_t(data[i + 2]) : 0);
+        out += tbl[(b >> 18) & 63];
+        out += tbl[(b >> 12) & 63];
+        out += i + 1 < n ? tbl[(b >> 6) & 63] : '=';
+        out += i + 2 < n ? tbl[b & 63] : '=';
+    }
+    return out;
+}
+
+/// One binary DataArray: a UInt32 byte count header then the values, all base64-encoded.
+template <class T>
+void data_array(std::ostream& out, const char* type, const std::string& name, int components, const std::vector<T>& values) {
+    const auto bytes = static_cast<std::uint32_t>(values.size() * sizeof(T));
+    std::vector<unsigned char> buf(4 + bytes);
+    std::memcpy(buf.data(), &bytes, 4);
+    if (bytes) std::memcpy(buf.data() + 4, values.data(), bytes);
+    out << fmt::format("        <DataArray type=\"{}\" Name=\"{}\" NumberOfComponents=\"{}\" format=\"binary\">\n", type, name, components);
+    out << "          " << base64(buf.data(), buf.size()) << "\n        </DataArray>\n";
+}
+
+std::vector<double> flat(const std::vector<Vec3>& v) {
+    std::vector<double> out(v.size() * 3);
+    for (std::size_t i = 0; i < v.size(); ++i) {
+        out[3 * i] = v[i].x;
+        out[3 * i + 1] = v[i].y;
+        out[3 * i + 2] = v[i].z;
+    }
+    return out;
+}
+
+bool wants(const std::vector<std::string>& fields, const char* f) {
+    for (const auto& s : fields)
+        if (s == f) return true;
+    return false;
+}
+
+void write_atomically(const std::filesystem::path& file, const std::string& text) {
+    const auto tmp = file.string() + ".tmp";
+    {
+        std::ofstream out(tmp, std::ios::binary);
+        out << text;
+    }
+    std::filesystem::rename(tmp, file);
+}
+
+}  // namespace
+
+void write_particles_vtp(const std::filesystem::path& file, const dem::Solver& solver, const std::vector<std::string>& fields) {
+    const dem::Particles& p = solver.particles;
+    const std::size_t n = p.size();
+    std::ostringstream out;
+    out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt32\">\n";
+    out << fmt::format("  <PolyData>\n    <Piece NumberOfPoints=\"{}\" NumberOfVerts=\"{}\">\n", n, n);
+    out << "      <Points>\n";
+    data_array(out, "Float64", "position", 3, flat(p.position));
+    out << "      </Points>\n      <Verts>\n";
+    std::vector<std::int64_t> conn(n), offs(n);
+    for (std::size_t i = 0; i < n; ++i) { conn[i] = static_cast<std::int64_t>(i); offs[i] = static_cast<std::int64_t>(i + 1); }
+    data_array(out, "Int64", "connectivity", 1, conn);
+    data_array(out, "Int64", "offsets", 1, offs);
+    out << "      </Verts>\n      <PointData Scalars=\"radius\" Vectors=\"velocity\">\n";
+    data_array(out, "Int64", "id", 1, p.id);
+    data_array(out, "Float64", "radius", 1, p.radius);
+    data_array(out, "Float64", "velocity", 3, flat(p.velocity));
+    std::vector<Vec3> disp(n);
+    for (std::size_t i = 0; i < n; ++i) disp[i] = p.position[i] - p.initial_position[i];
+    data_array(out, "Float64", "displacement", 3, flat(disp));
+    data_array(out, "Int32", "group", 1, p.group);
+    if (wants(fields, "material")) data_array(out, "Int32", "material", 1, p.material);
+    if (wants(fields, "angular_velocity")) data_array(out, "Float64", "angular_velocity", 3, flat(p.angular_velocity));
+    if (wants(fields, "force")) data_array(out, "Float64", "force", 3, flat(p.force));
+    if (wants(fields, "path_length")) data_array(out, "Float64", "path_length", 1, p.path_length);
+    if (wants(fields, "speed")) {
+        std::vector<double> s(n);
+        for (std::size_t i = 0; i < n; ++i) s[i] = norm(p.velocity[i]);
+        data_array(out, "Float64", "speed", 1, s);
+    }
+    out << "      </PointData>\n    </Piece>\n  </PolyData>\n</VTKFile>\n";
+    write_atomically(file, out.str());
+}
+
+void write_walls_vtp(const std::filesystem::path& file, const dem::Solver& solver, double extent) {
+    std::vector<double> pts;
+    std::vector<std::int64_t> conn, offs;
+    std::vector<std::int32_t> wall_id;
+    int wid = 0;
+    for (const auto& w : solver.planes) {
+        const Vec3 n = w.normal;
+        const Vec3 t1 = normalized(std::fabs(n.x) < 0.9 ? cross(n, Vec3{1, 0, 0}) : cross(n, Vec3{0, 1, 0}));
+        const Vec3 t2 = cross(n, t1);
+        const auto base = static_cast<std::int64_t>(pts.size() / 3);
+        for (int k = 0; k < 4; ++k) {
+            const Real a = (k == 0 || k == 3) ? -extent : extent, b = (k < 2) ? -extent : extent;
+            const Vec3 q = w.point + a * t1 + b * t2;
+            pts.insert(pts.end(), {q.x, q.y, q.z});
+        }
+        for (int k = 0; k < 4; ++k) conn.push_back(base + k);
+        offs.push_back(static_cast<std::int64_t>(conn.size()));
+        wall_id.push_back(wid++);
+    }
+    for (const auto& m : solver.meshes) {
+        const auto base = static_cast<std::int64_t>(pts.size() / 3);
+        for (const auto& v : m.mesh.vertices) pts.insert(pts.end(), {v.x, v.y, v.z});
+        for (const auto& t : m.mesh.triangles) {
+            for (int k = 0; k < 3; ++k) conn.push_back(base + t[static_cast<std::size_t>(k)]);
+            offs.push_back(static_cast<std::int64_t>(conn.size()));
+            wall_id.push_back(wid);
+        }
+        ++wid;
+    }
+    std::ostringstream out;
+    out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt32\">\n";
+    out << fmt::format("  <PolyData>\n    <Piece NumberOfPoints=\"{}\" NumberOfPolys=\"{}\">\n", pts.size() / 3, offs.size());
+    out << "      <Points>\n";
+    data_array(out, "Float64", "position", 3, pts);
+    out << "      </Points>\n      <Polys>\n";
+    data_array(out, "Int64", "connectivity", 1, conn);
+    data_array(out, "Int64", "offsets", 1, offs);
+    out << "      </Polys>\n      <CellData Scalars=\"wall\">\n";
+    data_array(out, "Int32", "wall", 1, wall_id);
+    out << "      </CellData>\n    </Piece>\n  </PolyData>\n</VTKFile>\n";
+    write_atomically(file, out.str());
+}
+
+void write_pvd(const std::filesystem::path& file, const std::vector<PvdEntry>& entries) {
+    std::ostringstream out;
+    out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"1.0\" byte_order=\"LittleEndian\">\n  <Collection>\n";
+    for (const auto& e : entries)
+        out << fmt::format("    <DataSet timestep=\"{:.9g}\" group=\"\" part=\"0\" file=\"{}\"/>\n", e.time, e.file);
+    out << "  </Collection>\n</VTKFile>\n";
+    write_atomically(file, out.str());
+}
+
+}  // namespace talus::io

@@ -1,0 +1,24 @@
+#pragma once
+// VTK XML PolyData (.vtp) frames and the .pvd series ParaView opens.
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "talus/dem/solver.hpp"
+
+namespace talus::io {
+
+/// Writes particles as points with point data: id, radius, velocity, displacement, group and
+/// any of the extra fields (see scenario::known_frame_fields()). Binary (base64) arrays.
+void write_particles_vtp(const std::filesystem::path& file, const dem::Solver& solver, const std::vector<std::string>& fields);
+
+/// Writes the walls once: planes as quads spanning `extent` around their point, meshes as triangles.
+void write_walls_vtp(const std::filesystem::path& file, const dem::Solver& solver, double extent);
+
+struct PvdEntry {
+    double time;
+    std::string file;
+};
+void write_pvd(const std::filesystem::path& file, const std::vector<PvdEntry>& entries);
+
+}  // namespace talus::io

@@ -1,0 +1,437 @@
+#include "talus/scenario/scenario.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fmt/format.h>
+#include <fstream>
+#include <map>
+#include <numbers>
+#include <sstream>
+
+#include "talus/dem/damping.hpp"
+#include "talus/scenario/toml_reader.hpp"
+
+namespace talus::scenario {
+
+namespace fs = std::filesystem;
+using dem::LinearContact;
+
+const std::vector<std::string>& known_frame_fields() {
+    static const std::vector<std::string> f{"velocity", "displacement", "group", "id", "radius", "angular_velocity",
+                                            "force", "speed", "path_length", "material"};
+    return f;
+}
+const std::vector<std::string>& known_monitor_fields() {
+    static const std::vector<std::string> f{"position", "velocity", "displacement", "angular_velocity", "force"};
+    return f;
+}
+
+bool RegionSpec::contains(const Vec3& p, Real r) const {
+    if (kind == "sphere") return norm(p - center) + r <= radius * (1 + 1e-12);
+    const Real eps = 1e-9 * std::max({1.0, std::fabs(max.x - min.x), std::fabs(max.y - min.y), std::fabs(max.z - min.z)});
+    return p.x - r >= min.x - eps && p.x + r <= max.x + eps && p.y - r >= min.y - eps && p.y + r <= max.y + eps &&
+           p.z - r >= min.z - eps && p.z + r <= max.z + eps;
+}
+Vec3 RegionSpec::lower() const { return kind == "sphere" ? center - Vec3{radius, radius, radius} : min; }
+Vec3 RegionSpec::upper() const { return kind == "sphere" ? center + Vec3{radius, radius, radius} : max; }
+Real RegionSpec::volume() const {
+    if (kind == "sphere") return 4.0 / 3.0 * std::numbers::pi * radius * radius * radius;
+    return (max.x - min.x) * (max.y - min.y) * (max.z - min.z);
+}
+
+fs::path Scenario::resolve(const fs::path& p) const {
+    if (p.is_absolute()) return p;
+    return file.parent_path() / p;
+}
+
+const MaterialSpec* Scenario::material(const std::string& name) const {
+    for (const auto& m : materials)
+        if (m.name == name) return &m;
+    return nullptr;
+}
+
+namespace {
+
+const std::vector<std::string> top_level{"simulation", "output", "material", "contact", "friction_law", "terrain", "wall",
+                                         "body", "particle", "monitor", "stop", "checkpoint"};
+
+/// Runs f(reader, index) for each table of an array of tables [[name]].
+template <class F>
+void for_each_table(const toml::table& root, std::string_view name, Diagnostics& d, F&& f) {
+    const toml::node* n = root.get(name);
+    if (!n) return;
+    const toml::array* a = n->as_array();
+    if (!a) {
+        d.error(n->source(), std::string(name), fmt::format("expected an array of tables [[{}]]", name));
+        return;
+    }
+    for (std::size_t i = 0; i < a->size(); ++i) {
+        const toml::table* t = a->get(i)->as_table();
+        if (!t) {
+            d.error(a->get(i)->source(), fmt::format("{}[{}]", name, i), "expected a table");
+            continue;
+        }
+        TableReader r(*t, fmt::format("{}[{}]", name, i), d);
+        f(r, i);
+    }
+}
+
+void parse_simulation(TableReader& r, SimulationSpec& s) {
+    s.method = r.choice("method", {"dem", "sph"}, false).value_or("dem");
+    if (s.method == "sph") r.diagnostics().error(r.where("method"), r.key_path("method"), "\"sph\" is not available yet in this build; expected \"dem\"");
+    if (auto d = r.integer("dimension", false)) {
+        if (*d != 2 && *d != 3) r.diagnostics().error(r.where("dimension"), r.key_path("dimension"), fmt::format("{} is not a dimension; expected 3, or 2 (disks in the x-z plane)", *d));
+        else s.dimension = static_cast<int>(*d);
+    }
+    s.duration = r.quantity("duration", Dimension::time, true, positive("a duration > 0")).value_or(0);
+    if (const toml::node* n = r.node("dt")) {
+        if (n->value<std::string>() == std::optional<std::string>("auto")) s.dt.reset();
+        else s.dt = r.quantity("dt", Dimension::time, false, positive("a time step > 0, or \"auto\""));
+        s.dt_line = static_cast<int>(n->source().begin.line);
+        s.dt_column = static_cast<int>(n->source().begin.column);
+    }
+    s.dt_safety = r.quantity_or("dt_safety", Dimension::dimensionless, 0.2, {0.0, 1.0, true, "a safety factor in (0, 1]"});
+    s.gravity = r.vec3("gravity", Dimension::acceleration, false).value_or(s.gravity);
+    s.seed = r.integer("seed", false).value_or(1);
+    s.threads = static_cast<int>(r.integer("threads", false, {0.0, 4096.0, false, "a thread count >= 0 (0 = all cores)"}).value_or(0));
+    s.skin = r.quantity("skin", Dimension::length, false, positive("a neighbour skin > 0"));
+    r.check_unknown();
+}
+
+void parse_output(TableReader& r, OutputSpec& o) {
+    o.dir = r.string("dir", false).value_or("out");
+    o.every = r.quantity_or("every", Dimension::time, 0, positive("an output interval > 0"));
+    o.history_every = r.quantity("history_every", Dimension::time, false, positive("a history interval > 0"));
+    o.overwrite = r.boolean("overwrite", false).value_or(false);
+    o.frames = r.boolean("frames", false).value_or(true);
+    if (auto f = r.strings("fields", false)) {
+        const auto& known = known_frame_fields();
+        for (const auto& name : *f) {
+            if (name == "friction" || name == "stress") {
+                r.diagnostics().error(r.where("fields"), r.key_path("fields"),
+                                      fmt::format("\"{}\" needs a capability this build does not have yet (friction laws, stress); {}", name,
+                                                  known_names_hint(name, known)));
+            } else if (std::find(known.begin(), known.end(), name) == known.end()) {
+                r.diagnostics().error(r.where("fields"), r.key_path("fields"), fmt::format("unknown field \"{}\"; {}", name, known_names_hint(name, known)));
+            }
+        }
+        o.fields = *f;
+    }
+    r.check_unknown();
+}
+
+LinearContact::NormalMode parse_normal_mode(TableReader& r) {
+    const auto m = r.choice("normal_damping_mode", {"full", "no_tension"}, false).value_or("full");
+    return m == "no_tension" ? LinearContact::NormalMode::no_tension : LinearContact::NormalMode::full;
+}
+
+/// Damping from a ratio, a LAMMPS-style rate, or a restitution coefficient (one of the three).
+void parse_damping(TableReader& r, std::string_view ratio_key, std::string_view rate_key, std::string_view e_key,
+                   LinearContact::NormalMode mode, Real& value, bool& is_rate, bool& given_rate, bool& given_any) {
+    const auto ratio = r.quantity(ratio_key, Dimension::dimensionless, false, {0.0, 1.0, false, "a damping ratio in [0, 1) (fraction of critical)"});
+    const auto rate = r.quantity(rate_key, Dimension::rate, false, non_negative("a damping rate >= 0 [1/s]"));
+    const auto e = r.quantity(e_key, Dimension::dimensionless, false, {0.0, 1.0, true, "a restitution coefficient in (0, 1]"});
+    const int given = (ratio ? 1 : 0) + (rate ? 1 : 0) + (e ? 1 : 0);
+    if (given > 1) {
+        r.diagnostics().error(r.where(ratio_key), r.key_path(ratio_key),
+                              fmt::format("give only one of {}, {} and {}", ratio_key, rate_key, e_key));
+        return;
+    }
+    given_any = given_any || given > 0;
+    if (ratio) { value = *ratio; is_rate = false; }
+    if (rate) { value = *rate; is_rate = true; given_rate = true; }
+    if (e) {
+        const Real beta = dem::damping_from_restitution(*e, mode);
+        if (beta < 0) {
+            r.diagnostics().error(r.where(e_key), r.key_path(e_key),
+                                  fmt::format("{} cannot be reached in this normal_damping_mode; expected a restitution above {:.3f}", *e,
+                                              dem::minimum_restitution(mode)));
+        } else {
+            value = beta;
+            is_rate = false;
+        }
+    }
+}
+
+void parse_material(TableReader& r, MaterialSpec& m) {
+    m.name = r.string("name", true).value_or("");
+    m.line = static_cast<int>(r.where().begin.line);
+    m.density = r.quantity("density", Dimension::density, true, positive("a density > 0")).value_or(0);
+    // Stiffness per body (PFC: contact = springs in series) or per contact (LAMMPS style).
+    const auto kn = r.quantity("normal_stiffness", Dimension::stiffness, false, positive("a stiffness > 0"));
+    const auto ks = r.quantity("shear_stiffness", Dimension::stiffness, false, positive("a stiffness > 0"));
+    const auto ckn = r.quantity("contact_normal_stiffness", Dimension::stiffness, false, positive("a stiffness > 0"));
+    const auto cks = r.quantity("contact_shear_stiffness", Dimension::stiffness, false, positive("a stiffness > 0"));
+    if (kn && ckn) r.diagnostics().error(r.where("contact_normal_stiffness"), r.key_path("contact_normal_stiffness"), "give normal_stiffness or contact_normal_stiffness, not both");
+    if (!kn && !ckn && !r.has("normal_stiffness") && !r.has("contact_normal_stiffness"))
+        r.diagnostics().error(r.where(), r.key_path("normal_stiffness"), "missing; expected a stiffness like \"1e8 N/m\" (per body; the contact takes the two in series)");
+    // Equal bodies in series give half the body stiffness; a contact value is stored doubled.
+    m.normal_stiffness = kn ? *kn : (ckn ? 2 * *ckn : 0);
+    if (ks || cks) m.shear_stiffness = ks ? *ks : 2 * *cks;
+    else m.shear_stiffness = m.normal_stiffness;
+    m.friction = r.quantity_or("friction", Dimension::dimensionless, 0.5, non_negative("a friction coefficient >= 0"));
+    m.normal_mode = parse_normal_mode(r);
+    bool rate_n = false, rate_t = false, any = false;
+    bool is_rate_n = false, is_rate_t = false;
+    parse_damping(r, "normal_damping", "normal_damping_rate", "restitution", m.normal_mode, m.normal_damping, is_rate_n, rate_n, any);
+    parse_damping(r, "shear_damping", "shear_damping_rate", "shear_restitution", LinearContact::NormalMode::full, m.shear_damping, is_rate_t, rate_t, any);
+    if ((r.has("normal_damping_rate") || r.has("shear_damping_rate")) &&
+        (r.has("normal_damping") || r.has("restitution") || r.has("shear_damping") || r.has("shear_restitution"))) {
+        r.diagnostics().error(r.where("normal_damping_rate"), r.key_path("normal_damping_rate"),
+                              "damping rates (LAMMPS style) and damping ratios (PFC style) cannot be mixed in one material");
+    }
+    m.damping_is_rate = is_rate_n || is_rate_t;
+    m.local_damping = r.quantity_or("local_damping", Dimension::dimensionless, 0, {0.0, 1.0, false, "a local damping coefficient in [0, 1)"});
+    m.rolling_friction = r.quantity_or("rolling_friction", Dimension::dimensionless, 0, non_negative("a rolling friction coefficient >= 0"));
+    const auto slip = r.choice("slip_rule", {"pfc", "lammps"}, false);
+    m.slip_rule = slip ? (*slip == "lammps" ? LinearContact::SlipRule::lammps : LinearContact::SlipRule::pfc)
+                       : (m.damping_is_rate ? LinearContact::SlipRule::lammps : LinearContact::SlipRule::pfc);
+    r.check_unknown();
+}
+
+void parse_region(TableReader& r, RegionSpec& g) {
+    g.kind = r.choice("kind", {"box", "sphere"}, true).value_or("");
+    if (g.kind == "box") {
+        g.min = r.vec3("min", Dimension::length, true).value_or(Vec3{});
+        g.max = r.vec3("max", Dimension::length, true).value_or(Vec3{});
+        if (r.has("min") && r.has("max") && (g.max.x <= g.min.x || g.max.y < g.min.y || g.max.z <= g.min.z))
+            r.diagnostics().error(r.where("max"), r.key_path("max"), "must exceed min in x and z (and not be below it in y); expected max > min");
+    } else if (g.kind == "sphere") {
+        g.center = r.vec3("center", Dimension::length, true).value_or(Vec3{});
+        g.radius = r.quantity("radius", Dimension::length, true, positive("a radius > 0")).value_or(0);
+    } else if (g.kind.empty() && r.has("kind")) {
+    }
+    r.node("min"); r.node("max"); r.node("center"); r.node("radius");
+    r.check_unknown();
+}
+
+void parse_fill(TableReader& r, FillSpec& f) {
+    f.kind = r.choice("kind", {"lattice", "random"}, true).value_or("");
+    f.packing = r.choice("packing", {"cubic", "hexagonal"}, false).value_or("hexagonal");
+    f.radius = r.quantity_or("radius", Dimension::length, 0, positive("a radius > 0"));
+    f.spacing = r.quantity("spacing", Dimension::length, false, positive("a spacing > 0"));
+    f.jitter = r.quantity_or("jitter", Dimension::length, 0, non_negative("a jitter >= 0"));
+    f.jitter_generator = r.choice("jitter_generator", {"xoshiro", "lcg64"}, false).value_or("xoshiro");
+    f.jitter_seed = r.integer("jitter_seed", false).value_or(0);
+    f.radius_min = r.quantity_or("radius_min", Dimension::length, 0, positive("a radius > 0"));
+    f.radius_max = r.quantity_or("radius_max", Dimension::length, 0, positive("a radius > 0"));
+    f.porosity = r.quantity_or("porosity", Dimension::dimensionless, 0.4, {0.0, 1.0, true, "a porosity in (0, 1)"});
+    f.count = r.integer("count", false, {0.0, 1e10, true, "a particle count > 0"});
+    if (f.kind == "lattice" && f.radius <= 0 && !r.has("radius"))
+        r.diagnostics().error(r.where(), r.key_path("radius"), "missing; a lattice fill needs a particle radius");
+    if (f.kind == "lattice" && f.spacing && *f.spacing < 2 * f.radius)
+        r.diagnostics().error(r.where("spacing"), r.key_path("spacing"), fmt::format("{} is less than the diameter {}; expected a spacing >= 2 x radius", *f.spacing, 2 * f.radius));
+    if (f.kind == "random") {
+        if (f.radius_min <= 0 && f.radius > 0) f.radius_min = f.radius_max = f.radius;
+        if (f.radius_max <= 0) f.radius_max = f.radius_min;
+        if (f.radius_min <= 0)
+            r.diagnostics().error(r.where(), r.key_path("radius_min"), "missing; a random fill needs radius_min and radius_max (or radius)");
+        else if (f.radius_max < f.radius_min)
+            r.diagnostics().error(r.where("radius_max"), r.key_path("radius_max"), "is below radius_min; expected radius_max >= radius_min");
+    }
+    r.check_unknown();
+}
+
+}  // namespace
+
+Scenario parse_scenario_text(const std::string& text, const std::string& display_name, const fs::path& base_dir) {
+    Scenario sc;
+    sc.file = base_dir / fs::path(display_name).filename();
+    sc.source_text = text;
+    Diagnostics d(display_name);
+    toml::table root;
+    try {
+        root = toml::parse(text, display_name);
+    } catch (const toml::parse_error& e) {
+        d.error(e.source(), "", fmt::format("TOML syntax error: {}", e.description()));
+        d.throw_if_any();
+    }
+    for (auto&& [k, v] : root) {
+        const std::string key(k.str());
+        if (std::find(top_level.begin(), top_level.end(), key) == top_level.end())
+            d.error(k.source(), key, fmt::format("unknown table; {}", known_names_hint(key, top_level)));
+    }
+    auto single = [&](std::string_view name, bool required) -> std::optional<TableReader> {
+        const toml::node* n = root.get(name);
+        if (!n) {
+            if (required) d.error(std::string(name), fmt::format("missing table [{}]", name));
+            return std::nullopt;
+        }
+        if (!n->as_table()) {
+            d.error(n->source(), std::string(name), fmt::format("expected a table [{}]", name));
+            return std::nullopt;
+        }
+        return TableReader(*n->as_table(), std::string(name), d);
+    };
+    if (auto r = single("simulation", true)) parse_simulation(*r, sc.simulation);
+    if (auto r = single("output", false)) parse_output(*r, sc.output);
+    if (auto r = single("checkpoint", false)) {
+        sc.checkpoint.every = r->quantity_or("every", Dimension::time, 0, positive("a checkpoint interval > 0"));
+        sc.checkpoint.keep = static_cast<int>(r->integer("keep", false, {1.0, 1000.0, false, "a count >= 1"}).value_or(2));
+        r->check_unknown();
+    }
+    if (root.get("terrain")) d.error(root.get("terrain")->source(), "terrain", "terrain rasters are not available in this build yet");
+    if (root.get("friction_law")) d.error(root.get("friction_law")->source(), "friction_law", "friction laws are not available in this build yet");
+
+    for_each_table(root, "material", d, [&](TableReader& r, std::size_t) {
+        MaterialSpec m;
+        parse_material(r, m);
+        for (const auto& other : sc.materials)
+            if (other.name == m.name && !m.name.empty())
+                d.error(r.where("name"), r.key_path("name"), fmt::format("material \"{}\" is defined twice (first on line {})", m.name, other.line));
+        sc.materials.push_back(m);
+    });
+    std::vector<std::string> material_names;
+    for (const auto& m : sc.materials) material_names.push_back(m.name);
+    auto check_material = [&](TableReader& r, const std::string& name) {
+        if (!name.empty() && !sc.material(name))
+            d.error(r.where("material"), r.key_path("material"), fmt::format("no material named \"{}\"; {}", name, known_names_hint(name, material_names)));
+    };
+
+    for_each_table(root, "wall", d, [&](TableReader& r, std::size_t i) {
+        WallSpec w;
+        w.kind = r.choice("kind", {"plane", "box", "mesh"}, true).value_or("");
+        w.name = r.string("name", false).value_or(fmt::format("wall{}", i));
+        w.material = r.string("material", true).value_or("");
+        check_material(r, w.material);
+        w.group = r.string("group", false).value_or(w.name);
+        w.until = r.quantity_or("until", Dimension::time, never, non_negative("a time >= 0"));
+        if (w.kind == "plane") {
+            w.point = r.vec3("point", Dimension::length, true).value_or(Vec3{});
+            w.normal = r.vec3("normal", Dimension::dimensionless, true).value_or(Vec3{0, 0, 1});
+            if (norm(w.normal) == 0) d.error(r.where("normal"), r.key_path("normal"), "is the zero vector; expected a direction pointing to the particles' side");
+            else w.normal = normalized(w.normal);
+        } else if (w.kind == "box") {
+            w.min = r.vec3("min", Dimension::length, true).value_or(Vec3{});
+            w.max = r.vec3("max", Dimension::length, true).value_or(Vec3{});
+            if (w.max.x <= w.min.x || w.max.y <= w.min.y || w.max.z <= w.min.z)
+                d.error(r.where("max"), r.key_path("max"), "must exceed min on every axis");
+        } else if (w.kind == "mesh") {
+            if (auto f = r.string("file", true)) {
+                w.file = sc.resolve(*f);
+                if (!fs::exists(w.file)) d.error(r.where("file"), r.key_path("file"), fmt::format("\"{}\" does not exist (looked for {})", *f, w.file.string()));
+            }
+        }
+        r.node("point"); r.node("normal"); r.node("min"); r.node("max"); r.node("file");
+        r.check_unknown();
+        sc.walls.push_back(w);
+    });
+
+    for_each_table(root, "body", d, [&](TableReader& r, std::size_t i) {
+        BodySpec b;
+        b.line = static_cast<int>(r.where().begin.line);
+        b.name = r.string("name", false).value_or(fmt::format("body{}", i));
+        b.group = r.string("group", false).value_or(b.name);
+        b.material = r.string("material", true).value_or("");
+        check_material(r, b.material);
+        if (auto g = r.table("region", true)) parse_region(*g, b.region);
+        if (auto f = r.table("fill", true)) parse_fill(*f, b.fill);
+        b.velocity = r.vec3("velocity", Dimension::velocity, false).value_or(Vec3{});
+        r.check_unknown();
+        sc.bodies.push_back(b);
+    });
+
+    for_each_table(root, "particle", d, [&](TableReader& r, std::size_t) {
+        ParticleSpec p;
+        p.position = r.vec3("position", Dimension::length, true).value_or(Vec3{});
+        p.radius = r.quantity("radius", Dimension::length, true, positive("a radius > 0")).value_or(1);
+        p.material = r.string("material", true).value_or("");
+        check_material(r, p.material);
+        p.group = r.string("group", false).value_or("particles");
+        p.velocity = r.vec3("velocity", Dimension::velocity, false).value_or(Vec3{});
+        p.angular_velocity = r.vec3("angular_velocity", Dimension::rate, false).value_or(Vec3{});
+        p.fixed = r.boolean("fixed", false).value_or(false);
+        r.check_unknown();
+        sc.particles.push_back(p);
+    });
+
+    std::vector<std::string> groups;
+    for (const auto& b : sc.bodies) groups.push_back(b.group);
+    for (const auto& p : sc.particles) groups.push_back(p.group);
+    for (const auto& w : sc.walls) groups.push_back(w.group);
+    std::sort(groups.begin(), groups.end());
+    groups.erase(std::unique(groups.begin(), groups.end()), groups.end());
+    auto check_group = [&](TableReader& r, std::string_view key, const std::string& g) {
+        if (std::find(groups.begin(), groups.end(), g) == groups.end())
+            d.error(r.where(key), r.key_path(key), fmt::format("no group named \"{}\"; {}", g, known_names_hint(g, groups)));
+    };
+
+    for_each_table(root, "contact", d, [&](TableReader& r, std::size_t) {
+        ContactSpec c;
+        if (auto gs = r.strings("groups", true)) {
+            if (gs->size() != 2) d.error(r.where("groups"), r.key_path("groups"), fmt::format("has {} names; expected two groups [\"a\", \"b\"]", gs->size()));
+            else {
+                c.group_a = (*gs)[0];
+                c.group_b = (*gs)[1];
+                check_group(r, "groups", c.group_a);
+                check_group(r, "groups", c.group_b);
+            }
+        }
+        if (const toml::node* n = r.node("friction"); n && n->is_string() && !parse_quantity(*n->value<std::string>(), Dimension::dimensionless).value) {
+            d.error(n->source(), r.key_path("friction"), fmt::format("\"{}\": friction laws are not available in this build yet; expected a number", *n->value<std::string>()));
+        } else {
+            c.friction = r.quantity("friction", Dimension::dimensionless, false, non_negative("a friction coefficient >= 0"));
+        }
+        c.normal_stiffness = r.quantity("normal_stiffness", Dimension::stiffness, false, positive("a contact stiffness > 0"));
+        c.shear_stiffness = r.quantity("shear_stiffness", Dimension::stiffness, false, positive("a contact stiffness > 0"));
+        c.normal_damping = r.quantity("normal_damping", Dimension::dimensionless, false, {0.0, 1.0, false, "a damping ratio in [0, 1)"});
+        c.shear_damping = r.quantity("shear_damping", Dimension::dimensionless, false, {0.0, 1.0, false, "a damping ratio in [0, 1)"});
+        c.rolling_friction = r.quantity("rolling_friction", Dimension::dimensionless, false, non_negative("a rolling friction >= 0"));
+        r.check_unknown();
+        sc.contacts.push_back(c);
+    });
+
+    for_each_table(root, "monitor", d, [&](TableReader& r, std::size_t i) {
+        MonitorSpec m;
+        m.name = r.string("name", false).value_or(fmt::format("monitor{}", i));
+        for (char ch : m.name)
+            if (!(std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '-')) {
+                d.error(r.where("name"), r.key_path("name"), fmt::format("\"{}\" is not usable in a file name; expected letters, digits, '_' or '-'", m.name));
+                break;
+            }
+        if (auto t = r.table("target", true)) {
+            m.id = t->integer("id", false, non_negative("a particle id >= 0"));
+            m.near = t->vec3("near", Dimension::length, false);
+            m.group = t->string("group", false);
+            if (m.group) check_group(*t, "group", *m.group);
+            if (!m.id && !m.near && !m.group)
+                d.error(t->where(), t->key_path("id"), "empty target; expected { id = N }, { near = [x, y, z] } or { group = \"name\" }");
+            if (m.id && (m.near || m.group))
+                d.error(t->where("id"), t->key_path("id"), "an id target cannot also have near or group");
+            t->check_unknown();
+        }
+        m.fields = r.strings("fields", false).value_or(std::vector<std::string>{"position", "velocity", "displacement", "angular_velocity", "force"});
+        for (const auto& f : m.fields)
+            if (std::find(known_monitor_fields().begin(), known_monitor_fields().end(), f) == known_monitor_fields().end())
+                d.error(r.where("fields"), r.key_path("fields"), fmt::format("unknown or not yet available monitor field \"{}\"; {}", f, known_names_hint(f, known_monitor_fields())));
+        m.every = r.quantity_or("every", Dimension::time, 0, positive("an interval > 0"));
+        r.check_unknown();
+        sc.monitors.push_back(m);
+    });
+
+    for_each_table(root, "stop", d, [&](TableReader& r, std::size_t) {
+        StopSpec s;
+        s.max_speed_below = r.quantity("max_speed_below", Dimension::velocity, false, positive("a speed > 0"));
+        s.after = r.quantity_or("after", Dimension::time, 0, non_negative("a time >= 0"));
+        s.time = r.quantity("time", Dimension::time, false, positive("a time > 0"));
+        if (!s.max_speed_below && !s.time) d.error(r.where(), r.path(), "a stop rule needs max_speed_below (with after) or time");
+        r.check_unknown();
+        sc.stops.push_back(s);
+    });
+
+    if (sc.bodies.empty() && sc.particles.empty() && d.empty()) d.error("body", "the scenario has no particles; expected at least one [[body]] or [[particle]]");
+    d.throw_if_any();
+    return sc;
+}
+
+Scenario parse_scenario_file(const fs::path& file) {
+    std::ifstream in(file);
+    if (!in) throw InputError(Diagnostic{file.string(), 0, 0, "", "cannot open the scenario file"});
+    std::stringstream ss;
+    ss << in.rdbuf();
+    Scenario sc = parse_scenario_text(ss.str(), file.string(), fs::absolute(file).parent_path());
+    sc.file = fs::absolute(file);
+    return sc;
+}
+
+}  // namespace talus::scenario

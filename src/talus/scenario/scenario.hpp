@@ -1,0 +1,154 @@
+#pragma once
+// The scenario: a validated, SI-unit description of a run (see docs/scenario.md).
+#include <filesystem>
+#include <limits>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "talus/core/vec3.hpp"
+#include "talus/dem/linear_contact.hpp"
+
+namespace talus::scenario {
+
+constexpr Real never = std::numeric_limits<Real>::infinity();
+
+struct SimulationSpec {
+    std::string method = "dem";
+    int dimension = 3;
+    Real duration = 0;              // [s]
+    std::optional<Real> dt;         // [s]; empty = auto
+    int dt_line = 0, dt_column = 0;  // where dt was given, for errors found later
+    Real dt_safety = 0.2;
+    Vec3 gravity{0, 0, -9.81};
+    std::int64_t seed = 1;
+    int threads = 0;                // 0 = all cores
+    std::optional<Real> skin;       // neighbour skin [m]
+};
+
+struct OutputSpec {
+    std::string dir = "out";
+    Real every = 0;                 // VTK frame and history interval [s]; 0 = duration / 20
+    std::optional<Real> history_every;
+    std::vector<std::string> fields;
+    bool overwrite = false;
+    bool frames = true;
+};
+
+struct MaterialSpec {
+    std::string name;
+    int line = 0;
+    Real density = 0;
+    Real normal_stiffness = 0;      // per-body stiffness [N/m]; contact = series of the two
+    Real shear_stiffness = 0;
+    Real friction = 0;
+    Real normal_damping = 0;        // ratio, or rate [1/s] when damping_is_rate
+    Real shear_damping = 0;
+    bool damping_is_rate = false;
+    Real local_damping = 0;
+    Real rolling_friction = 0;
+    dem::LinearContact::NormalMode normal_mode = dem::LinearContact::NormalMode::full;
+    dem::LinearContact::SlipRule slip_rule = dem::LinearContact::SlipRule::pfc;
+};
+
+struct ContactSpec {
+    std::string group_a, group_b;
+    std::optional<Real> friction, normal_stiffness, shear_stiffness, normal_damping, shear_damping, rolling_friction;
+    std::optional<bool> damping_is_rate;
+};
+
+struct WallSpec {
+    std::string name;
+    std::string kind;               // plane | box | mesh
+    Vec3 point, normal{0, 0, 1};
+    Vec3 min, max;
+    std::filesystem::path file;     // mesh: STL
+    std::string material, group;
+    Real until = never;
+};
+
+struct RegionSpec {
+    std::string kind;               // box | sphere
+    Vec3 min, max, center;
+    Real radius = 0;
+    bool contains(const Vec3& p, Real r) const;
+    Vec3 lower() const;
+    Vec3 upper() const;
+    Real volume() const;
+};
+
+struct FillSpec {
+    std::string kind;               // lattice | random
+    std::string packing = "hexagonal";  // lattice: cubic | hexagonal
+    Real radius = 0;
+    std::optional<Real> spacing;
+    Real jitter = 0;                // lattice: uniform jitter half-width per coordinate [m]
+    std::string jitter_generator = "xoshiro";  // or "lcg64" (the DEM peer benchmark's generator)
+    std::int64_t jitter_seed = 0;   // 0 = simulation seed
+    Real radius_min = 0, radius_max = 0, porosity = 0.4;  // random
+    std::optional<std::int64_t> count;
+};
+
+struct BodySpec {
+    std::string name, group, material;
+    RegionSpec region;
+    FillSpec fill;
+    Vec3 velocity;
+    int line = 0;
+};
+
+struct ParticleSpec {
+    Vec3 position, velocity, angular_velocity;
+    Real radius = 0;
+    std::string material, group;
+    bool fixed = false;
+};
+
+struct MonitorSpec {
+    std::string name;
+    std::optional<std::int64_t> id;
+    std::optional<Vec3> near;
+    std::optional<std::string> group;
+    std::vector<std::string> fields;
+    Real every = 0;                 // 0 = output.every
+};
+
+struct StopSpec {
+    std::optional<Real> max_speed_below;
+    Real after = 0;
+    std::optional<Real> time;
+};
+
+struct CheckpointSpec {
+    Real every = 0;                 // 0 = no checkpoints [s of simulated time]
+    int keep = 2;
+};
+
+struct Scenario {
+    std::filesystem::path file;     // where it was read from ("<embedded>" for the default)
+    std::string source_text;        // the TOML as given
+    SimulationSpec simulation;
+    OutputSpec output;
+    std::vector<MaterialSpec> materials;
+    std::vector<ContactSpec> contacts;
+    std::vector<WallSpec> walls;
+    std::vector<BodySpec> bodies;
+    std::vector<ParticleSpec> particles;
+    std::vector<MonitorSpec> monitors;
+    std::vector<StopSpec> stops;
+    CheckpointSpec checkpoint;
+
+    std::filesystem::path resolve(const std::filesystem::path& p) const;  // relative to the file
+    const MaterialSpec* material(const std::string& name) const;
+};
+
+/// Parses and validates; throws InputError with every problem found.
+Scenario parse_scenario_file(const std::filesystem::path& file);
+Scenario parse_scenario_text(const std::string& text, const std::string& display_name,
+                             const std::filesystem::path& base_dir);
+
+/// The fields a run can write to VTK frames and monitors (used by validation and docs).
+const std::vector<std::string>& known_frame_fields();
+const std::vector<std::string>& known_monitor_fields();
+
+}  // namespace talus::scenario

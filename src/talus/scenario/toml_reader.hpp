@@ -1,0 +1,82 @@
+#pragma once
+// Reading TOML tables with validation: every error names file:line:column, the key, the value
+// and what was expected; unknown keys get a "did you mean" hint. Errors are collected, so a
+// user sees all of them at once.
+#include <optional>
+#include <set>
+#include <string>
+#include <string_view>
+#include <toml++/toml.h>
+#include <vector>
+
+#include "talus/core/error.hpp"
+#include "talus/core/units.hpp"
+#include "talus/core/vec3.hpp"
+
+namespace talus::scenario {
+
+class Diagnostics {
+public:
+    explicit Diagnostics(std::string file) : m_file(std::move(file)) {}
+    void error(const toml::source_region& where, std::string key, std::string message);
+    void error(std::string key, std::string message);  // no position known
+    bool empty() const { return m_list.empty(); }
+    const std::string& file() const { return m_file; }
+    /// Throws InputError with everything collected, if anything was.
+    void throw_if_any() const;
+
+private:
+    std::string m_file;
+    std::vector<Diagnostic> m_list;
+};
+
+/// Closest of `known` to `word` (edit distance <= 2 or a shared prefix), or "".
+std::string suggest(std::string_view word, const std::vector<std::string>& known);
+/// "did you mean \"x\"? " or "", followed by the list of known names.
+std::string known_names_hint(std::string_view word, const std::vector<std::string>& known);
+
+struct Bounds {
+    std::optional<double> min, max;
+    bool min_exclusive = false;
+    std::string expected;  // e.g. "a radius > 0"
+};
+inline Bounds positive(std::string what) { return {0.0, std::nullopt, true, std::move(what)}; }
+inline Bounds non_negative(std::string what) { return {0.0, std::nullopt, false, std::move(what)}; }
+inline Bounds unbounded() { return {}; }
+
+class TableReader {
+public:
+    TableReader(const toml::table& table, std::string path, Diagnostics& diags);
+
+    const std::string& path() const { return m_path; }
+    std::string key_path(std::string_view key) const;
+    bool has(std::string_view key) const { return m_table->contains(key); }
+    const toml::node* node(std::string_view key);  // marks the key as used
+    toml::source_region where(std::string_view key) const;
+    toml::source_region where() const { return m_table->source(); }
+    Diagnostics& diagnostics() { return *m_diags; }
+
+    /// A number or a string with a unit. `required` reports a missing key.
+    std::optional<double> quantity(std::string_view key, Dimension dim, bool required, const Bounds& bounds = {});
+    double quantity_or(std::string_view key, Dimension dim, double fallback, const Bounds& bounds = {});
+    std::optional<std::string> string(std::string_view key, bool required);
+    std::optional<std::string> choice(std::string_view key, const std::vector<std::string>& allowed, bool required);
+    std::optional<std::int64_t> integer(std::string_view key, bool required, const Bounds& bounds = {});
+    std::optional<bool> boolean(std::string_view key, bool required);
+    std::optional<Vec3> vec3(std::string_view key, Dimension dim, bool required);
+    std::optional<std::vector<std::string>> strings(std::string_view key, bool required);
+    /// A sub-table (inline or not); reports a missing or non-table value.
+    std::optional<TableReader> table(std::string_view key, bool required);
+
+    /// Reports every key that no accessor asked for.
+    void check_unknown(const std::vector<std::string>& known_extra = {});
+
+private:
+    std::optional<double> number_of(const toml::node& n, std::string_view key, Dimension dim, const Bounds& bounds);
+    const toml::table* m_table;
+    std::string m_path;
+    Diagnostics* m_diags;
+    std::set<std::string, std::less<>> m_used;
+};
+
+}  // namespace talus::scenario
