@@ -4,8 +4,9 @@ namespace talus::dem {
 
 namespace {
 template <class T>
-void permute_one(std::vector<T>& v, const std::vector<std::int32_t>& order, std::vector<T>& scratch) {
+void permute_one(std::vector<T>& v, const std::vector<std::int32_t>& order, std::vector<T>& scratch, int threads) {
     scratch.resize(v.size());
+#pragma omp parallel for schedule(static) num_threads(threads)
     for (std::size_t i = 0; i < order.size(); ++i) scratch[i] = v[static_cast<std::size_t>(order[i])];
     v.swap(scratch);
 }
@@ -22,7 +23,7 @@ void Particles::resize(std::size_t n) {
     for_each_array(*this, [n](auto& v) { v.resize(n); });
 }
 
-void Particles::permute(const std::vector<std::int32_t>& order) {
+void Particles::permute(const std::vector<std::int32_t>& order, int threads) {
     std::vector<Vec3> s3;
     std::vector<Real> sr;
     std::vector<std::int32_t> si;
@@ -30,11 +31,11 @@ void Particles::permute(const std::vector<std::int32_t>& order) {
     std::vector<std::int64_t> sl;
     for_each_array(*this, [&](auto& v) {
         using T = typename std::decay_t<decltype(v)>::value_type;
-        if constexpr (std::is_same_v<T, Vec3>) permute_one(v, order, s3);
-        else if constexpr (std::is_same_v<T, Real>) permute_one(v, order, sr);
-        else if constexpr (std::is_same_v<T, std::int32_t>) permute_one(v, order, si);
-        else if constexpr (std::is_same_v<T, std::uint8_t>) permute_one(v, order, su);
-        else permute_one(v, order, sl);
+        if constexpr (std::is_same_v<T, Vec3>) permute_one(v, order, s3, threads);
+        else if constexpr (std::is_same_v<T, Real>) permute_one(v, order, sr, threads);
+        else if constexpr (std::is_same_v<T, std::int32_t>) permute_one(v, order, si, threads);
+        else if constexpr (std::is_same_v<T, std::uint8_t>) permute_one(v, order, su, threads);
+        else permute_one(v, order, sl, threads);
     });
 }
 

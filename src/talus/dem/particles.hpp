@@ -31,7 +31,7 @@ struct Particles {
     void resize(std::size_t n);
 
     /// Reorders every per-particle array: new[i] = old[order[i]].
-    void permute(const std::vector<std::int32_t>& order);
+    void permute(const std::vector<std::int32_t>& order, int threads = 1);
 };
 
 }  // namespace talus::dem

@@ -92,21 +92,20 @@ void Solver::rebuild() {
     ++m_rebuilds;
     const std::size_t n = particles.size();
     const int threads = settings.threads;
+    if (n == 0) return;
     Real rmax = 0;
-    Vec3 lo{infinity, infinity, infinity}, hi{-infinity, -infinity, -infinity};
+    Real lox = infinity, loy = infinity, loz = infinity, hix = -infinity, hiy = -infinity, hiz = -infinity;
+    bool finite = true;
+#pragma omp parallel for schedule(static) num_threads(threads) reduction(min : lox, loy, loz) reduction(max : hix, hiy, hiz, rmax) reduction(&& : finite)
     for (std::size_t i = 0; i < n; ++i) {
         const Vec3& x = particles.position[i];
-        lo = {std::min(lo.x, x.x), std::min(lo.y, x.y), std::min(lo.z, x.z)};
-        hi = {std::max(hi.x, x.x), std::max(hi.y, x.y), std::max(hi.z, x.z)};
+        finite = finite && std::isfinite(x.x + x.y + x.z);
+        lox = std::min(lox, x.x); loy = std::min(loy, x.y); loz = std::min(loz, x.z);
+        hix = std::max(hix, x.x); hiy = std::max(hiy, x.y); hiz = std::max(hiz, x.z);
         rmax = std::max(rmax, particles.radius[i]);
     }
-    if (n == 0) return;
-    for (std::size_t i = 0; i < n; ++i) {
-        if (!std::isfinite(particles.position[i].x + particles.position[i].y + particles.position[i].z)) {
-            throw SimulationError("a particle position became NaN or infinite (id " +
-                                  std::to_string(particles.id[i]) + "); the time step is probably too large");
-        }
-    }
+    if (!finite) throw SimulationError("a particle position became NaN or infinite; the time step is probably too large");
+    const Vec3 lo{lox, loy, loz}, hi{hix, hiy, hiz};
     // Cells at least one interaction range wide; coarser if particles are spread very far apart.
     Real cell = 2 * rmax + settings.skin;
     int nx, ny, nz;
@@ -120,6 +119,7 @@ void Solver::rebuild() {
     const std::size_t cells = static_cast<std::size_t>(nx) * ny * nz;
     std::vector<std::int32_t> cell_of(n);
     const Real inv_cell = 1 / cell;
+#pragma omp parallel for schedule(static) num_threads(threads)
     for (std::size_t i = 0; i < n; ++i) {
         const Vec3& x = particles.position[i];
         const int cx = std::min(nx - 1, static_cast<int>((x.x - lo.x) * inv_cell));
@@ -138,7 +138,7 @@ void Solver::rebuild() {
         for (std::size_t i = 0; i < n; ++i)
             order[static_cast<std::size_t>(fill[static_cast<std::size_t>(cell_of[i])]++)] = static_cast<std::int32_t>(i);
     }
-    particles.permute(order);
+    particles.permute(order, threads);
     {
         std::vector<std::int32_t> sorted_cell(n);
         for (std::size_t i = 0; i < n; ++i) sorted_cell[i] = cell_of[static_cast<std::size_t>(order[i])];
@@ -148,6 +148,7 @@ void Solver::rebuild() {
         (void)slices;
         if (v.empty()) return;
         std::vector<Vec3> out(v.size());
+#pragma omp parallel for schedule(static) num_threads(threads) collapse(2)
         for (std::size_t s = 0; s < slices; ++s)
             for (std::size_t i = 0; i < n; ++i)
                 for (std::size_t k = 0; k < width; ++k)
@@ -160,6 +161,7 @@ void Solver::rebuild() {
         std::vector<std::int64_t> keys(m_wall_key.size());
         std::vector<Real> overlap(m_wall_overlap.size());
         std::vector<std::uint8_t> count(n);
+#pragma omp parallel for schedule(static) num_threads(threads)
         for (std::size_t i = 0; i < n; ++i) {
             const auto o = static_cast<std::size_t>(order[i]);
             count[i] = m_wall_count[o];
@@ -278,14 +280,30 @@ void Solver::rebuild() {
         for (auto& v : per) m_mesh_candidates.insert(m_mesh_candidates.end(), v.begin(), v.end());
     }
 
-    // Thread partition balanced on list entries; per-thread buffers for forces on later ranges.
-    m_thread_begin.assign(static_cast<std::size_t>(threads) + 1, static_cast<std::int32_t>(n));
-    m_thread_begin[0] = 0;
-    for (int t = 1; t < threads; ++t) {
-        const auto target = static_cast<std::int32_t>((static_cast<std::int64_t>(entries) * t) / threads);
-        m_thread_begin[static_cast<std::size_t>(t)] = static_cast<std::int32_t>(
-            std::lower_bound(m_offsets.begin(), m_offsets.end() - 1, target) - m_offsets.begin());
+    // Thread partition balanced on a deterministic cost model (candidate pairs, touching pairs
+    // and wall contacts cost differently), never on timings, so results depend on `threads` only.
+    {
+        std::vector<std::int64_t> cost(n + 1, 0);
+#pragma omp parallel for schedule(static) num_threads(threads)
+        for (std::size_t i = 0; i < n; ++i) {
+            std::int64_t c = 4 + 6 * m_wall_count[i] + (m_offsets[i + 1] - m_offsets[i]);
+            for (std::int32_t k = m_offsets[i]; k < m_offsets[i + 1]; ++k) {
+                const auto j = static_cast<std::size_t>(m_partners[static_cast<std::size_t>(k)]);
+                const Real rs = rad[i] + rad[j];
+                if (norm2(x[i] - x[j]) < rs * rs) c += 12;
+            }
+            cost[i + 1] = c;
+        }
+        for (std::size_t i = 0; i < n; ++i) cost[i + 1] += cost[i];
+        m_thread_begin.assign(static_cast<std::size_t>(threads) + 1, static_cast<std::int32_t>(n));
+        m_thread_begin[0] = 0;
+        for (int t = 1; t < threads; ++t) {
+            const std::int64_t target = cost[n] * t / threads;
+            m_thread_begin[static_cast<std::size_t>(t)] =
+                static_cast<std::int32_t>(std::lower_bound(cost.begin(), cost.end() - 1, target) - cost.begin());
+        }
     }
+    update_thread_reach();
     m_thread_force.resize(static_cast<std::size_t>(threads));
     m_thread_torque.resize(static_cast<std::size_t>(threads));
     for (int t = 0; t < threads; ++t) {
@@ -293,6 +311,21 @@ void Solver::rebuild() {
             m_thread_force[static_cast<std::size_t>(t)].resize(n);
             m_thread_torque[static_cast<std::size_t>(t)].resize(n);
         }
+    }
+}
+
+void Solver::update_thread_reach() {
+    // Each thread's buffer only spans the later particles its pairs reach: [end of own range, reach).
+    const auto threads = static_cast<int>(m_thread_begin.size()) - 1;
+    m_thread_reach.assign(static_cast<std::size_t>(threads), 0);
+#pragma omp parallel for schedule(static, 1) num_threads(threads)
+    for (int t = 0; t < threads; ++t) {
+        const auto lo = static_cast<std::size_t>(m_thread_begin[static_cast<std::size_t>(t)]);
+        const auto hi = static_cast<std::size_t>(m_thread_begin[static_cast<std::size_t>(t) + 1]);
+        std::int32_t reach = static_cast<std::int32_t>(hi);
+        for (auto k = static_cast<std::size_t>(m_offsets[lo]); k < static_cast<std::size_t>(m_offsets[hi]); ++k)
+            reach = std::max(reach, m_partners[k] + 1);
+        m_thread_reach[static_cast<std::size_t>(t)] = reach;
     }
 }
 
@@ -533,31 +566,34 @@ void Solver::compute_forces() {
         if (threads > 1) {
             auto& fb = m_thread_force[static_cast<std::size_t>(t)];
             auto& tb = m_thread_torque[static_cast<std::size_t>(t)];
-            std::fill(fb.begin() + hi, fb.end(), Vec3{});
-            std::fill(tb.begin() + hi, tb.end(), Vec3{});
+            const std::int32_t reach = m_thread_reach[static_cast<std::size_t>(t)];
+            std::fill(fb.begin() + hi, fb.begin() + reach, Vec3{});
+            std::fill(tb.begin() + hi, tb.begin() + reach, Vec3{});
         }
     }
 #pragma omp parallel for schedule(static, 1) num_threads(threads)
     for (int t = 0; t < threads; ++t) {
-        pair_forces(t, m_thread_begin[static_cast<std::size_t>(t)], m_thread_begin[static_cast<std::size_t>(t) + 1],
-                    dwork[static_cast<std::size_t>(t) * 8], fwork[static_cast<std::size_t>(t) * 8]);
+        // Wall forces go in the same pass: they only touch this thread's own particles.
+        const std::int32_t lo = m_thread_begin[static_cast<std::size_t>(t)];
+        const std::int32_t hi = m_thread_begin[static_cast<std::size_t>(t) + 1];
+        pair_forces(t, lo, hi, dwork[static_cast<std::size_t>(t) * 8], fwork[static_cast<std::size_t>(t) * 8]);
+        wall_forces(lo, hi, t, dwork[static_cast<std::size_t>(t) * 8], fwork[static_cast<std::size_t>(t) * 8]);
     }
 #pragma omp parallel for schedule(static, 1) num_threads(threads)
     for (int t = 0; t < threads; ++t) {
         const std::int32_t lo = m_thread_begin[static_cast<std::size_t>(t)];
         const std::int32_t hi = m_thread_begin[static_cast<std::size_t>(t) + 1];
         Real& dw = dwork[static_cast<std::size_t>(t) * 8];
-        Real& fw = fwork[static_cast<std::size_t>(t) * 8];
         // Forces on j particles owned by later threads, summed in thread order (deterministic).
         for (int s = 0; s < t; ++s) {
             const auto& fb = m_thread_force[static_cast<std::size_t>(s)];
             const auto& tb = m_thread_torque[static_cast<std::size_t>(s)];
-            for (std::int32_t i = lo; i < hi; ++i) {
+            const std::int32_t end = std::min(hi, m_thread_reach[static_cast<std::size_t>(s)]);
+            for (std::int32_t i = lo; i < end; ++i) {
                 particles.force[static_cast<std::size_t>(i)] += fb[static_cast<std::size_t>(i)];
                 particles.torque[static_cast<std::size_t>(i)] += tb[static_cast<std::size_t>(i)];
             }
         }
-        wall_forces(lo, hi, t, dw, fw);
         for (std::int32_t ii = lo; ii < hi; ++ii) {
             const auto i = static_cast<std::size_t>(ii);
             Vec3& f = particles.force[i];
@@ -771,6 +807,7 @@ void Solver::load_state(std::istream& in) {
                                  " threads; resume with the same thread count for a bit-identical result");
     }
     m_thread_begin = thread_begin;
+    update_thread_reach();
     m_rolling_enabled = std::any_of(contact_table.begin(), contact_table.end(),
                                     [](const LinearContact::Params& q) { return q.rolling_friction > 0; });
     for (auto& m : meshes) {

@@ -72,6 +72,7 @@ private:
     void pair_forces(int thread, std::int32_t lo, std::int32_t hi, Real& damping_work, Real& friction_work);
     void wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& damping_work, Real& friction_work);
     void update_walls();
+    void update_thread_reach();
     void enforce_plane(std::size_t i);
 
     Real m_time = 0;
@@ -97,7 +98,7 @@ private:
 
     // Threads: static partition of particles balanced on list entries; buffers for forces on j
     // particles owned by later threads (deterministic reduction, no atomics).
-    std::vector<std::int32_t> m_thread_begin;
+    std::vector<std::int32_t> m_thread_begin, m_thread_reach;
     std::vector<std::vector<Vec3>> m_thread_force, m_thread_torque;
     std::vector<WallLoad> m_plane_loads, m_mesh_loads;
     std::vector<std::vector<WallLoad>> m_thread_plane_loads, m_thread_mesh_loads;
