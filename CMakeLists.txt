@@ -15,6 +15,12 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
 
+if(TALUS_CUDA)
+  set(CMAKE_CUDA_ARCHITECTURES ${TALUS_CUDA_ARCH})
+  set(CMAKE_CUDA_STANDARD 17)  # CMake 3.25 has no C++20 flags for nvcc; the law headers are C++17-clean
+  enable_language(CUDA)
+  find_package(CUDAToolkit REQUIRED)
+endif()
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(fmt REQUIRED)
 find_package(spdlog REQUIRED)

@@ -8,6 +8,9 @@
 #include <toml++/toml.h>
 
 #include "talus/build_info.hpp"
+#ifdef TALUS_HAVE_CUDA
+#include "talus/backend/cuda.hpp"
+#endif
 #include "talus/core/error.hpp"
 #include "talus/core/log.hpp"
 #include "talus/io/run.hpp"
@@ -30,7 +33,10 @@ scenario::Scenario load(const std::string& file) {
 int print_info() {
     fmt::print("talus {} (commit {}, {} build, {})\n", TALUS_VERSION, TALUS_GIT_COMMIT, TALUS_BUILD_TYPE, TALUS_COMPILER);
 #ifdef TALUS_HAVE_CUDA
-    fmt::print("backends: cpu (OpenMP {}), cuda (compiled)\n", _OPENMP);
+    fmt::print("backends: cpu (OpenMP {}), cuda (compiled for sm_90)\n", _OPENMP);
+    const int devices = cuda::device_count();
+    if (devices == 0) fmt::print("CUDA devices: none found\n");
+    for (int d = 0; d < devices; ++d) fmt::print("CUDA device {}: {}\n", d, cuda::device_description(d));
 #else
     fmt::print("backends: cpu (OpenMP {}); cuda not compiled (configure with -DTALUS_CUDA=ON)\n", _OPENMP);
 #endif

@@ -1,3 +1,11 @@
+if(TALUS_CUDA)
+  add_library(talus_cuda STATIC backend/cuda/contact_kernels.cu)
+  target_include_directories(talus_cuda PUBLIC ${PROJECT_SOURCE_DIR}/src)
+  set_target_properties(talus_cuda PROPERTIES CUDA_ARCHITECTURES "${TALUS_CUDA_ARCH}" POSITION_INDEPENDENT_CODE ON)
+  target_compile_options(talus_cuda PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:--expt-relaxed-constexpr -Xcompiler=-Wall>)
+  target_link_libraries(talus_cuda PUBLIC CUDA::cudart)
+endif()
+
 add_library(talus
   core/units.cpp
   core/error.cpp

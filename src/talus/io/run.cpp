@@ -33,9 +33,10 @@ std::uint64_t fnv1a(const void* data, std::size_t n, std::uint64_t h = 146959810
 }
 
 std::string csv_row(const std::vector<double>& values) {
-    std::string s;
-    for (std::size_t i = 0; i < values.size(); ++i) s += (i ? "," : "") + fmt::format("{:.10g}", values[i]);
-    return s + "\n";
+    fmt::memory_buffer out;
+    for (std::size_t i = 0; i < values.size(); ++i) fmt::format_to(std::back_inserter(out), "{}{:.10g}", i ? "," : "", values[i]);
+    out.push_back('\n');
+    return fmt::to_string(out);
 }
 
 /// Keeps the header and the rows up to time t (first column), for a resumed run.

@@ -1,0 +1,77 @@
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <regex>
+
+#include "test_support.hpp"
+
+using namespace talus;
+namespace fs = std::filesystem;
+
+namespace {
+const char* pile = R"(
+[simulation]
+duration = "0.3 s"
+dt_safety = 0.3
+seed = 7
+[output]
+dir = "out"
+every = "0.05 s"
+[checkpoint]
+every = "0.1 s"
+[[material]]
+name = "rock"
+density = 2600
+normal_stiffness = 2e5
+friction = 0.5
+restitution = 0.4
+rolling_friction = 0.05
+[[wall]]
+kind = "box"
+min = [0, 0, 0]
+max = [0.3, 0.3, 1]
+material = "rock"
+[[body]]
+material = "rock"
+region = { kind = "box", min = [0, 0, 0.05], max = [0.3, 0.3, 0.4] }
+fill = { kind = "random", radius_min = 0.01, radius_max = 0.015, porosity = 0.7 }
+)";
+
+std::string checksum(const fs::path& summary) {
+    const std::string s = test::read_file(summary);
+    std::smatch m;
+    std::regex_search(s, m, std::regex("\"state_checksum\": \"([0-9a-f]+)\""));
+    return m.size() > 1 ? m[1].str() : "";
+}
+}  // namespace
+
+TEST(Determinism, SameThreadsSameBits) {
+    const auto dir = test::temp_dir("det");
+    std::ofstream(dir / "p.toml") << pile;
+    const std::string p = (dir / "p.toml").string();
+    ASSERT_EQ(test::run_cli("run --no-progress --threads 2 --out " + (dir / "a").string() + " " + p, dir / "a.log"), 0);
+    ASSERT_EQ(test::run_cli("run --no-progress --threads 2 --out " + (dir / "b").string() + " " + p, dir / "b.log"), 0);
+    EXPECT_EQ(checksum(dir / "a" / "summary.json"), checksum(dir / "b" / "summary.json"));
+    EXPECT_FALSE(checksum(dir / "a" / "summary.json").empty());
+}
+
+TEST(Determinism, ResumeFromCheckpointIsBitIdentical) {
+    const auto dir = test::temp_dir("resume");
+    std::ofstream(dir / "p.toml") << pile;
+    const std::string p = (dir / "p.toml").string();
+    for (int threads : {1, 2}) {
+        const std::string t = std::to_string(threads);
+        const fs::path full = dir / ("full" + t), part = dir / ("part" + t);
+        ASSERT_EQ(test::run_cli("run --no-progress --threads " + t + " --out " + full.string() + " " + p, dir / "f.log"), 0);
+        ASSERT_EQ(test::run_cli("run --no-progress --threads " + t + " --stop-at 0.13 --out " + part.string() + " " + p, dir / "p.log"), 0)
+            << test::read_file(dir / "p.log");
+        EXPECT_NE(test::read_file(part / "summary.json").find("\"stopped_by\": \"interrupted\""), std::string::npos);
+        ASSERT_EQ(test::run_cli("run --no-progress --threads " + t + " --resume " + part.string(), dir / "r.log"), 0) << test::read_file(dir / "r.log");
+        EXPECT_EQ(checksum(full / "summary.json"), checksum(part / "summary.json")) << "threads " << threads;
+        // The resumed history has the same rows as the uninterrupted one.
+        EXPECT_EQ(test::read_file(full / "history.csv"), test::read_file(part / "history.csv"));
+    }
+    // Resuming with another thread count is refused with a clear message.
+    EXPECT_EQ(test::run_cli("run --no-progress --threads 1 --resume " + (dir / "part2").string(), dir / "x.log"), 2);
+    EXPECT_NE(test::read_file(dir / "x.log").find("written with 2 threads"), std::string::npos);
+}

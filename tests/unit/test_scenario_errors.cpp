@@ -1,0 +1,118 @@
+#include <gtest/gtest.h>
+
+#include "talus/core/error.hpp"
+#include "test_support.hpp"
+
+using namespace talus;
+
+namespace {
+
+const std::string base = R"(
+[simulation]
+duration = "1 s"
+
+[[material]]
+name = "rock"
+density = 2600
+normal_stiffness = 1e6
+friction = 0.5
+
+[[particle]]
+position = [0, 0, 1]
+radius = 0.1
+material = "rock"
+)";
+
+/// The error messages for a scenario, joined; empty if it parses and builds.
+std::string errors_of(const std::string& toml) {
+    try {
+        auto sc = test::parse(toml);
+        scenario::build_simulation(sc, 1);
+    } catch (const InputError& e) {
+        return e.what();
+    }
+    return "";
+}
+
+}  // namespace
+
+TEST(ScenarioErrors, ValidScenarioHasNone) { EXPECT_EQ(errors_of(base), ""); }
+
+TEST(ScenarioErrors, UnknownKeyGetsSuggestionAndPosition) {
+    const std::string e = errors_of(base + "\n[output]\nevrey = \"1 s\"\n");
+    EXPECT_NE(e.find("test.toml:"), std::string::npos) << e;
+    EXPECT_NE(e.find("output.evrey: unknown key; did you mean \"every\"?"), std::string::npos) << e;
+}
+
+TEST(ScenarioErrors, UnknownTableAndWrongType) {
+    const std::string e = errors_of(base + "\n[simulaton]\nx = 1\n");
+    EXPECT_NE(e.find("unknown table; did you mean \"simulation\"?"), std::string::npos) << e;
+    std::string t = base;
+    t.replace(t.find("density = 2600"), 14, "density = true");
+    const std::string e2 = errors_of(t);
+    EXPECT_NE(e2.find("material[0].density: got a boolean; expected a density"), std::string::npos) << e2;
+}
+
+TEST(ScenarioErrors, NamesLineAndColumn) {
+    std::string t = base;
+    t.replace(t.find("radius = 0.1"), 12, "radius = -0.1");
+    const std::string e = errors_of(t);
+    // [[particle]] radius is on line 13 of `base` (it starts with a newline).
+    EXPECT_NE(e.find("test.toml:13:10: particle[0].radius: -0.1 is negative; expected a radius > 0"), std::string::npos) << e;
+}
+
+TEST(ScenarioErrors, NonPositivePhysicalValues) {
+    for (const auto& [from, to, key] : std::vector<std::tuple<std::string, std::string, std::string>>{
+             {"density = 2600", "density = 0", "material[0].density: 0 is zero"},
+             {"normal_stiffness = 1e6", "normal_stiffness = -5", "material[0].normal_stiffness: -5 is negative"},
+             {"friction = 0.5", "friction = -0.3", "material[0].friction: -0.3 is negative; expected a friction coefficient >= 0"}}) {
+        std::string t = base;
+        t.replace(t.find(from), from.size(), to);
+        const std::string e = errors_of(t);
+        EXPECT_NE(e.find(key), std::string::npos) << e;
+    }
+}
+
+TEST(ScenarioErrors, MissingRequiredKeyAndUnknownMaterial) {
+    std::string t = base;
+    t.replace(t.find("density = 2600\n"), 15, "");
+    EXPECT_NE(errors_of(t).find("material[0].density: missing"), std::string::npos);
+    std::string u = base;
+    u.replace(u.find("material = \"rock\""), 17, "material = \"rok\"");
+    EXPECT_NE(errors_of(u).find("no material named \"rok\"; did you mean \"rock\"?"), std::string::npos);
+}
+
+TEST(ScenarioErrors, UnitsAreChecked) {
+    std::string t = base;
+    t.replace(t.find("duration = \"1 s\""), 16, "duration = \"1 m\"");
+    EXPECT_NE(errors_of(t).find("simulation.duration: \"1 m\": unknown unit \"m\" here; expected a time"), std::string::npos);
+}
+
+TEST(ScenarioErrors, MissingMeshFile) {
+    const std::string e = errors_of(base + "\n[[wall]]\nkind = \"mesh\"\nfile = \"nowhere.stl\"\nmaterial = \"rock\"\n");
+    EXPECT_NE(e.find("wall[0].file: \"nowhere.stl\" does not exist"), std::string::npos) << e;
+}
+
+TEST(ScenarioErrors, TimeStepAboveCriticalIsRejected) {
+    std::string t = base;
+    t.replace(t.find("duration = \"1 s\""), 16, "duration = \"1 s\"\ndt = \"0.1 s\"");
+    const std::string e = errors_of(t);
+    EXPECT_NE(e.find("simulation.dt: 0.1 s is above the critical time step"), std::string::npos) << e;
+    EXPECT_NE(e.find("test.toml:4:6"), std::string::npos) << e;
+}
+
+TEST(ScenarioErrors, AllErrorsAreReportedAtOnce) {
+    std::string t = base;
+    t.replace(t.find("density = 2600"), 14, "density = -1");
+    t.replace(t.find("radius = 0.1"), 12, "radius = 0");
+    const std::string e = errors_of(t);
+    EXPECT_NE(e.find("density"), std::string::npos);
+    EXPECT_NE(e.find("radius"), std::string::npos);
+}
+
+TEST(ScenarioErrors, RestitutionBecomesDamping) {
+    std::string t = base;
+    t.replace(t.find("friction = 0.5"), 14, "friction = 0.5\nrestitution = 0.5");
+    const auto sc = test::parse(t);
+    EXPECT_NEAR(sc.materials[0].normal_damping, 0.2155, 1e-3);
+}
