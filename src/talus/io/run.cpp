@@ -82,6 +82,7 @@ private:
     void write_frame();
     void write_checkpoint();
     void write_summary(const std::string& stopped_by, double wall);
+    void write_final_particles();
     bool load_checkpoint();
     std::vector<std::string> monitor_columns(const Monitor& m) const;
 
@@ -292,6 +293,21 @@ bool Runner::load_checkpoint() {
     return true;
 }
 
+void Runner::write_final_particles() {
+    // The last state as a table, in id order (for scripts, QGIS, and the peer benchmark).
+    const dem::Particles& p = m_sim.solver.particles;
+    std::vector<std::size_t> order(p.size());
+    std::iota(order.begin(), order.end(), 0);
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return p.id[a] < p.id[b]; });
+    fmt::memory_buffer out;
+    fmt::format_to(std::back_inserter(out), "id,x,y,z,vx,vy,vz,radius,group\n");
+    for (std::size_t i : order)
+        fmt::format_to(std::back_inserter(out), "{},{:.9g},{:.9g},{:.9g},{:.6g},{:.6g},{:.6g},{:.6g},{}\n", p.id[i], p.position[i].x, p.position[i].y,
+                       p.position[i].z, p.velocity[i].x, p.velocity[i].y, p.velocity[i].z, p.radius[i],
+                       m_sim.group_names[static_cast<std::size_t>(p.group[i])]);
+    write_text(m_dir / "final_particles.csv", fmt::to_string(out));
+}
+
 void Runner::write_summary(const std::string& stopped_by, double wall) {
     const dem::Solver& s = m_sim.solver;
     JsonObject j;
@@ -428,6 +444,7 @@ RunResult Runner::run() {
         if (m_sched.pvd.empty() || m_sched.pvd.back().time < t - eps) write_frame();
         write_history();
     }
+    write_final_particles();
     write_summary(stopped_by, wall);
     spdlog::info("{} steps, t = {:.6g} s, stopped by {}, {:.2f} s wall, {:.3g} particle-steps/s", s.steps(), s.time(), stopped_by, wall,
                  wall > 0 ? static_cast<double>(s.steps()) * static_cast<double>(s.particles.size()) / wall : 0.0);
