@@ -37,7 +37,7 @@ void Solver::initialize() {
         Real mean_r = 0;
         for (Real r : particles.radius) mean_r += r;
         mean_r = n ? mean_r / static_cast<Real>(n) : 1;
-        settings.skin = 0.4 * mean_r;
+        settings.skin = 0.8 * mean_r;  // 0.4 d: fewer rebuilds pay for the extra candidate pairs
     }
     m_rolling_enabled = std::any_of(contact_table.begin(), contact_table.end(),
                                     [](const LinearContact::Params& p) { return p.rolling_friction > 0; });
@@ -422,6 +422,20 @@ void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& dam
         Real dist2;
     };
     Touch touches[32];
+    // The first max_planes_fast planes as plain arrays of their active members.
+    constexpr int max_planes_fast = 16;
+    Real plane_nx[max_planes_fast], plane_ny[max_planes_fast], plane_nz[max_planes_fast], plane_d[max_planes_fast];
+    int plane_index[max_planes_fast];
+    int n_fast = 0;
+    for (int w = 0; w < std::min(n_planes, max_planes_fast); ++w) {
+        const PlaneWall& wall = planes[static_cast<std::size_t>(w)];
+        if (!wall.active) continue;
+        plane_nx[n_fast] = wall.normal.x;
+        plane_ny[n_fast] = wall.normal.y;
+        plane_nz[n_fast] = wall.normal.z;
+        plane_d[n_fast] = dot(wall.point, wall.normal);
+        plane_index[n_fast++] = w;
+    }
     for (std::int32_t ii = lo; ii < hi; ++ii) {
         const auto i = static_cast<std::size_t>(ii);
         const Vec3 xi = particles.position[i];
@@ -462,13 +476,31 @@ void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& dam
             ++nn;
         };
         const int ci = particles.contact_class[i];
-        for (int w = 0; w < n_planes; ++w) {
+        // Distances to all planes first (a tight loop on local copies), contacts after.
+        const Real px = xi.x, py = xi.y, pz = xi.z;
+        int touching[max_planes_fast];
+        Real gap[max_planes_fast];
+        int nt_planes = 0;
+        for (int w = 0; w < n_fast; ++w) {
+            const Real h = plane_nx[w] * px + plane_ny[w] * py + plane_nz[w] * pz - plane_d[w];
+            if (h < ri && h > -ri) {
+                touching[nt_planes] = plane_index[w];
+                gap[nt_planes++] = h;
+            }
+        }
+        for (int w = max_planes_fast; w < n_planes; ++w) {  // beyond the fast set: the plain loop
             const PlaneWall& wall = planes[static_cast<std::size_t>(w)];
             if (!wall.active) continue;
             const Real h = dot(xi - wall.point, wall.normal);
             if (h >= ri || h <= -ri) continue;
             wall_contact(mesh_key(w, geometry::Feature::face, 0), contact_table[static_cast<std::size_t>(ci * nc + wall.contact_class)],
                          ri - h, wall.normal, plane_loads[static_cast<std::size_t>(w)]);
+        }
+        for (int k = 0; k < nt_planes; ++k) {
+            const int w = touching[k];
+            const PlaneWall& wall = planes[static_cast<std::size_t>(w)];
+            wall_contact(mesh_key(w, geometry::Feature::face, 0), contact_table[static_cast<std::size_t>(ci * nc + wall.contact_class)],
+                         ri - gap[k], wall.normal, plane_loads[static_cast<std::size_t>(w)]);
         }
         if (!meshes.empty() && m_mesh_cand_offsets[i] < m_mesh_cand_offsets[i + 1]) {
             // Gather touching features, then keep one contact per feature: faces first, an edge only
