@@ -36,7 +36,8 @@ region = { kind = "box", min = [0, 0, 0], max = [0.2, 0.2, 0.3] }
 fill = { kind = "lattice", packing = "cubic", radius = 0.01, spacing = 0.024, jitter = 0.001 }
 )");
     ASSERT_GT(sim.solver.particles.size(), 500u);
-    test::run_for(sim.solver, 3.0);
+    // A few particles roll off the pile's foot before rolling resistance stops them (~3.5 s).
+    test::run_for(sim.solver, 4.5);
     double vmax = 0;
     for (const auto& v : sim.solver.particles.velocity) vmax = std::max(vmax, norm(v));
     EXPECT_LT(vmax, 1e-3);

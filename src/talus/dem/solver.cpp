@@ -59,7 +59,7 @@ void Solver::initialize() {
     m_rolling.clear();
     update_walls();
     rebuild();
-    compute_forces();
+    compute_forces(false);
 }
 
 Real Solver::critical_time_step() const {
@@ -575,7 +575,8 @@ void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& dam
     }
 }
 
-void Solver::compute_forces() {
+void Solver::compute_forces(bool kick) {
+    const Real half_dt = 0.5 * settings.dt;
     const std::size_t n = particles.size();
     const int threads = settings.threads;
     const auto nt = static_cast<std::size_t>(threads);
@@ -653,6 +654,10 @@ void Solver::compute_forces() {
                 f.y = 0;
                 particles.torque[i].x = particles.torque[i].z = 0;
             }
+            if (kick) {  // the second half kick of velocity Verlet, while the particle is in cache
+                particles.velocity[i] += (half_dt * particles.inv_mass[i]) * f;
+                particles.angular_velocity[i] += (half_dt * particles.inv_inertia[i]) * particles.torque[i];
+            }
         }
     }
     for (std::size_t t = 0; t < nt; ++t) {
@@ -703,12 +708,7 @@ void Solver::step() {
     ++m_steps;
     update_walls();
     if (need_rebuild) rebuild();
-    compute_forces();
-#pragma omp parallel for schedule(static) num_threads(settings.threads)
-    for (std::size_t i = 0; i < n; ++i) {
-        p.velocity[i] += (half * p.inv_mass[i]) * p.force[i];
-        p.angular_velocity[i] += (half * p.inv_inertia[i]) * p.torque[i];
-    }
+    compute_forces(true);
 }
 
 Energy Solver::energy() const {

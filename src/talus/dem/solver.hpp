@@ -68,7 +68,7 @@ public:
 
 private:
     void rebuild();
-    void compute_forces();
+    void compute_forces(bool kick);  // kick: also apply the second half kick
     void pair_forces(int thread, std::int32_t lo, std::int32_t hi, Real& damping_work, Real& friction_work);
     void wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& damping_work, Real& friction_work);
     void update_walls();
