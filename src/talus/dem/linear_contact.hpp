@@ -83,10 +83,11 @@ struct LinearContact {
         Real friction_work = 0;
         if (p.slip_rule == SlipRule::lammps) {
             f_t = -(k_t * shear + c_t * v_t);
-            const Real f_t_len = norm(f_t);
             const Real f_max = p.friction * std::fabs(f_n);
-            if (f_t_len > f_max) {
+            const Real f_t_len2 = norm2(f_t);
+            if (f_t_len2 > f_max * f_max) {  // squares: no square root for a sticking contact
                 sliding = true;
+                const Real f_t_len = std::sqrt(f_t_len2);
                 const Vec3 trial = shear;
                 if (shear_len2_before != 0) {
                     const Real s = f_max / f_t_len;
