@@ -19,7 +19,7 @@ wall=$(awk -F': ' '/Elapsed \(wall clock\)/{n=split($2,a,":"); s=0; for(i=1;i<=n
 rss=$(awk -F': ' '/Maximum resident set size/{print $2}' time.txt)
 loops=$(sed -n 's/Loop time of \([0-9.eE+-]*\) on [0-9]* procs for \([0-9]*\) steps.*/\1 \2/p' log.txt)
 if [[ "$mode" == physics ]]; then
-  coll=$(tail -n 1 <<< "$loops" | awk -v n="$n" '{printf "%.3g", n*$2/$1}')
+  coll=$(awk -v n="$n" '$2 == 16000 {printf "%.3g", n*$2/$1}' <<< "$loops")  # the collapse run (16000 steps)
   settled=$("$py" "$here/tools/runout.py" final.dump.settle "$l0")
   final=$("$py" "$here/tools/runout.py" final.dump "$l0")
   hs=$(sed -n 's/.*height_max=\([^ ]*\).*/\1/p' <<< "$settled")

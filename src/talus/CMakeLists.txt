@@ -20,6 +20,7 @@ add_library(talus
   scenario/scenario.cpp
   scenario/build.cpp
   scenario/default_scenario.cpp
+  scenario/resolved.cpp
   io/vtk.cpp
   io/json.cpp
   io/run.cpp

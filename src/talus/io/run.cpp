@@ -16,6 +16,7 @@
 #include "talus/io/vtk.hpp"
 #include "talus/scenario/build.hpp"
 #include "talus/scenario/default_scenario.hpp"
+#include "talus/scenario/resolved.hpp"
 
 namespace talus::io {
 
@@ -374,6 +375,7 @@ RunResult Runner::run() {
     } else {
         fs::create_directories(m_dir);
         write_text(m_dir / "scenario.toml", m_sc.source_text);
+        write_text(m_dir / "scenario.resolved.toml", scenario::resolved_scenario_toml(m_sc, m_sim));
         s.initialize();
     }
     spdlog::info("{} particles, {} walls, dt = {:.4g} s ({}; critical {:.4g} s), {} thread{}", s.particles.size(),

@@ -1,0 +1,131 @@
+#include "talus/scenario/resolved.hpp"
+
+#include <sstream>
+#include <toml++/toml.h>
+
+namespace talus::scenario {
+
+namespace {
+toml::array vec(const Vec3& v) { return toml::array{v.x, v.y, v.z}; }
+const char* mode_name(dem::LinearContact::NormalMode m) { return m == dem::LinearContact::NormalMode::full ? "full" : "no_tension"; }
+const char* slip_name(dem::LinearContact::SlipRule r) { return r == dem::LinearContact::SlipRule::pfc ? "pfc" : "lammps"; }
+}  // namespace
+
+std::string resolved_scenario_toml(const Scenario& sc, const BuiltSimulation& built) {
+    const dem::Solver& s = built.solver;
+    toml::table root;
+    root.insert("simulation", toml::table{{"method", sc.simulation.method},
+                                          {"dimension", sc.simulation.dimension},
+                                          {"duration", sc.simulation.duration},
+                                          {"dt", s.settings.dt},
+                                          {"dt_safety", sc.simulation.dt_safety},
+                                          {"gravity", vec(s.settings.gravity)},
+                                          {"seed", sc.simulation.seed},
+                                          {"threads", s.settings.threads},
+                                          {"skin", s.settings.skin}});
+    toml::array fields;
+    for (const auto& f : sc.output.fields) fields.push_back(f);
+    root.insert("output", toml::table{{"dir", sc.output.dir},
+                                      {"every", sc.output.every > 0 ? sc.output.every : sc.simulation.duration / 20},
+                                      {"history_every", sc.output.history_every.value_or(sc.output.every > 0 ? sc.output.every : sc.simulation.duration / 20)},
+                                      {"fields", fields},
+                                      {"frames", sc.output.frames},
+                                      {"overwrite", sc.output.overwrite}});
+    if (sc.checkpoint.every > 0) root.insert("checkpoint", toml::table{{"every", sc.checkpoint.every}, {"keep", sc.checkpoint.keep}});
+    toml::array materials;
+    for (const auto& m : sc.materials) {
+        toml::table t{{"name", m.name},
+                      {"density", m.density},
+                      {"normal_stiffness", m.normal_stiffness},
+                      {"shear_stiffness", m.shear_stiffness},
+                      {"friction", m.friction},
+                      {"normal_damping_mode", mode_name(m.normal_mode)},
+                      {"slip_rule", slip_name(m.slip_rule)},
+                      {"local_damping", m.local_damping},
+                      {"rolling_friction", m.rolling_friction}};
+        if (m.damping_is_rate) {
+            t.insert("normal_damping_rate", m.normal_damping);
+            t.insert("shear_damping_rate", m.shear_damping);
+        } else {
+            t.insert("normal_damping", m.normal_damping);
+            t.insert("shear_damping", m.shear_damping);
+        }
+        materials.push_back(std::move(t));
+    }
+    root.insert("material", materials);
+    if (!sc.contacts.empty()) {
+        toml::array contacts;
+        for (const auto& c : sc.contacts) {
+            toml::table t{{"groups", toml::array{c.group_a, c.group_b}}};
+            if (c.friction) t.insert("friction", *c.friction);
+            if (c.normal_stiffness) t.insert("normal_stiffness", *c.normal_stiffness);
+            if (c.shear_stiffness) t.insert("shear_stiffness", *c.shear_stiffness);
+            if (c.normal_damping) t.insert("normal_damping", *c.normal_damping);
+            if (c.shear_damping) t.insert("shear_damping", *c.shear_damping);
+            if (c.rolling_friction) t.insert("rolling_friction", *c.rolling_friction);
+            contacts.push_back(std::move(t));
+        }
+        root.insert("contact", contacts);
+    }
+    if (!sc.walls.empty()) {
+        toml::array walls;
+        for (const auto& w : sc.walls) {
+            toml::table t{{"name", w.name}, {"kind", w.kind}, {"material", w.material}, {"group", w.group}};
+            if (w.kind == "plane") { t.insert("point", vec(w.point)); t.insert("normal", vec(w.normal)); }
+            if (w.kind == "box") { t.insert("min", vec(w.min)); t.insert("max", vec(w.max)); }
+            if (w.kind == "mesh") t.insert("file", w.file.string());
+            if (w.until < never) t.insert("until", w.until);
+            walls.push_back(std::move(t));
+        }
+        root.insert("wall", walls);
+    }
+    if (!sc.bodies.empty()) {
+        toml::array bodies;
+        for (std::size_t b = 0; b < sc.bodies.size(); ++b) {
+            const BodySpec& body = sc.bodies[b];
+            toml::table region{{"kind", body.region.kind}};
+            if (body.region.kind == "box") { region.insert("min", vec(body.region.min)); region.insert("max", vec(body.region.max)); }
+            else { region.insert("center", vec(body.region.center)); region.insert("radius", body.region.radius); }
+            toml::table fill{{"kind", body.fill.kind}};
+            if (body.fill.kind == "lattice") {
+                fill.insert("packing", body.fill.packing);
+                fill.insert("radius", body.fill.radius);
+                fill.insert("spacing", body.fill.spacing.value_or(2 * body.fill.radius));
+                fill.insert("jitter", body.fill.jitter);
+                fill.insert("jitter_generator", body.fill.jitter_generator);
+            } else {
+                fill.insert("radius_min", body.fill.radius_min);
+                fill.insert("radius_max", body.fill.radius_max);
+                fill.insert("porosity", body.fill.porosity);
+            }
+            toml::table t{{"name", body.name}, {"group", body.group}, {"material", body.material}, {"region", region}, {"fill", fill},
+                          {"velocity", vec(body.velocity)}};
+            bodies.push_back(std::move(t));
+        }
+        root.insert("body", bodies);
+    }
+    if (!sc.particles.empty()) {
+        toml::array particles;
+        for (const auto& p : sc.particles)
+            particles.push_back(toml::table{{"position", vec(p.position)}, {"radius", p.radius}, {"material", p.material}, {"group", p.group},
+                                            {"velocity", vec(p.velocity)}, {"angular_velocity", vec(p.angular_velocity)}, {"fixed", p.fixed}});
+        root.insert("particle", particles);
+    }
+    if (!sc.stops.empty()) {
+        toml::array stops;
+        for (const auto& st : sc.stops) {
+            toml::table t;
+            if (st.max_speed_below) { t.insert("max_speed_below", *st.max_speed_below); t.insert("after", st.after); }
+            if (st.time) t.insert("time", *st.time);
+            stops.push_back(std::move(t));
+        }
+        root.insert("stop", stops);
+    }
+    std::ostringstream out;
+    out << "# The scenario as talus ran it: SI units, defaults and derived values filled in.\n"
+        << "# dt_critical = " << built.critical_dt << " s; this file can be run as it is.\n\n"
+        << root << "\n";
+    return out.str();
+}
+
+}  // namespace talus::scenario
