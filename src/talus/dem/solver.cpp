@@ -138,41 +138,44 @@ void Solver::rebuild() {
         for (std::size_t i = 0; i < n; ++i)
             order[static_cast<std::size_t>(fill[static_cast<std::size_t>(cell_of[i])]++)] = static_cast<std::int32_t>(i);
     }
-    particles.permute(order, threads);
-    {
+    // The particle arrays are put in cell order only every reorder_interval rebuilds: between
+    // rebuilds a particle moves less than half the skin, so locality decays slowly, and the
+    // permutation is the costliest part of a rebuild. Otherwise cells index the arrays through
+    // `sorted`. m_rebuilds is checkpointed, so the schedule resumes identically.
+    constexpr std::int64_t reorder_interval = 8;
+    const bool reorder = (m_rebuilds - 1) % reorder_interval == 0;
+    std::vector<std::int32_t>& sorted = order;  // particle indices in cell order
+    m_history_map.clear();                      // new index -> index in the old list; empty = same
+    if (reorder) {
+        particles.permute(order, threads);
         std::vector<std::int32_t> sorted_cell(n);
         for (std::size_t i = 0; i < n; ++i) sorted_cell[i] = cell_of[static_cast<std::size_t>(order[i])];
         cell_of.swap(sorted_cell);
-    }
-    auto permute_slices = [&](std::vector<Vec3>& v, std::size_t slices, std::size_t width) {
-        (void)slices;
-        if (v.empty()) return;
-        std::vector<Vec3> out(v.size());
-#pragma omp parallel for schedule(static) num_threads(threads) collapse(2)
-        for (std::size_t s = 0; s < slices; ++s)
-            for (std::size_t i = 0; i < n; ++i)
-                for (std::size_t k = 0; k < width; ++k)
-                    out[(s * n + i) * width + k] = v[(s * n + static_cast<std::size_t>(order[i])) * width + k];
-        v.swap(out);
-    };
-    permute_slices(m_wall_shear, 1, wall_slots);
-    permute_slices(m_wall_rolling, 1, wall_slots);
-    {
-        std::vector<std::int64_t> keys(m_wall_key.size());
-        std::vector<Real> overlap(m_wall_overlap.size());
-        std::vector<std::uint8_t> count(n);
+        // Wall-contact slots follow their particles (only the slots in use are copied).
+        m_scratch_key.resize(m_wall_key.size());
+        m_scratch_shear.resize(m_wall_shear.size());
+        m_scratch_rolling.resize(m_wall_rolling.size());
+        m_scratch_overlap.resize(m_wall_overlap.size());
+        m_scratch_count.resize(n);
 #pragma omp parallel for schedule(static) num_threads(threads)
         for (std::size_t i = 0; i < n; ++i) {
             const auto o = static_cast<std::size_t>(order[i]);
-            count[i] = m_wall_count[o];
-            for (std::size_t k = 0; k < wall_slots; ++k) {
-                keys[i * wall_slots + k] = m_wall_key[o * wall_slots + k];
-                overlap[i * wall_slots + k] = m_wall_overlap[o * wall_slots + k];
+            m_scratch_count[i] = m_wall_count[o];
+            for (std::size_t k = 0; k < m_wall_count[o]; ++k) {
+                m_scratch_key[i * wall_slots + k] = m_wall_key[o * wall_slots + k];
+                m_scratch_shear[i * wall_slots + k] = m_wall_shear[o * wall_slots + k];
+                m_scratch_overlap[i * wall_slots + k] = m_wall_overlap[o * wall_slots + k];
+                if (m_rolling_enabled) m_scratch_rolling[i * wall_slots + k] = m_wall_rolling[o * wall_slots + k];
             }
         }
-        m_wall_key.swap(keys);
-        m_wall_overlap.swap(overlap);
-        m_wall_count.swap(count);
+        m_wall_key.swap(m_scratch_key);
+        m_wall_shear.swap(m_scratch_shear);
+        m_wall_rolling.swap(m_scratch_rolling);
+        m_wall_overlap.swap(m_scratch_overlap);
+        m_wall_count.swap(m_scratch_count);
+        m_history_map.swap(order);
+        order.resize(n);
+        for (std::size_t i = 0; i < n; ++i) order[i] = static_cast<std::int32_t>(i);
     }
     m_index_of_id.assign(n, -1);
     for (std::size_t i = 0; i < n; ++i) {
@@ -182,12 +185,15 @@ void Solver::rebuild() {
     }
 
     // New half list (j > i) from the 27 surrounding cells; history moves over by particle pair.
-    std::vector<std::int32_t> old_offsets, old_partners;
-    std::vector<Vec3> old_shear, old_rolling;
-    old_offsets.swap(m_offsets);
-    old_partners.swap(m_partners);
-    old_shear.swap(m_shear);
-    old_rolling.swap(m_rolling);
+    // The previous list stays in m_old_* (kept, so its memory is reused next time).
+    m_old_offsets.swap(m_offsets);
+    m_old_partners.swap(m_partners);
+    m_old_shear.swap(m_shear);
+    m_old_rolling.swap(m_rolling);
+    const auto& old_offsets = m_old_offsets;
+    const auto& old_partners = m_old_partners;
+    const auto& old_shear = m_old_shear;
+    const auto& old_rolling = m_old_rolling;
     m_offsets.assign(n + 1, 0);
     const Vec3* x = particles.position.data();
     const Real* rad = particles.radius.data();
@@ -204,10 +210,11 @@ void Solver::rebuild() {
                 const int x0 = std::max(cx - 1, 0), x1 = std::min(cx + 1, nx - 1);
                 // Cells x0..x1 in one row are contiguous in the sorted arrays.
                 const auto row = static_cast<std::size_t>((z * ny + y) * nx);
-                std::int32_t j0 = cell_start[row + static_cast<std::size_t>(x0)];
-                const std::int32_t j1 = cell_start[row + static_cast<std::size_t>(x1) + 1];
-                if (j0 <= static_cast<std::int32_t>(i)) j0 = static_cast<std::int32_t>(i) + 1;
-                for (std::int32_t j = j0; j < j1; ++j) {
+                const std::int32_t s0 = cell_start[row + static_cast<std::size_t>(x0)];
+                const std::int32_t s1 = cell_start[row + static_cast<std::size_t>(x1) + 1];
+                for (std::int32_t slot = s0; slot < s1; ++slot) {
+                    const std::int32_t j = sorted[static_cast<std::size_t>(slot)];
+                    if (j <= static_cast<std::int32_t>(i)) continue;
                     const Real cut = rad[i] + rad[j] + skin;
                     if (norm2(x[i] - x[j]) < cut * cut) visit(j);
                 }
@@ -223,17 +230,20 @@ void Solver::rebuild() {
     for (std::size_t i = 0; i < n; ++i) m_offsets[i + 1] += m_offsets[i];
     const auto entries = static_cast<std::size_t>(m_offsets[n]);
     m_partners.resize(entries);
-    m_shear.assign(entries, Vec3{});
-    if (m_rolling_enabled) m_rolling.assign(entries, Vec3{});
+    m_shear.resize(entries);  // every entry is written below: no zero fill
+    if (m_rolling_enabled) m_rolling.resize(entries);
     const bool have_history = !old_partners.empty();
+    const bool mapped = !m_history_map.empty();
 #pragma omp parallel for schedule(static) num_threads(threads)
     for (std::size_t i = 0; i < n; ++i) {
         auto k = static_cast<std::size_t>(m_offsets[i]);
-        const std::int32_t oi = order[i];
+        const std::int32_t oi = mapped ? m_history_map[i] : static_cast<std::int32_t>(i);
         for_each_neighbour(i, [&](std::int32_t j) {
             m_partners[k] = j;
+            m_shear[k] = Vec3{};
+            if (m_rolling_enabled) m_rolling[k] = Vec3{};
             if (have_history) {
-                const std::int32_t oj = order[static_cast<std::size_t>(j)];
+                const std::int32_t oj = mapped ? m_history_map[static_cast<std::size_t>(j)] : j;
                 const std::int32_t owner = std::min(oi, oj), other = std::max(oi, oj);
                 for (std::int32_t e = old_offsets[static_cast<std::size_t>(owner)];
                      e < old_offsets[static_cast<std::size_t>(owner) + 1]; ++e) {

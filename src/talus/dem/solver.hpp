@@ -103,7 +103,14 @@ private:
     std::vector<WallLoad> m_plane_loads, m_mesh_loads;
     std::vector<std::vector<WallLoad>> m_thread_plane_loads, m_thread_mesh_loads;
     std::vector<std::int64_t> m_index_of_id;
-    std::vector<std::int32_t> m_order_scratch;
+    std::vector<std::int32_t> m_order_scratch, m_history_map;
+    // Buffers kept between rebuilds so that rebuilding allocates and zero-fills nothing.
+    std::vector<std::int32_t> m_old_offsets, m_old_partners;
+    std::vector<Vec3> m_old_shear, m_old_rolling;
+    std::vector<std::int64_t> m_scratch_key;
+    std::vector<Vec3> m_scratch_shear, m_scratch_rolling;
+    std::vector<Real> m_scratch_overlap;
+    std::vector<std::uint8_t> m_scratch_count;
 };
 
 }  // namespace talus::dem
