@@ -39,18 +39,12 @@ void Solver::initialize() {
         mean_r = n ? mean_r / static_cast<Real>(n) : 1;
         settings.skin = 0.8 * mean_r;  // 0.4 d: fewer rebuilds pay for the extra candidate pairs
     }
-    m_rolling_enabled = std::any_of(contact_table.begin(), contact_table.end(),
-                                    [](const LinearContact::Params& p) { return p.rolling_friction > 0; });
+    prepare();
     m_wall_count.assign(n, 0);
     m_wall_key.assign(n * wall_slots, -1);
     m_wall_shear.assign(n * wall_slots, Vec3{});
     m_wall_overlap.assign(n * wall_slots, 0);
     if (m_rolling_enabled) m_wall_rolling.assign(n * wall_slots, Vec3{});
-    for (auto& m : meshes) {
-        Real rmax = 0;
-        for (Real r : particles.radius) rmax = std::max(rmax, r);
-        if (m.cell_start.empty()) m.build_grid(4 * rmax + settings.skin);
-    }
     m_plane_loads.assign(planes.size(), WallLoad{});
     m_mesh_loads.assign(meshes.size(), WallLoad{});
     m_offsets.assign(n + 1, 0);
@@ -60,6 +54,15 @@ void Solver::initialize() {
     update_walls();
     rebuild();
     compute_forces(false);
+}
+
+void Solver::prepare() {
+    m_rolling_enabled = std::any_of(contact_table.begin(), contact_table.end(),
+                                    [](const LinearContact::Params& p) { return p.rolling_friction > 0; });
+    Real rmax = 0;
+    for (Real r : particles.radius) rmax = std::max(rmax, r);
+    for (auto& m : meshes)
+        if (m.cell_start.empty()) m.build_grid(4 * rmax + settings.skin);  // cells a few particles wide
 }
 
 Real Solver::critical_time_step() const {
@@ -850,13 +853,7 @@ void Solver::load_state(std::istream& in) {
     }
     m_thread_begin = thread_begin;
     update_thread_reach();
-    m_rolling_enabled = std::any_of(contact_table.begin(), contact_table.end(),
-                                    [](const LinearContact::Params& q) { return q.rolling_friction > 0; });
-    for (auto& m : meshes) {
-        Real rmax = 0;
-        for (Real r : particles.radius) rmax = std::max(rmax, r);
-        if (m.cell_start.empty()) m.build_grid(4 * rmax + settings.skin);
-    }
+    prepare();
     m_index_of_id.clear();
     for (std::size_t i = 0; i < p.size(); ++i) {
         const auto id = static_cast<std::size_t>(p.id[i]);

@@ -67,6 +67,7 @@ public:
     void load_state(std::istream& in);
 
 private:
+    void prepare();  // derived flags and mesh grids, from the tables and particles
     void rebuild();
     void compute_forces(bool kick);  // kick: also apply the second half kick
     void pair_forces(int thread, std::int32_t lo, std::int32_t hi, Real& damping_work, Real& friction_work);

@@ -375,8 +375,8 @@ RunResult Runner::run() {
     } else {
         fs::create_directories(m_dir);
         write_text(m_dir / "scenario.toml", m_sc.source_text);
+        s.initialize();  // resolves the default skin, written below
         write_text(m_dir / "scenario.resolved.toml", scenario::resolved_scenario_toml(m_sc, m_sim));
-        s.initialize();
     }
     spdlog::info("{} particles, {} walls, dt = {:.4g} s ({}; critical {:.4g} s), {} thread{}", s.particles.size(),
                  s.planes.size() + s.meshes.size(), s.settings.dt, m_sim.dt_auto ? fmt::format("auto, safety {}", m_sc.simulation.dt_safety) : "given",

@@ -230,12 +230,6 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
         P.id[i] = static_cast<std::int64_t>(i);
     }
 
-    if (solver.settings.skin <= 0 && !created.empty()) {
-        Real mean_r = 0;
-        for (const auto& c : created) mean_r += c.radius;
-        solver.settings.skin = 0.8 * mean_r / static_cast<Real>(created.size());  // see Solver::initialize
-    }
-
     // Walls.
     for (const auto& w : sc.walls) {
         const int mat = material_index.at(w.material), grp = group_of(w.group);
