@@ -590,7 +590,6 @@ void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& dam
 
 void Solver::compute_forces(bool kick) {
     const Real half_dt = 0.5 * settings.dt;
-    const std::size_t n = particles.size();
     const int threads = settings.threads;
     const auto nt = static_cast<std::size_t>(threads);
     m_thread_plane_loads.assign(nt, std::vector<WallLoad>(planes.size()));
@@ -693,7 +692,6 @@ void Solver::compute_forces(bool kick) {
         }
         m_mesh_loads[w] = sum;
     }
-    (void)n;
 }
 
 void Solver::step() {

@@ -74,7 +74,6 @@ private:
     void wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& damping_work, Real& friction_work);
     void update_walls();
     void update_thread_reach();
-    void enforce_plane(std::size_t i);
 
     Real m_time = 0;
     std::int64_t m_steps = 0;

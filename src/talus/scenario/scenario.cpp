@@ -199,7 +199,6 @@ void parse_region(TableReader& r, RegionSpec& g) {
     } else if (g.kind == "sphere") {
         g.center = r.vec3("center", Dimension::length, true).value_or(Vec3{});
         g.radius = r.quantity("radius", Dimension::length, true, positive("a radius > 0")).value_or(0);
-    } else if (g.kind.empty() && r.has("kind")) {
     }
     r.node("min"); r.node("max"); r.node("center"); r.node("radius");
     r.check_unknown();

@@ -145,11 +145,7 @@ std::optional<std::string> TableReader::string(std::string_view key, bool requir
 
 std::optional<std::string> TableReader::choice(std::string_view key, const std::vector<std::string>& allowed, bool required) {
     auto s = string(key, required);
-    if (!s) {
-        if (required && has(key)) return std::nullopt;
-        if (required) return std::nullopt;
-        return std::nullopt;
-    }
+    if (!s) return std::nullopt;
     if (std::find(allowed.begin(), allowed.end(), *s) != allowed.end()) return s;
     m_diags->error(where(key), key_path(key), fmt::format("\"{}\" is not a valid choice; {}", *s, known_names_hint(*s, allowed)));
     return std::nullopt;
