@@ -116,3 +116,29 @@ TEST(ScenarioErrors, RestitutionBecomesDamping) {
     const auto sc = test::parse(t);
     EXPECT_NEAR(sc.materials[0].normal_damping, 0.2155, 1e-3);
 }
+
+TEST(ScenarioBuild, TwoDimensionalBodiesFillTheXZPlane) {
+    const std::string t = R"(
+[simulation]
+dimension = 2
+duration = "1 s"
+[[material]]
+name = "rock"
+density = 2600
+normal_stiffness = 1e6
+[[body]]
+material = "rock"
+region = { kind = "box", min = [0, 0, 0], max = [1, 0, 0.5] }
+fill = { kind = "lattice", packing = "cubic", radius = 0.05 }
+[[body]]
+material = "rock"
+region = { kind = "box", min = [2, 0, 0], max = [3, 0, 1] }
+fill = { kind = "random", radius_min = 0.02, radius_max = 0.03, porosity = 0.6 }
+)";
+    const auto built = scenario::build_simulation(test::parse(t), 1);
+    ASSERT_EQ(built.bodies.size(), 2u);
+    EXPECT_EQ(built.bodies[0].particles, 50u);  // 10 x 5 disks
+    EXPECT_NEAR(built.bodies[0].porosity, 1 - 3.14159265358979 / 4, 1e-9);
+    EXPECT_GT(built.bodies[1].particles, 100u);
+    for (const auto& x : built.solver.particles.position) EXPECT_EQ(x.y, 0);
+}

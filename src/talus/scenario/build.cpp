@@ -35,6 +35,15 @@ Real sphere_volume(Real r, int dim) {
     return dim == 2 ? std::numbers::pi * r * r : 4.0 / 3.0 * std::numbers::pi * r * r * r;
 }
 
+/// Whether a particle lies inside the region; in 2D only x and z count (disks in the x-z plane).
+bool inside(const RegionSpec& g, const Vec3& p, Real r, int dim) {
+    if (dim == 3) return g.contains(p, r);
+    RegionSpec flat = g;
+    if (g.kind == "sphere") flat.center.y = p.y;
+    else { flat.min.y = p.y - r; flat.max.y = p.y + r; }
+    return flat.contains(p, r);
+}
+
 /// Lattice sites inside the region, x fastest, then y, then z (the benchmark's id order).
 void fill_lattice(const BodySpec& b, int dim, std::uint64_t seed, std::vector<NewParticle>& out, int mat, int grp) {
     const FillSpec& f = b.fill;
@@ -80,7 +89,7 @@ void fill_lattice(const BodySpec& b, int dim, std::uint64_t seed, std::vector<Ne
     Lcg64 lcg(seed);
     const bool use_lcg = f.jitter_generator == "lcg64";
     for (const Vec3& s : sites) {
-        if (!b.region.contains(s, r)) continue;
+        if (!inside(b.region, s, r, dim)) continue;
         Vec3 p = s;
         if (f.jitter > 0) {
             for (int k = 0; k < 3; ++k) {
@@ -118,7 +127,7 @@ void fill_random(const BodySpec& b, int dim, std::uint64_t seed, std::vector<New
     for (Real r : radii) {
         for (int attempt = 0; attempt < 2000; ++attempt) {
             Vec3 p{rng.uniform(lo.x + r, hi.x - r), dim == 2 ? 0.0 : rng.uniform(lo.y + r, hi.y - r), rng.uniform(lo.z + r, hi.z - r)};
-            if (!b.region.contains(dim == 2 ? Vec3{p.x, 0.5 * (lo.y + hi.y), p.z} : p, r)) continue;
+            if (!inside(b.region, p, r, dim)) continue;
             const int ci = static_cast<int>(std::floor(p.x / cell)), cj = static_cast<int>(std::floor(p.y / cell)),
                       ck = static_cast<int>(std::floor(p.z / cell));
             bool free = true;
