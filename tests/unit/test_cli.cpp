@@ -78,3 +78,33 @@ TEST(Cli, RunWritesTheContractFiles) {
     EXPECT_NE(test::read_file(dir / "r2.log").find("exists and is not empty"), std::string::npos);
     EXPECT_EQ(test::run_cli("run --overwrite --no-progress " + (dir / "s.toml").string(), dir / "r3.log"), 0);
 }
+
+TEST(Cli, NumericalBlowUpStopsWithExitCodeThree) {
+    // Two soft spheres closing at 4 m/s, 0.24 m per step: the overlap exceeds a radius at once.
+    const auto dir = test::temp_dir("cli_blowup");
+    std::ofstream(dir / "b.toml") << R"(
+[simulation]
+duration = "1 s"
+gravity = [0, 0, 0]
+[output]
+dir = "out"
+[[material]]
+name = "soft"
+density = 2600
+normal_stiffness = 100
+[[particle]]
+position = [0, 0, 0]
+radius = 0.1
+material = "soft"
+velocity = [2, 0, 0]
+[[particle]]
+position = [0.3, 0, 0]
+radius = 0.1
+material = "soft"
+velocity = [-2, 0, 0]
+)";
+    EXPECT_EQ(test::run_cli("run --no-progress " + (dir / "b.toml").string(), dir / "r.log"), 3);
+    const std::string log = test::read_file(dir / "r.log");
+    EXPECT_NE(log.find("more than the smaller radius"), std::string::npos) << log;
+    EXPECT_NE(test::read_file(dir / "out" / "summary.json").find("\"stopped_by\": \"failed\""), std::string::npos);
+}

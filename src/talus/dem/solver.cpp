@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "talus/core/error.hpp"
+#include <fmt/format.h>
 #include "talus/geometry/triangle.hpp"
 
 namespace talus::dem {
@@ -319,6 +320,7 @@ void Solver::rebuild() {
     update_thread_reach();
     m_thread_force.resize(static_cast<std::size_t>(threads));
     m_thread_torque.resize(static_cast<std::size_t>(threads));
+    m_thread_trouble.assign(static_cast<std::size_t>(threads), Trouble{});
     for (int t = 0; t < threads; ++t) {
         if (threads > 1) {
             m_thread_force[static_cast<std::size_t>(t)].resize(n);
@@ -362,6 +364,7 @@ void Solver::pair_forces(int thread, std::int32_t lo, std::int32_t hi, Real& dam
     const Real dt = settings.dt;
     const bool rolling = m_rolling_enabled;
     Real dwork = 0, fwork = 0;
+    Trouble worst{};
     for (std::int32_t i = lo; i < hi; ++i) {
         const Vec3 xi = x[i], vi = v[i], wi = w[i];
         const Real ri = rad[i], mi = mass[i];
@@ -386,7 +389,10 @@ void Solver::pair_forces(int thread, std::int32_t lo, std::int32_t hi, Real& dam
             const Vec3 vt = vr - vn * nrm - cross(ri * wi + rj * w[j], nrm);
             const Real mj = mass[j];
             const Real m_eff = mi * mj / (mi + mj);
-            const auto res = LinearContact::evaluate(p, radsum - r, nrm, vn, vt, m_eff, shear[k], dt);
+            const Real overlap = radsum - r;
+            // Blow-up guard: an overlap beyond the smaller radius means the step is unstable.
+            if (overlap > std::min(ri, rj) && overlap > worst.overlap) worst = {overlap, i, j};
+            const auto res = LinearContact::evaluate(p, overlap, nrm, vn, vt, m_eff, shear[k], dt);
             dwork += res.damping_work;
             fwork += res.friction_work;
             const Vec3 fc = res.normal_force * nrm + res.tangential_force;
@@ -414,6 +420,7 @@ void Solver::pair_forces(int thread, std::int32_t lo, std::int32_t hi, Real& dam
     }
     damping_work += dwork;
     friction_work += fwork;
+    m_thread_trouble[static_cast<std::size_t>(thread)] = worst;
 }
 
 void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& damping_work, Real& friction_work) {
@@ -720,6 +727,15 @@ void Solver::step() {
     update_walls();
     if (need_rebuild) rebuild();
     compute_forces(true);
+    for (const Trouble& t : m_thread_trouble) {
+        if (t.overlap <= 0) continue;
+        const auto& ps = particles;
+        throw SimulationError(fmt::format(
+            "at t = {:.6g} s particles {} and {} overlap by {:.3g} m, more than the smaller radius ({:.3g} m): the time step "
+            "is too large for the contact stiffness or the particles are driven together too fast; reduce dt or dt_safety",
+            m_time, ps.id[static_cast<std::size_t>(t.i)], ps.id[static_cast<std::size_t>(t.j)], t.overlap,
+            std::min(ps.radius[static_cast<std::size_t>(t.i)], ps.radius[static_cast<std::size_t>(t.j)])));
+    }
 }
 
 Energy Solver::energy() const {
@@ -859,6 +875,7 @@ void Solver::load_state(std::istream& in) {
         m_index_of_id[id] = static_cast<std::int64_t>(i);
     }
     m_thread_force.assign(static_cast<std::size_t>(settings.threads), std::vector<Vec3>(settings.threads > 1 ? p.size() : 0));
+    m_thread_trouble.assign(static_cast<std::size_t>(settings.threads), Trouble{});
     m_thread_torque.assign(static_cast<std::size_t>(settings.threads), std::vector<Vec3>(settings.threads > 1 ? p.size() : 0));
 }
 

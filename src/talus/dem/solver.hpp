@@ -99,6 +99,11 @@ private:
     // Threads: static partition of particles balanced on list entries; buffers for forces on j
     // particles owned by later threads (deterministic reduction, no atomics).
     std::vector<std::int32_t> m_thread_begin, m_thread_reach;
+    struct Trouble {  // the worst excessive overlap a thread saw this step (kernels flag, the host throws)
+        Real overlap = 0;
+        std::int32_t i = 0, j = 0;
+    };
+    std::vector<Trouble> m_thread_trouble;
     std::vector<std::vector<Vec3>> m_thread_force, m_thread_torque;
     std::vector<WallLoad> m_plane_loads, m_mesh_loads;
     std::vector<std::vector<WallLoad>> m_thread_plane_loads, m_thread_mesh_loads;

@@ -403,36 +403,45 @@ RunResult Runner::run() {
     const double eps = 0.5 * dt;
     std::string stopped_by;
     bool interrupted = false;
-    while (stopped_by.empty()) {
-        if (s.time() + eps >= duration) { stopped_by = "duration"; break; }
-        s.step();
-        const double t = s.time();
-        bool history_now = t + eps >= m_sched.next_history;
-        if (history_now) {
-            write_history();
-            while (m_sched.next_history <= t + eps) m_sched.next_history += m_history_every;
-            // Stop rules are checked at history intervals.
-            double vmax = 0;
-            for (const auto& v : s.particles.velocity) vmax = std::max(vmax, norm2(v));
-            vmax = std::sqrt(vmax);
-            if (!std::isfinite(vmax)) throw SimulationError(fmt::format("velocities became NaN at t = {:.6g} s; reduce dt or dt_safety", t));
-            for (const auto& rule : m_sc.stops) {
-                if (rule.time && t + eps >= *rule.time) stopped_by = "time";
-                if (rule.max_speed_below && t + eps >= rule.after && vmax < *rule.max_speed_below) stopped_by = "max_speed_below";
+    try {
+        while (stopped_by.empty()) {
+            if (s.time() + eps >= duration) { stopped_by = "duration"; break; }
+            s.step();
+            const double t = s.time();
+            bool history_now = t + eps >= m_sched.next_history;
+            if (history_now) {
+                write_history();
+                while (m_sched.next_history <= t + eps) m_sched.next_history += m_history_every;
+                // Stop rules are checked at history intervals.
+                double vmax = 0;
+                for (const auto& v : s.particles.velocity) vmax = std::max(vmax, norm2(v));
+                vmax = std::sqrt(vmax);
+                if (!std::isfinite(vmax)) throw SimulationError(fmt::format("velocities became NaN at t = {:.6g} s; reduce dt or dt_safety", t));
+                for (const auto& rule : m_sc.stops) {
+                    if (rule.time && t + eps >= *rule.time) stopped_by = "time";
+                    if (rule.max_speed_below && t + eps >= rule.after && vmax < *rule.max_speed_below) stopped_by = "max_speed_below";
+                }
             }
+            write_monitors(false);
+            if (t + eps >= m_sched.next_frame) {
+                write_frame();
+                while (m_sched.next_frame <= t + eps) m_sched.next_frame += m_frame_every;
+            }
+            if (m_sc.checkpoint.every > 0 && t + eps >= m_sched.next_checkpoint) {
+                while (m_sched.next_checkpoint <= t + eps) m_sched.next_checkpoint += m_sc.checkpoint.every;
+                write_checkpoint();
+            }
+            if (m_opt.stop_at && t + eps >= *m_opt.stop_at && stopped_by.empty()) { stopped_by = "interrupted"; }
+            if (g_interrupt) { stopped_by = "interrupted"; interrupted = true; }
+            progress.update(t, s.steps(), static_cast<double>(s.particles.size()));
         }
-        write_monitors(false);
-        if (t + eps >= m_sched.next_frame) {
-            write_frame();
-            while (m_sched.next_frame <= t + eps) m_sched.next_frame += m_frame_every;
-        }
-        if (m_sc.checkpoint.every > 0 && t + eps >= m_sched.next_checkpoint) {
-            while (m_sched.next_checkpoint <= t + eps) m_sched.next_checkpoint += m_sc.checkpoint.every;
-            write_checkpoint();
-        }
-        if (m_opt.stop_at && t + eps >= *m_opt.stop_at && stopped_by.empty()) { stopped_by = "interrupted"; }
-        if (g_interrupt) { stopped_by = "interrupted"; interrupted = true; }
-        progress.update(t, s.steps(), static_cast<double>(s.particles.size()));
+    } catch (const SimulationError&) {
+        // Keep what was written (frames, history, the last checkpoint) and say why it ended.
+        progress.finish();
+        std::signal(SIGINT, old_int);
+        std::signal(SIGTERM, old_term);
+        write_summary("failed", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+        throw;
     }
     progress.finish();
     std::signal(SIGINT, old_int);
