@@ -16,6 +16,7 @@
 #include "talus/io/run.hpp"
 #include "talus/scenario/build.hpp"
 #include "talus/scenario/default_scenario.hpp"
+#include "talus/terrain/raster.hpp"
 
 namespace fs = std::filesystem;
 using namespace talus;
@@ -42,9 +43,9 @@ int print_info() {
 #endif
     fmt::print("OpenMP threads available: {} (cores: {})\n", omp_get_max_threads(), omp_get_num_procs());
     fmt::print("methods: dem (3D spheres, 2D disks)\n");
-    fmt::print("dependencies: toml++ {}.{}.{}, CLI11 {}, spdlog {}.{}.{}, fmt {}.{}.{}\n", TOML_LIB_MAJOR, TOML_LIB_MINOR, TOML_LIB_PATCH,
+    fmt::print("dependencies: toml++ {}.{}.{}, CLI11 {}, spdlog {}.{}.{}, fmt {}.{}.{}, GDAL {}\n", TOML_LIB_MAJOR, TOML_LIB_MINOR, TOML_LIB_PATCH,
                CLI11_VERSION, SPDLOG_VER_MAJOR, SPDLOG_VER_MINOR, SPDLOG_VER_PATCH, FMT_VERSION / 10000, FMT_VERSION / 100 % 100,
-               FMT_VERSION % 100);
+               FMT_VERSION % 100, terrain::gdal_version());
     return 0;
 }
 

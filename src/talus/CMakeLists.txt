@@ -12,6 +12,7 @@ add_library(talus
   core/log.cpp
   core/progress.cpp
   geometry/mesh.cpp
+  terrain/raster.cpp
   dem/particles.cpp
   dem/walls.cpp
   dem/solver.cpp
@@ -27,7 +28,7 @@ add_library(talus
 )
 target_include_directories(talus PUBLIC ${PROJECT_SOURCE_DIR}/src ${PROJECT_BINARY_DIR}/generated)
 target_compile_options(talus PRIVATE ${TALUS_WARNINGS})
-target_link_libraries(talus PUBLIC OpenMP::OpenMP_CXX fmt::fmt spdlog::spdlog PkgConfig::TOMLPP)
+target_link_libraries(talus PUBLIC OpenMP::OpenMP_CXX fmt::fmt spdlog::spdlog PkgConfig::TOMLPP GDAL::GDAL)
 target_compile_definitions(talus PUBLIC TALUS_VERSION="${PROJECT_VERSION}")
 if(TALUS_CUDA)
   target_compile_definitions(talus PUBLIC TALUS_HAVE_CUDA=1)
