@@ -13,6 +13,7 @@ add_library(talus
   core/progress.cpp
   geometry/mesh.cpp
   terrain/raster.cpp
+  terrain/heightfield.cpp
   dem/particles.cpp
   dem/walls.cpp
   dem/solver.cpp

@@ -11,6 +11,8 @@
 #include "talus/core/error.hpp"
 #include "talus/core/rng.hpp"
 #include "talus/geometry/mesh.hpp"
+#include "talus/terrain/heightfield.hpp"
+#include "talus/terrain/raster.hpp"
 
 namespace talus::scenario {
 
@@ -262,6 +264,20 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
             m.until = w.until;
             solver.meshes.push_back(std::move(m));
         }
+    }
+
+    // Terrain: the raster's surface as a mesh wall (resampled first if asked).
+    if (sc.terrain) {
+        const auto& t = *sc.terrain;
+        terrain::Raster dem = terrain::read_raster(t.file);
+        if (t.cell_size) dem = terrain::resample(dem, *t.cell_size);
+        const int mat = material_index.at(t.material), grp = group_of(t.group);
+        dem::MeshWall m;
+        m.name = "terrain";
+        m.mesh = terrain::heightfield_mesh(dem, t.file.string());
+        m.contact_class = class_of(mat, grp);
+        m.group = grp;
+        solver.meshes.push_back(std::move(m));
     }
 
     // Pair table: stiffness in series (seed 000 Eq. 1), friction the smaller, damping the mean.

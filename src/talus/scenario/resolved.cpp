@@ -79,6 +79,11 @@ std::string resolved_scenario_toml(const Scenario& sc, const BuiltSimulation& bu
         }
         root.insert("wall", walls);
     }
+    if (sc.terrain) {
+        toml::table t{{"file", sc.terrain->file.string()}, {"material", sc.terrain->material}, {"group", sc.terrain->group}};
+        if (sc.terrain->cell_size) t.insert("cell_size", *sc.terrain->cell_size);
+        root.insert("terrain", t);
+    }
     if (!sc.bodies.empty()) {
         toml::array bodies;
         for (std::size_t b = 0; b < sc.bodies.size(); ++b) {

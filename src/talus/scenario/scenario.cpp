@@ -269,7 +269,18 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
         sc.checkpoint.keep = static_cast<int>(r->integer("keep", false, {1.0, 1000.0, false, "a count >= 1"}).value_or(2));
         r->check_unknown();
     }
-    if (root.get("terrain")) d.error(root.get("terrain")->source(), "terrain", "terrain rasters are not available in this build yet");
+    if (auto r = single("terrain", false)) {
+        TerrainSpec t;
+        if (auto f = r->string("file", true)) {
+            t.file = sc.resolve(*f);
+            if (!fs::exists(t.file)) d.error(r->where("file"), r->key_path("file"), fmt::format("\"{}\" does not exist (looked for {})", *f, t.file.string()));
+        }
+        t.material = r->string("material", true).value_or("");
+        t.group = r->string("group", false).value_or("terrain");
+        t.cell_size = r->quantity("cell_size", Dimension::length, false, positive("a cell size > 0"));
+        r->check_unknown();
+        sc.terrain = t;
+    }
     if (root.get("friction_law")) d.error(root.get("friction_law")->source(), "friction_law", "friction laws are not available in this build yet");
 
     for_each_table(root, "material", d, [&](TableReader& r, std::size_t) {
@@ -287,6 +298,8 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
             d.error(r.where("material"), r.key_path("material"), fmt::format("no material named \"{}\"; {}", name, known_names_hint(name, material_names)));
     };
 
+    if (sc.terrain && !sc.terrain->material.empty() && !sc.material(sc.terrain->material))
+        d.error("terrain.material", fmt::format("no material named \"{}\"; {}", sc.terrain->material, known_names_hint(sc.terrain->material, material_names)));
     for_each_table(root, "wall", d, [&](TableReader& r, std::size_t i) {
         WallSpec w;
         w.kind = r.choice("kind", {"plane", "box", "mesh"}, true).value_or("");
@@ -348,6 +361,7 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
     for (const auto& b : sc.bodies) groups.push_back(b.group);
     for (const auto& p : sc.particles) groups.push_back(p.group);
     for (const auto& w : sc.walls) groups.push_back(w.group);
+    if (sc.terrain) groups.push_back(sc.terrain->group);
     std::sort(groups.begin(), groups.end());
     groups.erase(std::unique(groups.begin(), groups.end()), groups.end());
     auto check_group = [&](TableReader& r, std::string_view key, const std::string& g) {

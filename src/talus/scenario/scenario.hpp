@@ -67,6 +67,12 @@ struct WallSpec {
     Real until = never;
 };
 
+struct TerrainSpec {
+    std::filesystem::path file;  // any GDAL raster
+    std::string material, group = "terrain";
+    std::optional<Real> cell_size;  // bilinear resampling to this cell size [m]
+};
+
 struct RegionSpec {
     std::string kind;               // box | sphere
     Vec3 min, max, center;
@@ -132,6 +138,7 @@ struct Scenario {
     std::vector<MaterialSpec> materials;
     std::vector<ContactSpec> contacts;
     std::vector<WallSpec> walls;
+    std::optional<TerrainSpec> terrain;
     std::vector<BodySpec> bodies;
     std::vector<ParticleSpec> particles;
     std::vector<MonitorSpec> monitors;
