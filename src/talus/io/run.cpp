@@ -71,8 +71,8 @@ struct Schedule {
 
 class Runner {
 public:
-    Runner(const scenario::Scenario& sc, const RunOptions& opt, fs::path dir, bool resuming)
-        : m_sc(sc), m_opt(opt), m_dir(std::move(dir)), m_resuming(resuming) {}
+    Runner(const scenario::Scenario& sc, const RunOptions& opt, fs::path dir, bool resuming, scenario::BuiltSimulation sim)
+        : m_sc(sc), m_opt(opt), m_dir(std::move(dir)), m_resuming(resuming), m_sim(std::move(sim)) {}
 
     RunResult run();
 
@@ -97,6 +97,7 @@ private:
     std::ofstream m_history;
     double m_frame_every = 0, m_history_every = 0;
     double m_resumed_from = -1;
+    double m_last_history_time = -1;  // a row per time: the final row is not repeated
 };
 
 std::uint64_t scenario_hash(const scenario::Scenario& sc) { return fnv1a(sc.source_text.data(), sc.source_text.size()); }
@@ -163,6 +164,8 @@ void Runner::open_outputs() {
 
 void Runner::write_history() {
     const dem::Solver& s = m_sim.solver;
+    if (s.time() <= m_last_history_time) return;
+    m_last_history_time = s.time();
     const dem::Energy e = s.energy();
     double sum_speed = 0, max_speed = 0;
     for (const auto& v : s.particles.velocity) {
@@ -219,6 +222,36 @@ void Runner::write_frame() {
 
 constexpr std::uint64_t checkpoint_magic = 0x74616c7573434b31ULL;  // "talusCK1"
 
+struct CheckpointHeader {
+    std::uint64_t scenario_hash = 0;
+    std::string scenario_file;
+    int threads = 0;
+    double dt = 0;
+};
+
+/// Opens the latest checkpoint of a run directory and reads its header; `in` is left at the
+/// schedule that follows it.
+CheckpointHeader open_latest_checkpoint(const fs::path& dir, std::ifstream& in) {
+    std::ifstream latest(dir / "checkpoints" / "latest");
+    std::string name;
+    if (!latest || !(latest >> name)) throw InputError(Diagnostic{dir.string(), 0, 0, "", "no checkpoint to resume from (checkpoints/latest is missing)"});
+    const fs::path file = dir / "checkpoints" / name;
+    in.open(file, std::ios::binary);
+    if (!in) throw InputError(Diagnostic{file.string(), 0, 0, "", "cannot open the checkpoint"});
+    std::uint64_t magic = 0, n = 0;
+    CheckpointHeader h;
+    in.read(reinterpret_cast<char*>(&magic), sizeof magic);
+    in.read(reinterpret_cast<char*>(&h.scenario_hash), sizeof h.scenario_hash);
+    in.read(reinterpret_cast<char*>(&n), sizeof n);
+    if (!in || magic != checkpoint_magic || n > 4096) throw InputError(Diagnostic{file.string(), 0, 0, "", "not a talus checkpoint"});
+    h.scenario_file.resize(n);
+    in.read(h.scenario_file.data(), static_cast<std::streamsize>(n));
+    in.read(reinterpret_cast<char*>(&h.threads), sizeof h.threads);
+    in.read(reinterpret_cast<char*>(&h.dt), sizeof h.dt);
+    if (!in) throw InputError(Diagnostic{file.string(), 0, 0, "", "the checkpoint is truncated"});
+    return h;
+}
+
 void Runner::write_checkpoint() {
     const fs::path cdir = m_dir / "checkpoints";
     fs::create_directories(cdir);
@@ -256,30 +289,17 @@ void Runner::write_checkpoint() {
 }
 
 bool Runner::load_checkpoint() {
-    const fs::path cdir = m_dir / "checkpoints";
-    std::ifstream latest(cdir / "latest");
-    std::string name;
-    if (!latest || !(latest >> name)) throw InputError(Diagnostic{m_dir.string(), 0, 0, "", "no checkpoint to resume from (checkpoints/latest is missing)"});
-    std::ifstream in(cdir / name, std::ios::binary);
-    if (!in) throw InputError(Diagnostic{(cdir / name).string(), 0, 0, "", "cannot open the checkpoint"});
+    std::ifstream in;
+    const CheckpointHeader h = open_latest_checkpoint(m_dir, in);
     auto pod = [&](auto& x) { in.read(reinterpret_cast<char*>(&x), sizeof x); };
     auto str = [&]() { std::uint64_t n = 0; pod(n); std::string t(n, '\0'); in.read(t.data(), static_cast<std::streamsize>(n)); return t; };
-    std::uint64_t magic = 0, hash = 0;
-    pod(magic);
-    if (magic != checkpoint_magic) throw InputError(Diagnostic{(cdir / name).string(), 0, 0, "", "not a talus checkpoint"});
-    pod(hash);
-    str();
-    int threads = 0;
-    double dt = 0;
-    pod(threads);
-    pod(dt);
-    if (hash != scenario_hash(m_sc))
+    if (h.scenario_hash != scenario_hash(m_sc))
         throw InputError(Diagnostic{m_sc.file.string(), 0, 0, "", "the scenario changed since the checkpoint was written; resume needs the same scenario"});
-    if (threads != m_sim.solver.settings.threads)
-        throw InputError(Diagnostic{(cdir / name).string(), 0, 0, "threads",
+    if (h.threads != m_sim.solver.settings.threads)
+        throw InputError(Diagnostic{(m_dir / "checkpoints").string(), 0, 0, "threads",
                                     fmt::format("the checkpoint was written with {} threads; resume with --threads {} (results depend on the thread count)",
-                                                threads, threads)});
-    m_sim.solver.settings.dt = dt;
+                                                h.threads, h.threads)});
+    m_sim.solver.settings.dt = h.dt;
     pod(m_sched.next_frame); pod(m_sched.next_history); pod(m_sched.next_checkpoint); pod(m_sched.frame);
     std::uint64_t npvd = 0;
     pod(npvd);
@@ -364,7 +384,6 @@ void Runner::write_summary(const std::string& stopped_by, double wall) {
 }
 
 RunResult Runner::run() {
-    m_sim = scenario::build_simulation(m_sc, scenario::resolve_threads(m_opt.threads, m_sc.simulation.threads));
     dem::Solver& s = m_sim.solver;
     const double duration = m_sc.simulation.duration;
     m_frame_every = m_sc.output.every > 0 ? m_sc.output.every : duration / 20;
@@ -502,30 +521,21 @@ RunResult run_scenario(const scenario::Scenario& sc, const RunOptions& opt) {
             throw InputError(Diagnostic{sc.file.string(), 0, 0, "output.dir",
                                         fmt::format("\"{}\" exists and is not empty; expected a new directory, or output.overwrite = true (or --overwrite)", dir.string())});
     }
-    // Build once first so that every input error surfaces before the directory is touched.
-    { auto probe = scenario::build_simulation(sc, 1); (void)probe; }
+    // Built before the directory is touched, so every input error surfaces with nothing written.
+    auto sim = scenario::build_simulation(sc, scenario::resolve_threads(opt.threads, sc.simulation.threads));
     if (fs::exists(dir)) fs::remove_all(dir);
-    Runner runner(sc, opt, dir, false);
+    Runner runner(sc, opt, dir, false, std::move(sim));
     return runner.run();
 }
 
 RunResult resume_run(const fs::path& dir, const RunOptions& opt) {
-    const fs::path latest = dir / "checkpoints" / "latest";
-    std::ifstream l(latest);
-    std::string name;
-    if (!l || !(l >> name)) throw InputError(Diagnostic{dir.string(), 0, 0, "", "no checkpoint to resume from (checkpoints/latest is missing)"});
-    std::ifstream in(dir / "checkpoints" / name, std::ios::binary);
-    std::uint64_t magic = 0, hash = 0, n = 0;
-    in.read(reinterpret_cast<char*>(&magic), 8);
-    in.read(reinterpret_cast<char*>(&hash), 8);
-    in.read(reinterpret_cast<char*>(&n), 8);
-    if (!in || magic != checkpoint_magic || n > 4096) throw InputError(Diagnostic{(dir / "checkpoints" / name).string(), 0, 0, "", "not a talus checkpoint"});
-    std::string file(n, '\0');
-    in.read(file.data(), static_cast<std::streamsize>(n));
+    std::ifstream in;
+    const std::string file = open_latest_checkpoint(dir, in).scenario_file;
     scenario::Scenario sc = file.find("<embedded>") != std::string::npos
                                 ? scenario::parse_scenario_text(scenario::embedded_scenario_text(), "<embedded>", fs::current_path())
                                 : scenario::parse_scenario_file(file);
-    Runner runner(sc, opt, dir, true);
+    auto sim = scenario::build_simulation(sc, scenario::resolve_threads(opt.threads, sc.simulation.threads));
+    Runner runner(sc, opt, dir, true, std::move(sim));
     return runner.run();
 }
 

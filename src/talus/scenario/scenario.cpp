@@ -127,7 +127,7 @@ LinearContact::NormalMode parse_normal_mode(TableReader& r) {
 
 /// Damping from a ratio, a LAMMPS-style rate, or a restitution coefficient (one of the three).
 void parse_damping(TableReader& r, std::string_view ratio_key, std::string_view rate_key, std::string_view e_key,
-                   LinearContact::NormalMode mode, Real& value, bool& is_rate, bool& given_rate, bool& given_any) {
+                   LinearContact::NormalMode mode, Real& value, bool& is_rate) {
     const auto ratio = r.quantity(ratio_key, Dimension::dimensionless, false, {0.0, 1.0, false, "a damping ratio in [0, 1) (fraction of critical)"});
     const auto rate = r.quantity(rate_key, Dimension::rate, false, non_negative("a damping rate >= 0 [1/s]"));
     const auto e = r.quantity(e_key, Dimension::dimensionless, false, {0.0, 1.0, true, "a restitution coefficient in (0, 1]"});
@@ -137,9 +137,8 @@ void parse_damping(TableReader& r, std::string_view ratio_key, std::string_view 
                               fmt::format("give only one of {}, {} and {}", ratio_key, rate_key, e_key));
         return;
     }
-    given_any = given_any || given > 0;
     if (ratio) { value = *ratio; is_rate = false; }
-    if (rate) { value = *rate; is_rate = true; given_rate = true; }
+    if (rate) { value = *rate; is_rate = true; }
     if (e) {
         const Real beta = dem::damping_from_restitution(*e, mode);
         if (beta < 0) {
@@ -171,10 +170,9 @@ void parse_material(TableReader& r, MaterialSpec& m) {
     else m.shear_stiffness = m.normal_stiffness;
     m.friction = r.quantity_or("friction", Dimension::dimensionless, 0.5, non_negative("a friction coefficient >= 0"));
     m.normal_mode = parse_normal_mode(r);
-    bool rate_n = false, rate_t = false, any = false;
     bool is_rate_n = false, is_rate_t = false;
-    parse_damping(r, "normal_damping", "normal_damping_rate", "restitution", m.normal_mode, m.normal_damping, is_rate_n, rate_n, any);
-    parse_damping(r, "shear_damping", "shear_damping_rate", "shear_restitution", LinearContact::NormalMode::full, m.shear_damping, is_rate_t, rate_t, any);
+    parse_damping(r, "normal_damping", "normal_damping_rate", "restitution", m.normal_mode, m.normal_damping, is_rate_n);
+    parse_damping(r, "shear_damping", "shear_damping_rate", "shear_restitution", LinearContact::NormalMode::full, m.shear_damping, is_rate_t);
     if ((r.has("normal_damping_rate") || r.has("shear_damping_rate")) &&
         (r.has("normal_damping") || r.has("restitution") || r.has("shear_damping") || r.has("shear_restitution"))) {
         r.diagnostics().error(r.where("normal_damping_rate"), r.key_path("normal_damping_rate"),
