@@ -14,12 +14,15 @@ add_library(talus
   geometry/mesh.cpp
   terrain/raster.cpp
   terrain/heightfield.cpp
+  terrain/polygon.cpp
   dem/particles.cpp
   dem/walls.cpp
   dem/solver.cpp
   dem/damping.cpp
   scenario/toml_reader.cpp
   scenario/scenario.cpp
+  scenario/region.cpp
+  scenario/fill.cpp
   scenario/build.cpp
   scenario/default_scenario.cpp
   scenario/resolved.cpp

@@ -1,5 +1,7 @@
 #include "talus/dem/particles.hpp"
 
+#include <numbers>
+
 namespace talus::dem {
 
 namespace {
@@ -21,6 +23,17 @@ void for_each_array(Particles& p, F&& f) {
 
 void Particles::resize(std::size_t n) {
     for_each_array(*this, [n](auto& v) { v.resize(n); });
+}
+
+void Particles::set_solid(std::size_t i, Real r, Real density, int dimension, bool is_fixed) {
+    const Real m = density * (dimension == 2 ? std::numbers::pi * r * r : 4.0 / 3.0 * std::numbers::pi * r * r * r);
+    const Real I = (dimension == 2 ? 0.5 : 0.4) * m * r * r;
+    radius[i] = r;
+    mass[i] = m;
+    inertia[i] = I;
+    fixed[i] = is_fixed ? (fixed_translation | fixed_rotation) : fixed_none;
+    inv_mass[i] = is_fixed ? 0 : 1 / m;
+    inv_inertia[i] = is_fixed ? 0 : 1 / I;
 }
 
 void Particles::permute(const std::vector<std::int32_t>& order, int threads) {

@@ -30,6 +30,10 @@ struct Particles {
 
     void resize(std::size_t n);
 
+    /// Sets radius, mass and inertia of particle i: a sphere, or in 2D a disk of unit
+    /// thickness; inverse mass and inertia are 0 when it is fixed.
+    void set_solid(std::size_t i, Real r, Real density, int dimension, bool is_fixed);
+
     /// Reorders every per-particle array: new[i] = old[order[i]].
     void permute(const std::vector<std::int32_t>& order, int threads = 1);
 };

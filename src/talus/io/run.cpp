@@ -359,8 +359,13 @@ void Runner::write_summary(const std::string& stopped_by, double wall) {
     std::vector<JsonObject> bodies;
     for (const auto& b : m_sim.bodies) {
         JsonObject bj;
-        bj.add("name", b.name).add("particles", b.particles).add("region_volume_m3", b.region_volume)
-          .add("particle_volume_m3", b.particle_volume).add("porosity", b.porosity);
+        bj.add("name", b.name).add("fill", b.fill).add("particles", b.particles).add("region_volume_m3", b.region_volume)
+          .add("particle_volume_m3", b.particle_volume).add("porosity", b.porosity)
+          .add("volume_from_particles_m3", b.volume_from_particles)
+          .add("volume_difference", (b.volume_from_particles - b.region_volume) / b.region_volume)
+          .add("max_overlap_ratio", b.max_overlap);
+        if (b.porosity_target) bj.add("porosity_target", *b.porosity_target);
+        if (b.fill == "deposit") bj.add("removed", b.removed).add("settle_time_s", b.settle_time).add("settled", b.settled);
         bodies.push_back(bj);
     }
     j.add("bodies", bodies);

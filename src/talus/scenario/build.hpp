@@ -1,5 +1,6 @@
 #pragma once
 // From a validated scenario to a runnable DEM solver: contact classes, pair table, fills, walls.
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -9,11 +10,17 @@
 namespace talus::scenario {
 
 struct BodyReport {
-    std::string name;
+    std::string name, fill;
     std::size_t particles = 0;
-    Real region_volume = 0;    // [m3]
-    Real particle_volume = 0;  // solid volume of the particles [m3] (2D: area x unit thickness)
-    Real porosity = 0;         // 1 - particle_volume / region_volume
+    Real region_volume = 0;          // from the geometry or rasters [m3] (2D: area x unit thickness)
+    Real particle_volume = 0;        // solid volume of the particles [m3]
+    Real porosity = 0;               // measured by sampling points of the region
+    std::optional<Real> porosity_target;  // random fills
+    Real volume_from_particles = 0;  // particle_volume / (1 - porosity) [m3]
+    Real max_overlap = 0;            // largest overlap / smaller radius left by the fill
+    std::size_t removed = 0;         // deposit fills: particles cut away
+    Real settle_time = 0;            // deposit fills: settling time [s]
+    bool settled = true;             // deposit fills: came to rest before fill.max_time
 };
 
 struct BuiltSimulation {
@@ -24,6 +31,10 @@ struct BuiltSimulation {
     Real critical_dt = 0;
     bool dt_auto = true;
 };
+
+/// The contact of two materials: stiffness in series (seed 000 Eq. 1), the smaller friction
+/// and rolling friction, the mean damping ratios.
+dem::LinearContact::Params mixed_contact(const MaterialSpec& a, const MaterialSpec& b);
 
 /// Builds the solver. threads: 0 = all cores. Throws InputError (e.g. dt above the critical step).
 BuiltSimulation build_simulation(const Scenario& sc, int threads);

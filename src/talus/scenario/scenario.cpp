@@ -26,19 +26,6 @@ const std::vector<std::string>& known_monitor_fields() {
     return f;
 }
 
-bool RegionSpec::contains(const Vec3& p, Real r) const {
-    if (kind == "sphere") return norm(p - center) + r <= radius * (1 + 1e-12);
-    const Real eps = 1e-9 * std::max({1.0, std::fabs(max.x - min.x), std::fabs(max.y - min.y), std::fabs(max.z - min.z)});
-    return p.x - r >= min.x - eps && p.x + r <= max.x + eps && p.y - r >= min.y - eps && p.y + r <= max.y + eps &&
-           p.z - r >= min.z - eps && p.z + r <= max.z + eps;
-}
-Vec3 RegionSpec::lower() const { return kind == "sphere" ? center - Vec3{radius, radius, radius} : min; }
-Vec3 RegionSpec::upper() const { return kind == "sphere" ? center + Vec3{radius, radius, radius} : max; }
-Real RegionSpec::volume() const {
-    if (kind == "sphere") return 4.0 / 3.0 * std::numbers::pi * radius * radius * radius;
-    return (max.x - min.x) * (max.y - min.y) * (max.z - min.z);
-}
-
 fs::path Scenario::resolve(const fs::path& p) const {
     if (p.is_absolute()) return p;
     return file.parent_path() / p;
@@ -187,8 +174,15 @@ void parse_material(TableReader& r, MaterialSpec& m) {
     r.check_unknown();
 }
 
-void parse_region(TableReader& r, RegionSpec& g) {
-    g.kind = r.choice("kind", {"box", "sphere"}, true).value_or("");
+void parse_region(TableReader& r, RegionSpec& g, const Scenario& sc) {
+    g.line = static_cast<int>(r.where().begin.line);
+    g.kind = r.choice("kind", {"box", "sphere", "between_surfaces", "polygon"}, true).value_or("");
+    auto file = [&](std::string_view key, bool required, std::filesystem::path& out) {
+        if (auto f = r.string(key, required)) {
+            out = sc.resolve(*f);
+            if (!fs::exists(out)) r.diagnostics().error(r.where(key), r.key_path(key), fmt::format("\"{}\" does not exist (looked for {})", *f, out.string()));
+        }
+    };
     if (g.kind == "box") {
         g.min = r.vec3("min", Dimension::length, true).value_or(Vec3{});
         g.max = r.vec3("max", Dimension::length, true).value_or(Vec3{});
@@ -197,13 +191,29 @@ void parse_region(TableReader& r, RegionSpec& g) {
     } else if (g.kind == "sphere") {
         g.center = r.vec3("center", Dimension::length, true).value_or(Vec3{});
         g.radius = r.quantity("radius", Dimension::length, true, positive("a radius > 0")).value_or(0);
+    } else if (g.kind == "between_surfaces") {
+        file("top", true, g.top);
+        file("bottom", true, g.bottom);
+        file("polygon", false, g.polygon);
+    } else if (g.kind == "polygon") {
+        file("file", true, g.polygon);
+        file("top", false, g.top);
+        file("bottom", false, g.bottom);
+        g.zmin = r.quantity("zmin", Dimension::length, false);
+        g.zmax = r.quantity("zmax", Dimension::length, false);
+        if (g.top.empty() == !g.zmax.has_value())
+            r.diagnostics().error(r.where(), r.key_path("zmax"), "a polygon region needs its top as zmax or as a raster `top` (one of the two)");
+        if (g.bottom.empty() == !g.zmin.has_value())
+            r.diagnostics().error(r.where(), r.key_path("zmin"), "a polygon region needs its floor as zmin or as a raster `bottom` (one of the two)");
+        if (g.zmin && g.zmax && *g.zmax <= *g.zmin)
+            r.diagnostics().error(r.where("zmax"), r.key_path("zmax"), fmt::format("{} is not above zmin {}; expected zmax > zmin", *g.zmax, *g.zmin));
     }
-    r.node("min"); r.node("max"); r.node("center"); r.node("radius");
+    for (const char* k : {"min", "max", "center", "radius", "top", "bottom", "polygon", "file", "zmin", "zmax"}) r.node(k);
     r.check_unknown();
 }
 
 void parse_fill(TableReader& r, FillSpec& f) {
-    f.kind = r.choice("kind", {"lattice", "random"}, true).value_or("");
+    f.kind = r.choice("kind", {"lattice", "random", "deposit"}, true).value_or("");
     f.packing = r.choice("packing", {"cubic", "hexagonal"}, false).value_or("hexagonal");
     f.radius = r.quantity_or("radius", Dimension::length, 0, positive("a radius > 0"));
     f.spacing = r.quantity("spacing", Dimension::length, false, positive("a spacing > 0"));
@@ -214,15 +224,20 @@ void parse_fill(TableReader& r, FillSpec& f) {
     f.radius_max = r.quantity_or("radius_max", Dimension::length, 0, positive("a radius > 0"));
     f.porosity = r.quantity_or("porosity", Dimension::dimensionless, 0.4, {0.0, 1.0, true, "a porosity in (0, 1)"});
     f.count = r.integer("count", false, {0.0, 1e10, true, "a particle count > 0"});
+    f.gravity = r.vec3("gravity", Dimension::acceleration, false);
+    f.local_damping = r.quantity_or("local_damping", Dimension::dimensionless, 0.7, {0.0, 1.0, false, "a local damping in [0, 1)"});
+    f.friction = r.quantity("friction", Dimension::dimensionless, false, non_negative("a friction coefficient >= 0"));
+    f.rest_speed = r.quantity_or("rest_speed", Dimension::velocity, 0, positive("a speed > 0"));
+    f.max_time = r.quantity_or("max_time", Dimension::time, 0, positive("a time > 0"));
     if (f.kind == "lattice" && f.radius <= 0 && !r.has("radius"))
         r.diagnostics().error(r.where(), r.key_path("radius"), "missing; a lattice fill needs a particle radius");
     if (f.kind == "lattice" && f.spacing && *f.spacing < 2 * f.radius)
         r.diagnostics().error(r.where("spacing"), r.key_path("spacing"), fmt::format("{} is less than the diameter {}; expected a spacing >= 2 x radius", *f.spacing, 2 * f.radius));
-    if (f.kind == "random") {
+    if (f.kind == "random" || f.kind == "deposit") {
         if (f.radius_min <= 0 && f.radius > 0) f.radius_min = f.radius_max = f.radius;
         if (f.radius_max <= 0) f.radius_max = f.radius_min;
         if (f.radius_min <= 0)
-            r.diagnostics().error(r.where(), r.key_path("radius_min"), "missing; a random fill needs radius_min and radius_max (or radius)");
+            r.diagnostics().error(r.where(), r.key_path("radius_min"), fmt::format("missing; a {} fill needs radius_min and radius_max (or radius)", f.kind));
         else if (f.radius_max < f.radius_min)
             r.diagnostics().error(r.where("radius_max"), r.key_path("radius_max"), "is below radius_min; expected radius_max >= radius_min");
     }
@@ -334,7 +349,7 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
         b.group = r.string("group", false).value_or(b.name);
         b.material = r.string("material", true).value_or("");
         check_material(r, b.material);
-        if (auto g = r.table("region", true)) parse_region(*g, b.region);
+        if (auto g = r.table("region", true)) parse_region(*g, b.region, sc);
         if (auto f = r.table("fill", true)) parse_fill(*f, b.fill);
         b.velocity = r.vec3("velocity", Dimension::velocity, false).value_or(Vec3{});
         r.check_unknown();

@@ -74,25 +74,32 @@ struct TerrainSpec {
 };
 
 struct RegionSpec {
-    std::string kind;               // box | sphere
+    std::string kind;               // box | sphere | between_surfaces | polygon
+    int line = 0;
     Vec3 min, max, center;
     Real radius = 0;
-    bool contains(const Vec3& p, Real r) const;
-    Vec3 lower() const;
-    Vec3 upper() const;
-    Real volume() const;
+    std::filesystem::path top, bottom;  // rasters (between_surfaces; polygon between surfaces)
+    std::filesystem::path polygon;      // OGR polygon file (polygon: `file`; between_surfaces: `polygon`)
+    std::optional<Real> zmin, zmax;     // polygon: the z range
 };
 
 struct FillSpec {
-    std::string kind;               // lattice | random
+    std::string kind;               // lattice | random | deposit
     std::string packing = "hexagonal";  // lattice: cubic | hexagonal
     Real radius = 0;
     std::optional<Real> spacing;
     Real jitter = 0;                // lattice: uniform jitter half-width per coordinate [m]
     std::string jitter_generator = "xoshiro";  // or "lcg64" (the DEM peer benchmark's generator)
     std::int64_t jitter_seed = 0;   // 0 = simulation seed
-    Real radius_min = 0, radius_max = 0, porosity = 0.4;  // random
+    Real radius_min = 0, radius_max = 0, porosity = 0.4;  // random (porosity: the target)
     std::optional<std::int64_t> count;
+    // deposit (fill-and-remove): the rain settles under `gravity` (default the scenario's, may be
+    // tilted) with high local damping until the fastest particle is below rest_speed.
+    std::optional<Vec3> gravity;
+    Real local_damping = 0.7;
+    std::optional<Real> friction;   // during the fill; default the material's
+    Real rest_speed = 0;            // [m/s]; 0 = 1e-3 sqrt(g x mean diameter)
+    Real max_time = 0;              // [s] of settling; 0 = 20 x the free-fall time of the rain
 };
 
 struct BodySpec {
