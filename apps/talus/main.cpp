@@ -1,4 +1,4 @@
-// talus: landslide runout simulation. Subcommands: run, check, info.
+// talus: landslide runout simulation. Subcommands: run, check, terrain, info.
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <filesystem>
@@ -16,6 +16,9 @@
 #include "talus/io/run.hpp"
 #include "talus/scenario/build.hpp"
 #include "talus/scenario/default_scenario.hpp"
+#include "talus/geometry/mesh.hpp"
+#include "talus/io/vtk.hpp"
+#include "talus/terrain/heightfield.hpp"
 #include "talus/terrain/raster.hpp"
 
 namespace fs = std::filesystem;
@@ -49,6 +52,38 @@ int print_info() {
     return 0;
 }
 
+/// `talus terrain`: what talus makes of a raster, optionally exported for inspection.
+int terrain_command(const std::string& file, double cell, const std::string& stl, const std::string& vtk) {
+    terrain::Raster dem = terrain::read_raster(file);
+    if (cell > 0) dem = terrain::resample(dem, cell);
+    const auto mesh = terrain::heightfield_mesh(dem, file);
+    double zmin = 1e300, zmax = -1e300, steepest = 0;
+    long nodata = 0;
+    for (double z : dem.values) {
+        if (dem.is_nodata(z)) { ++nodata; continue; }
+        zmin = std::min(zmin, z);
+        zmax = std::max(zmax, z);
+    }
+    for (const auto& t : mesh.triangles) {
+        const Vec3 n = normalized(cross(mesh.vertices[static_cast<std::size_t>(t[1])] - mesh.vertices[static_cast<std::size_t>(t[0])],
+                                        mesh.vertices[static_cast<std::size_t>(t[2])] - mesh.vertices[static_cast<std::size_t>(t[0])]));
+        steepest = std::max(steepest, std::acos(std::clamp(n.z, -1.0, 1.0)) * 180 / 3.14159265358979);
+    }
+    fmt::print("{}: {} x {} cells of {:.4g} x {:.4g} m, x {:.2f} .. {:.2f}, y {:.2f} .. {:.2f}\n", file, dem.cols, dem.rows, dem.dx,
+               -dem.dy, dem.xmin(), dem.xmax(), dem.ymin(), dem.ymax());
+    fmt::print("  elevation {:.2f} .. {:.2f} m, {} nodata cells, {} facets, steepest facet {:.1f} deg\n", zmin, zmax, nodata,
+               mesh.triangles.size(), steepest);
+    if (!stl.empty()) {
+        geometry::write_stl(stl, mesh);
+        fmt::print("  wrote {}\n", stl);
+    }
+    if (!vtk.empty()) {
+        io::write_mesh_vtp(vtk, mesh);
+        fmt::print("  wrote {}\n", vtk);
+    }
+    return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -79,6 +114,14 @@ int main(int argc, char** argv) {
     check->add_option("SCENARIO", check_file, "scenario TOML file")->required()->check(CLI::ExistingFile);
     check->add_option("--threads", check_threads, "threads (as for run)");
 
+    std::string terrain_file, terrain_stl, terrain_vtk;
+    double terrain_cell = 0;
+    auto* terr = app.add_subcommand("terrain", "describe a raster as the terrain talus builds from it; export it as STL or VTK");
+    terr->add_option("RASTER", terrain_file, "any raster GDAL reads (GeoTIFF, ESRI ASCII grid, ...)")->required()->check(CLI::ExistingFile);
+    terr->add_option("--cell-size", terrain_cell, "resample to this cell size [m] first (bilinear), as terrain.cell_size")->check(CLI::PositiveNumber);
+    terr->add_option("--stl", terrain_stl, "write the terrain mesh as binary STL");
+    terr->add_option("--vtk", terrain_vtk, "write the terrain mesh as VTK PolyData (.vtp) with elevation");
+
     app.add_subcommand("info", "print the build: version, backends, threads, dependencies");
 
     try {
@@ -90,6 +133,7 @@ int main(int argc, char** argv) {
     configure_logging(verbosity);
     try {
         if (app.got_subcommand("info")) return print_info();
+        if (app.got_subcommand("terrain")) return terrain_command(terrain_file, terrain_cell, terrain_stl, terrain_vtk);
         if (app.got_subcommand("check")) {
             const auto sc = scenario::parse_scenario_file(check_file);
             const auto built = scenario::build_simulation(sc, scenario::resolve_threads(check_threads, sc.simulation.threads));
@@ -98,8 +142,10 @@ int main(int argc, char** argv) {
                        built.solver.class_count(), built.solver.settings.dt, built.dt_auto ? "auto" : "given", built.critical_dt,
                        sc.simulation.duration);
             for (const auto& b : built.bodies)
-                fmt::print("  body {}: {} particles, porosity {:.3f} (region {:.4g} m3, solid {:.4g} m3)\n", b.name, b.particles, b.porosity,
-                           b.region_volume, b.particle_volume);
+                fmt::print("  body {}: {} fill, {} particles, porosity {:.3f}{}; volume {:.4g} m3 from the region, {:.4g} m3 from the particles "
+                           "(solid {:.4g} m3 / (1 - porosity))\n",
+                           b.name, b.fill, b.particles, b.porosity, b.porosity_target ? fmt::format(" (target {:.3f})", *b.porosity_target) : "",
+                           b.region_volume, b.volume_from_particles, b.particle_volume);
             return 0;
         }
         if (print_default) {

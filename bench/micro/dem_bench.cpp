@@ -1,8 +1,15 @@
-// Micro-benchmarks: cost of one contact-law evaluation and of whole DEM steps on a settling
-// column, per particle-step. Run: build/bench/talus_micro_bench
+// Micro-benchmarks: cost of one contact-law evaluation, of whole DEM steps on a settling
+// column (per particle-step), and of sphere-terrain contact queries and steps on heightfields
+// of 10^4 to 10^6 facets. Run: build/bench/talus_micro_bench
 #include <benchmark/benchmark.h>
 
+#include <cmath>
+
+#include "talus/core/rng.hpp"
 #include "talus/dem/linear_contact.hpp"
+#include "talus/dem/solver.hpp"
+#include "talus/geometry/triangle.hpp"
+#include "talus/terrain/heightfield.hpp"
 #include "talus/scenario/build.hpp"
 #include "talus/scenario/scenario.hpp"
 
@@ -58,5 +65,99 @@ fill = { kind = "lattice", packing = "cubic", radius = 0.01, spacing = 0.022, ji
     state.counters["particle_steps_per_s"] = benchmark::Counter(static_cast<double>(state.iterations() * static_cast<std::int64_t>(sim.solver.particles.size())), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_ColumnSteps)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+namespace {
+
+/// A bumpy terrain of about `facets` triangles on a 10 m grid (two per cell quad).
+terrain::Raster bumpy_terrain(std::int64_t facets) {
+    terrain::Raster dem;
+    dem.cols = dem.rows = static_cast<int>(std::lround(std::sqrt(static_cast<double>(facets) / 2))) + 1;
+    dem.dx = 10;
+    dem.dy = -10;
+    dem.values.resize(static_cast<std::size_t>(dem.cols) * static_cast<std::size_t>(dem.rows));
+    for (int row = 0; row < dem.rows; ++row)
+        for (int col = 0; col < dem.cols; ++col)
+            dem.at(col, row) = 20 * std::sin(0.05 * col) * std::cos(0.07 * row) + 0.3 * 10 * col;
+    return dem;
+}
+
+}  // namespace
+
+// One broad- plus narrow-phase query of a sphere (radius 5 m, reach 6 m) resting on the terrain:
+// the candidate facets under it and their closest points. Arg 1: heightfield lookup (the
+// default for terrain); 0: the generic uniform grid of triangle boxes, for comparison.
+// Arg 2: 1 = spheres within a 1 km x 1 km window (a landslide's footprint: the facets it
+// touches stay in cache), 0 = anywhere on the terrain (cache-cold lookups on big terrains).
+static void BM_TerrainQuery(benchmark::State& state) {
+    const terrain::Raster dem = bumpy_terrain(state.range(0));
+    dem::MeshWall wall;
+    wall.mesh = terrain::heightfield_mesh(dem, "bench");
+    if (!state.range(1)) {
+        wall.mesh.grid.reset();
+        wall.build_grid(4 * 5 + 1);
+    }
+    Rng rng(1);
+    std::vector<Vec3> points(4096);
+    const double x0 = dem.x_center(1), x1 = dem.x_center(dem.cols - 2), y0 = dem.y_center(dem.rows - 2), y1 = dem.y_center(1);
+    const double half = state.range(2) ? 500.0 : 1e30;
+    const double xc = 0.5 * (x0 + x1), yc = 0.5 * (y0 + y1);
+    for (auto& p : points) {
+        const double x = rng.uniform(std::max(x0, xc - half), std::min(x1, xc + half));
+        const double y = rng.uniform(std::max(y0, yc - half), std::min(y1, yc + half));
+        p = {x, y, dem.sample(x, y) + 5};
+    }
+    const Real reach = 6;
+    std::size_t k = 0, touching = 0;
+    for (auto _ : state) {
+        const Vec3& c = points[k++ & 4095];
+        const Vec3 r3{reach, reach, reach};
+        wall.for_each_candidate(c - r3, c + r3, [&](int t) {
+            const auto& tri = wall.mesh.triangles[static_cast<std::size_t>(t)];
+            const auto cp = geometry::closest_point_on_triangle(c, wall.mesh.vertices[static_cast<std::size_t>(tri[0])],
+                                                                wall.mesh.vertices[static_cast<std::size_t>(tri[1])],
+                                                                wall.mesh.vertices[static_cast<std::size_t>(tri[2])]);
+            touching += norm2(cp.point - c) <= reach * reach;
+        });
+    }
+    benchmark::DoNotOptimize(touching);
+    state.counters["facets"] = static_cast<double>(wall.mesh.triangles.size());
+    state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_TerrainQuery)->ArgsProduct({{10'000, 100'000, 1'000'000}, {1, 0}, {1, 0}});
+
+// Whole steps of 2,000 spheres (radius 4 m) sliding on the same terrains: the per-step cost
+// must not grow with the terrain's size.
+static void BM_TerrainSteps(benchmark::State& state) {
+    const terrain::Raster dem = bumpy_terrain(state.range(0));
+    dem::Solver s;
+    dem::MeshWall wall;
+    wall.mesh = terrain::heightfield_mesh(dem, "bench");
+    s.meshes.push_back(std::move(wall));
+    dem::LinearContact::Params p;
+    p.normal_stiffness = 5e8;
+    p.shear_stiffness = 2.5e8;
+    p.friction = 0.3;
+    p.normal_damping = 0.3;
+    s.contact_table = {p};
+    s.classes = {dem::ClassProperties{}};
+    const int n = 2000;
+    s.particles.resize(n);
+    const double xc = dem.x_center(dem.cols / 2), yc = dem.y_center(dem.rows / 2);
+    for (int i = 0; i < n; ++i) {
+        const double x = xc + 9 * (i % 20), y = yc + 9 * ((i / 20) % 10);
+        const int layer = i / 200;
+        s.particles.position[static_cast<std::size_t>(i)] = s.particles.initial_position[static_cast<std::size_t>(i)] = {x, y, dem.sample(x, y) + 4.5 + 9 * layer};
+        s.particles.set_solid(static_cast<std::size_t>(i), 4, 2600, 3, false);
+        s.particles.id[static_cast<std::size_t>(i)] = i;
+    }
+    s.settings.threads = 1;
+    s.settings.dt = 0.2 * s.critical_time_step();
+    s.initialize();
+    for (int k = 0; k < 500; ++k) s.step();  // land on the terrain
+    for (auto _ : state) s.step();
+    state.counters["facets"] = static_cast<double>(s.meshes[0].mesh.triangles.size());
+    state.SetItemsProcessed(state.iterations() * n);
+}
+BENCHMARK(BM_TerrainSteps)->Arg(10'000)->Arg(100'000)->Arg(1'000'000)->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();

@@ -15,6 +15,7 @@ add_library(talus
   terrain/raster.cpp
   terrain/heightfield.cpp
   terrain/polygon.cpp
+  terrain/deposit.cpp
   dem/particles.cpp
   dem/walls.cpp
   dem/solver.cpp

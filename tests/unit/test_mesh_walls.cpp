@@ -1,9 +1,15 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
+#include <set>
 
 #include "talus/core/error.hpp"
+#include "talus/core/rng.hpp"
+#include "talus/dem/walls.hpp"
 #include "talus/geometry/mesh.hpp"
+#include "talus/geometry/triangle.hpp"
+#include "talus/terrain/heightfield.hpp"
 #include "test_support.hpp"
 
 using namespace talus;
@@ -88,4 +94,41 @@ TEST(MeshWall, SphereOnARidgeTouchesTheEdge) {
     const Vec3 f = sim.solver.particles.force[0];
     EXPECT_NEAR(f.z, 1e6 / 2 * 0.001, 1e-6);  // contact stiffness: 1e6 and 1e6 in series; overlap 1 mm
     EXPECT_NEAR(f.x, 0, 1e-9);
+}
+
+TEST(MeshWall, HeightfieldLookupFindsWhatABruteForceSearchFinds) {
+    // A bumpy 60 x 40 raster with a nodata hole; random query boxes, some off the grid.
+    terrain::Raster dem;
+    dem.cols = 60;
+    dem.rows = 40;
+    dem.dx = 2;
+    dem.dy = -2;
+    dem.x0 = 100;
+    dem.y0 = 500;
+    dem.nodata = -9999;
+    dem.values.resize(60 * 40);
+    for (int row = 0; row < dem.rows; ++row)
+        for (int col = 0; col < dem.cols; ++col) dem.at(col, row) = 3 * std::sin(0.3 * col) * std::cos(0.2 * row) + 0.1 * col;
+    dem.at(20, 10) = -9999;
+    dem::MeshWall wall;
+    wall.mesh = terrain::heightfield_mesh(dem, "bumps");
+    ASSERT_TRUE(wall.mesh.grid.has_value());
+    Rng rng(4);
+    for (int q = 0; q < 2000; ++q) {
+        const Vec3 c{rng.uniform(90, 230), rng.uniform(410, 510), rng.uniform(-5, 10)};
+        const Real reach = rng.uniform(0.2, 5);
+        std::set<int> fast, brute;
+        const Vec3 r3{reach, reach, reach};
+        auto touches = [&](int t) {
+            const auto& tri = wall.mesh.triangles[static_cast<std::size_t>(t)];
+            const auto cp = geometry::closest_point_on_triangle(c, wall.mesh.vertices[static_cast<std::size_t>(tri[0])],
+                                                                wall.mesh.vertices[static_cast<std::size_t>(tri[1])],
+                                                                wall.mesh.vertices[static_cast<std::size_t>(tri[2])]);
+            return norm2(cp.point - c) <= reach * reach;
+        };
+        wall.for_each_candidate(c - r3, c + r3, [&](int t) { if (touches(t)) fast.insert(t); });
+        for (int t = 0; t < static_cast<int>(wall.mesh.triangles.size()); ++t)
+            if (touches(t)) brute.insert(t);
+        ASSERT_EQ(fast, brute) << "query " << q << " at (" << c.x << ", " << c.y << ", " << c.z << "), reach " << reach;
+    }
 }

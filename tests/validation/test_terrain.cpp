@@ -58,3 +58,56 @@ material = "m"
     EXPECT_NEAR(dot(sim.solver.particles.velocity[0], down), a, 0.01 * a);
     EXPECT_NEAR(dot(d, n), 0, 1e-4);  // stayed on the surface: no bumps
 }
+
+// The same sphere on the heightfield and on the analytic plane it samples, held (friction and
+// rolling resistance above tan(theta): a free sphere would roll) and released (sliding): the
+// trajectories agree to 1e-4 of the travel. What differs is the shear spring, which starts
+// afresh on each new facet the sphere slides onto (about 1e-5 of the travel is measured).
+TEST(Terrain, HeightfieldHoldsOrReleasesASphereExactlyAsItsPlane) {
+    const auto dir = test::temp_dir("terrain_vs_plane");
+    const double th = 30 * std::numbers::pi / 180, r = 0.1;
+    terrain::Raster dem;
+    dem.cols = 48;
+    dem.rows = 16;
+    dem.dx = 0.25;
+    dem.dy = -0.25;
+    dem.x0 = -2;
+    dem.y0 = 2;
+    dem.values.resize(static_cast<std::size_t>(dem.cols * dem.rows));
+    for (int row = 0; row < dem.rows; ++row)
+        for (int col = 0; col < dem.cols; ++col) dem.at(col, row) = -std::tan(th) * dem.x_center(col);
+    terrain::write_geotiff(dir / "slope.tif", dem);
+    const Vec3 n{std::sin(th), 0, std::cos(th)};
+    for (double mu : {0.8, 0.3}) {
+        const double rolling = mu > std::tan(th) ? 0.8 : 0.0;
+        Vec3 end[2];
+        for (int plane = 0; plane < 2; ++plane) {
+            const std::string ground = plane ? fmt::format("[[wall]]\nkind = \"plane\"\npoint = [0, 0, 0]\nnormal = [{}, 0, {}]\nmaterial = \"m\"\ngroup = \"terrain\"", n.x, n.z)
+                                             : fmt::format("[terrain]\nfile = \"{}\"\nmaterial = \"m\"", (dir / "slope.tif").string());
+            const Vec3 p = r * n + Vec3{0, 0.03, 0};
+            auto sim = test::build(fmt::format(R"(
+[simulation]
+duration = "2 s"
+dt_safety = 0.1
+[[material]]
+name = "m"
+density = 2600
+normal_stiffness = 1e7
+friction = {}
+rolling_friction = {}
+normal_damping = 0.7
+{}
+[[particle]]
+position = [{}, {}, {}]
+radius = {}
+material = "m"
+)", mu, rolling, ground, p.x, p.y, p.z, r));
+            test::run_for(sim.solver, 1.0);
+            end[plane] = sim.solver.particles.position[0];
+        }
+        const double travel = std::max(1e-3, norm(end[1] - r * n));
+        EXPECT_LT(norm(end[0] - end[1]), 1e-4 * travel) << "mu = " << mu;
+        if (mu > std::tan(th)) EXPECT_LT(norm(end[1] - (r * n + Vec3{0, 0.03, 0})), 1e-3) << "a held sphere stays (it moves only elastically)";
+        else EXPECT_GT(norm(end[1] - (r * n + Vec3{0, 0.03, 0})), 1.0);
+    }
+}

@@ -63,7 +63,7 @@ void Solver::prepare() {
     Real rmax = 0;
     for (Real r : particles.radius) rmax = std::max(rmax, r);
     for (auto& m : meshes)
-        if (m.cell_start.empty()) m.build_grid(4 * rmax + settings.skin);  // cells a few particles wide
+        if (!m.mesh.grid && m.cell_start.empty()) m.build_grid(4 * rmax + settings.skin);  // cells a few particles wide
 }
 
 Real Solver::critical_time_step() const {

@@ -1,6 +1,8 @@
 #pragma once
 // Walls: infinite planes and triangle meshes. Walls have infinite mass, their own contact
 // class (material and group) and accumulate the force they receive.
+#include <algorithm>
+#include <cmath>
 #include <limits>
 #include <string>
 #include <vector>
@@ -27,8 +29,9 @@ struct MeshWall {
     Real until = std::numeric_limits<Real>::infinity();
     bool active = true;
 
-    // Broad phase: a uniform grid of triangle bounding boxes, so that a query costs the
-    // triangles under a particle, not the size of the mesh.
+    // Broad phase, so that a query costs the triangles near a particle, not the size of the
+    // mesh: heightfields find their quads by arithmetic on the grid layout; other meshes use
+    // a uniform grid of triangle bounding boxes.
     Vec3 grid_origin;
     Real cell_size = 1;
     int nx = 1, ny = 1, nz = 1;
@@ -36,7 +39,8 @@ struct MeshWall {
     std::vector<int> cell_triangles;
 
     void build_grid(Real target_cell_size);
-    /// Appends the indices of triangles whose boxes overlap [lo, hi] (may repeat none).
+    /// Calls f(t) for the triangles that may touch the box [lo, hi] (a heightfield's quads under
+    /// it whose z range meets it; the grid cells' triangles otherwise, possibly repeated).
     template <class F>
     void for_each_candidate(const Vec3& lo, const Vec3& hi, F&& f) const;
 };
@@ -49,6 +53,32 @@ struct WallLoad {
 
 template <class F>
 void MeshWall::for_each_candidate(const Vec3& lo, const Vec3& hi, F&& f) const {
+    if (mesh.grid) {
+        const geometry::GridLayout& g = *mesh.grid;
+        const int qx = g.cols - 1, qy = g.rows - 1;
+        // Quad index of a coordinate, clamped before the cast so that far-away points are safe.
+        auto quad = [](Real u, int n) { return static_cast<int>(std::clamp<Real>(std::floor(u), -1, n)); };
+        const int i0 = std::max(0, quad((lo.x - g.x0) / g.dx, qx)), i1 = std::min(qx - 1, quad((hi.x - g.x0) / g.dx, qx));
+        const int j0 = std::max(0, quad((hi.y - g.y0) / g.dy, qy)), j1 = std::min(qy - 1, quad((lo.y - g.y0) / g.dy, qy));  // dy < 0
+        for (int j = j0; j <= j1; ++j)
+            for (int i = i0; i <= i1; ++i) {
+                const int t = g.first_triangle[static_cast<std::size_t>(j) * static_cast<std::size_t>(qx) + static_cast<std::size_t>(i)];
+                if (t < 0) continue;
+                // The quad's four corners are the two triangles' vertices: skip it when its z range misses the box.
+                const auto& a = mesh.triangles[static_cast<std::size_t>(t)];
+                const auto& b = mesh.triangles[static_cast<std::size_t>(t) + 1];
+                Real zlo = mesh.vertices[static_cast<std::size_t>(a[0])].z, zhi = zlo;
+                for (int v : {a[1], a[2], b[2]}) {
+                    const Real z = mesh.vertices[static_cast<std::size_t>(v)].z;
+                    zlo = std::min(zlo, z);
+                    zhi = std::max(zhi, z);
+                }
+                if (zlo > hi.z || zhi < lo.z) continue;
+                f(t);
+                f(t + 1);
+            }
+        return;
+    }
     auto clampi = [](int v, int n) { return v < 0 ? 0 : (v >= n ? n - 1 : v); };
     const int i0 = clampi(static_cast<int>((lo.x - grid_origin.x) / cell_size), nx);
     const int i1 = clampi(static_cast<int>((hi.x - grid_origin.x) / cell_size), nx);

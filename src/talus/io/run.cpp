@@ -17,6 +17,7 @@
 #include "talus/scenario/build.hpp"
 #include "talus/scenario/default_scenario.hpp"
 #include "talus/scenario/resolved.hpp"
+#include "talus/terrain/deposit.hpp"
 
 namespace talus::io {
 
@@ -84,6 +85,7 @@ private:
     void write_checkpoint();
     void write_summary(const std::string& stopped_by, double wall);
     void write_final_particles();
+    void write_deposit_maps();
     bool load_checkpoint();
     std::vector<std::string> monitor_columns(const Monitor& m) const;
 
@@ -98,6 +100,7 @@ private:
     double m_frame_every = 0, m_history_every = 0;
     double m_resumed_from = -1;
     double m_last_history_time = -1;  // a row per time: the final row is not repeated
+    std::optional<JsonObject> m_deposit;  // deposit figures, once the maps are written
 };
 
 std::uint64_t scenario_hash(const scenario::Scenario& sc) { return fnv1a(sc.source_text.data(), sc.source_text.size()); }
@@ -329,6 +332,46 @@ void Runner::write_final_particles() {
     write_text(m_dir / "final_particles.csv", fmt::to_string(out));
 }
 
+void Runner::write_deposit_maps() {
+    if (!m_sim.terrain) return;
+    const dem::Solver& s = m_sim.solver;
+    const int dim = s.settings.dimension;
+    std::vector<Vec3> pos;
+    std::vector<Real> rad;
+    double mean_r = 0;
+    for (std::size_t i = 0; i < s.particles.size(); ++i) {
+        if (s.particles.fixed[i] & dem::fixed_translation) continue;
+        pos.push_back(s.particles.position[i]);
+        rad.push_back(s.particles.radius[i]);
+        mean_r += s.particles.radius[i];
+    }
+    if (pos.empty()) return;
+    mean_r /= static_cast<double>(pos.size());
+    // Porosity: as given, or the bodies' (weighted by region volume).
+    double porosity = 0, weight = 0;
+    for (const auto& b : m_sim.bodies) {
+        porosity += b.porosity * b.region_volume;
+        weight += b.region_volume;
+    }
+    porosity = m_sc.deposit.porosity.value_or(weight > 0 ? porosity / weight : 0);
+    const double threshold = m_sc.deposit.threshold.value_or(mean_r);
+    const auto maps = terrain::deposit_maps(*m_sim.terrain, pos, rad, porosity, dim);
+    const bool by_volume = m_sc.deposit.method == "volume";
+    terrain::write_geotiff(m_dir / "deposit_thickness.tif", by_volume ? maps.volume : maps.surface);
+    terrain::write_geotiff(m_dir / (by_volume ? "deposit_thickness_surface.tif" : "deposit_thickness_volume.tif"), by_volume ? maps.surface : maps.volume);
+    auto figures = [&](const terrain::Raster& r) {
+        const auto f = terrain::deposit_figures(r, threshold, dim);
+        JsonObject o;
+        o.add(dim == 2 ? "length_m" : "area_m2", f.area).add("max_thickness_m", f.max_thickness).add("mean_thickness_m", f.mean_thickness)
+            .add(dim == 2 ? "volume_m2_per_m" : "volume_m3", f.volume);
+        return o;
+    };
+    JsonObject d;
+    d.add("file", "deposit_thickness.tif").add("method", m_sc.deposit.method).add("threshold_m", threshold).add("porosity", porosity)
+        .add("volume_method", figures(maps.volume)).add("surface_method", figures(maps.surface));
+    m_deposit = d;
+}
+
 void Runner::write_summary(const std::string& stopped_by, double wall) {
     const dem::Solver& s = m_sim.solver;
     JsonObject j;
@@ -369,6 +412,7 @@ void Runner::write_summary(const std::string& stopped_by, double wall) {
         bodies.push_back(bj);
     }
     j.add("bodies", bodies);
+    if (m_deposit) j.add("deposit", *m_deposit);
     std::vector<JsonObject> walls;
     for (std::size_t w = 0; w < s.planes.size(); ++w) {
         JsonObject wj;
@@ -407,7 +451,12 @@ RunResult Runner::run() {
                  m_sim.critical_dt, s.settings.threads, s.settings.threads > 1 ? "s" : "");
     double extent = 1;
     for (std::size_t i = 0; i < s.particles.size(); ++i) extent = std::max({extent, std::fabs(s.particles.position[i].x), std::fabs(s.particles.position[i].y), std::fabs(s.particles.position[i].z)});
-    if (!m_resuming && (!s.planes.empty() || !s.meshes.empty())) write_walls_vtp(m_dir / "walls.vtp", s, 2 * extent);
+    if (!m_resuming) {
+        const bool other_walls = !s.planes.empty() || std::any_of(s.meshes.begin(), s.meshes.end(), [](const dem::MeshWall& m) { return !m.mesh.grid; });
+        if (other_walls) write_walls_vtp(m_dir / "walls.vtp", s, 2 * extent);
+        for (const auto& m : s.meshes)
+            if (m.mesh.grid) write_mesh_vtp(m_dir / "terrain.vtp", m.mesh);
+    }
     open_outputs();
     if (!m_resuming) {
         write_history();
@@ -480,6 +529,7 @@ RunResult Runner::run() {
         write_history();
     }
     write_final_particles();
+    if (stopped_by != "interrupted") write_deposit_maps();
     write_summary(stopped_by, wall);
     spdlog::info("{} steps, t = {:.6g} s, stopped by {}, {:.2f} s wall, {:.3g} particle-steps/s", s.steps(), s.time(), stopped_by, wall,
                  wall > 0 ? static_cast<double>(s.steps()) * static_cast<double>(s.particles.size()) / wall : 0.0);

@@ -118,6 +118,7 @@ void write_walls_vtp(const std::filesystem::path& file, const dem::Solver& solve
         wall_id.push_back(wid++);
     }
     for (const auto& m : solver.meshes) {
+        if (m.mesh.grid) continue;
         const auto base = static_cast<std::int64_t>(pts.size() / 3);
         for (const auto& v : m.mesh.vertices) pts.insert(pts.end(), {v.x, v.y, v.z});
         for (const auto& t : m.mesh.triangles) {
@@ -138,6 +139,31 @@ void write_walls_vtp(const std::filesystem::path& file, const dem::Solver& solve
     out << "      </Polys>\n      <CellData Scalars=\"wall\">\n";
     data_array(out, "Int32", "wall", 1, wall_id);
     out << "      </CellData>\n    </Piece>\n  </PolyData>\n</VTKFile>\n";
+    write_atomically(file, out.str());
+}
+
+void write_mesh_vtp(const std::filesystem::path& file, const geometry::TriangleMesh& mesh) {
+    std::vector<double> pts, elevation;
+    std::vector<std::int64_t> conn, offs;
+    for (const auto& v : mesh.vertices) {
+        pts.insert(pts.end(), {v.x, v.y, v.z});
+        elevation.push_back(v.z);
+    }
+    for (const auto& t : mesh.triangles) {
+        for (int k = 0; k < 3; ++k) conn.push_back(t[static_cast<std::size_t>(k)]);
+        offs.push_back(static_cast<std::int64_t>(conn.size()));
+    }
+    std::ostringstream out;
+    out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt32\">\n";
+    out << fmt::format("  <PolyData>\n    <Piece NumberOfPoints=\"{}\" NumberOfPolys=\"{}\">\n", mesh.vertices.size(), mesh.triangles.size());
+    out << "      <PointData Scalars=\"elevation\">\n";
+    data_array(out, "Float64", "elevation", 1, elevation);
+    out << "      </PointData>\n      <Points>\n";
+    data_array(out, "Float64", "position", 3, pts);
+    out << "      </Points>\n      <Polys>\n";
+    data_array(out, "Int64", "connectivity", 1, conn);
+    data_array(out, "Int64", "offsets", 1, offs);
+    out << "      </Polys>\n    </Piece>\n  </PolyData>\n</VTKFile>\n";
     write_atomically(file, out.str());
 }
 

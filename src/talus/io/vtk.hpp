@@ -12,8 +12,12 @@ namespace talus::io {
 /// any of the extra fields (see scenario::known_frame_fields()). Binary (base64) arrays.
 void write_particles_vtp(const std::filesystem::path& file, const dem::Solver& solver, const std::vector<std::string>& fields);
 
-/// Writes the walls once: planes as quads spanning `extent` around their point, meshes as triangles.
+/// Writes the walls once: planes as quads spanning `extent` around their point, meshes as
+/// triangles. Heightfield meshes (the terrain) are left to write_mesh_vtp.
 void write_walls_vtp(const std::filesystem::path& file, const dem::Solver& solver, double extent);
+
+/// Writes one triangle mesh (e.g. the terrain) with its vertices' elevation as point data.
+void write_mesh_vtp(const std::filesystem::path& file, const geometry::TriangleMesh& mesh);
 
 struct PvdEntry {
     double time;

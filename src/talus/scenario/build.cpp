@@ -42,6 +42,14 @@ Real sphere_volume(Real r, int dim) {
 
 Real series(Real a, Real b) { return a * b / (a + b); }
 
+/// Mesh contacts pack (wall, triangle) into 32 bits: 24 bits for the triangle.
+void require_indexable(const geometry::TriangleMesh& mesh, const std::string& file, const std::string& remedy) {
+    constexpr std::size_t limit = (1u << 24) - 1;
+    if (mesh.triangles.size() > limit)
+        throw InputError(Diagnostic{file, 0, 0, "", fmt::format("has {} facets; a wall may have at most {}; expected fewer, e.g. through {}",
+                                                                mesh.triangles.size(), limit, remedy)});
+}
+
 }  // namespace
 
 LinearContact::Params mixed_contact(const MaterialSpec& ma, const MaterialSpec& mb) {
@@ -175,6 +183,7 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
             dem::MeshWall m;
             m.name = w.name;
             m.mesh = geometry::read_stl(w.file);
+            require_indexable(m.mesh, w.file.string(), "a coarser mesh");
             m.contact_class = cls;
             m.group = grp;
             m.until = w.until;
@@ -191,6 +200,8 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
         dem::MeshWall m;
         m.name = "terrain";
         m.mesh = terrain::heightfield_mesh(dem, t.file.string());
+        built.terrain = dem;
+        require_indexable(m.mesh, t.file.string(), "terrain.cell_size");
         m.contact_class = class_of(mat, grp);
         m.group = grp;
         solver.meshes.push_back(std::move(m));

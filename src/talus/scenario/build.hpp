@@ -6,6 +6,7 @@
 
 #include "talus/dem/solver.hpp"
 #include "talus/scenario/scenario.hpp"
+#include "talus/terrain/raster.hpp"
 
 namespace talus::scenario {
 
@@ -28,6 +29,7 @@ struct BuiltSimulation {
     std::vector<std::string> group_names;     // index = particles.group
     std::vector<std::string> material_names;  // index = particles.material
     std::vector<BodyReport> bodies;
+    std::optional<terrain::Raster> terrain;   // the terrain grid as used (resampled), for deposit maps
     Real critical_dt = 0;
     bool dt_auto = true;
 };

@@ -79,6 +79,12 @@ std::string resolved_scenario_toml(const Scenario& sc, const BuiltSimulation& bu
         }
         root.insert("wall", walls);
     }
+    {
+        toml::table d{{"method", sc.deposit.method}};
+        if (sc.deposit.threshold) d.insert("threshold", *sc.deposit.threshold);
+        if (sc.deposit.porosity) d.insert("porosity", *sc.deposit.porosity);
+        if (sc.terrain) root.insert("deposit", d);
+    }
     if (sc.terrain) {
         toml::table t{{"file", sc.terrain->file.string()}, {"material", sc.terrain->material}, {"group", sc.terrain->group}};
         if (sc.terrain->cell_size) t.insert("cell_size", *sc.terrain->cell_size);
@@ -89,8 +95,16 @@ std::string resolved_scenario_toml(const Scenario& sc, const BuiltSimulation& bu
         for (std::size_t b = 0; b < sc.bodies.size(); ++b) {
             const BodySpec& body = sc.bodies[b];
             toml::table region{{"kind", body.region.kind}};
-            if (body.region.kind == "box") { region.insert("min", vec(body.region.min)); region.insert("max", vec(body.region.max)); }
-            else { region.insert("center", vec(body.region.center)); region.insert("radius", body.region.radius); }
+            const RegionSpec& g = body.region;
+            if (g.kind == "box") { region.insert("min", vec(g.min)); region.insert("max", vec(g.max)); }
+            else if (g.kind == "sphere") { region.insert("center", vec(g.center)); region.insert("radius", g.radius); }
+            else {
+                if (!g.polygon.empty()) region.insert(g.kind == "polygon" ? "file" : "polygon", g.polygon.string());
+                if (!g.top.empty()) region.insert("top", g.top.string());
+                if (!g.bottom.empty()) region.insert("bottom", g.bottom.string());
+                if (g.zmin) region.insert("zmin", *g.zmin);
+                if (g.zmax) region.insert("zmax", *g.zmax);
+            }
             toml::table fill{{"kind", body.fill.kind}};
             if (body.fill.kind == "lattice") {
                 fill.insert("packing", body.fill.packing);
@@ -101,7 +115,15 @@ std::string resolved_scenario_toml(const Scenario& sc, const BuiltSimulation& bu
             } else {
                 fill.insert("radius_min", body.fill.radius_min);
                 fill.insert("radius_max", body.fill.radius_max);
-                fill.insert("porosity", body.fill.porosity);
+                if (body.fill.count) fill.insert("count", *body.fill.count);
+                if (body.fill.kind == "random") fill.insert("porosity", body.fill.porosity);
+            }
+            if (body.fill.kind == "deposit") {
+                if (body.fill.gravity) fill.insert("gravity", vec(*body.fill.gravity));
+                fill.insert("local_damping", body.fill.local_damping);
+                if (body.fill.friction) fill.insert("friction", *body.fill.friction);
+                if (body.fill.rest_speed > 0) fill.insert("rest_speed", body.fill.rest_speed);
+                if (body.fill.max_time > 0) fill.insert("max_time", body.fill.max_time);
             }
             toml::table t{{"name", body.name}, {"group", body.group}, {"material", body.material}, {"region", region}, {"fill", fill},
                           {"velocity", vec(body.velocity)}};

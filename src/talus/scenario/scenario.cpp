@@ -40,7 +40,7 @@ const MaterialSpec* Scenario::material(const std::string& name) const {
 namespace {
 
 const std::vector<std::string> top_level{"simulation", "output", "material", "contact", "friction_law", "terrain", "wall",
-                                         "body", "particle", "monitor", "stop", "checkpoint"};
+                                         "body", "particle", "monitor", "stop", "checkpoint", "deposit"};
 
 /// Runs f(reader, index) for each table of an array of tables [[name]].
 template <class F>
@@ -280,6 +280,12 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
     if (auto r = single("checkpoint", false)) {
         sc.checkpoint.every = r->quantity_or("every", Dimension::time, 0, positive("a checkpoint interval > 0"));
         sc.checkpoint.keep = static_cast<int>(r->integer("keep", false, {1.0, 1000.0, false, "a count >= 1"}).value_or(2));
+        r->check_unknown();
+    }
+    if (auto r = single("deposit", false)) {
+        sc.deposit.threshold = r->quantity("threshold", Dimension::length, false, non_negative("a thickness >= 0"));
+        sc.deposit.porosity = r->quantity("porosity", Dimension::dimensionless, false, {0.0, 1.0, false, "a porosity in [0, 1)"});
+        sc.deposit.method = r->choice("method", {"volume", "surface"}, false).value_or("volume");
         r->check_unknown();
     }
     if (auto r = single("terrain", false)) {

@@ -132,6 +132,12 @@ struct StopSpec {
     std::optional<Real> time;
 };
 
+struct DepositSpec {
+    std::optional<Real> threshold;  // [m]; default: the mean particle radius
+    std::optional<Real> porosity;   // default: the bodies' porosity (volume-weighted)
+    std::string method = "volume";  // which map is deposit_thickness.tif: volume | surface
+};
+
 struct CheckpointSpec {
     Real every = 0;                 // 0 = no checkpoints [s of simulated time]
     int keep = 2;
@@ -151,6 +157,7 @@ struct Scenario {
     std::vector<MonitorSpec> monitors;
     std::vector<StopSpec> stops;
     CheckpointSpec checkpoint;
+    DepositSpec deposit;
 
     std::filesystem::path resolve(const std::filesystem::path& p) const;  // relative to the file
     const MaterialSpec* material(const std::string& name) const;
