@@ -143,9 +143,9 @@ int main(int argc, char** argv) {
                        sc.simulation.duration);
             for (const auto& b : built.bodies)
                 fmt::print("  body {}: {} fill, {} particles, porosity {:.3f}{}; volume {:.4g} m3 from the region, {:.4g} m3 from the particles "
-                           "(solid {:.4g} m3 / (1 - porosity))\n",
+                           "(solid {:.4g} m3 / (1 - porosity)); largest overlap {:.2g} % of a radius; {} particles removed by the fill\n",
                            b.name, b.fill, b.particles, b.porosity, b.porosity_target ? fmt::format(" (target {:.3f})", *b.porosity_target) : "",
-                           b.region_volume, b.volume_from_particles, b.particle_volume);
+                           b.region_volume, b.volume_from_particles, b.particle_volume, 100 * b.max_overlap, b.removed);
             return 0;
         }
         if (print_default) {

@@ -408,7 +408,8 @@ void Runner::write_summary(const std::string& stopped_by, double wall) {
           .add("volume_difference", (b.volume_from_particles - b.region_volume) / b.region_volume)
           .add("max_overlap_ratio", b.max_overlap);
         if (b.porosity_target) bj.add("porosity_target", *b.porosity_target);
-        if (b.fill == "deposit") bj.add("removed", b.removed).add("settle_time_s", b.settle_time).add("settled", b.settled);
+        if (b.fill != "lattice") bj.add("removed", b.removed);
+        if (b.fill == "deposit") bj.add("settle_time_s", b.settle_time).add("settled", b.settled);
         bodies.push_back(bj);
     }
     j.add("bodies", bodies);

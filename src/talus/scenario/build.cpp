@@ -130,6 +130,11 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
         rep.removed = fill.removed;
         rep.settle_time = fill.settle_time;
         rep.settled = fill.settled;
+        if (b.fill.kind == "random" && fill.removed > 0)
+            spdlog::warn("body \"{}\": the packing jammed and {} particles ({:.1f} %) were dropped; the body is only a few particles thick "
+                         "for porosity {:.2f}: use smaller particles, a higher porosity or a deposit fill",
+                         b.name, fill.removed, 100.0 * static_cast<double>(fill.removed) / static_cast<double>(fill.removed + fill.spheres.size()),
+                         b.fill.porosity);
         if (b.fill.kind == "random" && std::fabs(rep.porosity - b.fill.porosity) > 0.02)
             spdlog::warn("body \"{}\": porosity {:.3f} reached, target {:.3f} (overlaps up to {:.1f} % of a radius remain); "
                          "random packings of {} jam near porosity {}", b.name, rep.porosity, b.fill.porosity, 100 * fill.max_overlap,

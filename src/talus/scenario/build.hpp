@@ -19,7 +19,7 @@ struct BodyReport {
     std::optional<Real> porosity_target;  // random fills
     Real volume_from_particles = 0;  // particle_volume / (1 - porosity) [m3]
     Real max_overlap = 0;            // largest overlap / smaller radius left by the fill
-    std::size_t removed = 0;         // deposit fills: particles cut away
+    std::size_t removed = 0;         // deposit: particles cut away; random: jammed particles dropped
     Real settle_time = 0;            // deposit fills: settling time [s]
     bool settled = true;             // deposit fills: came to rest before fill.max_time
 };

@@ -102,16 +102,19 @@ void scatter(std::vector<Sphere>& out, const std::vector<Real>& radii, Vec3 lo, 
 
 /// Pushes overlapping particles apart (each pair by its overlap, shared equally; Jacobi
 /// sweeps) and projects them back where `place` allows, until no overlap exceeds `tolerance`
-/// x the smaller radius. Returns the sweeps used; `max_overlap` gets what is left.
+/// x the smaller radius. The radii grow to their size over the first sweeps (from 80 %), which
+/// lets crowded places spread out before they jam. Returns the sweeps used; `max_overlap` gets
+/// what is left.
 int relax(std::vector<Sphere>& s, Vec3 lo, Vec3 hi, int dim, Real tolerance, int max_sweeps, const Projection& place, Real& max_overlap) {
     Real rmax = 0;
     for (const auto& p : s) rmax = std::max(rmax, p.radius);
     SphereGrid grid(lo, hi, 2 * rmax, dim, s.size());
     std::vector<Vec3> push(s.size());
+    const int growth_sweeps = std::min(200, max_sweeps / 4);
     int sweep = 0;
     for (;; ++sweep) {
+        const Real scale = sweep < growth_sweeps ? 0.8 + 0.2 * sweep / growth_sweeps : 1.0;
         grid.build(s);
-        std::fill(push.begin(), push.end(), Vec3{});
         max_overlap = 0;
 #pragma omp parallel for schedule(static) reduction(max : max_overlap)
         for (std::size_t i = 0; i < s.size(); ++i) {
@@ -119,18 +122,24 @@ int relax(std::vector<Sphere>& s, Vec3 lo, Vec3 hi, int dim, Real tolerance, int
             grid.near(s[i].position, [&](std::size_t j) {
                 if (j == i) return;
                 Vec3 d = s[i].position - s[j].position;
-                const Real dist = norm(d), ov = s[i].radius + s[j].radius - dist;
+                const Real dist = norm(d), ov = scale * (s[i].radius + s[j].radius) - dist;
                 if (ov <= 0) return;
                 d = dist < 1e-12 ? Vec3{i < j ? 1.0 : -1.0, 0, 0} : (1 / dist) * d;  // coincident: split along x
                 d_i += (0.5 * ov) * d;
-                max_overlap = std::max(max_overlap, ov / std::min(s[i].radius, s[j].radius));
+                max_overlap = std::max(max_overlap, ov / (scale * std::min(s[i].radius, s[j].radius)));
             });
             push[i] = d_i;
         }
-        if (max_overlap <= tolerance || sweep >= max_sweeps) break;
+        if ((scale == 1.0 && max_overlap <= tolerance) || sweep >= max_sweeps) break;
 #pragma omp parallel for schedule(static)
         for (std::size_t i = 0; i < s.size(); ++i) {
-            if (auto q = place(s[i].position + push[i], s[i].radius)) s[i].position = *q;
+            // Where the full push leaves the region, half of it may not.
+            for (Real part : {1.0, 0.5, 0.25}) {
+                if (auto q = place(s[i].position + part * push[i], s[i].radius)) {
+                    s[i].position = *q;
+                    break;
+                }
+            }
         }
     }
     return sweep;
@@ -205,7 +214,35 @@ FillResult fill_random(const FillSpec& f, const Region& region, std::uint64_t se
     const Projection place = [&](const Vec3& p, Real r) { return region.project(p, r); };
     FillResult out;
     scatter(out.spheres, radii, region.lower(), region.upper(), dim, rng, place);
-    out.relax_iterations = relax(out.spheres, region.lower(), region.upper(), dim, 1e-3, 4000, place, out.max_overlap);
+    const Vec3 lo = region.lower(), hi = region.upper();
+    out.relax_iterations = relax(out.spheres, lo, hi, dim, 1e-3, 4000, place, out.max_overlap);
+    // Where the body is only a few particles thick the packing can jam before it reaches the
+    // target (a thin layer packs looser than the bulk). Particles left overlapping by more than
+    // 1 % of a radius would start the run with large forces: drop the smaller of each such
+    // pair (counted in `removed`), and relax once more.
+    for (int round = 0; round < 3 && out.max_overlap > 5e-2; ++round) {
+        std::vector<char> drop(out.spheres.size(), 0);
+        Real rmax = 0;
+        for (const auto& p : out.spheres) rmax = std::max(rmax, p.radius);
+        SphereGrid grid(lo, hi, 2 * rmax, dim, out.spheres.size());
+        grid.build(out.spheres);
+        for (std::size_t i = 0; i < out.spheres.size(); ++i) {
+            if (drop[i]) continue;
+            const Sphere& a = out.spheres[i];
+            grid.near(a.position, [&](std::size_t j) {
+                if (j <= i || drop[j] || drop[i]) return;
+                const Sphere& b = out.spheres[j];
+                if (a.radius + b.radius - norm(a.position - b.position) > 5e-2 * std::min(a.radius, b.radius))
+                    drop[a.radius < b.radius ? i : j] = 1;
+            });
+        }
+        std::vector<Sphere> kept;
+        for (std::size_t i = 0; i < out.spheres.size(); ++i)
+            if (!drop[i]) kept.push_back(out.spheres[i]);
+        out.removed += out.spheres.size() - kept.size();
+        out.spheres = std::move(kept);
+        out.relax_iterations += relax(out.spheres, lo, hi, dim, 1e-3, 1000, place, out.max_overlap);
+    }
     return out;
 }
 
@@ -214,13 +251,15 @@ FillResult fill_deposit(const FillSpec& f, const Region& region, std::uint64_t s
     const int dim = region.dimension();
     Rng rng(seed);
     const Vec3 lo = region.lower(), hi = region.upper();
-    // Enough rain to overfill the region at a loose random packing, in a column over its floor.
+    // Enough rain to overfill the region at a loose random packing, in a column over its box's
+    // floor: the part falling outside the body's footprint is cut away, so it is added.
     const Real guess_porosity = dim == 3 ? 0.42 : 0.2;
-    std::vector<Real> radii = draw_radii(f, 1.3 * (1 - guess_porosity) * region.volume(), dim, rng);
+    const Real box_area = dim == 2 ? hi.x - lo.x : (hi.x - lo.x) * (hi.y - lo.y);
+    const Real footprint = std::clamp(region.map_area() / box_area, 0.05, 1.0);
+    std::vector<Real> radii = draw_radii(f, 1.3 * (1 - guess_porosity) * region.volume() / footprint, dim, rng);
     Real solid = 0;
     for (Real r : radii) solid += solid_volume(r, dim);
-    const Real map_area = dim == 2 ? hi.x - lo.x : (hi.x - lo.x) * (hi.y - lo.y);
-    const Real rain_height = solid / (0.3 * map_area) + 4 * f.radius_max;
+    const Real rain_height = solid / (0.3 * box_area) + 4 * f.radius_max;
     auto floor_at = [&](Real x, Real y) {
         const bool flat = region.kind() == "box" || region.kind() == "sphere";
         return flat ? lo.z : region.floor_at(x, y);

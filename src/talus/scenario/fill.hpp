@@ -20,7 +20,7 @@ struct FillResult {
     int relax_iterations = 0;  // random: overlap-relaxation sweeps used
     Real settle_time = 0;      // deposit: simulated settling time [s]
     bool settled = true;       // deposit: reached rest_speed before max_time
-    std::size_t removed = 0;   // deposit: particles cut away (outside or above the top)
+    std::size_t removed = 0;   // deposit: particles cut away (outside or above the top); random: jammed ones dropped
 };
 
 /// Lattice sites where the region holds a particle, x fastest, then y, then z.
@@ -28,7 +28,9 @@ FillResult fill_lattice(const FillSpec& f, const Region& region, std::uint64_t s
 
 /// Random packing at the target porosity: as many particles (radii uniform in the range) as
 /// make the solid volume (1 - porosity) x the region's volume (or `count`), placed at random
-/// and pushed apart until no overlap exceeds 0.1 % of a radius (or the sweeps run out).
+/// and pushed apart until no overlap exceeds 0.1 % of a radius; where that jams (bodies only a
+/// few particles thick), the smaller particle of each pair still overlapping by over 1 % is
+/// dropped and counted.
 FillResult fill_random(const FillSpec& f, const Region& region, std::uint64_t seed);
 
 /// Fill-and-remove: particles rain into a column over the region, settle under gravity with

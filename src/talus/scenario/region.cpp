@@ -72,22 +72,34 @@ Region::Region(const RegionSpec& spec, int dimension, const std::string& where) 
                 }
         }
         if (m_dim == 2) ylo = yhi = 0;
+        // Map extent first (floor_at and top_at look it up), then the body's box below.
         m_lower = {xlo, ylo, std::numeric_limits<Real>::infinity()};
         m_upper = {xhi, yhi, -std::numeric_limits<Real>::infinity()};
-        // z extent from the surfaces over the map (on the grid, or the z range).
-        auto scan = [&](Real x, Real y) {
-            if (!in_map(x, y)) return;
-            const Real f = floor_at(x, y), t = top_at(x, y);
-            if (std::isnan(f) || std::isnan(t)) return;
-            m_lower.z = std::min(m_lower.z, f);
-            m_upper.z = std::max(m_upper.z, t);
-        };
+        m_map_lower = m_lower;
+        m_map_upper = m_upper;
+        // The body's box: where the top stands above the floor (on the grid, or the z range),
+        // grown by one sampling step so that the edges' cells are inside.
         const terrain::Raster* grid = m_top ? &*m_top : (m_bottom ? &*m_bottom : nullptr);
         const int n = 256;
         const Real sx = grid ? grid->dx / 2 : (xhi - xlo) / n, sy = m_dim == 2 ? 1 : (grid ? std::fabs(grid->dy) / 2 : (yhi - ylo) / n);
+        Vec3 lo{std::numeric_limits<Real>::infinity(), std::numeric_limits<Real>::infinity(), std::numeric_limits<Real>::infinity()};
+        Vec3 hi = -1 * lo;
         const int nx = static_cast<int>(std::ceil((xhi - xlo) / sx)), ny = m_dim == 2 ? 0 : static_cast<int>(std::ceil((yhi - ylo) / sy));
+        long covered = 0;
         for (int j = 0; j <= ny; ++j)
-            for (int i = 0; i <= nx; ++i) scan(std::min(xhi, xlo + i * sx), m_dim == 2 ? 0 : std::min(yhi, ylo + j * sy));
+            for (int i = 0; i <= nx; ++i) {
+                const Real x = std::min(xhi, xlo + i * sx), y = m_dim == 2 ? 0 : std::min(yhi, ylo + j * sy);
+                const Real f = floor_at(x, y), t = top_at(x, y);
+                if (!(t > f)) continue;  // also skips NaN
+                ++covered;
+                lo = {std::min(lo.x, x), std::min(lo.y, y), std::min(lo.z, f)};
+                hi = {std::max(hi.x, x), std::max(hi.y, y), std::max(hi.z, t)};
+            }
+        m_map_area = static_cast<Real>(covered) * sx * (m_dim == 2 ? 1 : sy);
+        if (lo.x <= hi.x) {
+            m_lower = {std::max(xlo, lo.x - sx), m_dim == 2 ? 0 : std::max(ylo, lo.y - sy), lo.z};
+            m_upper = {std::min(xhi, hi.x + sx), m_dim == 2 ? 0 : std::min(yhi, hi.y + sy), hi.z};
+        }
         if (!(m_lower.z < m_upper.z) || volume() <= 0)
             fail("top", "the body has no volume: the top surface is nowhere above the floor; expected top above bottom somewhere");
     }
@@ -96,13 +108,13 @@ Region::Region(const RegionSpec& spec, int dimension, const std::string& where) 
 bool Region::in_map(Real x, Real y) const {
     if (m_dim == 2) y = 0;
     if (m_polygon && !m_polygon->contains(x, y)) return false;
-    return x >= m_lower.x && x <= m_upper.x && (m_dim == 2 || (y >= m_lower.y && y <= m_upper.y));
+    return x >= m_map_lower.x && x <= m_map_upper.x && (m_dim == 2 || (y >= m_map_lower.y && y <= m_map_upper.y));
 }
 
 bool Region::map_holds(Real x, Real y, Real r) const {
-    if (!in_map(x, y) || x - r < m_lower.x || x + r > m_upper.x) return false;
+    if (!in_map(x, y) || x - r < m_map_lower.x || x + r > m_map_upper.x) return false;
     if (m_dim == 2) return true;
-    if (y - r < m_lower.y || y + r > m_upper.y) return false;
+    if (y - r < m_map_lower.y || y + r > m_map_upper.y) return false;
     if (!m_polygon) return true;
     for (int k = 0; k < 8; ++k) {  // the disk's rim, at 45 deg steps
         const Real a = k * std::numbers::pi / 4;
@@ -206,6 +218,12 @@ std::optional<Vec3> Region::project(const Vec3& p, Real r) const {
     return q;
 }
 
+Real Region::map_area() const {
+    if (m_spec.kind == "box") return m_dim == 2 ? m_upper.x - m_lower.x : (m_upper.x - m_lower.x) * (m_upper.y - m_lower.y);
+    if (m_spec.kind == "sphere") return m_dim == 2 ? 2 * m_spec.radius : std::numbers::pi * m_spec.radius * m_spec.radius;
+    return m_map_area;
+}
+
 Real Region::volume() const {
     if (m_spec.kind == "box") {
         const Vec3 e = m_upper - m_lower;
@@ -224,18 +242,20 @@ Real Region::volume() const {
         const Real h = top_at(x, y) - floor_at(x, y);
         return std::isnan(h) ? 0 : std::max<Real>(0, h);
     };
+    // On the map's extent (aligned with the grid's cell quads), not the body's box.
+    const Vec3 lo = m_map_lower, hi = m_map_upper;
     auto steps = [](Real extent, Real cell) { return std::max(1, static_cast<int>(std::lround(extent / cell))); };
-    const int nx = steps(m_upper.x - m_lower.x, grid ? grid->dx / sub : (m_upper.x - m_lower.x) / 1024);
-    const Real hx = (m_upper.x - m_lower.x) / nx;
+    const int nx = steps(hi.x - lo.x, grid ? grid->dx / sub : (hi.x - lo.x) / 1024);
+    const Real hx = (hi.x - lo.x) / nx;
     Real total = 0;
     if (m_dim == 2) {
-        for (int i = 0; i < nx; ++i) total += thickness(m_lower.x + (i + 0.5) * hx, 0) * hx;
+        for (int i = 0; i < nx; ++i) total += thickness(lo.x + (i + 0.5) * hx, 0) * hx;
         return total;
     }
-    const int ny = steps(m_upper.y - m_lower.y, grid ? std::fabs(grid->dy) / sub : (m_upper.y - m_lower.y) / 1024);
-    const Real hy = (m_upper.y - m_lower.y) / ny;
+    const int ny = steps(hi.y - lo.y, grid ? std::fabs(grid->dy) / sub : (hi.y - lo.y) / 1024);
+    const Real hy = (hi.y - lo.y) / ny;
     for (int j = 0; j < ny; ++j)
-        for (int i = 0; i < nx; ++i) total += thickness(m_lower.x + (i + 0.5) * hx, m_lower.y + (j + 0.5) * hy) * hx * hy;
+        for (int i = 0; i < nx; ++i) total += thickness(lo.x + (i + 0.5) * hx, lo.y + (j + 0.5) * hy) * hx * hy;
     return total;
 }
 

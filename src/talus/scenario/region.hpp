@@ -36,6 +36,8 @@ public:
     /// [m3] in 3D; [m2 x 1 m] in 2D. Exact for boxes, spheres and z-range polygons; the midpoint
     /// rule on the rasters' cell quads otherwise (exact for the bilinear surfaces talus uses).
     Real volume() const;
+    /// The body's footprint in map view [m2]; in 2D its length along x [m].
+    Real map_area() const;
 
     /// The floor and top elevations at (x, y) (NaN outside the map-view domain). The floor of a
     /// between-surfaces region is the lower of the two surfaces, so thickness is never negative.
@@ -55,7 +57,9 @@ private:
     int m_dim = 3;
     std::optional<terrain::Raster> m_top, m_bottom;
     std::optional<terrain::Polygon> m_polygon;
-    Vec3 m_lower, m_upper;
+    Vec3 m_lower, m_upper;          // the body's bounding box
+    Vec3 m_map_lower, m_map_upper;  // surface regions: the map extent the rasters and polygon share
+    Real m_map_area = 0;            // surface regions: where the top is above the floor
 };
 
 }  // namespace talus::scenario
