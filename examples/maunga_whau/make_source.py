@@ -43,32 +43,41 @@ y = header["yllcorner"] + (rows - np.arange(rows) - 0.5) * cell
 X, Y = np.meshgrid(x, y)
 gy, gx = np.gradient(z, -cell, cell)  # dz/dy (y grows northward = up the rows), dz/dx
 slope = np.degrees(np.arctan(np.hypot(gx, gy)))
-# The steepest outer flank: the largest slope averaged over 5 x 5 cells, among the places with
-# RUNOUT_ROOM metres of grid downslope along which the ground keeps falling (not into the crater).
-RUNOUT_ROOM = 250.0
+# The steepest outer flank: the largest slope averaged over 5 x 5 cells, among the places
+# whose flow line (steepest descent, traced in 10 m steps) reaches gentle ground (below 6 deg)
+# at least MARGIN metres inside the grid without climbing: room for the runout, no crater.
+MARGIN = 80.0
 
 
-def ground(px, py):
+def cell_of(px, py):
     c = int(np.clip((px - header["xllcorner"]) / cell, 0, cols - 1))
     r = int(np.clip(rows - 1 - (py - header["yllcorner"]) / cell, 0, rows - 1))
-    return z[r, c]
+    return r, c
+
+
+def has_room(r, c):
+    px, py, z_last = x[c], y[r], z[r, c]
+    for _ in range(200):
+        rr, cc = cell_of(px, py)
+        if not (x[0] + MARGIN < px < x[-1] - MARGIN and y[-1] + MARGIN < py < y[0] - MARGIN):
+            return False
+        if slope[rr, cc] < 6.0:
+            return True
+        d = -np.array([gx[rr, cc], gy[rr, cc]])
+        px, py = px + 10.0 * d[0] / np.linalg.norm(d), py + 10.0 * d[1] / np.linalg.norm(d)
+        rr, cc = cell_of(px, py)
+        if z[rr, cc] > z_last + 1.0:
+            return False
+        z_last = z[rr, cc]
+    return False
 
 
 k = 2
 mean = np.full_like(slope, -1.0)
 for r in range(k, rows - k):
     for c in range(k, cols - k):
-        d = -np.array([gx[r, c], gy[r, c]])
-        if np.linalg.norm(d) == 0:
-            continue
-        d /= np.linalg.norm(d)
-        ex, ey = x[c] + RUNOUT_ROOM * d[0], y[r] + RUNOUT_ROOM * d[1]
-        if not (x[0] < ex < x[-1] and y[-1] < ey < y[0]):
-            continue
-        path = [ground(x[c] + s * d[0], y[r] + s * d[1]) for s in np.arange(0, RUNOUT_ROOM, cell)]
-        if np.max(np.diff(path)) > 2.0 or path[-1] > path[0] - 40:
-            continue
-        mean[r, c] = slope[r - k:r + k + 1, c - k:c + k + 1].mean()
+        if has_room(r, c):
+            mean[r, c] = slope[r - k:r + k + 1, c - k:c + k + 1].mean()
 r0, c0 = np.unravel_index(np.argmax(mean), mean.shape)
 down = -np.array([gx[r0, c0], gy[r0, c0]])
 down /= np.linalg.norm(down)

@@ -1,0 +1,62 @@
+// The terrain examples: Maunga Whau (real terrain) and the synthetic dip slope. The fast case
+// builds the Maunga Whau body from its rasters; the *Long* cases run both examples to rest
+// and check their deposit maps (make test-all).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fmt/format.h>
+#include <regex>
+
+#include "talus/scenario/region.hpp"
+#include "talus/terrain/deposit.hpp"
+#include "talus/terrain/raster.hpp"
+#include "test_support.hpp"
+
+using namespace talus;
+namespace fs = std::filesystem;
+
+namespace {
+const fs::path examples = fs::path(TALUS_SOURCE_DIR) / "examples";
+
+double json_number(const std::string& json, const std::string& key) {
+    std::smatch m;
+    if (!std::regex_search(json, m, std::regex("\"" + key + "\": ([-0-9.eE+]+)"))) return std::nan("");
+    return std::stod(m[1]);
+}
+}  // namespace
+
+TEST(Examples, MaungaWhauBodyFillsTheScarOnTheRealTerrain) {
+    const auto sc = scenario::parse_scenario_file(examples / "maunga_whau" / "scenario.toml");
+    const auto built = scenario::build_simulation(sc, 2);
+    ASSERT_EQ(built.bodies.size(), 1u);
+    const auto& b = built.bodies[0];
+    // The scar of make_source.py: 69,000 m3 on the 10 m grid.
+    EXPECT_NEAR(b.region_volume, 69'300, 1'000);
+    EXPECT_GT(b.particles, 1500u);
+    // Centre-rule cut of 1.5 m particles in a body 7 m thick on average: the volume from the
+    // particles exceeds the scar's by the grains standing proud of the surface (about 3 %).
+    EXPECT_LT(std::fabs(b.volume_from_particles - b.region_volume) / b.region_volume, 0.05);
+    EXPECT_TRUE(b.settled);
+    const scenario::Region scar(sc.bodies[0].region, 3, "scenario.toml");
+    for (std::size_t i = 0; i < built.solver.particles.size(); ++i) EXPECT_TRUE(scar.contains(built.solver.particles.position[i]));
+    ASSERT_TRUE(built.terrain.has_value());
+    EXPECT_EQ(built.terrain->cols, 87);
+}
+
+namespace {
+void run_example_to_rest(const std::string& name, double min_area) {
+    const auto dir = test::temp_dir("example_" + name);
+    ASSERT_EQ(test::run_cli(fmt::format("-q run {} --out {} --no-progress", (examples / name / "scenario.toml").string(), (dir / "out").string()),
+                            dir / "log.txt"), 0)
+        << test::read_file(dir / "log.txt");
+    const std::string summary = test::read_file(dir / "out" / "summary.json");
+    EXPECT_NE(summary.find("\"stopped_by\": \"max_speed_below\""), std::string::npos) << summary;
+    const auto t = terrain::read_raster(dir / "out" / "deposit_thickness.tif");
+    const auto f = terrain::deposit_figures(t, json_number(summary, "threshold_m"), 3);
+    EXPECT_GT(f.area, min_area);
+    EXPECT_NEAR(json_number(summary, "area_m2"), f.area, 1e-6 * f.area);
+}
+}  // namespace
+
+TEST(Examples, MaungaWhauRunsToRestLong) { run_example_to_rest("maunga_whau", 5'000); }
+TEST(Examples, DipSlopeRunsToRestLong) { run_example_to_rest("dip_slope", 20'000); }
