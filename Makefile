@@ -51,6 +51,8 @@ test-all: build
 bench: build
 	@scripts/install-deps.sh --bench
 	bench/column_collapse/run_all.sh
+	$(BUILD)/bench/talus_micro_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true \
+	  | tee bench/results/micro_$$(date -u +%Y%m%dT%H%M%SZ).txt
 
 clean:
 	rm -rf $(BUILD) $(ASAN_BUILD) $(CUDA_BUILD) demo_out
