@@ -224,3 +224,15 @@ fill = { kind = "deposit", radius_min = 0.08, radius_max = 0.12 }
     EXPECT_LT(mean, 0.01 * std::sqrt(9.81 * 0.2));
     EXPECT_LT(ztop, 1.2 + 0.01);
 }
+
+TEST(Regions, TwoDimensionalBodiesReadTheRastersAlongTheProfile) {
+    // In 2D the rasters are read along y = 0: the body is the profile's area (x unit width).
+    const auto dir = test::temp_dir("region_2d");
+    terrain::write_geotiff(dir / "top.tif", grid(21, 1.0, 0, 10, [](double x, double) { return 10 + 0.1 * x; }));
+    terrain::write_geotiff(dir / "bot.tif", grid(21, 1.0, 0, 10, [](double, double) { return 0.0; }));
+    const scenario::Region r(surfaces(dir / "top.tif", dir / "bot.tif"), 2, "test.toml");
+    // Over the centres' hull x in [0.5, 20.5]: integral of 10 + 0.1 x = 200 + 0.05 (20.5^2 - 0.5^2).
+    EXPECT_NEAR(r.volume(), 200 + 0.05 * (20.5 * 20.5 - 0.25), 1e-9);
+    EXPECT_TRUE(r.contains({5, 0, 5}));
+    EXPECT_FALSE(r.contains({5, 0, 12}));
+}

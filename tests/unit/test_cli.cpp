@@ -2,6 +2,7 @@
 
 #include <fstream>
 
+#include "talus/geometry/mesh.hpp"
 #include "test_support.hpp"
 
 namespace fs = std::filesystem;
@@ -107,4 +108,19 @@ velocity = [-2, 0, 0]
     const std::string log = test::read_file(dir / "r.log");
     EXPECT_NE(log.find("more than the smaller radius"), std::string::npos) << log;
     EXPECT_NE(test::read_file(dir / "out" / "summary.json").find("\"stopped_by\": \"failed\""), std::string::npos);
+}
+
+TEST(Cli, TerrainDescribesAndExportsARaster) {
+    const auto dir = test::temp_dir("cli_terrain");
+    const fs::path dem = fs::path(TALUS_SOURCE_DIR) / "data" / "maunga_whau_10m.asc";
+    ASSERT_EQ(test::run_cli("terrain " + dem.string() + " --stl " + (dir / "t.stl").string() + " --vtk " + (dir / "t.vtp").string(),
+                            dir / "log.txt"), 0) << test::read_file(dir / "log.txt");
+    const std::string log = test::read_file(dir / "log.txt");
+    EXPECT_NE(log.find("87 x 61 cells of 10 x 10 m"), std::string::npos) << log;
+    EXPECT_NE(log.find("10320 facets"), std::string::npos) << log;  // 2 x 86 x 60
+    const auto mesh = geometry::read_stl(dir / "t.stl");
+    EXPECT_EQ(mesh.triangles.size(), 10320u);
+    EXPECT_EQ(mesh.vertices.size(), 87u * 61u);  // welded back to the grid's vertices
+    EXPECT_NE(test::read_file(dir / "t.vtp").find("Name=\"elevation\""), std::string::npos);
+    EXPECT_EQ(test::run_cli("terrain " + (dir / "missing.tif").string(), dir / "log2.txt"), 2);
 }
