@@ -191,24 +191,24 @@ shear_damping = 0.3
 [[wall]]
 kind = "box"
 min = [0, 0, 0]
-max = [3, 2, 5]
+max = [2, 1.5, 5]
 material = "rock"
 [[body]]
 name = "fill"
 material = "rock"
-region = { kind = "box", min = [0, 0, 0], max = [3, 2, 1.2] }
+region = { kind = "box", min = [0, 0, 0], max = [2, 1.5, 1.0] }
 fill = { kind = "deposit", radius_min = 0.08, radius_max = 0.12 }
 )");
     auto built = scenario::build_simulation(sc, 2);
     const auto& b = built.bodies.at(0);
     EXPECT_GT(b.removed, 0u);
-    EXPECT_GT(b.particles, 500u);
+    EXPECT_GT(b.particles, 250u);
     EXPECT_GT(b.porosity, 0.3);  // a poured, frictional packing: looser than random close
     EXPECT_LT(b.porosity, 0.5);
     auto& s = built.solver;
     for (const Vec3& p : s.particles.position) {
         EXPECT_GE(p.z, 0);
-        EXPECT_LE(p.z, 1.2);
+        EXPECT_LE(p.z, 1.0);
     }
     EXPECT_TRUE(b.settled);
     EXPECT_GT(b.settle_time, 0.5);
@@ -222,7 +222,7 @@ fill = { kind = "deposit", radius_min = 0.08, radius_max = 0.12 }
         ztop = std::max(ztop, s.particles.position[i].z);
     }
     EXPECT_LT(mean, 0.01 * std::sqrt(9.81 * 0.2));
-    EXPECT_LT(ztop, 1.2 + 0.01);
+    EXPECT_LT(ztop, 1.0 + 0.01);
 }
 
 TEST(Regions, TwoDimensionalBodiesReadTheRastersAlongTheProfile) {
