@@ -75,3 +75,35 @@ TEST(Determinism, ResumeFromCheckpointIsBitIdentical) {
     EXPECT_EQ(test::run_cli("run --no-progress --threads 1 --resume " + (dir / "part2").string(), dir / "x.log"), 2);
     EXPECT_NE(test::read_file(dir / "x.log").find("written with 2 threads"), std::string::npos);
 }
+
+TEST(Determinism, BondedPileResumesBitIdentically) {
+    // The pile with weak bonds (gap 5 mm) that break as it lands: bond states, broken counts
+    // and the bond list's renumbering at reorders all go through the checkpoint.
+    const auto dir = test::temp_dir("resume_bonds");
+    std::ofstream(dir / "p.toml") << pile << R"(
+[[bond]]
+groups = ["body0"]
+gap = "5 mm"
+normal_stiffness = "1e8 Pa/m"
+shear_stiffness = "5e7 Pa/m"
+tensile_strength = "30 kPa"
+shear_strength = "30 kPa"
+)";
+    const std::string p = (dir / "p.toml").string();
+    const fs::path full = dir / "full", part = dir / "part";
+    ASSERT_EQ(test::run_cli("run --no-progress --threads 2 --out " + full.string() + " " + p, dir / "f.log"), 0) << test::read_file(dir / "f.log");
+    ASSERT_EQ(test::run_cli("run --no-progress --threads 2 --stop-at 0.13 --out " + part.string() + " " + p, dir / "p.log"), 0);
+    ASSERT_EQ(test::run_cli("run --no-progress --threads 2 --resume " + part.string(), dir / "r.log"), 0) << test::read_file(dir / "r.log");
+    EXPECT_EQ(checksum(full / "summary.json"), checksum(part / "summary.json"));
+    const std::string history = test::read_file(full / "history.csv");
+    EXPECT_EQ(history, test::read_file(part / "history.csv"));
+    EXPECT_NE(history.find("bonds_broken_tension"), std::string::npos);
+    const std::string summary = test::read_file(full / "summary.json");
+    std::smatch made, broken_t, broken_s;
+    ASSERT_TRUE(std::regex_search(summary, made, std::regex("\"made\": ([0-9]+)")));
+    ASSERT_TRUE(std::regex_search(summary, broken_t, std::regex("\"broken_tension\": ([0-9]+)")));
+    ASSERT_TRUE(std::regex_search(summary, broken_s, std::regex("\"broken_shear\": ([0-9]+)")));
+    EXPECT_GT(std::stoi(made[1]), 50);
+    EXPECT_GT(std::stoi(broken_t[1]) + std::stoi(broken_s[1]), 0);
+    EXPECT_LT(std::stoi(broken_t[1]) + std::stoi(broken_s[1]), std::stoi(made[1]));
+}

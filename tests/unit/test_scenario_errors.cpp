@@ -145,3 +145,70 @@ fill = { kind = "random", radius_min = 0.02, radius_max = 0.03, porosity = 0.6 }
     EXPECT_NEAR(built.bodies[1].porosity, 0.6, 0.02);
     for (const auto& x : built.solver.particles.position) EXPECT_EQ(x.y, 0);
 }
+
+TEST(ScenarioErrors, BondTablesSayWhatIsMissing) {
+    const std::string no_strength = base + R"(
+[[bond]]
+groups = ["particles"]
+normal_stiffness = "2e9 Pa/m"
+shear_stiffness = "1e9 Pa/m"
+tensile_strength = "26 MPa"
+)";
+    EXPECT_NE(errors_of(no_strength).find("bond[0].shear_strength: missing"), std::string::npos) << errors_of(no_strength);
+    const std::string both = base + R"(
+[[bond]]
+groups = ["particles"]
+effective_modulus = "10 GPa"
+normal_stiffness = "2e9 Pa/m"
+tensile_strength = "26 MPa"
+cohesion = "5 kPa"
+friction_angle = "38 deg"
+)";
+    EXPECT_NE(errors_of(both).find("bond[0].effective_modulus: given together with normal_stiffness"), std::string::npos) << errors_of(both);
+    const std::string wrong_group = base + R"(
+[[bond]]
+groups = ["rocks"]
+effective_modulus = "10 GPa"
+tensile_strength = "26 MPa"
+shear_strength = "13 MPa"
+)";
+    EXPECT_NE(errors_of(wrong_group).find("no group named \"rocks\""), std::string::npos) << errors_of(wrong_group);
+    const std::string units = base + R"(
+[[bond]]
+groups = ["particles"]
+normal_stiffness = "2e9 N/m"
+shear_stiffness = "1e9 Pa/m"
+tensile_strength = "26 MPa"
+shear_strength = "13 MPa"
+)";
+    EXPECT_NE(errors_of(units).find("expected a stiffness per area"), std::string::npos) << errors_of(units);
+}
+
+TEST(ScenarioBuild, BondsJoinTouchingNeighboursOfALattice) {
+    // A 4 x 4 x 4 cubic lattice of touching spheres: 3 x 4 x 4 x 3 = 144 bonds, none broken.
+    const auto built = scenario::build_simulation(test::parse(R"(
+[simulation]
+duration = "1 s"
+[[material]]
+name = "rock"
+density = 2600
+normal_stiffness = 1e8
+[[body]]
+name = "rock"
+material = "rock"
+region = { kind = "box", min = [0, 0, 0], max = [0.8, 0.8, 0.8] }
+fill = { kind = "lattice", packing = "cubic", radius = 0.1 }
+[[bond]]
+groups = ["rock"]
+effective_modulus = "10 GPa"
+stiffness_ratio = 2
+tensile_strength = "2 kPa"
+cohesion = "5 kPa"
+friction_angle = "38 deg"
+)"), 1);
+    EXPECT_EQ(built.solver.bonds.size(), 144u);
+    const auto sec = dem::ParallelBond::section(built.solver.bond_params[0], 0.1, 0.1, 3);
+    EXPECT_DOUBLE_EQ(sec.kn, 1e10 / 0.2);  // PFC: k_n = E / (r_i + r_j)
+    EXPECT_DOUBLE_EQ(sec.ks, sec.kn / 2);
+    EXPECT_NEAR(built.solver.bond_params[0].friction_angle, 38 * 3.14159265358979 / 180, 1e-12);
+}

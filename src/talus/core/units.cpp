@@ -42,6 +42,9 @@ constexpr std::array units{
     Unit{"1/s", Dimension::rate, 1.0},       Unit{"Hz", Dimension::rate, 1.0},
     Unit{"J", Dimension::energy, 1.0},       Unit{"kJ", Dimension::energy, 1e3},
     Unit{"MJ", Dimension::energy, 1e6},
+    Unit{"Pa/m", Dimension::stiffness_per_area, 1.0}, Unit{"N/m3", Dimension::stiffness_per_area, 1.0},
+    Unit{"kPa/m", Dimension::stiffness_per_area, 1e3}, Unit{"MPa/m", Dimension::stiffness_per_area, 1e6},
+    Unit{"GPa/m", Dimension::stiffness_per_area, 1e9},
 };
 
 std::string_view trim(std::string_view s) {
@@ -77,6 +80,7 @@ std::string describe(Dimension dim) {
         case Dimension::angle: return "an angle with its unit, like \"15 deg\" or \"0.26 rad\"";
         case Dimension::rate: return "a rate like \"825 1/s\" or a number in 1/s";
         case Dimension::energy: return "an energy like \"5 kJ\" or a number in J";
+        case Dimension::stiffness_per_area: return "a stiffness per area like \"2e9 Pa/m\" or a number in Pa/m (N/m3)";
     }
     return "a quantity";
 }

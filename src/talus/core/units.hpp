@@ -8,7 +8,8 @@ namespace talus {
 
 enum class Dimension {
     dimensionless, length, time, mass, density, force, stiffness, stress, velocity,
-    acceleration, angle, rate, energy
+    acceleration, angle, rate, energy,
+    stiffness_per_area  // bond stiffness [Pa/m = N/m3]
 };
 
 /// Human name of a dimension with an example, for error messages ("a length like \"2.5 km\"").

@@ -81,6 +81,20 @@ Real Solver::critical_time_step() const {
         if (kn_max[c] > 0) dt = std::min(dt, std::sqrt(m / kn_max[c]));
         if (kt_max[c] > 0) dt = std::min(dt, std::sqrt(particles.inertia[i] / (r * r * kt_max[c])));
     }
+    // Bonds act in parallel with the contact: their stiffness adds to the stiffest contact's.
+    for (const Bond& b : bonds) {
+        if (b.broken) continue;
+        const ParallelBond::Params& bp = bond_params[static_cast<std::size_t>(b.params)];
+        for (const std::int32_t k : {b.i, b.j}) {
+            const auto q = static_cast<std::size_t>(k);
+            const auto c = static_cast<std::size_t>(particles.contact_class[q]);
+            const auto sec = ParallelBond::section(bp, particles.radius[static_cast<std::size_t>(b.i)], particles.radius[static_cast<std::size_t>(b.j)],
+                                                   settings.dimension);
+            const Real r = particles.radius[q];
+            dt = std::min(dt, std::sqrt(particles.mass[q] / (kn_max[c] + sec.kn * sec.area)));
+            dt = std::min(dt, std::sqrt(particles.inertia[q] / (r * r * kt_max[c] + r * r * sec.ks * sec.area + sec.kn * sec.inertia)));
+        }
+    }
     return dt;
 }
 
@@ -177,6 +191,15 @@ void Solver::rebuild() {
         m_wall_rolling.swap(m_scratch_rolling);
         m_wall_overlap.swap(m_scratch_overlap);
         m_wall_count.swap(m_scratch_count);
+        // Bonds follow their particles: old index -> new index.
+        if (!bonds.empty()) {
+            std::vector<std::int32_t> new_index(n);
+            for (std::size_t k = 0; k < n; ++k) new_index[static_cast<std::size_t>(order[k])] = static_cast<std::int32_t>(k);
+            for (Bond& b : bonds) {
+                b.i = new_index[static_cast<std::size_t>(b.i)];
+                b.j = new_index[static_cast<std::size_t>(b.j)];
+            }
+        }
         m_history_map.swap(order);
         order.resize(n);
         for (std::size_t i = 0; i < n; ++i) order[i] = static_cast<std::int32_t>(i);
@@ -631,6 +654,7 @@ void Solver::compute_forces(bool kick) {
         pair_forces(t, lo, hi, dwork[static_cast<std::size_t>(t) * 8], fwork[static_cast<std::size_t>(t) * 8]);
         wall_forces(lo, hi, t, dwork[static_cast<std::size_t>(t) * 8], fwork[static_cast<std::size_t>(t) * 8]);
     }
+    if (!bonds.empty()) bond_forces(kick);
 #pragma omp parallel for schedule(static, 1) num_threads(threads)
     for (int t = 0; t < threads; ++t) {
         const std::int32_t lo = m_thread_begin[static_cast<std::size_t>(t)];
@@ -701,6 +725,43 @@ void Solver::compute_forces(bool kick) {
     }
 }
 
+void Solver::bond_forces(bool advance) {
+    // `advance`: the velocities are the half-step ones of velocity Verlet, so v dt is the
+    // relative motion over this step; at initialize the bonds only apply what they carry.
+    const Real dt = settings.dt;
+    const int dim = settings.dimension;
+    Particles& p = particles;
+    for (Bond& b : bonds) {
+        if (b.broken) continue;
+        const auto i = static_cast<std::size_t>(b.i), j = static_cast<std::size_t>(b.j);
+        const ParallelBond::Params& bp = bond_params[static_cast<std::size_t>(b.params)];
+        const ParallelBond::Section sec = ParallelBond::section(bp, p.radius[i], p.radius[j], dim);
+        const Vec3 d = p.position[j] - p.position[i];
+        const Real dist = norm(d);
+        if (dist <= 0) continue;
+        const Vec3 n = (1 / dist) * d;
+        const Vec3 xc = p.position[i] + (p.radius[i] + 0.5 * (dist - p.radius[i] - p.radius[j])) * n;
+        if (advance) {
+            const Vec3 vi = p.velocity[i] + cross(p.angular_velocity[i], xc - p.position[i]);
+            const Vec3 vj = p.velocity[j] + cross(p.angular_velocity[j], xc - p.position[j]);
+            const auto mode = ParallelBond::update(bp, sec, b.state, n, vj - vi, p.angular_velocity[j] - p.angular_velocity[i], dt);
+            if (mode != ParallelBond::Break::none) {
+                b.broken = static_cast<std::int32_t>(mode);
+                b.broken_at = m_time;
+                (mode == ParallelBond::Break::tension ? m_broken_tension : m_broken_shear) += 1;
+                b.state = {};
+                continue;
+            }
+        }
+        const Vec3 f = b.state.normal_force * n + b.state.shear_force;  // on i
+        const Vec3 m = b.state.bending_moment + b.state.twisting_moment * n;
+        p.force[i] += f;
+        p.force[j] -= f;
+        p.torque[i] += cross(xc - p.position[i], f) + m;
+        p.torque[j] -= cross(xc - p.position[j], f) + m;
+    }
+}
+
 void Solver::step() {
     const std::size_t n = particles.size();
     const Real dt = settings.dt, half = 0.5 * dt;
@@ -764,6 +825,13 @@ Energy Solver::energy() const {
                 contact_table[static_cast<std::size_t>(particles.contact_class[i] * nc + cls)], m_wall_overlap[slot], m_wall_shear[slot]);
         }
     }
+    for (const Bond& b : bonds) {
+        if (b.broken) continue;
+        const ParallelBond::Params& bp = bond_params[static_cast<std::size_t>(b.params)];
+        const auto sec = ParallelBond::section(bp, particles.radius[static_cast<std::size_t>(b.i)], particles.radius[static_cast<std::size_t>(b.j)],
+                                               settings.dimension);
+        e.elastic += ParallelBond::elastic_energy(sec, b.state);
+    }
     e.friction_dissipated = m_friction_work;
     e.damping_dissipated = m_damping_work;
     return e;
@@ -801,7 +869,7 @@ template <class T>
 void write_pod(std::ostream& out, const T& x) { out.write(reinterpret_cast<const char*>(&x), sizeof x); }
 template <class T>
 void read_pod(std::istream& in, T& x) { in.read(reinterpret_cast<char*>(&x), sizeof x); }
-constexpr std::uint64_t state_magic = 0x74616c7573444531ULL;  // "talusDE1"
+constexpr std::uint64_t state_magic = 0x74616c7573444532ULL;  // "talusDE2": with bonds
 }  // namespace
 
 void Solver::save_state(std::ostream& out) const {
@@ -829,6 +897,9 @@ void Solver::save_state(std::ostream& out) const {
     for (const auto& w : meshes) active.push_back(w.active);
     write_vec(out, active);
     write_vec(out, m_plane_loads); write_vec(out, m_mesh_loads);
+    write_vec(out, bonds);
+    write_pod(out, m_broken_tension);
+    write_pod(out, m_broken_shear);
 }
 
 void Solver::load_state(std::istream& in) {
@@ -860,6 +931,9 @@ void Solver::load_state(std::istream& in) {
     for (std::size_t w = 0; w < planes.size(); ++w) planes[w].active = active[w];
     for (std::size_t w = 0; w < meshes.size(); ++w) meshes[w].active = active[planes.size() + w];
     read_vec(in, m_plane_loads); read_vec(in, m_mesh_loads);
+    read_vec(in, bonds);
+    read_pod(in, m_broken_tension);
+    read_pod(in, m_broken_shear);
     if (!in) throw std::runtime_error("checkpoint is truncated");
     if (static_cast<int>(thread_begin.size()) != settings.threads + 1) {
         throw std::runtime_error("the checkpoint was written with " + std::to_string(thread_begin.size() - 1) +

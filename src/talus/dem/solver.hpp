@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "talus/dem/linear_contact.hpp"
+#include "talus/dem/parallel_bond.hpp"
 #include "talus/dem/particles.hpp"
 #include "talus/dem/walls.hpp"
 
@@ -26,6 +27,16 @@ struct Energy {
     Real total() const { return kinetic + potential + elastic + friction_dissipated + damping_dissipated; }
 };
 
+/// A parallel bond between particles i and j (current indices; the solver renumbers them when
+/// it reorders its arrays). Broken bonds stay in the list, with how and when they broke.
+struct Bond {
+    std::int32_t i = 0, j = 0;
+    std::int32_t params = 0;  // index into Solver::bond_params
+    ParallelBond::State state;
+    std::int32_t broken = 0;  // ParallelBond::Break
+    Real broken_at = 0;       // simulated time [s]
+};
+
 /// Per-class properties that are not pairwise.
 struct ClassProperties {
     Real local_damping = 0;  // PFC local damping alpha [-]
@@ -39,6 +50,8 @@ public:
     /// Contact properties for every pair of contact classes, row-major [a * classes + b].
     std::vector<LinearContact::Params> contact_table;
     std::vector<ClassProperties> classes;
+    std::vector<ParallelBond::Params> bond_params;
+    std::vector<Bond> bonds;
     Settings settings;
 
     /// Builds neighbour structures and the first forces. Call once after filling the state.
@@ -61,6 +74,9 @@ public:
     /// Index of the particle with this id, or -1.
     std::int64_t index_of_id(std::int64_t id) const;
     std::size_t contact_count() const;  // particle-particle contacts with overlap
+    /// Bonds broken so far, in tension and in shear.
+    std::int64_t bonds_broken_tension() const { return m_broken_tension; }
+    std::int64_t bonds_broken_shear() const { return m_broken_shear; }
 
     /// Binary state for checkpoints: everything the next step depends on, bit for bit.
     void save_state(std::ostream& out) const;
@@ -74,11 +90,13 @@ private:
     void wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& damping_work, Real& friction_work);
     void update_walls();
     void update_thread_reach();
+    void bond_forces(bool advance);  // serial, in bond order: deterministic
 
     Real m_time = 0;
     std::int64_t m_steps = 0;
     std::int64_t m_rebuilds = 0;
     Real m_friction_work = 0, m_damping_work = 0;
+    std::int64_t m_broken_tension = 0, m_broken_shear = 0;
 
     // Half neighbour list in CSR form over particle indices (j > i), with contact history.
     std::vector<std::int32_t> m_offsets, m_partners;

@@ -122,7 +122,8 @@ void Runner::open_outputs() {
     m_history.open(m_dir / "history.csv", std::ios::out | mode);
     if (!m_resuming)
         m_history << "time,kinetic_energy,potential_energy,elastic_energy,friction_dissipated,damping_dissipated,mean_speed,max_speed,"
-                     "total_energy,contacts\n";
+                     "total_energy,contacts"
+                  << (m_sim.solver.bonds.empty() ? "" : ",bonds_intact,bonds_broken_tension,bonds_broken_shear") << "\n";
     const dem::Solver& s = m_sim.solver;
     for (std::size_t k = 0; k < m_sc.monitors.size(); ++k) {
         Monitor m;
@@ -177,8 +178,14 @@ void Runner::write_history() {
         max_speed = std::max(max_speed, sp);
     }
     const double n = std::max<double>(1, static_cast<double>(s.particles.size()));
-    m_history << csv_row({s.time(), e.kinetic, e.potential, e.elastic, e.friction_dissipated, e.damping_dissipated, sum_speed / n,
-                          max_speed, e.total(), static_cast<double>(s.contact_count())});
+    std::vector<double> row{s.time(), e.kinetic, e.potential, e.elastic, e.friction_dissipated, e.damping_dissipated, sum_speed / n,
+                            max_speed, e.total(), static_cast<double>(s.contact_count())};
+    if (!s.bonds.empty()) {
+        const auto broken = s.bonds_broken_tension() + s.bonds_broken_shear();
+        row.insert(row.end(), {static_cast<double>(static_cast<std::int64_t>(s.bonds.size()) - broken), static_cast<double>(s.bonds_broken_tension()),
+                               static_cast<double>(s.bonds_broken_shear())});
+    }
+    m_history << csv_row(row);
     m_history.flush();
 }
 
@@ -414,6 +421,12 @@ void Runner::write_summary(const std::string& stopped_by, double wall) {
         bodies.push_back(bj);
     }
     j.add("bodies", bodies);
+    if (!s.bonds.empty()) {
+        JsonObject bj;
+        bj.add("made", s.bonds.size()).add("broken_tension", static_cast<long long>(s.bonds_broken_tension()))
+            .add("broken_shear", static_cast<long long>(s.bonds_broken_shear()));
+        j.add("bonds", bj);
+    }
     if (m_deposit) j.add("deposit", *m_deposit);
     std::vector<JsonObject> walls;
     for (std::size_t w = 0; w < s.planes.size(); ++w) {

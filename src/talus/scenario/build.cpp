@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
+#include <array>
 #include <map>
 #include <numbers>
 #include <omp.h>
@@ -168,6 +169,59 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
         P.group[i] = c.group;
         P.contact_class[i] = class_of(c.material, c.group);
         P.id[i] = static_cast<std::int64_t>(i);
+    }
+
+    // Bonds: pairs of the groups whose surfaces are within the gap; the first [[bond]] that
+    // matches a pair makes it.
+    if (!sc.bonds.empty()) {
+        Real rmax = 0, gap = 0;
+        for (Real r : P.radius) rmax = std::max(rmax, r);
+        for (const auto& b : sc.bonds) gap = std::max(gap, b.gap);
+        const Real cell = 2 * rmax + gap;
+        std::unordered_map<std::int64_t, std::vector<std::int32_t>> grid;
+        auto key = [](std::int64_t i, std::int64_t j, std::int64_t k) { return (i * 73856093) ^ (j * 19349663) ^ (k * 83492791); };
+        auto cell_of = [&](const Vec3& x) { return std::array<std::int64_t, 3>{static_cast<std::int64_t>(std::floor(x.x / cell)),
+                                                                              static_cast<std::int64_t>(std::floor(x.y / cell)),
+                                                                              static_cast<std::int64_t>(std::floor(x.z / cell))}; };
+        for (std::size_t i = 0; i < P.size(); ++i) {
+            const auto c = cell_of(P.position[i]);
+            grid[key(c[0], c[1], c[2])].push_back(static_cast<std::int32_t>(i));
+        }
+        for (const auto& b : sc.bonds) solver.bond_params.push_back(b.params);
+        std::vector<std::array<std::int32_t, 3>> pairs;  // i, j, bond set
+        for (std::size_t i = 0; i < P.size(); ++i) {
+            const auto c = cell_of(P.position[i]);
+            const std::string& gi = built.group_names[static_cast<std::size_t>(P.group[i])];
+            for (int dx = -1; dx <= 1; ++dx)
+                for (int dy = -1; dy <= 1; ++dy)
+                    for (int dz = -1; dz <= 1; ++dz) {
+                        auto it = grid.find(key(c[0] + dx, c[1] + dy, c[2] + dz));
+                        if (it == grid.end()) continue;
+                        for (std::int32_t j : it->second) {
+                            if (j <= static_cast<std::int32_t>(i)) continue;
+                            const auto jj = static_cast<std::size_t>(j);
+                            const Real surface_gap = norm(P.position[jj] - P.position[i]) - P.radius[i] - P.radius[jj];
+                            const std::string& gj = built.group_names[static_cast<std::size_t>(P.group[jj])];
+                            for (std::size_t k = 0; k < sc.bonds.size(); ++k) {
+                                const BondSpec& bs = sc.bonds[k];
+                                const bool groups_match = (bs.group_a == gi && bs.group_b == gj) || (bs.group_a == gj && bs.group_b == gi);
+                                if (!groups_match || surface_gap > bs.gap + 1e-9 * (P.radius[i] + P.radius[jj])) continue;
+                                pairs.push_back({static_cast<std::int32_t>(i), j, static_cast<std::int32_t>(k)});
+                                break;
+                            }
+                        }
+                    }
+        }
+        std::sort(pairs.begin(), pairs.end());  // independent of the hash map's order
+        for (const auto& q : pairs) {
+            dem::Bond bond;
+            bond.i = q[0];
+            bond.j = q[1];
+            bond.params = q[2];
+            solver.bonds.push_back(bond);
+        }
+        if (solver.bonds.empty())
+            spdlog::warn("[[bond]]: no pair of particles of the named groups is within the gap; no bonds were made");
     }
 
     // Walls.

@@ -40,7 +40,7 @@ const MaterialSpec* Scenario::material(const std::string& name) const {
 namespace {
 
 const std::vector<std::string> top_level{"simulation", "output", "material", "contact", "friction_law", "terrain", "wall",
-                                         "body", "particle", "monitor", "stop", "checkpoint", "deposit"};
+                                         "body", "particle", "bond", "monitor", "stop", "checkpoint", "deposit"};
 
 /// Runs f(reader, index) for each table of an array of tables [[name]].
 template <class F>
@@ -411,6 +411,43 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
         c.rolling_friction = r.quantity("rolling_friction", Dimension::dimensionless, false, non_negative("a rolling friction >= 0"));
         r.check_unknown();
         sc.contacts.push_back(c);
+    });
+
+    for_each_table(root, "bond", d, [&](TableReader& r, std::size_t) {
+        BondSpec b;
+        b.line = static_cast<int>(r.where().begin.line);
+        if (auto gs = r.strings("groups", true)) {
+            if (gs->empty() || gs->size() > 2) d.error(r.where("groups"), r.key_path("groups"), fmt::format("has {} names; expected [\"group\"] (bonds within it) or [\"a\", \"b\"] (between two)", gs->size()));
+            else {
+                b.group_a = (*gs)[0];
+                b.group_b = gs->size() == 2 ? (*gs)[1] : (*gs)[0];
+                check_group(r, "groups", b.group_a);
+                check_group(r, "groups", b.group_b);
+            }
+        }
+        b.gap = r.quantity_or("gap", Dimension::length, 0, non_negative("a gap >= 0"));
+        auto& p = b.params;
+        p.radius_multiplier = r.quantity_or("radius_multiplier", Dimension::dimensionless, 1, positive("a radius multiplier > 0"));
+        const auto kn = r.quantity("normal_stiffness", Dimension::stiffness_per_area, false, positive("a stiffness per area > 0"));
+        const auto ks = r.quantity("shear_stiffness", Dimension::stiffness_per_area, false, positive("a stiffness per area > 0"));
+        const auto modulus = r.quantity("effective_modulus", Dimension::stress, false, positive("a modulus > 0"));
+        p.stiffness_ratio = r.quantity_or("stiffness_ratio", Dimension::dimensionless, 1, positive("a ratio k_n / k_s > 0"));
+        if (modulus && (kn || ks))
+            d.error(r.where("effective_modulus"), r.key_path("effective_modulus"), "given together with normal_stiffness / shear_stiffness; expected one of the two ways");
+        else if (modulus) p.effective_modulus = *modulus;
+        else if (kn && ks) { p.normal_stiffness = *kn; p.shear_stiffness = *ks; }
+        else d.error(r.where(), r.key_path("normal_stiffness"), "missing; a bond needs normal_stiffness and shear_stiffness (per area, Pa/m), or effective_modulus with stiffness_ratio");
+        p.tensile_strength = r.quantity("tensile_strength", Dimension::stress, true, positive("a strength > 0")).value_or(0);
+        const auto shear = r.quantity("shear_strength", Dimension::stress, false, positive("a strength > 0"));
+        const auto cohesion = r.quantity("cohesion", Dimension::stress, false, positive("a cohesion > 0"));
+        const auto phi = r.quantity("friction_angle", Dimension::angle, false, {0.0, 1.5707963, false, "an angle in [0, 90) deg"});
+        if (shear && (cohesion || phi))
+            d.error(r.where("shear_strength"), r.key_path("shear_strength"), "given together with cohesion / friction_angle; expected a shear strength or a cohesion with a friction angle");
+        else if (shear) p.cohesion = *shear;
+        else if (cohesion) { p.cohesion = *cohesion; p.friction_angle = phi.value_or(0); }
+        else d.error(r.where(), r.key_path("shear_strength"), "missing; a bond needs shear_strength (PFC's bond strength), or cohesion and friction_angle");
+        r.check_unknown();
+        sc.bonds.push_back(b);
     });
 
     for_each_table(root, "monitor", d, [&](TableReader& r, std::size_t i) {

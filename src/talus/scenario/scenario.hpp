@@ -8,6 +8,7 @@
 
 #include "talus/core/vec3.hpp"
 #include "talus/dem/linear_contact.hpp"
+#include "talus/dem/parallel_bond.hpp"
 
 namespace talus::scenario {
 
@@ -110,6 +111,15 @@ struct BodySpec {
     int line = 0;
 };
 
+/// [[bond]]: parallel bonds between touching (or nearly touching) particles of a group or
+/// between two groups, made when the scene is built.
+struct BondSpec {
+    std::string group_a, group_b;  // the same group for bonds within one
+    int line = 0;
+    Real gap = 0;                  // bond pairs whose surfaces are at most this far apart [m]
+    dem::ParallelBond::Params params;
+};
+
 struct ParticleSpec {
     Vec3 position, velocity, angular_velocity;
     Real radius = 0;
@@ -154,6 +164,7 @@ struct Scenario {
     std::optional<TerrainSpec> terrain;
     std::vector<BodySpec> bodies;
     std::vector<ParticleSpec> particles;
+    std::vector<BondSpec> bonds;
     std::vector<MonitorSpec> monitors;
     std::vector<StopSpec> stops;
     CheckpointSpec checkpoint;

@@ -1,0 +1,137 @@
+// Parallel bonds (Potyondy and Cundall 2004) against closed forms: a bonded pair pulled apart
+// breaks at the tensile strength x the bond's area, sheared at the shear strength x area;
+// a bonded chain clamped at one end bends as an Euler-Bernoulli cantilever with the bond's
+// E = k_n (r_i + r_j) and I = pi R^4 / 4.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fmt/format.h>
+#include <numbers>
+
+#include "test_support.hpp"
+
+using namespace talus;
+
+namespace {
+
+/// Two touching spheres (r = 0.1 m) along x; the second moves at `velocity`, both fixed.
+std::string pair_scene(const char* velocity, double tensile, double shear) {
+    return fmt::format(R"(
+[simulation]
+duration = "5 s"
+gravity = [0, 0, 0]
+[[material]]
+name = "rock"
+density = 2600
+normal_stiffness = 1e6
+friction = 0.5
+[[particle]]
+position = [0, 0, 0]
+radius = 0.1
+material = "rock"
+group = "rock"
+fixed = true
+[[particle]]
+position = [0.2, 0, 0]
+radius = 0.1
+material = "rock"
+group = "rock"
+fixed = true
+velocity = {}
+[[bond]]
+groups = ["rock"]
+normal_stiffness = "1e10 Pa/m"
+shear_stiffness = "1e10 Pa/m"
+tensile_strength = "{} MPa"
+shear_strength = "{} MPa"
+)", velocity, tensile, shear);
+}
+
+/// Steps until the bond breaks; returns the largest normal (tension) or shear force it carried.
+double force_at_break(dem::Solver& s, bool shear, int& mode) {
+    double peak = 0;
+    for (int k = 0; k < 200000 && !s.bonds[0].broken; ++k) {
+        const auto& st = s.bonds[0].state;
+        peak = std::max(peak, shear ? norm(st.shear_force) : st.normal_force);
+        s.step();
+    }
+    mode = s.bonds[0].broken;
+    return peak;
+}
+
+}  // namespace
+
+TEST(Bonds, PairPulledApartBreaksAtTensileStrengthTimesArea) {
+    auto sim = test::build(pair_scene("[1e-4, 0, 0]", 1.0, 10.0));
+    ASSERT_EQ(sim.solver.bonds.size(), 1u);
+    int mode = 0;
+    const double peak = force_at_break(sim.solver, false, mode);
+    const double expected = 1e6 * std::numbers::pi * 0.1 * 0.1;  // sigma_c x pi R^2 = 31.4 kN
+    EXPECT_EQ(mode, static_cast<int>(dem::ParallelBond::Break::tension));
+    EXPECT_NEAR(peak, expected, 0.01 * expected);
+    EXPECT_EQ(sim.solver.bonds_broken_tension(), 1);
+}
+
+TEST(Bonds, PairShearedBreaksAtShearStrengthTimesArea) {
+    auto sim = test::build(pair_scene("[0, 0, 1e-4]", 100.0, 1.0));
+    int mode = 0;
+    const double peak = force_at_break(sim.solver, true, mode);
+    const double expected = 1e6 * std::numbers::pi * 0.1 * 0.1;
+    EXPECT_EQ(mode, static_cast<int>(dem::ParallelBond::Break::shear));
+    EXPECT_NEAR(peak, expected, 0.01 * expected);
+    EXPECT_EQ(sim.solver.bonds_broken_shear(), 1);
+}
+
+TEST(Bonds, ClampedChainBendsAsAnEulerBernoulliCantilever) {
+    // Eleven spheres (r = 0.1 m) along x; the first fixed, the last ten times denser (a tip
+    // load); weight along -z, local damping to reach the static deflection. The contacts are
+    // soft (1 kN/m, no friction), so the bonds alone carry the load. Expected: each weight W_k
+    // at a_k adds W_k a_k^2 (3 L - a_k) / (6 E I) at the tip. Shear deformation and the
+    // discrete joints add about 0.5 % for ten bonds; the tolerance is the issue's 3 %.
+    const int n = 10;
+    const double r = 0.1, l = 2 * r, kn = 1e10, g = 9.81;
+    std::string particles;
+    for (int k = 0; k <= n; ++k)
+        particles += fmt::format("[[particle]]\nposition = [{}, 0, 0]\nradius = {}\nmaterial = \"{}\"\ngroup = \"beam\"\n{}\n", k * l, r,
+                                 k == n ? "tip" : "rock", k == 0 ? "fixed = true" : "");
+    auto sim = test::build(fmt::format(R"(
+[simulation]
+duration = "5 s"
+gravity = [0, 0, -{}]
+[[material]]
+name = "rock"
+density = 2600
+normal_stiffness = 1e3
+friction = 0
+local_damping = 0.7
+[[material]]
+name = "tip"
+density = 26000
+normal_stiffness = 1e3
+friction = 0
+local_damping = 0.7
+{}
+[[bond]]
+groups = ["beam"]
+normal_stiffness = {}
+shear_stiffness = {}
+tensile_strength = "1 GPa"
+shear_strength = "1 GPa"
+)", g, particles, kn, kn));
+    ASSERT_EQ(sim.solver.bonds.size(), static_cast<std::size_t>(n));
+    test::run_for(sim.solver, 4.0);
+    const double E = kn * 2 * r, I = std::numbers::pi * std::pow(r, 4) / 4, L = n * l;
+    double expected = 0;
+    for (int k = 1; k <= n; ++k) {
+        const double m = (k == n ? 26000.0 : 2600.0) * 4.0 / 3 * std::numbers::pi * r * r * r;
+        const double a = k * l;
+        expected += m * g * a * a * (3 * L - a) / (6 * E * I);
+    }
+    const auto tip = static_cast<std::size_t>(sim.solver.index_of_id(n));
+    const double deflection = -sim.solver.particles.position[tip].z;
+    EXPECT_LT(expected / L, 0.02);  // small deflection: linear beam theory applies
+    EXPECT_NEAR(deflection, expected, 0.03 * expected) << "E-B " << expected << " m";
+    double vmax = 0;
+    for (const Vec3& v : sim.solver.particles.velocity) vmax = std::max(vmax, norm(v));
+    EXPECT_LT(vmax, 1e-3 * expected);  // static
+}
