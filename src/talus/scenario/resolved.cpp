@@ -1,5 +1,6 @@
 #include "talus/scenario/resolved.hpp"
 
+#include <fmt/format.h>
 #include <sstream>
 #include <toml++/toml.h>
 
@@ -130,6 +131,30 @@ std::string resolved_scenario_toml(const Scenario& sc, const BuiltSimulation& bu
             bodies.push_back(std::move(t));
         }
         root.insert("body", bodies);
+    }
+    if (!sc.bonds.empty()) {
+        toml::array bonds;
+        for (const BondSpec& b : sc.bonds) {
+            const auto& p = b.params;
+            toml::array groups{b.group_a};
+            if (b.group_b != b.group_a) groups.push_back(b.group_b);
+            toml::table t{{"groups", groups}, {"gap", b.gap}, {"radius_multiplier", p.radius_multiplier}, {"tensile_strength", p.tensile_strength}};
+            if (p.effective_modulus > 0) {
+                t.insert("effective_modulus", p.effective_modulus);
+                t.insert("stiffness_ratio", p.stiffness_ratio);
+            } else {
+                t.insert("normal_stiffness", p.normal_stiffness);
+                t.insert("shear_stiffness", p.shear_stiffness);
+            }
+            if (p.friction_angle > 0) {
+                t.insert("cohesion", p.cohesion);
+                t.insert("friction_angle", fmt::format("{} rad", p.friction_angle));
+            } else {
+                t.insert("shear_strength", p.cohesion);
+            }
+            bonds.push_back(std::move(t));
+        }
+        root.insert("bond", bonds);
     }
     if (!sc.particles.empty()) {
         toml::array particles;
