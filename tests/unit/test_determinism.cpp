@@ -106,4 +106,7 @@ shear_strength = "30 kPa"
     EXPECT_GT(std::stoi(made[1]), 50);
     EXPECT_GT(std::stoi(broken_t[1]) + std::stoi(broken_s[1]), 0);
     EXPECT_LT(std::stoi(broken_t[1]) + std::stoi(broken_s[1]), std::stoi(made[1]));
+    // Bonds, intact and broken, as lines in a series beside the frames.
+    EXPECT_TRUE(fs::exists(full / "bonds.pvd"));
+    EXPECT_NE(test::read_file(full / "bonds_00000.vtp").find("NumberOfLines=\"" + made[1].str() + "\""), std::string::npos);
 }

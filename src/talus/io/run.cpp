@@ -224,10 +224,17 @@ void Runner::write_monitors(bool force) {
 
 void Runner::write_frame() {
     if (!m_sc.output.frames) return;
-    const std::string name = fmt::format("frame_{:05}.vtp", m_sched.frame++);
+    const std::string name = fmt::format("frame_{:05}.vtp", m_sched.frame);
     write_particles_vtp(m_dir / name, m_sim.solver, m_sc.output.fields);
     m_sched.pvd.push_back({m_sim.solver.time(), name});
     write_pvd(m_dir / "frames.pvd", m_sched.pvd);
+    if (!m_sim.solver.bonds.empty()) {  // a second series, same times: open bonds.pvd next to frames.pvd
+        std::vector<PvdEntry> bonds;
+        for (const auto& e : m_sched.pvd) bonds.push_back({e.time, "bonds_" + e.file.substr(6)});
+        write_bonds_vtp(m_dir / bonds.back().file, m_sim.solver);
+        write_pvd(m_dir / "bonds.pvd", bonds);
+    }
+    ++m_sched.frame;
 }
 
 constexpr std::uint64_t checkpoint_magic = 0x74616c7573434b31ULL;  // "talusCK1"

@@ -142,6 +142,41 @@ void write_walls_vtp(const std::filesystem::path& file, const dem::Solver& solve
     write_atomically(file, out.str());
 }
 
+void write_bonds_vtp(const std::filesystem::path& file, const dem::Solver& solver) {
+    const auto& p = solver.particles;
+    std::vector<double> pts, fn, fs, when;
+    std::vector<std::int64_t> conn, offs;
+    std::vector<std::int32_t> state;
+    for (const dem::Bond& b : solver.bonds) {
+        for (const std::int32_t k : {b.i, b.j}) {
+            const Vec3& x = p.position[static_cast<std::size_t>(k)];
+            pts.insert(pts.end(), {x.x, x.y, x.z});
+        }
+        conn.push_back(static_cast<std::int64_t>(conn.size()));
+        conn.push_back(static_cast<std::int64_t>(conn.size()));
+        offs.push_back(static_cast<std::int64_t>(conn.size()));
+        state.push_back(b.broken);
+        fn.push_back(b.state.normal_force);
+        fs.push_back(norm(b.state.shear_force));
+        when.push_back(b.broken ? b.broken_at : -1.0);
+    }
+    std::ostringstream out;
+    out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt32\">\n";
+    out << fmt::format("  <PolyData>\n    <Piece NumberOfPoints=\"{}\" NumberOfLines=\"{}\">\n", pts.size() / 3, offs.size());
+    out << "      <Points>\n";
+    data_array(out, "Float64", "position", 3, pts);
+    out << "      </Points>\n      <Lines>\n";
+    data_array(out, "Int64", "connectivity", 1, conn);
+    data_array(out, "Int64", "offsets", 1, offs);
+    out << "      </Lines>\n      <CellData Scalars=\"state\">\n";
+    data_array(out, "Int32", "state", 1, state);
+    data_array(out, "Float64", "normal_force", 1, fn);
+    data_array(out, "Float64", "shear_force", 1, fs);
+    data_array(out, "Float64", "broken_at", 1, when);
+    out << "      </CellData>\n    </Piece>\n  </PolyData>\n</VTKFile>\n";
+    write_atomically(file, out.str());
+}
+
 void write_mesh_vtp(const std::filesystem::path& file, const geometry::TriangleMesh& mesh) {
     std::vector<double> pts, elevation;
     std::vector<std::int64_t> conn, offs;

@@ -16,6 +16,11 @@ void write_particles_vtp(const std::filesystem::path& file, const dem::Solver& s
 /// triangles. Heightfield meshes (the terrain) are left to write_mesh_vtp.
 void write_walls_vtp(const std::filesystem::path& file, const dem::Solver& solver, double extent);
 
+/// Writes the bonds as lines between their particles' centres, with cell data `state`
+/// (0 intact, 1 broken in tension, 2 in shear), `normal_force` (> 0 tension), `shear_force`
+/// and `broken_at` [s] (-1 while intact): cracks show as the broken lines.
+void write_bonds_vtp(const std::filesystem::path& file, const dem::Solver& solver);
+
 /// Writes one triangle mesh (e.g. the terrain) with its vertices' elevation as point data.
 void write_mesh_vtp(const std::filesystem::path& file, const geometry::TriangleMesh& mesh);
 
