@@ -12,6 +12,7 @@ add_library(talus
   core/log.cpp
   core/progress.cpp
   geometry/mesh.cpp
+  geometry/attitude.cpp
   terrain/raster.cpp
   terrain/heightfield.cpp
   terrain/polygon.cpp

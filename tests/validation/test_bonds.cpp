@@ -135,3 +135,65 @@ shear_strength = "1 GPa"
     for (const Vec3& v : sim.solver.particles.velocity) vmax = std::max(vmax, norm(v));
     EXPECT_LT(vmax, 1e-3 * expected);  // static
 }
+
+TEST(Bonds, ABlockCutByAJointSplitsExactlyAlongIt) {
+    // A bonded 6 x 3 x 3 cubic block (r = 0.1 m) between a fixed clamp column and a grip column
+    // pulled at 1 mm/s; a vertical joint at x = 0.7 m (dip direction 90 / dip 90: a N-S plane)
+    // is 1000 times weaker than the rock. Exactly the 9 bonds that cross it break, all in
+    // tension, and no other.
+    auto sim = test::build(R"(
+[simulation]
+duration = "5 s"
+gravity = [0, 0, 0]
+[[material]]
+name = "rock"
+density = 2600
+normal_stiffness = 1e6
+friction = 0.5
+normal_damping = 0.5
+[[body]]
+name = "clamp"
+group = "rock"
+material = "rock"
+fixed = true
+region = { kind = "box", min = [0, 0, 0], max = [0.2, 0.6, 0.6] }
+fill = { kind = "lattice", packing = "cubic", radius = 0.1 }
+[[body]]
+name = "block"
+group = "rock"
+material = "rock"
+region = { kind = "box", min = [0.2, 0, 0], max = [1.2, 0.6, 0.6] }
+fill = { kind = "lattice", packing = "cubic", radius = 0.1 }
+[[body]]
+name = "grip"
+group = "rock"
+material = "rock"
+fixed = true
+velocity = [1e-3, 0, 0]
+region = { kind = "box", min = [1.2, 0, 0], max = [1.4, 0.6, 0.6] }
+fill = { kind = "lattice", packing = "cubic", radius = 0.1 }
+[[bond]]
+groups = ["rock"]
+normal_stiffness = "1e10 Pa/m"
+shear_stiffness = "5e9 Pa/m"
+tensile_strength = "10 MPa"
+shear_strength = "5 MPa"
+[[joint_set]]
+name = "J1"
+dip_direction = "90/90"
+origin = [0.7, 0, 0]
+tensile_strength = "10 kPa"
+shear_strength = "5 kPa"
+)");
+    auto& s = sim.solver;
+    EXPECT_EQ(sim.jointed_bonds.at(0).second, 9u);
+    for (int k = 0; k < 20000 && s.bonds_broken_tension() + s.bonds_broken_shear() < 9; ++k) s.step();
+    test::run_for(s, 0.05);  // and a little more: nothing else follows
+    EXPECT_EQ(s.bonds_broken_tension(), 9);
+    EXPECT_EQ(s.bonds_broken_shear(), 0);
+    for (const dem::Bond& b : s.bonds) {
+        const double xi = s.particles.initial_position[static_cast<std::size_t>(b.i)].x, xj = s.particles.initial_position[static_cast<std::size_t>(b.j)].x;
+        const bool crosses = (xi < 0.7) != (xj < 0.7);
+        EXPECT_EQ(b.broken != 0, crosses) << "bond between x = " << xi << " and " << xj;
+    }
+}

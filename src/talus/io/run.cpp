@@ -432,6 +432,7 @@ void Runner::write_summary(const std::string& stopped_by, double wall) {
         JsonObject bj;
         bj.add("made", s.bonds.size()).add("broken_tension", static_cast<long long>(s.bonds_broken_tension()))
             .add("broken_shear", static_cast<long long>(s.bonds_broken_shear()));
+        for (const auto& [name, count] : m_sim.jointed_bonds) bj.add("cut_by_" + name, count);
         j.add("bonds", bj);
     }
     if (m_deposit) j.add("deposit", *m_deposit);

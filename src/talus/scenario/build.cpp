@@ -122,7 +122,7 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
         rep.region_volume = region.volume();
         for (const Sphere& s : fill.spheres) {
             rep.particle_volume += sphere_volume(s.radius, dim);
-            created.push_back({s.position, b.velocity, {}, s.radius, mat, grp, false});
+            created.push_back({s.position, b.velocity, {}, s.radius, mat, grp, b.fixed});
         }
         rep.porosity = sampled_porosity(region, fill.spheres, seed ^ 0x5eedULL);
         if (b.fill.kind == "random") rep.porosity_target = b.fill.porosity;
@@ -213,13 +213,45 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
                     }
         }
         std::sort(pairs.begin(), pairs.end());  // independent of the hash map's order
+        // Joint sets: a bond whose particles lie on opposite sides of a plane of the set (the
+        // first set that cuts it) takes the joint's strengths: one parameter set per
+        // (bond table, joint set) pair, made when first needed.
+        std::map<std::pair<std::int32_t, std::size_t>, std::int32_t> jointed;
+        auto side = [](const JointSetSpec& js, const Vec3& x) {
+            const Real h = dot(js.normal, x - js.origin);
+            return js.spacing ? static_cast<std::int64_t>(std::floor(h / *js.spacing)) : static_cast<std::int64_t>(h >= 0);
+        };
+        std::vector<std::size_t> cut_by_set(sc.joint_sets.size(), 0);
         for (const auto& q : pairs) {
             dem::Bond bond;
             bond.i = q[0];
             bond.j = q[1];
             bond.params = q[2];
+            const auto i = static_cast<std::size_t>(q[0]), j = static_cast<std::size_t>(q[1]);
+            for (std::size_t k = 0; k < sc.joint_sets.size(); ++k) {
+                const JointSetSpec& js = sc.joint_sets[k];
+                auto in_groups = [&](std::size_t p) {
+                    const std::string& g = built.group_names[static_cast<std::size_t>(P.group[p])];
+                    return js.groups.empty() || std::find(js.groups.begin(), js.groups.end(), g) != js.groups.end();
+                };
+                if (!in_groups(i) || !in_groups(j) || side(js, P.position[i]) == side(js, P.position[j])) continue;
+                auto [it, inserted] = jointed.try_emplace({q[2], k}, static_cast<std::int32_t>(solver.bond_params.size()));
+                if (inserted) {
+                    dem::ParallelBond::Params jp = solver.bond_params[static_cast<std::size_t>(q[2])];
+                    jp.tensile_strength = js.tensile_strength;
+                    jp.cohesion = js.cohesion;
+                    jp.friction_angle = js.friction_angle;
+                    if (js.normal_stiffness) { jp.normal_stiffness = *js.normal_stiffness; jp.effective_modulus = 0; }
+                    if (js.shear_stiffness) { jp.shear_stiffness = *js.shear_stiffness; jp.effective_modulus = 0; }
+                    solver.bond_params.push_back(jp);
+                }
+                bond.params = it->second;
+                ++cut_by_set[k];
+                break;
+            }
             solver.bonds.push_back(bond);
         }
+        for (std::size_t k = 0; k < sc.joint_sets.size(); ++k) built.jointed_bonds.push_back({sc.joint_sets[k].name, cut_by_set[k]});
         if (solver.bonds.empty())
             spdlog::warn("[[bond]]: no pair of particles of the named groups is within the gap; no bonds were made");
     }

@@ -29,7 +29,8 @@ struct BuiltSimulation {
     std::vector<std::string> group_names;     // index = particles.group
     std::vector<std::string> material_names;  // index = particles.material
     std::vector<BodyReport> bodies;
-    std::optional<terrain::Raster> terrain;   // the terrain grid as used (resampled), for deposit maps
+    std::optional<terrain::Raster> terrain;
+    std::vector<std::pair<std::string, std::size_t>> jointed_bonds;  // joint set name, bonds it cuts   // the terrain grid as used (resampled), for deposit maps
     Real critical_dt = 0;
     bool dt_auto = true;
 };

@@ -1,5 +1,7 @@
 #include "talus/scenario/scenario.hpp"
 
+#include "talus/geometry/attitude.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
@@ -9,6 +11,7 @@
 #include <sstream>
 
 #include "talus/dem/damping.hpp"
+#include "talus/geometry/attitude.hpp"
 #include "talus/scenario/toml_reader.hpp"
 
 namespace talus::scenario {
@@ -40,7 +43,7 @@ const MaterialSpec* Scenario::material(const std::string& name) const {
 namespace {
 
 const std::vector<std::string> top_level{"simulation", "output", "material", "contact", "friction_law", "terrain", "wall",
-                                         "body", "particle", "bond", "monitor", "stop", "checkpoint", "deposit"};
+                                         "body", "particle", "bond", "joint_set", "monitor", "stop", "checkpoint", "deposit"};
 
 /// Runs f(reader, index) for each table of an array of tables [[name]].
 template <class F>
@@ -358,6 +361,7 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
         if (auto g = r.table("region", true)) parse_region(*g, b.region, sc);
         if (auto f = r.table("fill", true)) parse_fill(*f, b.fill);
         b.velocity = r.vec3("velocity", Dimension::velocity, false).value_or(Vec3{});
+        b.fixed = r.boolean("fixed", false).value_or(false);
         r.check_unknown();
         sc.bodies.push_back(b);
     });
@@ -449,6 +453,39 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
         r.check_unknown();
         sc.bonds.push_back(b);
     });
+
+    for_each_table(root, "joint_set", d, [&](TableReader& r, std::size_t i) {
+        JointSetSpec j;
+        j.line = static_cast<int>(r.where().begin.line);
+        j.name = r.string("name", false).value_or(fmt::format("joint{}", i));
+        const auto sd = r.string("strike_dip", false), dd = r.string("dip_direction", false);
+        if (sd.has_value() == dd.has_value()) {
+            d.error(r.where(), r.key_path("strike_dip"), "expected the attitude as strike_dip = \"N45E/15E\" or dip_direction = \"135/15\" (one of the two)");
+        } else {
+            const auto a = sd ? geometry::parse_strike_dip(*sd) : geometry::parse_dip_direction(*dd);
+            if (!a.value) d.error(r.where(sd ? "strike_dip" : "dip_direction"), r.key_path(sd ? "strike_dip" : "dip_direction"), a.error);
+            else j.normal = geometry::plane_normal(*a.value);
+        }
+        j.origin = r.vec3("origin", Dimension::length, false).value_or(Vec3{});
+        j.spacing = r.quantity("spacing", Dimension::length, false, positive("a spacing > 0"));
+        j.groups = r.strings("groups", false).value_or(std::vector<std::string>{});
+        for (const auto& g : j.groups) check_group(r, "groups", g);
+        j.tensile_strength = r.quantity("tensile_strength", Dimension::stress, true, positive("a strength > 0")).value_or(0);
+        const auto shear = r.quantity("shear_strength", Dimension::stress, false, positive("a strength > 0"));
+        const auto cohesion = r.quantity("cohesion", Dimension::stress, false, positive("a cohesion > 0"));
+        const auto phi = r.quantity("friction_angle", Dimension::angle, false, {0.0, 1.5707963, false, "an angle in [0, 90) deg"});
+        if (shear && (cohesion || phi))
+            d.error(r.where("shear_strength"), r.key_path("shear_strength"), "given together with cohesion / friction_angle; expected one of the two ways");
+        else if (shear) j.cohesion = *shear;
+        else if (cohesion) { j.cohesion = *cohesion; j.friction_angle = phi.value_or(0); }
+        else d.error(r.where(), r.key_path("shear_strength"), "missing; a joint needs shear_strength, or cohesion and friction_angle");
+        j.normal_stiffness = r.quantity("normal_stiffness", Dimension::stiffness_per_area, false, positive("a stiffness per area > 0"));
+        j.shear_stiffness = r.quantity("shear_stiffness", Dimension::stiffness_per_area, false, positive("a stiffness per area > 0"));
+        r.check_unknown();
+        sc.joint_sets.push_back(j);
+    });
+    if (!sc.joint_sets.empty() && sc.bonds.empty())
+        d.error(root.get("joint_set")->source(), "joint_set", "joint sets weaken bonds, and the scenario has no [[bond]]; expected [[bond]] tables too");
 
     for_each_table(root, "monitor", d, [&](TableReader& r, std::size_t i) {
         MonitorSpec m;

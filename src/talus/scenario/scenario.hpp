@@ -108,6 +108,7 @@ struct BodySpec {
     RegionSpec region;
     FillSpec fill;
     Vec3 velocity;
+    bool fixed = false;             // every particle keeps `velocity` and no spin (a clamp, a moving grip)
     int line = 0;
 };
 
@@ -118,6 +119,20 @@ struct BondSpec {
     int line = 0;
     Real gap = 0;                  // bond pairs whose surfaces are at most this far apart [m]
     dem::ParallelBond::Params params;
+};
+
+/// [[joint_set]]: planes of weakness; every bond whose particles lie on opposite sides of one
+/// of the set's planes takes the joint's strengths (and stiffness, if given).
+struct JointSetSpec {
+    std::string name;
+    int line = 0;
+    Vec3 normal{0, 0, 1};              // unit, from the attitude
+    Vec3 origin;                       // a point on one of the planes
+    std::optional<Real> spacing;       // planes every `spacing` along the normal; none = one plane
+    std::vector<std::string> groups;   // bonds of these groups (empty = all bonds)
+    Real tensile_strength = 0;
+    Real cohesion = 0, friction_angle = 0;  // shear strength = cohesion + compression x tan(angle)
+    std::optional<Real> normal_stiffness, shear_stiffness;  // per area; default the bond's
 };
 
 struct ParticleSpec {
@@ -165,6 +180,7 @@ struct Scenario {
     std::vector<BodySpec> bodies;
     std::vector<ParticleSpec> particles;
     std::vector<BondSpec> bonds;
+    std::vector<JointSetSpec> joint_sets;
     std::vector<MonitorSpec> monitors;
     std::vector<StopSpec> stops;
     CheckpointSpec checkpoint;
