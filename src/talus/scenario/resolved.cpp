@@ -1,5 +1,7 @@
 #include "talus/scenario/resolved.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <fmt/format.h>
 #include <sstream>
 #include <toml++/toml.h>
@@ -127,7 +129,7 @@ std::string resolved_scenario_toml(const Scenario& sc, const BuiltSimulation& bu
                 if (body.fill.max_time > 0) fill.insert("max_time", body.fill.max_time);
             }
             toml::table t{{"name", body.name}, {"group", body.group}, {"material", body.material}, {"region", region}, {"fill", fill},
-                          {"velocity", vec(body.velocity)}};
+                          {"velocity", vec(body.velocity)}, {"fixed", body.fixed}};
             bodies.push_back(std::move(t));
         }
         root.insert("body", bodies);
@@ -155,6 +157,33 @@ std::string resolved_scenario_toml(const Scenario& sc, const BuiltSimulation& bu
             bonds.push_back(std::move(t));
         }
         root.insert("bond", bonds);
+    }
+    if (!sc.joint_sets.empty()) {
+        toml::array joints;
+        for (const JointSetSpec& j : sc.joint_sets) {
+            // The attitude as dip direction/dip, from the normal (x east, y north, z up).
+            const double dip = std::acos(std::clamp(j.normal.z, -1.0, 1.0)) * 180 / 3.14159265358979323846;
+            double dd = std::atan2(j.normal.x, j.normal.y) * 180 / 3.14159265358979323846;
+            if (dd < 0) dd += 360;
+            toml::table t{{"name", j.name}, {"dip_direction", fmt::format("{:.6f}/{:.6f}", dd, dip)}, {"origin", vec(j.origin)},
+                          {"tensile_strength", j.tensile_strength}};
+            if (j.spacing) t.insert("spacing", *j.spacing);
+            if (!j.groups.empty()) {
+                toml::array g;
+                for (const auto& name : j.groups) g.push_back(name);
+                t.insert("groups", g);
+            }
+            if (j.friction_angle > 0) {
+                t.insert("cohesion", j.cohesion);
+                t.insert("friction_angle", fmt::format("{} rad", j.friction_angle));
+            } else {
+                t.insert("shear_strength", j.cohesion);
+            }
+            if (j.normal_stiffness) t.insert("normal_stiffness", *j.normal_stiffness);
+            if (j.shear_stiffness) t.insert("shear_stiffness", *j.shear_stiffness);
+            joints.push_back(std::move(t));
+        }
+        root.insert("joint_set", joints);
     }
     if (!sc.particles.empty()) {
         toml::array particles;
