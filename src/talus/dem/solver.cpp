@@ -81,6 +81,11 @@ Real Solver::critical_time_step() const {
         if (kn_max[c] > 0) dt = std::min(dt, std::sqrt(m / kn_max[c]));
         if (kt_max[c] > 0) dt = std::min(dt, std::sqrt(particles.inertia[i] / (r * r * kt_max[c])));
     }
+    for (const Anchor& a : anchors) {
+        const auto q = static_cast<std::size_t>(a.i);
+        const auto c = static_cast<std::size_t>(particles.contact_class[q]);
+        dt = std::min(dt, std::sqrt(particles.mass[q] / (kn_max[c] + a.stiffness)));
+    }
     // Bonds act in parallel with the contact: their stiffness adds to the stiffest contact's.
     for (const Bond& b : bonds) {
         if (b.broken) continue;
@@ -199,6 +204,11 @@ void Solver::rebuild() {
                 b.i = new_index[static_cast<std::size_t>(b.i)];
                 b.j = new_index[static_cast<std::size_t>(b.j)];
             }
+        }
+        if (!anchors.empty()) {
+            std::vector<std::int32_t> new_index(n);
+            for (std::size_t k = 0; k < n; ++k) new_index[static_cast<std::size_t>(order[k])] = static_cast<std::int32_t>(k);
+            for (Anchor& a : anchors) a.i = new_index[static_cast<std::size_t>(a.i)];
         }
         m_history_map.swap(order);
         order.resize(n);
@@ -655,6 +665,7 @@ void Solver::compute_forces(bool kick) {
         wall_forces(lo, hi, t, dwork[static_cast<std::size_t>(t) * 8], fwork[static_cast<std::size_t>(t) * 8]);
     }
     if (!bonds.empty()) bond_forces(kick);
+    if (!anchors.empty()) anchor_forces();
 #pragma omp parallel for schedule(static, 1) num_threads(threads)
     for (int t = 0; t < threads; ++t) {
         const std::int32_t lo = m_thread_begin[static_cast<std::size_t>(t)];
@@ -762,6 +773,23 @@ void Solver::bond_forces(bool advance) {
     }
 }
 
+void Solver::anchor_forces() {
+    for (Anchor& a : anchors) {
+        if (a.broken) continue;
+        const auto i = static_cast<std::size_t>(a.i);
+        const Vec3 d = a.ground - particles.position[i];
+        const Real len = norm(d);
+        a.tension = len > a.rest_length ? a.stiffness * (len - a.rest_length) : 0;
+        if (a.tension >= a.capacity) {
+            a.broken = 1;
+            a.broken_at = m_time;
+            ++m_anchors_broken;
+            continue;
+        }
+        if (a.tension > 0) particles.force[i] += (a.tension / len) * d;
+    }
+}
+
 void Solver::step() {
     const std::size_t n = particles.size();
     const Real dt = settings.dt, half = 0.5 * dt;
@@ -832,6 +860,8 @@ Energy Solver::energy() const {
                                                settings.dimension);
         e.elastic += ParallelBond::elastic_energy(sec, b.state);
     }
+    for (const Anchor& a : anchors)
+        if (!a.broken && a.stiffness > 0) e.elastic += 0.5 * a.tension * a.tension / a.stiffness;
     e.friction_dissipated = m_friction_work;
     e.damping_dissipated = m_damping_work;
     return e;
@@ -900,6 +930,8 @@ void Solver::save_state(std::ostream& out) const {
     write_vec(out, bonds);
     write_pod(out, m_broken_tension);
     write_pod(out, m_broken_shear);
+    write_vec(out, anchors);
+    write_pod(out, m_anchors_broken);
 }
 
 void Solver::load_state(std::istream& in) {
@@ -934,6 +966,8 @@ void Solver::load_state(std::istream& in) {
     read_vec(in, bonds);
     read_pod(in, m_broken_tension);
     read_pod(in, m_broken_shear);
+    read_vec(in, anchors);
+    read_pod(in, m_anchors_broken);
     if (!in) throw std::runtime_error("checkpoint is truncated");
     if (static_cast<int>(thread_begin.size()) != settings.threads + 1) {
         throw std::runtime_error("the checkpoint was written with " + std::to_string(thread_begin.size() - 1) +

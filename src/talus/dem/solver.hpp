@@ -37,6 +37,20 @@ struct Bond {
     Real broken_at = 0;       // simulated time [s]
 };
 
+/// A ground anchor: a tendon from particle i (its head, on the sliding mass) to a point fixed
+/// in stable ground. It pulls only in tension, k x (length - rest length), and breaks for good
+/// when the tension reaches its capacity.
+struct Anchor {
+    std::int32_t i = 0;       // current particle index (renumbered with the arrays)
+    Vec3 ground;              // the fixed end [m]
+    Real rest_length = 0;     // [m]
+    Real stiffness = 0;       // axial [N/m]
+    Real capacity = 0;        // [N]
+    Real tension = 0;         // last step's [N]
+    std::int32_t broken = 0;  // 1 once broken
+    Real broken_at = 0;       // [s]
+};
+
 /// Per-class properties that are not pairwise.
 struct ClassProperties {
     Real local_damping = 0;  // PFC local damping alpha [-]
@@ -52,6 +66,7 @@ public:
     std::vector<ClassProperties> classes;
     std::vector<ParallelBond::Params> bond_params;
     std::vector<Bond> bonds;
+    std::vector<Anchor> anchors;
     Settings settings;
 
     /// Builds neighbour structures and the first forces. Call once after filling the state.
@@ -77,6 +92,7 @@ public:
     /// Bonds broken so far, in tension and in shear.
     std::int64_t bonds_broken_tension() const { return m_broken_tension; }
     std::int64_t bonds_broken_shear() const { return m_broken_shear; }
+    std::int64_t anchors_broken() const { return m_anchors_broken; }
 
     /// Binary state for checkpoints: everything the next step depends on, bit for bit.
     void save_state(std::ostream& out) const;
@@ -91,12 +107,13 @@ private:
     void update_walls();
     void update_thread_reach();
     void bond_forces(bool advance);  // serial, in bond order: deterministic
+    void anchor_forces();
 
     Real m_time = 0;
     std::int64_t m_steps = 0;
     std::int64_t m_rebuilds = 0;
     Real m_friction_work = 0, m_damping_work = 0;
-    std::int64_t m_broken_tension = 0, m_broken_shear = 0;
+    std::int64_t m_broken_tension = 0, m_broken_shear = 0, m_anchors_broken = 0;
 
     // Half neighbour list in CSR form over particle indices (j > i), with contact history.
     std::vector<std::int32_t> m_offsets, m_partners;

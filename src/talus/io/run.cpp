@@ -123,7 +123,8 @@ void Runner::open_outputs() {
     if (!m_resuming)
         m_history << "time,kinetic_energy,potential_energy,elastic_energy,friction_dissipated,damping_dissipated,mean_speed,max_speed,"
                      "total_energy,contacts"
-                  << (m_sim.solver.bonds.empty() ? "" : ",bonds_intact,bonds_broken_tension,bonds_broken_shear") << "\n";
+                  << (m_sim.solver.bonds.empty() ? "" : ",bonds_intact,bonds_broken_tension,bonds_broken_shear")
+                  << (m_sim.solver.anchors.empty() ? "" : ",anchors_intact,anchors_broken") << "\n";
     const dem::Solver& s = m_sim.solver;
     for (std::size_t k = 0; k < m_sc.monitors.size(); ++k) {
         Monitor m;
@@ -185,6 +186,8 @@ void Runner::write_history() {
         row.insert(row.end(), {static_cast<double>(static_cast<std::int64_t>(s.bonds.size()) - broken), static_cast<double>(s.bonds_broken_tension()),
                                static_cast<double>(s.bonds_broken_shear())});
     }
+    if (!s.anchors.empty())
+        row.insert(row.end(), {static_cast<double>(static_cast<std::int64_t>(s.anchors.size()) - s.anchors_broken()), static_cast<double>(s.anchors_broken())});
     m_history << csv_row(row);
     m_history.flush();
 }
@@ -233,6 +236,12 @@ void Runner::write_frame() {
         for (const auto& e : m_sched.pvd) bonds.push_back({e.time, "bonds_" + e.file.substr(6)});
         write_bonds_vtp(m_dir / bonds.back().file, m_sim.solver);
         write_pvd(m_dir / "bonds.pvd", bonds);
+    }
+    if (!m_sim.solver.anchors.empty()) {
+        std::vector<PvdEntry> anchors;
+        for (const auto& e : m_sched.pvd) anchors.push_back({e.time, "anchors_" + e.file.substr(6)});
+        write_anchors_vtp(m_dir / anchors.back().file, m_sim.solver);
+        write_pvd(m_dir / "anchors.pvd", anchors);
     }
     ++m_sched.frame;
 }
@@ -428,6 +437,15 @@ void Runner::write_summary(const std::string& stopped_by, double wall) {
         bodies.push_back(bj);
     }
     j.add("bodies", bodies);
+    if (!s.anchors.empty()) {
+        JsonObject aj;
+        double max_tension = 0;
+        for (const auto& a : s.anchors) max_tension = std::max(max_tension, a.broken ? 0.0 : a.tension);
+        aj.add("installed", s.anchors.size()).add("broken", static_cast<long long>(s.anchors_broken()))
+            .add("broken_percent", 100.0 * static_cast<double>(s.anchors_broken()) / static_cast<double>(s.anchors.size()))
+            .add("max_tension_N", max_tension);
+        j.add("anchors", aj);
+    }
     if (!s.bonds.empty()) {
         JsonObject bj;
         bj.add("made", s.bonds.size()).add("broken_tension", static_cast<long long>(s.bonds_broken_tension()))

@@ -177,6 +177,34 @@ void write_bonds_vtp(const std::filesystem::path& file, const dem::Solver& solve
     write_atomically(file, out.str());
 }
 
+void write_anchors_vtp(const std::filesystem::path& file, const dem::Solver& solver) {
+    std::vector<double> pts, tension;
+    std::vector<std::int64_t> conn, offs;
+    std::vector<std::int32_t> state;
+    for (const dem::Anchor& a : solver.anchors) {
+        const Vec3& x = solver.particles.position[static_cast<std::size_t>(a.i)];
+        pts.insert(pts.end(), {x.x, x.y, x.z, a.ground.x, a.ground.y, a.ground.z});
+        conn.push_back(static_cast<std::int64_t>(conn.size()));
+        conn.push_back(static_cast<std::int64_t>(conn.size()));
+        offs.push_back(static_cast<std::int64_t>(conn.size()));
+        state.push_back(a.broken);
+        tension.push_back(a.broken ? 0.0 : a.tension);
+    }
+    std::ostringstream out;
+    out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt32\">\n";
+    out << fmt::format("  <PolyData>\n    <Piece NumberOfPoints=\"{}\" NumberOfLines=\"{}\">\n", pts.size() / 3, offs.size());
+    out << "      <Points>\n";
+    data_array(out, "Float64", "position", 3, pts);
+    out << "      </Points>\n      <Lines>\n";
+    data_array(out, "Int64", "connectivity", 1, conn);
+    data_array(out, "Int64", "offsets", 1, offs);
+    out << "      </Lines>\n      <CellData Scalars=\"state\">\n";
+    data_array(out, "Int32", "state", 1, state);
+    data_array(out, "Float64", "tension", 1, tension);
+    out << "      </CellData>\n    </Piece>\n  </PolyData>\n</VTKFile>\n";
+    write_atomically(file, out.str());
+}
+
 void write_mesh_vtp(const std::filesystem::path& file, const geometry::TriangleMesh& mesh) {
     std::vector<double> pts, elevation;
     std::vector<std::int64_t> conn, offs;

@@ -21,6 +21,10 @@ void write_walls_vtp(const std::filesystem::path& file, const dem::Solver& solve
 /// and `broken_at` [s] (-1 while intact): cracks show as the broken lines.
 void write_bonds_vtp(const std::filesystem::path& file, const dem::Solver& solver);
 
+/// Writes the anchors as lines from their head particle to their ground point, with cell data
+/// `state` (0 intact, 1 broken) and `tension` [N].
+void write_anchors_vtp(const std::filesystem::path& file, const dem::Solver& solver);
+
 /// Writes one triangle mesh (e.g. the terrain) with its vertices' elevation as point data.
 void write_mesh_vtp(const std::filesystem::path& file, const geometry::TriangleMesh& mesh);
 

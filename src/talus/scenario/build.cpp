@@ -4,6 +4,7 @@
 #include <cmath>
 #include <fmt/format.h>
 #include <array>
+#include <limits>
 #include <map>
 #include <numbers>
 #include <omp.h>
@@ -254,6 +255,35 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
         for (std::size_t k = 0; k < sc.joint_sets.size(); ++k) built.jointed_bonds.push_back({sc.joint_sets[k].name, cut_by_set[k]});
         if (solver.bonds.empty())
             spdlog::warn("[[bond]]: no pair of particles of the named groups is within the gap; no bonds were made");
+    }
+
+    // Anchors: each head on the nearest particle of the group, the tendon running `length`
+    // into the ground at the azimuth and inclination; installed without pre-tension.
+    for (std::size_t ai = 0; ai < sc.anchors.size(); ++ai) {
+        const AnchorSpec& a = sc.anchors[ai];
+        const Vec3 dir{std::cos(a.inclination) * std::sin(a.azimuth), std::cos(a.inclination) * std::cos(a.azimuth), -std::sin(a.inclination)};
+        const int grp = group_index.count(a.group) ? group_index.at(a.group) : -1;
+        for (int row = 0; row < a.rows; ++row)
+            for (int k = 0; k < a.count; ++k) {
+                const Vec3 head = a.start + (a.count > 1 ? static_cast<Real>(k) / (a.count - 1) : 0.0) * (a.end - a.start) + static_cast<Real>(row) * a.row_offset;
+                std::int64_t best = -1;
+                Real best_d = std::numeric_limits<Real>::infinity();
+                for (std::size_t i = 0; i < P.size(); ++i) {
+                    if (P.group[i] != grp) continue;
+                    const Real d2 = norm2(P.position[i] - head);
+                    if (d2 < best_d) { best_d = d2; best = static_cast<std::int64_t>(i); }
+                }
+                if (best < 0)
+                    throw InputError(Diagnostic{sc.file.string(), a.line, 1, fmt::format("anchor[{}].group", ai),
+                                                fmt::format("group \"{}\" has no particles to anchor; expected a group of a [[body]] or [[particle]]", a.group)});
+                dem::Anchor an;
+                an.i = static_cast<std::int32_t>(best);
+                an.ground = head + a.length * dir;
+                an.rest_length = norm(an.ground - P.position[static_cast<std::size_t>(best)]);
+                an.stiffness = a.stiffness;
+                an.capacity = a.capacity;
+                solver.anchors.push_back(an);
+            }
     }
 
     // Walls.

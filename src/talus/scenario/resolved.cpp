@@ -158,6 +158,17 @@ std::string resolved_scenario_toml(const Scenario& sc, const BuiltSimulation& bu
         }
         root.insert("bond", bonds);
     }
+    if (!sc.anchors.empty()) {
+        toml::array anchors;
+        for (const AnchorSpec& a : sc.anchors) {
+            toml::table t{{"name", a.name}, {"group", a.group}, {"start", vec(a.start)}, {"end", vec(a.end)}, {"count", a.count},
+                          {"rows", a.rows}, {"row_offset", vec(a.row_offset)}, {"azimuth", fmt::format("{} rad", a.azimuth)},
+                          {"inclination", fmt::format("{} rad", a.inclination)}, {"length", a.length}, {"capacity", a.capacity},
+                          {"stiffness", a.stiffness}};
+            anchors.push_back(std::move(t));
+        }
+        root.insert("anchor", anchors);
+    }
     if (!sc.joint_sets.empty()) {
         toml::array joints;
         for (const JointSetSpec& j : sc.joint_sets) {

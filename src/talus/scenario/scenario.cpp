@@ -43,7 +43,7 @@ const MaterialSpec* Scenario::material(const std::string& name) const {
 namespace {
 
 const std::vector<std::string> top_level{"simulation", "output", "material", "contact", "friction_law", "terrain", "wall",
-                                         "body", "particle", "bond", "joint_set", "monitor", "stop", "checkpoint", "deposit"};
+                                         "body", "particle", "bond", "joint_set", "anchor", "monitor", "stop", "checkpoint", "deposit"};
 
 /// Runs f(reader, index) for each table of an array of tables [[name]].
 template <class F>
@@ -486,6 +486,26 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
     });
     if (!sc.joint_sets.empty() && sc.bonds.empty())
         d.error(root.get("joint_set")->source(), "joint_set", "joint sets weaken bonds, and the scenario has no [[bond]]; expected [[bond]] tables too");
+
+    for_each_table(root, "anchor", d, [&](TableReader& r, std::size_t i) {
+        AnchorSpec a;
+        a.line = static_cast<int>(r.where().begin.line);
+        a.name = r.string("name", false).value_or(fmt::format("anchor{}", i));
+        a.group = r.string("group", true).value_or("");
+        if (!a.group.empty()) check_group(r, "group", a.group);
+        a.start = r.vec3("start", Dimension::length, true).value_or(Vec3{});
+        a.count = static_cast<int>(r.integer("count", false, {1.0, 1e6, false, "a count >= 1"}).value_or(1));
+        a.end = r.vec3("end", Dimension::length, a.count > 1).value_or(a.start);
+        a.rows = static_cast<int>(r.integer("rows", false, {1.0, 1e6, false, "a count >= 1"}).value_or(1));
+        a.row_offset = r.vec3("row_offset", Dimension::length, a.rows > 1).value_or(Vec3{});
+        a.azimuth = r.quantity("azimuth", Dimension::angle, true).value_or(0);
+        a.inclination = r.quantity("inclination", Dimension::angle, true, {-1.5707964, 1.5707964, false, "an angle between -90 and 90 deg below horizontal"}).value_or(0);
+        a.length = r.quantity("length", Dimension::length, true, positive("a length > 0")).value_or(1);
+        a.capacity = r.quantity("capacity", Dimension::force, true, positive("a force > 0")).value_or(1);
+        a.stiffness = r.quantity("stiffness", Dimension::stiffness, true, positive("a stiffness > 0")).value_or(1);
+        r.check_unknown();
+        sc.anchors.push_back(a);
+    });
 
     for_each_table(root, "monitor", d, [&](TableReader& r, std::size_t i) {
         MonitorSpec m;

@@ -135,6 +135,20 @@ struct JointSetSpec {
     std::optional<Real> normal_stiffness, shear_stiffness;  // per area; default the bond's
 };
 
+/// [[anchor]]: a row (or grid) of ground anchors from particles of a group into fixed ground.
+struct AnchorSpec {
+    std::string name, group;
+    int line = 0;
+    Vec3 start, end;                // heads evenly from start to end (count of them)
+    int count = 1, rows = 1;
+    Vec3 row_offset;                // each further row is shifted by this
+    Real azimuth = 0;               // horizontal direction of the tendon into the slope [rad from north]
+    Real inclination = 0;           // below horizontal [rad]
+    Real length = 0;                // [m]
+    Real capacity = 0;              // tension at failure [N] ("60 t")
+    Real stiffness = 0;             // axial [N/m]
+};
+
 struct ParticleSpec {
     Vec3 position, velocity, angular_velocity;
     Real radius = 0;
@@ -181,6 +195,7 @@ struct Scenario {
     std::vector<ParticleSpec> particles;
     std::vector<BondSpec> bonds;
     std::vector<JointSetSpec> joint_sets;
+    std::vector<AnchorSpec> anchors;
     std::vector<MonitorSpec> monitors;
     std::vector<StopSpec> stops;
     CheckpointSpec checkpoint;
