@@ -105,3 +105,41 @@ TEST(SettlingLong, EmbeddedDefaultScenarioFinishesInTwoMinutes) {
     EXPECT_LT(wall, 120.0);
     EXPECT_NE(test::read_file(dir / "log").find("embedded default scenario"), std::string::npos);
 }
+
+TEST(Settling, UnbalancedForceRatioMarksEquilibrium) {
+    // PFC's criterion: a cubic stack on a floor with local damping settles; once
+    // mean unbalanced force / mean contact force < 1e-4 the stack is at rest and the floor
+    // carries its weight.
+    auto sim = test::build(R"(
+[simulation]
+duration = "5 s"
+[[material]]
+name = "rock"
+density = 2600
+normal_stiffness = 1e6
+friction = 0.5
+local_damping = 0.7
+[[wall]]
+kind = "plane"
+point = [0, 0, 0]
+normal = [0, 0, 1]
+material = "rock"
+[[body]]
+material = "rock"
+region = { kind = "box", min = [0, 0, 0], max = [0.6, 0.6, 0.6] }
+fill = { kind = "lattice", packing = "cubic", radius = 0.1 }
+)");
+    auto& s = sim.solver;
+    double t_eq = -1;
+    for (int k = 0; k < 200000 && t_eq < 0; ++k) {
+        s.step();
+        if (k % 100 == 0 && s.time() > 0.05 && s.unbalanced_force_ratio() < 1e-4) t_eq = s.time();
+    }
+    ASSERT_GT(t_eq, 0) << "no equilibrium within the steps";
+    double vmax = 0;
+    for (const Vec3& v : s.particles.velocity) vmax = std::max(vmax, norm(v));
+    EXPECT_LT(vmax, 1e-3);
+    double weight = 0;
+    for (std::size_t i = 0; i < s.particles.size(); ++i) weight += s.particles.mass[i] * 9.81;
+    EXPECT_NEAR(s.plane_loads()[0].force.z, -weight, 1e-3 * weight);
+}

@@ -878,6 +878,32 @@ std::size_t Solver::contact_count() const {
     return count;
 }
 
+Real Solver::unbalanced_force_ratio() const {
+    Real unbalanced = 0, contact = 0;
+    std::size_t free = 0, contacts = 0;
+    const int nc = class_count();
+    for (std::size_t i = 0; i < particles.size(); ++i) {
+        if (!(particles.fixed[i] & fixed_translation)) {
+            unbalanced += norm(particles.force[i]);
+            ++free;
+        }
+        for (std::int32_t k = m_offsets[i]; k < m_offsets[i + 1]; ++k) {
+            const auto j = static_cast<std::size_t>(m_partners[static_cast<std::size_t>(k)]);
+            const Real overlap = particles.radius[i] + particles.radius[j] - norm(particles.position[i] - particles.position[j]);
+            if (overlap <= 0) continue;
+            contact += contact_table[static_cast<std::size_t>(particles.contact_class[i] * nc + particles.contact_class[j])].normal_stiffness * overlap;
+            ++contacts;
+        }
+    }
+    for (const Bond& b : bonds) {
+        if (b.broken) continue;
+        contact += std::fabs(b.state.normal_force);
+        ++contacts;
+    }
+    if (free == 0 || contacts == 0 || contact <= 0) return 0;
+    return (unbalanced / static_cast<Real>(free)) / (contact / static_cast<Real>(contacts));
+}
+
 // ---- checkpoint state -------------------------------------------------------------------------
 
 namespace {

@@ -89,6 +89,10 @@ public:
     /// Index of the particle with this id, or -1.
     std::int64_t index_of_id(std::int64_t id) const;
     std::size_t contact_count() const;  // particle-particle contacts with overlap
+    /// PFC's equilibrium measure: the mean unbalanced force on free particles (after local
+    /// damping) over the mean normal force of particle contacts (k_n x overlap) and bonds
+    /// (|normal force|). 0 when nothing touches.
+    Real unbalanced_force_ratio() const;
     /// Bonds broken so far, in tension and in shear.
     std::int64_t bonds_broken_tension() const { return m_broken_tension; }
     std::int64_t bonds_broken_shear() const { return m_broken_shear; }

@@ -122,7 +122,7 @@ void Runner::open_outputs() {
     m_history.open(m_dir / "history.csv", std::ios::out | mode);
     if (!m_resuming)
         m_history << "time,kinetic_energy,potential_energy,elastic_energy,friction_dissipated,damping_dissipated,mean_speed,max_speed,"
-                     "total_energy,contacts"
+                     "total_energy,contacts,unbalanced_ratio"
                   << (m_sim.solver.bonds.empty() ? "" : ",bonds_intact,bonds_broken_tension,bonds_broken_shear")
                   << (m_sim.solver.anchors.empty() ? "" : ",anchors_intact,anchors_broken") << "\n";
     const dem::Solver& s = m_sim.solver;
@@ -180,7 +180,7 @@ void Runner::write_history() {
     }
     const double n = std::max<double>(1, static_cast<double>(s.particles.size()));
     std::vector<double> row{s.time(), e.kinetic, e.potential, e.elastic, e.friction_dissipated, e.damping_dissipated, sum_speed / n,
-                            max_speed, e.total(), static_cast<double>(s.contact_count())};
+                            max_speed, e.total(), static_cast<double>(s.contact_count()), s.unbalanced_force_ratio()};
     if (!s.bonds.empty()) {
         const auto broken = s.bonds_broken_tension() + s.bonds_broken_shear();
         row.insert(row.end(), {static_cast<double>(static_cast<std::int64_t>(s.bonds.size()) - broken), static_cast<double>(s.bonds_broken_tension()),
@@ -534,6 +534,7 @@ RunResult Runner::run() {
                 for (const auto& rule : m_sc.stops) {
                     if (rule.time && t + eps >= *rule.time) stopped_by = "time";
                     if (rule.max_speed_below && t + eps >= rule.after && vmax < *rule.max_speed_below) stopped_by = "max_speed_below";
+                    if (rule.ratio_below && t + eps >= rule.after && s.unbalanced_force_ratio() < *rule.ratio_below) stopped_by = "ratio_below";
                 }
             }
             write_monitors(false);

@@ -538,9 +538,11 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
     for_each_table(root, "stop", d, [&](TableReader& r, std::size_t) {
         StopSpec s;
         s.max_speed_below = r.quantity("max_speed_below", Dimension::velocity, false, positive("a speed > 0"));
+        s.ratio_below = r.quantity("ratio_below", Dimension::dimensionless, false, positive("a ratio > 0, e.g. 1e-3"));
         s.after = r.quantity_or("after", Dimension::time, 0, non_negative("a time >= 0"));
         s.time = r.quantity("time", Dimension::time, false, positive("a time > 0"));
-        if (!s.max_speed_below && !s.time) d.error(r.where(), r.path(), "a stop rule needs max_speed_below (with after) or time");
+        if (!s.max_speed_below && !s.ratio_below && !s.time)
+            d.error(r.where(), r.path(), "a stop rule needs max_speed_below or ratio_below (with after), or time");
         r.check_unknown();
         sc.stops.push_back(s);
     });

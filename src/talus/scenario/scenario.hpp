@@ -167,6 +167,7 @@ struct MonitorSpec {
 
 struct StopSpec {
     std::optional<Real> max_speed_below;
+    std::optional<Real> ratio_below;  // unbalanced force ratio (PFC's equilibrium measure)
     Real after = 0;
     std::optional<Real> time;
 };
