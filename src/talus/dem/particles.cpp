@@ -1,6 +1,6 @@
 #include "talus/dem/particles.hpp"
 
-#include <numbers>
+#include "talus/geometry/solid.hpp"
 
 namespace talus::dem {
 
@@ -26,7 +26,7 @@ void Particles::resize(std::size_t n) {
 }
 
 void Particles::set_solid(std::size_t i, Real r, Real density, int dimension, bool is_fixed) {
-    const Real m = density * (dimension == 2 ? std::numbers::pi * r * r : 4.0 / 3.0 * std::numbers::pi * r * r * r);
+    const Real m = density * geometry::ball_volume(r, dimension);
     const Real I = (dimension == 2 ? 0.5 : 0.4) * m * r * r;
     radius[i] = r;
     mass[i] = m;

@@ -6,16 +6,16 @@
 #include <array>
 #include <limits>
 #include <map>
-#include <numbers>
 #include <omp.h>
 #include <spdlog/spdlog.h>
-#include <unordered_map>
 
 #include "talus/core/error.hpp"
 #include "talus/core/rng.hpp"
 #include "talus/geometry/mesh.hpp"
+#include "talus/geometry/solid.hpp"
 #include "talus/scenario/fill.hpp"
 #include "talus/scenario/region.hpp"
+#include "talus/scenario/sphere_grid.hpp"
 #include "talus/terrain/heightfield.hpp"
 #include "talus/terrain/raster.hpp"
 
@@ -37,10 +37,6 @@ struct NewParticle {
     int material, group;
     bool fixed;
 };
-
-Real sphere_volume(Real r, int dim) {
-    return dim == 2 ? std::numbers::pi * r * r : 4.0 / 3.0 * std::numbers::pi * r * r * r;
-}
 
 Real series(Real a, Real b) { return a * b / (a + b); }
 
@@ -122,7 +118,7 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
         rep.particles = fill.spheres.size();
         rep.region_volume = region.volume();
         for (const Sphere& s : fill.spheres) {
-            rep.particle_volume += sphere_volume(s.radius, dim);
+            rep.particle_volume += geometry::ball_volume(s.radius, dim);
             created.push_back({s.position, b.velocity, {}, s.radius, mat, grp, b.fixed});
         }
         rep.porosity = sampled_porosity(region, fill.spheres, seed ^ 0x5eedULL);
@@ -176,44 +172,35 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
     // matches a pair makes it.
     if (!sc.bonds.empty()) {
         Real rmax = 0, gap = 0;
-        for (Real r : P.radius) rmax = std::max(rmax, r);
-        for (const auto& b : sc.bonds) gap = std::max(gap, b.gap);
-        const Real cell = 2 * rmax + gap;
-        std::unordered_map<std::int64_t, std::vector<std::int32_t>> grid;
-        auto key = [](std::int64_t i, std::int64_t j, std::int64_t k) { return (i * 73856093) ^ (j * 19349663) ^ (k * 83492791); };
-        auto cell_of = [&](const Vec3& x) { return std::array<std::int64_t, 3>{static_cast<std::int64_t>(std::floor(x.x / cell)),
-                                                                              static_cast<std::int64_t>(std::floor(x.y / cell)),
-                                                                              static_cast<std::int64_t>(std::floor(x.z / cell))}; };
+        Vec3 lo = P.position[0], hi = P.position[0];
         for (std::size_t i = 0; i < P.size(); ++i) {
-            const auto c = cell_of(P.position[i]);
-            grid[key(c[0], c[1], c[2])].push_back(static_cast<std::int32_t>(i));
+            rmax = std::max(rmax, P.radius[i]);
+            for (int a = 0; a < 3; ++a) {
+                lo[a] = std::min(lo[a], P.position[i][a]);
+                hi[a] = std::max(hi[a], P.position[i][a]);
+            }
         }
+        for (const auto& b : sc.bonds) gap = std::max(gap, b.gap);
+        SphereGrid grid(lo, hi, 2 * rmax + gap, 3, P.size());
+        grid.build(P.size(), [&](std::size_t i) { return P.position[i]; });
         for (const auto& b : sc.bonds) solver.bond_params.push_back(b.params);
         std::vector<std::array<std::int32_t, 3>> pairs;  // i, j, bond set
         for (std::size_t i = 0; i < P.size(); ++i) {
-            const auto c = cell_of(P.position[i]);
             const std::string& gi = built.group_names[static_cast<std::size_t>(P.group[i])];
-            for (int dx = -1; dx <= 1; ++dx)
-                for (int dy = -1; dy <= 1; ++dy)
-                    for (int dz = -1; dz <= 1; ++dz) {
-                        auto it = grid.find(key(c[0] + dx, c[1] + dy, c[2] + dz));
-                        if (it == grid.end()) continue;
-                        for (std::int32_t j : it->second) {
-                            if (j <= static_cast<std::int32_t>(i)) continue;
-                            const auto jj = static_cast<std::size_t>(j);
-                            const Real surface_gap = norm(P.position[jj] - P.position[i]) - P.radius[i] - P.radius[jj];
-                            const std::string& gj = built.group_names[static_cast<std::size_t>(P.group[jj])];
-                            for (std::size_t k = 0; k < sc.bonds.size(); ++k) {
-                                const BondSpec& bs = sc.bonds[k];
-                                const bool groups_match = (bs.group_a == gi && bs.group_b == gj) || (bs.group_a == gj && bs.group_b == gi);
-                                if (!groups_match || surface_gap > bs.gap + 1e-9 * (P.radius[i] + P.radius[jj])) continue;
-                                pairs.push_back({static_cast<std::int32_t>(i), j, static_cast<std::int32_t>(k)});
-                                break;
-                            }
-                        }
-                    }
+            grid.near(P.position[i], [&](std::size_t jj) {
+                if (jj <= i) return;
+                const Real surface_gap = norm(P.position[jj] - P.position[i]) - P.radius[i] - P.radius[jj];
+                const std::string& gj = built.group_names[static_cast<std::size_t>(P.group[jj])];
+                for (std::size_t k = 0; k < sc.bonds.size(); ++k) {
+                    const BondSpec& bs = sc.bonds[k];
+                    const bool groups_match = (bs.group_a == gi && bs.group_b == gj) || (bs.group_a == gj && bs.group_b == gi);
+                    if (!groups_match || surface_gap > bs.gap + 1e-9 * (P.radius[i] + P.radius[jj])) continue;
+                    pairs.push_back({static_cast<std::int32_t>(i), static_cast<std::int32_t>(jj), static_cast<std::int32_t>(k)});
+                    break;
+                }
+            });
         }
-        std::sort(pairs.begin(), pairs.end());  // independent of the hash map's order
+        std::sort(pairs.begin(), pairs.end());  // in particle order
         // Joint sets: a bond whose particles lie on opposite sides of a plane of the set (the
         // first set that cuts it) takes the joint's strengths: one parameter set per
         // (bond table, joint set) pair, made when first needed.

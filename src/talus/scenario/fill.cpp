@@ -3,72 +3,18 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
-#include <numbers>
 #include <spdlog/spdlog.h>
 
 #include "talus/core/error.hpp"
 #include "talus/core/rng.hpp"
 #include "talus/dem/solver.hpp"
+#include "talus/geometry/solid.hpp"
+#include "talus/scenario/sphere_grid.hpp"
 #include "talus/terrain/heightfield.hpp"
 
 namespace talus::scenario {
 
 namespace {
-
-Real solid_volume(Real r, int dim) { return dim == 2 ? std::numbers::pi * r * r : 4.0 / 3.0 * std::numbers::pi * r * r * r; }
-
-/// A dense cell grid over a box, cells at least `cell` wide: neighbour queries for fills.
-class SphereGrid {
-public:
-    SphereGrid(Vec3 lo, Vec3 hi, Real cell, int dim, std::size_t expected) : m_lo(lo), m_dim(dim) {
-        // Widen the cells when the box is much larger than the particles need (thin bodies).
-        const Vec3 e = hi - lo;
-        const double cap = 8.0 * static_cast<double>(expected) + 1e6;
-        for (;;) {
-            m_cell = cell;
-            for (int a = 0; a < 3; ++a) m_n[a] = (dim == 2 && a == 1) ? 1 : std::max(1, static_cast<int>(std::ceil(e[a] / cell)));
-            if (static_cast<double>(m_n[0]) * m_n[1] * m_n[2] <= cap) break;
-            cell *= 1.25;
-        }
-        m_head.assign(static_cast<std::size_t>(m_n[0]) * m_n[1] * m_n[2], -1);
-    }
-    void build(const std::vector<Sphere>& s) {
-        std::fill(m_head.begin(), m_head.end(), -1);
-        m_next.assign(s.size(), -1);
-        for (std::size_t i = 0; i < s.size(); ++i) {
-            const auto c = cell_of(s[i].position);
-            m_next[i] = m_head[c];
-            m_head[c] = static_cast<std::int32_t>(i);
-        }
-    }
-    /// f(j) for every sphere in the cells around p.
-    template <class F>
-    void near(const Vec3& p, F&& f) const {
-        int c[3];
-        index(p, c);
-        const int dj = m_dim == 2 ? 0 : 1;
-        for (int k = std::max(0, c[2] - 1); k <= std::min(m_n[2] - 1, c[2] + 1); ++k)
-            for (int j = std::max(0, c[1] - dj); j <= std::min(m_n[1] - 1, c[1] + dj); ++j)
-                for (int i = std::max(0, c[0] - 1); i <= std::min(m_n[0] - 1, c[0] + 1); ++i)
-                    for (std::int32_t q = m_head[(static_cast<std::size_t>(k) * m_n[1] + j) * m_n[0] + i]; q >= 0; q = m_next[static_cast<std::size_t>(q)])
-                        f(static_cast<std::size_t>(q));
-    }
-
-private:
-    void index(const Vec3& p, int c[3]) const {
-        for (int a = 0; a < 3; ++a) c[a] = std::clamp(static_cast<int>(std::floor((p[a] - m_lo[a]) / m_cell)), 0, m_n[a] - 1);
-    }
-    std::size_t cell_of(const Vec3& p) const {
-        int c[3];
-        index(p, c);
-        return (static_cast<std::size_t>(c[2]) * m_n[1] + c[1]) * m_n[0] + c[0];
-    }
-    Vec3 m_lo;
-    int m_dim;
-    Real m_cell = 1;
-    int m_n[3] = {1, 1, 1};
-    std::vector<std::int32_t> m_head, m_next;
-};
 
 using Projection = std::function<std::optional<Vec3>(const Vec3&, Real)>;
 
@@ -78,7 +24,7 @@ std::vector<Real> draw_radii(const FillSpec& f, Real volume, int dim, Rng& rng) 
     Real total = 0;
     while (f.count ? radii.size() < static_cast<std::size_t>(*f.count) : total < volume) {
         radii.push_back(f.radius_min == f.radius_max ? f.radius_min : rng.uniform(f.radius_min, f.radius_max));
-        total += solid_volume(radii.back(), dim);
+        total += geometry::ball_volume(radii.back(), dim);
         if (radii.size() > 50'000'000) throw InputError(Diagnostic{"", 0, 0, "fill", "more than 50 million particles; expected larger radii"});
     }
     return radii;
@@ -114,7 +60,7 @@ int relax(std::vector<Sphere>& s, Vec3 lo, Vec3 hi, int dim, Real tolerance, int
     int sweep = 0;
     for (;; ++sweep) {
         const Real scale = sweep < growth_sweeps ? 0.8 + 0.2 * sweep / growth_sweeps : 1.0;
-        grid.build(s);
+        grid.build(s.size(), [&](std::size_t i) { return s[i].position; });
         max_overlap = 0;
 #pragma omp parallel for schedule(static) reduction(max : max_overlap)
         for (std::size_t i = 0; i < s.size(); ++i) {
@@ -225,7 +171,7 @@ FillResult fill_random(const FillSpec& f, const Region& region, std::uint64_t se
         Real rmax = 0;
         for (const auto& p : out.spheres) rmax = std::max(rmax, p.radius);
         SphereGrid grid(lo, hi, 2 * rmax, dim, out.spheres.size());
-        grid.build(out.spheres);
+        grid.build(out.spheres.size(), [&](std::size_t i) { return out.spheres[i].position; });
         for (std::size_t i = 0; i < out.spheres.size(); ++i) {
             if (drop[i]) continue;
             const Sphere& a = out.spheres[i];
@@ -258,7 +204,7 @@ FillResult fill_deposit(const FillSpec& f, const Region& region, std::uint64_t s
     const Real footprint = std::clamp(region.map_area() / box_area, 0.05, 1.0);
     std::vector<Real> radii = draw_radii(f, 1.3 * (1 - guess_porosity) * region.volume() / footprint, dim, rng);
     Real solid = 0;
-    for (Real r : radii) solid += solid_volume(r, dim);
+    for (Real r : radii) solid += geometry::ball_volume(r, dim);
     const Real rain_height = solid / (0.3 * box_area) + 4 * f.radius_max;
     auto floor_at = [&](Real x, Real y) {
         const bool flat = region.kind() == "box" || region.kind() == "sphere";
@@ -362,7 +308,7 @@ Real sampled_porosity(const Region& region, const std::vector<Sphere>& spheres, 
     for (const auto& p : spheres) rmax = std::max(rmax, p.radius);
     const Vec3 lo = region.lower(), hi = region.upper();
     SphereGrid grid(lo - Vec3{rmax, rmax, rmax}, hi + Vec3{rmax, rmax, rmax}, 2 * rmax, dim, spheres.size());
-    grid.build(spheres);
+    grid.build(spheres.size(), [&](std::size_t i) { return spheres[i].position; });
     Rng rng(seed);
     long inside = 0, covered = 0;
     for (long tries = 0; inside < samples && tries < 100L * samples; ++tries) {

@@ -8,6 +8,7 @@
 #include <ogr_spatialref.h>
 
 #include "talus/core/error.hpp"
+#include "talus/geometry/solid.hpp"
 
 namespace talus::scenario {
 
@@ -230,8 +231,7 @@ Real Region::volume() const {
         return m_dim == 2 ? e.x * e.z : e.x * e.y * e.z;
     }
     if (m_spec.kind == "sphere") {
-        const Real R = m_spec.radius;
-        return m_dim == 2 ? std::numbers::pi * R * R : 4.0 / 3.0 * std::numbers::pi * R * R * R;
+        return geometry::ball_volume(m_spec.radius, m_dim);
     }
     if (!m_top && !m_bottom && m_dim == 3) return m_polygon->area() * (*m_spec.zmax - *m_spec.zmin);
     // Midpoint rule over the grid's cell quads (between centres), subdivided where a polygon

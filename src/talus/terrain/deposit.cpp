@@ -1,9 +1,10 @@
 #include "talus/terrain/deposit.hpp"
 
+#include "talus/geometry/solid.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <numbers>
 
 namespace talus::terrain {
 
@@ -22,7 +23,7 @@ DepositMaps deposit_maps(const Raster& terrain, const std::vector<Vec3>& positio
     for (std::size_t p = 0; p < positions.size(); ++p) {
         const Vec3& x = positions[p];
         const double r = radii[p];
-        const double solid = dimension == 2 ? std::numbers::pi * r * r : 4.0 / 3.0 * std::numbers::pi * r * r * r;
+        const double solid = geometry::ball_volume(r, dimension);
         hits.clear();
         const int c0 = std::max(0, static_cast<int>(std::floor((x.x - r - terrain.x0) / terrain.dx)));
         const int c1 = std::min(terrain.cols - 1, static_cast<int>(std::floor((x.x + r - terrain.x0) / terrain.dx)));
