@@ -4,6 +4,7 @@
 #include <cstring>
 #include <fmt/format.h>
 #include <fstream>
+#include <functional>
 #include <sstream>
 #include <cmath>
 
@@ -62,6 +63,50 @@ void write_atomically(const std::filesystem::path& file, const std::string& text
     std::filesystem::rename(tmp, file);
 }
 
+/// One PolyData piece: points, cells of one kind ("Polys" or "Lines") as connectivity and
+/// offsets, and optional point and cell data (with the name of their default scalars).
+struct PolyData {
+    std::vector<double> points;  // x, y, z per point
+    std::vector<std::int64_t> connectivity, offsets;
+    const char* cells = "Polys";
+    const char* point_scalars = nullptr;
+    std::function<void(std::ostream&)> point_data;
+    const char* cell_scalars = nullptr;
+    std::function<void(std::ostream&)> cell_data;
+
+    /// A line from point a to point b, both added.
+    void add_line(const Vec3& a, const Vec3& b) {
+        points.insert(points.end(), {a.x, a.y, a.z, b.x, b.y, b.z});
+        connectivity.push_back(static_cast<std::int64_t>(connectivity.size()));
+        connectivity.push_back(static_cast<std::int64_t>(connectivity.size()));
+        offsets.push_back(static_cast<std::int64_t>(connectivity.size()));
+    }
+};
+
+void write_polydata(const std::filesystem::path& file, const PolyData& d) {
+    std::ostringstream out;
+    out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt32\">\n";
+    out << fmt::format("  <PolyData>\n    <Piece NumberOfPoints=\"{}\" NumberOf{}=\"{}\">\n", d.points.size() / 3, d.cells, d.offsets.size());
+    if (d.point_data) {
+        out << fmt::format("      <PointData Scalars=\"{}\">\n", d.point_scalars);
+        d.point_data(out);
+        out << "      </PointData>\n";
+    }
+    out << "      <Points>\n";
+    data_array(out, "Float64", "position", 3, d.points);
+    out << fmt::format("      </Points>\n      <{}>\n", d.cells);
+    data_array(out, "Int64", "connectivity", 1, d.connectivity);
+    data_array(out, "Int64", "offsets", 1, d.offsets);
+    out << fmt::format("      </{}>\n", d.cells);
+    if (d.cell_data) {
+        out << fmt::format("      <CellData Scalars=\"{}\">\n", d.cell_scalars);
+        d.cell_data(out);
+        out << "      </CellData>\n";
+    }
+    out << "    </Piece>\n  </PolyData>\n</VTKFile>\n";
+    write_atomically(file, out.str());
+}
+
 }  // namespace
 
 void write_particles_vtp(const std::filesystem::path& file, const dem::Solver& solver, const std::vector<std::string>& fields) {
@@ -99,135 +144,94 @@ void write_particles_vtp(const std::filesystem::path& file, const dem::Solver& s
 }
 
 void write_walls_vtp(const std::filesystem::path& file, const dem::Solver& solver, double extent) {
-    std::vector<double> pts;
-    std::vector<std::int64_t> conn, offs;
+    PolyData d;
     std::vector<std::int32_t> wall_id;
     int wid = 0;
     for (const auto& w : solver.planes) {
         const Vec3 n = w.normal;
         const Vec3 t1 = normalized(std::fabs(n.x) < 0.9 ? cross(n, Vec3{1, 0, 0}) : cross(n, Vec3{0, 1, 0}));
         const Vec3 t2 = cross(n, t1);
-        const auto base = static_cast<std::int64_t>(pts.size() / 3);
+        const auto base = static_cast<std::int64_t>(d.points.size() / 3);
         for (int k = 0; k < 4; ++k) {
             const Real a = (k == 0 || k == 3) ? -extent : extent, b = (k < 2) ? -extent : extent;
             const Vec3 q = w.point + a * t1 + b * t2;
-            pts.insert(pts.end(), {q.x, q.y, q.z});
+            d.points.insert(d.points.end(), {q.x, q.y, q.z});
         }
-        for (int k = 0; k < 4; ++k) conn.push_back(base + k);
-        offs.push_back(static_cast<std::int64_t>(conn.size()));
+        for (int k = 0; k < 4; ++k) d.connectivity.push_back(base + k);
+        d.offsets.push_back(static_cast<std::int64_t>(d.connectivity.size()));
         wall_id.push_back(wid++);
     }
     for (const auto& m : solver.meshes) {
         if (m.mesh.grid) continue;
-        const auto base = static_cast<std::int64_t>(pts.size() / 3);
-        for (const auto& v : m.mesh.vertices) pts.insert(pts.end(), {v.x, v.y, v.z});
+        const auto base = static_cast<std::int64_t>(d.points.size() / 3);
+        for (const auto& v : m.mesh.vertices) d.points.insert(d.points.end(), {v.x, v.y, v.z});
         for (const auto& t : m.mesh.triangles) {
-            for (int k = 0; k < 3; ++k) conn.push_back(base + t[static_cast<std::size_t>(k)]);
-            offs.push_back(static_cast<std::int64_t>(conn.size()));
+            for (int k = 0; k < 3; ++k) d.connectivity.push_back(base + t[static_cast<std::size_t>(k)]);
+            d.offsets.push_back(static_cast<std::int64_t>(d.connectivity.size()));
             wall_id.push_back(wid);
         }
         ++wid;
     }
-    std::ostringstream out;
-    out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt32\">\n";
-    out << fmt::format("  <PolyData>\n    <Piece NumberOfPoints=\"{}\" NumberOfPolys=\"{}\">\n", pts.size() / 3, offs.size());
-    out << "      <Points>\n";
-    data_array(out, "Float64", "position", 3, pts);
-    out << "      </Points>\n      <Polys>\n";
-    data_array(out, "Int64", "connectivity", 1, conn);
-    data_array(out, "Int64", "offsets", 1, offs);
-    out << "      </Polys>\n      <CellData Scalars=\"wall\">\n";
-    data_array(out, "Int32", "wall", 1, wall_id);
-    out << "      </CellData>\n    </Piece>\n  </PolyData>\n</VTKFile>\n";
-    write_atomically(file, out.str());
+    d.cell_scalars = "wall";
+    d.cell_data = [&](std::ostream& out) { data_array(out, "Int32", "wall", 1, wall_id); };
+    write_polydata(file, d);
 }
 
 void write_bonds_vtp(const std::filesystem::path& file, const dem::Solver& solver) {
     const auto& p = solver.particles;
-    std::vector<double> pts, fn, fs, when;
-    std::vector<std::int64_t> conn, offs;
+    PolyData d;
+    d.cells = "Lines";
+    std::vector<double> fn, fs, when;
     std::vector<std::int32_t> state;
     for (const dem::Bond& b : solver.bonds) {
-        for (const std::int32_t k : {b.i, b.j}) {
-            const Vec3& x = p.position[static_cast<std::size_t>(k)];
-            pts.insert(pts.end(), {x.x, x.y, x.z});
-        }
-        conn.push_back(static_cast<std::int64_t>(conn.size()));
-        conn.push_back(static_cast<std::int64_t>(conn.size()));
-        offs.push_back(static_cast<std::int64_t>(conn.size()));
+        d.add_line(p.position[static_cast<std::size_t>(b.i)], p.position[static_cast<std::size_t>(b.j)]);
         state.push_back(b.broken);
         fn.push_back(b.state.normal_force);
         fs.push_back(norm(b.state.shear_force));
         when.push_back(b.broken ? b.broken_at : -1.0);
     }
-    std::ostringstream out;
-    out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt32\">\n";
-    out << fmt::format("  <PolyData>\n    <Piece NumberOfPoints=\"{}\" NumberOfLines=\"{}\">\n", pts.size() / 3, offs.size());
-    out << "      <Points>\n";
-    data_array(out, "Float64", "position", 3, pts);
-    out << "      </Points>\n      <Lines>\n";
-    data_array(out, "Int64", "connectivity", 1, conn);
-    data_array(out, "Int64", "offsets", 1, offs);
-    out << "      </Lines>\n      <CellData Scalars=\"state\">\n";
-    data_array(out, "Int32", "state", 1, state);
-    data_array(out, "Float64", "normal_force", 1, fn);
-    data_array(out, "Float64", "shear_force", 1, fs);
-    data_array(out, "Float64", "broken_at", 1, when);
-    out << "      </CellData>\n    </Piece>\n  </PolyData>\n</VTKFile>\n";
-    write_atomically(file, out.str());
+    d.cell_scalars = "state";
+    d.cell_data = [&](std::ostream& out) {
+        data_array(out, "Int32", "state", 1, state);
+        data_array(out, "Float64", "normal_force", 1, fn);
+        data_array(out, "Float64", "shear_force", 1, fs);
+        data_array(out, "Float64", "broken_at", 1, when);
+    };
+    write_polydata(file, d);
 }
 
 void write_anchors_vtp(const std::filesystem::path& file, const dem::Solver& solver) {
-    std::vector<double> pts, tension;
-    std::vector<std::int64_t> conn, offs;
+    PolyData d;
+    d.cells = "Lines";
+    std::vector<double> tension;
     std::vector<std::int32_t> state;
     for (const dem::Anchor& a : solver.anchors) {
-        const Vec3& x = solver.particles.position[static_cast<std::size_t>(a.i)];
-        pts.insert(pts.end(), {x.x, x.y, x.z, a.ground.x, a.ground.y, a.ground.z});
-        conn.push_back(static_cast<std::int64_t>(conn.size()));
-        conn.push_back(static_cast<std::int64_t>(conn.size()));
-        offs.push_back(static_cast<std::int64_t>(conn.size()));
+        d.add_line(solver.particles.position[static_cast<std::size_t>(a.i)], a.ground);
         state.push_back(a.broken);
         tension.push_back(a.broken ? 0.0 : a.tension);
     }
-    std::ostringstream out;
-    out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt32\">\n";
-    out << fmt::format("  <PolyData>\n    <Piece NumberOfPoints=\"{}\" NumberOfLines=\"{}\">\n", pts.size() / 3, offs.size());
-    out << "      <Points>\n";
-    data_array(out, "Float64", "position", 3, pts);
-    out << "      </Points>\n      <Lines>\n";
-    data_array(out, "Int64", "connectivity", 1, conn);
-    data_array(out, "Int64", "offsets", 1, offs);
-    out << "      </Lines>\n      <CellData Scalars=\"state\">\n";
-    data_array(out, "Int32", "state", 1, state);
-    data_array(out, "Float64", "tension", 1, tension);
-    out << "      </CellData>\n    </Piece>\n  </PolyData>\n</VTKFile>\n";
-    write_atomically(file, out.str());
+    d.cell_scalars = "state";
+    d.cell_data = [&](std::ostream& out) {
+        data_array(out, "Int32", "state", 1, state);
+        data_array(out, "Float64", "tension", 1, tension);
+    };
+    write_polydata(file, d);
 }
 
 void write_mesh_vtp(const std::filesystem::path& file, const geometry::TriangleMesh& mesh) {
-    std::vector<double> pts, elevation;
-    std::vector<std::int64_t> conn, offs;
+    PolyData d;
+    std::vector<double> elevation;
     for (const auto& v : mesh.vertices) {
-        pts.insert(pts.end(), {v.x, v.y, v.z});
+        d.points.insert(d.points.end(), {v.x, v.y, v.z});
         elevation.push_back(v.z);
     }
     for (const auto& t : mesh.triangles) {
-        for (int k = 0; k < 3; ++k) conn.push_back(t[static_cast<std::size_t>(k)]);
-        offs.push_back(static_cast<std::int64_t>(conn.size()));
+        for (int k = 0; k < 3; ++k) d.connectivity.push_back(t[static_cast<std::size_t>(k)]);
+        d.offsets.push_back(static_cast<std::int64_t>(d.connectivity.size()));
     }
-    std::ostringstream out;
-    out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt32\">\n";
-    out << fmt::format("  <PolyData>\n    <Piece NumberOfPoints=\"{}\" NumberOfPolys=\"{}\">\n", mesh.vertices.size(), mesh.triangles.size());
-    out << "      <PointData Scalars=\"elevation\">\n";
-    data_array(out, "Float64", "elevation", 1, elevation);
-    out << "      </PointData>\n      <Points>\n";
-    data_array(out, "Float64", "position", 3, pts);
-    out << "      </Points>\n      <Polys>\n";
-    data_array(out, "Int64", "connectivity", 1, conn);
-    data_array(out, "Int64", "offsets", 1, offs);
-    out << "      </Polys>\n    </Piece>\n  </PolyData>\n</VTKFile>\n";
-    write_atomically(file, out.str());
+    d.point_scalars = "elevation";
+    d.point_data = [&](std::ostream& out) { data_array(out, "Float64", "elevation", 1, elevation); };
+    write_polydata(file, d);
 }
 
 void write_pvd(const std::filesystem::path& file, const std::vector<PvdEntry>& entries) {
