@@ -12,6 +12,15 @@ namespace {
 toml::array vec(const Vec3& v) { return toml::array{v.x, v.y, v.z}; }
 const char* mode_name(dem::LinearContact::NormalMode m) { return m == dem::LinearContact::NormalMode::full ? "full" : "no_tension"; }
 const char* slip_name(dem::LinearContact::SlipRule r) { return r == dem::LinearContact::SlipRule::pfc ? "pfc" : "lammps"; }
+/// A bond's shear strength as it was given: a strength, or a cohesion with a friction angle.
+void insert_shear_strength(toml::table& t, Real cohesion, Real friction_angle) {
+    if (friction_angle > 0) {
+        t.insert("cohesion", cohesion);
+        t.insert("friction_angle", fmt::format("{} rad", friction_angle));
+    } else {
+        t.insert("shear_strength", cohesion);
+    }
+}
 }  // namespace
 
 std::string resolved_scenario_toml(const Scenario& sc, const BuiltSimulation& built) {
@@ -148,12 +157,7 @@ std::string resolved_scenario_toml(const Scenario& sc, const BuiltSimulation& bu
                 t.insert("normal_stiffness", p.normal_stiffness);
                 t.insert("shear_stiffness", p.shear_stiffness);
             }
-            if (p.friction_angle > 0) {
-                t.insert("cohesion", p.cohesion);
-                t.insert("friction_angle", fmt::format("{} rad", p.friction_angle));
-            } else {
-                t.insert("shear_strength", p.cohesion);
-            }
+            insert_shear_strength(t, p.cohesion, p.friction_angle);
             bonds.push_back(std::move(t));
         }
         root.insert("bond", bonds);
@@ -184,12 +188,7 @@ std::string resolved_scenario_toml(const Scenario& sc, const BuiltSimulation& bu
                 for (const auto& name : j.groups) g.push_back(name);
                 t.insert("groups", g);
             }
-            if (j.friction_angle > 0) {
-                t.insert("cohesion", j.cohesion);
-                t.insert("friction_angle", fmt::format("{} rad", j.friction_angle));
-            } else {
-                t.insert("shear_strength", j.cohesion);
-            }
+            insert_shear_strength(t, j.cohesion, j.friction_angle);
             if (j.normal_stiffness) t.insert("normal_stiffness", *j.normal_stiffness);
             if (j.shear_stiffness) t.insert("shear_stiffness", *j.shear_stiffness);
             joints.push_back(std::move(t));
