@@ -2,6 +2,8 @@
 // the same motion as a 3D run of spheres kept in the x-z plane with the same masses.
 #include <gtest/gtest.h>
 
+#include <fstream>
+
 #include <chrono>
 #include <cmath>
 #include <fmt/format.h>
@@ -142,4 +144,36 @@ fill = { kind = "lattice", packing = "cubic", radius = 0.1 }
     double weight = 0;
     for (std::size_t i = 0; i < s.particles.size(); ++i) weight += s.particles.mass[i] * 9.81;
     EXPECT_NEAR(s.plane_loads()[0].force.z, -weight, 1e-3 * weight);
+}
+
+TEST(Settling, RatioBelowStopRuleEndsTheRun) {
+    const auto dir = test::temp_dir("ratio_stop");
+    std::ofstream(dir / "s.toml") << R"(
+[simulation]
+duration = "5 s"
+[[material]]
+name = "rock"
+density = 2600
+normal_stiffness = 1e6
+friction = 0.5
+local_damping = 0.7
+[[wall]]
+kind = "plane"
+point = [0, 0, 0]
+normal = [0, 0, 1]
+material = "rock"
+[[body]]
+material = "rock"
+region = { kind = "box", min = [0, 0, 0], max = [0.6, 0.6, 0.6] }
+fill = { kind = "lattice", packing = "cubic", radius = 0.1 }
+[output]
+dir = "out"
+frames = false
+[[stop]]
+ratio_below = 1e-4
+after = "0.05 s"
+)";
+    ASSERT_EQ(test::run_cli("-q run --no-progress " + (dir / "s.toml").string(), dir / "log.txt"), 0) << test::read_file(dir / "log.txt");
+    const std::string summary = test::read_file(dir / "out" / "summary.json");
+    EXPECT_NE(summary.find("\"stopped_by\": \"ratio_below\""), std::string::npos) << summary;
 }

@@ -196,18 +196,14 @@ void Solver::rebuild() {
         m_wall_rolling.swap(m_scratch_rolling);
         m_wall_overlap.swap(m_scratch_overlap);
         m_wall_count.swap(m_scratch_count);
-        // Bonds follow their particles: old index -> new index.
-        if (!bonds.empty()) {
+        // Bonds and anchors follow their particles: old index -> new index.
+        if (!bonds.empty() || !anchors.empty()) {
             std::vector<std::int32_t> new_index(n);
             for (std::size_t k = 0; k < n; ++k) new_index[static_cast<std::size_t>(order[k])] = static_cast<std::int32_t>(k);
             for (Bond& b : bonds) {
                 b.i = new_index[static_cast<std::size_t>(b.i)];
                 b.j = new_index[static_cast<std::size_t>(b.j)];
             }
-        }
-        if (!anchors.empty()) {
-            std::vector<std::int32_t> new_index(n);
-            for (std::size_t k = 0; k < n; ++k) new_index[static_cast<std::size_t>(order[k])] = static_cast<std::int32_t>(k);
             for (Anchor& a : anchors) a.i = new_index[static_cast<std::size_t>(a.i)];
         }
         m_history_map.swap(order);

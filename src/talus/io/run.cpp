@@ -101,6 +101,7 @@ private:
     double m_resumed_from = -1;
     double m_last_history_time = -1;  // a row per time: the final row is not repeated
     std::optional<JsonObject> m_deposit;  // deposit figures, once the maps are written
+    double m_last_ratio = 0;              // unbalanced force ratio of the last history row (stop rules read it)
 };
 
 std::uint64_t scenario_hash(const scenario::Scenario& sc) { return fnv1a(sc.source_text.data(), sc.source_text.size()); }
@@ -179,8 +180,9 @@ void Runner::write_history() {
         max_speed = std::max(max_speed, sp);
     }
     const double n = std::max<double>(1, static_cast<double>(s.particles.size()));
+    m_last_ratio = s.unbalanced_force_ratio();
     std::vector<double> row{s.time(), e.kinetic, e.potential, e.elastic, e.friction_dissipated, e.damping_dissipated, sum_speed / n,
-                            max_speed, e.total(), static_cast<double>(s.contact_count()), s.unbalanced_force_ratio()};
+                            max_speed, e.total(), static_cast<double>(s.contact_count()), m_last_ratio};
     if (!s.bonds.empty()) {
         const auto broken = s.bonds_broken_tension() + s.bonds_broken_shear();
         row.insert(row.end(), {static_cast<double>(static_cast<std::int64_t>(s.bonds.size()) - broken), static_cast<double>(s.bonds_broken_tension()),
@@ -534,7 +536,7 @@ RunResult Runner::run() {
                 for (const auto& rule : m_sc.stops) {
                     if (rule.time && t + eps >= *rule.time) stopped_by = "time";
                     if (rule.max_speed_below && t + eps >= rule.after && vmax < *rule.max_speed_below) stopped_by = "max_speed_below";
-                    if (rule.ratio_below && t + eps >= rule.after && s.unbalanced_force_ratio() < *rule.ratio_below) stopped_by = "ratio_below";
+                    if (rule.ratio_below && t + eps >= rule.after && m_last_ratio < *rule.ratio_below) stopped_by = "ratio_below";
                 }
             }
             write_monitors(false);
