@@ -13,9 +13,9 @@
 
 using namespace talus;
 
-TEST(Terrain, SphereSlidesDownAHeightfieldAsOnAPlane) {
-    const auto dir = test::temp_dir("terrain_slope");
-    const double th = 30 * std::numbers::pi / 180, mu = 0.1, r = 0.1;
+namespace {
+/// A GeoTIFF of the plane z = -tan(th) x: 48 x 16 cells of 0.25 m, x from -2 m, y from -2 to 2 m.
+void write_slope(const std::filesystem::path& file, double th) {
     terrain::Raster dem;
     dem.cols = 48;
     dem.rows = 16;
@@ -26,7 +26,14 @@ TEST(Terrain, SphereSlidesDownAHeightfieldAsOnAPlane) {
     dem.values.resize(static_cast<std::size_t>(dem.cols * dem.rows));
     for (int row = 0; row < dem.rows; ++row)
         for (int col = 0; col < dem.cols; ++col) dem.at(col, row) = -std::tan(th) * dem.x_center(col);
-    terrain::write_geotiff(dir / "slope.tif", dem);
+    terrain::write_geotiff(file, dem);
+}
+}  // namespace
+
+TEST(Terrain, SphereSlidesDownAHeightfieldAsOnAPlane) {
+    const auto dir = test::temp_dir("terrain_slope");
+    const double th = 30 * std::numbers::pi / 180, mu = 0.1, r = 0.1;
+    write_slope(dir / "slope.tif", th);
     const Vec3 n{std::sin(th), 0, std::cos(th)};
     const double m = 2600 * 4.0 / 3 * std::numbers::pi * r * r * r, k = 1e7 / 2;
     const Vec3 p = (r - m * 9.81 * std::cos(th) / k) * n + Vec3{0, 0.03, 0};
@@ -66,17 +73,7 @@ material = "m"
 TEST(Terrain, HeightfieldHoldsOrReleasesASphereExactlyAsItsPlane) {
     const auto dir = test::temp_dir("terrain_vs_plane");
     const double th = 30 * std::numbers::pi / 180, r = 0.1;
-    terrain::Raster dem;
-    dem.cols = 48;
-    dem.rows = 16;
-    dem.dx = 0.25;
-    dem.dy = -0.25;
-    dem.x0 = -2;
-    dem.y0 = 2;
-    dem.values.resize(static_cast<std::size_t>(dem.cols * dem.rows));
-    for (int row = 0; row < dem.rows; ++row)
-        for (int col = 0; col < dem.cols; ++col) dem.at(col, row) = -std::tan(th) * dem.x_center(col);
-    terrain::write_geotiff(dir / "slope.tif", dem);
+    write_slope(dir / "slope.tif", th);
     const Vec3 n{std::sin(th), 0, std::cos(th)};
     for (double mu : {0.8, 0.3}) {
         const double rolling = mu > std::tan(th) ? 0.8 : 0.0;
