@@ -49,16 +49,16 @@ void scatter(std::vector<Sphere>& out, const std::vector<Real>& radii, Vec3 lo, 
 /// Pushes overlapping particles apart (each pair by its overlap, shared equally; Jacobi
 /// sweeps) and projects them back where `place` allows, until no overlap exceeds `tolerance`
 /// x the smaller radius. The radii grow to their size over the first sweeps (from 80 %), which
-/// lets crowded places spread out before they jam. Returns the sweeps used; `max_overlap` gets
-/// what is left.
-int relax(std::vector<Sphere>& s, Vec3 lo, Vec3 hi, int dim, Real tolerance, int max_sweeps, const Projection& place, Real& max_overlap) {
+/// lets crowded places spread out before they jam. Returns the largest overlap left (over the
+/// smaller radius).
+Real relax(std::vector<Sphere>& s, Vec3 lo, Vec3 hi, int dim, Real tolerance, int max_sweeps, const Projection& place) {
     Real rmax = 0;
     for (const auto& p : s) rmax = std::max(rmax, p.radius);
     SphereGrid grid(lo, hi, 2 * rmax, dim, s.size());
     std::vector<Vec3> push(s.size());
     const int growth_sweeps = std::min(200, max_sweeps / 4);
-    int sweep = 0;
-    for (;; ++sweep) {
+    Real max_overlap = 0;
+    for (int sweep = 0;; ++sweep) {
         const Real scale = sweep < growth_sweeps ? 0.8 + 0.2 * sweep / growth_sweeps : 1.0;
         grid.build(s.size(), [&](std::size_t i) { return s[i].position; });
         max_overlap = 0;
@@ -88,7 +88,7 @@ int relax(std::vector<Sphere>& s, Vec3 lo, Vec3 hi, int dim, Real tolerance, int
             }
         }
     }
-    return sweep;
+    return max_overlap;
 }
 
 }  // namespace
@@ -161,7 +161,7 @@ FillResult fill_random(const FillSpec& f, const Region& region, std::uint64_t se
     FillResult out;
     scatter(out.spheres, radii, region.lower(), region.upper(), dim, rng, place);
     const Vec3 lo = region.lower(), hi = region.upper();
-    out.relax_iterations = relax(out.spheres, lo, hi, dim, 1e-3, 4000, place, out.max_overlap);
+    out.max_overlap = relax(out.spheres, lo, hi, dim, 1e-3, 4000, place);
     // Where the body is only a few particles thick the packing can jam before it reaches the
     // target (a thin layer packs looser than the bulk). Particles left overlapping by more than
     // 1 % of a radius would start the run with large forces: drop the smaller of each such
@@ -187,7 +187,7 @@ FillResult fill_random(const FillSpec& f, const Region& region, std::uint64_t se
             if (!drop[i]) kept.push_back(out.spheres[i]);
         out.removed += out.spheres.size() - kept.size();
         out.spheres = std::move(kept);
-        out.relax_iterations += relax(out.spheres, lo, hi, dim, 1e-3, 1000, place, out.max_overlap);
+        out.max_overlap = relax(out.spheres, lo, hi, dim, 1e-3, 1000, place);
     }
     return out;
 }
@@ -223,8 +223,7 @@ FillResult fill_deposit(const FillSpec& f, const Region& region, std::uint64_t s
     std::sort(radii.begin(), radii.end(), std::greater<>());
     std::vector<Sphere> rain;
     scatter(rain, radii, box_lo, box_hi, dim, rng, in_column);
-    Real overlap = 0;
-    relax(rain, box_lo, box_hi, dim, 1e-2, 2000, in_column, overlap);
+    relax(rain, box_lo, box_hi, dim, 1e-2, 2000, in_column);  // the settling removes what is left
 
     // Settle: one contact class for particles and walls; the box's sides and the floor.
     dem::LinearContact::Params p = contact;

@@ -17,7 +17,6 @@ struct Sphere {
 struct FillResult {
     std::vector<Sphere> spheres;
     Real max_overlap = 0;      // largest overlap / smaller radius left between particles
-    int relax_iterations = 0;  // random: overlap-relaxation sweeps used
     Real settle_time = 0;      // deposit: simulated settling time [s]
     bool settled = true;       // deposit: reached rest_speed before max_time
     std::size_t removed = 0;   // deposit: particles cut away (outside or above the top); random: jammed ones dropped
