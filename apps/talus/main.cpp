@@ -1,9 +1,10 @@
-// talus: landslide runout simulation. Subcommands: run, check, terrain, info.
+// talus: landslide runout simulation. Subcommands: run, check, srm, terrain, info.
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <filesystem>
 #include <fmt/format.h>
 #include <omp.h>
+#include <sstream>
 #include <spdlog/version.h>
 #include <toml++/toml.h>
 
@@ -17,7 +18,9 @@
 #include "talus/scenario/build.hpp"
 #include "talus/scenario/default_scenario.hpp"
 #include "talus/geometry/mesh.hpp"
+#include "talus/io/json.hpp"
 #include "talus/io/vtk.hpp"
+#include "talus/stability/strength_reduction.hpp"
 #include "talus/terrain/heightfield.hpp"
 #include "talus/terrain/raster.hpp"
 
@@ -84,6 +87,41 @@ int terrain_command(const std::string& file, double cell, const std::string& stl
     return 0;
 }
 
+/// `talus srm`: factor of safety by strength reduction.
+int srm_command(const std::string& file, stability::ReductionOptions opt, const std::string& reduce, bool json) {
+    opt.friction = opt.bonds = opt.anchors = false;
+    std::stringstream list(reduce);
+    for (std::string item; std::getline(list, item, ',');) {
+        if (item == "friction") opt.friction = true;
+        else if (item == "bonds") opt.bonds = true;
+        else if (item == "anchors") opt.anchors = true;
+        else throw InputError(Diagnostic{"", 0, 0, "--reduce", fmt::format("unknown strength \"{}\"; expected a list of friction, bonds, anchors", item)});
+    }
+    const auto sc = scenario::parse_scenario_file(file);
+    const auto r = stability::strength_reduction(sc, opt);
+    if (json) {
+        std::vector<io::JsonObject> trials;
+        for (const auto& t : r.trials) {
+            io::JsonObject tj;
+            tj.add("factor", t.factor).add("stable", t.stable).add("reason", t.reason).add("time_s", t.time)
+              .add("max_displacement_m", t.max_displacement).add("unbalanced_ratio", t.unbalanced_ratio);
+            trials.push_back(tj);
+        }
+        io::JsonObject j;
+        j.add("factor_of_safety", r.factor_of_safety).add("bracketed", r.bracketed).add("stable_factor", r.stable_factor)
+         .add("failed_factor", r.failed_factor).add("trials", trials);
+        fmt::print("{}\n", j.str());
+        return 0;
+    }
+    fmt::print("factor,stable,reason,time_s,max_displacement_m,unbalanced_ratio\n");
+    for (const auto& t : r.trials)
+        fmt::print("{:.5f},{},{},{:.5g},{:.5g},{:.4g}\n", t.factor, t.stable ? "yes" : "no", t.reason, t.time, t.max_displacement, t.unbalanced_ratio);
+    if (r.bracketed) fmt::print("factor of safety {:.3f} (stable at {:.4f}, fails at {:.4f})\n", r.factor_of_safety, r.stable_factor, r.failed_factor);
+    else if (r.trials.size() == 1) fmt::print("factor of safety below {:.4f}: the slope fails at the smallest factor tried\n", r.failed_factor);
+    else fmt::print("factor of safety above {:.4f}: the slope is stable at the largest factor tried\n", r.stable_factor);
+    return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -122,6 +160,21 @@ int main(int argc, char** argv) {
     terr->add_option("--stl", terrain_stl, "write the terrain mesh as binary STL");
     terr->add_option("--vtk", terrain_vtk, "write the terrain mesh as VTK PolyData (.vtp) with elevation");
 
+    std::string srm_file, srm_reduce = "friction,bonds";
+    bool srm_json = false;
+    stability::ReductionOptions srm;
+    auto* srm_cmd = app.add_subcommand("srm", "factor of safety by strength reduction: bisect the factor F that strengths are divided by");
+    srm_cmd->add_option("SCENARIO", srm_file, "scenario TOML file (its [[stage]] tables are not used)")->required()->check(CLI::ExistingFile);
+    srm_cmd->add_option("--min", srm.factor_min, "smallest factor tried")->capture_default_str();
+    srm_cmd->add_option("--max", srm.factor_max, "largest factor tried")->capture_default_str();
+    srm_cmd->add_option("--tolerance", srm.tolerance, "width of the final bracket")->capture_default_str()->check(CLI::PositiveNumber);
+    srm_cmd->add_option("--time", srm.trial_time, "simulated time a trial may take [s] (default 10 x the fall time over the mass's height)")->check(CLI::PositiveNumber);
+    srm_cmd->add_option("--ratio", srm.ratio_below, "equilibrium: unbalanced force ratio below this")->capture_default_str()->check(CLI::PositiveNumber);
+    srm_cmd->add_option("--max-displacement", srm.max_displacement, "failure: a free particle moved more than this [m] (default its mean diameter)")->check(CLI::PositiveNumber);
+    srm_cmd->add_option("--reduce", srm_reduce, "strengths divided by F: friction, bonds, anchors")->capture_default_str();
+    srm_cmd->add_option("--threads", srm.threads, "threads (as for run)");
+    srm_cmd->add_flag("--json", srm_json, "print the result as JSON");
+
     app.add_subcommand("info", "print the build: version, backends, threads, dependencies");
 
     try {
@@ -133,6 +186,7 @@ int main(int argc, char** argv) {
     configure_logging(verbosity);
     try {
         if (app.got_subcommand("info")) return print_info();
+        if (app.got_subcommand("srm")) return srm_command(srm_file, srm, srm_reduce, srm_json);
         if (app.got_subcommand("terrain")) return terrain_command(terrain_file, terrain_cell, terrain_stl, terrain_vtk);
         if (app.got_subcommand("check")) {
             const auto sc = scenario::parse_scenario_file(check_file);

@@ -31,6 +31,7 @@ add_library(talus
   io/vtk.cpp
   io/json.cpp
   io/run.cpp
+  stability/strength_reduction.cpp
 )
 target_include_directories(talus PUBLIC ${PROJECT_SOURCE_DIR}/src ${PROJECT_BINARY_DIR}/generated)
 target_compile_options(talus PRIVATE ${TALUS_WARNINGS})

@@ -212,3 +212,24 @@ friction_angle = "38 deg"
     EXPECT_DOUBLE_EQ(sec.ks, sec.kn / 2);
     EXPECT_NEAR(built.solver.bond_params[0].friction_angle, 38 * 3.14159265358979 / 180, 1e-12);
 }
+
+TEST(ScenarioErrors, StageTablesSayWhatIsWrong) {
+    // A staged run lasts as long as its stages.
+    auto e = errors_of(base + "[[stage]]\nduration = 1\n");
+    EXPECT_NE(e.find("simulation.duration: is given together with [[stage]] tables"), std::string::npos) << e;
+    const std::string staged = std::string(base).replace(base.find("duration = \"1 s\""), 16, "");
+    EXPECT_EQ(errors_of(staged + "[[stage]]\nduration = 1\n[[stage]]\nduration = \"2 s\"\nratio_below = 1e-4\n"), "");
+    EXPECT_EQ(test::parse(staged + "[[stage]]\nduration = 1\n[[stage]]\nduration = \"2 s\"\n").simulation.duration, 3.0);
+    e = errors_of(staged + "[[stage]]\nratio_below = 1e-4\n");
+    EXPECT_NE(e.find("stage[0].duration: missing"), std::string::npos) << e;
+    e = errors_of(staged + "[[stage]]\nduration = 1\ninstall = true\n");
+    EXPECT_NE(e.find("installs bonds and anchors, and the scenario has no [[bond]] or [[anchor]]"), std::string::npos) << e;
+    e = errors_of(staged + "[[stage]]\nduration = 1\njoint_friction = 0.1\n");
+    EXPECT_NE(e.find("stage[0].joint_friction: is given, and the scenario has no [[joint_set]]"), std::string::npos) << e;
+    e = errors_of(staged + "[[stage]]\nduration = 1\ncontacts = [{ groups = [\"particles\", \"bedrok\"], friction = 0.1 }]\n");
+    EXPECT_NE(e.find("stage[0].contacts[0].groups: no group named \"bedrok\""), std::string::npos) << e;
+    e = errors_of(staged + "[[stage]]\nduration = 1\nanchor_capacity = -0.5\n");
+    EXPECT_NE(e.find("stage[0].anchor_capacity"), std::string::npos) << e;
+    e = errors_of(staged + "[[stage]]\nname = \"a\"\nduration = 1\n[[stage]]\nname = \"a\"\nduration = 1\n");
+    EXPECT_NE(e.find("stage \"a\" is defined twice"), std::string::npos) << e;
+}

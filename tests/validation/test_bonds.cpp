@@ -1,3 +1,4 @@
+#include <algorithm>
 // Parallel bonds (Potyondy and Cundall 2004) against closed forms: a bonded pair pulled apart
 // breaks at the tensile strength x the bond's area, sheared at the shear strength x area;
 // a bonded chain clamped at one end bends as an Euler-Bernoulli cantilever with the bond's
@@ -186,7 +187,7 @@ tensile_strength = "10 kPa"
 shear_strength = "5 kPa"
 )");
     auto& s = sim.solver;
-    EXPECT_EQ(sim.jointed_bonds.at(0).second, 9u);
+    EXPECT_EQ(std::count_if(s.bonds.begin(), s.bonds.end(), [&](const dem::Bond& b) { return b.params == 1; }), 9);  // the (bond, J1) set
     for (int k = 0; k < 20000 && s.bonds_broken_tension() + s.bonds_broken_shear() < 9; ++k) s.step();
     test::run_for(s, 0.05);  // and a little more: nothing else follows
     EXPECT_EQ(s.bonds_broken_tension(), 9);

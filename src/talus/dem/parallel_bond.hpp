@@ -23,6 +23,7 @@ struct ParallelBond {
         Real tensile_strength = 0;   // sigma_c [Pa]
         Real cohesion = 0;           // tau_c = cohesion + compression x tan(friction angle) [Pa]
         Real friction_angle = 0;     // [rad]; 0 = shear strength is the cohesion alone
+        Real contact_friction = -1;  // friction of the linear contact in parallel (a joint's); < 0 = the pair table's
     };
 
     /// The section: area, bending and polar moments, and the stiffnesses per area of this

@@ -294,6 +294,7 @@ void Solver::rebuild() {
         });
     }
     m_reference_position = particles.position;
+    map_bond_contacts();
 
     // Mesh candidates: triangles within reach (radius + skin) of each particle.
     m_mesh_cand_offsets.assign(n + 1, 0);
@@ -358,6 +359,24 @@ void Solver::rebuild() {
     }
 }
 
+void Solver::map_bond_contacts() {
+    m_entry_bond.clear();
+    const bool any = std::any_of(bond_params.begin(), bond_params.end(), [](const ParallelBond::Params& p) { return p.contact_friction >= 0; });
+    if (!any || bonds.empty()) return;
+    m_entry_bond.assign(m_partners.size(), -1);
+    for (const Bond& b : bonds) {
+        if (bond_params[static_cast<std::size_t>(b.params)].contact_friction < 0) continue;
+        const auto lo = static_cast<std::size_t>(std::min(b.i, b.j));
+        const std::int32_t hi = std::max(b.i, b.j);
+        for (std::int32_t k = m_offsets[lo]; k < m_offsets[lo + 1]; ++k)
+            if (m_partners[static_cast<std::size_t>(k)] == hi) { m_entry_bond[static_cast<std::size_t>(k)] = b.params; break; }
+    }
+}
+
+void Solver::refresh_bonds() {
+    if (!m_offsets.empty()) map_bond_contacts();
+}
+
 void Solver::update_thread_reach() {
     // Each thread's buffer only spans the later particles its pairs reach: [end of own range, reach).
     const auto threads = static_cast<int>(m_thread_begin.size()) - 1;
@@ -389,6 +408,7 @@ void Solver::pair_forces(int thread, std::int32_t lo, std::int32_t hi, Real& dam
     const std::int32_t* offsets = m_offsets.data();
     Vec3* shear = m_shear.data();
     const LinearContact::Params* table = contact_table.data();
+    const std::int32_t* entry_bond = m_entry_bond.empty() ? nullptr : m_entry_bond.data();
     const int nc = class_count();
     const Real dt = settings.dt;
     const bool rolling = m_rolling_enabled;
@@ -412,7 +432,14 @@ void Solver::pair_forces(int thread, std::int32_t lo, std::int32_t hi, Real& dam
             }
             const Real r = std::sqrt(rsq);
             const Vec3 nrm = d * (1 / r);
-            const LinearContact::Params& p = row[cls[j]];
+            const LinearContact::Params* pp = &row[cls[j]];
+            LinearContact::Params jointed;
+            if (entry_bond && entry_bond[k] >= 0) {  // a contact across a joint: the joint's friction
+                jointed = *pp;
+                jointed.friction = bond_params[static_cast<std::size_t>(entry_bond[k])].contact_friction;
+                pp = &jointed;
+            }
+            const LinearContact::Params& p = *pp;
             const Vec3 vr = vi - v[j];
             const Real vn = dot(vr, nrm);
             const Vec3 vt = vr - vn * nrm - cross(ri * wi + rj * w[j], nrm);
@@ -896,7 +923,9 @@ Real Solver::unbalanced_force_ratio() const {
         contact += std::fabs(b.state.normal_force);
         ++contacts;
     }
-    if (free == 0 || contacts == 0 || contact <= 0) return 0;
+    if (free == 0) return 0;
+    // Nothing touches: free particles that are pushed are not in equilibrium (a falling cloud).
+    if (contacts == 0 || contact <= 0) return unbalanced > 0 ? infinity : 0;
     return (unbalanced / static_cast<Real>(free)) / (contact / static_cast<Real>(contacts));
 }
 
@@ -921,7 +950,7 @@ template <class T>
 void write_pod(std::ostream& out, const T& x) { out.write(reinterpret_cast<const char*>(&x), sizeof x); }
 template <class T>
 void read_pod(std::istream& in, T& x) { in.read(reinterpret_cast<char*>(&x), sizeof x); }
-constexpr std::uint64_t state_magic = 0x74616c7573444532ULL;  // "talusDE2": with bonds
+constexpr std::uint64_t state_magic = 0x74616c7573444533ULL;  // "talusDE3": with bonds and the (staged) property tables
 }  // namespace
 
 void Solver::save_state(std::ostream& out) const {
@@ -954,6 +983,8 @@ void Solver::save_state(std::ostream& out) const {
     write_pod(out, m_broken_shear);
     write_vec(out, anchors);
     write_pod(out, m_anchors_broken);
+    write_vec(out, contact_table);  // stages scale strengths: the tables in force are state
+    write_vec(out, bond_params);
 }
 
 void Solver::load_state(std::istream& in) {
@@ -990,6 +1021,11 @@ void Solver::load_state(std::istream& in) {
     read_pod(in, m_broken_shear);
     read_vec(in, anchors);
     read_pod(in, m_anchors_broken);
+    std::vector<LinearContact::Params> table;
+    read_vec(in, table);
+    if (table.size() != contact_table.size()) throw std::runtime_error("checkpoint contact classes do not match the scenario");
+    contact_table = table;
+    read_vec(in, bond_params);
     if (!in) throw std::runtime_error("checkpoint is truncated");
     if (static_cast<int>(thread_begin.size()) != settings.threads + 1) {
         throw std::runtime_error("the checkpoint was written with " + std::to_string(thread_begin.size() - 1) +
@@ -998,6 +1034,7 @@ void Solver::load_state(std::istream& in) {
     m_thread_begin = thread_begin;
     update_thread_reach();
     prepare();
+    map_bond_contacts();
     m_index_of_id.clear();
     for (std::size_t i = 0; i < p.size(); ++i) {
         const auto id = static_cast<std::size_t>(p.id[i]);

@@ -91,12 +91,16 @@ public:
     std::size_t contact_count() const;  // particle-particle contacts with overlap
     /// PFC's equilibrium measure: the mean unbalanced force on free particles (after local
     /// damping) over the mean normal force of particle contacts (k_n x overlap) and bonds
-    /// (|normal force|). 0 when nothing touches.
+    /// (|normal force|). Infinite when nothing touches and a free particle is pushed (falling).
     Real unbalanced_force_ratio() const;
     /// Bonds broken so far, in tension and in shear.
     std::int64_t bonds_broken_tension() const { return m_broken_tension; }
     std::int64_t bonds_broken_shear() const { return m_broken_shear; }
     std::int64_t anchors_broken() const { return m_anchors_broken; }
+
+    /// Call after changing `bonds` or the contact_friction of `bond_params` outside the solver:
+    /// contacts across jointed bonds take the joint's friction.
+    void refresh_bonds();
 
     /// Binary state for checkpoints: everything the next step depends on, bit for bit.
     void save_state(std::ostream& out) const;
@@ -112,6 +116,7 @@ private:
     void update_thread_reach();
     void bond_forces(bool advance);  // serial, in bond order: deterministic
     void anchor_forces();
+    void map_bond_contacts();  // m_entry_bond from the bonds and the neighbour list
 
     Real m_time = 0;
     std::int64_t m_steps = 0;
@@ -125,6 +130,9 @@ private:
     std::vector<Vec3> m_rolling;  // rolling moment per list entry [N m] (only with rolling)
     std::vector<Vec3> m_reference_position;  // positions at the last rebuild
     bool m_rolling_enabled = false;
+    // Per list entry: the bond_params index whose contact_friction replaces the pair table's
+    // friction (-1 = none). Empty when no bond sets a contact friction.
+    std::vector<std::int32_t> m_entry_bond;
 
     // Wall contacts (planes and mesh features): up to wall_slots per particle, keyed by
     // (wall, feature kind, feature index); m_wall_count[i] slots are in use.

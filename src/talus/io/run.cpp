@@ -70,6 +70,25 @@ struct Schedule {
     std::vector<double> monitor_next;
 };
 
+/// What a finished [[stage]] left: the figures of seed 000's anchor-reduction stages.
+struct StageReport {
+    double start = 0, end = 0;
+    long long steps = 0;
+    int ended_by = 0;  // StageEnd
+    double unbalanced_ratio = 0, mean_displacement = 0, max_displacement = 0, mean_speed = 0, max_speed = 0;
+    long long bonds = 0, bonds_broken = 0, anchors = 0, anchors_broken = 0;  // broken: since the run started
+};
+enum StageEnd : int { stage_equilibrium = 0, stage_duration = 1, stage_stop_rule = 2 };
+const char* stage_end_name(int e) { return e == stage_equilibrium ? "equilibrium" : e == stage_duration ? "duration" : "stop_rule"; }
+
+/// Where a staged run is: the stage in progress, and the reports of those finished.
+struct StageProgress {
+    int current = -1;  // -1: not begun (or no stages)
+    double start = 0;
+    long long start_steps = 0;
+    std::vector<StageReport> done;
+};
+
 class Runner {
 public:
     Runner(const scenario::Scenario& sc, const RunOptions& opt, fs::path dir, bool resuming, scenario::BuiltSimulation sim)
@@ -86,6 +105,9 @@ private:
     void write_summary(const std::string& stopped_by, double wall);
     void write_final_particles();
     void write_deposit_maps();
+    void begin_stage(int k);
+    void finish_stage(int ended_by);
+    void write_stages_csv();
     bool load_checkpoint();
     std::vector<std::string> monitor_columns(const Monitor& m) const;
 
@@ -102,6 +124,7 @@ private:
     double m_last_history_time = -1;  // a row per time: the final row is not repeated
     std::optional<JsonObject> m_deposit;  // deposit figures, once the maps are written
     double m_last_ratio = 0;              // unbalanced force ratio of the last history row (stop rules read it)
+    StageProgress m_stages;
 };
 
 std::uint64_t scenario_hash(const scenario::Scenario& sc) { return fnv1a(sc.source_text.data(), sc.source_text.size()); }
@@ -124,8 +147,8 @@ void Runner::open_outputs() {
     if (!m_resuming)
         m_history << "time,kinetic_energy,potential_energy,elastic_energy,friction_dissipated,damping_dissipated,mean_speed,max_speed,"
                      "total_energy,contacts,unbalanced_ratio"
-                  << (m_sim.solver.bonds.empty() ? "" : ",bonds_intact,bonds_broken_tension,bonds_broken_shear")
-                  << (m_sim.solver.anchors.empty() ? "" : ",anchors_intact,anchors_broken") << "\n";
+                  << (m_sc.bonds.empty() ? "" : ",bonds_intact,bonds_broken_tension,bonds_broken_shear")
+                  << (m_sc.anchors.empty() ? "" : ",anchors_intact,anchors_broken") << (m_sc.stages.empty() ? "" : ",stage") << "\n";
     const dem::Solver& s = m_sim.solver;
     for (std::size_t k = 0; k < m_sc.monitors.size(); ++k) {
         Monitor m;
@@ -183,13 +206,14 @@ void Runner::write_history() {
     m_last_ratio = s.unbalanced_force_ratio();
     std::vector<double> row{s.time(), e.kinetic, e.potential, e.elastic, e.friction_dissipated, e.damping_dissipated, sum_speed / n,
                             max_speed, e.total(), static_cast<double>(s.contact_count()), m_last_ratio};
-    if (!s.bonds.empty()) {
+    if (!m_sc.bonds.empty()) {
         const auto broken = s.bonds_broken_tension() + s.bonds_broken_shear();
         row.insert(row.end(), {static_cast<double>(static_cast<std::int64_t>(s.bonds.size()) - broken), static_cast<double>(s.bonds_broken_tension()),
                                static_cast<double>(s.bonds_broken_shear())});
     }
-    if (!s.anchors.empty())
+    if (!m_sc.anchors.empty())
         row.insert(row.end(), {static_cast<double>(static_cast<std::int64_t>(s.anchors.size()) - s.anchors_broken()), static_cast<double>(s.anchors_broken())});
+    if (!m_sc.stages.empty()) row.push_back(std::max(0, m_stages.current));
     m_history << csv_row(row);
     m_history.flush();
 }
@@ -233,13 +257,13 @@ void Runner::write_frame() {
     write_particles_vtp(m_dir / name, m_sim.solver, m_sc.output.fields);
     m_sched.pvd.push_back({m_sim.solver.time(), name});
     write_pvd(m_dir / "frames.pvd", m_sched.pvd);
-    if (!m_sim.solver.bonds.empty()) {  // a second series, same times: open bonds.pvd next to frames.pvd
+    if (!m_sc.bonds.empty()) {  // a second series, same times: open bonds.pvd next to frames.pvd
         std::vector<PvdEntry> bonds;
         for (const auto& e : m_sched.pvd) bonds.push_back({e.time, "bonds_" + e.file.substr(6)});
         write_bonds_vtp(m_dir / bonds.back().file, m_sim.solver);
         write_pvd(m_dir / "bonds.pvd", bonds);
     }
-    if (!m_sim.solver.anchors.empty()) {
+    if (!m_sc.anchors.empty()) {
         std::vector<PvdEntry> anchors;
         for (const auto& e : m_sched.pvd) anchors.push_back({e.time, "anchors_" + e.file.substr(6)});
         write_anchors_vtp(m_dir / anchors.back().file, m_sim.solver);
@@ -301,6 +325,10 @@ void Runner::write_checkpoint() {
     const std::uint64_t nmon = m_sched.monitor_next.size();
     pod(nmon);
     for (double t : m_sched.monitor_next) pod(t);
+    pod(m_stages.current); pod(m_stages.start); pod(m_stages.start_steps);
+    const std::uint64_t nstages = m_stages.done.size();
+    pod(nstages);
+    for (const auto& r : m_stages.done) pod(r);
     s.save_state(out);
     const fs::path tmp = cdir / (name + ".tmp");
     write_text(tmp, out.str());
@@ -337,9 +365,98 @@ bool Runner::load_checkpoint() {
     pod(nmon);
     m_sched.monitor_next.assign(nmon, 0);
     for (auto& t : m_sched.monitor_next) pod(t);
+    pod(m_stages.current); pod(m_stages.start); pod(m_stages.start_steps);
+    std::uint64_t nstages = 0;
+    pod(nstages);
+    if (!in || nstages > m_sc.stages.size()) throw InputError(Diagnostic{(m_dir / "checkpoints").string(), 0, 0, "", "the checkpoint is truncated or corrupt"});
+    m_stages.done.assign(nstages, StageReport{});
+    for (auto& r : m_stages.done) pod(r);
     m_sim.solver.load_state(in);
+    for (int k = 0; k <= m_stages.current && k < static_cast<int>(m_sc.stages.size()); ++k)
+        if (m_sc.stages[static_cast<std::size_t>(k)].install) m_sim.installed = true;
     m_resumed_from = m_sim.solver.time();
     return true;
+}
+
+void Runner::begin_stage(int k) {
+    dem::Solver& s = m_sim.solver;
+    const scenario::StageSpec& st = m_sc.stages[static_cast<std::size_t>(k)];
+    m_stages.current = k;
+    m_stages.start = s.time();
+    m_stages.start_steps = s.steps();
+    if (st.install) {
+        scenario::install_bonds_and_anchors(m_sim, m_sc);
+        spdlog::info("stage \"{}\": {} bonds and {} anchors installed", st.name, s.bonds.size(), s.anchors.size());
+        // The settled packing may bond more pairs than the built one: the step must stay stable.
+        const double critical = s.critical_time_step();
+        if (m_sim.dt_auto && m_sc.simulation.dt_safety * critical < s.settings.dt) {
+            s.settings.dt = m_sc.simulation.dt_safety * critical;
+            spdlog::info("dt lowered to {:.4g} s for the installed bonds (critical {:.4g} s)", s.settings.dt, critical);
+        } else if (!m_sim.dt_auto && s.settings.dt > critical) {
+            throw SimulationError(fmt::format("with the bonds installed by stage \"{}\" the critical time step is {:.4g} s, below simulation.dt = {:.4g} s; "
+                                              "expected a smaller dt, or dt = \"auto\"", st.name, critical, s.settings.dt));
+        }
+    }
+    if (st.reset_displacement) {
+        for (std::size_t i = 0; i < s.particles.size(); ++i) {
+            s.particles.initial_position[i] = s.particles.position[i];
+            s.particles.path_length[i] = 0;
+        }
+    }
+    scenario::apply_strengths(m_sim, st.strengths);
+    spdlog::info("stage {} \"{}\" begins at t = {:.6g} s (at most {:.6g} s{})", k + 1, st.name, s.time(), st.duration,
+                 st.ratio_below ? fmt::format(", until the unbalanced ratio is below {:.3g}", *st.ratio_below) : "");
+}
+
+void Runner::finish_stage(int ended_by) {
+    const dem::Solver& s = m_sim.solver;
+    const dem::Particles& p = s.particles;
+    StageReport r;
+    r.start = m_stages.start;
+    r.end = s.time();
+    r.steps = s.steps() - m_stages.start_steps;
+    r.ended_by = ended_by;
+    r.unbalanced_ratio = s.unbalanced_force_ratio();
+    double free = 0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+        if (p.fixed[i] & dem::fixed_translation) continue;
+        const double d = norm(p.position[i] - p.initial_position[i]), v = norm(p.velocity[i]);
+        r.mean_displacement += d;
+        r.max_displacement = std::max(r.max_displacement, d);
+        r.mean_speed += v;
+        r.max_speed = std::max(r.max_speed, v);
+        ++free;
+    }
+    if (free > 0) { r.mean_displacement /= free; r.mean_speed /= free; }
+    r.bonds = static_cast<long long>(s.bonds.size());
+    r.bonds_broken = s.bonds_broken_tension() + s.bonds_broken_shear();
+    r.anchors = static_cast<long long>(s.anchors.size());
+    r.anchors_broken = s.anchors_broken();
+    m_stages.done.push_back(r);
+    write_history();
+    write_stages_csv();
+    const scenario::StageSpec& st = m_sc.stages[static_cast<std::size_t>(m_stages.current)];
+    spdlog::info("stage {} \"{}\" ended by {} at t = {:.6g} s: unbalanced ratio {:.3g}, displacement mean {:.4g} m, max {:.4g} m{}{}",
+                 m_stages.current + 1, st.name, stage_end_name(ended_by), r.end, r.unbalanced_ratio, r.mean_displacement, r.max_displacement,
+                 r.bonds ? fmt::format(", bonds broken {:.2f} %", 100.0 * static_cast<double>(r.bonds_broken) / static_cast<double>(r.bonds)) : "",
+                 r.anchors ? fmt::format(", anchors broken {:.1f} %", 100.0 * static_cast<double>(r.anchors_broken) / static_cast<double>(r.anchors)) : "");
+}
+
+void Runner::write_stages_csv() {
+    fmt::memory_buffer out;
+    fmt::format_to(std::back_inserter(out), "stage,name,start_s,end_s,steps,ended_by,unbalanced_ratio,mean_displacement_m,max_displacement_m,"
+                                            "mean_speed,max_speed,bonds_broken,bonds_broken_percent,anchors_broken,anchors_broken_percent\n");
+    for (std::size_t k = 0; k < m_stages.done.size(); ++k) {
+        const StageReport& r = m_stages.done[k];
+        auto percent = [](long long part, long long whole) { return whole > 0 ? 100.0 * static_cast<double>(part) / static_cast<double>(whole) : 0.0; };
+        fmt::format_to(std::back_inserter(out), "{},\"{}\",{:.10g},{:.10g},{},{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{},{:.4f},{},{:.4f}\n", k + 1,
+                       m_sc.stages[k].name, r.start, r.end, r.steps, stage_end_name(r.ended_by), r.unbalanced_ratio, r.mean_displacement,
+                       r.max_displacement, r.mean_speed, r.max_speed, r.bonds_broken, percent(r.bonds_broken, r.bonds), r.anchors_broken,
+                       percent(r.anchors_broken, r.anchors));
+    }
+    const fs::path tmp = m_dir / "stages.csv.tmp";
+    write_text(tmp, fmt::to_string(out));
+    fs::rename(tmp, m_dir / "stages.csv");
 }
 
 void Runner::write_final_particles() {
@@ -448,14 +565,34 @@ void Runner::write_summary(const std::string& stopped_by, double wall) {
             .add("max_tension_N", max_tension);
         j.add("anchors", aj);
     }
-    if (!s.bonds.empty()) {
+    if (!m_sc.bonds.empty()) {
         JsonObject bj;
         bj.add("made", s.bonds.size()).add("broken_tension", static_cast<long long>(s.bonds_broken_tension()))
             .add("broken_shear", static_cast<long long>(s.bonds_broken_shear()));
-        for (const auto& [name, count] : m_sim.jointed_bonds) bj.add("cut_by_" + name, count);
+        // Bonds on a joint use the parameter set of their (bond table, joint set) pair.
+        const std::size_t own = m_sim.own_bond_params, joints = m_sc.joint_sets.size();
+        std::vector<long long> cut(joints, 0);
+        for (const auto& b : s.bonds)
+            if (static_cast<std::size_t>(b.params) >= own) ++cut[(static_cast<std::size_t>(b.params) - own) % joints];
+        for (std::size_t k = 0; k < joints; ++k) bj.add("cut_by_" + m_sc.joint_sets[k].name, cut[k]);
         j.add("bonds", bj);
     }
     if (m_deposit) j.add("deposit", *m_deposit);
+    if (!m_sc.stages.empty()) {
+        std::vector<JsonObject> stages;
+        for (std::size_t k = 0; k < m_stages.done.size(); ++k) {
+            const StageReport& r = m_stages.done[k];
+            JsonObject sj;
+            sj.add("name", m_sc.stages[k].name).add("start_s", r.start).add("end_s", r.end).add("steps", r.steps)
+                .add("ended_by", stage_end_name(r.ended_by)).add("equilibrium", r.ended_by == stage_equilibrium)
+                .add("unbalanced_ratio", r.unbalanced_ratio).add("mean_displacement_m", r.mean_displacement)
+                .add("max_displacement_m", r.max_displacement).add("mean_speed", r.mean_speed).add("max_speed", r.max_speed);
+            if (r.bonds) sj.add("bonds_broken", r.bonds_broken).add("bonds_broken_percent", 100.0 * static_cast<double>(r.bonds_broken) / static_cast<double>(r.bonds));
+            if (r.anchors) sj.add("anchors_broken", r.anchors_broken).add("anchors_broken_percent", 100.0 * static_cast<double>(r.anchors_broken) / static_cast<double>(r.anchors));
+            stages.push_back(sj);
+        }
+        j.add("stages", stages);
+    }
     std::vector<JsonObject> walls;
     for (std::size_t w = 0; w < s.planes.size(); ++w) {
         JsonObject wj;
@@ -501,6 +638,8 @@ RunResult Runner::run() {
             if (m.mesh.grid) write_mesh_vtp(m_dir / "terrain.vtp", m.mesh);
     }
     open_outputs();
+    const bool staged = !m_sc.stages.empty();
+    if (staged && !m_resuming) begin_stage(0);
     if (!m_resuming) {
         write_history();
         write_monitors(true);
@@ -520,8 +659,28 @@ RunResult Runner::run() {
     std::string stopped_by;
     bool interrupted = false;
     try {
+        constexpr long long equilibrium_check_every = 50;  // steps between unbalanced-ratio checks in a stage
         while (stopped_by.empty()) {
-            if (s.time() + eps >= duration) { stopped_by = "duration"; break; }
+            if (staged) {
+                const scenario::StageSpec& st = m_sc.stages[static_cast<std::size_t>(m_stages.current)];
+                bool ended = false;
+                if (s.time() + eps >= m_stages.start + st.duration) {
+                    finish_stage(stage_duration);
+                    ended = true;
+                } else if (st.ratio_below && (s.steps() - m_stages.start_steps) % equilibrium_check_every == 0 &&
+                           s.time() + eps >= m_stages.start + st.min_time && s.steps() > m_stages.start_steps &&
+                           s.unbalanced_force_ratio() < *st.ratio_below) {
+                    finish_stage(stage_equilibrium);
+                    ended = true;
+                }
+                if (ended) {
+                    if (m_stages.current + 1 == static_cast<int>(m_sc.stages.size())) { stopped_by = "stages"; break; }
+                    begin_stage(m_stages.current + 1);
+                }
+            } else if (s.time() + eps >= duration) {
+                stopped_by = "duration";
+                break;
+            }
             s.step();
             const double t = s.time();
             bool history_now = t + eps >= m_sched.next_history;
@@ -564,6 +723,7 @@ RunResult Runner::run() {
     std::signal(SIGINT, old_int);
     std::signal(SIGTERM, old_term);
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (staged && stopped_by != "interrupted" && stopped_by != "stages") finish_stage(stage_stop_rule);
     if (stopped_by == "interrupted") {
         write_checkpoint();
         spdlog::info("stopped at t = {:.6g} s; continue with: talus run --resume {}", s.time(), m_dir.string());

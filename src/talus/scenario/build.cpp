@@ -168,111 +168,6 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
         P.id[i] = static_cast<std::int64_t>(i);
     }
 
-    // Bonds: pairs of the groups whose surfaces are within the gap; the first [[bond]] that
-    // matches a pair makes it.
-    if (!sc.bonds.empty()) {
-        Real rmax = 0, gap = 0;
-        Vec3 lo = P.position[0], hi = P.position[0];
-        for (std::size_t i = 0; i < P.size(); ++i) {
-            rmax = std::max(rmax, P.radius[i]);
-            for (int a = 0; a < 3; ++a) {
-                lo[a] = std::min(lo[a], P.position[i][a]);
-                hi[a] = std::max(hi[a], P.position[i][a]);
-            }
-        }
-        for (const auto& b : sc.bonds) gap = std::max(gap, b.gap);
-        SphereGrid grid(lo, hi, 2 * rmax + gap, 3, P.size());
-        grid.build(P.size(), [&](std::size_t i) { return P.position[i]; });
-        for (const auto& b : sc.bonds) solver.bond_params.push_back(b.params);
-        std::vector<std::array<std::int32_t, 3>> pairs;  // i, j, bond set
-        for (std::size_t i = 0; i < P.size(); ++i) {
-            const std::string& gi = built.group_names[static_cast<std::size_t>(P.group[i])];
-            grid.near(P.position[i], [&](std::size_t jj) {
-                if (jj <= i) return;
-                const Real surface_gap = norm(P.position[jj] - P.position[i]) - P.radius[i] - P.radius[jj];
-                const std::string& gj = built.group_names[static_cast<std::size_t>(P.group[jj])];
-                for (std::size_t k = 0; k < sc.bonds.size(); ++k) {
-                    const BondSpec& bs = sc.bonds[k];
-                    const bool groups_match = (bs.group_a == gi && bs.group_b == gj) || (bs.group_a == gj && bs.group_b == gi);
-                    if (!groups_match || surface_gap > bs.gap + 1e-9 * (P.radius[i] + P.radius[jj])) continue;
-                    pairs.push_back({static_cast<std::int32_t>(i), static_cast<std::int32_t>(jj), static_cast<std::int32_t>(k)});
-                    break;
-                }
-            });
-        }
-        std::sort(pairs.begin(), pairs.end());  // in particle order
-        // Joint sets: a bond whose particles lie on opposite sides of a plane of the set (the
-        // first set that cuts it) takes the joint's strengths: one parameter set per
-        // (bond table, joint set) pair, made when first needed.
-        std::map<std::pair<std::int32_t, std::size_t>, std::int32_t> jointed;
-        auto side = [](const JointSetSpec& js, const Vec3& x) {
-            const Real h = dot(js.normal, x - js.origin);
-            return js.spacing ? static_cast<std::int64_t>(std::floor(h / *js.spacing)) : static_cast<std::int64_t>(h >= 0);
-        };
-        std::vector<std::size_t> cut_by_set(sc.joint_sets.size(), 0);
-        for (const auto& q : pairs) {
-            dem::Bond bond;
-            bond.i = q[0];
-            bond.j = q[1];
-            bond.params = q[2];
-            const auto i = static_cast<std::size_t>(q[0]), j = static_cast<std::size_t>(q[1]);
-            for (std::size_t k = 0; k < sc.joint_sets.size(); ++k) {
-                const JointSetSpec& js = sc.joint_sets[k];
-                auto in_groups = [&](std::size_t p) {
-                    const std::string& g = built.group_names[static_cast<std::size_t>(P.group[p])];
-                    return js.groups.empty() || std::find(js.groups.begin(), js.groups.end(), g) != js.groups.end();
-                };
-                if (!in_groups(i) || !in_groups(j) || side(js, P.position[i]) == side(js, P.position[j])) continue;
-                auto [it, inserted] = jointed.try_emplace({q[2], k}, static_cast<std::int32_t>(solver.bond_params.size()));
-                if (inserted) {
-                    dem::ParallelBond::Params jp = solver.bond_params[static_cast<std::size_t>(q[2])];
-                    jp.tensile_strength = js.tensile_strength;
-                    jp.cohesion = js.cohesion;
-                    jp.friction_angle = js.friction_angle;
-                    if (js.normal_stiffness) { jp.normal_stiffness = *js.normal_stiffness; jp.effective_modulus = 0; }
-                    if (js.shear_stiffness) { jp.shear_stiffness = *js.shear_stiffness; jp.effective_modulus = 0; }
-                    solver.bond_params.push_back(jp);
-                }
-                bond.params = it->second;
-                ++cut_by_set[k];
-                break;
-            }
-            solver.bonds.push_back(bond);
-        }
-        for (std::size_t k = 0; k < sc.joint_sets.size(); ++k) built.jointed_bonds.push_back({sc.joint_sets[k].name, cut_by_set[k]});
-        if (solver.bonds.empty())
-            spdlog::warn("[[bond]]: no pair of particles of the named groups is within the gap; no bonds were made");
-    }
-
-    // Anchors: each head on the nearest particle of the group, the tendon running `length`
-    // into the ground at the azimuth and inclination; installed without pre-tension.
-    for (std::size_t ai = 0; ai < sc.anchors.size(); ++ai) {
-        const AnchorSpec& a = sc.anchors[ai];
-        const Vec3 dir{std::cos(a.inclination) * std::sin(a.azimuth), std::cos(a.inclination) * std::cos(a.azimuth), -std::sin(a.inclination)};
-        const int grp = group_index.count(a.group) ? group_index.at(a.group) : -1;
-        for (int row = 0; row < a.rows; ++row)
-            for (int k = 0; k < a.count; ++k) {
-                const Vec3 head = a.start + (a.count > 1 ? static_cast<Real>(k) / (a.count - 1) : 0.0) * (a.end - a.start) + static_cast<Real>(row) * a.row_offset;
-                std::int64_t best = -1;
-                Real best_d = std::numeric_limits<Real>::infinity();
-                for (std::size_t i = 0; i < P.size(); ++i) {
-                    if (P.group[i] != grp) continue;
-                    const Real d2 = norm2(P.position[i] - head);
-                    if (d2 < best_d) { best_d = d2; best = static_cast<std::int64_t>(i); }
-                }
-                if (best < 0)
-                    throw InputError(Diagnostic{sc.file.string(), a.line, 1, fmt::format("anchor[{}].group", ai),
-                                                fmt::format("group \"{}\" has no particles to anchor; expected a group of a [[body]] or [[particle]]", a.group)});
-                dem::Anchor an;
-                an.i = static_cast<std::int32_t>(best);
-                an.ground = head + a.length * dir;
-                an.rest_length = norm(an.ground - P.position[static_cast<std::size_t>(best)]);
-                an.stiffness = a.stiffness;
-                an.capacity = a.capacity;
-                solver.anchors.push_back(an);
-            }
-    }
-
     // Walls.
     for (const auto& w : sc.walls) {
         const int mat = material_index.at(w.material), grp = group_of(w.group);
@@ -345,6 +240,31 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
         }
     }
 
+    built.class_group.resize(class_key.size());
+    for (std::size_t c = 0; c < class_key.size(); ++c) built.class_group[c] = class_key[c].second;
+    built.base_contact_table = solver.contact_table;
+    // Bond parameter sets: each [[bond]], then each (bond, joint set) pair: a fixed list, so that
+    // bonds installed later by a stage index the same sets.
+    for (const auto& b : sc.bonds) solver.bond_params.push_back(b.params);
+    for (const auto& b : sc.bonds)
+        for (const auto& js : sc.joint_sets) {
+            dem::ParallelBond::Params jp = b.params;
+            jp.tensile_strength = js.tensile_strength;
+            jp.cohesion = js.cohesion;
+            jp.friction_angle = js.friction_angle;
+            if (js.normal_stiffness) { jp.normal_stiffness = *js.normal_stiffness; jp.effective_modulus = 0; }
+            if (js.shear_stiffness) { jp.shear_stiffness = *js.shear_stiffness; jp.effective_modulus = 0; }
+            if (js.friction) jp.contact_friction = *js.friction;
+            solver.bond_params.push_back(jp);
+        }
+    built.base_bond_params = solver.bond_params;
+    built.own_bond_params = sc.bonds.size();
+    for (const auto& a : sc.anchors) built.base_anchor_capacity.insert(built.base_anchor_capacity.end(), static_cast<std::size_t>(a.count * a.rows), a.capacity);
+    // Bonds and anchors are made now, also when a stage installs them later: the time step
+    // must be stable for them (the stage checks again once it has made them).
+    const bool deferred = std::any_of(sc.stages.begin(), sc.stages.end(), [](const StageSpec& st) { return st.install; });
+    install_bonds_and_anchors(built, sc, !deferred);
+
     built.critical_dt = solver.critical_time_step();
     built.dt_auto = !sc.simulation.dt.has_value();
     if (sc.simulation.dt) {
@@ -357,7 +277,145 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
     } else {
         solver.settings.dt = sc.simulation.dt_safety * built.critical_dt;
     }
+    if (deferred) {
+        solver.bonds.clear();
+        solver.anchors.clear();
+        built.installed = false;
+    }
     return built;
+}
+
+void install_bonds_and_anchors(BuiltSimulation& built, const Scenario& sc, bool warn_if_none) {
+    dem::Solver& solver = built.solver;
+    dem::Particles& P = solver.particles;
+    solver.bonds.clear();
+    solver.anchors.clear();
+    built.installed = true;
+    std::map<std::string, int> group_index;
+    for (std::size_t g = 0; g < built.group_names.size(); ++g) group_index[built.group_names[g]] = static_cast<int>(g);
+    // Bonds: pairs of the groups whose surfaces are within the gap; the first [[bond]] that
+    // matches a pair makes it.
+    if (!sc.bonds.empty()) {
+        Real rmax = 0, gap = 0;
+        Vec3 lo = P.position[0], hi = P.position[0];
+        for (std::size_t i = 0; i < P.size(); ++i) {
+            rmax = std::max(rmax, P.radius[i]);
+            for (int a = 0; a < 3; ++a) {
+                lo[a] = std::min(lo[a], P.position[i][a]);
+                hi[a] = std::max(hi[a], P.position[i][a]);
+            }
+        }
+        for (const auto& b : sc.bonds) gap = std::max(gap, b.gap);
+        SphereGrid grid(lo, hi, 2 * rmax + gap, 3, P.size());
+        grid.build(P.size(), [&](std::size_t i) { return P.position[i]; });
+        std::vector<std::array<std::int32_t, 3>> pairs;  // i, j, bond set
+        for (std::size_t i = 0; i < P.size(); ++i) {
+            const std::string& gi = built.group_names[static_cast<std::size_t>(P.group[i])];
+            grid.near(P.position[i], [&](std::size_t jj) {
+                if (jj <= i) return;
+                const Real surface_gap = norm(P.position[jj] - P.position[i]) - P.radius[i] - P.radius[jj];
+                const std::string& gj = built.group_names[static_cast<std::size_t>(P.group[jj])];
+                for (std::size_t k = 0; k < sc.bonds.size(); ++k) {
+                    const BondSpec& bs = sc.bonds[k];
+                    const bool groups_match = (bs.group_a == gi && bs.group_b == gj) || (bs.group_a == gj && bs.group_b == gi);
+                    if (!groups_match || surface_gap > bs.gap + 1e-9 * (P.radius[i] + P.radius[jj])) continue;
+                    pairs.push_back({static_cast<std::int32_t>(i), static_cast<std::int32_t>(jj), static_cast<std::int32_t>(k)});
+                    break;
+                }
+            });
+        }
+        std::sort(pairs.begin(), pairs.end());  // in particle order
+        // Joint sets: a bond whose particles lie on opposite sides of a plane of the set (the
+        // first set that cuts it) takes the joint's properties: the parameter set of its
+        // (bond table, joint set) pair.
+        auto side = [](const JointSetSpec& js, const Vec3& x) {
+            const Real h = dot(js.normal, x - js.origin);
+            return js.spacing ? static_cast<std::int64_t>(std::floor(h / *js.spacing)) : static_cast<std::int64_t>(h >= 0);
+        };
+        for (const auto& q : pairs) {
+            dem::Bond bond;
+            bond.i = q[0];
+            bond.j = q[1];
+            bond.params = q[2];
+            const auto i = static_cast<std::size_t>(q[0]), j = static_cast<std::size_t>(q[1]);
+            for (std::size_t k = 0; k < sc.joint_sets.size(); ++k) {
+                const JointSetSpec& js = sc.joint_sets[k];
+                auto in_groups = [&](std::size_t p) {
+                    const std::string& g = built.group_names[static_cast<std::size_t>(P.group[p])];
+                    return js.groups.empty() || std::find(js.groups.begin(), js.groups.end(), g) != js.groups.end();
+                };
+                if (!in_groups(i) || !in_groups(j) || side(js, P.position[i]) == side(js, P.position[j])) continue;
+                bond.params = static_cast<std::int32_t>(sc.bonds.size() + static_cast<std::size_t>(q[2]) * sc.joint_sets.size() + k);
+                break;
+            }
+            solver.bonds.push_back(bond);
+        }
+        if (solver.bonds.empty() && warn_if_none)
+            spdlog::warn("[[bond]]: no pair of particles of the named groups is within the gap; no bonds were made");
+    }
+
+    // Anchors: each head on the nearest particle of the group, the tendon running `length`
+    // into the ground at the azimuth and inclination; installed without pre-tension.
+    for (std::size_t ai = 0; ai < sc.anchors.size(); ++ai) {
+        const AnchorSpec& a = sc.anchors[ai];
+        const Vec3 dir{std::cos(a.inclination) * std::sin(a.azimuth), std::cos(a.inclination) * std::cos(a.azimuth), -std::sin(a.inclination)};
+        const int grp = group_index.count(a.group) ? group_index.at(a.group) : -1;
+        for (int row = 0; row < a.rows; ++row)
+            for (int k = 0; k < a.count; ++k) {
+                const Vec3 head = a.start + (a.count > 1 ? static_cast<Real>(k) / (a.count - 1) : 0.0) * (a.end - a.start) + static_cast<Real>(row) * a.row_offset;
+                std::int64_t best = -1;
+                Real best_d = std::numeric_limits<Real>::infinity();
+                for (std::size_t i = 0; i < P.size(); ++i) {
+                    if (P.group[i] != grp) continue;
+                    const Real d2 = norm2(P.position[i] - head);
+                    if (d2 < best_d) { best_d = d2; best = static_cast<std::int64_t>(i); }
+                }
+                if (best < 0)
+                    throw InputError(Diagnostic{sc.file.string(), a.line, 1, fmt::format("anchor[{}].group", ai),
+                                                fmt::format("group \"{}\" has no particles to anchor; expected a group of a [[body]] or [[particle]]", a.group)});
+                dem::Anchor an;
+                an.i = static_cast<std::int32_t>(best);
+                an.ground = head + a.length * dir;
+                an.rest_length = norm(an.ground - P.position[static_cast<std::size_t>(best)]);
+                an.stiffness = a.stiffness;
+                an.capacity = a.capacity;
+                solver.anchors.push_back(an);
+            }
+    }
+
+    solver.refresh_bonds();
+}
+
+void apply_strengths(BuiltSimulation& built, const StrengthScaling& k) {
+    dem::Solver& solver = built.solver;
+    const int nc = solver.class_count();
+    auto group_is = [&](int cls, const std::string& name) { return built.group_names[static_cast<std::size_t>(built.class_group[static_cast<std::size_t>(cls)])] == name; };
+    for (int a = 0; a < nc; ++a)
+        for (int b = 0; b < nc; ++b) {
+            const auto idx = static_cast<std::size_t>(a * nc + b);
+            LinearContact::Params p = built.base_contact_table[idx];
+            p.friction *= k.friction;
+            for (const auto& pair : k.contacts)
+                if ((group_is(a, pair.group_a) && group_is(b, pair.group_b)) || (group_is(a, pair.group_b) && group_is(b, pair.group_a)))
+                    p.friction = pair.friction;
+            solver.contact_table[idx] = p;
+        }
+    const std::size_t bond_tables = built.base_bond_params.size();
+    for (std::size_t q = 0; q < bond_tables; ++q) {
+        dem::ParallelBond::Params p = built.base_bond_params[q];
+        p.tensile_strength *= k.bond_strength;
+        p.cohesion *= k.bond_strength;
+        p.friction_angle = std::atan(std::tan(p.friction_angle) * k.friction);
+        if (p.contact_friction >= 0) p.contact_friction *= k.friction;
+        solver.bond_params[q] = p;
+    }
+    if (k.joint_friction) {
+        // Parameter sets after the [[bond]]s' own are the jointed ones (see build_simulation).
+        const std::size_t own = built.own_bond_params;
+        for (std::size_t q = own; q < bond_tables; ++q) solver.bond_params[q].contact_friction = *k.joint_friction;
+    }
+    for (std::size_t a = 0; a < solver.anchors.size(); ++a) solver.anchors[a].capacity = built.base_anchor_capacity[a] * k.anchor_capacity;
+    solver.refresh_bonds();
 }
 
 }  // namespace talus::scenario

@@ -29,10 +29,16 @@ struct BuiltSimulation {
     std::vector<std::string> group_names;     // index = particles.group
     std::vector<std::string> material_names;  // index = particles.material
     std::vector<BodyReport> bodies;
-    std::optional<terrain::Raster> terrain;
-    std::vector<std::pair<std::string, std::size_t>> jointed_bonds;  // joint set name, bonds it cuts   // the terrain grid as used (resampled), for deposit maps
+    std::optional<terrain::Raster> terrain;  // the terrain grid as used (resampled), for deposit maps
     Real critical_dt = 0;
     bool dt_auto = true;
+    bool installed = false;  // bonds and anchors made (at build, or by the stage that installs them)
+    // The scenario's own values, which stages and strength reduction scale.
+    std::vector<int> class_group;  // contact class -> group index
+    std::vector<dem::LinearContact::Params> base_contact_table;
+    std::vector<dem::ParallelBond::Params> base_bond_params;  // [[bond]]s, then each (bond, joint set) pair
+    std::size_t own_bond_params = 0;                          // how many are the [[bond]]s' own
+    std::vector<Real> base_anchor_capacity;                   // per anchor, in install order
 };
 
 /// The contact of two materials: stiffness in series (seed 000 Eq. 1), the smaller friction
@@ -41,6 +47,14 @@ dem::LinearContact::Params mixed_contact(const MaterialSpec& a, const MaterialSp
 
 /// Builds the solver. threads: 0 = all cores. Throws InputError (e.g. dt above the critical step).
 BuiltSimulation build_simulation(const Scenario& sc, int threads);
+
+/// Makes the [[bond]]s and [[anchor]]s on the particles' current positions: at build, or at the
+/// start of the stage that installs them (after settling).
+void install_bonds_and_anchors(BuiltSimulation& built, const Scenario& sc, bool warn_if_none = true);
+
+/// Sets the strengths in force to the scenario's values scaled as asked (see StrengthScaling).
+/// Broken bonds and anchors stay broken.
+void apply_strengths(BuiltSimulation& built, const StrengthScaling& scaling);
 
 /// Threads to use: the CLI value if > 0, else the scenario's, else all cores.
 int resolve_threads(int cli_threads, int scenario_threads);

@@ -26,15 +26,16 @@ void insert_shear_strength(toml::table& t, Real cohesion, Real friction_angle) {
 std::string resolved_scenario_toml(const Scenario& sc, const BuiltSimulation& built) {
     const dem::Solver& s = built.solver;
     toml::table root;
-    root.insert("simulation", toml::table{{"method", sc.simulation.method},
+    toml::table simulation{{"method", sc.simulation.method},
                                           {"dimension", sc.simulation.dimension},
-                                          {"duration", sc.simulation.duration},
                                           {"dt", s.settings.dt},
                                           {"dt_safety", sc.simulation.dt_safety},
                                           {"gravity", vec(s.settings.gravity)},
                                           {"seed", sc.simulation.seed},
                                           {"threads", s.settings.threads},
-                                          {"skin", s.settings.skin}});
+                                          {"skin", s.settings.skin}};
+    if (sc.stages.empty()) simulation.insert("duration", sc.simulation.duration);  // staged: the stages' sum
+    root.insert("simulation", simulation);
     toml::array fields;
     for (const auto& f : sc.output.fields) fields.push_back(f);
     root.insert("output", toml::table{{"dir", sc.output.dir},
@@ -191,6 +192,7 @@ std::string resolved_scenario_toml(const Scenario& sc, const BuiltSimulation& bu
             insert_shear_strength(t, j.cohesion, j.friction_angle);
             if (j.normal_stiffness) t.insert("normal_stiffness", *j.normal_stiffness);
             if (j.shear_stiffness) t.insert("shear_stiffness", *j.shear_stiffness);
+            if (j.friction) t.insert("friction", *j.friction);
             joints.push_back(std::move(t));
         }
         root.insert("joint_set", joints);
@@ -206,11 +208,31 @@ std::string resolved_scenario_toml(const Scenario& sc, const BuiltSimulation& bu
         toml::array stops;
         for (const auto& st : sc.stops) {
             toml::table t;
-            if (st.max_speed_below) { t.insert("max_speed_below", *st.max_speed_below); t.insert("after", st.after); }
+            if (st.max_speed_below) t.insert("max_speed_below", *st.max_speed_below);
+            if (st.ratio_below) t.insert("ratio_below", *st.ratio_below);
+            if (st.max_speed_below || st.ratio_below) t.insert("after", st.after);
             if (st.time) t.insert("time", *st.time);
             stops.push_back(std::move(t));
         }
         root.insert("stop", stops);
+    }
+    if (!sc.stages.empty()) {
+        toml::array stages;
+        for (const auto& st : sc.stages) {
+            const auto& k = st.strengths;
+            toml::table t{{"name", st.name}, {"duration", st.duration}, {"min_time", st.min_time}, {"install", st.install},
+                          {"reset_displacement", st.reset_displacement}, {"anchor_capacity", k.anchor_capacity},
+                          {"bond_strength", k.bond_strength}, {"friction", k.friction}};
+            if (st.ratio_below) t.insert("ratio_below", *st.ratio_below);
+            if (k.joint_friction) t.insert("joint_friction", *k.joint_friction);
+            if (!k.contacts.empty()) {
+                toml::array contacts;
+                for (const auto& c : k.contacts) contacts.push_back(toml::table{{"groups", toml::array{c.group_a, c.group_b}}, {"friction", c.friction}});
+                t.insert("contacts", contacts);
+            }
+            stages.push_back(std::move(t));
+        }
+        root.insert("stage", stages);
     }
     std::ostringstream out;
     out << "# The scenario as talus ran it: SI units, defaults and derived values filled in.\n"

@@ -43,7 +43,7 @@ const MaterialSpec* Scenario::material(const std::string& name) const {
 namespace {
 
 const std::vector<std::string> top_level{"simulation", "output", "material", "contact", "friction_law", "terrain", "wall",
-                                         "body", "particle", "bond", "joint_set", "anchor", "monitor", "stop", "checkpoint", "deposit"};
+                                         "body", "particle", "bond", "joint_set", "anchor", "monitor", "stop", "stage", "checkpoint", "deposit"};
 
 /// Runs f(reader, index) for each table of an array of tables [[name]].
 template <class F>
@@ -66,14 +66,17 @@ void for_each_table(const toml::table& root, std::string_view name, Diagnostics&
     }
 }
 
-void parse_simulation(TableReader& r, SimulationSpec& s) {
+void parse_simulation(TableReader& r, SimulationSpec& s, bool staged) {
     s.method = r.choice("method", {"dem", "sph"}, false).value_or("dem");
     if (s.method == "sph") r.diagnostics().error(r.where("method"), r.key_path("method"), "\"sph\" is not available yet in this build; expected \"dem\"");
     if (auto d = r.integer("dimension", false)) {
         if (*d != 2 && *d != 3) r.diagnostics().error(r.where("dimension"), r.key_path("dimension"), fmt::format("{} is not a dimension; expected 3, or 2 (disks in the x-z plane)", *d));
         else s.dimension = static_cast<int>(*d);
     }
-    s.duration = r.quantity("duration", Dimension::time, true, positive("a duration > 0")).value_or(0);
+    if (staged && r.has("duration"))
+        r.diagnostics().error(r.where("duration"), r.key_path("duration"),
+                              "is given together with [[stage]] tables; a staged run lasts as long as its stages: expected no simulation.duration");
+    else if (!staged) s.duration = r.quantity("duration", Dimension::time, true, positive("a duration > 0")).value_or(0);
     if (const toml::node* n = r.node("dt")) {
         if (n->value<std::string>() == std::optional<std::string>("auto")) s.dt.reset();
         else s.dt = r.quantity("dt", Dimension::time, false, positive("a time step > 0, or \"auto\""));
@@ -293,7 +296,7 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
         }
         return TableReader(*n->as_table(), std::string(name), d);
     };
-    if (auto r = single("simulation", true)) parse_simulation(*r, sc.simulation);
+    if (auto r = single("simulation", true)) parse_simulation(*r, sc.simulation, root.contains("stage"));
     if (auto r = single("output", false)) parse_output(*r, sc.output);
     if (auto r = single("checkpoint", false)) {
         sc.checkpoint.every = r->quantity_or("every", Dimension::time, 0, positive("a checkpoint interval > 0"));
@@ -480,6 +483,7 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
         parse_bond_strength(r, j.tensile_strength, j.cohesion, j.friction_angle);
         j.normal_stiffness = r.quantity("normal_stiffness", Dimension::stiffness_per_area, false, positive("a stiffness per area > 0"));
         j.shear_stiffness = r.quantity("shear_stiffness", Dimension::stiffness_per_area, false, positive("a stiffness per area > 0"));
+        j.friction = r.quantity("friction", Dimension::dimensionless, false, non_negative("a friction coefficient >= 0"));
         r.check_unknown();
         sc.joint_sets.push_back(j);
     });
@@ -545,6 +549,61 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
         r.check_unknown();
         sc.stops.push_back(s);
     });
+
+    for_each_table(root, "stage", d, [&](TableReader& r, std::size_t i) {
+        StageSpec st;
+        st.line = static_cast<int>(r.where().begin.line);
+        st.name = r.string("name", false).value_or(fmt::format("stage{}", i));
+        for (const auto& other : sc.stages)
+            if (other.name == st.name)
+                d.error(r.where("name"), r.key_path("name"), fmt::format("stage \"{}\" is defined twice (first on line {})", st.name, other.line));
+        st.duration = r.quantity("duration", Dimension::time, true, positive("the longest the stage runs, > 0")).value_or(0);
+        st.ratio_below = r.quantity("ratio_below", Dimension::dimensionless, false, positive("an unbalanced force ratio > 0, e.g. 1e-4"));
+        st.min_time = r.quantity_or("min_time", Dimension::time, 0, non_negative("a time >= 0"));
+        if (st.min_time >= st.duration && st.ratio_below)
+            d.error(r.where("min_time"), r.key_path("min_time"), "is not below the stage's duration; expected min_time < duration");
+        st.install = r.boolean("install", false).value_or(false);
+        st.reset_displacement = r.boolean("reset_displacement", false).value_or(st.install);
+        auto& k = st.strengths;
+        k.anchor_capacity = r.quantity_or("anchor_capacity", Dimension::dimensionless, 1, non_negative("a factor >= 0 on the anchors' capacity"));
+        k.bond_strength = r.quantity_or("bond_strength", Dimension::dimensionless, 1, non_negative("a factor >= 0 on the bond strengths"));
+        k.friction = r.quantity_or("friction", Dimension::dimensionless, 1, non_negative("a factor >= 0 on the friction coefficients"));
+        k.joint_friction = r.quantity("joint_friction", Dimension::dimensionless, false, non_negative("a friction coefficient >= 0"));
+        if (k.joint_friction && sc.joint_sets.empty())
+            d.error(r.where("joint_friction"), r.key_path("joint_friction"), "is given, and the scenario has no [[joint_set]]; expected joint sets to apply it to");
+        if (const toml::node* n = r.node("contacts")) {
+            const toml::array* a = n->as_array();
+            if (!a) d.error(n->source(), r.key_path("contacts"), "expected an array of tables, e.g. [{ groups = [\"slab\", \"terrain\"], friction = 0.1 }]");
+            for (std::size_t c = 0; a && c < a->size(); ++c) {
+                const toml::table* t = a->get(c)->as_table();
+                if (!t) { d.error(a->get(c)->source(), fmt::format("{}[{}]", r.key_path("contacts"), c), "expected a table { groups = [\"a\", \"b\"], friction = ... }"); continue; }
+                TableReader cr(*t, fmt::format("{}[{}]", r.key_path("contacts"), c), d);
+                StrengthScaling::Pair pair;
+                if (auto gs = cr.strings("groups", true)) {
+                    if (gs->size() != 2) d.error(cr.where("groups"), cr.key_path("groups"), fmt::format("has {} names; expected two groups [\"a\", \"b\"]", gs->size()));
+                    else {
+                        pair.group_a = (*gs)[0];
+                        pair.group_b = (*gs)[1];
+                        check_group(cr, "groups", pair.group_a);
+                        check_group(cr, "groups", pair.group_b);
+                    }
+                }
+                pair.friction = cr.quantity("friction", Dimension::dimensionless, true, non_negative("a friction coefficient >= 0")).value_or(0);
+                cr.check_unknown();
+                k.contacts.push_back(pair);
+            }
+        }
+        r.check_unknown();
+        sc.simulation.duration += st.duration;
+        sc.stages.push_back(st);
+    });
+    if (!sc.stages.empty()) {
+        const bool installs = std::any_of(sc.stages.begin(), sc.stages.end(), [](const StageSpec& st) { return st.install; });
+        if (installs && sc.bonds.empty() && sc.anchors.empty())
+            d.error(root.get("stage")->source(), "stage", "a stage installs bonds and anchors, and the scenario has no [[bond]] or [[anchor]]; expected some, or no install");
+        if (std::count_if(sc.stages.begin(), sc.stages.end(), [](const StageSpec& st) { return st.install; }) > 1)
+            d.error(root.get("stage")->source(), "stage", "more than one stage has install = true; bonds and anchors are installed once");
+    }
 
     if (sc.bodies.empty() && sc.particles.empty() && d.empty()) d.error("body", "the scenario has no particles; expected at least one [[body]] or [[particle]]");
     d.throw_if_any();

@@ -17,7 +17,7 @@ constexpr Real never = std::numeric_limits<Real>::infinity();
 struct SimulationSpec {
     std::string method = "dem";
     int dimension = 3;
-    Real duration = 0;              // [s]
+    Real duration = 0;              // [s]; with [[stage]]s, the sum of the stages' durations
     std::optional<Real> dt;         // [s]; empty = auto
     int dt_line = 0, dt_column = 0;  // where dt was given, for errors found later
     Real dt_safety = 0.2;
@@ -133,6 +133,7 @@ struct JointSetSpec {
     Real tensile_strength = 0;
     Real cohesion = 0, friction_angle = 0;  // shear strength = cohesion + compression x tan(angle)
     std::optional<Real> normal_stiffness, shear_stiffness;  // per area; default the bond's
+    std::optional<Real> friction;      // of the contacts between particles across the joint; default the pair table's
 };
 
 /// [[anchor]]: a row (or grid) of ground anchors from particles of a group into fixed ground.
@@ -147,6 +148,32 @@ struct AnchorSpec {
     Real length = 0;                // [m]
     Real capacity = 0;              // tension at failure [N] ("60 t")
     Real stiffness = 0;             // axial [N/m]
+};
+
+/// Strengths of a stage (or a strength-reduction trial), always relative to the scenario's own
+/// values, so stages do not compound.
+struct StrengthScaling {
+    Real anchor_capacity = 1;  // factor on every anchor's capacity
+    Real bond_strength = 1;    // factor on bond and joint tensile strength and cohesion / shear strength
+    Real friction = 1;         // factor on every contact friction coefficient and tan(bond friction angle)
+    std::optional<Real> joint_friction;  // contacts across joints: this coefficient
+    struct Pair {
+        std::string group_a, group_b;
+        Real friction = 0;     // this coefficient for the pair (after `friction`)
+    };
+    std::vector<Pair> contacts;
+};
+
+/// [[stage]]: one step of a staged run (PFC's "cycle to equilibrium, change, cycle again").
+struct StageSpec {
+    std::string name;
+    int line = 0;
+    Real duration = 0;                 // the longest the stage runs [s]
+    std::optional<Real> ratio_below;   // ends early (equilibrium) once the unbalanced ratio is below this
+    Real min_time = 0;                 // ... but not before this much of the stage [s]
+    bool install = false;              // make the [[bond]]s and [[anchor]]s at the stage start
+    bool reset_displacement = false;   // displacements count from the stage start (implied by install)
+    StrengthScaling strengths;
 };
 
 struct ParticleSpec {
@@ -199,6 +226,7 @@ struct Scenario {
     std::vector<AnchorSpec> anchors;
     std::vector<MonitorSpec> monitors;
     std::vector<StopSpec> stops;
+    std::vector<StageSpec> stages;   // empty: one run of simulation.duration
     CheckpointSpec checkpoint;
     DepositSpec deposit;
 

@@ -1,0 +1,306 @@
+// Staged runs and strength reduction on a bonded block resting on a plane under gravity tilted
+// by theta (the plane is then an incline of theta):
+// - strength reduction finds F = mu / tan(theta), the limit-equilibrium factor of safety of a
+//   block on an incline;
+// - anchor-reduction stages (seed 000's procedure) hold the block while the anchors' share of
+//   the driving force is below their capacity and let it slide once it is not;
+// - bonds installed by a stage are made on the settled packing, displacements counted from it.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fmt/format.h>
+#include <fstream>
+#include <numbers>
+
+#include "talus/io/run.hpp"
+#include "talus/stability/strength_reduction.hpp"
+#include "test_support.hpp"
+
+using namespace talus;
+
+namespace {
+
+constexpr double theta_deg = 20;
+
+/// A 2 x 2 x 1 bonded block on the plane z = 0; `extra` adds tables.
+std::string block(double friction, const std::string& extra) {
+    const double th = theta_deg * std::numbers::pi / 180;
+    return fmt::format(R"(
+[simulation]
+{}
+gravity = [{:.9f}, 0, {:.9f}]
+[output]
+every = 0.05
+frames = false
+[[material]]
+name = "rock"
+density = 2600
+normal_stiffness = 1e6
+shear_stiffness = 1e6
+friction = {}
+normal_damping = 0.3
+shear_damping = 0.3
+local_damping = 0.3
+[[wall]]
+kind = "plane"
+point = [0, 0, 0]
+normal = [0, 0, 1]
+material = "rock"
+[[body]]
+name = "block"
+material = "rock"
+region = {{ kind = "box", min = [0, 0, 0], max = [0.4, 0.4, 0.2] }}
+fill = {{ kind = "lattice", packing = "cubic", radius = 0.1 }}
+[[bond]]
+groups = ["block"]
+normal_stiffness = "1e8 Pa/m"
+shear_stiffness = "1e8 Pa/m"
+tensile_strength = "10 MPa"
+shear_strength = "10 MPa"
+{}
+)", extra.find("[[stage]]") == std::string::npos ? "duration = 1" : "", 9.81 * std::sin(th), -9.81 * std::cos(th), friction, extra);
+}
+
+}  // namespace
+
+TEST(StrengthReduction, BlockOnInclineFailsAtMuOverTanTheta) {
+    const double mu = 0.6;
+    const auto sc = test::parse(block(mu, ""));
+    stability::ReductionOptions o;
+    o.trial_time = 5;
+    o.max_displacement = 0.1;
+    o.tolerance = 0.005;
+    o.threads = 1;
+    const auto r = stability::strength_reduction(sc, o);
+    const double exact = mu / std::tan(theta_deg * std::numbers::pi / 180);  // 1.6485
+    ASSERT_TRUE(r.bracketed);
+    // The bracket is 0.005 wide; a trial counts as stable once the unbalanced ratio is below
+    // 1e-4, which lets through a residual slope force of that order: 0.5 % in all.
+    EXPECT_NEAR(r.factor_of_safety, exact, 0.005 * exact);
+    EXPECT_LE(r.stable_factor, exact * 1.001);
+    EXPECT_GE(r.failed_factor, exact * 0.999);
+}
+
+TEST(StrengthReduction, ReportsWhenTheSlopeFailsBelowTheRange) {
+    const auto sc = test::parse(block(0.2, ""));  // 0.2 < tan 20 deg: fails even unreduced
+    stability::ReductionOptions o;
+    o.factor_min = 1;
+    o.trial_time = 2;
+    o.max_displacement = 0.05;
+    o.threads = 1;
+    const auto r = stability::strength_reduction(sc, o);
+    EXPECT_FALSE(r.bracketed);
+    ASSERT_EQ(r.trials.size(), 1u);
+    EXPECT_FALSE(r.trials[0].stable);
+    EXPECT_EQ(r.trials[0].reason, "displacement");
+}
+
+namespace {
+// Two anchors 20 deg below horizontal, upslope (-x): the block's driving force beyond friction,
+// m g (sin theta - mu cos theta) = 43.6 x 9.81 x (0.342 - 0.3 x 0.940) = 25.7 N, is shared by
+// two anchors: 13.7 N each along the tendon. 40 N holds, also the first loading's dynamic
+// overshoot (up to twice the static load); 85 % (34 N) holds; 25 % (10 N) does not.
+const std::string anchor_stages = R"(
+[[anchor]]
+group = "block"
+start = [0.1, 0.1, 0.1]
+end = [0.1, 0.3, 0.1]
+count = 2
+azimuth = "270 deg"
+inclination = "20 deg"
+length = "2 m"
+capacity = "40 N"
+stiffness = "1e5 N/m"
+[[stage]]
+name = "anchors 100 %"
+duration = 2
+ratio_below = 1e-4
+[[stage]]
+name = "anchors 85 %"
+duration = 2
+ratio_below = 1e-4
+anchor_capacity = 0.85
+[[stage]]
+name = "anchors 25 %"
+duration = 1
+ratio_below = 1e-4
+anchor_capacity = 0.25
+)";
+}  // namespace
+
+TEST(Stages, AnchorReductionHoldsThenFails) {
+    const auto dir = test::temp_dir("stages_anchor");
+    auto sc = test::parse(block(0.3, anchor_stages), dir);
+    sc.output.dir = (dir / "out").string();
+    io::RunOptions opt;
+    opt.threads = 1;
+    opt.progress = false;
+    const auto res = io::run_scenario(sc, opt);
+    EXPECT_EQ(res.stopped_by, "stages");
+    const std::string csv = test::read_file(dir / "out" / "stages.csv");
+    const std::string summary = test::read_file(dir / "out" / "summary.json");
+    // Rows: stage 1 and 2 end in equilibrium, stage 3 by its duration with both anchors broken.
+    EXPECT_NE(csv.find("1,\"anchors 100 %\""), std::string::npos);
+    std::vector<std::string> rows;
+    for (std::size_t a = csv.find('\n') + 1, b; (b = csv.find('\n', a)) != std::string::npos; a = b + 1) rows.push_back(csv.substr(a, b - a));
+    ASSERT_EQ(rows.size(), 3u) << csv;
+    EXPECT_NE(rows[0].find(",equilibrium,"), std::string::npos) << rows[0];
+    EXPECT_NE(rows[1].find(",equilibrium,"), std::string::npos) << rows[1];
+    EXPECT_NE(rows[2].find(",duration,"), std::string::npos) << rows[2];
+    EXPECT_NE(rows[0].find(",0,0.0000,0,0.0000"), std::string::npos) << rows[0];  // nothing broken
+    EXPECT_NE(rows[1].find(",0,0.0000,0,0.0000"), std::string::npos) << rows[1];
+    EXPECT_NE(rows[2].find(",2,100.0000"), std::string::npos) << rows[2];         // both anchors
+    // After the anchors broke the block slid: a(t) = g (sin - mu cos) (less local damping) for
+    // the rest of the stage: far beyond the anchors' elastic stretch.
+    EXPECT_NE(summary.find("\"ended_by\": \"duration\""), std::string::npos);
+    const auto& s = res;
+    EXPECT_GT(s.simulated_time, 0.1);
+}
+
+TEST(Stages, ResumedStagedRunIsBitIdentical) {
+    const auto dir = test::temp_dir("stages_resume");
+    {
+        std::ofstream(dir / "staged.toml") << block(0.3, anchor_stages);
+    }
+    auto sc = scenario::parse_scenario_file(dir / "staged.toml");
+    sc.output.dir = (dir / "full").string();
+    io::RunOptions opt;
+    opt.threads = 1;
+    opt.progress = false;
+    const auto full = io::run_scenario(sc, opt);
+    sc.output.dir = (dir / "split").string();
+    opt.stop_at = 0.5 * full.simulated_time;  // inside a later stage
+    const auto first = io::run_scenario(sc, opt);
+    ASSERT_TRUE(first.stopped_by == "interrupted");
+    opt.stop_at.reset();
+    const auto rest = io::resume_run(dir / "split", opt);
+    EXPECT_EQ(rest.state_checksum, full.state_checksum);
+    EXPECT_EQ(rest.stopped_by, "stages");
+    EXPECT_EQ(test::read_file(dir / "split" / "stages.csv"), test::read_file(dir / "full" / "stages.csv"));
+}
+
+TEST(Stages, InstallBondsAfterSettling) {
+    // A loose column settles first; the bonds are made on the settled packing, and the
+    // displacements of the second stage count from there.
+    const auto dir = test::temp_dir("stages_install");
+    auto sc = test::parse(R"(
+[simulation]
+gravity = [0, 0, -9.81]
+[output]
+frames = false
+[[material]]
+name = "rock"
+density = 2600
+normal_stiffness = 1e6
+friction = 0.5
+normal_damping = 0.3
+local_damping = 0.7
+[[wall]]
+kind = "box"
+min = [0, 0, 0]
+max = [0.63, 0.63, 2]
+material = "rock"
+[[body]]
+name = "column"
+material = "rock"
+region = { kind = "box", min = [0, 0, 0.05], max = [0.63, 0.63, 0.68] }
+fill = { kind = "lattice", packing = "cubic", spacing = 0.21, radius = 0.1 }
+[[bond]]
+groups = ["column"]
+gap = 0.005
+normal_stiffness = "1e8 Pa/m"
+shear_stiffness = "1e8 Pa/m"
+tensile_strength = "1 MPa"
+shear_strength = "1 MPa"
+[[stage]]
+name = "settle"
+duration = 3
+ratio_below = 1e-3
+[[stage]]
+name = "bonded"
+duration = 0.2
+install = true
+)", dir);
+    sc.output.dir = (dir / "out").string();
+    io::RunOptions opt;
+    opt.threads = 1;
+    opt.progress = false;
+    const auto res = io::run_scenario(sc, opt);
+    EXPECT_EQ(res.stopped_by, "stages");
+    const std::string summary = test::read_file(dir / "out" / "summary.json");
+    // 27 spheres 1 cm apart: none within the 5 mm gap when built, so every bond comes from the
+    // settled packing: the 9 columns close up as they settle (2 bonds each), the rows stay 1 cm
+    // apart side by side.
+    auto built = scenario::build_simulation(sc, 1);
+    EXPECT_TRUE(built.solver.bonds.empty());
+    EXPECT_NE(summary.find("\"made\": 18"), std::string::npos) << summary;
+    const std::string csv = test::read_file(dir / "out" / "stages.csv");
+    const auto last = csv.rfind("2,\"bonded\"");
+    ASSERT_NE(last, std::string::npos) << csv;
+    // The bonded column stays put: its displacement from the install is far below the 1 cm
+    // that it fell while settling.
+    std::vector<double> cols;
+    std::string row = csv.substr(last);
+    for (std::size_t a = 0, b; (b = row.find(',', a)) != std::string::npos; a = b + 1) cols.push_back(std::atof(row.substr(a, b - a).c_str()));
+    ASSERT_GE(cols.size(), 9u);
+    EXPECT_LT(cols[8], 1e-3) << row;  // max_displacement_m
+}
+
+TEST(JointSets, ContactsAcrossAJointTakeItsFriction) {
+    // Two bonded halves of a block cut by a horizontal joint; the upper half is pushed sideways
+    // by tilted gravity once the weak joint bond breaks: it stays if the joint's friction holds
+    // (0.6 > tan 20 deg), slides if it does not (0.1).
+    auto slid = [](double joint_friction) {
+        const double th = theta_deg * std::numbers::pi / 180;
+        auto sim = test::build(fmt::format(R"(
+[simulation]
+duration = 1
+gravity = [{:.9f}, 0, {:.9f}]
+[[material]]
+name = "rock"
+density = 2600
+normal_stiffness = 1e6
+friction = 0.6
+normal_damping = 0.3
+shear_damping = 0.3
+[[body]]
+name = "base"
+group = "rock"
+material = "rock"
+fixed = true
+region = {{ kind = "box", min = [0, 0, 0], max = [0.4, 0.4, 0.2] }}
+fill = {{ kind = "lattice", packing = "cubic", radius = 0.1 }}
+[[body]]
+name = "top"
+group = "rock"
+material = "rock"
+region = {{ kind = "box", min = [0, 0, 0.2], max = [0.4, 0.4, 0.4] }}
+fill = {{ kind = "lattice", packing = "cubic", radius = 0.1 }}
+[[bond]]
+groups = ["rock"]
+normal_stiffness = "1e8 Pa/m"
+shear_stiffness = "1e8 Pa/m"
+tensile_strength = "10 MPa"
+shear_strength = "10 MPa"
+[[joint_set]]
+name = "bedding"
+dip_direction = "0/0"
+origin = [0, 0, 0.2]
+tensile_strength = "1 Pa"
+shear_strength = "1 Pa"
+friction = {}
+)", 9.81 * std::sin(th), -9.81 * std::cos(th), joint_friction));
+        test::run_for(sim.solver, 0.5);
+        double dx = 0;
+        for (std::size_t i = 0; i < sim.solver.particles.size(); ++i)
+            dx = std::max(dx, sim.solver.particles.position[i].x - sim.solver.particles.initial_position[i].x);
+        return std::pair{dx, sim.solver.bonds_broken_shear() + sim.solver.bonds_broken_tension()};
+    };
+    const auto [held, broken_held] = slid(0.6);
+    const auto [moved, broken_moved] = slid(0.1);
+    EXPECT_EQ(broken_held, 4);   // the four bonds across the joint
+    EXPECT_EQ(broken_moved, 4);
+    EXPECT_LT(held, 1e-3);
+    // Sliding on mu = 0.1 for ~0.5 s: a = g (sin - 0.1 cos) = 2.43 m/s2, about 0.3 m.
+    EXPECT_GT(moved, 0.1);
+}
