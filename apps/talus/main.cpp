@@ -1,4 +1,4 @@
-// talus: landslide runout simulation. Subcommands: run, check, srm, terrain, info.
+// talus: landslide runout simulation. Subcommands: run, check, srm, lab, terrain, info.
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <filesystem>
@@ -18,6 +18,8 @@
 #include "talus/scenario/build.hpp"
 #include "talus/scenario/default_scenario.hpp"
 #include "talus/geometry/mesh.hpp"
+#include "talus/calibrate/lab_tests.hpp"
+#include "talus/core/units.hpp"
 #include "talus/io/json.hpp"
 #include "talus/io/vtk.hpp"
 #include "talus/stability/strength_reduction.hpp"
@@ -122,6 +124,68 @@ int srm_command(const std::string& file, stability::ReductionOptions opt, const 
     return 0;
 }
 
+/// `talus lab`: numerical laboratory tests of a bonded material.
+int lab_command(const std::string& file, calibrate::LabOptions opt, const std::string& tests, const std::vector<std::string>& normal,
+                const std::string& csv_prefix, bool json) {
+    const auto sc = scenario::parse_scenario_file(file);
+    opt.threads = scenario::resolve_threads(opt.threads, sc.simulation.threads);
+    for (const auto& text : normal) {
+        const auto q = parse_quantity(text, Dimension::stress);
+        if (!q.value || *q.value <= 0)
+            throw InputError(Diagnostic{"", 0, 0, "--normal-stress", fmt::format("\"{}\": {}; expected a stress > 0 such as \"2 MPa\"", text, q.value ? "not positive" : q.error)});
+        opt.normal_stress.push_back(*q.value);
+    }
+    const bool ucs = tests == "ucs" || tests == "all", shear = tests == "shear" || tests == "all";
+    if (shear && opt.normal_stress.empty())
+        throw InputError(Diagnostic{"", 0, 0, "--normal-stress", "direct shear needs at least one normal stress, e.g. --normal-stress \"1 MPa\""});
+    auto write_curve = [&](const std::string& name, const std::string& header, const auto& curve) {
+        if (csv_prefix.empty()) return;
+        const std::string path = csv_prefix + name + ".csv";
+        std::FILE* f = std::fopen(path.c_str(), "w");
+        if (!f) throw InputError(Diagnostic{path, 0, 0, "--csv", "cannot write this file"});
+        fmt::print(f, "{}\n", header);
+        for (const auto& c : curve) fmt::print(f, "{:.8g},{:.8g},{:.8g}\n", c[0], c[1], c[2]);
+        std::fclose(f);
+    };
+    io::JsonObject j;
+    j.add("group", opt.group);
+    if (ucs) {
+        const auto r = calibrate::uniaxial_compression(sc, opt);
+        write_curve("ucs", "axial_strain,axial_stress_Pa,lateral_strain", r.curve);
+        if (json) {
+            io::JsonObject u;
+            u.add("particles", r.particles).add("bonds", r.bonds).add("width_m", r.width).add("height_m", r.height).add("ucs_Pa", r.ucs)
+             .add("peak_strain", r.peak_strain).add("young_modulus_Pa", r.young).add("poisson_ratio", r.poisson).add("softened", r.softened)
+             .add("bonds_broken_tension", r.broken_tension).add("bonds_broken_shear", r.broken_shear);
+            j.add("uniaxial_compression", u);
+        } else {
+            fmt::print("uniaxial compression of \"{}\" ({} particles, {} bonds, {:.4g} x {:.4g} m):\n", opt.group, r.particles, r.bonds, r.width, r.height);
+            fmt::print("  UCS {:.4g} MPa at axial strain {:.4g} %\n  Young's modulus {:.4g} GPa, Poisson's ratio {:.3f} (10-50 % of the peak)\n",
+                       r.ucs / 1e6, 100 * r.peak_strain, r.young / 1e9, r.poisson);
+            fmt::print("  {} after the peak; bonds broken: {} in tension, {} in shear\n", r.softened ? "softened" : "did not soften within --max-strain",
+                       r.broken_tension, r.broken_shear);
+        }
+    }
+    if (shear) {
+        std::vector<io::JsonObject> rows;
+        for (double sn : opt.normal_stress) {
+            const auto r = calibrate::direct_shear(sc, opt, sn);
+            write_curve(fmt::format("shear_{:g}kPa", sn / 1e3), "shear_displacement_m,shear_stress_Pa,normal_displacement_m", r.curve);
+            if (json) {
+                io::JsonObject row;
+                row.add("normal_stress_Pa", sn).add("peak_Pa", r.peak).add("residual_Pa", r.residual).add("peak_displacement_m", r.peak_displacement);
+                rows.push_back(row);
+            } else {
+                fmt::print("direct shear of \"{}\" at {:.4g} MPa normal stress: peak {:.4g} MPa at {:.3g} m, residual {:.4g} MPa\n", opt.group, sn / 1e6,
+                           r.peak / 1e6, r.peak_displacement, r.residual / 1e6);
+            }
+        }
+        if (json) j.add("direct_shear", rows);
+    }
+    if (json) fmt::print("{}\n", j.str());
+    return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -175,6 +239,23 @@ int main(int argc, char** argv) {
     srm_cmd->add_option("--threads", srm.threads, "threads (as for run)");
     srm_cmd->add_flag("--json", srm_json, "print the result as JSON");
 
+    std::string lab_file, lab_tests = "all", lab_csv;
+    std::vector<std::string> lab_normal;
+    bool lab_json = false;
+    calibrate::LabOptions lab;
+    lab.threads = 0;  // the scenario's, else all cores
+    auto* lab_cmd = app.add_subcommand("lab", "numerical laboratory tests of a bonded material: uniaxial compression, direct shear");
+    lab_cmd->add_option("SCENARIO", lab_file, "scenario TOML file with the body and [[bond]] of the material")->required()->check(CLI::ExistingFile);
+    lab_cmd->add_option("--group", lab.group, "the body's group: its material, fill and [[bond]] make the specimen")->required();
+    lab_cmd->add_option("--test", lab_tests, "ucs, shear or all")->check(CLI::IsMember({"ucs", "shear", "all"}))->capture_default_str();
+    lab_cmd->add_option("--normal-stress", lab_normal, "direct shear normal stress (repeat for several), e.g. \"1 MPa\"");
+    lab_cmd->add_option("--size", lab.diameters_across, "specimen width in mean particle diameters")->capture_default_str()->check(CLI::Range(4.0, 200.0));
+    lab_cmd->add_option("--strain-per-step", lab.strain_per_step, "loading: axial strain per step (shear: twice that, of the width)")->capture_default_str()->check(CLI::PositiveNumber);
+    lab_cmd->add_option("--max-strain", lab.max_strain, "end uniaxial compression here if it has not softened")->capture_default_str()->check(CLI::PositiveNumber);
+    lab_cmd->add_option("--csv", lab_csv, "write the curves to PREFIXucs.csv and PREFIXshear_<kPa>kPa.csv");
+    lab_cmd->add_option("--threads", lab.threads, "threads (as for run)");
+    lab_cmd->add_flag("--json", lab_json, "print the results as JSON");
+
     app.add_subcommand("info", "print the build: version, backends, threads, dependencies");
 
     try {
@@ -186,6 +267,7 @@ int main(int argc, char** argv) {
     configure_logging(verbosity);
     try {
         if (app.got_subcommand("info")) return print_info();
+        if (app.got_subcommand("lab")) return lab_command(lab_file, lab, lab_tests, lab_normal, lab_csv, lab_json);
         if (app.got_subcommand("srm")) return srm_command(srm_file, srm, srm_reduce, srm_json);
         if (app.got_subcommand("terrain")) return terrain_command(terrain_file, terrain_cell, terrain_stl, terrain_vtk);
         if (app.got_subcommand("check")) {

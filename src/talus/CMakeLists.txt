@@ -32,6 +32,7 @@ add_library(talus
   io/json.cpp
   io/run.cpp
   stability/strength_reduction.cpp
+  calibrate/lab_tests.cpp
 )
 target_include_directories(talus PUBLIC ${PROJECT_SOURCE_DIR}/src ${PROJECT_BINARY_DIR}/generated)
 target_compile_options(talus PRIVATE ${TALUS_WARNINGS})

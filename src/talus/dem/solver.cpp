@@ -447,7 +447,8 @@ void Solver::pair_forces(int thread, std::int32_t lo, std::int32_t hi, Real& dam
             const Real m_eff = mi * mj / (mi + mj);
             const Real overlap = radsum - r;
             // Blow-up guard: an overlap beyond the smaller radius means the step is unstable.
-            if (overlap > std::min(ri, rj) && overlap > worst.overlap) worst = {overlap, i, j};
+            // (Pairs without stiffness, e.g. the two halves of a shear box, may pass through.)
+            if (overlap > std::min(ri, rj) && overlap > worst.overlap && p.normal_stiffness > 0) worst = {overlap, i, j};
             const auto res = LinearContact::evaluate(p, overlap, nrm, vn, vt, m_eff, shear[k], dt);
             dwork += res.damping_work;
             fwork += res.friction_work;
@@ -711,16 +712,19 @@ void Solver::compute_forces(bool kick) {
             const Real alpha = classes[static_cast<std::size_t>(particles.contact_class[i])].local_damping;
             if (alpha > 0) {
                 // PFC local damping: a force -alpha |F| sign(v) per component, also on moments.
+                // Not on prescribed motion: there the force is the reaction a platen measures.
                 const Vec3& v = particles.velocity[i];
                 const Vec3& w = particles.angular_velocity[i];
                 Vec3& m = particles.torque[i];
+                const bool free_translation = !(particles.fixed[i] & fixed_translation);
+                const bool free_rotation = !(particles.fixed[i] & fixed_rotation);
                 for (int k = 0; k < 3; ++k) {
-                    if (v[k] != 0) {
+                    if (v[k] != 0 && free_translation) {
                         const Real fd = alpha * std::fabs(f[k]);
                         f[k] -= std::copysign(fd, v[k]);
                         dw += fd * std::fabs(v[k]) * dt;
                     }
-                    if (w[k] != 0) {
+                    if (w[k] != 0 && free_rotation) {
                         const Real md = alpha * std::fabs(m[k]);
                         m[k] -= std::copysign(md, w[k]);
                         dw += md * std::fabs(w[k]) * dt;
