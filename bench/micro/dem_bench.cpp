@@ -1,5 +1,5 @@
 // Micro-benchmarks: cost of one contact-law evaluation, of whole DEM steps on a settling
-// column (per particle-step), and of sphere-terrain contact queries and steps on heightfields
+// column (per particle-step), of a bonded block against the same block unbonded, and of sphere-terrain contact queries and steps on heightfields
 // of 10^4 to 10^6 facets. Run: build/bench/talus_micro_bench
 #include <benchmark/benchmark.h>
 
@@ -65,6 +65,50 @@ fill = { kind = "lattice", packing = "cubic", radius = 0.01, spacing = 0.022, ji
     state.counters["particle_steps_per_s"] = benchmark::Counter(static_cast<double>(state.iterations() * static_cast<std::int64_t>(sim.solver.particles.size())), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_ColumnSteps)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+/// A resting hexagonal block of 4,000 touching spheres, bonded (arg 1) or not (arg 0): the
+/// bonds' cost per particle-step next to the same packing's contacts alone.
+static void BM_BondedBlockSteps(benchmark::State& state) {
+    const bool bonded = state.range(0) != 0;
+    const auto sc = scenario::parse_scenario_text(std::string(R"(
+[simulation]
+duration = "1 s"
+[[material]]
+name = "rock"
+density = 2600
+normal_stiffness = 1e8
+shear_stiffness = 5e7
+friction = 0.5
+normal_damping = 0.2
+local_damping = 0.3
+[[wall]]
+kind = "plane"
+point = [0, 0, 0]
+normal = [0, 0, 1]
+material = "rock"
+[[body]]
+name = "block"
+material = "rock"
+region = { kind = "box", min = [0, 0, 0], max = [4, 4, 1.7] }
+fill = { kind = "lattice", packing = "hexagonal", radius = 0.1 }
+)") + (bonded ? R"(
+[[bond]]
+groups = ["block"]
+gap = 1e-6
+normal_stiffness = "1e10 Pa/m"
+shear_stiffness = "5e9 Pa/m"
+tensile_strength = "10 MPa"
+shear_strength = "10 MPa"
+)" : ""), "bench.toml", ".");
+    auto sim = scenario::build_simulation(sc, static_cast<int>(state.range(1)));
+    sim.solver.initialize();
+    for (int k = 0; k < 200; ++k) sim.solver.step();
+    for (auto _ : state) sim.solver.step();
+    state.counters["particles"] = static_cast<double>(sim.solver.particles.size());
+    state.counters["bonds"] = static_cast<double>(sim.solver.bonds.size());
+    state.counters["particle_steps_per_s"] = benchmark::Counter(static_cast<double>(state.iterations() * static_cast<std::int64_t>(sim.solver.particles.size())), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_BondedBlockSteps)->Args({0, 1})->Args({1, 1})->Args({0, 2})->Args({1, 2})->Unit(benchmark::kMillisecond)->UseRealTime();
 
 namespace {
 

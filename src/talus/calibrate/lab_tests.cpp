@@ -80,7 +80,7 @@ Specimen make_specimen(const scenario::Scenario& sc, const LabOptions& o, double
         dem::Particles& p = solver.particles;
         std::vector<std::int32_t> keep, new_index(p.size(), -1);
         std::vector<char> bonded(p.size(), 0);
-        for (const auto& b : solver.bonds) bonded[static_cast<std::size_t>(b.i)] = bonded[static_cast<std::size_t>(b.j)] = 1;
+        for (const auto& bond : solver.bonds) bonded[static_cast<std::size_t>(bond.i)] = bonded[static_cast<std::size_t>(bond.j)] = 1;
         for (std::size_t i = 0; i < p.size(); ++i)
             if (bonded[i]) { new_index[i] = static_cast<std::int32_t>(keep.size()); keep.push_back(static_cast<std::int32_t>(i)); }
         if (keep.size() < p.size()) {
@@ -88,9 +88,9 @@ Specimen make_specimen(const scenario::Scenario& sc, const LabOptions& o, double
             p.permute(keep);
             p.resize(keep.size());
             for (std::size_t i = 0; i < p.size(); ++i) p.id[i] = static_cast<std::int64_t>(i);
-            for (auto& b : solver.bonds) {
-                b.i = new_index[static_cast<std::size_t>(b.i)];
-                b.j = new_index[static_cast<std::size_t>(b.j)];
+            for (auto& bond : solver.bonds) {
+                bond.i = new_index[static_cast<std::size_t>(bond.i)];
+                bond.j = new_index[static_cast<std::size_t>(bond.j)];
             }
         }
     }

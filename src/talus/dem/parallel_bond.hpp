@@ -27,17 +27,23 @@ struct ParallelBond {
     };
 
     /// The section: area, bending and polar moments, and the stiffnesses per area of this
-    /// bond. 2D: a rectangle 2R x 1 m (no twisting).
+    /// bond. 2D: a rectangle 2R x 1 m (no twisting). The derived terms spare the step's
+    /// divisions.
     struct Section {
         Real radius, area, inertia, polar, kn, ks;
+        Real inv_area, r_over_inertia, r_over_polar;  // 1/A, R/I, R/J (0 in 2D)
     };
     TALUS_HD static Section section(const Params& p, Real ri, Real rj, int dimension) {
+        // Evaluated every step for every bond (cheaper than storing it): one division.
         const Real R = p.radius_multiplier * (ri < rj ? ri : rj);
         const Real kn = p.effective_modulus > 0 ? p.effective_modulus / (ri + rj) : p.normal_stiffness;
         const Real ks = p.effective_modulus > 0 ? kn / p.stiffness_ratio : p.shear_stiffness;
-        if (dimension == 2) return {R, 2 * R, 2 * R * R * R / 3, 0, kn, ks};
-        const Real pi = std::numbers::pi;
-        return {R, pi * R * R, 0.25 * pi * R * R * R * R, 0.5 * pi * R * R * R * R, kn, ks};
+        const Real pi = std::numbers::pi, inv_r = 1 / R;
+        if (dimension == 2)  // a 2R x 1 m rectangle: A = 2R, I = 2R^3/3
+            return {R, 2 * R, 2 * R * R * R / 3, 0, kn, ks, 0.5 * inv_r, 1.5 * inv_r * inv_r, 0};
+        // a disk: A = pi R^2, I = pi R^4 / 4, J = 2 I
+        const Real inv_r3 = inv_r * inv_r * inv_r;
+        return {R, pi * R * R, 0.25 * pi * R * R * R * R, 0.5 * pi * R * R * R * R, kn, ks, inv_r * inv_r / pi, 4 * inv_r3 / pi, 2 * inv_r3 / pi};
     }
 
     enum class Break : int { none = 0, tension = 1, shear = 2 };
@@ -52,29 +58,26 @@ struct ParallelBond {
 
     /// Largest tensile and shear stress on the section [Pa].
     TALUS_HD static Real max_tension(const State& s, const Section& c) {
-        return s.normal_force / c.area + norm(s.bending_moment) * c.radius / c.inertia;
+        return s.normal_force * c.inv_area + norm(s.bending_moment) * c.r_over_inertia;
     }
     TALUS_HD static Real max_shear(const State& s, const Section& c) {
-        return norm(s.shear_force) / c.area + (c.polar > 0 ? std::fabs(s.twisting_moment) * c.radius / c.polar : 0);
+        return norm(s.shear_force) * c.inv_area + std::fabs(s.twisting_moment) * c.r_over_polar;
     }
     /// Shear strength under the section's mean normal stress (compression adds friction).
     TALUS_HD static Real shear_strength(const Params& p, const State& s, const Section& c) {
-        const Real compression = -s.normal_force / c.area;
-        return p.cohesion + (compression > 0 ? compression * std::tan(p.friction_angle) : 0);
+        const Real compression = -s.normal_force * c.inv_area;
+        return p.cohesion + (compression > 0 && p.friction_angle > 0 ? compression * std::tan(p.friction_angle) : 0);
     }
 
     /// Advances the bond by the relative motion of j with respect to i over dt: n is the unit
     /// vector from i to j, dv the velocity of j's section point relative to i's, dw = w_j - w_i.
     /// Old shear force and bending moment are first turned into the current section plane.
     TALUS_HD static Break update(const Params& p, const Section& c, State& s, const Vec3& n, const Vec3& dv, const Vec3& dw, Real dt) {
-        auto in_plane = [&](const Vec3& v) {
-            const Real len = norm(v);
-            const Vec3 t = v - dot(v, n) * n;
-            const Real lt = norm(t);
-            return lt > 0 ? (len / lt) * t : Vec3{};
-        };
-        s.shear_force = in_plane(s.shear_force);
-        s.bending_moment = in_plane(s.bending_moment);
+        // The section turns by a small angle theta a step: removing the normal component of
+        // the old shear force and bending moment turns them with it, shortening them by
+        // theta^2 / 2 (5e-9 for a spin of 1 rad/s at dt = 1e-4 s), so no renormalisation.
+        s.shear_force -= dot(s.shear_force, n) * n;
+        s.bending_moment -= dot(s.bending_moment, n) * n;
         const Real dun = dot(dv, n) * dt;
         const Vec3 dus = (dv - dot(dv, n) * n) * dt;
         const Real dtt = dot(dw, n) * dt;
@@ -83,9 +86,17 @@ struct ParallelBond {
         s.shear_force += (c.ks * c.area) * dus;
         s.bending_moment += (c.kn * c.inertia) * dtb;
         if (c.polar > 0) s.twisting_moment += c.ks * c.polar * dtt;
-        if (p.tensile_strength > 0 && max_tension(s, c) >= p.tensile_strength) return Break::tension;
+        // The strength checks of max_tension and max_shear, squared to spare the roots:
+        // |M| R / I >= sigma_c - F_n / A, and |F_s| / A >= tau_c - |M_t| R / J.
+        if (p.tensile_strength > 0) {
+            const Real margin = p.tensile_strength - s.normal_force * c.inv_area;
+            if (margin <= 0 || norm2(s.bending_moment) * c.r_over_inertia * c.r_over_inertia >= margin * margin) return Break::tension;
+        }
         const Real tau = shear_strength(p, s, c);
-        if (tau > 0 && max_shear(s, c) >= tau) return Break::shear;
+        if (tau > 0) {
+            const Real margin = tau - std::fabs(s.twisting_moment) * c.r_over_polar;
+            if (margin <= 0 || norm2(s.shear_force) * c.inv_area * c.inv_area >= margin * margin) return Break::shear;
+        }
         return Break::none;
     }
 

@@ -351,6 +351,7 @@ void Solver::rebuild() {
     m_thread_force.resize(static_cast<std::size_t>(threads));
     m_thread_torque.resize(static_cast<std::size_t>(threads));
     m_thread_trouble.assign(static_cast<std::size_t>(threads), Trouble{});
+    m_thread_breaks.assign(static_cast<std::size_t>(threads), {});
     for (int t = 0; t < threads; ++t) {
         if (threads > 1) {
             m_thread_force[static_cast<std::size_t>(t)].resize(n);
@@ -361,15 +362,28 @@ void Solver::rebuild() {
 
 void Solver::map_bond_contacts() {
     m_entry_bond.clear();
-    const bool any = std::any_of(bond_params.begin(), bond_params.end(), [](const ParallelBond::Params& p) { return p.contact_friction >= 0; });
-    if (!any || bonds.empty()) return;
-    m_entry_bond.assign(m_partners.size(), -1);
-    for (const Bond& b : bonds) {
-        if (bond_params[static_cast<std::size_t>(b.params)].contact_friction < 0) continue;
+    m_unlisted_bonds.clear();
+    if (bonds.empty()) return;
+    // Each bond's list entry; the bonds are then put in list order, so that the force pass
+    // reads them front to back.
+    const auto unlisted = static_cast<std::int64_t>(m_partners.size());
+    std::vector<std::pair<std::int64_t, std::int32_t>> at(bonds.size());  // (entry, bond)
+    for (std::size_t q = 0; q < bonds.size(); ++q) {
+        const Bond& b = bonds[q];
         const auto lo = static_cast<std::size_t>(std::min(b.i, b.j));
         const std::int32_t hi = std::max(b.i, b.j);
+        at[q] = {unlisted, static_cast<std::int32_t>(q)};
         for (std::int32_t k = m_offsets[lo]; k < m_offsets[lo + 1]; ++k)
-            if (m_partners[static_cast<std::size_t>(k)] == hi) { m_entry_bond[static_cast<std::size_t>(k)] = b.params; break; }
+            if (m_partners[static_cast<std::size_t>(k)] == hi) { at[q].first = k; break; }
+    }
+    std::sort(at.begin(), at.end());
+    std::vector<Bond> sorted(bonds.size());
+    for (std::size_t q = 0; q < at.size(); ++q) sorted[q] = bonds[static_cast<std::size_t>(at[q].second)];
+    bonds.swap(sorted);
+    m_entry_bond.assign(m_partners.size(), -1);
+    for (std::size_t q = 0; q < at.size(); ++q) {
+        if (at[q].first < unlisted) m_entry_bond[static_cast<std::size_t>(at[q].first)] = static_cast<std::int32_t>(q);
+        else if (!bonds[q].broken) m_unlisted_bonds.push_back(static_cast<std::int32_t>(q));
     }
 }
 
@@ -392,7 +406,7 @@ void Solver::update_thread_reach() {
     }
 }
 
-void Solver::pair_forces(int thread, std::int32_t lo, std::int32_t hi, Real& damping_work, Real& friction_work) {
+void Solver::pair_forces(int thread, std::int32_t lo, std::int32_t hi, bool advance_bonds, Real& damping_work, Real& friction_work) {
     const Vec3* x = particles.position.data();
     const Vec3* v = particles.velocity.data();
     const Vec3* w = particles.angular_velocity.data();
@@ -414,6 +428,8 @@ void Solver::pair_forces(int thread, std::int32_t lo, std::int32_t hi, Real& dam
     const bool rolling = m_rolling_enabled;
     Real dwork = 0, fwork = 0;
     Trouble worst{};
+    Bond* bond_list = bonds.data();
+    std::int64_t broke[3] = {0, 0, 0};
     for (std::int32_t i = lo; i < hi; ++i) {
         const Vec3 xi = x[i], vi = v[i], wi = w[i];
         const Real ri = rad[i], mi = mass[i];
@@ -425,56 +441,77 @@ void Solver::pair_forces(int thread, std::int32_t lo, std::int32_t hi, Real& dam
             const Real rsq = norm2(d);
             const Real rj = rad[j];
             const Real radsum = ri + rj;
-            if (rsq >= radsum * radsum) {
+            const std::int32_t b = entry_bond ? entry_bond[k] : -1;
+            const bool bonded = b >= 0 && !bond_list[b].broken;
+            const bool touching = rsq < radsum * radsum;
+            if (!touching) {
                 shear[k] = Vec3{};
                 if (rolling) m_rolling[static_cast<std::size_t>(k)] = Vec3{};
-                continue;
+                if (!bonded) continue;
             }
             const Real r = std::sqrt(rsq);
             const Vec3 nrm = d * (1 / r);
-            const LinearContact::Params* pp = &row[cls[j]];
-            LinearContact::Params jointed;
-            if (entry_bond && entry_bond[k] >= 0) {  // a contact across a joint: the joint's friction
-                jointed = *pp;
-                jointed.friction = bond_params[static_cast<std::size_t>(entry_bond[k])].contact_friction;
-                pp = &jointed;
+            Vec3 fj{}, tj{};  // on j
+            if (touching) {
+                const LinearContact::Params* pp = &row[cls[j]];
+                LinearContact::Params jointed;
+                if (b >= 0) {  // a contact across a joint: the joint's friction
+                    const Real mu = bond_params[static_cast<std::size_t>(bond_list[b].params)].contact_friction;
+                    if (mu >= 0) {
+                        jointed = *pp;
+                        jointed.friction = mu;
+                        pp = &jointed;
+                    }
+                }
+                const LinearContact::Params& p = *pp;
+                const Vec3 vr = vi - v[j];
+                const Real vn = dot(vr, nrm);
+                const Vec3 vt = vr - vn * nrm - cross(ri * wi + rj * w[j], nrm);
+                const Real mj = mass[j];
+                const Real m_eff = mi * mj / (mi + mj);
+                const Real overlap = radsum - r;
+                // Blow-up guard: an overlap beyond the smaller radius means the step is unstable.
+                // (Pairs without stiffness, e.g. the two halves of a shear box, may pass through.)
+                if (overlap > std::min(ri, rj) && overlap > worst.overlap && p.normal_stiffness > 0) worst = {overlap, i, j};
+                const auto res = LinearContact::evaluate(p, overlap, nrm, vn, vt, m_eff, shear[k], dt);
+                dwork += res.damping_work;
+                fwork += res.friction_work;
+                const Vec3 fc = res.normal_force * nrm + res.tangential_force;
+                const Vec3 tor = cross(nrm, res.tangential_force);
+                Vec3 ti_c = -ri * tor, tj_c = -rj * tor;
+                if (rolling && p.rolling_friction > 0) {
+                    Vec3& mr = m_rolling[static_cast<std::size_t>(k)];
+                    fwork += RollingResistance::evaluate(p.rolling_friction, p.normal_stiffness, ri * rj / radsum,
+                                                         res.normal_force, nrm, wi - w[j], mr, dt);
+                    ti_c += mr;
+                    tj_c -= mr;
+                }
+                fi += fc;
+                ti += ti_c;
+                fj -= fc;
+                tj += tj_c;
             }
-            const LinearContact::Params& p = *pp;
-            const Vec3 vr = vi - v[j];
-            const Real vn = dot(vr, nrm);
-            const Vec3 vt = vr - vn * nrm - cross(ri * wi + rj * w[j], nrm);
-            const Real mj = mass[j];
-            const Real m_eff = mi * mj / (mi + mj);
-            const Real overlap = radsum - r;
-            // Blow-up guard: an overlap beyond the smaller radius means the step is unstable.
-            // (Pairs without stiffness, e.g. the two halves of a shear box, may pass through.)
-            if (overlap > std::min(ri, rj) && overlap > worst.overlap && p.normal_stiffness > 0) worst = {overlap, i, j};
-            const auto res = LinearContact::evaluate(p, overlap, nrm, vn, vt, m_eff, shear[k], dt);
-            dwork += res.damping_work;
-            fwork += res.friction_work;
-            const Vec3 fc = res.normal_force * nrm + res.tangential_force;
-            const Vec3 tor = cross(nrm, res.tangential_force);
-            Vec3 ti_c = -ri * tor, tj_c = -rj * tor;
-            if (rolling && p.rolling_friction > 0) {
-                Vec3& mr = m_rolling[static_cast<std::size_t>(k)];
-                fwork += RollingResistance::evaluate(p.rolling_friction, p.normal_stiffness, ri * rj / radsum,
-                                                     res.normal_force, nrm, wi - w[j], mr, dt);
-                ti_c += mr;
-                tj_c -= mr;
+            if (bonded) {
+                const BondLoad bl = bond_load(bond_list[b], Kinematics{vi, wi, v[j], w[j], ri, rj}, -nrm, r, advance_bonds);
+                broke[bl.broke] += 1;
+                fi += bl.fi;
+                ti += bl.ti;
+                fj -= bl.fi;
+                tj += bl.tj;
             }
-            fi += fc;
-            ti += ti_c;
             if (j < hi || !buffered) {
-                f[j] -= fc;
-                tq[j] += tj_c;
+                f[j] += fj;
+                tq[j] += tj;
             } else {
-                fb[j] -= fc;
-                tb[j] += tj_c;
+                fb[j] += fj;
+                tb[j] += tj;
             }
         }
         f[i] += fi;
         tq[i] += ti;
     }
+    m_thread_breaks[static_cast<std::size_t>(thread)][0] = broke[static_cast<int>(ParallelBond::Break::tension)];
+    m_thread_breaks[static_cast<std::size_t>(thread)][1] = broke[static_cast<int>(ParallelBond::Break::shear)];
     damping_work += dwork;
     friction_work += fwork;
     m_thread_trouble[static_cast<std::size_t>(thread)] = worst;
@@ -685,10 +722,14 @@ void Solver::compute_forces(bool kick) {
         // Wall forces go in the same pass: they only touch this thread's own particles.
         const std::int32_t lo = m_thread_begin[static_cast<std::size_t>(t)];
         const std::int32_t hi = m_thread_begin[static_cast<std::size_t>(t) + 1];
-        pair_forces(t, lo, hi, dwork[static_cast<std::size_t>(t) * 8], fwork[static_cast<std::size_t>(t) * 8]);
+        pair_forces(t, lo, hi, kick, dwork[static_cast<std::size_t>(t) * 8], fwork[static_cast<std::size_t>(t) * 8]);
         wall_forces(lo, hi, t, dwork[static_cast<std::size_t>(t) * 8], fwork[static_cast<std::size_t>(t) * 8]);
     }
-    if (!bonds.empty()) bond_forces(kick);
+    for (const auto& tb : m_thread_breaks) {
+        m_broken_tension += tb[0];
+        m_broken_shear += tb[1];
+    }
+    if (!m_unlisted_bonds.empty()) bond_forces(kick);
     if (!anchors.empty()) anchor_forces();
 #pragma omp parallel for schedule(static, 1) num_threads(threads)
     for (int t = 0; t < threads; ++t) {
@@ -763,40 +804,53 @@ void Solver::compute_forces(bool kick) {
     }
 }
 
-void Solver::bond_forces(bool advance) {
+Solver::BondLoad Solver::bond_load(Bond& b, const Kinematics& k, const Vec3& n, Real dist, bool advance) const {
     // `advance`: the velocities are the half-step ones of velocity Verlet, so v dt is the
-    // relative motion over this step; at initialize the bonds only apply what they carry.
-    const Real dt = settings.dt;
-    const int dim = settings.dimension;
+    // relative motion over this step; at initialize the bond only applies what it carries.
+    const ParallelBond::Params& bp = bond_params[static_cast<std::size_t>(b.params)];
+    const ParallelBond::Section sec = ParallelBond::section(bp, k.ri, k.rj, settings.dimension);
+    const Real si = k.ri + 0.5 * (dist - k.ri - k.rj), sj = dist - si;  // to the section centre
+    BondLoad out;
+    if (advance) {
+        const Vec3 vi = k.vi + si * cross(k.wi, n);
+        const Vec3 vj = k.vj - sj * cross(k.wj, n);
+        const auto mode = ParallelBond::update(bp, sec, b.state, n, vj - vi, k.wj - k.wi, settings.dt);
+        if (mode != ParallelBond::Break::none) {
+            b.broken = static_cast<std::int32_t>(mode);
+            b.broken_at = m_time;
+            b.state = {};
+            out.broke = static_cast<int>(mode);
+            return out;
+        }
+    }
+    const Vec3 f = b.state.normal_force * n + b.state.shear_force;  // on i
+    const Vec3 m = b.state.bending_moment + b.state.twisting_moment * n;
+    const Vec3 nf = cross(n, f);
+    out.fi = f;
+    out.ti = si * nf + m;
+    out.tj = sj * nf - m;
+    return out;
+}
+
+void Solver::bond_forces(bool advance) {
     Particles& p = particles;
-    for (Bond& b : bonds) {
+    for (const std::int32_t q : m_unlisted_bonds) {
+        Bond& b = bonds[static_cast<std::size_t>(q)];
         if (b.broken) continue;
         const auto i = static_cast<std::size_t>(b.i), j = static_cast<std::size_t>(b.j);
-        const ParallelBond::Params& bp = bond_params[static_cast<std::size_t>(b.params)];
-        const ParallelBond::Section sec = ParallelBond::section(bp, p.radius[i], p.radius[j], dim);
         const Vec3 d = p.position[j] - p.position[i];
         const Real dist = norm(d);
         if (dist <= 0) continue;
-        const Vec3 n = (1 / dist) * d;
-        const Vec3 xc = p.position[i] + (p.radius[i] + 0.5 * (dist - p.radius[i] - p.radius[j])) * n;
-        if (advance) {
-            const Vec3 vi = p.velocity[i] + cross(p.angular_velocity[i], xc - p.position[i]);
-            const Vec3 vj = p.velocity[j] + cross(p.angular_velocity[j], xc - p.position[j]);
-            const auto mode = ParallelBond::update(bp, sec, b.state, n, vj - vi, p.angular_velocity[j] - p.angular_velocity[i], dt);
-            if (mode != ParallelBond::Break::none) {
-                b.broken = static_cast<std::int32_t>(mode);
-                b.broken_at = m_time;
-                (mode == ParallelBond::Break::tension ? m_broken_tension : m_broken_shear) += 1;
-                b.state = {};
-                continue;
-            }
+        const Kinematics kin{p.velocity[i], p.angular_velocity[i], p.velocity[j], p.angular_velocity[j], p.radius[i], p.radius[j]};
+        const BondLoad bl = bond_load(b, kin, (1 / dist) * d, dist, advance);
+        if (bl.broke) {
+            (bl.broke == static_cast<int>(ParallelBond::Break::tension) ? m_broken_tension : m_broken_shear) += 1;
+            continue;
         }
-        const Vec3 f = b.state.normal_force * n + b.state.shear_force;  // on i
-        const Vec3 m = b.state.bending_moment + b.state.twisting_moment * n;
-        p.force[i] += f;
-        p.force[j] -= f;
-        p.torque[i] += cross(xc - p.position[i], f) + m;
-        p.torque[j] -= cross(xc - p.position[j], f) + m;
+        p.force[i] += bl.fi;
+        p.force[j] -= bl.fi;
+        p.torque[i] += bl.ti;
+        p.torque[j] += bl.tj;
     }
 }
 
@@ -1047,6 +1101,7 @@ void Solver::load_state(std::istream& in) {
     }
     m_thread_force.assign(static_cast<std::size_t>(settings.threads), std::vector<Vec3>(settings.threads > 1 ? p.size() : 0));
     m_thread_trouble.assign(static_cast<std::size_t>(settings.threads), Trouble{});
+    m_thread_breaks.assign(static_cast<std::size_t>(settings.threads), {});
     m_thread_torque.assign(static_cast<std::size_t>(settings.threads), std::vector<Vec3>(settings.threads > 1 ? p.size() : 0));
 }
 

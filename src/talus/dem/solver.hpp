@@ -1,6 +1,7 @@
 #pragma once
 // The DEM solver: particles, walls, contact table, neighbour list with contact history,
 // velocity-Verlet integration. Observers read its state through the const accessors.
+#include <array>
 #include <cstdint>
 #include <iosfwd>
 #include <string>
@@ -110,13 +111,24 @@ private:
     void prepare();  // derived flags and mesh grids, from the tables and particles
     void rebuild();
     void compute_forces(bool kick);  // kick: also apply the second half kick
-    void pair_forces(int thread, std::int32_t lo, std::int32_t hi, Real& damping_work, Real& friction_work);
+    void pair_forces(int thread, std::int32_t lo, std::int32_t hi, bool advance_bonds, Real& damping_work, Real& friction_work);
     void wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& damping_work, Real& friction_work);
     void update_walls();
     void update_thread_reach();
-    void bond_forces(bool advance);  // serial, in bond order: deterministic
+    void bond_forces(bool advance);  // bonds whose pair is not in the neighbour list (serial, in bond order)
+    /// One bond's update and forces; pair quantities from the caller. n: unit vector i -> j.
+    /// Returns the forces and torques on i and j to add, and the break (if any).
+    struct BondLoad {
+        Vec3 fi, ti, tj;  // force on i (-fi on j), torques
+        int broke = 0;
+    };
+    struct Kinematics {
+        Vec3 vi, wi, vj, wj;
+        Real ri, rj;
+    };
+    BondLoad bond_load(Bond& b, const Kinematics& k, const Vec3& n, Real dist, bool advance) const;
     void anchor_forces();
-    void map_bond_contacts();  // m_entry_bond from the bonds and the neighbour list
+    void map_bond_contacts();  // m_entry_bond and m_unlisted_bonds from the bonds and the neighbour list
 
     Real m_time = 0;
     std::int64_t m_steps = 0;
@@ -130,9 +142,11 @@ private:
     std::vector<Vec3> m_rolling;  // rolling moment per list entry [N m] (only with rolling)
     std::vector<Vec3> m_reference_position;  // positions at the last rebuild
     bool m_rolling_enabled = false;
-    // Per list entry: the bond_params index whose contact_friction replaces the pair table's
-    // friction (-1 = none). Empty when no bond sets a contact friction.
-    std::vector<std::int32_t> m_entry_bond;
+    // Per list entry: the index of the pair's bond (-1 = none; empty = no bonds). Bonds are
+    // evaluated with their pair's contact, in the same parallel pass; the few whose pair is not
+    // in the list (stretched beyond the skin) in a serial pass over m_unlisted_bonds.
+    std::vector<std::int32_t> m_entry_bond, m_unlisted_bonds;
+    std::vector<std::array<std::int64_t, 8>> m_thread_breaks;  // per thread: [0] tension, [1] shear (padded)
 
     // Wall contacts (planes and mesh features): up to wall_slots per particle, keyed by
     // (wall, feature kind, feature index); m_wall_count[i] slots are in use.
