@@ -17,7 +17,7 @@ build: deps
 	@cmake -S . -B $(BUILD) $(CMAKE_GEN) -DCMAKE_BUILD_TYPE=Release > /dev/null
 	@cmake --build $(BUILD) -j $(JOBS)
 
-# The embedded default scenario: a granular slope collapse (< 1 min on 2 cores).
+# The embedded default scenario: a small Cidu-like dip-slope slide in stages (< 2 min on 2 cores).
 demo: build
 	$(BUILD)/apps/talus/talus run --out demo_out --overwrite
 

@@ -33,7 +33,7 @@ namespace {
 
 scenario::Scenario load(const std::string& file) {
     if (file.empty()) {
-        spdlog::info("no scenario given: running the embedded default scenario (a granular slope collapse; see `talus run --print-default`)");
+        spdlog::info("no scenario given: running the embedded default scenario (a small Cidu-like dip-slope slide in stages; see `talus run --print-default`)");
         return scenario::parse_scenario_text(scenario::embedded_scenario_text(), "<embedded>", fs::current_path());
     }
     return scenario::parse_scenario_file(file);
