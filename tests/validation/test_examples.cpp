@@ -1,5 +1,5 @@
-// The terrain examples: Maunga Whau (real terrain) and the synthetic dip slope. The fast case
-// builds the Maunga Whau body from its rasters; the *Long* cases run both examples to rest
+// The terrain examples: Maunga Whau (real terrain), the synthetic dip slope and Cidu. The fast case
+// builds the Maunga Whau body from its rasters; the *Long* cases run the examples (the first two to rest)
 // and check their deposit maps (make test-all).
 #include <gtest/gtest.h>
 
@@ -60,3 +60,22 @@ void run_example_to_rest(const std::string& name, double min_area) {
 
 TEST(Examples, MaungaWhauRunsToRestLong) { run_example_to_rest("maunga_whau", 5'000); }
 TEST(Examples, DipSlopeRunsToRestLong) { run_example_to_rest("dip_slope", 20'000); }
+
+TEST(Examples, CiduAnchorReductionFailsAtHalfStrengthLong) {
+    // Seed 000's first part: stable with the anchors at 100 % and reduced by 15 %; the slab
+    // slides once they are halved. (Here it also holds at 70 %; the seed saw 6 % of the
+    // anchors fail at 70 % and the slide begin at 50 %.)
+    const auto dir = test::temp_dir("example_cidu");
+    ASSERT_EQ(test::run_cli(fmt::format("-q run {} --out {} --no-progress", (examples / "cidu" / "scenario.toml").string(), (dir / "out").string()),
+                            dir / "log.txt"), 0)
+        << test::read_file(dir / "log.txt");
+    const std::string csv = test::read_file(dir / "out" / "stages.csv");
+    std::vector<std::string> rows;
+    for (std::size_t a = csv.find('\n') + 1, b; (b = csv.find('\n', a)) != std::string::npos; a = b + 1) rows.push_back(csv.substr(a, b - a));
+    ASSERT_EQ(rows.size(), 6u) << csv;  // seat, 100, 85, 70, 50 %, slide
+    for (int k = 0; k < 3; ++k) EXPECT_NE(rows[static_cast<std::size_t>(k) + 1].find(",equilibrium,"), std::string::npos) << rows[static_cast<std::size_t>(k) + 1];
+    EXPECT_NE(rows[4].find(",duration,"), std::string::npos) << rows[4];
+    EXPECT_NE(rows[4].find(",100.0000"), std::string::npos) << rows[4];  // every anchor broke
+    const std::string summary = test::read_file(dir / "out" / "summary.json");
+    EXPECT_GT(json_number(summary, "max_displacement_m"), 0);
+}
