@@ -406,6 +406,35 @@ void Solver::update_thread_reach() {
     }
 }
 
+// Inlined into the pair pass: passing the kinematics through memory stalled the loads.
+[[gnu::always_inline]] inline Solver::BondLoad Solver::bond_load(Bond& b, const Kinematics& k, const Vec3& n, Real dist, bool advance) const {
+    // `advance`: the velocities are the half-step ones of velocity Verlet, so v dt is the
+    // relative motion over this step; at initialize the bond only applies what it carries.
+    const ParallelBond::Params& bp = bond_params[static_cast<std::size_t>(b.params)];
+    const ParallelBond::Section sec = ParallelBond::section(bp, k.ri, k.rj, settings.dimension);
+    const Real si = k.ri + 0.5 * (dist - k.ri - k.rj), sj = dist - si;  // to the section centre
+    BondLoad out;
+    if (advance) {
+        const Vec3 vi = k.vi + si * cross(k.wi, n);
+        const Vec3 vj = k.vj - sj * cross(k.wj, n);
+        const auto mode = ParallelBond::update(bp, sec, b.state, n, vj - vi, k.wj - k.wi, settings.dt);
+        if (mode != ParallelBond::Break::none) {
+            b.broken = static_cast<std::int32_t>(mode);
+            b.broken_at = m_time;
+            b.state = {};
+            out.broke = static_cast<int>(mode);
+            return out;
+        }
+    }
+    const Vec3 f = b.state.normal_force * n + b.state.shear_force;  // on i
+    const Vec3 m = b.state.bending_moment + b.state.twisting_moment * n;
+    const Vec3 nf = cross(n, f);
+    out.fi = f;
+    out.ti = si * nf + m;
+    out.tj = sj * nf - m;
+    return out;
+}
+
 void Solver::pair_forces(int thread, std::int32_t lo, std::int32_t hi, bool advance_bonds, Real& damping_work, Real& friction_work) {
     const Vec3* x = particles.position.data();
     const Vec3* v = particles.velocity.data();
@@ -802,34 +831,6 @@ void Solver::compute_forces(bool kick) {
         }
         m_mesh_loads[w] = sum;
     }
-}
-
-Solver::BondLoad Solver::bond_load(Bond& b, const Kinematics& k, const Vec3& n, Real dist, bool advance) const {
-    // `advance`: the velocities are the half-step ones of velocity Verlet, so v dt is the
-    // relative motion over this step; at initialize the bond only applies what it carries.
-    const ParallelBond::Params& bp = bond_params[static_cast<std::size_t>(b.params)];
-    const ParallelBond::Section sec = ParallelBond::section(bp, k.ri, k.rj, settings.dimension);
-    const Real si = k.ri + 0.5 * (dist - k.ri - k.rj), sj = dist - si;  // to the section centre
-    BondLoad out;
-    if (advance) {
-        const Vec3 vi = k.vi + si * cross(k.wi, n);
-        const Vec3 vj = k.vj - sj * cross(k.wj, n);
-        const auto mode = ParallelBond::update(bp, sec, b.state, n, vj - vi, k.wj - k.wi, settings.dt);
-        if (mode != ParallelBond::Break::none) {
-            b.broken = static_cast<std::int32_t>(mode);
-            b.broken_at = m_time;
-            b.state = {};
-            out.broke = static_cast<int>(mode);
-            return out;
-        }
-    }
-    const Vec3 f = b.state.normal_force * n + b.state.shear_force;  // on i
-    const Vec3 m = b.state.bending_moment + b.state.twisting_moment * n;
-    const Vec3 nf = cross(n, f);
-    out.fi = f;
-    out.ti = si * nf + m;
-    out.tj = sj * nf - m;
-    return out;
 }
 
 void Solver::bond_forces(bool advance) {
