@@ -1,4 +1,4 @@
-// talus: landslide runout simulation. Subcommands: run, check, srm, lab, terrain, info.
+// talus: landslide runout simulation. Subcommands: run, check, srm, lab, friction, terrain, info.
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <filesystem>
@@ -19,6 +19,7 @@
 #include "talus/scenario/default_scenario.hpp"
 #include "talus/geometry/mesh.hpp"
 #include "talus/calibrate/lab_tests.hpp"
+#include "talus/friction/law.hpp"
 #include "talus/core/units.hpp"
 #include "talus/io/json.hpp"
 #include "talus/io/vtk.hpp"
@@ -186,6 +187,48 @@ int lab_command(const std::string& file, calibrate::LabOptions opt, const std::s
     return 0;
 }
 
+/// A value or a FROM:TO:STEP range of one quantity; a bare number is in `unit_scale` units
+/// (sigma: MPa), one with a unit is converted.
+std::vector<double> values_of(const std::string& text, Dimension dim, double unit_scale, const std::string& flag) {
+    auto one = [&](const std::string& t) {
+        char* end = nullptr;
+        const double x = std::strtod(t.c_str(), &end);
+        if (end != t.c_str() && *end == '\0') return x * unit_scale;
+        const auto q = parse_quantity(t, dim);
+        if (!q.value) throw InputError(Diagnostic{"", 0, 0, flag, fmt::format("\"{}\": {}", t, q.error)});
+        return *q.value;
+    };
+    std::vector<std::string> parts;
+    std::stringstream ss(text);
+    for (std::string p; std::getline(ss, p, ':');) parts.push_back(p);
+    if (parts.size() == 1) return {one(parts[0])};
+    if (parts.size() != 3) throw InputError(Diagnostic{"", 0, 0, flag, fmt::format("\"{}\": expected a value or FROM:TO:STEP", text)});
+    const double from = one(parts[0]), to = one(parts[1]), step = one(parts[2]);
+    if (!(step > 0) || to < from) throw InputError(Diagnostic{"", 0, 0, flag, fmt::format("\"{}\": expected FROM <= TO and STEP > 0", text)});
+    std::vector<double> v;
+    for (long k = 0; from + static_cast<double>(k) * step <= to * (1 + 1e-12) + 1e-300; ++k) v.push_back(from + static_cast<double>(k) * step);
+    return v;
+}
+
+/// `talus friction LAW`: evaluate a friction law (a preset) at points or over ranges.
+int friction_command(const std::string& name, const std::string& d, const std::string& v, const std::string& sigma) {
+    friction::FrictionLaw law;
+    if (!friction::preset(name, law))
+        throw InputError(Diagnostic{"", 0, 0, "LAW", fmt::format("no friction law preset named \"{}\"; expected yigong (seed 001 Eq. 8) or yigong_full (Eqs. 6 + 7)", name)});
+    const auto ds = values_of(d, Dimension::length, 1, "--d");
+    const auto vs = values_of(v, Dimension::velocity, 1, "--v");
+    const auto ss = values_of(sigma, Dimension::stress, 1e6, "--sigma");
+    if (ds.size() == 1 && vs.size() == 1 && ss.size() == 1) {
+        fmt::print("{:.6g}\n", friction::mu(law, ds[0], vs[0], ss[0]));
+        return 0;
+    }
+    fmt::print("d,v,sigma,mu\n");  // m, m/s, MPa, -
+    for (double dd : ds)
+        for (double vv : vs)
+            for (double s : ss) fmt::print("{:.6g},{:.6g},{:.6g},{:.6g}\n", dd, vv, s * 1e-6, friction::mu(law, dd, vv, s));
+    return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -256,6 +299,13 @@ int main(int argc, char** argv) {
     lab_cmd->add_option("--threads", lab.threads, "threads (as for run)");
     lab_cmd->add_flag("--json", lab_json, "print the results as JSON");
 
+    std::string fr_law, fr_d = "0", fr_v = "0", fr_sigma = "0";
+    auto* fr_cmd = app.add_subcommand("friction", "evaluate a friction law: mu alone for single values, a CSV (d,v,sigma,mu) over ranges");
+    fr_cmd->add_option("LAW", fr_law, "a preset: yigong (seed 001 Eq. 8) or yigong_full (Eqs. 6 + 7)")->required();
+    fr_cmd->add_option("--d", fr_d, "slip distance [m], or FROM:TO:STEP; units may be given (\"50 cm\")")->capture_default_str();
+    fr_cmd->add_option("--v", fr_v, "slip rate [m/s], or FROM:TO:STEP")->capture_default_str();
+    fr_cmd->add_option("--sigma", fr_sigma, "normal stress [MPa], or FROM:TO:STEP; units may be given (\"500 kPa\")")->capture_default_str();
+
     app.add_subcommand("info", "print the build: version, backends, threads, dependencies");
 
     try {
@@ -267,6 +317,7 @@ int main(int argc, char** argv) {
     configure_logging(verbosity);
     try {
         if (app.got_subcommand("info")) return print_info();
+        if (app.got_subcommand("friction")) return friction_command(fr_law, fr_d, fr_v, fr_sigma);
         if (app.got_subcommand("lab")) return lab_command(lab_file, lab, lab_tests, lab_normal, lab_csv, lab_json);
         if (app.got_subcommand("srm")) return srm_command(srm_file, srm, srm_reduce, srm_json);
         if (app.got_subcommand("terrain")) return terrain_command(terrain_file, terrain_cell, terrain_stl, terrain_vtk);

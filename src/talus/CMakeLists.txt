@@ -33,6 +33,7 @@ add_library(talus
   io/run.cpp
   stability/strength_reduction.cpp
   calibrate/lab_tests.cpp
+  friction/law.cpp
 )
 target_include_directories(talus PUBLIC ${PROJECT_SOURCE_DIR}/src ${PROJECT_BINARY_DIR}/generated)
 target_compile_options(talus PRIVATE ${TALUS_WARNINGS})

@@ -522,7 +522,7 @@ void Solver::pair_forces(int thread, std::int32_t lo, std::int32_t hi, bool adva
             }
             if (bonded) {
                 const BondLoad bl = bond_load(bond_list[b], Kinematics{vi, wi, v[j], w[j], ri, rj}, -nrm, r, advance_bonds);
-                broke[bl.broke] += 1;
+                if (bl.broke) ++broke[bl.broke];  // rare: no store on the common path
                 fi += bl.fi;
                 ti += bl.ti;
                 fj -= bl.fi;

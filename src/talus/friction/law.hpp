@@ -1,0 +1,30 @@
+#pragma once
+// Friction laws: mu as a function of slip distance d [m], slip rate V [m/s] and normal stress
+// sigma [Pa]. Each law is a plain struct with mu(d, v, sigma) (TALUS_HD, so the same code runs
+// in CUDA kernels); FrictionLaw holds any of them. Every law is defined for all inputs: d, V
+// and sigma are taken as magnitudes, and V = 0, sigma = 0, d = 0 give finite values (no NaN).
+// Seed 001 (Yigong) fitted its laws with sigma in MPa: the laws convert.
+#include <string>
+#include <variant>
+
+#include "talus/friction/constant.hpp"
+#include "talus/friction/mizoguchi.hpp"
+#include "talus/friction/slip_weakening.hpp"
+#include "talus/friction/velocity_weakening.hpp"
+
+namespace talus::friction {
+
+using FrictionLaw = std::variant<Constant, Mizoguchi, VelocityWeakening, SlipWeakening>;
+
+inline Real mu(const FrictionLaw& law, Real d, Real v, Real sigma) {
+    return std::visit([&](const auto& l) { return l.mu(d, v, sigma); }, law);
+}
+
+/// The named presets: "yigong" (seed 001 Eq. 8), "yigong_full" (Eqs. 6 + 7 in Eq. 1).
+/// Returns false if there is no preset of that name.
+bool preset(const std::string& name, FrictionLaw& out);
+
+/// One line: the law and its constants, in the seed's units.
+std::string describe(const FrictionLaw& law);
+
+}  // namespace talus::friction

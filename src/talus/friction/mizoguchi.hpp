@@ -1,0 +1,61 @@
+#pragma once
+// Slip-, rate- and stress-dependent weakening (Mizoguchi et al.; seed 001 Eqs. 1, 4, 5):
+//   mu(d, V, sigma) = mu_ss + (mu_p - mu_ss) exp(ln(0.05) d / D_c)
+//   mu_ss(V, sigma) = mu_inf + mu_p (exp(-V / V_c) + exp(-sigma / sigma_c))
+//   D_c(V, sigma)   = a V^b + c sigma^e
+// V in m/s, sigma in MPa (converted from Pa here), d and D_c in m, as the seed fitted them.
+// D_c is the slip over which mu loses 95 % of (mu_p - mu_ss). V_c or sigma_c = 0 drops that
+// term of mu_ss (seed Eq. 8 drops both).
+//
+// Domain: d < 0, V < 0, sigma < 0 count as their magnitudes. V = 0 or sigma = 0 with a
+// negative exponent make D_c infinite: no weakening, mu = mu_p. D_c = 0 (no term left) means
+// instant weakening: mu = mu_ss for any d > 0. Eq. 4 exceeds mu_p at low V and sigma (up to
+// mu_inf + 2 mu_p): with cap_at_peak (default) mu_ss is capped at mu_p, so the law never
+// strengthens with slip (see docs/friction.md).
+#include <cmath>
+#include <limits>
+
+#include "talus/core/hd.hpp"
+#include "talus/core/vec3.hpp"
+
+namespace talus::friction {
+
+struct Mizoguchi {
+    Real mu_p = 0.64;       // peak
+    Real mu_inf = 0.10;     // steady state at infinite V and sigma
+    Real v_c = 1 / 6.4;     // [m/s]; 0 = no rate term in mu_ss
+    Real sigma_c = 1 / 1.6; // [MPa]; 0 = no stress term in mu_ss
+    Real dc_a = 0.52, dc_b = -0.84;  // D_c rate term a V^b [m]
+    Real dc_c = 2.5, dc_e = -1.1;    // D_c stress term c sigma^e [m]
+    bool cap_at_peak = true;
+
+    /// a x^b, with its limit at x = 0 (infinite for b < 0, a for b = 0, 0 for b > 0).
+    TALUS_HD static Real power_term(Real a, Real x, Real b) {
+        if (a == 0) return 0;
+        if (x > 0) return a * std::pow(x, b);
+        if (b < 0) return std::numeric_limits<Real>::infinity();
+        return b == 0 ? a : 0;
+    }
+    TALUS_HD Real steady(Real v, Real sigma_mpa) const {
+        Real ss = mu_inf;
+        if (v_c > 0) ss += mu_p * std::exp(-v / v_c);
+        if (sigma_c > 0) ss += mu_p * std::exp(-sigma_mpa / sigma_c);
+        return cap_at_peak && ss > mu_p ? mu_p : ss;
+    }
+    TALUS_HD Real weakening_distance(Real v, Real sigma_mpa) const {
+        return power_term(dc_a, v, dc_b) + power_term(dc_c, sigma_mpa, dc_e);
+    }
+    TALUS_HD Real mu(Real d, Real v, Real sigma) const {
+        d = std::fabs(d);
+        v = std::fabs(v);
+        const Real s = std::fabs(sigma) * 1e-6;  // Pa -> MPa
+        const Real ss = steady(v, s);
+        if (d == 0) return mu_p;
+        const Real dc = weakening_distance(v, s);
+        if (!(dc > 0)) return ss;                     // instant weakening
+        const Real decay = std::exp(-2.995732273553991 * d / dc);  // ln(0.05) = -2.9957; d / inf = 0
+        return ss + (mu_p - ss) * decay;
+    }
+};
+
+}  // namespace talus::friction

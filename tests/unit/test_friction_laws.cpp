@@ -1,0 +1,100 @@
+// Friction laws (seed 001): the Yigong presets against the seed's equations at hand-computed
+// points, and every law at the edges of its domain (V -> 0, sigma -> 0, d = 0: finite, no NaN).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "talus/friction/law.hpp"
+#include "test_support.hpp"
+
+using namespace talus;
+
+namespace {
+friction::FrictionLaw preset(const char* name) {
+    friction::FrictionLaw law;
+    EXPECT_TRUE(friction::preset(name, law));
+    return law;
+}
+// Seed 001 Eq. 8, written out here independently: sigma in MPa.
+double eq8(double d, double v, double sigma_mpa) {
+    return 0.1 + 0.54 * std::exp(std::log(0.05) * d / (0.52 * std::pow(v, -0.84) + 2.5 * std::pow(sigma_mpa, -1.1)));
+}
+// Eqs. 6 and 7 in Eq. 1.
+double eq1_6_7(double d, double v, double sigma_mpa) {
+    const double ss = 0.10 + 0.64 * (std::exp(-6.4 * v) + std::exp(-1.6 * sigma_mpa));
+    const double dc = 0.52 * std::pow(v, -0.84) + 2.5 * std::pow(sigma_mpa, -1.1);
+    return ss + (0.64 - ss) * std::exp(std::log(0.05) * d / dc);
+}
+}  // namespace
+
+TEST(FrictionLaws, YigongPresetIsEquation8) {
+    const auto law = preset("yigong");
+    // By hand: d = 0.5 m, V = 1 m/s, sigma = 1 MPa: D_c = 0.52 + 2.5 = 3.02 m, the exponent
+    // ln(0.05) x 0.5 / 3.02 = -0.49598, mu = 0.1 + 0.54 x 0.60897 = 0.42884.
+    EXPECT_NEAR(friction::mu(law, 0.5, 1.0, 1e6), 0.42884, 1e-4);
+    // d = 1 m, V = 5 m/s, sigma = 2 MPa: D_c = 0.52 x 0.25873 + 2.5 x 0.46652 = 1.3008 m, mu = 0.15398.
+    EXPECT_NEAR(friction::mu(law, 1.0, 5.0, 2e6), 0.15398, 1e-4);
+    for (double d : {0.0, 0.1, 1.0, 10.0, 100.0})
+        for (double v : {0.01, 0.5, 3.0, 30.0})
+            for (double s : {0.05, 0.5, 2.0, 20.0}) EXPECT_NEAR(friction::mu(law, d, v, s * 1e6), eq8(d, v, s), 1e-12) << d << " " << v << " " << s;
+    // From the peak 0.64 to the steady 0.1.
+    EXPECT_DOUBLE_EQ(friction::mu(law, 0, 1, 1e6), 0.64);
+    EXPECT_NEAR(friction::mu(law, 1e4, 1, 1e6), 0.1, 1e-12);
+}
+
+TEST(FrictionLaws, YigongFullIsEquations6And7CappedAtThePeak) {
+    const auto law = preset("yigong_full");
+    for (double d : {0.0, 0.3, 3.0, 30.0})
+        for (double v : {0.5, 3.0, 30.0})
+            for (double s : {1.0, 2.0, 20.0}) {
+                const double ss = 0.10 + 0.64 * (std::exp(-6.4 * v) + std::exp(-1.6 * s));
+                if (ss > 0.64) continue;  // below: capped
+                EXPECT_NEAR(friction::mu(law, d, v, s * 1e6), eq1_6_7(d, v, s), 1e-12);
+            }
+    // At low V and sigma Eq. 6 exceeds the peak (0.1 + 0.64 x (1 + 1) = 1.38 at rest): capped,
+    // the law neither strengthens with slip nor exceeds mu_p.
+    for (double d : {0.0, 1.0, 100.0}) EXPECT_DOUBLE_EQ(friction::mu(law, d, 0.01, 0.01e6), 0.64);
+}
+
+TEST(FrictionLaws, EveryLawIsFiniteAtTheEdgesOfItsDomain) {
+    std::vector<friction::FrictionLaw> laws{preset("yigong"), preset("yigong_full"), friction::Constant{0.4}, friction::VelocityWeakening{},
+                                            friction::SlipWeakening{}, friction::SlipWeakening{0.6, 0.1, 1.0, true}};
+    friction::Mizoguchi no_terms;  // D_c = 0: instant weakening
+    no_terms.dc_a = no_terms.dc_c = 0;
+    laws.push_back(no_terms);
+    const double big = 1e12;
+    for (const auto& law : laws)
+        for (double d : {0.0, 1e-300, 1.0, -2.0, big})
+            for (double v : {0.0, 1e-300, 1.0, -3.0, big})
+                for (double s : {0.0, 1e-300, 1e6, -1e6, big}) {
+                    const double m = friction::mu(law, d, v, s);
+                    EXPECT_TRUE(std::isfinite(m)) << friction::describe(law) << " at d " << d << " v " << v << " sigma " << s;
+                    EXPECT_GE(m, 0);
+                    EXPECT_LE(m, 0.64 + 1e-12);
+                }
+    // The limits: Eq. 8 at rest or without normal stress does not weaken (D_c infinite).
+    EXPECT_DOUBLE_EQ(friction::mu(laws[0], 5.0, 0.0, 1e6), 0.64);
+    EXPECT_DOUBLE_EQ(friction::mu(laws[0], 5.0, 1.0, 0.0), 0.64);
+    EXPECT_DOUBLE_EQ(friction::mu(no_terms, 1e-9, 1.0, 1e6), no_terms.steady(1.0, 1.0));
+    EXPECT_DOUBLE_EQ(friction::mu(friction::VelocityWeakening{}, 0, 0, 0), 0.6);
+    EXPECT_NEAR(friction::mu(friction::VelocityWeakening{}, 0, 1.0, 0), 0.35, 1e-12);  // 0.1 + 0.5 / 2
+    EXPECT_DOUBLE_EQ(friction::mu(friction::SlipWeakening{}, 0.5, 0, 0), 0.35);        // linear, half way
+    EXPECT_DOUBLE_EQ(friction::mu(friction::SlipWeakening{}, 2.0, 0, 0), 0.1);
+}
+
+TEST(FrictionLaws, CommandPrintsMuOrACsv) {
+    const auto dir = test::temp_dir("friction_cli");
+    ASSERT_EQ(test::run_cli("friction yigong --d 0.5 --v 1 --sigma 1", dir / "one.txt"), 0);
+    EXPECT_NEAR(std::stod(test::read_file(dir / "one.txt")), eq8(0.5, 1, 1), 1e-5);
+    ASSERT_EQ(test::run_cli("friction yigong --d 0.5 --v 1 --sigma \"1000 kPa\"", dir / "unit.txt"), 0);
+    EXPECT_EQ(test::read_file(dir / "unit.txt"), test::read_file(dir / "one.txt"));
+    ASSERT_EQ(test::run_cli("friction yigong_full --d 0:2:0.5 --v 1 --sigma 2", dir / "table.txt"), 0);
+    const std::string csv = test::read_file(dir / "table.txt");
+    EXPECT_EQ(csv.substr(0, csv.find('\n')), "d,v,sigma,mu");
+    EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 6);  // header + d = 0, 0.5, 1, 1.5, 2
+    EXPECT_NE(csv.find("\n1,1,2,"), std::string::npos) << csv;
+    EXPECT_EQ(test::run_cli("friction nope", dir / "bad.txt"), 2);
+    EXPECT_NE(test::read_file(dir / "bad.txt").find("no friction law preset named \"nope\""), std::string::npos);
+    EXPECT_EQ(test::run_cli("friction yigong --d 2:1:0.5", dir / "range.txt"), 2);
+}
