@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <omp.h>
 #include <sstream>
 #include <spdlog/version.h>
@@ -213,8 +214,20 @@ std::vector<double> values_of(const std::string& text, Dimension dim, double uni
 /// `talus friction LAW`: evaluate a friction law (a preset) at points or over ranges.
 int friction_command(const std::string& name, const std::string& d, const std::string& v, const std::string& sigma) {
     friction::FrictionLaw law;
-    if (!friction::preset(name, law))
-        throw InputError(Diagnostic{"", 0, 0, "LAW", fmt::format("no friction law preset named \"{}\"; expected yigong (seed 001 Eq. 8) or yigong_full (Eqs. 6 + 7)", name)});
+    if (const auto colon = name.rfind(':'); colon != std::string::npos && colon > 0) {  // SCENARIO.toml:NAME
+        const std::string file = name.substr(0, colon), law_name = name.substr(colon + 1);
+        const auto sc = scenario::parse_scenario_file(file);
+        std::vector<std::string> names;
+        for (const auto& f : sc.friction_laws) {
+            names.push_back(f.name);
+            if (f.name == law_name) law = f.law;
+        }
+        if (std::find(names.begin(), names.end(), law_name) == names.end())
+            throw InputError(Diagnostic{file, 0, 0, "friction_law", fmt::format("no [[friction_law]] named \"{}\"; the scenario has: {}", law_name,
+                                                                                names.empty() ? std::string("none") : fmt::format("{}", fmt::join(names, ", ")))});
+    } else if (!friction::preset(name, law)) {
+        throw InputError(Diagnostic{"", 0, 0, "LAW", fmt::format("no friction law preset named \"{}\"; expected yigong (seed 001 Eq. 8), yigong_full (Eqs. 6 + 7) or SCENARIO.toml:NAME", name)});
+    }
     const auto ds = values_of(d, Dimension::length, 1, "--d");
     const auto vs = values_of(v, Dimension::velocity, 1, "--v");
     const auto ss = values_of(sigma, Dimension::stress, 1e6, "--sigma");
@@ -301,7 +314,7 @@ int main(int argc, char** argv) {
 
     std::string fr_law, fr_d = "0", fr_v = "0", fr_sigma = "0";
     auto* fr_cmd = app.add_subcommand("friction", "evaluate a friction law: mu alone for single values, a CSV (d,v,sigma,mu) over ranges");
-    fr_cmd->add_option("LAW", fr_law, "a preset: yigong (seed 001 Eq. 8) or yigong_full (Eqs. 6 + 7)")->required();
+    fr_cmd->add_option("LAW", fr_law, "a preset, yigong (seed 001 Eq. 8) or yigong_full (Eqs. 6 + 7), or SCENARIO.toml:NAME for a [[friction_law]]")->required();
     fr_cmd->add_option("--d", fr_d, "slip distance [m], or FROM:TO:STEP; units may be given (\"50 cm\")")->capture_default_str();
     fr_cmd->add_option("--v", fr_v, "slip rate [m/s], or FROM:TO:STEP")->capture_default_str();
     fr_cmd->add_option("--sigma", fr_sigma, "normal stress [MPa], or FROM:TO:STEP; units may be given (\"500 kPa\")")->capture_default_str();

@@ -2,8 +2,12 @@
 // points, and every law at the edges of its domain (V -> 0, sigma -> 0, d = 0: finite, no NaN).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <limits>
+
+#include "talus/core/error.hpp"
 
 #include "talus/friction/law.hpp"
 #include "test_support.hpp"
@@ -97,4 +101,64 @@ TEST(FrictionLaws, CommandPrintsMuOrACsv) {
     EXPECT_EQ(test::run_cli("friction nope", dir / "bad.txt"), 2);
     EXPECT_NE(test::read_file(dir / "bad.txt").find("no friction law preset named \"nope\""), std::string::npos);
     EXPECT_EQ(test::run_cli("friction yigong --d 2:1:0.5", dir / "range.txt"), 2);
+}
+
+TEST(FrictionLaws, ScenarioTablesDefineLawsTheCommandReads) {
+    const auto dir = test::temp_dir("friction_table");
+    std::ofstream(dir / "laws.toml") << R"(
+[simulation]
+duration = 1
+[[material]]
+name = "rock"
+density = 2600
+normal_stiffness = 1e6
+[[particle]]
+position = [0, 0, 0]
+radius = 0.1
+material = "rock"
+[[friction_law]]
+name = "eq8"
+law = "yigong"
+[[friction_law]]
+name = "softer"
+law = "mizoguchi"
+mu_p = 0.5
+sigma_c = "2 MPa"
+[[friction_law]]
+name = "lucas"
+law = "velocity_weakening"
+mu_s = 0.6
+mu_w = 0.2
+v_w = "2 m/s"
+[[friction_law]]
+name = "slip"
+law = "slip_weakening"
+mu_s = 0.6
+mu_d = 0.2
+d_c = "50 cm"
+shape = "exponential"
+)";
+    const auto sc = scenario::parse_scenario_file(dir / "laws.toml");
+    ASSERT_EQ(sc.friction_laws.size(), 4u);
+    EXPECT_NEAR(friction::mu(sc.friction_laws[0].law, 0.5, 1, 1e6), eq8(0.5, 1, 1), 1e-12);
+    const auto& m = std::get<friction::Mizoguchi>(sc.friction_laws[1].law);
+    EXPECT_DOUBLE_EQ(m.mu_p, 0.5);
+    EXPECT_DOUBLE_EQ(m.sigma_c, 2.0);  // kept in MPa
+    EXPECT_DOUBLE_EQ(m.v_c, 1 / 6.4);  // the rest from yigong_full
+    EXPECT_NEAR(friction::mu(sc.friction_laws[2].law, 0, 2.0, 0), 0.4, 1e-12);
+    EXPECT_NEAR(friction::mu(sc.friction_laws[3].law, 0.5, 0, 0), 0.2 + 0.4 * std::exp(-1.0), 1e-12);
+    ASSERT_EQ(test::run_cli("friction " + (dir / "laws.toml").string() + ":eq8 --d 0.5 --v 1 --sigma 1", dir / "out.txt"), 0) << test::read_file(dir / "out.txt");
+    EXPECT_NEAR(std::stod(test::read_file(dir / "out.txt")), eq8(0.5, 1, 1), 1e-5);
+    EXPECT_EQ(test::run_cli("friction " + (dir / "laws.toml").string() + ":nope", dir / "bad.txt"), 2);
+    EXPECT_NE(test::read_file(dir / "bad.txt").find("no [[friction_law]] named \"nope\"; the scenario has: eq8, softer, lucas, slip"), std::string::npos)
+        << test::read_file(dir / "bad.txt");
+    // A bad constant names its key.
+    std::ofstream(dir / "bad.toml") << "[simulation]\nduration = 1\n[[material]]\nname = \"r\"\ndensity = 1\nnormal_stiffness = 1\n"
+                                       "[[particle]]\nposition = [0, 0, 0]\nradius = 1\nmaterial = \"r\"\n[[friction_law]]\nlaw = \"velocity_weakening\"\nv_w = 0\n";
+    try {
+        scenario::parse_scenario_file(dir / "bad.toml");
+        ADD_FAILURE() << "v_w = 0 accepted";
+    } catch (const InputError& e) {
+        EXPECT_NE(std::string(e.what()).find("friction_law[0].v_w"), std::string::npos) << e.what();
+    }
 }

@@ -9,6 +9,7 @@
 #include "talus/core/vec3.hpp"
 #include "talus/dem/linear_contact.hpp"
 #include "talus/dem/parallel_bond.hpp"
+#include "talus/friction/law.hpp"
 
 namespace talus::scenario {
 
@@ -50,6 +51,13 @@ struct MaterialSpec {
     Real rolling_friction = 0;
     dem::LinearContact::NormalMode normal_mode = dem::LinearContact::NormalMode::full;
     dem::LinearContact::SlipRule slip_rule = dem::LinearContact::SlipRule::pfc;
+};
+
+/// [[friction_law]]: a named friction law (docs/friction.md). Not yet usable by contacts.
+struct FrictionLawSpec {
+    std::string name;
+    int line = 0;
+    friction::FrictionLaw law;
 };
 
 struct ContactSpec {
@@ -217,6 +225,7 @@ struct Scenario {
     OutputSpec output;
     std::vector<MaterialSpec> materials;
     std::vector<ContactSpec> contacts;
+    std::vector<FrictionLawSpec> friction_laws;
     std::vector<WallSpec> walls;
     std::optional<TerrainSpec> terrain;
     std::vector<BodySpec> bodies;
