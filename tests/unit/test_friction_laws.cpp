@@ -161,4 +161,12 @@ shape = "exponential"
     } catch (const InputError& e) {
         EXPECT_NE(std::string(e.what()).find("friction_law[0].v_w"), std::string::npos) << e.what();
     }
+    std::ofstream(dir / "bad2.toml") << "[simulation]\nduration = 1\n[[material]]\nname = \"r\"\ndensity = 1\nnormal_stiffness = 1\n"
+                                        "[[particle]]\nposition = [0, 0, 0]\nradius = 1\nmaterial = \"r\"\n[[friction_law]]\nlaw = \"yigong_full\"\nsigma_c = -1\n";
+    try {
+        scenario::parse_scenario_file(dir / "bad2.toml");
+        ADD_FAILURE() << "sigma_c = -1 accepted";
+    } catch (const InputError& e) {
+        EXPECT_NE(std::string(e.what()).find("friction_law[0].sigma_c: -1 is negative"), std::string::npos) << e.what();
+    }
 }

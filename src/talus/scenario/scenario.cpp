@@ -342,8 +342,12 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
             m.mu_inf = coefficient("mu_inf", m.mu_inf);
             m.v_c = r.quantity_or("v_c", Dimension::velocity, m.v_c, non_negative("a speed >= 0 (0: no rate term)"));
             // sigma_c with a unit is converted; a bare number is in MPa, as the seed fitted it.
-            if (const toml::node* n = r.node("sigma_c"); n && n->is_number()) m.sigma_c = n->value<double>().value_or(m.sigma_c);
-            else if (n) m.sigma_c = r.quantity("sigma_c", Dimension::stress, false, non_negative("a stress >= 0 (0: no stress term)")).value_or(0) * 1e-6;
+            if (const toml::node* n = r.node("sigma_c"); n && n->is_number()) {
+                m.sigma_c = n->value<double>().value_or(m.sigma_c);
+                if (m.sigma_c < 0) d.error(n->source(), r.key_path("sigma_c"), fmt::format("{} is negative; expected a stress >= 0 in MPa (0: no stress term)", m.sigma_c));
+            } else if (n) {
+                m.sigma_c = r.quantity("sigma_c", Dimension::stress, false, non_negative("a stress >= 0 (0: no stress term)")).value_or(0) * 1e-6;
+            }
             m.dc_a = r.quantity_or("dc_a", Dimension::dimensionless, m.dc_a, non_negative("a D_c coefficient >= 0 [m per (m/s)^b]"));
             m.dc_b = r.quantity_or("dc_b", Dimension::dimensionless, m.dc_b, unbounded());
             m.dc_c = r.quantity_or("dc_c", Dimension::dimensionless, m.dc_c, non_negative("a D_c coefficient >= 0 [m per MPa^e]"));
