@@ -153,8 +153,7 @@ TEST(Stages, AnchorReductionHoldsThenFails) {
     // After the anchors broke the block slid: a(t) = g (sin - mu cos) (less local damping) for
     // the rest of the stage: far beyond the anchors' elastic stretch.
     EXPECT_NE(summary.find("\"ended_by\": \"duration\""), std::string::npos);
-    const auto& s = res;
-    EXPECT_GT(s.simulated_time, 0.1);
+    EXPECT_GT(res.simulated_time, 0.1);
 }
 
 TEST(Stages, ResumedStagedRunIsBitIdentical) {

@@ -56,13 +56,6 @@ struct ParallelBond {
         Real twisting_moment = 0;
     };
 
-    /// Largest tensile and shear stress on the section [Pa].
-    TALUS_HD static Real max_tension(const State& s, const Section& c) {
-        return s.normal_force * c.inv_area + norm(s.bending_moment) * c.r_over_inertia;
-    }
-    TALUS_HD static Real max_shear(const State& s, const Section& c) {
-        return norm(s.shear_force) * c.inv_area + std::fabs(s.twisting_moment) * c.r_over_polar;
-    }
     /// Shear strength under the section's mean normal stress (compression adds friction).
     TALUS_HD static Real shear_strength(const Params& p, const State& s, const Section& c) {
         const Real compression = -s.normal_force * c.inv_area;
@@ -86,8 +79,9 @@ struct ParallelBond {
         s.shear_force += (c.ks * c.area) * dus;
         s.bending_moment += (c.kn * c.inertia) * dtb;
         if (c.polar > 0) s.twisting_moment += c.ks * c.polar * dtt;
-        // The strength checks of max_tension and max_shear, squared to spare the roots:
-        // |M| R / I >= sigma_c - F_n / A, and |F_s| / A >= tau_c - |M_t| R / J.
+        // Breaks when the largest tensile stress F_n / A + |M_b| R / I reaches sigma_c, or the
+        // largest shear stress |F_s| / A + |M_t| R / J reaches tau_c; checked squared to
+        // spare the roots: |M_b| R / I >= sigma_c - F_n / A, |F_s| / A >= tau_c - |M_t| R / J.
         if (p.tensile_strength > 0) {
             const Real margin = p.tensile_strength - s.normal_force * c.inv_area;
             if (margin <= 0 || norm2(s.bending_moment) * c.r_over_inertia * c.r_over_inertia >= margin * margin) return Break::tension;
