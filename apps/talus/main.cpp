@@ -220,7 +220,7 @@ int friction_command(const std::string& name, const std::string& d, const std::s
         std::vector<std::string> names;
         for (const auto& f : sc.friction_laws) {
             names.push_back(f.name);
-            if (f.name == law_name) law = f.law;
+            if (f.name == law_name) law = f.model.law;
         }
         if (std::find(names.begin(), names.end(), law_name) == names.end())
             throw InputError(Diagnostic{file, 0, 0, "friction_law", fmt::format("no [[friction_law]] named \"{}\"; the scenario has: {}", law_name,

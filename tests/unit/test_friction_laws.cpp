@@ -140,13 +140,13 @@ shape = "exponential"
 )";
     const auto sc = scenario::parse_scenario_file(dir / "laws.toml");
     ASSERT_EQ(sc.friction_laws.size(), 4u);
-    EXPECT_NEAR(friction::mu(sc.friction_laws[0].law, 0.5, 1, 1e6), eq8(0.5, 1, 1), 1e-12);
-    const auto& m = std::get<friction::Mizoguchi>(sc.friction_laws[1].law);
+    EXPECT_NEAR(friction::mu(sc.friction_laws[0].model.law, 0.5, 1, 1e6), eq8(0.5, 1, 1), 1e-12);
+    const auto& m = std::get<friction::Mizoguchi>(sc.friction_laws[1].model.law);
     EXPECT_DOUBLE_EQ(m.mu_p, 0.5);
     EXPECT_DOUBLE_EQ(m.sigma_c, 2.0);  // kept in MPa
     EXPECT_DOUBLE_EQ(m.v_c, 1 / 6.4);  // the rest from yigong_full
-    EXPECT_NEAR(friction::mu(sc.friction_laws[2].law, 0, 2.0, 0), 0.4, 1e-12);
-    EXPECT_NEAR(friction::mu(sc.friction_laws[3].law, 0.5, 0, 0), 0.2 + 0.4 * std::exp(-1.0), 1e-12);
+    EXPECT_NEAR(friction::mu(sc.friction_laws[2].model.law, 0, 2.0, 0), 0.4, 1e-12);
+    EXPECT_NEAR(friction::mu(sc.friction_laws[3].model.law, 0.5, 0, 0), 0.2 + 0.4 * std::exp(-1.0), 1e-12);
     ASSERT_EQ(test::run_cli("friction " + (dir / "laws.toml").string() + ":eq8 --d 0.5 --v 1 --sigma 1", dir / "out.txt"), 0) << test::read_file(dir / "out.txt");
     EXPECT_NEAR(std::stod(test::read_file(dir / "out.txt")), eq8(0.5, 1, 1), 1e-5);
     EXPECT_EQ(test::run_cli("friction " + (dir / "laws.toml").string() + ":nope", dir / "bad.txt"), 2);

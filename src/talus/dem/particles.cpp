@@ -17,6 +17,7 @@ template <class F>
 void for_each_array(Particles& p, F&& f) {
     f(p.position); f(p.velocity); f(p.angular_velocity); f(p.force); f(p.torque); f(p.initial_position);
     f(p.radius); f(p.mass); f(p.inertia); f(p.inv_mass); f(p.inv_inertia); f(p.path_length);
+    f(p.friction); f(p.normal_stress);
     f(p.material); f(p.group); f(p.contact_class); f(p.fixed); f(p.id);
 }
 }  // namespace

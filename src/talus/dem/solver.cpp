@@ -41,10 +41,14 @@ void Solver::initialize() {
         settings.skin = 0.8 * mean_r;  // 0.4 d: fewer rebuilds pay for the extra candidate pairs
     }
     prepare();
+    particles.friction.assign(n, std::numeric_limits<Real>::quiet_NaN());
+    particles.normal_stress.assign(n, 0);
+    m_slip.clear();
     m_wall_count.assign(n, 0);
     m_wall_key.assign(n * wall_slots, -1);
     m_wall_shear.assign(n * wall_slots, Vec3{});
     m_wall_overlap.assign(n * wall_slots, 0);
+    m_wall_slip.assign(n * wall_slots, 0);
     if (m_rolling_enabled) m_wall_rolling.assign(n * wall_slots, Vec3{});
     m_plane_loads.assign(planes.size(), WallLoad{});
     m_mesh_loads.assign(meshes.size(), WallLoad{});
@@ -54,10 +58,39 @@ void Solver::initialize() {
     m_rolling.clear();
     update_walls();
     rebuild();
+    // Particle-mode laws: before the first force pass the stress is unknown (taken as 0); the
+    // pass then gives every particle its first value (not compared with this one).
+    refresh_friction();
     compute_forces(false);
+    if (m_particle_laws) update_particle_friction(0, n, true);
 }
 
 void Solver::prepare() {
+    const int nc = class_count();
+    m_particle_model_of_class.assign(static_cast<std::size_t>(nc), -1);
+    m_contact_laws = false;
+    m_particle_laws = false;
+    for (const friction::Model& m : friction_models) m_particle_laws = m_particle_laws || m.mode == friction::Model::Mode::particle;
+    if (!friction_model_of_pair.empty()) {
+        if (friction_model_of_pair.size() != contact_table.size())
+            throw std::invalid_argument("friction_model_of_pair must have one entry per class pair, as contact_table");
+        for (int a = 0; a < nc; ++a)
+            for (int b = 0; b < nc; ++b) {
+                const std::int32_t m = friction_model_of_pair[static_cast<std::size_t>(a * nc + b)];
+                if (m < 0) continue;
+                if (static_cast<std::size_t>(m) >= friction_models.size()) throw std::invalid_argument("friction_model_of_pair names a model that does not exist");
+                if (friction_models[static_cast<std::size_t>(m)].mode == friction::Model::Mode::contact) {
+                    m_contact_laws = true;
+                    continue;
+                }
+                for (const int c : {a, b}) {
+                    std::int32_t& own = m_particle_model_of_class[static_cast<std::size_t>(c)];
+                    if (own >= 0 && own != m)
+                        throw std::invalid_argument(fmt::format("contact class {} is in pairs of two particle-mode friction laws; a particle carries one mu", c));
+                    own = m;
+                }
+            }
+    }
     m_rolling_enabled = std::any_of(contact_table.begin(), contact_table.end(),
                                     [](const LinearContact::Params& p) { return p.rolling_friction > 0; });
     Real rmax = 0;
@@ -179,6 +212,7 @@ void Solver::rebuild() {
         m_scratch_shear.resize(m_wall_shear.size());
         m_scratch_rolling.resize(m_wall_rolling.size());
         m_scratch_overlap.resize(m_wall_overlap.size());
+        m_scratch_slip.resize(m_wall_slip.size());
         m_scratch_count.resize(n);
 #pragma omp parallel for schedule(static) num_threads(threads)
         for (std::size_t i = 0; i < n; ++i) {
@@ -188,6 +222,7 @@ void Solver::rebuild() {
                 m_scratch_key[i * wall_slots + k] = m_wall_key[o * wall_slots + k];
                 m_scratch_shear[i * wall_slots + k] = m_wall_shear[o * wall_slots + k];
                 m_scratch_overlap[i * wall_slots + k] = m_wall_overlap[o * wall_slots + k];
+                m_scratch_slip[i * wall_slots + k] = m_wall_slip[o * wall_slots + k];
                 if (m_rolling_enabled) m_scratch_rolling[i * wall_slots + k] = m_wall_rolling[o * wall_slots + k];
             }
         }
@@ -195,6 +230,7 @@ void Solver::rebuild() {
         m_wall_shear.swap(m_scratch_shear);
         m_wall_rolling.swap(m_scratch_rolling);
         m_wall_overlap.swap(m_scratch_overlap);
+        m_wall_slip.swap(m_scratch_slip);
         m_wall_count.swap(m_scratch_count);
         // Bonds and anchors follow their particles: old index -> new index.
         if (!bonds.empty() || !anchors.empty()) {
@@ -223,10 +259,12 @@ void Solver::rebuild() {
     m_old_partners.swap(m_partners);
     m_old_shear.swap(m_shear);
     m_old_rolling.swap(m_rolling);
+    m_old_slip.swap(m_slip);
     const auto& old_offsets = m_old_offsets;
     const auto& old_partners = m_old_partners;
     const auto& old_shear = m_old_shear;
     const auto& old_rolling = m_old_rolling;
+    const bool slips = m_contact_laws && !m_old_slip.empty();
     m_offsets.assign(n + 1, 0);
     const Vec3* x = particles.position.data();
     const Real* rad = particles.radius.data();
@@ -265,6 +303,7 @@ void Solver::rebuild() {
     m_partners.resize(entries);
     m_shear.resize(entries);  // every entry is written below: no zero fill
     if (m_rolling_enabled) m_rolling.resize(entries);
+    if (m_contact_laws) m_slip.resize(entries);
     const bool have_history = !old_partners.empty();
     const bool mapped = !m_history_map.empty();
 #pragma omp parallel for schedule(static) num_threads(threads)
@@ -275,6 +314,7 @@ void Solver::rebuild() {
             m_partners[k] = j;
             m_shear[k] = Vec3{};
             if (m_rolling_enabled) m_rolling[k] = Vec3{};
+            if (m_contact_laws) m_slip[k] = 0;
             if (have_history) {
                 const std::int32_t oj = mapped ? m_history_map[static_cast<std::size_t>(j)] : j;
                 const std::int32_t owner = std::min(oi, oj), other = std::max(oi, oj);
@@ -286,6 +326,7 @@ void Solver::rebuild() {
                         const Real sign = (owner == oi) ? 1 : -1;
                         m_shear[k] = sign * old_shear[static_cast<std::size_t>(e)];
                         if (m_rolling_enabled) m_rolling[k] = sign * old_rolling[static_cast<std::size_t>(e)];
+                        if (slips) m_slip[k] = m_old_slip[static_cast<std::size_t>(e)];
                         break;
                     }
                 }
@@ -350,12 +391,14 @@ void Solver::rebuild() {
     update_thread_reach();
     m_thread_force.resize(static_cast<std::size_t>(threads));
     m_thread_torque.resize(static_cast<std::size_t>(threads));
+    m_thread_normal.resize(static_cast<std::size_t>(threads));
     m_thread_trouble.assign(static_cast<std::size_t>(threads), Trouble{});
     m_thread_breaks.assign(static_cast<std::size_t>(threads), {});
     for (int t = 0; t < threads; ++t) {
         if (threads > 1) {
             m_thread_force[static_cast<std::size_t>(t)].resize(n);
             m_thread_torque[static_cast<std::size_t>(t)].resize(n);
+            if (m_particle_laws) m_thread_normal[static_cast<std::size_t>(t)].resize(n);
         }
     }
 }
@@ -435,6 +478,22 @@ void Solver::update_thread_reach() {
     return out;
 }
 
+Real Solver::contact_stress(Real normal_force, Real r_min, int dimension) {
+    if (normal_force <= 0) return 0;
+    const Real area = dimension == 2 ? 2 * r_min : 3.141592653589793 * r_min * r_min;
+    return normal_force / area;
+}
+
+// Inlined into the contact passes. spring_force: k_n x overlap, the contact's elastic normal force.
+[[gnu::always_inline]] inline Real Solver::law_friction(std::int32_t model, Real mu_i, Real mu_j, Real* slip, const Vec3& vt, Real spring_force,
+                                                       Real r_min) const {
+    const friction::Model& m = friction_models[static_cast<std::size_t>(model)];
+    if (m.mode == friction::Model::Mode::particle) return std::min(mu_i, mu_j);
+    const Real rate = norm(vt);
+    *slip += rate * settings.dt;
+    return friction::mu(m.law, *slip, rate, contact_stress(spring_force, r_min, settings.dimension));
+}
+
 void Solver::pair_forces(int thread, std::int32_t lo, std::int32_t hi, bool advance_bonds, Real& damping_work, Real& friction_work) {
     const Vec3* x = particles.position.data();
     const Vec3* v = particles.velocity.data();
@@ -459,11 +518,18 @@ void Solver::pair_forces(int thread, std::int32_t lo, std::int32_t hi, bool adva
     Trouble worst{};
     Bond* bond_list = bonds.data();
     std::int64_t broke[3] = {0, 0, 0};
+    // Friction laws (null when no pair uses one).
+    const std::int32_t* law_of_pair = friction_model_of_pair.empty() ? nullptr : friction_model_of_pair.data();
+    const Real* particle_mu = particles.friction.data();
+    Real* slip = m_contact_laws ? m_slip.data() : nullptr;
+    Real* normal_sum = m_particle_laws ? m_normal_sum.data() : nullptr;
+    Real* normal_buffer = m_particle_laws && buffered ? m_thread_normal[static_cast<std::size_t>(thread)].data() : nullptr;
     for (std::int32_t i = lo; i < hi; ++i) {
         const Vec3 xi = x[i], vi = v[i], wi = w[i];
         const Real ri = rad[i], mi = mass[i];
         const LinearContact::Params* row = table + cls[i] * nc;
         Vec3 fi{}, ti{};
+        Real ni = 0;  // sum of normal forces on i (particle-mode laws)
         for (std::int32_t k = offsets[i]; k < offsets[i + 1]; ++k) {
             const std::int32_t j = partners[k];
             const Vec3 d = xi - x[j];
@@ -476,29 +542,34 @@ void Solver::pair_forces(int thread, std::int32_t lo, std::int32_t hi, bool adva
             if (!touching) {
                 shear[k] = Vec3{};
                 if (rolling) m_rolling[static_cast<std::size_t>(k)] = Vec3{};
+                if (slip) slip[k] = 0;
                 if (!bonded) continue;
             }
             const Real r = std::sqrt(rsq);
             const Vec3 nrm = d * (1 / r);
             Vec3 fj{}, tj{};  // on j
+            Real nj = 0;
             if (touching) {
-                const LinearContact::Params* pp = &row[cls[j]];
-                LinearContact::Params jointed;
-                if (b >= 0) {  // a contact across a joint: the joint's friction
-                    const Real mu = bond_params[static_cast<std::size_t>(bond_list[b].params)].contact_friction;
-                    if (mu >= 0) {
-                        jointed = *pp;
-                        jointed.friction = mu;
-                        pp = &jointed;
-                    }
-                }
-                const LinearContact::Params& p = *pp;
                 const Vec3 vr = vi - v[j];
                 const Real vn = dot(vr, nrm);
                 const Vec3 vt = vr - vn * nrm - cross(ri * wi + rj * w[j], nrm);
+                const Real overlap = radsum - r;
+                const LinearContact::Params* pp = &row[cls[j]];
+                LinearContact::Params tuned;  // the pair's parameters with this contact's friction
+                const Real joint_mu = b >= 0 ? bond_params[static_cast<std::size_t>(bond_list[b].params)].contact_friction : -1;
+                const std::int32_t law = law_of_pair ? law_of_pair[cls[i] * nc + cls[j]] : -1;
+                if (joint_mu >= 0) {  // a contact across a joint: the joint's friction
+                    tuned = *pp;
+                    tuned.friction = joint_mu;
+                    pp = &tuned;
+                } else if (law >= 0) {
+                    tuned = *pp;
+                    tuned.friction = law_friction(law, particle_mu[i], particle_mu[j], slip ? slip + k : nullptr, vt, tuned.normal_stiffness * overlap, std::min(ri, rj));
+                    pp = &tuned;
+                }
+                const LinearContact::Params& p = *pp;
                 const Real mj = mass[j];
                 const Real m_eff = mi * mj / (mi + mj);
-                const Real overlap = radsum - r;
                 // Blow-up guard: an overlap beyond the smaller radius means the step is unstable.
                 // (Pairs without stiffness, e.g. the two halves of a shear box, may pass through.)
                 if (overlap > std::min(ri, rj) && overlap > worst.overlap && p.normal_stiffness > 0) worst = {overlap, i, j};
@@ -519,6 +590,10 @@ void Solver::pair_forces(int thread, std::int32_t lo, std::int32_t hi, bool adva
                 ti += ti_c;
                 fj -= fc;
                 tj += tj_c;
+                if (normal_sum && res.normal_force > 0) {
+                    ni += res.normal_force;
+                    nj = res.normal_force;
+                }
             }
             if (bonded) {
                 const BondLoad bl = bond_load(bond_list[b], Kinematics{vi, wi, v[j], w[j], ri, rj}, -nrm, r, advance_bonds);
@@ -531,13 +606,16 @@ void Solver::pair_forces(int thread, std::int32_t lo, std::int32_t hi, bool adva
             if (j < hi || !buffered) {
                 f[j] += fj;
                 tq[j] += tj;
+                if (normal_sum) normal_sum[j] += nj;
             } else {
                 fb[j] += fj;
                 tb[j] += tj;
+                if (normal_sum) normal_buffer[j] += nj;
             }
         }
         f[i] += fi;
         tq[i] += ti;
+        if (normal_sum) normal_sum[i] += ni;
     }
     m_thread_breaks[static_cast<std::size_t>(thread)][0] = broke[static_cast<int>(ParallelBond::Break::tension)];
     m_thread_breaks[static_cast<std::size_t>(thread)][1] = broke[static_cast<int>(ParallelBond::Break::shear)];
@@ -555,7 +633,8 @@ void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& dam
     // Scratch declared once per call: zero-filling it per particle cost more than the contacts.
     std::int64_t new_key[wall_slots];
     Vec3 new_shear[wall_slots], new_rolling[wall_slots];
-    Real new_overlap[wall_slots];
+    Real new_overlap[wall_slots], new_slip[wall_slots];
+    const std::int32_t* law_of_pair = friction_model_of_pair.empty() ? nullptr : friction_model_of_pair.data();
     struct Touch {
         int wall, tri;
         geometry::Feature kind;
@@ -587,24 +666,38 @@ void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& dam
         const int old_count = m_wall_count[i];
         int nn = 0;
         // One contact with a body of infinite mass at rest: history looked up by key.
-        auto wall_contact = [&](std::int64_t key, const LinearContact::Params& p, Real overlap, const Vec3& nrm, WallLoad& load) {
+        const int ci = particles.contact_class[i];
+        auto wall_contact = [&](std::int64_t key, int wall_class, Real overlap, const Vec3& nrm, WallLoad& load) {
             if (nn >= wall_slots) return;  // more simultaneous wall contacts than slots: ignored
             Vec3 shear{}, rolling{};
+            Real slip = 0;
             for (int s = 0; s < old_count; ++s)
                 if (m_wall_key[base + static_cast<std::size_t>(s)] == key) {
                     shear = m_wall_shear[base + static_cast<std::size_t>(s)];
                     if (m_rolling_enabled) rolling = m_wall_rolling[base + static_cast<std::size_t>(s)];
+                    slip = m_wall_slip[base + static_cast<std::size_t>(s)];
                     break;
                 }
             const Vec3 vi = particles.velocity[i], wi = particles.angular_velocity[i];
             const Real vn = dot(vi, nrm);
             const Vec3 vt = vi - vn * nrm - cross(ri * wi, nrm);
+            const auto pair = static_cast<std::size_t>(ci * nc + wall_class);
+            const LinearContact::Params* pp = &contact_table[pair];
+            LinearContact::Params tuned;
+            if (law_of_pair && law_of_pair[pair] >= 0) {
+                tuned = *pp;
+                const Real mu_i = particles.friction[i];
+                tuned.friction = law_friction(law_of_pair[pair], mu_i, mu_i, &slip, vt, tuned.normal_stiffness * overlap, ri);
+                pp = &tuned;
+            }
+            const LinearContact::Params& p = *pp;
             const auto res = LinearContact::evaluate(p, overlap, nrm, vn, vt, particles.mass[i], shear, dt);
             damping_work += res.damping_work;
             friction_work += res.friction_work;
             const Vec3 fc = res.normal_force * nrm + res.tangential_force;
             particles.force[i] += fc;
             particles.torque[i] -= ri * cross(nrm, res.tangential_force);
+            if (m_particle_laws && res.normal_force > 0) m_normal_sum[i] += res.normal_force;
             if (m_rolling_enabled && p.rolling_friction > 0) {
                 friction_work += RollingResistance::evaluate(p.rolling_friction, p.normal_stiffness, ri, res.normal_force, nrm, wi, rolling, dt);
                 particles.torque[i] += rolling;
@@ -616,9 +709,9 @@ void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& dam
             new_shear[nn] = shear;
             new_rolling[nn] = rolling;
             new_overlap[nn] = overlap;
+            new_slip[nn] = slip;
             ++nn;
         };
-        const int ci = particles.contact_class[i];
         // Distances to all planes first (a tight loop on local copies), contacts after.
         const Real px = xi.x, py = xi.y, pz = xi.z;
         int touching[max_planes_fast];
@@ -636,14 +729,12 @@ void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& dam
             if (!wall.active) continue;
             const Real h = dot(xi - wall.point, wall.normal);
             if (h >= ri || h <= -ri) continue;
-            wall_contact(mesh_key(w, geometry::Feature::face, 0), contact_table[static_cast<std::size_t>(ci * nc + wall.contact_class)],
-                         ri - h, wall.normal, plane_loads[static_cast<std::size_t>(w)]);
+            wall_contact(mesh_key(w, geometry::Feature::face, 0), wall.contact_class, ri - h, wall.normal, plane_loads[static_cast<std::size_t>(w)]);
         }
         for (int k = 0; k < nt_planes; ++k) {
             const int w = touching[k];
             const PlaneWall& wall = planes[static_cast<std::size_t>(w)];
-            wall_contact(mesh_key(w, geometry::Feature::face, 0), contact_table[static_cast<std::size_t>(ci * nc + wall.contact_class)],
-                         ri - gap[k], wall.normal, plane_loads[static_cast<std::size_t>(w)]);
+            wall_contact(mesh_key(w, geometry::Feature::face, 0), wall.contact_class, ri - gap[k], wall.normal, plane_loads[static_cast<std::size_t>(w)]);
         }
         if (!meshes.empty() && m_mesh_cand_offsets[i] < m_mesh_cand_offsets[i + 1]) {
             // Gather touching features, then keep one contact per feature: faces first, an edge only
@@ -702,8 +793,7 @@ void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& dam
                     const Vec3& a0 = m.mesh.vertices[static_cast<std::size_t>(tri[0])];
                     nrm = normalized(cross(m.mesh.vertices[static_cast<std::size_t>(tri[1])] - a0, m.mesh.vertices[static_cast<std::size_t>(tri[2])] - a0));
                 }
-                wall_contact(key, contact_table[static_cast<std::size_t>(ci * nc + m.contact_class)], ri - dist, nrm,
-                             mesh_loads[static_cast<std::size_t>(e.wall)]);
+                wall_contact(key, m.contact_class, ri - dist, nrm, mesh_loads[static_cast<std::size_t>(e.wall)]);
             }
         }
         if (old_count == 0 && nn == 0) continue;
@@ -711,6 +801,7 @@ void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& dam
             m_wall_key[base + static_cast<std::size_t>(s)] = new_key[s];
             m_wall_shear[base + static_cast<std::size_t>(s)] = new_shear[s];
             m_wall_overlap[base + static_cast<std::size_t>(s)] = new_overlap[s];
+            m_wall_slip[base + static_cast<std::size_t>(s)] = new_slip[s];
             if (m_rolling_enabled) m_wall_rolling[base + static_cast<std::size_t>(s)] = new_rolling[s];
         }
         for (int s = nn; s < old_count; ++s) m_wall_key[base + static_cast<std::size_t>(s)] = -1;
@@ -738,12 +829,17 @@ void Solver::compute_forces(bool kick) {
             particles.force[static_cast<std::size_t>(i)] = Vec3{};
             particles.torque[static_cast<std::size_t>(i)] = Vec3{};
         }
+        if (m_particle_laws) std::fill(m_normal_sum.begin() + lo, m_normal_sum.begin() + hi, 0.0);
         if (threads > 1) {
             auto& fb = m_thread_force[static_cast<std::size_t>(t)];
             auto& tb = m_thread_torque[static_cast<std::size_t>(t)];
             const std::int32_t reach = m_thread_reach[static_cast<std::size_t>(t)];
             std::fill(fb.begin() + hi, fb.begin() + reach, Vec3{});
             std::fill(tb.begin() + hi, tb.begin() + reach, Vec3{});
+            if (m_particle_laws) {
+                auto& nb = m_thread_normal[static_cast<std::size_t>(t)];
+                std::fill(nb.begin() + hi, nb.begin() + reach, 0.0);
+            }
         }
     }
 #pragma omp parallel for schedule(static, 1) num_threads(threads)
@@ -773,6 +869,10 @@ void Solver::compute_forces(bool kick) {
             for (std::int32_t i = lo; i < end; ++i) {
                 particles.force[static_cast<std::size_t>(i)] += fb[static_cast<std::size_t>(i)];
                 particles.torque[static_cast<std::size_t>(i)] += tb[static_cast<std::size_t>(i)];
+            }
+            if (m_particle_laws) {
+                const auto& nb = m_thread_normal[static_cast<std::size_t>(s)];
+                for (std::int32_t i = lo; i < end; ++i) m_normal_sum[static_cast<std::size_t>(i)] += nb[static_cast<std::size_t>(i)];
             }
         }
         for (std::int32_t ii = lo; ii < hi; ++ii) {
@@ -810,6 +910,8 @@ void Solver::compute_forces(bool kick) {
                 particles.angular_velocity[i] += (half_dt * particles.inv_inertia[i]) * particles.torque[i];
             }
         }
+        // The seed's rule: the law is evaluated after the step, and its mu is used by the next.
+        if (kick && m_particle_laws) update_particle_friction(static_cast<std::size_t>(lo), static_cast<std::size_t>(hi), false);
     }
     for (std::size_t t = 0; t < nt; ++t) {
         m_damping_work += dwork[t * 8];
@@ -831,6 +933,112 @@ void Solver::compute_forces(bool kick) {
         }
         m_mesh_loads[w] = sum;
     }
+}
+
+void Solver::update_particle_friction(std::size_t lo, std::size_t hi, bool fresh) {
+    Particles& p = particles;
+    const int dim = settings.dimension;
+    constexpr Real pi = 3.141592653589793;
+    for (std::size_t i = lo; i < hi; ++i) {
+        // Mean normal stress (Love-Weber average over the particle): sum r F_n / (dim x volume).
+        const Real r = p.radius[i];
+        const Real volume = dim == 2 ? pi * r * r : (4.0 / 3.0) * pi * r * r * r;
+        p.normal_stress[i] = m_normal_sum[i] * r / (dim * volume);
+        const std::int32_t model = m_particle_model_of_class[static_cast<std::size_t>(p.contact_class[i])];
+        if (model < 0) {
+            p.friction[i] = std::numeric_limits<Real>::quiet_NaN();
+            continue;
+        }
+        const friction::Model& m = friction_models[static_cast<std::size_t>(model)];
+        const Real d = m.path_length ? p.path_length[i] : norm(p.position[i] - p.initial_position[i]);
+        const Real mu = friction::mu(m.law, d, norm(p.velocity[i]), p.normal_stress[i]);
+        const Real old = p.friction[i];
+        p.friction[i] = m.monotonic && !fresh && !std::isnan(old) ? std::min(old, mu) : mu;
+    }
+}
+
+void Solver::refresh_friction() {
+    prepare();
+    const std::size_t n = particles.size();
+    if (particles.friction.size() != n) particles.friction.assign(n, std::numeric_limits<Real>::quiet_NaN());
+    if (particles.normal_stress.size() != n) particles.normal_stress.assign(n, 0);
+    if (m_contact_laws && m_slip.size() != m_partners.size()) m_slip.assign(m_partners.size(), 0);
+    if (m_particle_laws) {
+        if (m_normal_sum.size() != n) m_normal_sum.assign(n, 0);
+        if (settings.threads > 1)
+            for (auto& nb : m_thread_normal) nb.resize(n);
+    }
+    // Particles that start using a particle-mode law take its value at their current state; the
+    // others lose theirs.
+    for (std::size_t i = 0; i < n; ++i) {
+        const std::int32_t model = m_particle_model_of_class.empty() ? -1 : m_particle_model_of_class[static_cast<std::size_t>(particles.contact_class[i])];
+        if (model < 0) particles.friction[i] = std::numeric_limits<Real>::quiet_NaN();
+        else if (std::isnan(particles.friction[i])) {
+            const friction::Model& m = friction_models[static_cast<std::size_t>(model)];
+            const Real d = m.path_length ? particles.path_length[i] : norm(particles.position[i] - particles.initial_position[i]);
+            particles.friction[i] = friction::mu(m.law, d, norm(particles.velocity[i]), particles.normal_stress[i]);
+        }
+    }
+}
+
+void Solver::reset_friction_history() {
+    std::fill(m_slip.begin(), m_slip.end(), 0.0);
+    std::fill(m_wall_slip.begin(), m_wall_slip.end(), 0.0);
+    std::fill(particles.friction.begin(), particles.friction.end(), std::numeric_limits<Real>::quiet_NaN());
+    refresh_friction();
+}
+
+std::vector<Real> Solver::friction_field() const {
+    const Particles& p = particles;
+    const std::size_t n = p.size();
+    const int nc = class_count();
+    std::vector<Real> sum(n, 0), out(n);
+    std::vector<int> count(n, 0);
+    const bool laws = !friction_model_of_pair.empty();
+    auto contact_mode = [&](int a, int b) -> const friction::Model* {
+        if (!laws) return nullptr;
+        const std::int32_t m = friction_model_of_pair[static_cast<std::size_t>(a * nc + b)];
+        if (m < 0 || friction_models[static_cast<std::size_t>(m)].mode != friction::Model::Mode::contact) return nullptr;
+        return &friction_models[static_cast<std::size_t>(m)];
+    };
+    if (m_contact_laws) {
+        for (std::size_t i = 0; i < n; ++i)
+            for (std::int32_t k = m_offsets[i]; k < m_offsets[i + 1]; ++k) {
+                const auto j = static_cast<std::size_t>(m_partners[static_cast<std::size_t>(k)]);
+                const friction::Model* m = contact_mode(p.contact_class[i], p.contact_class[j]);
+                if (!m) continue;
+                const Vec3 d = p.position[i] - p.position[j];
+                const Real dist = norm(d), overlap = p.radius[i] + p.radius[j] - dist;
+                if (overlap <= 0) continue;
+                const Vec3 nrm = d / dist;
+                const Vec3 vr = p.velocity[i] - p.velocity[j];
+                const Vec3 vt = vr - dot(vr, nrm) * nrm - cross(p.radius[i] * p.angular_velocity[i] + p.radius[j] * p.angular_velocity[j], nrm);
+                const Real kn = contact_params(p.contact_class[i], p.contact_class[j]).normal_stiffness;
+                const Real mu = friction::mu(m->law, m_slip[static_cast<std::size_t>(k)], norm(vt),
+                                             contact_stress(kn * overlap, std::min(p.radius[i], p.radius[j]), settings.dimension));
+                sum[i] += mu; sum[j] += mu;
+                ++count[i]; ++count[j];
+            }
+        for (std::size_t i = 0; i < n; ++i)
+            for (int s = 0; s < m_wall_count[i]; ++s) {
+                const std::size_t slot = i * wall_slots + static_cast<std::size_t>(s);
+                const auto wall = static_cast<std::size_t>(m_wall_key[slot] >> 40);
+                const int cls = wall < planes.size() ? planes[wall].contact_class : meshes[wall - planes.size()].contact_class;
+                const friction::Model* m = contact_mode(p.contact_class[i], cls);
+                if (!m) continue;
+                // The slot keeps no normal: the particle's speed stands for the slip rate here.
+                const Real kn = contact_params(p.contact_class[i], cls).normal_stiffness;
+                sum[i] += friction::mu(m->law, m_wall_slip[slot], norm(p.velocity[i]), contact_stress(kn * m_wall_overlap[slot], p.radius[i], settings.dimension));
+                ++count[i];
+            }
+    }
+    for (std::size_t i = 0; i < n; ++i) {
+        const int c = p.contact_class[i];
+        if (!std::isnan(p.friction[i])) out[i] = p.friction[i];
+        else if (count[i] > 0) out[i] = sum[i] / count[i];
+        else out[i] = contact_params(c, c).friction;
+    }
+    return out;
 }
 
 void Solver::bond_forces(bool advance) {
@@ -1009,7 +1217,7 @@ template <class T>
 void write_pod(std::ostream& out, const T& x) { out.write(reinterpret_cast<const char*>(&x), sizeof x); }
 template <class T>
 void read_pod(std::istream& in, T& x) { in.read(reinterpret_cast<char*>(&x), sizeof x); }
-constexpr std::uint64_t state_magic = 0x74616c7573444533ULL;  // "talusDE3": with bonds and the (staged) property tables
+constexpr std::uint64_t state_magic = 0x74616c7573444534ULL;  // "talusDE4": with bonds, the (staged) property tables and friction laws
 }  // namespace
 
 void Solver::save_state(std::ostream& out) const {
@@ -1044,6 +1252,9 @@ void Solver::save_state(std::ostream& out) const {
     write_pod(out, m_anchors_broken);
     write_vec(out, contact_table);  // stages scale strengths: the tables in force are state
     write_vec(out, bond_params);
+    write_vec(out, p.friction); write_vec(out, p.normal_stress);
+    write_vec(out, m_slip); write_vec(out, m_wall_slip);
+    write_vec(out, friction_model_of_pair);
 }
 
 void Solver::load_state(std::istream& in) {
@@ -1085,6 +1296,12 @@ void Solver::load_state(std::istream& in) {
     if (table.size() != contact_table.size()) throw std::runtime_error("checkpoint contact classes do not match the scenario");
     contact_table = table;
     read_vec(in, bond_params);
+    read_vec(in, p.friction); read_vec(in, p.normal_stress);
+    read_vec(in, m_slip); read_vec(in, m_wall_slip);
+    std::vector<std::int32_t> law_of_pair;
+    read_vec(in, law_of_pair);
+    if (!law_of_pair.empty() && law_of_pair.size() != contact_table.size()) throw std::runtime_error("checkpoint friction laws do not match the scenario");
+    friction_model_of_pair = law_of_pair;
     if (!in) throw std::runtime_error("checkpoint is truncated");
     if (static_cast<int>(thread_begin.size()) != settings.threads + 1) {
         throw std::runtime_error("the checkpoint was written with " + std::to_string(thread_begin.size() - 1) +
@@ -1092,7 +1309,8 @@ void Solver::load_state(std::istream& in) {
     }
     m_thread_begin = thread_begin;
     update_thread_reach();
-    prepare();
+    m_thread_normal.assign(static_cast<std::size_t>(settings.threads), {});
+    refresh_friction();  // also prepare()
     map_bond_contacts();
     m_index_of_id.clear();
     for (std::size_t i = 0; i < p.size(); ++i) {

@@ -11,6 +11,7 @@
 #include "talus/dem/parallel_bond.hpp"
 #include "talus/dem/particles.hpp"
 #include "talus/dem/walls.hpp"
+#include "talus/friction/law.hpp"
 
 namespace talus::dem {
 
@@ -68,6 +69,11 @@ public:
     std::vector<ParallelBond::Params> bond_params;
     std::vector<Bond> bonds;
     std::vector<Anchor> anchors;
+    std::vector<friction::Model> friction_models;
+    /// Per class pair, as contact_table: index into friction_models, or -1 for the table's
+    /// constant friction. Empty: no pair uses a law. A class may take part in pairs of at most
+    /// one particle-mode model (its particles carry one mu).
+    std::vector<std::int32_t> friction_model_of_pair;
     Settings settings;
 
     /// Builds neighbour structures and the first forces. Call once after filling the state.
@@ -103,6 +109,20 @@ public:
     /// contacts across jointed bonds take the joint's friction.
     void refresh_bonds();
 
+    /// Call after changing friction_models or friction_model_of_pair outside the solver. A
+    /// particle that starts using a particle-mode law takes the law's value now.
+    void refresh_friction();
+    /// Starts the friction laws' memory afresh (with a displacement reset): particle mu is the
+    /// law's value now, not the smallest so far, and contacts' accumulated slip is zero.
+    void reset_friction_history();
+    /// Each particle's friction coefficient: its law's mu (particle mode), the mean mu of its
+    /// contacts under a contact-mode law, else the constant friction of its class with itself.
+    std::vector<Real> friction_field() const;
+
+    /// A contact's normal stress [Pa] for the friction laws: normal force over the section of
+    /// the smaller particle (pi r^2 in 3D, 2 r x unit thickness in 2D), as a parallel bond's area.
+    static Real contact_stress(Real normal_force, Real r_min, int dimension);
+
     /// Binary state for checkpoints: everything the next step depends on, bit for bit.
     void save_state(std::ostream& out) const;
     void load_state(std::istream& in);
@@ -129,6 +149,11 @@ private:
     BondLoad bond_load(Bond& b, const Kinematics& k, const Vec3& n, Real dist, bool advance) const;
     void anchor_forces();
     void map_bond_contacts();  // m_entry_bond and m_unlisted_bonds from the bonds and the neighbour list
+    /// The friction of one contact under friction model `model` (see friction::Model). slip: the
+    /// contact's accumulated slip, advanced here (contact mode).
+    Real law_friction(std::int32_t model, Real mu_i, Real mu_j, Real* slip, const Vec3& vt, Real spring_force, Real r_min) const;
+    /// Particle-mode laws: the particles' normal stress from this pass's sums and their new mu.
+    void update_particle_friction(std::size_t lo, std::size_t hi, bool fresh);
 
     Real m_time = 0;
     std::int64_t m_steps = 0;
@@ -147,6 +172,14 @@ private:
     // in the list (stretched beyond the skin) in a serial pass over m_unlisted_bonds.
     std::vector<std::int32_t> m_entry_bond, m_unlisted_bonds;
     std::vector<std::array<std::int64_t, 8>> m_thread_breaks;  // per thread: [0] tension, [1] shear (padded)
+    // Friction laws (prepare() derives these from friction_models and friction_model_of_pair).
+    std::vector<std::int32_t> m_particle_model_of_class;  // per class: its particle-mode model, or -1
+    bool m_contact_laws = false;    // some pair uses a contact-mode law: m_slip and m_wall_slip are kept
+    bool m_particle_laws = false;   // some model is particle-mode: normal force sums are kept
+    std::vector<Real> m_slip;       // accumulated slip per list entry [m] (contact-mode laws)
+    std::vector<Real> m_old_slip;
+    std::vector<Real> m_normal_sum; // per particle: the sum of its contacts' normal forces this pass [N]
+    std::vector<std::vector<Real>> m_thread_normal;  // per thread, as m_thread_force
 
     // Wall contacts (planes and mesh features): up to wall_slots per particle, keyed by
     // (wall, feature kind, feature index); m_wall_count[i] slots are in use.
@@ -154,7 +187,7 @@ private:
     std::vector<std::uint8_t> m_wall_count;
     std::vector<std::int64_t> m_wall_key;
     std::vector<Vec3> m_wall_shear, m_wall_rolling;
-    std::vector<Real> m_wall_overlap;
+    std::vector<Real> m_wall_overlap, m_wall_slip;
     std::vector<std::int32_t> m_mesh_cand_offsets, m_mesh_candidates;  // (wall << 24 | triangle)
 
     // Threads: static partition of particles balanced on list entries; buffers for forces on j
@@ -175,7 +208,7 @@ private:
     std::vector<Vec3> m_old_shear, m_old_rolling;
     std::vector<std::int64_t> m_scratch_key;
     std::vector<Vec3> m_scratch_shear, m_scratch_rolling;
-    std::vector<Real> m_scratch_overlap;
+    std::vector<Real> m_scratch_overlap, m_scratch_slip;
     std::vector<std::uint8_t> m_scratch_count;
 };
 

@@ -4,6 +4,7 @@
 // in CUDA kernels); FrictionLaw holds any of them. Every law is defined for all inputs: d, V
 // and sigma are taken as magnitudes, and V = 0, sigma = 0, d = 0 give finite values (no NaN).
 // Seed 001 (Yigong) fitted its laws with sigma in MPa: the laws convert.
+#include <cstdint>
 #include <string>
 #include <variant>
 
@@ -15,6 +16,21 @@
 namespace talus::friction {
 
 using FrictionLaw = std::variant<Constant, Mizoguchi, VelocityWeakening, SlipWeakening>;
+
+/// A law as contacts use it (docs/friction.md, "How a law is evaluated"):
+///   particle: after each step every particle that uses the law gets mu = law(d, V, sigma) from
+///             its own displacement d (or path length), speed V and mean normal stress sigma;
+///             a contact takes the smaller mu of its two particles (a wall contact the
+///             particle's). Seed 001's method.
+///   contact:  each contact evaluates the law from its own accumulated slip, slip rate and
+///             normal stress whenever it is evaluated.
+struct Model {
+    enum class Mode : std::uint8_t { particle, contact };
+    FrictionLaw law;
+    Mode mode = Mode::particle;
+    bool monotonic = false;    // particle mode: a particle's mu only ever falls (seed 001's rule)
+    bool path_length = false;  // particle mode: d = distance travelled, not displacement from the start
+};
 
 inline Real mu(const FrictionLaw& law, Real d, Real v, Real sigma) {
     return std::visit([&](const auto& l) { return l.mu(d, v, sigma); }, law);

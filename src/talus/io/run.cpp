@@ -137,6 +137,7 @@ void write_text(const fs::path& file, const std::string& text) {
 std::vector<std::string> Runner::monitor_columns(const Monitor& m) const {
     std::vector<std::string> c{"time", "x", "y", "z", "vx", "vy", "vz", "speed", "dx", "dy", "dz", "wx", "wy", "wz", "fx", "fy", "fz"};
     if (m.group >= 0) c.push_back("max_speed");
+    if (!m_sc.friction_laws.empty()) c.insert(c.end(), {"normal_stress", "friction"});
     return c;
 }
 
@@ -221,10 +222,14 @@ void Runner::write_history() {
 void Runner::write_monitors(bool force) {
     const dem::Solver& s = m_sim.solver;
     const dem::Particles& p = s.particles;
+    const bool laws = !m_sc.friction_laws.empty();
+    std::vector<Real> friction;  // the friction field, computed once for all monitors due now
     for (std::size_t k = 0; k < m_monitors.size(); ++k) {
         Monitor& m = m_monitors[k];
         const double every = m.spec.every > 0 ? m.spec.every : m_history_every;
         if (!force && s.time() + 0.5 * s.settings.dt < m_sched.monitor_next[k]) continue;
+        if (laws && friction.empty()) friction = s.friction_field();
+        double sigma = 0, mu = 0;
         m_sched.monitor_next[k] += every;
         while (m_sched.monitor_next[k] <= s.time()) m_sched.monitor_next[k] += every;
         Vec3 x, v, d, w, f;
@@ -233,6 +238,7 @@ void Runner::write_monitors(bool force) {
             const auto i = static_cast<std::size_t>(s.index_of_id(m.id));
             x = p.position[i]; v = p.velocity[i]; d = p.position[i] - p.initial_position[i];
             w = p.angular_velocity[i]; f = p.force[i];
+            if (laws) { sigma = p.normal_stress[i]; mu = friction[i]; }
         } else {
             double count = 0;
             for (std::size_t i = 0; i < p.size(); ++i) {
@@ -240,12 +246,14 @@ void Runner::write_monitors(bool force) {
                 x += p.position[i]; v += p.velocity[i]; d += p.position[i] - p.initial_position[i];
                 w += p.angular_velocity[i]; f += p.force[i];
                 max_speed = std::max(max_speed, norm(p.velocity[i]));
+                if (laws) { sigma += p.normal_stress[i]; mu += friction[i]; }
                 ++count;
             }
-            if (count > 0) { x *= 1 / count; v *= 1 / count; d *= 1 / count; w *= 1 / count; f *= 1 / count; }
+            if (count > 0) { x *= 1 / count; v *= 1 / count; d *= 1 / count; w *= 1 / count; f *= 1 / count; sigma /= count; mu /= count; }
         }
         std::vector<double> row{s.time(), x.x, x.y, x.z, v.x, v.y, v.z, norm(v), d.x, d.y, d.z, w.x, w.y, w.z, f.x, f.y, f.z};
         if (m.group >= 0) row.push_back(max_speed);
+        if (laws) row.insert(row.end(), {sigma, mu});
         m.out << csv_row(row);
         m.out.flush();
     }
@@ -404,6 +412,7 @@ void Runner::begin_stage(int k) {
         }
     }
     scenario::apply_strengths(m_sim, st.strengths);
+    if (st.reset_displacement) s.reset_friction_history();  // the laws' d counts from here too
     spdlog::info("stage {} \"{}\" begins at t = {:.6g} s (at most {:.6g} s{})", k + 1, st.name, s.time(), st.duration,
                  st.ratio_below ? fmt::format(", until the unbalanced ratio is below {:.3g}", *st.ratio_below) : "");
 }

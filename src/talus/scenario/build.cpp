@@ -66,6 +66,54 @@ LinearContact::Params mixed_contact(const MaterialSpec& ma, const MaterialSpec& 
     return p;
 }
 
+std::vector<std::int32_t> friction_models_of_pairs(const BuiltSimulation& built, const Scenario& sc, const std::vector<StrengthScaling::Pair>& stage) {
+    const auto nc = static_cast<int>(built.class_group.size());
+    auto law_index = [&](const std::string& name) {
+        for (std::size_t f = 0; f < sc.friction_laws.size(); ++f)
+            if (sc.friction_laws[f].name == name) return static_cast<std::int32_t>(f);
+        return std::int32_t{-1};  // the parser reported it
+    };
+    auto group_of = [&](int cls) -> const std::string& { return built.group_names[static_cast<std::size_t>(built.class_group[static_cast<std::size_t>(cls)])]; };
+    auto matches = [&](int a, int b, const std::string& ga, const std::string& gb) {
+        return (group_of(a) == ga && group_of(b) == gb) || (group_of(a) == gb && group_of(b) == ga);
+    };
+    std::vector<std::int32_t> out(static_cast<std::size_t>(nc * nc), -1);
+    std::vector<int> line(out.size(), 0);  // the table that set the pair's law
+    for (int a = 0; a < nc; ++a)
+        for (int b = 0; b < nc; ++b) {
+            const auto idx = static_cast<std::size_t>(a * nc + b);
+            for (const auto& c : sc.contacts) {
+                if (!matches(a, b, c.group_a, c.group_b)) continue;
+                if (c.friction_law) { out[idx] = law_index(*c.friction_law); line[idx] = c.line; }
+                else if (c.friction) out[idx] = -1;
+            }
+            for (const auto& c : stage) {
+                if (!matches(a, b, c.group_a, c.group_b)) continue;
+                out[idx] = c.friction_model;
+                line[idx] = c.line;
+            }
+        }
+    // A particle carries one mu: its class may be in pairs of one particle-mode law only.
+    for (int a = 0; a < nc; ++a) {
+        std::int32_t own = -1;
+        int own_line = 0;
+        for (int b = 0; b < nc; ++b) {
+            const auto idx = static_cast<std::size_t>(a * nc + b);
+            const std::int32_t m = out[idx];
+            if (m < 0 || sc.friction_laws[static_cast<std::size_t>(m)].model.mode != friction::Model::Mode::particle) continue;
+            if (own >= 0 && own != m)
+                throw InputError(Diagnostic{sc.file.string(), line[idx], 1, "contact.friction",
+                                            fmt::format("group \"{}\" would use two particle-mode friction laws, \"{}\" (line {}) and \"{}\"; a particle carries one mu: "
+                                                        "expected one particle-mode law per group, or mode = \"contact\" for one of them",
+                                                        group_of(a), sc.friction_laws[static_cast<std::size_t>(own)].name, own_line,
+                                                        sc.friction_laws[static_cast<std::size_t>(m)].name)});
+            own = m;
+            own_line = line[idx];
+        }
+    }
+    return out;
+}
+
 BuiltSimulation build_simulation(const Scenario& sc, int threads) {
     BuiltSimulation built;
     dem::Solver& solver = built.solver;
@@ -243,6 +291,12 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
     built.class_group.resize(class_key.size());
     for (std::size_t c = 0; c < class_key.size(); ++c) built.class_group[c] = class_key[c].second;
     built.base_contact_table = solver.contact_table;
+    // Friction laws: every [[friction_law]] is a model; pairs given friction = "NAME" use it.
+    for (const auto& f : sc.friction_laws) solver.friction_models.push_back(f.model);
+    built.base_friction_model_of_pair = friction_models_of_pairs(built, sc, {});
+    for (const auto& st : sc.stages) friction_models_of_pairs(built, sc, st.strengths.contacts);  // checks each stage
+    if (std::any_of(built.base_friction_model_of_pair.begin(), built.base_friction_model_of_pair.end(), [](std::int32_t m) { return m >= 0; }))
+        solver.friction_model_of_pair = built.base_friction_model_of_pair;
     // Bond parameter sets: each [[bond]], then each (bond, joint set) pair: a fixed list, so that
     // bonds installed later by a stage index the same sets.
     for (const auto& b : sc.bonds) solver.bond_params.push_back(b.params);
@@ -416,6 +470,21 @@ void apply_strengths(BuiltSimulation& built, const StrengthScaling& k) {
     }
     for (std::size_t a = 0; a < solver.anchors.size(); ++a) solver.anchors[a].capacity = built.base_anchor_capacity[a] * k.anchor_capacity;
     solver.refresh_bonds();
+    if (!solver.friction_models.empty()) {
+        // The scenario's pairs, then the stage's (build_simulation checked every stage's result).
+        std::vector<std::int32_t> laws = built.base_friction_model_of_pair;
+        for (int a = 0; a < nc; ++a)
+            for (int b = 0; b < nc; ++b)
+                for (const auto& pair : k.contacts)
+                    if ((group_is(a, pair.group_a) && group_is(b, pair.group_b)) || (group_is(a, pair.group_b) && group_is(b, pair.group_a)))
+                        laws[static_cast<std::size_t>(a * nc + b)] = pair.friction_model;
+        const bool any = std::any_of(laws.begin(), laws.end(), [](std::int32_t m) { return m >= 0; });
+        if (!any) laws.clear();
+        if (laws != solver.friction_model_of_pair) {
+            solver.friction_model_of_pair = laws;
+            solver.refresh_friction();
+        }
+    }
 }
 
 }  // namespace talus::scenario

@@ -39,11 +39,17 @@ struct BuiltSimulation {
     std::vector<dem::ParallelBond::Params> base_bond_params;  // [[bond]]s, then each (bond, joint set) pair
     std::size_t own_bond_params = 0;                          // how many are the [[bond]]s' own
     std::vector<Real> base_anchor_capacity;                   // per anchor, in install order
+    std::vector<std::int32_t> base_friction_model_of_pair;    // per class pair: [[friction_law]] index or -1
 };
 
 /// The contact of two materials: stiffness in series (seed 000 Eq. 1), the smaller friction
 /// and rolling friction, the mean damping ratios.
 dem::LinearContact::Params mixed_contact(const MaterialSpec& a, const MaterialSpec& b);
+
+/// Per class pair: the index of its [[friction_law]], or -1 (constant friction), from the
+/// [[contact]] tables and then a stage's `contacts` (later tables win). Throws InputError when
+/// a group would carry two particle-mode laws.
+std::vector<std::int32_t> friction_models_of_pairs(const BuiltSimulation& built, const Scenario& sc, const std::vector<StrengthScaling::Pair>& stage);
 
 /// Builds the solver. threads: 0 = all cores. Throws InputError (e.g. dt above the critical step).
 BuiltSimulation build_simulation(const Scenario& sc, int threads);

@@ -66,11 +66,45 @@ std::string resolved_scenario_toml(const Scenario& sc, const BuiltSimulation& bu
         materials.push_back(std::move(t));
     }
     root.insert("material", materials);
+    if (!sc.friction_laws.empty()) {
+        toml::array laws;
+        for (const auto& f : sc.friction_laws) {
+            toml::table t{{"name", f.name}};
+            struct Keys {
+                toml::table& t;
+                void operator()(const friction::Constant& c) const { t.insert("law", "constant"); t.insert("mu", c.value); }
+                void operator()(const friction::Mizoguchi& m) const {
+                    t.insert("law", "mizoguchi");
+                    t.insert("mu_p", m.mu_p); t.insert("mu_inf", m.mu_inf);
+                    t.insert("v_c", m.v_c); t.insert("sigma_c", m.sigma_c);  // bare: MPa
+                    t.insert("dc_a", m.dc_a); t.insert("dc_b", m.dc_b); t.insert("dc_c", m.dc_c); t.insert("dc_e", m.dc_e);
+                    t.insert("cap_at_peak", m.cap_at_peak);
+                }
+                void operator()(const friction::VelocityWeakening& v) const {
+                    t.insert("law", "velocity_weakening"); t.insert("mu_s", v.mu_s); t.insert("mu_w", v.mu_w); t.insert("v_w", v.v_w);
+                }
+                void operator()(const friction::SlipWeakening& w) const {
+                    t.insert("law", "slip_weakening"); t.insert("mu_s", w.mu_s); t.insert("mu_d", w.mu_d); t.insert("d_c", w.d_c);
+                    t.insert("shape", w.exponential ? "exponential" : "linear");
+                }
+            };
+            std::visit(Keys{t}, f.model.law);
+            const bool particle = f.model.mode == friction::Model::Mode::particle;
+            t.insert("mode", particle ? "particle" : "contact");
+            if (particle) {
+                t.insert("monotonic", f.model.monotonic);
+                t.insert("distance", f.model.path_length ? "path" : "displacement");
+            }
+            laws.push_back(std::move(t));
+        }
+        root.insert("friction_law", laws);
+    }
     if (!sc.contacts.empty()) {
         toml::array contacts;
         for (const auto& c : sc.contacts) {
             toml::table t{{"groups", toml::array{c.group_a, c.group_b}}};
             if (c.friction) t.insert("friction", *c.friction);
+            if (c.friction_law) t.insert("friction", *c.friction_law);
             if (c.normal_stiffness) t.insert("normal_stiffness", *c.normal_stiffness);
             if (c.shear_stiffness) t.insert("shear_stiffness", *c.shear_stiffness);
             if (c.normal_damping) t.insert("normal_damping", *c.normal_damping);
@@ -227,7 +261,12 @@ std::string resolved_scenario_toml(const Scenario& sc, const BuiltSimulation& bu
             if (k.joint_friction) t.insert("joint_friction", *k.joint_friction);
             if (!k.contacts.empty()) {
                 toml::array contacts;
-                for (const auto& c : k.contacts) contacts.push_back(toml::table{{"groups", toml::array{c.group_a, c.group_b}}, {"friction", c.friction}});
+                for (const auto& c : k.contacts) {
+                    toml::table pair{{"groups", toml::array{c.group_a, c.group_b}}};
+                    if (c.friction_law) pair.insert("friction", *c.friction_law);
+                    else pair.insert("friction", c.friction);
+                    contacts.push_back(std::move(pair));
+                }
                 t.insert("contacts", contacts);
             }
             stages.push_back(std::move(t));

@@ -21,7 +21,7 @@ using dem::LinearContact;
 
 const std::vector<std::string>& known_frame_fields() {
     static const std::vector<std::string> f{"velocity", "displacement", "group", "id", "radius", "angular_velocity",
-                                            "force", "speed", "path_length", "material"};
+                                            "force", "speed", "path_length", "material", "friction", "normal_stress"};
     return f;
 }
 const std::vector<std::string>& known_monitor_fields() {
@@ -332,7 +332,7 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
             return r.quantity_or(key, Dimension::dimensionless, fallback, non_negative("a friction coefficient >= 0"));
         };
         if (kind == "constant") {
-            f.law = friction::Constant{r.quantity("mu", Dimension::dimensionless, true, non_negative("a friction coefficient >= 0")).value_or(0)};
+            f.model.law = friction::Constant{r.quantity("mu", Dimension::dimensionless, true, non_negative("a friction coefficient >= 0")).value_or(0)};
         } else if (kind == "mizoguchi" || kind == "yigong" || kind == "yigong_full") {
             // The presets are starting points: any constant may be overridden.
             friction::FrictionLaw base;
@@ -353,21 +353,31 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
             m.dc_c = r.quantity_or("dc_c", Dimension::dimensionless, m.dc_c, non_negative("a D_c coefficient >= 0 [m per MPa^e]"));
             m.dc_e = r.quantity_or("dc_e", Dimension::dimensionless, m.dc_e, unbounded());
             m.cap_at_peak = r.boolean("cap_at_peak", false).value_or(true);
-            f.law = m;
+            f.model.law = m;
         } else if (kind == "velocity_weakening") {
             friction::VelocityWeakening v;
             v.mu_s = coefficient("mu_s", v.mu_s);
             v.mu_w = coefficient("mu_w", v.mu_w);
             v.v_w = r.quantity_or("v_w", Dimension::velocity, v.v_w, positive("a speed > 0"));
-            f.law = v;
+            f.model.law = v;
         } else {
             friction::SlipWeakening w;
             w.mu_s = coefficient("mu_s", w.mu_s);
             w.mu_d = coefficient("mu_d", w.mu_d);
             w.d_c = r.quantity_or("d_c", Dimension::length, w.d_c, positive("a slip distance > 0"));
             w.exponential = r.choice("shape", {"linear", "exponential"}, false).value_or("linear") == "exponential";
-            f.law = w;
+            f.model.law = w;
         }
+        const auto mode = r.choice("mode", {"particle", "contact"}, false).value_or("particle");
+        f.model.mode = mode == "contact" ? friction::Model::Mode::contact : friction::Model::Mode::particle;
+        const auto monotonic = r.boolean("monotonic", false);
+        const auto distance = r.choice("distance", {"displacement", "path"}, false);
+        if (f.model.mode == friction::Model::Mode::contact && monotonic)
+            d.error(r.where("monotonic"), r.key_path("monotonic"), "applies to mode = \"particle\" only; expected no monotonic with mode = \"contact\" (a contact's law follows its own slip)");
+        if (f.model.mode == friction::Model::Mode::contact && distance)
+            d.error(r.where("distance"), r.key_path("distance"), "applies to mode = \"particle\" only; expected no distance with mode = \"contact\" (a contact uses its accumulated slip)");
+        f.model.monotonic = monotonic.value_or(false);
+        f.model.path_length = distance.value_or("displacement") == "path";
         r.check_unknown();
         sc.friction_laws.push_back(f);
     });
@@ -459,6 +469,19 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
             d.error(r.where(key), r.key_path(key), fmt::format("no group named \"{}\"; {}", g, known_names_hint(g, groups)));
     };
 
+    // friction = "NAME" in a contact table: a [[friction_law]] (a string that is not a number).
+    auto is_law_name = [](const toml::node* n) {
+        return n && n->is_string() && !parse_quantity(*n->value<std::string>(), Dimension::dimensionless).value;
+    };
+    auto law_name = [&](TableReader& r, std::string_view key) -> std::string {
+        const std::string name = *r.node(key)->value<std::string>();
+        std::vector<std::string> names;
+        for (const auto& f : sc.friction_laws) names.push_back(f.name);
+        if (std::find(names.begin(), names.end(), name) == names.end())
+            d.error(r.where(key), r.key_path(key), fmt::format("\"{}\" is not a number or a [[friction_law]] name; {}", name,
+                                                               names.empty() ? std::string("the scenario defines no [[friction_law]]") : known_names_hint(name, names)));
+        return name;
+    };
     for_each_table(root, "contact", d, [&](TableReader& r, std::size_t) {
         ContactSpec c;
         if (auto gs = r.strings("groups", true)) {
@@ -470,11 +493,9 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
                 check_group(r, "groups", c.group_b);
             }
         }
-        if (const toml::node* n = r.node("friction"); n && n->is_string() && !parse_quantity(*n->value<std::string>(), Dimension::dimensionless).value) {
-            d.error(n->source(), r.key_path("friction"), fmt::format("\"{}\": contacts cannot use a friction law yet ([[friction_law]] tables can be defined and checked with talus friction); expected a number", *n->value<std::string>()));
-        } else {
-            c.friction = r.quantity("friction", Dimension::dimensionless, false, non_negative("a friction coefficient >= 0"));
-        }
+        c.line = static_cast<int>(r.where().begin.line);
+        if (is_law_name(r.node("friction"))) c.friction_law = law_name(r, "friction");
+        else c.friction = r.quantity("friction", Dimension::dimensionless, false, non_negative("a friction coefficient >= 0"));
         c.normal_stiffness = r.quantity("normal_stiffness", Dimension::stiffness, false, positive("a contact stiffness > 0"));
         c.shear_stiffness = r.quantity("shear_stiffness", Dimension::stiffness, false, positive("a contact stiffness > 0"));
         c.normal_damping = r.quantity("normal_damping", Dimension::dimensionless, false, {0.0, 1.0, false, "a damping ratio in [0, 1)"});
@@ -637,7 +658,13 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
                         check_group(cr, "groups", pair.group_b);
                     }
                 }
-                pair.friction = cr.quantity("friction", Dimension::dimensionless, true, non_negative("a friction coefficient >= 0")).value_or(0);
+                pair.line = static_cast<int>(cr.where().begin.line);
+                if (is_law_name(cr.node("friction"))) {
+                    pair.friction_law = law_name(cr, "friction");
+                    for (std::size_t f = 0; f < sc.friction_laws.size(); ++f)
+                        if (sc.friction_laws[f].name == *pair.friction_law) pair.friction_model = static_cast<std::int32_t>(f);
+                }
+                else pair.friction = cr.quantity("friction", Dimension::dimensionless, true, non_negative("a friction coefficient >= 0 or a [[friction_law]] name")).value_or(0);
                 cr.check_unknown();
                 k.contacts.push_back(pair);
             }

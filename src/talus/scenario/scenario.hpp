@@ -53,15 +53,18 @@ struct MaterialSpec {
     dem::LinearContact::SlipRule slip_rule = dem::LinearContact::SlipRule::pfc;
 };
 
-/// [[friction_law]]: a named friction law (docs/friction.md). Not yet usable by contacts.
+/// [[friction_law]]: a named friction law (docs/friction.md) and how contacts evaluate it.
+/// [[contact]] and stage `contacts` tables use it with friction = "NAME".
 struct FrictionLawSpec {
     std::string name;
     int line = 0;
-    friction::FrictionLaw law;
+    friction::Model model;
 };
 
 struct ContactSpec {
     std::string group_a, group_b;
+    int line = 0;
+    std::optional<std::string> friction_law;  // friction = "NAME": that [[friction_law]]
     std::optional<Real> friction, normal_stiffness, shear_stiffness, normal_damping, shear_damping, rolling_friction;
     std::optional<bool> damping_is_rate;
 };
@@ -167,7 +170,10 @@ struct StrengthScaling {
     std::optional<Real> joint_friction;  // contacts across joints: this coefficient
     struct Pair {
         std::string group_a, group_b;
-        Real friction = 0;     // this coefficient for the pair (after `friction`)
+        int line = 0;
+        Real friction = 0;     // this coefficient for the pair (after `friction`) ...
+        std::optional<std::string> friction_law;  // ... or this [[friction_law]] (friction = "NAME")
+        std::int32_t friction_model = -1;         // its index in Scenario::friction_laws
     };
     std::vector<Pair> contacts;
 };
