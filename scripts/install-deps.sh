@@ -10,7 +10,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libgdal-dev
   libomp-dev
-  python3 python3-numpy
+  python3 python3-numpy python3-matplotlib
   time
 )
 if [[ "${1:-}" == "--bench" ]]; then

@@ -5,7 +5,9 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 #include <omp.h>
+#include <fstream>
 #include <sstream>
+#include <unistd.h>
 #include <spdlog/version.h>
 #include <toml++/toml.h>
 
@@ -23,6 +25,7 @@
 #include "talus/friction/law.hpp"
 #include "talus/core/units.hpp"
 #include "talus/io/json.hpp"
+#include "talus/io/plot.hpp"
 #include "talus/io/vtk.hpp"
 #include "talus/stability/strength_reduction.hpp"
 #include "talus/terrain/heightfield.hpp"
@@ -211,8 +214,9 @@ std::vector<double> values_of(const std::string& text, Dimension dim, double uni
     return v;
 }
 
-/// `talus friction LAW`: evaluate a friction law (a preset) at points or over ranges.
-int friction_command(const std::string& name, const std::string& d, const std::string& v, const std::string& sigma) {
+/// `talus friction LAW`: evaluate a friction law (a preset) at points or over ranges; with
+/// `plot`, draw mu against d for several V and sigma instead.
+int friction_command(const std::string& name, const std::string& d, const std::string& v, const std::string& sigma, const std::string& plot) {
     friction::FrictionLaw law;
     if (const auto colon = name.rfind(':'); colon != std::string::npos && colon > 0) {  // SCENARIO.toml:NAME
         const std::string file = name.substr(0, colon), law_name = name.substr(colon + 1);
@@ -228,9 +232,35 @@ int friction_command(const std::string& name, const std::string& d, const std::s
     } else if (!friction::preset(name, law)) {
         throw InputError(Diagnostic{"", 0, 0, "LAW", fmt::format("no friction law preset named \"{}\"; expected yigong (seed 001 Eq. 8), yigong_full (Eqs. 6 + 7) or SCENARIO.toml:NAME", name)});
     }
-    const auto ds = values_of(d, Dimension::length, 1, "--d");
-    const auto vs = values_of(v, Dimension::velocity, 1, "--v");
-    const auto ss = values_of(sigma, Dimension::stress, 1e6, "--sigma");
+    auto ds = values_of(d, Dimension::length, 1, "--d");
+    auto vs = values_of(v, Dimension::velocity, 1, "--v");
+    auto ss = values_of(sigma, Dimension::stress, 1e6, "--sigma");
+    if (!plot.empty()) {
+        // A single value (the defaults are 0) is not a curve: d then spans 0-20 m, and V and
+        // sigma take a few values across the range of the seed's tests.
+        if (ds.size() == 1) ds = values_of("0:20:0.05", Dimension::length, 1, "--d");
+        if (vs.size() == 1 && vs[0] == 0) vs = {0.1, 1, 10, 50};
+        if (ss.size() == 1 && ss[0] == 0) ss = {0.5e6, 1.5e6, 5e6};
+        if (vs.size() * ss.size() > 24)
+            throw InputError(Diagnostic{"", 0, 0, "--plot", fmt::format("{} curves (V x sigma values) would not be readable; expected at most 24", vs.size() * ss.size())});
+        const fs::path table = fs::temp_directory_path() / fmt::format("talus_friction_{}.csv", ::getpid());
+        {
+            std::ofstream out(table);
+            out << "d,v,sigma,mu\n";
+            for (double vv : vs)
+                for (double s : ss)
+                    for (double dd : ds) out << fmt::format("{:.9g},{:.9g},{:.9g},{:.9g}\n", dd, vv, s * 1e-6, friction::mu(law, dd, vv, s));
+        }
+        try {
+            io::run_plot_script("friction_curves", plot, {table.string(), friction::describe(law)});
+        } catch (...) {
+            fs::remove(table);
+            throw;
+        }
+        fs::remove(table);
+        spdlog::info("wrote {}", plot);
+        return 0;
+    }
     if (ds.size() == 1 && vs.size() == 1 && ss.size() == 1) {
         fmt::print("{:.6g}\n", friction::mu(law, ds[0], vs[0], ss[0]));
         return 0;
@@ -312,12 +342,13 @@ int main(int argc, char** argv) {
     lab_cmd->add_option("--threads", lab.threads, "threads (as for run)");
     lab_cmd->add_flag("--json", lab_json, "print the results as JSON");
 
-    std::string fr_law, fr_d = "0", fr_v = "0", fr_sigma = "0";
+    std::string fr_law, fr_d = "0", fr_v = "0", fr_sigma = "0", fr_plot;
     auto* fr_cmd = app.add_subcommand("friction", "evaluate a friction law: mu alone for single values, a CSV (d,v,sigma,mu) over ranges");
     fr_cmd->add_option("LAW", fr_law, "a preset, yigong (seed 001 Eq. 8) or yigong_full (Eqs. 6 + 7), or SCENARIO.toml:NAME for a [[friction_law]]")->required();
     fr_cmd->add_option("--d", fr_d, "slip distance [m], or FROM:TO:STEP; units may be given (\"50 cm\")")->capture_default_str();
     fr_cmd->add_option("--v", fr_v, "slip rate [m/s], or FROM:TO:STEP")->capture_default_str();
     fr_cmd->add_option("--sigma", fr_sigma, "normal stress [MPa], or FROM:TO:STEP; units may be given (\"500 kPa\")")->capture_default_str();
+    fr_cmd->add_option("--plot", fr_plot, "write a PNG of mu against d for several V and sigma (default d 0-20 m, V 0.1/1/10/50 m/s, sigma 0.5/1.5/5 MPa)");
 
     app.add_subcommand("info", "print the build: version, backends, threads, dependencies");
 
@@ -330,7 +361,7 @@ int main(int argc, char** argv) {
     configure_logging(verbosity);
     try {
         if (app.got_subcommand("info")) return print_info();
-        if (app.got_subcommand("friction")) return friction_command(fr_law, fr_d, fr_v, fr_sigma);
+        if (app.got_subcommand("friction")) return friction_command(fr_law, fr_d, fr_v, fr_sigma, fr_plot);
         if (app.got_subcommand("lab")) return lab_command(lab_file, lab, lab_tests, lab_normal, lab_csv, lab_json);
         if (app.got_subcommand("srm")) return srm_command(srm_file, srm, srm_reduce, srm_json);
         if (app.got_subcommand("terrain")) return terrain_command(terrain_file, terrain_cell, terrain_stl, terrain_vtk);

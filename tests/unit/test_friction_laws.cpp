@@ -103,6 +103,21 @@ TEST(FrictionLaws, CommandPrintsMuOrACsv) {
     EXPECT_EQ(test::run_cli("friction yigong --d 2:1:0.5", dir / "range.txt"), 2);
 }
 
+TEST(FrictionLaws, CommandPlotsMuAgainstSlip) {
+    const auto dir = test::temp_dir("friction_plot");
+    const auto png = dir / "yigong.png";
+    const int rc = test::run_cli("friction yigong --plot " + png.string(), dir / "log.txt");
+    if (rc != 0 && test::read_file(dir / "log.txt").find("need python3 with matplotlib") != std::string::npos)
+        GTEST_SKIP() << "no matplotlib here (scripts/install-deps.sh installs python3-matplotlib)";
+    ASSERT_EQ(rc, 0) << test::read_file(dir / "log.txt");
+    const std::string image = test::read_file(png);
+    ASSERT_GT(image.size(), 10000u);
+    EXPECT_EQ(image.substr(1, 3), "PNG");
+    // Too many curves is refused before anything is drawn.
+    EXPECT_EQ(test::run_cli("friction yigong --plot " + (dir / "many.png").string() + " --v 1:30:1 --sigma 1:3:1", dir / "many.txt"), 2);
+    EXPECT_FALSE(std::filesystem::exists(dir / "many.png"));
+}
+
 TEST(FrictionLaws, ScenarioTablesDefineLawsTheCommandReads) {
     const auto dir = test::temp_dir("friction_table");
     std::ofstream(dir / "laws.toml") << R"(

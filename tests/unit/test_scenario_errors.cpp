@@ -233,3 +233,29 @@ TEST(ScenarioErrors, StageTablesSayWhatIsWrong) {
     e = errors_of(staged + "[[stage]]\nname = \"a\"\nduration = 1\n[[stage]]\nname = \"a\"\nduration = 1\n");
     EXPECT_NE(e.find("stage \"a\" is defined twice"), std::string::npos) << e;
 }
+
+TEST(ScenarioErrors, FrictionLawUseSaysWhatIsWrong) {
+    // [[particle]] without a group is in "particles"; a second particle in "other".
+    const std::string two = base + "[[particle]]\nposition = [1, 0, 1]\nradius = 0.1\nmaterial = \"rock\"\ngroup = \"other\"\n";
+    const std::string laws = "[[friction_law]]\nname = \"eq8\"\nlaw = \"yigong\"\n[[friction_law]]\nname = \"lucas\"\nlaw = \"velocity_weakening\"\n";
+    EXPECT_EQ(errors_of(two + laws + "[[contact]]\ngroups = [\"particles\", \"other\"]\nfriction = \"eq8\"\n"), "");
+    auto e = errors_of(two + laws + "[[contact]]\ngroups = [\"particles\", \"other\"]\nfriction = \"eq9\"\n");
+    EXPECT_NE(e.find("contact[0].friction: \"eq9\" is not a number or a [[friction_law]] name; did you mean \"eq8\"?"), std::string::npos) << e;
+    e = errors_of(two + "[[contact]]\ngroups = [\"particles\", \"other\"]\nfriction = \"eq8\"\n");
+    EXPECT_NE(e.find("the scenario defines no [[friction_law]]"), std::string::npos) << e;
+    e = errors_of(two + "[[friction_law]]\nlaw = \"yigong\"\nmode = \"contact\"\nmonotonic = true\n");
+    EXPECT_NE(e.find("friction_law[0].monotonic: applies to mode = \"particle\" only"), std::string::npos) << e;
+    e = errors_of(two + "[[friction_law]]\nlaw = \"yigong\"\nmode = \"grain\"\n");
+    EXPECT_NE(e.find("friction_law[0].mode"), std::string::npos) << e;
+    // One mu per particle: a group in pairs of two particle-mode laws is refused, with the line.
+    e = errors_of(two + laws + "[[contact]]\ngroups = [\"particles\", \"particles\"]\nfriction = \"eq8\"\n"
+                              "[[contact]]\ngroups = [\"particles\", \"other\"]\nfriction = \"lucas\"\n");
+    EXPECT_NE(e.find("group \"particles\" would use two particle-mode friction laws"), std::string::npos) << e;
+    // ... also when a stage would make it so.
+    const std::string staged = std::string(two).replace(two.find("duration = \"1 s\""), 16, "");
+    e = errors_of(staged + laws + "[[contact]]\ngroups = [\"particles\", \"particles\"]\nfriction = \"eq8\"\n"
+                                 "[[stage]]\nduration = 1\ncontacts = [{ groups = [\"particles\", \"other\"], friction = \"lucas\" }]\n");
+    EXPECT_NE(e.find("would use two particle-mode friction laws"), std::string::npos) << e;
+    e = errors_of(staged + laws + "[[stage]]\nduration = 1\ncontacts = [{ groups = [\"particles\", \"other\"], friction = \"nope\" }]\n");
+    EXPECT_NE(e.find("stage[0].contacts[0].friction: \"nope\" is not a number or a [[friction_law]] name"), std::string::npos) << e;
+}
