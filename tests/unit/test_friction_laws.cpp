@@ -103,6 +103,34 @@ TEST(FrictionLaws, CommandPrintsMuOrACsv) {
     EXPECT_EQ(test::run_cli("friction yigong --d 2:1:0.5", dir / "range.txt"), 2);
 }
 
+TEST(FrictionLaws, FastExpAndLogAreWithinFourUlp) {
+    // The laws' exp and log (friction/fast_math.hpp) against the C library, across the range.
+    auto ulps = [](double a, double b) {
+        if (a == b) return 0.0;
+        return std::fabs(a - b) / (std::nextafter(std::fabs(b), INFINITY) - std::fabs(b));
+    };
+    double worst_exp = 0, worst_log = 0;
+    for (double x = -707.9; x < 709; x += 0.01234567) worst_exp = std::max(worst_exp, ulps(friction::exp_fast(x), std::exp(x)));
+    for (double x = -1e-3; x < 1e-3; x += 1.234567e-7) worst_exp = std::max(worst_exp, ulps(friction::exp_fast(x), std::exp(x)));
+    for (double x = 1e-300; x < 1e300; x *= 1.0123456) worst_log = std::max(worst_log, ulps(friction::log_fast(x), std::log(x)));
+    for (double x = 0.9; x < 1.1; x += 1.234567e-6) worst_log = std::max(worst_log, ulps(friction::log_fast(x), std::log(x)));
+    EXPECT_LE(worst_exp, 4) << "exp";
+    EXPECT_LE(worst_log, 4) << "log";
+    // The edges.
+    const double inf = std::numeric_limits<double>::infinity(), nan = std::numeric_limits<double>::quiet_NaN();
+    EXPECT_EQ(friction::exp_fast(0), 1.0);
+    EXPECT_EQ(friction::exp_fast(-800), 0.0);
+    EXPECT_EQ(friction::exp_fast(-inf), 0.0);
+    EXPECT_EQ(friction::exp_fast(800), inf);
+    EXPECT_EQ(friction::exp_fast(inf), inf);
+    EXPECT_TRUE(std::isnan(friction::exp_fast(nan)));
+    EXPECT_EQ(friction::log_fast(1), 0.0);
+    EXPECT_EQ(friction::log_fast(0), -inf);
+    EXPECT_EQ(friction::log_fast(inf), inf);
+    EXPECT_TRUE(std::isnan(friction::log_fast(-1)));
+    EXPECT_TRUE(std::isnan(friction::log_fast(nan)));
+}
+
 TEST(FrictionLaws, CommandPlotsMuAgainstSlip) {
     const auto dir = test::temp_dir("friction_plot");
     const auto png = dir / "yigong.png";

@@ -70,7 +70,11 @@ void Solver::prepare() {
     m_particle_model_of_class.assign(static_cast<std::size_t>(nc), -1);
     m_contact_laws = false;
     m_particle_laws = false;
-    for (const friction::Model& m : friction_models) m_particle_laws = m_particle_laws || m.mode == friction::Model::Mode::particle;
+    m_model_floor.clear();
+    for (const friction::Model& m : friction_models) {
+        m_particle_laws = m_particle_laws || m.mode == friction::Model::Mode::particle;
+        m_model_floor.push_back(friction::floor(m.law));
+    }
     if (!friction_model_of_pair.empty()) {
         if (friction_model_of_pair.size() != contact_table.size())
             throw std::invalid_argument("friction_model_of_pair must have one entry per class pair, as contact_table");
@@ -485,13 +489,13 @@ Real Solver::contact_stress(Real normal_force, Real r_min, int dimension) {
 }
 
 // Inlined into the contact passes. spring_force: k_n x overlap, the contact's elastic normal force.
-[[gnu::always_inline]] inline Real Solver::law_friction(std::int32_t model, Real mu_i, Real mu_j, Real* slip, const Vec3& vt, Real spring_force,
-                                                       Real r_min) const {
+[[gnu::always_inline]] inline Solver::ContactFriction Solver::law_friction(std::int32_t model, Real mu_i, Real mu_j, Real* slip, const Vec3& vt,
+                                                                          Real spring_force, Real r_min) const {
     const friction::Model& m = friction_models[static_cast<std::size_t>(model)];
-    if (m.mode == friction::Model::Mode::particle) return std::min(mu_i, mu_j);
+    if (m.mode == friction::Model::Mode::particle) return {std::min(mu_i, mu_j)};
     const Real rate = norm(vt);
     *slip += rate * settings.dt;
-    return friction::mu(m.law, *slip, rate, contact_stress(spring_force, r_min, settings.dimension));
+    return {m_model_floor[static_cast<std::size_t>(model)], &m.law, *slip, rate, contact_stress(spring_force, r_min, settings.dimension)};
 }
 
 void Solver::pair_forces(int thread, std::int32_t lo, std::int32_t hi, bool advance_bonds, Real& damping_work, Real& friction_work) {
@@ -554,26 +558,18 @@ void Solver::pair_forces(int thread, std::int32_t lo, std::int32_t hi, bool adva
                 const Real vn = dot(vr, nrm);
                 const Vec3 vt = vr - vn * nrm - cross(ri * wi + rj * w[j], nrm);
                 const Real overlap = radsum - r;
-                const LinearContact::Params* pp = &row[cls[j]];
-                LinearContact::Params tuned;  // the pair's parameters with this contact's friction
+                const LinearContact::Params& p = row[cls[j]];
+                ContactFriction mu{p.friction};
                 const Real joint_mu = b >= 0 ? bond_params[static_cast<std::size_t>(bond_list[b].params)].contact_friction : -1;
                 const std::int32_t law = law_of_pair ? law_of_pair[cls[i] * nc + cls[j]] : -1;
-                if (joint_mu >= 0) {  // a contact across a joint: the joint's friction
-                    tuned = *pp;
-                    tuned.friction = joint_mu;
-                    pp = &tuned;
-                } else if (law >= 0) {
-                    tuned = *pp;
-                    tuned.friction = law_friction(law, particle_mu[i], particle_mu[j], slip ? slip + k : nullptr, vt, tuned.normal_stiffness * overlap, std::min(ri, rj));
-                    pp = &tuned;
-                }
-                const LinearContact::Params& p = *pp;
+                if (joint_mu >= 0) mu = {joint_mu};  // a contact across a joint: the joint's friction
+                else if (law >= 0) mu = law_friction(law, particle_mu[i], particle_mu[j], slip ? slip + k : nullptr, vt, p.normal_stiffness * overlap, std::min(ri, rj));
                 const Real mj = mass[j];
                 const Real m_eff = mi * mj / (mi + mj);
                 // Blow-up guard: an overlap beyond the smaller radius means the step is unstable.
                 // (Pairs without stiffness, e.g. the two halves of a shear box, may pass through.)
                 if (overlap > std::min(ri, rj) && overlap > worst.overlap && p.normal_stiffness > 0) worst = {overlap, i, j};
-                const auto res = LinearContact::evaluate(p, overlap, nrm, vn, vt, m_eff, shear[k], dt);
+                const auto res = LinearContact::evaluate(p, mu, overlap, nrm, vn, vt, m_eff, shear[k], dt);
                 dwork += res.damping_work;
                 fwork += res.friction_work;
                 const Vec3 fc = res.normal_force * nrm + res.tangential_force;
@@ -682,16 +678,13 @@ void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& dam
             const Real vn = dot(vi, nrm);
             const Vec3 vt = vi - vn * nrm - cross(ri * wi, nrm);
             const auto pair = static_cast<std::size_t>(ci * nc + wall_class);
-            const LinearContact::Params* pp = &contact_table[pair];
-            LinearContact::Params tuned;
+            const LinearContact::Params& p = contact_table[pair];
+            ContactFriction mu{p.friction};
             if (law_of_pair && law_of_pair[pair] >= 0) {
-                tuned = *pp;
                 const Real mu_i = particles.friction[i];
-                tuned.friction = law_friction(law_of_pair[pair], mu_i, mu_i, &slip, vt, tuned.normal_stiffness * overlap, ri);
-                pp = &tuned;
+                mu = law_friction(law_of_pair[pair], mu_i, mu_i, &slip, vt, p.normal_stiffness * overlap, ri);
             }
-            const LinearContact::Params& p = *pp;
-            const auto res = LinearContact::evaluate(p, overlap, nrm, vn, vt, particles.mass[i], shear, dt);
+            const auto res = LinearContact::evaluate(p, mu, overlap, nrm, vn, vt, particles.mass[i], shear, dt);
             damping_work += res.damping_work;
             friction_work += res.friction_work;
             const Vec3 fc = res.normal_force * nrm + res.tangential_force;
@@ -937,23 +930,48 @@ void Solver::compute_forces(bool kick) {
 
 void Solver::update_particle_friction(std::size_t lo, std::size_t hi, bool fresh) {
     Particles& p = particles;
-    const int dim = settings.dimension;
+    const Real* r = p.radius.data();
+    const Real* sum = m_normal_sum.data();
+    Real* sigma = p.normal_stress.data();
+    // Mean normal stress (Love-Weber average over the particle): r sum F_n / (dim x volume),
+    // i.e. sum F_n / (4 pi r^2) for a sphere, sum F_n / (2 pi r) for a disk of unit thickness.
     constexpr Real pi = 3.141592653589793;
-    for (std::size_t i = lo; i < hi; ++i) {
-        // Mean normal stress (Love-Weber average over the particle): sum r F_n / (dim x volume).
-        const Real r = p.radius[i];
-        const Real volume = dim == 2 ? pi * r * r : (4.0 / 3.0) * pi * r * r * r;
-        p.normal_stress[i] = m_normal_sum[i] * r / (dim * volume);
-        const std::int32_t model = m_particle_model_of_class[static_cast<std::size_t>(p.contact_class[i])];
-        if (model < 0) {
-            p.friction[i] = std::numeric_limits<Real>::quiet_NaN();
-            continue;
-        }
-        const friction::Model& m = friction_models[static_cast<std::size_t>(model)];
-        const Real d = m.path_length ? p.path_length[i] : norm(p.position[i] - p.initial_position[i]);
-        const Real mu = friction::mu(m.law, d, norm(p.velocity[i]), p.normal_stress[i]);
-        const Real old = p.friction[i];
-        p.friction[i] = m.monotonic && !fresh && !std::isnan(old) ? std::min(old, mu) : mu;
+    if (settings.dimension == 2) {
+#pragma omp simd
+        for (std::size_t i = lo; i < hi; ++i) sigma[i] = sum[i] / (2 * pi * r[i]);
+    } else {
+#pragma omp simd
+        for (std::size_t i = lo; i < hi; ++i) sigma[i] = sum[i] / (4 * pi * r[i] * r[i]);
+    }
+    // Each law in a loop of its own, with the law's type known, so that the loop vectorizes.
+    const std::int32_t* model_of_class = m_particle_model_of_class.data();
+    const std::int32_t* cls = p.contact_class.data();
+    const Vec3* x = p.position.data();
+    const Vec3* x0 = p.initial_position.data();
+    const Vec3* v = p.velocity.data();
+    const Real* path = p.path_length.data();
+    Real* mu = p.friction.data();
+    for (std::size_t k = 0; k < friction_models.size(); ++k) {
+        const friction::Model& m = friction_models[k];
+        if (m.mode != friction::Model::Mode::particle) continue;
+        const auto model = static_cast<std::int32_t>(k);
+        // The options enter as weights, not as conditions on a constant (GCC does not vectorize
+        // those): forget = +inf makes the old value lose every comparison.
+        const Real forget = m.monotonic && !fresh ? 0.0 : std::numeric_limits<Real>::infinity();
+        const Real w_path = m.path_length ? 1.0 : 0.0;
+        std::visit([&](const auto& shared_law) {
+            const auto law = shared_law;  // a local copy: its constants stay in registers
+#pragma omp simd
+            for (std::size_t i = lo; i < hi; ++i) {
+                const Vec3 moved = x[i] - x0[i];
+                const Real d = w_path * path[i] + (1 - w_path) * std::sqrt(norm2(moved));
+                const Real now = law.mu(d, std::sqrt(norm2(v[i])), sigma[i]);
+                const Real old = mu[i];
+                const Real kept = old + forget;  // NaN (no value yet) loses too
+                const Real next = kept < now ? kept : now;
+                mu[i] = model_of_class[cls[i]] == model ? next : old;
+            }
+        }, m.law);
     }
 }
 

@@ -149,9 +149,18 @@ private:
     BondLoad bond_load(Bond& b, const Kinematics& k, const Vec3& n, Real dist, bool advance) const;
     void anchor_forces();
     void map_bond_contacts();  // m_entry_bond and m_unlisted_bonds from the bonds and the neighbour list
+    /// A contact's friction for LinearContact::evaluate: a known coefficient (law null), or a
+    /// contact-mode law evaluated only if the contact could slide above the law's floor.
+    struct ContactFriction {
+        Real mu_floor = 0;
+        const friction::FrictionLaw* law = nullptr;
+        Real slip = 0, rate = 0, stress = 0;
+        Real floor() const { return mu_floor; }
+        Real operator()() const { return law ? friction::mu(*law, slip, rate, stress) : mu_floor; }
+    };
     /// The friction of one contact under friction model `model` (see friction::Model). slip: the
     /// contact's accumulated slip, advanced here (contact mode).
-    Real law_friction(std::int32_t model, Real mu_i, Real mu_j, Real* slip, const Vec3& vt, Real spring_force, Real r_min) const;
+    ContactFriction law_friction(std::int32_t model, Real mu_i, Real mu_j, Real* slip, const Vec3& vt, Real spring_force, Real r_min) const;
     /// Particle-mode laws: the particles' normal stress from this pass's sums and their new mu.
     void update_particle_friction(std::size_t lo, std::size_t hi, bool fresh);
 
@@ -174,6 +183,7 @@ private:
     std::vector<std::array<std::int64_t, 8>> m_thread_breaks;  // per thread: [0] tension, [1] shear (padded)
     // Friction laws (prepare() derives these from friction_models and friction_model_of_pair).
     std::vector<std::int32_t> m_particle_model_of_class;  // per class: its particle-mode model, or -1
+    std::vector<Real> m_model_floor;                      // per model: friction::floor of its law
     bool m_contact_laws = false;    // some pair uses a contact-mode law: m_slip and m_wall_slip are kept
     bool m_particle_laws = false;   // some model is particle-mode: normal force sums are kept
     std::vector<Real> m_slip;       // accumulated slip per list entry [m] (contact-mode laws)

@@ -4,6 +4,7 @@
 // in CUDA kernels); FrictionLaw holds any of them. Every law is defined for all inputs: d, V
 // and sigma are taken as magnitudes, and V = 0, sigma = 0, d = 0 give finite values (no NaN).
 // Seed 001 (Yigong) fitted its laws with sigma in MPa: the laws convert.
+#include <algorithm>
 #include <cstdint>
 #include <string>
 #include <variant>
@@ -34,6 +35,18 @@ struct Model {
 
 inline Real mu(const FrictionLaw& law, Real d, Real v, Real sigma) {
     return std::visit([&](const auto& l) { return l.mu(d, v, sigma); }, law);
+}
+
+/// The smallest mu the law gives for any d, V and sigma (the contact pass skips evaluating a
+/// law for contacts that stick even at this coefficient).
+inline Real floor(const FrictionLaw& law) {
+    struct Floor {
+        Real operator()(const Constant& c) const { return c.value; }
+        Real operator()(const Mizoguchi& m) const { return std::min(m.mu_inf, m.mu_p); }  // between mu_ss >= mu_inf and mu_p
+        Real operator()(const VelocityWeakening& v) const { return std::min(v.mu_w, v.mu_s); }
+        Real operator()(const SlipWeakening& w) const { return std::min(w.mu_d, w.mu_s); }
+    };
+    return std::visit(Floor{}, law);
 }
 
 /// The named presets: "yigong" (seed 001 Eq. 8), "yigong_full" (Eqs. 6 + 7 in Eq. 1).

@@ -15,6 +15,8 @@
 #include <cmath>
 #include <limits>
 
+#include "talus/friction/fast_math.hpp"
+
 #include "talus/core/hd.hpp"
 #include "talus/core/vec3.hpp"
 
@@ -29,18 +31,26 @@ struct Mizoguchi {
     Real dc_c = 2.5, dc_e = -1.1;    // D_c stress term c sigma^e [m]
     bool cap_at_peak = true;
 
-    /// a x^b, with its limit at x = 0 (infinite for b < 0, a for b = 0, 0 for b > 0).
+    // Branch-free, so that loops over particles vectorize (see fast_math.hpp): every term is
+    // computed, and the special cases are picked by selects on the inputs, since GCC does not
+    // vectorize a select on a constant of the law; those enter as arithmetic instead.
+
+    /// a x^b for x >= 0, with its limit at x = 0 (infinite for b < 0, a for b = 0, 0 for b > 0).
     TALUS_HD static Real power_term(Real a, Real x, Real b) {
-        if (a == 0) return 0;
-        if (x > 0) return a * std::pow(x, b);
-        if (b < 0) return std::numeric_limits<Real>::infinity();
-        return b == 0 ? a : 0;
+        const Real p = a * exp_fast(b * log_fast(x));  // x = 0: log = -inf, so exp gives inf or 0
+        // NaN only from 0 x inf: b = 0 at x = 0 (the limit is a), or a = 0 (the term is 0).
+        const Real fallback = a * static_cast<Real>(b == 0);
+        return p != p ? fallback : p;
+    }
+    /// a exp(-x / c), or 0 when c = 0 (the term is off: -x / 0 = -inf, or NaN at x = 0).
+    TALUS_HD static Real decay_term(Real a, Real x, Real c) {
+        const Real e = a * exp_fast(-x * (1 / c));  // 1 / c: once per loop, not per particle
+        return e != e ? 0 : e;
     }
     TALUS_HD Real steady(Real v, Real sigma_mpa) const {
-        Real ss = mu_inf;
-        if (v_c > 0) ss += mu_p * std::exp(-v / v_c);
-        if (sigma_c > 0) ss += mu_p * std::exp(-sigma_mpa / sigma_c);
-        return cap_at_peak && ss > mu_p ? mu_p : ss;
+        const Real ss = mu_inf + decay_term(mu_p, v, v_c) + decay_term(mu_p, sigma_mpa, sigma_c);
+        const Real cap = mu_p / static_cast<Real>(cap_at_peak);  // no cap: inf (or NaN, which caps nothing either)
+        return ss > cap ? cap : ss;
     }
     TALUS_HD Real weakening_distance(Real v, Real sigma_mpa) const {
         return power_term(dc_a, v, dc_b) + power_term(dc_c, sigma_mpa, dc_e);
@@ -50,11 +60,11 @@ struct Mizoguchi {
         v = std::fabs(v);
         const Real s = std::fabs(sigma) * 1e-6;  // Pa -> MPa
         const Real ss = steady(v, s);
-        if (d == 0) return mu_p;
         const Real dc = weakening_distance(v, s);
-        if (!(dc > 0)) return ss;                     // instant weakening
-        const Real decay = std::exp(-2.995732273553991 * d / dc);  // ln(0.05) = -2.9957; d / inf = 0
-        return ss + (mu_p - ss) * decay;
+        const Real decay = exp_fast(-2.995732273553991 * d / dc);  // ln(0.05) = -2.9957; d / inf = 0
+        Real out = ss + (mu_p - ss) * decay;
+        out = dc > 0 ? out : ss;  // D_c = 0: instant weakening
+        return d == 0 ? mu_p : out;
     }
 };
 

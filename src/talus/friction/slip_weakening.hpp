@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "talus/core/hd.hpp"
+#include "talus/friction/fast_math.hpp"
 #include "talus/core/vec3.hpp"
 
 namespace talus::friction {
@@ -14,8 +15,11 @@ struct SlipWeakening {
     bool exponential = false;
     TALUS_HD Real mu(Real d, Real, Real) const {
         const Real x = std::fabs(d) / d_c;
-        if (exponential) return mu_d + (mu_s - mu_d) * std::exp(-x);
-        return x >= 1 ? mu_d : mu_s - (mu_s - mu_d) * x;
+        const Real smooth = mu_d + (mu_s - mu_d) * exp_fast(-x);
+        const Real linear = x >= 1 ? mu_d : mu_s - (mu_s - mu_d) * x;
+        // Both shapes, then a blend (not a select on the bool), so that loops over particles vectorize.
+        const Real w = exponential ? 1.0 : 0.0;
+        return w * smooth + (1 - w) * linear;
     }
 };
 
