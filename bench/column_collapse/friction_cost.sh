@@ -3,7 +3,9 @@
 # run three ways, alternated A B C A B C: constant friction 0.5, the mizoguchi law (yigong_full
 # constants with mu_p = 0.5: three exp and two pow per evaluation) in particle mode (once per
 # particle per step), and the same law in contact mode (once per touching contact per step).
-# The collapse phase (16,000 steps after the gate opens) is timed on its own, as in run.sh physics.
+# The collapse phase (16,000 steps after the gate opens) is timed on its own, as in run.sh physics:
+# its loop rate (wall clock) and the process's user CPU time, which other tenants of a shared
+# machine disturb less than the wall clock.
 # Usage: bench/column_collapse/friction_cost.sh   (env: REPS=3 THREADS="1 2" OUT=bench/column_collapse/results)
 set -euo pipefail
 py="${PY:-/usr/bin/python3}"
@@ -37,23 +39,25 @@ for rep in $(seq 1 "$reps"); do
       dir="$work/${variant}_$threads"
       rm -rf "$dir"
       "$talus" -q run "$work/$variant.toml" --threads "$threads" --out "$dir" --no-progress --stop-at 0.32
-      "$talus" -q run --resume "$dir" --threads "$threads" --no-progress
+      /usr/bin/time -f "%U" -o "$dir/cpu.txt" "$talus" -q run --resume "$dir" --threads "$threads" --no-progress
       rate=$("$py" -c "import json,sys; print(json.load(open(sys.argv[1]))['particle_steps_per_second'])" "$dir/summary.json")
-      echo "variant=$variant threads=$threads rep=$rep collapse_loop_pstep_per_s=$rate" | tee -a "$log"
+      echo "variant=$variant threads=$threads rep=$rep collapse_loop_pstep_per_s=$rate user_cpu_s=$(tail -1 "$dir/cpu.txt")" | tee -a "$log"
     done
   done
 done
 "$py" - "$log" <<'PY' | tee -a "$log"
 import re, statistics, sys
-rates = {}
+rates, cpu = {}, {}
 for line in open(sys.argv[1]):
-    m = re.match(r"variant=(\w+) threads=(\d+) rep=\d+ collapse_loop_pstep_per_s=([\d.e+]+)", line)
+    m = re.match(r"variant=(\w+) threads=(\d+) rep=\d+ collapse_loop_pstep_per_s=([\d.e+]+) user_cpu_s=([\d.]+)", line)
     if m:
         rates.setdefault((m[1], int(m[2])), []).append(float(m[3]))
+        cpu.setdefault((m[1], int(m[2])), []).append(float(m[4]))
 for threads in sorted({t for _, t in rates}):
-    const = statistics.median(rates[("constant", threads)])
+    const, const_cpu = statistics.median(rates[("constant", threads)]), statistics.median(cpu[("constant", threads)])
     for variant in ("particle", "contact"):
-        law = statistics.median(rates[(variant, threads)])
-        print(f"# threads={threads} {variant}: median {law:.4g} vs constant {const:.4g} pstep/s: the law costs {100 * (const / law - 1):.1f} % of a step")
+        law, law_cpu = statistics.median(rates[(variant, threads)]), statistics.median(cpu[(variant, threads)])
+        print(f"# threads={threads} {variant}: loop {law:.4g} vs {const:.4g} pstep/s (+{100 * (const / law - 1):.1f} % per step), "
+              f"user CPU {law_cpu:.2f} vs {const_cpu:.2f} s (+{100 * (law_cpu / const_cpu - 1):.1f} %)")
 PY
 [[ -n "${KEEP:-}" ]] || rm -rf "$work"

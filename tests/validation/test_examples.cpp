@@ -1,9 +1,12 @@
-// The terrain examples: Maunga Whau (real terrain), the synthetic dip slope and Cidu. The fast case
+// The terrain examples: Maunga Whau (real terrain), the synthetic dip slope, Cidu and the Yigong
+// profile (run in full: 5 s). The fast case
 // builds the Maunga Whau body from its rasters; the *Long* cases run the examples (the first two to rest)
 // and check their deposit maps (make test-all).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <fmt/format.h>
 #include <regex>
 
@@ -78,4 +81,40 @@ TEST(Examples, CiduAnchorReductionFailsAtHalfStrengthLong) {
     EXPECT_NE(rows[4].find(",100.0000"), std::string::npos) << rows[4];  // every anchor broke
     const std::string summary = test::read_file(dir / "out" / "summary.json");
     EXPECT_GT(json_number(summary, "max_displacement_m"), 0);
+}
+
+TEST(Examples, YigongProfileBuildsWithTheLawOnTheMovingMass) {
+    const auto sc = scenario::parse_scenario_file(examples / "yigong_profile" / "scenario.toml");
+    const auto built = scenario::build_simulation(sc, 2);
+    EXPECT_EQ(built.solver.settings.dimension, 2);
+    ASSERT_EQ(built.bodies.size(), 2u);
+    for (const auto& b : built.bodies) EXPECT_NEAR(b.porosity, 0.3, 0.01) << b.name;  // the seed's porosity
+    ASSERT_EQ(built.solver.friction_models.size(), 1u);
+    EXPECT_FALSE(built.solver.friction_model_of_pair.empty());
+}
+
+TEST(Examples, YigongProfileRunsAboutTenKilometres) {
+    // Seed 001: with its friction law the avalanche ran about 10 km, and friction fell from
+    // 0.64 to 0.1 within 5 s of the start.
+    const auto dir = test::temp_dir("example_yigong");
+    ASSERT_EQ(test::run_cli(fmt::format("-q run {} --out {} --no-progress", (examples / "yigong_profile" / "scenario.toml").string(), (dir / "out").string()),
+                            dir / "log.txt"), 0)
+        << test::read_file(dir / "log.txt");
+    EXPECT_NE(test::read_file(dir / "out" / "summary.json").find("\"stopped_by\": \"max_speed_below\""), std::string::npos);
+    // The farthest disks (final x) beyond the crown at x = 700 m.
+    std::ifstream in(dir / "out" / "final_particles.csv");
+    std::string line;
+    std::getline(in, line);
+    std::vector<double> x;
+    while (std::getline(in, line)) x.push_back(std::stod(line.substr(line.find(',') + 1)));
+    std::sort(x.begin(), x.end());
+    const double front = x[static_cast<std::size_t>(0.99 * static_cast<double>(x.size()))];
+    EXPECT_GT(front - 700, 9'000);
+    EXPECT_LT(front - 700, 13'300);  // not beyond the grid
+    std::ifstream mon(dir / "out" / "monitor_source.csv");
+    std::getline(mon, line);
+    double mu_at_5s = 1;
+    while (std::getline(mon, line))
+        if (std::stod(line) <= 5.0) mu_at_5s = std::stod(line.substr(line.rfind(',') + 1));
+    EXPECT_LT(mu_at_5s, 0.1 + 0.05 * 0.54);
 }
