@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # What a friction law costs (issue 5: less than 10 % of a step): the column collapse of size S
-# run three ways, alternated A B C A B C: constant friction 0.5, the mizoguchi law (yigong_full
-# constants with mu_p = 0.5: three exp and two pow per evaluation) in particle mode (once per
-# particle per step), and the same law in contact mode (once per touching contact per step).
+# run three ways, alternated A B C A B C: constant friction 0.5, the Yigong law (seed Eq. 8,
+# with mu_p = 0.5 so that the flow stays comparable) in particle mode (once per particle per
+# step), and the same law in contact mode (once per touching contact that could slide).
+# LAW_KEYS replaces the law's keys, e.g. LAW_KEYS=$'law = "mizoguchi"\nmu_p = 0.5' for Eqs. 6 + 7.
 # The collapse phase (16,000 steps after the gate opens) is timed on its own, as in run.sh physics:
 # its loop rate (wall clock) and the process's user CPU time, which other tenants of a shared
 # machine disturb less than the wall clock.
@@ -22,7 +23,7 @@ base() { sed -e "s/@NY@/$ny/; s/@W@/$w/g; s/@DURATION@/1.6/; s/@EVERY@/0.32/" "$
 law() {  # law MODE: the law on every pair the column takes part in
   echo "[[friction_law]]"
   echo "name = \"weakening\""
-  echo "${LAW_KEYS:-law = \"mizoguchi\"
+  echo "${LAW_KEYS:-law = \"yigong\"
 mu_p = 0.5}"
   echo "mode = \"$1\""
   for g in column floor back side_y0 side_yW end gate; do

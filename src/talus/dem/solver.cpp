@@ -959,18 +959,26 @@ void Solver::update_particle_friction(std::size_t lo, std::size_t hi, bool fresh
         // those): forget = +inf makes the old value lose every comparison.
         const Real forget = m.monotonic && !fresh ? 0.0 : std::numeric_limits<Real>::infinity();
         const Real w_path = m.path_length ? 1.0 : 0.0;
-        std::visit([&](const auto& shared_law) {
-            const auto law = shared_law;  // a local copy: its constants stay in registers
+        auto update = [&](const auto& law, auto evaluate) {
 #pragma omp simd
             for (std::size_t i = lo; i < hi; ++i) {
                 const Vec3 moved = x[i] - x0[i];
                 const Real d = w_path * path[i] + (1 - w_path) * std::sqrt(norm2(moved));
-                const Real now = law.mu(d, std::sqrt(norm2(v[i])), sigma[i]);
+                const Real now = evaluate(law, d, std::sqrt(norm2(v[i])), sigma[i]);
                 const Real old = mu[i];
                 const Real kept = old + forget;  // NaN (no value yet) loses too
                 const Real next = kept < now ? kept : now;
                 mu[i] = model_of_class[cls[i]] == model ? next : old;
             }
+        };
+        std::visit([&](const auto& shared_law) {
+            const auto law = shared_law;  // a local copy: its constants stay in registers
+            using Law = std::decay_t<decltype(law)>;
+            if constexpr (std::is_same_v<Law, friction::Mizoguchi>) {
+                if (law.steady_is_constant())  // seed Eq. 8: two exponentials fewer per particle
+                    return update(law, [](const auto& l, Real d, Real vv, Real s) { return l.template mu<true>(d, vv, s); });
+            }
+            update(law, [](const auto& l, Real d, Real vv, Real s) { return l.mu(d, vv, s); });
         }, m.law);
     }
 }

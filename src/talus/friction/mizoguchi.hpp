@@ -47,19 +47,26 @@ struct Mizoguchi {
         const Real e = a * exp_fast(-x * (1 / c));  // 1 / c: once per loop, not per particle
         return e != e ? 0 : e;
     }
+    /// The steady state; without_terms: V_c = sigma_c = 0 is known (seed Eq. 8), and the two
+    /// exponentials, which would be 0, are not computed (the same result, for loops that know).
+    template <bool without_terms = false>
     TALUS_HD Real steady(Real v, Real sigma_mpa) const {
-        const Real ss = mu_inf + decay_term(mu_p, v, v_c) + decay_term(mu_p, sigma_mpa, sigma_c);
+        Real ss = mu_inf;
+        if constexpr (!without_terms) ss += decay_term(mu_p, v, v_c) + decay_term(mu_p, sigma_mpa, sigma_c);
         const Real cap = mu_p / static_cast<Real>(cap_at_peak);  // no cap: inf (or NaN, which caps nothing either)
         return ss > cap ? cap : ss;
     }
     TALUS_HD Real weakening_distance(Real v, Real sigma_mpa) const {
         return power_term(dc_a, v, dc_b) + power_term(dc_c, sigma_mpa, dc_e);
     }
+    /// True when mu_ss has no V or sigma term (seed Eq. 8): mu<true> may then be used.
+    TALUS_HD bool steady_is_constant() const { return !(v_c > 0) && !(sigma_c > 0); }
+    template <bool without_terms = false>
     TALUS_HD Real mu(Real d, Real v, Real sigma) const {
         d = std::fabs(d);
         v = std::fabs(v);
         const Real s = std::fabs(sigma) * 1e-6;  // Pa -> MPa
-        const Real ss = steady(v, s);
+        const Real ss = steady<without_terms>(v, s);
         const Real dc = weakening_distance(v, s);
         const Real decay = exp_fast(-2.995732273553991 * d / dc);  // ln(0.05) = -2.9957; d / inf = 0
         Real out = ss + (mu_p - ss) * decay;
