@@ -103,6 +103,16 @@ TEST(FrictionLaws, CommandPrintsMuOrACsv) {
     EXPECT_EQ(test::run_cli("friction yigong --d 2:1:0.5", dir / "range.txt"), 2);
 }
 
+TEST(FrictionLaws, Equation8ShortcutGivesTheSameBits) {
+    // The particle pass evaluates Eq. 8 without its (zero) steady-state exponentials.
+    const auto m = std::get<friction::Mizoguchi>(preset("yigong"));
+    ASSERT_TRUE(m.steady_is_constant());
+    EXPECT_FALSE(std::get<friction::Mizoguchi>(preset("yigong_full")).steady_is_constant());
+    for (double d : {0.0, 0.01, 0.5, 3.0, 40.0})
+        for (double v : {0.0, 0.05, 1.0, 30.0})
+            for (double s : {0.0, 1e4, 1.5e6, 2e7}) EXPECT_EQ(m.mu<true>(d, v, s), m.mu(d, v, s)) << d << " " << v << " " << s;
+}
+
 TEST(FrictionLaws, FastExpAndLogAreWithinFourUlp) {
     // The laws' exp and log (friction/fast_math.hpp) against the C library, across the range.
     auto ulps = [](double a, double b) {
