@@ -33,7 +33,8 @@ set(TALUS_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor)
 # sqrt without errno: no branch after every square root in the contact loop (results unchanged).
 add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-fno-math-errno>)
 # Floating-point exceptions are never trapped: selects may compute both sides, so loops with
-# conditions (the friction laws) vectorize. Results do not change.
+# conditions (the friction laws) vectorize. The generated code changes, so results may differ
+# from a build without it in the last bits (as between compilers); each build is deterministic.
 add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-fno-trapping-math>)
 # Vector instructions: x86-64-v3 (AVX2, FMA) when the build machine has them; "generic" for a
 # portable binary. Results are deterministic for a given build and thread count either way.

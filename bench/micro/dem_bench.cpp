@@ -110,6 +110,57 @@ shear_strength = "10 MPa"
 }
 BENCHMARK(BM_BondedBlockSteps)->Args({0, 1})->Args({1, 1})->Args({0, 2})->Args({1, 2})->Unit(benchmark::kMillisecond)->UseRealTime();
 
+/// A random packing poured and settled in a box (the deposit fill), then bonded where particles
+/// touch (arg 1) or left unbonded (arg 0): the usual bonded rock mass, about half as many
+/// bonds per particle as the lattice above. The pour is made once and shared.
+static void BM_BondedRandomPackingSteps(benchmark::State& state) {
+    static const scenario::Scenario sc = scenario::parse_scenario_text(R"(
+[simulation]
+gravity = [0, 0, -9.81]
+[[material]]
+name = "rock"
+density = 2600
+normal_stiffness = 1e8
+shear_stiffness = 5e7
+friction = 0.5
+normal_damping = 0.2
+local_damping = 0.3
+[[wall]]
+kind = "box"
+min = [0, 0, 0]
+max = [2.4, 2.4, 3]
+material = "rock"
+[[body]]
+name = "block"
+material = "rock"
+region = { kind = "box", min = [0, 0, 0], max = [2.4, 2.4, 1.2] }
+fill = { kind = "deposit", radius_min = 0.06, radius_max = 0.09 }
+[[bond]]
+groups = ["block"]
+gap = 1e-3
+normal_stiffness = "1e10 Pa/m"
+shear_stiffness = "5e9 Pa/m"
+tensile_strength = "10 MPa"
+shear_strength = "10 MPa"
+[[stage]]
+name = "bond"
+duration = 1
+install = true
+)", "bench.toml", ".");
+    static const scenario::BuiltSimulation poured = scenario::build_simulation(sc, 1);  // bonds deferred to the stage
+    scenario::BuiltSimulation sim = poured;
+    sim.solver.settings.threads = static_cast<int>(state.range(1));
+    if (state.range(0) != 0) scenario::install_bonds_and_anchors(sim, sc);
+    sim.solver.initialize();
+    for (int k = 0; k < 200; ++k) sim.solver.step();
+    for (auto _ : state) sim.solver.step();
+    state.counters["particles"] = static_cast<double>(sim.solver.particles.size());
+    state.counters["bonds"] = static_cast<double>(sim.solver.bonds.size());
+    state.counters["contacts"] = static_cast<double>(sim.solver.contact_count());
+    state.counters["particle_steps_per_s"] = benchmark::Counter(static_cast<double>(state.iterations() * static_cast<std::int64_t>(sim.solver.particles.size())), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_BondedRandomPackingSteps)->Args({0, 1})->Args({1, 1})->Args({0, 2})->Args({1, 2})->Unit(benchmark::kMillisecond)->UseRealTime();
+
 namespace {
 
 /// A bumpy terrain of about `facets` triangles on a 10 m grid (two per cell quad).

@@ -95,13 +95,23 @@ TEST(LabTests, StrengthScalesWithBondStrengthAndModulusWithBondStiffness) {
 }
 
 TEST(LabTests, DirectShearPeakAboveResidualThatFollowsFriction) {
-    const auto sc = rock(1e9, 1e10, 5);
-    const auto low = calibrate::direct_shear(sc, options(), 1e6);
-    const auto high = calibrate::direct_shear(sc, options(), 3e6);
-    EXPECT_GT(low.peak, 1.3 * low.residual);  // bonded: brittle
-    EXPECT_GT(high.peak, high.residual);
-    // Both strengths grow with the normal stress. (Their slope, a friction, is not tested: on
-    // 100 disks sheared by 10 % of the box it scatters from 0.1 to 0.8 between packings.)
-    EXPECT_GT(high.residual, low.residual);
-    EXPECT_GT(high.peak, low.peak);
+    // On 100 disks sheared by 10 % of the box the residual strength of one packing scatters
+    // (its friction from 0.1 to 0.8): a last-bit change of the arithmetic can reorder the
+    // residuals of two normal stresses. So the residual's growth with normal stress is tested
+    // on the mean of three packings, and so is brittleness; the peaks (bond-controlled) on each.
+    auto sc = rock(1e9, 1e10, 5);
+    double low_peak = 0, low_residual = 0, high_residual = 0;
+    for (const std::int64_t seed : {7, 8, 9}) {
+        sc.simulation.seed = seed;
+        const auto low = calibrate::direct_shear(sc, options(), 1e6);
+        const auto high = calibrate::direct_shear(sc, options(), 3e6);
+        EXPECT_GT(low.peak, low.residual) << seed;
+        EXPECT_GT(high.peak, high.residual) << seed;
+        EXPECT_GT(high.peak, low.peak) << seed;
+        low_peak += low.peak / 3;
+        low_residual += low.residual / 3;
+        high_residual += high.residual / 3;
+    }
+    EXPECT_GT(low_peak, 1.5 * low_residual);  // bonded: brittle (measured 2.5x)
+    EXPECT_GT(high_residual, low_residual);   // measured 1.5x
 }
