@@ -663,8 +663,9 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
                     pair.friction_law = law_name(cr, "friction");
                     for (std::size_t f = 0; f < sc.friction_laws.size(); ++f)
                         if (sc.friction_laws[f].name == *pair.friction_law) pair.friction_model = static_cast<std::int32_t>(f);
+                } else {
+                    pair.friction = cr.quantity("friction", Dimension::dimensionless, true, non_negative("a friction coefficient >= 0 or a [[friction_law]] name")).value_or(0);
                 }
-                else pair.friction = cr.quantity("friction", Dimension::dimensionless, true, non_negative("a friction coefficient >= 0 or a [[friction_law]] name")).value_or(0);
                 cr.check_unknown();
                 k.contacts.push_back(pair);
             }
