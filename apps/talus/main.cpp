@@ -6,6 +6,7 @@
 #include <fmt/ranges.h>
 #include <omp.h>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <unistd.h>
 #include <spdlog/version.h>
@@ -28,6 +29,7 @@
 #include "talus/io/plot.hpp"
 #include "talus/io/vtk.hpp"
 #include "talus/stability/strength_reduction.hpp"
+#include "talus/stability/traction_length.hpp"
 #include "talus/terrain/heightfield.hpp"
 #include "talus/terrain/raster.hpp"
 
@@ -272,6 +274,30 @@ int friction_command(const std::string& name, const std::string& d, const std::s
     return 0;
 }
 
+/// `talus traction-length`: seed 002's lateral length of traction instability.
+int traction_command(const stability::TractionInput& in, bool json) {
+    stability::TractionResult r;
+    try {
+        r = stability::traction_length(in);
+    } catch (const std::invalid_argument& e) {
+        const std::string what = e.what();
+        const auto colon = what.find(':');
+        throw InputError(Diagnostic{"", 0, 0, what.substr(0, colon), what.substr(colon + 2)});
+    }
+    if (json) {
+        io::JsonObject j;
+        j.add("L_H", r.L_H.value_or(std::numeric_limits<double>::quiet_NaN()));  // null when stable
+        j.add("branch", r.branch);
+        j.add(in.trapezoid ? "C" : "A", std::vector<double>(r.coefficients.begin(), r.coefficients.end()));
+        fmt::print("{}\n", j.str());
+    } else if (r.L_H) {
+        fmt::print("L_H = {:.4g} m ({} branch)\n", *r.L_H, r.branch == "x<=L0" ? "x <= L0" : "x > L0");
+    } else {
+        fmt::print("stable: no traction instability\n");
+    }
+    return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -350,6 +376,25 @@ int main(int argc, char** argv) {
     fr_cmd->add_option("--sigma", fr_sigma, "normal stress [MPa], or FROM:TO:STEP; units may be given (\"500 kPa\")")->capture_default_str();
     fr_cmd->add_option("--plot", fr_plot, "write a PNG of mu against d for several V and sigma (default d 0-20 m, V 0.1/1/10/50 m/s, sigma 0.5/1.5/5 MPa)");
 
+    stability::TractionInput tl;
+    std::string tl_shape = "triangle";
+    bool tl_json = false;
+    auto* tl_cmd = app.add_subcommand("traction-length", "lateral length of traction instability of a slope cut at its toe (seed 002, Eqs. 1-10)");
+    tl_cmd->add_option("--alpha", tl.alpha, "bedding dip [deg]")->required();
+    tl_cmd->add_option("--beta", tl.beta, "excavation slope angle [deg]")->required();
+    tl_cmd->add_option("--L0", tl.L0, "width of the weakened zone [m]")->required();
+    tl_cmd->add_option("--unit-weight", tl.unit_weight, "average unit weight of the overlying strata [kN/m3], consistent with strengths in kPa")->required();
+    tl_cmd->add_option("--Sp", tl.Sp, "natural tensile strength [kPa]")->required();
+    tl_cmd->add_option("--cp", tl.cp, "natural cohesion [kPa]")->required();
+    tl_cmd->add_option("--fp", tl.fp, "natural friction coefficient")->required();
+    tl_cmd->add_option("--Sr", tl.Sr, "disturbed tensile strength [kPa]")->required();
+    tl_cmd->add_option("--cr", tl.cr, "disturbed cohesion [kPa]")->required();
+    tl_cmd->add_option("--fr", tl.fr, "disturbed friction coefficient")->required();
+    tl_cmd->add_option("--shape", tl_shape, "triangle (Eq. 9) or trapezoid (Eq. 10, with --h and --x0)")->check(CLI::IsMember({"triangle", "trapezoid"}))->capture_default_str();
+    tl_cmd->add_option("--h", tl.h, "trapezoid height [m]");
+    tl_cmd->add_option("--x0", tl.x0, "abscissa of the slope's apex E [m]");
+    tl_cmd->add_flag("--json", tl_json, "print {\"L_H\": ..., \"branch\": ..., \"A\": [...]}");
+
     app.add_subcommand("info", "print the build: version, backends, threads, dependencies");
 
     try {
@@ -361,6 +406,10 @@ int main(int argc, char** argv) {
     configure_logging(verbosity);
     try {
         if (app.got_subcommand("info")) return print_info();
+        if (app.got_subcommand("traction-length")) {
+            tl.trapezoid = tl_shape == "trapezoid";
+            return traction_command(tl, tl_json);
+        }
         if (app.got_subcommand("friction")) return friction_command(fr_law, fr_d, fr_v, fr_sigma, fr_plot);
         if (app.got_subcommand("lab")) return lab_command(lab_file, lab, lab_tests, lab_normal, lab_csv, lab_json);
         if (app.got_subcommand("srm")) return srm_command(srm_file, srm, srm_reduce, srm_json);

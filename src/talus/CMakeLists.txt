@@ -33,6 +33,7 @@ add_library(talus
   io/run.cpp
   io/plot.cpp
   stability/strength_reduction.cpp
+  stability/traction_length.cpp
   calibrate/lab_tests.cpp
   friction/law.cpp
 )
