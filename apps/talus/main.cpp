@@ -1,4 +1,4 @@
-// talus: landslide runout simulation. Subcommands: run, check, srm, lab, friction, terrain, info.
+// talus: landslide runout simulation. Subcommands: run, check, srm, lab, friction, traction-length, terrain, info.
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <filesystem>
