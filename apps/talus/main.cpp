@@ -5,10 +5,8 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 #include <omp.h>
-#include <fstream>
 #include <limits>
 #include <sstream>
-#include <unistd.h>
 #include <spdlog/version.h>
 #include <toml++/toml.h>
 
@@ -245,45 +243,27 @@ int friction_command(const std::string& name, const std::string& d, const std::s
         if (ss.size() == 1 && ss[0] == 0) ss = {0.5e6, 1.5e6, 5e6};
         if (vs.size() * ss.size() > 24)
             throw InputError(Diagnostic{"", 0, 0, "--plot", fmt::format("{} curves (V x sigma values) would not be readable; expected at most 24", vs.size() * ss.size())});
-        const fs::path table = fs::temp_directory_path() / fmt::format("talus_friction_{}.csv", ::getpid());
-        {
-            std::ofstream out(table);
-            out << "d,v,sigma,mu\n";
-            for (double vv : vs)
-                for (double s : ss)
-                    for (double dd : ds) out << fmt::format("{:.9g},{:.9g},{:.9g},{:.9g}\n", dd, vv, s * 1e-6, friction::mu(law, dd, vv, s));
-        }
-        try {
-            io::run_plot_script("friction_curves", plot, {table.string(), friction::describe(law)});
-        } catch (...) {
-            fs::remove(table);
-            throw;
-        }
-        fs::remove(table);
-        spdlog::info("wrote {}", plot);
-        return 0;
     }
-    if (ds.size() == 1 && vs.size() == 1 && ss.size() == 1) {
+    if (plot.empty() && ds.size() == 1 && vs.size() == 1 && ss.size() == 1) {
         fmt::print("{:.6g}\n", friction::mu(law, ds[0], vs[0], ss[0]));
         return 0;
     }
-    fmt::print("d,v,sigma,mu\n");  // m, m/s, MPa, -
+    std::string table = "d,v,sigma,mu\n";  // m, m/s, MPa, -
     for (double dd : ds)
         for (double vv : vs)
-            for (double s : ss) fmt::print("{:.6g},{:.6g},{:.6g},{:.6g}\n", dd, vv, s * 1e-6, friction::mu(law, dd, vv, s));
+            for (double s : ss) table += fmt::format("{:.6g},{:.6g},{:.6g},{:.6g}\n", dd, vv, s * 1e-6, friction::mu(law, dd, vv, s));
+    if (plot.empty()) {
+        fmt::print("{}", table);
+        return 0;
+    }
+    io::run_plot_script("friction_curves", plot, table, {friction::describe(law)});
+    spdlog::info("wrote {}", plot);
     return 0;
 }
 
 /// `talus traction-length`: seed 002's lateral length of traction instability.
 int traction_command(const stability::TractionInput& in, bool json) {
-    stability::TractionResult r;
-    try {
-        r = stability::traction_length(in);
-    } catch (const std::invalid_argument& e) {
-        const std::string what = e.what();
-        const auto colon = what.find(':');
-        throw InputError(Diagnostic{"", 0, 0, what.substr(0, colon), what.substr(colon + 2)});
-    }
+    const stability::TractionResult r = stability::traction_length(in);
     if (json) {
         io::JsonObject j;
         j.add("L_H", r.L_H.value_or(std::numeric_limits<double>::quiet_NaN()));  // null when stable

@@ -226,7 +226,7 @@ void Solver::rebuild() {
                 m_scratch_key[i * wall_slots + k] = m_wall_key[o * wall_slots + k];
                 m_scratch_shear[i * wall_slots + k] = m_wall_shear[o * wall_slots + k];
                 m_scratch_overlap[i * wall_slots + k] = m_wall_overlap[o * wall_slots + k];
-                m_scratch_slip[i * wall_slots + k] = m_wall_slip[o * wall_slots + k];
+                if (m_contact_laws) m_scratch_slip[i * wall_slots + k] = m_wall_slip[o * wall_slots + k];
                 if (m_rolling_enabled) m_scratch_rolling[i * wall_slots + k] = m_wall_rolling[o * wall_slots + k];
             }
         }
@@ -495,7 +495,7 @@ Real Solver::contact_stress(Real normal_force, Real r_min, int dimension) {
     if (m.mode == friction::Model::Mode::particle) return {std::min(mu_i, mu_j)};
     const Real rate = norm(vt);
     *slip += rate * settings.dt;
-    return {m_model_floor[static_cast<std::size_t>(model)], &m.law, *slip, rate, contact_stress(spring_force, r_min, settings.dimension)};
+    return {m_model_floor[static_cast<std::size_t>(model)], &m.law, *slip, rate, spring_force, r_min, settings.dimension};
 }
 
 void Solver::pair_forces(int thread, std::int32_t lo, std::int32_t hi, bool advance_bonds, Real& damping_work, Real& friction_work) {
@@ -671,7 +671,7 @@ void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& dam
                 if (m_wall_key[base + static_cast<std::size_t>(s)] == key) {
                     shear = m_wall_shear[base + static_cast<std::size_t>(s)];
                     if (m_rolling_enabled) rolling = m_wall_rolling[base + static_cast<std::size_t>(s)];
-                    slip = m_wall_slip[base + static_cast<std::size_t>(s)];
+                    if (m_contact_laws) slip = m_wall_slip[base + static_cast<std::size_t>(s)];
                     break;
                 }
             const Vec3 vi = particles.velocity[i], wi = particles.angular_velocity[i];
@@ -794,7 +794,7 @@ void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& dam
             m_wall_key[base + static_cast<std::size_t>(s)] = new_key[s];
             m_wall_shear[base + static_cast<std::size_t>(s)] = new_shear[s];
             m_wall_overlap[base + static_cast<std::size_t>(s)] = new_overlap[s];
-            m_wall_slip[base + static_cast<std::size_t>(s)] = new_slip[s];
+            if (m_contact_laws) m_wall_slip[base + static_cast<std::size_t>(s)] = new_slip[s];
             if (m_rolling_enabled) m_wall_rolling[base + static_cast<std::size_t>(s)] = new_rolling[s];
         }
         for (int s = nn; s < old_count; ++s) m_wall_key[base + static_cast<std::size_t>(s)] = -1;
@@ -984,7 +984,13 @@ void Solver::update_particle_friction(std::size_t lo, std::size_t hi, bool fresh
 }
 
 void Solver::refresh_friction() {
+    const bool had_contact_laws = m_contact_laws;
     prepare();
+    // Slips are kept only while a contact-mode law is in use: one that starts now starts from 0.
+    if (m_contact_laws && !had_contact_laws) {
+        std::fill(m_slip.begin(), m_slip.end(), 0.0);
+        std::fill(m_wall_slip.begin(), m_wall_slip.end(), 0.0);
+    }
     const std::size_t n = particles.size();
     if (particles.friction.size() != n) particles.friction.assign(n, std::numeric_limits<Real>::quiet_NaN());
     if (particles.normal_stress.size() != n) particles.normal_stress.assign(n, 0);
@@ -1336,7 +1342,8 @@ void Solver::load_state(std::istream& in) {
     m_thread_begin = thread_begin;
     update_thread_reach();
     m_thread_normal.assign(static_cast<std::size_t>(settings.threads), {});
-    refresh_friction();  // also prepare()
+    prepare();           // the flags of the loaded tables first, so the loaded slips are kept
+    refresh_friction();
     map_bond_contacts();
     m_index_of_id.clear();
     for (std::size_t i = 0; i < p.size(); ++i) {

@@ -154,9 +154,10 @@ private:
     struct ContactFriction {
         Real mu_floor = 0;
         const friction::FrictionLaw* law = nullptr;
-        Real slip = 0, rate = 0, stress = 0;
+        Real slip = 0, rate = 0, spring_force = 0, r_min = 0;  // the stress (a division) only if asked
+        int dimension = 3;
         Real floor() const { return mu_floor; }
-        Real operator()() const { return law ? friction::mu(*law, slip, rate, stress) : mu_floor; }
+        Real operator()() const { return law ? friction::mu(*law, slip, rate, contact_stress(spring_force, r_min, dimension)) : mu_floor; }
     };
     /// The friction of one contact under friction model `model` (see friction::Model). slip: the
     /// contact's accumulated slip, advanced here (contact mode).

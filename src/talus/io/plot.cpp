@@ -44,7 +44,7 @@ std::string python_with_matplotlib() {
 
 }  // namespace
 
-void run_plot_script(const std::string& name, const fs::path& out, const std::vector<std::string>& args) {
+void run_plot_script(const std::string& name, const fs::path& out, const std::string& table, const std::vector<std::string>& args) {
     const char* text = plot_script(name);
     if (!text) throw std::logic_error("no plot script named " + name);
     const std::string python = python_with_matplotlib();
@@ -54,7 +54,8 @@ void run_plot_script(const std::string& name, const fs::path& out, const std::ve
     fs::create_directories(dir);
     const fs::path script = dir / (name + ".py"), partial = dir / ("plot" + out.extension().string());
     std::ofstream(script) << text;
-    std::string command = quoted(python) + " " + quoted(script.string()) + " " + quoted(partial.string());
+    std::ofstream(dir / "table.csv") << table;
+    std::string command = quoted(python) + " " + quoted(script.string()) + " " + quoted(partial.string()) + " " + quoted((dir / "table.csv").string());
     for (const auto& a : args) command += " " + quoted(a);
     command += " 2>" + quoted((dir / "stderr.txt").string());
     const int rc = shell(command);

@@ -4,9 +4,13 @@
 #include <numbers>
 #include <stdexcept>
 
+#include "talus/core/error.hpp"
+
 namespace talus::stability {
 
 namespace {
+
+[[noreturn]] void fail(const char* flag, const char* what) { throw InputError(Diagnostic{"", 0, 0, flag, what}); }
 
 /// The seed's root of a x^2 + b x + c = 0, (-b + sqrt(b^2 - 4ac)) / 2a (a linear equation when
 /// a = 0), or nothing when it has no real root.
@@ -20,14 +24,14 @@ std::optional<double> seed_root(double a, double b, double c) {
 }  // namespace
 
 TractionResult traction_length(const TractionInput& in) {
-    if (!(in.beta > in.alpha)) throw std::invalid_argument("--beta: the excavation slope must be steeper than the bedding (beta > alpha)");
-    if (!(in.alpha > 0 && in.alpha < 90)) throw std::invalid_argument("--alpha: expected a bedding dip between 0 and 90 deg");
-    if (!(in.beta <= 90)) throw std::invalid_argument("--beta: expected an excavation slope angle of at most 90 deg");
-    if (!(in.L0 > 0)) throw std::invalid_argument("--L0: expected a weakened width > 0 m");
-    if (!(in.unit_weight > 0)) throw std::invalid_argument("--unit-weight: expected a unit weight > 0 kN/m3");
-    if (in.fp < 0 || in.fr < 0) throw std::invalid_argument(in.fp < 0 ? "--fp: expected a friction coefficient >= 0" : "--fr: expected a friction coefficient >= 0");
-    if (in.Sp < 0 || in.Sr < 0 || in.cp < 0 || in.cr < 0) throw std::invalid_argument("--Sp, --Sr, --cp, --cr: expected strengths >= 0 kPa");
-    if (in.trapezoid && !(in.h > 0)) throw std::invalid_argument("--h: the trapezoid needs a height > 0 m");
+    if (!(in.beta > in.alpha)) fail("--beta", "the excavation slope must be steeper than the bedding (beta > alpha)");
+    if (!(in.alpha > 0 && in.alpha < 90)) fail("--alpha", "expected a bedding dip between 0 and 90 deg");
+    if (!(in.beta <= 90)) fail("--beta", "expected an excavation slope angle of at most 90 deg");
+    if (!(in.L0 > 0)) fail("--L0", "expected a weakened width > 0 m");
+    if (!(in.unit_weight > 0)) fail("--unit-weight", "expected a unit weight > 0 kN/m3");
+    if (in.fp < 0 || in.fr < 0) fail(in.fp < 0 ? "--fp" : "--fr", "expected a friction coefficient >= 0");
+    if (in.Sp < 0 || in.Sr < 0 || in.cp < 0 || in.cr < 0) fail("--Sp, --Sr, --cp, --cr", "expected strengths >= 0 kPa");
+    if (in.trapezoid && !(in.h > 0)) fail("--h", "the trapezoid needs a height > 0 m");
     const double deg = std::numbers::pi / 180, a = in.alpha * deg, b = in.beta * deg;
     const double g = in.unit_weight, L0 = in.L0;
     const double kf = (in.fp - in.fr) / L0, kc = (in.cp - in.cr) / L0, ks = (in.Sp - in.Sr) / L0;  // Eq. 2

@@ -30,7 +30,7 @@ struct TractionResult {
     std::array<double, 6> coefficients; // A11..A23 (triangle) or C11..C23 (trapezoid)
 };
 
-/// Throws std::invalid_argument naming the flag for an impossible geometry or input.
+/// Throws InputError naming the flag for an impossible geometry or input.
 TractionResult traction_length(const TractionInput& in);
 
 }  // namespace talus::stability
