@@ -66,33 +66,36 @@ LinearContact::Params mixed_contact(const MaterialSpec& ma, const MaterialSpec& 
     return p;
 }
 
+namespace {
+
+/// Calls visit(pair index, item) for every class pair whose groups are the item's two groups
+/// (either way round), item by item in order, as `groups = ["a", "b"]` tables apply.
+template <class Item, class Visit>
+void for_group_pairs(const BuiltSimulation& built, const std::vector<Item>& items, Visit&& visit) {
+    const auto nc = static_cast<int>(built.class_group.size());
+    auto group_of = [&](int cls) -> const std::string& { return built.group_names[static_cast<std::size_t>(built.class_group[static_cast<std::size_t>(cls)])]; };
+    for (int a = 0; a < nc; ++a)
+        for (int b = 0; b < nc; ++b)
+            for (const Item& item : items)
+                if ((group_of(a) == item.group_a && group_of(b) == item.group_b) || (group_of(a) == item.group_b && group_of(b) == item.group_a))
+                    visit(static_cast<std::size_t>(a * nc + b), item);
+}
+
+}  // namespace
+
 std::vector<std::int32_t> friction_models_of_pairs(const BuiltSimulation& built, const Scenario& sc, const std::vector<StrengthScaling::Pair>& stage) {
     const auto nc = static_cast<int>(built.class_group.size());
-    auto law_index = [&](const std::string& name) {
-        for (std::size_t f = 0; f < sc.friction_laws.size(); ++f)
-            if (sc.friction_laws[f].name == name) return static_cast<std::int32_t>(f);
-        return std::int32_t{-1};  // the parser reported it
-    };
     auto group_of = [&](int cls) -> const std::string& { return built.group_names[static_cast<std::size_t>(built.class_group[static_cast<std::size_t>(cls)])]; };
-    auto matches = [&](int a, int b, const std::string& ga, const std::string& gb) {
-        return (group_of(a) == ga && group_of(b) == gb) || (group_of(a) == gb && group_of(b) == ga);
-    };
     std::vector<std::int32_t> out(static_cast<std::size_t>(nc * nc), -1);
     std::vector<int> line(out.size(), 0);  // the table that set the pair's law
-    for (int a = 0; a < nc; ++a)
-        for (int b = 0; b < nc; ++b) {
-            const auto idx = static_cast<std::size_t>(a * nc + b);
-            for (const auto& c : sc.contacts) {
-                if (!matches(a, b, c.group_a, c.group_b)) continue;
-                if (c.friction_law) { out[idx] = law_index(*c.friction_law); line[idx] = c.line; }
-                else if (c.friction) out[idx] = -1;
-            }
-            for (const auto& c : stage) {
-                if (!matches(a, b, c.group_a, c.group_b)) continue;
-                out[idx] = c.friction_model;
-                line[idx] = c.line;
-            }
-        }
+    for_group_pairs(built, sc.contacts, [&](std::size_t idx, const ContactSpec& c) {
+        if (c.friction_law) { out[idx] = c.friction_model; line[idx] = c.line; }
+        else if (c.friction) out[idx] = -1;
+    });
+    for_group_pairs(built, stage, [&](std::size_t idx, const StrengthScaling::Pair& c) {
+        out[idx] = c.friction_model;
+        line[idx] = c.line;
+    });
     // A particle carries one mu: its class may be in pairs of one particle-mode law only.
     for (int a = 0; a < nc; ++a) {
         std::int32_t own = -1;
@@ -442,18 +445,11 @@ void install_bonds_and_anchors(BuiltSimulation& built, const Scenario& sc, bool 
 
 void apply_strengths(BuiltSimulation& built, const StrengthScaling& k) {
     dem::Solver& solver = built.solver;
-    const int nc = solver.class_count();
-    auto group_is = [&](int cls, const std::string& name) { return built.group_names[static_cast<std::size_t>(built.class_group[static_cast<std::size_t>(cls)])] == name; };
-    for (int a = 0; a < nc; ++a)
-        for (int b = 0; b < nc; ++b) {
-            const auto idx = static_cast<std::size_t>(a * nc + b);
-            LinearContact::Params p = built.base_contact_table[idx];
-            p.friction *= k.friction;
-            for (const auto& pair : k.contacts)
-                if ((group_is(a, pair.group_a) && group_is(b, pair.group_b)) || (group_is(a, pair.group_b) && group_is(b, pair.group_a)))
-                    p.friction = pair.friction;
-            solver.contact_table[idx] = p;
-        }
+    for (std::size_t idx = 0; idx < solver.contact_table.size(); ++idx) {
+        solver.contact_table[idx] = built.base_contact_table[idx];
+        solver.contact_table[idx].friction *= k.friction;
+    }
+    for_group_pairs(built, k.contacts, [&](std::size_t idx, const StrengthScaling::Pair& pair) { solver.contact_table[idx].friction = pair.friction; });
     const std::size_t bond_tables = built.base_bond_params.size();
     for (std::size_t q = 0; q < bond_tables; ++q) {
         dem::ParallelBond::Params p = built.base_bond_params[q];
@@ -473,11 +469,7 @@ void apply_strengths(BuiltSimulation& built, const StrengthScaling& k) {
     if (!solver.friction_models.empty()) {
         // The scenario's pairs, then the stage's (build_simulation checked every stage's result).
         std::vector<std::int32_t> laws = built.base_friction_model_of_pair;
-        for (int a = 0; a < nc; ++a)
-            for (int b = 0; b < nc; ++b)
-                for (const auto& pair : k.contacts)
-                    if ((group_is(a, pair.group_a) && group_is(b, pair.group_b)) || (group_is(a, pair.group_b) && group_is(b, pair.group_a)))
-                        laws[static_cast<std::size_t>(a * nc + b)] = pair.friction_model;
+        for_group_pairs(built, k.contacts, [&](std::size_t idx, const StrengthScaling::Pair& pair) { laws[idx] = pair.friction_model; });
         const bool any = std::any_of(laws.begin(), laws.end(), [](std::int32_t m) { return m >= 0; });
         if (!any) laws.clear();
         if (laws != solver.friction_model_of_pair) {

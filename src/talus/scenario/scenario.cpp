@@ -3,6 +3,7 @@
 #include "talus/geometry/attitude.hpp"
 
 #include <algorithm>
+#include <tuple>
 #include <cmath>
 #include <fmt/format.h>
 #include <fstream>
@@ -473,14 +474,16 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
     auto is_law_name = [](const toml::node* n) {
         return n && n->is_string() && !parse_quantity(*n->value<std::string>(), Dimension::dimensionless).value;
     };
-    auto law_name = [&](TableReader& r, std::string_view key) -> std::string {
+    // The law's name and its index in sc.friction_laws (-1, reported, if there is none).
+    auto law_named = [&](TableReader& r, std::string_view key) -> std::pair<std::string, std::int32_t> {
         const std::string name = *r.node(key)->value<std::string>();
         std::vector<std::string> names;
         for (const auto& f : sc.friction_laws) names.push_back(f.name);
-        if (std::find(names.begin(), names.end(), name) == names.end())
+        const auto at = std::find(names.begin(), names.end(), name);
+        if (at == names.end())
             d.error(r.where(key), r.key_path(key), fmt::format("\"{}\" is not a number or a [[friction_law]] name; {}", name,
                                                                names.empty() ? std::string("the scenario defines no [[friction_law]]") : known_names_hint(name, names)));
-        return name;
+        return {name, at == names.end() ? -1 : static_cast<std::int32_t>(at - names.begin())};
     };
     for_each_table(root, "contact", d, [&](TableReader& r, std::size_t) {
         ContactSpec c;
@@ -494,7 +497,7 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
             }
         }
         c.line = static_cast<int>(r.where().begin.line);
-        if (is_law_name(r.node("friction"))) c.friction_law = law_name(r, "friction");
+        if (is_law_name(r.node("friction"))) std::tie(c.friction_law, c.friction_model) = law_named(r, "friction");
         else c.friction = r.quantity("friction", Dimension::dimensionless, false, non_negative("a friction coefficient >= 0"));
         c.normal_stiffness = r.quantity("normal_stiffness", Dimension::stiffness, false, positive("a contact stiffness > 0"));
         c.shear_stiffness = r.quantity("shear_stiffness", Dimension::stiffness, false, positive("a contact stiffness > 0"));
@@ -660,9 +663,7 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
                 }
                 pair.line = static_cast<int>(cr.where().begin.line);
                 if (is_law_name(cr.node("friction"))) {
-                    pair.friction_law = law_name(cr, "friction");
-                    for (std::size_t f = 0; f < sc.friction_laws.size(); ++f)
-                        if (sc.friction_laws[f].name == *pair.friction_law) pair.friction_model = static_cast<std::int32_t>(f);
+                    std::tie(pair.friction_law, pair.friction_model) = law_named(cr, "friction");
                 } else {
                     pair.friction = cr.quantity("friction", Dimension::dimensionless, true, non_negative("a friction coefficient >= 0 or a [[friction_law]] name")).value_or(0);
                 }

@@ -64,7 +64,8 @@ struct FrictionLawSpec {
 struct ContactSpec {
     std::string group_a, group_b;
     int line = 0;
-    std::optional<std::string> friction_law;  // friction = "NAME": that [[friction_law]]
+    std::optional<std::string> friction_law;  // friction = "NAME": that [[friction_law]] ...
+    std::int32_t friction_model = -1;         // ... at this index of Scenario::friction_laws
     std::optional<Real> friction, normal_stiffness, shear_stiffness, normal_damping, shear_damping, rolling_friction;
     std::optional<bool> damping_is_rate;
 };
