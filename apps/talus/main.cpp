@@ -5,7 +5,9 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 #include <omp.h>
+#include <cmath>
 #include <limits>
+#include <numbers>
 #include <sstream>
 #include <spdlog/version.h>
 #include <toml++/toml.h>
@@ -261,20 +263,81 @@ int friction_command(const std::string& name, const std::string& d, const std::s
     return 0;
 }
 
-/// `talus traction-length`: seed 002's lateral length of traction instability.
-int traction_command(const stability::TractionInput& in, bool json) {
-    const stability::TractionResult r = stability::traction_length(in);
-    if (json) {
-        io::JsonObject j;
-        j.add("L_H", r.L_H.value_or(std::numeric_limits<double>::quiet_NaN()));  // null when stable
-        j.add("branch", r.branch);
-        j.add(in.trapezoid ? "C" : "A", std::vector<double>(r.coefficients.begin(), r.coefficients.end()));
-        fmt::print("{}\n", j.str());
-    } else if (r.L_H) {
-        fmt::print("L_H = {:.4g} m ({} branch)\n", *r.L_H, r.branch == "x<=L0" ? "x <= L0" : "x > L0");
-    } else {
-        fmt::print("stable: no traction instability\n");
+struct TractionOptions {
+    stability::TractionInput input;
+    std::string shape = "triangle", sweep, plot;
+    std::vector<std::string> ties;
+    bool json = false;
+};
+
+/// `talus traction-length`: seed 002's lateral length of traction instability, for one slope or
+/// over one input (--sweep, a CSV; with --plot a PNG).
+int traction_command(TractionOptions o) {
+    o.input.trapezoid = o.shape == "trapezoid";
+    if (!o.plot.empty() && o.sweep.empty()) throw InputError(Diagnostic{"", 0, 0, "--plot", "a plot needs --sweep NAME=FROM:TO:STEP"});
+    if (!o.ties.empty() && o.sweep.empty()) throw InputError(Diagnostic{"", 0, 0, "--tie", "--tie goes with --sweep"});
+    if (!o.sweep.empty()) {
+        const auto eq = o.sweep.find('=');
+        if (eq == std::string::npos) throw InputError(Diagnostic{"", 0, 0, "--sweep", fmt::format("\"{}\": expected NAME=FROM:TO:STEP", o.sweep)});
+        const std::string name = o.sweep.substr(0, eq);
+        const auto values = values_of(o.sweep.substr(eq + 1), Dimension::dimensionless, 1, "--sweep");
+        std::vector<std::pair<std::string, double>> ties;
+        for (const auto& t : o.ties) {
+            const auto teq = t.find('=');
+            char* end = nullptr;
+            const double k = teq == std::string::npos ? 0 : std::strtod(t.c_str() + teq + 1, &end);
+            if (teq == std::string::npos || end == t.c_str() + teq + 1 || *end != '\0')
+                throw InputError(Diagnostic{"", 0, 0, "--tie", fmt::format("\"{}\": expected NAME=FACTOR (NAME = FACTOR x the swept value)", t)});
+            ties.emplace_back(t.substr(0, teq), k);
+        }
+        const auto rows = stability::traction_sweep(o.input, name, values, ties);
+        std::string table = name;
+        for (const auto& [tied, k] : ties) table += "," + tied;
+        table += ",L_H,branch\n";
+        for (const auto& row : rows) {
+            table += fmt::format("{:.6g}", row.value);
+            for (const auto& [tied, k] : ties) table += fmt::format(",{:.6g}", k * row.value);
+            table += fmt::format(",{},{}\n", row.result.L_H ? fmt::format("{:.6g}", *row.result.L_H) : std::string(), row.result.branch);
+        }
+        if (o.plot.empty()) {
+            fmt::print("{}", table);
+            return 0;
+        }
+        std::string title = fmt::format("{} slope: alpha {:g} deg, beta {:g} deg, L0 {:g} m, unit weight {:g} kN/m3, S_p {:g}, c_p {:g}, S_r {:g}, c_r {:g} kPa, f_p {:g}, f_r {:g}",
+                                        o.shape, o.input.alpha, o.input.beta, o.input.L0, o.input.unit_weight, o.input.Sp, o.input.cp, o.input.Sr, o.input.cr, o.input.fp, o.input.fr);
+        title += fmt::format("; {} swept", name);
+        for (const auto& [tied, k] : ties) title += fmt::format(", {} = {:g} {}", tied, k, name);
+        io::run_plot_script("traction_sweep", o.plot, table, {title});
+        spdlog::info("wrote {}", o.plot);
+        return 0;
     }
+    const stability::TractionResult r = stability::traction_length(o.input);
+    constexpr double none = std::numeric_limits<double>::quiet_NaN();  // null in JSON
+    if (o.json) {
+        io::JsonObject j;
+        j.add("L_H", r.L_H.value_or(none));
+        j.add("branch", r.branch);
+        j.add("unstable_from", r.unstable_from.value_or(none));
+        j.add("whole_slope_beyond", r.whole_slope_beyond.value_or(none));
+        j.add("A", std::vector<double>(r.A.begin(), r.A.end()));
+        if (o.input.trapezoid) {
+            j.add("C", std::vector<double>(r.C.begin(), r.C.end()));
+            j.add("h", r.h).add("x0", r.x0);
+        }
+        fmt::print("{}\n", j.str());
+        return 0;
+    }
+    if (r.L_H) {
+        fmt::print("L_H = {:.4g} m ({} branch); blocks from {:.3g} m to {:.4g} m long slide\n", *r.L_H, r.branch == "x<=L0" ? "x <= L0" : "x > L0",
+                   *r.unstable_from, *r.L_H);
+    } else if (r.branch == "stable") {
+        fmt::print("stable: no traction instability\n");
+    } else {
+        fmt::print("unstable as a whole: every block longer than {:.3g} m slides (f_p = {:g} < tan(alpha) = {:.4g}), so there is no finite L_H\n",
+                   *r.whole_slope_beyond, o.input.fp, std::tan(o.input.alpha * std::numbers::pi / 180));
+    }
+    if (r.L_H && r.whole_slope_beyond)
+        fmt::print("warning: every block longer than {:.3g} m slides too (f_p = {:g} < tan(alpha)): the slope is unstable as a whole\n", *r.whole_slope_beyond, o.input.fp);
     return 0;
 }
 
@@ -356,24 +419,25 @@ int main(int argc, char** argv) {
     fr_cmd->add_option("--sigma", fr_sigma, "normal stress [MPa], or FROM:TO:STEP; units may be given (\"500 kPa\")")->capture_default_str();
     fr_cmd->add_option("--plot", fr_plot, "write a PNG of mu against d for several V and sigma (default d 0-20 m, V 0.1/1/10/50 m/s, sigma 0.5/1.5/5 MPa)");
 
-    stability::TractionInput tl;
-    std::string tl_shape = "triangle";
-    bool tl_json = false;
+    TractionOptions tl;
     auto* tl_cmd = app.add_subcommand("traction-length", "lateral length of traction instability of a slope cut at its toe (seed 002, Eqs. 1-10)");
-    tl_cmd->add_option("--alpha", tl.alpha, "bedding dip [deg]")->required();
-    tl_cmd->add_option("--beta", tl.beta, "excavation slope angle [deg]")->required();
-    tl_cmd->add_option("--L0", tl.L0, "width of the weakened zone [m]")->required();
-    tl_cmd->add_option("--unit-weight", tl.unit_weight, "average unit weight of the overlying strata [kN/m3], consistent with strengths in kPa")->required();
-    tl_cmd->add_option("--Sp", tl.Sp, "natural tensile strength [kPa]")->required();
-    tl_cmd->add_option("--cp", tl.cp, "natural cohesion [kPa]")->required();
-    tl_cmd->add_option("--fp", tl.fp, "natural friction coefficient")->required();
-    tl_cmd->add_option("--Sr", tl.Sr, "disturbed tensile strength [kPa]")->required();
-    tl_cmd->add_option("--cr", tl.cr, "disturbed cohesion [kPa]")->required();
-    tl_cmd->add_option("--fr", tl.fr, "disturbed friction coefficient")->required();
-    tl_cmd->add_option("--shape", tl_shape, "triangle (Eq. 9) or trapezoid (Eq. 10, with --h and --x0)")->check(CLI::IsMember({"triangle", "trapezoid"}))->capture_default_str();
-    tl_cmd->add_option("--h", tl.h, "trapezoid height [m]");
-    tl_cmd->add_option("--x0", tl.x0, "abscissa of the slope's apex E [m]");
-    tl_cmd->add_flag("--json", tl_json, "print {\"L_H\": ..., \"branch\": ..., \"A\": [...]}");
+    tl_cmd->add_option("--alpha", tl.input.alpha, "bedding dip [deg]")->required();
+    tl_cmd->add_option("--beta", tl.input.beta, "excavation slope angle [deg]")->required();
+    tl_cmd->add_option("--L0", tl.input.L0, "width of the weakened zone [m]")->required();
+    tl_cmd->add_option("--unit-weight", tl.input.unit_weight, "average unit weight of the overlying strata [kN/m3], consistent with strengths in kPa")->required();
+    tl_cmd->add_option("--Sp", tl.input.Sp, "natural tensile strength [kPa]")->required();
+    tl_cmd->add_option("--cp", tl.input.cp, "natural cohesion [kPa]")->required();
+    tl_cmd->add_option("--fp", tl.input.fp, "natural friction coefficient")->required();
+    tl_cmd->add_option("--Sr", tl.input.Sr, "disturbed tensile strength [kPa]")->required();
+    tl_cmd->add_option("--cr", tl.input.cr, "disturbed cohesion [kPa]")->required();
+    tl_cmd->add_option("--fr", tl.input.fr, "disturbed friction coefficient")->required();
+    tl_cmd->add_option("--shape", tl.shape, "triangle (Eq. 9) or trapezoid (Eq. 10: behind the crest the ground parallels the bedding)")->check(CLI::IsMember({"triangle", "trapezoid"}))->capture_default_str();
+    tl_cmd->add_option("--h", tl.input.h, "trapezoid: the crest's height above the sliding plane [m]");
+    tl_cmd->add_option("--x0", tl.input.x0, "trapezoid: the crest's abscissa along the bedding [m] (h = x0 tan(beta - alpha); give either)");
+    tl_cmd->add_flag("--json", tl.json, "print {\"L_H\", \"branch\", \"unstable_from\", \"whole_slope_beyond\", \"A\": [...]} (and \"C\" for the trapezoid)");
+    tl_cmd->add_option("--sweep", tl.sweep, "NAME=FROM:TO:STEP: a CSV of L_H over one input (alpha, beta, L0, unit-weight, Sp, cp, fp, Sr, cr, fr, h, x0)");
+    tl_cmd->add_option("--tie", tl.ties, "NAME=K with --sweep: NAME follows the swept input, NAME = K x its value (repeatable)");
+    tl_cmd->add_option("--plot", tl.plot, "with --sweep: write a PNG of L_H against the swept input");
 
     app.add_subcommand("info", "print the build: version, backends, threads, dependencies");
 
@@ -386,10 +450,7 @@ int main(int argc, char** argv) {
     configure_logging(verbosity);
     try {
         if (app.got_subcommand("info")) return print_info();
-        if (app.got_subcommand("traction-length")) {
-            tl.trapezoid = tl_shape == "trapezoid";
-            return traction_command(tl, tl_json);
-        }
+        if (app.got_subcommand("traction-length")) return traction_command(tl);
         if (app.got_subcommand("friction")) return friction_command(fr_law, fr_d, fr_v, fr_sigma, fr_plot);
         if (app.got_subcommand("lab")) return lab_command(lab_file, lab, lab_tests, lab_normal, lab_csv, lab_json);
         if (app.got_subcommand("srm")) return srm_command(srm_file, srm, srm_reduce, srm_json);
