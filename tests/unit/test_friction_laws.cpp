@@ -39,12 +39,14 @@ TEST(FrictionLaws, YigongPresetIsEquation8) {
     EXPECT_NEAR(friction::mu(law, 0.5, 1.0, 1e6), 0.42884, 1e-4);
     // d = 1 m, V = 5 m/s, sigma = 2 MPa: D_c = 0.52 x 0.25873 + 2.5 x 0.46652 = 1.3008 m, mu = 0.15398.
     EXPECT_NEAR(friction::mu(law, 1.0, 5.0, 2e6), 0.15398, 1e-4);
+    // Against libm in double: the law's exp and log are single precision (fast_math.hpp), so
+    // within 1e-6 of a mu of order 0.1-0.6.
     for (double d : {0.0, 0.1, 1.0, 10.0, 100.0})
         for (double v : {0.01, 0.5, 3.0, 30.0})
-            for (double s : {0.05, 0.5, 2.0, 20.0}) EXPECT_NEAR(friction::mu(law, d, v, s * 1e6), eq8(d, v, s), 1e-12) << d << " " << v << " " << s;
+            for (double s : {0.05, 0.5, 2.0, 20.0}) EXPECT_NEAR(friction::mu(law, d, v, s * 1e6), eq8(d, v, s), 1e-6) << d << " " << v << " " << s;
     // From the peak 0.64 to the steady 0.1.
     EXPECT_DOUBLE_EQ(friction::mu(law, 0, 1, 1e6), 0.64);
-    EXPECT_NEAR(friction::mu(law, 1e4, 1, 1e6), 0.1, 1e-12);
+    EXPECT_NEAR(friction::mu(law, 1e4, 1, 1e6), 0.1, 1e-6);
 }
 
 TEST(FrictionLaws, YigongFullIsEquations6And7CappedAtThePeak) {
@@ -54,7 +56,7 @@ TEST(FrictionLaws, YigongFullIsEquations6And7CappedAtThePeak) {
             for (double s : {1.0, 2.0, 20.0}) {
                 const double ss = 0.10 + 0.64 * (std::exp(-6.4 * v) + std::exp(-1.6 * s));
                 if (ss > 0.64) continue;  // below: capped
-                EXPECT_NEAR(friction::mu(law, d, v, s * 1e6), eq1_6_7(d, v, s), 1e-12);
+                EXPECT_NEAR(friction::mu(law, d, v, s * 1e6), eq1_6_7(d, v, s), 1e-6);
             }
     // At low V and sigma Eq. 6 exceeds the peak (0.1 + 0.64 x (1 + 1) = 1.38 at rest): capped,
     // the law neither strengthens with slip nor exceeds mu_p.
@@ -114,30 +116,31 @@ TEST(FrictionLaws, Equation8ShortcutGivesTheSameBits) {
 }
 
 TEST(FrictionLaws, FastExpAndLogAreWithinFourUlp) {
-    // The laws' exp and log (friction/fast_math.hpp) against the C library, across the range.
-    auto ulps = [](double a, double b) {
+    // The laws' single-precision exp and log (friction/fast_math.hpp) against the C library in
+    // float, across the range.
+    auto ulps = [](float a, float b) {
         if (a == b) return 0.0;
-        return std::fabs(a - b) / (std::nextafter(std::fabs(b), INFINITY) - std::fabs(b));
+        return static_cast<double>(std::fabs(a - b)) / (std::nextafter(std::fabs(b), INFINITY) - std::fabs(b));
     };
     double worst_exp = 0, worst_log = 0;
-    for (double x = -707.9; x < 709; x += 0.01234567) worst_exp = std::max(worst_exp, ulps(friction::exp_fast(x), std::exp(x)));
-    for (double x = -1e-3; x < 1e-3; x += 1.234567e-7) worst_exp = std::max(worst_exp, ulps(friction::exp_fast(x), std::exp(x)));
-    for (double x = 1e-300; x < 1e300; x *= 1.0123456) worst_log = std::max(worst_log, ulps(friction::log_fast(x), std::log(x)));
-    for (double x = 0.9; x < 1.1; x += 1.234567e-6) worst_log = std::max(worst_log, ulps(friction::log_fast(x), std::log(x)));
+    for (float x = -86.9f; x < 88; x += 0.0012345f) worst_exp = std::max(worst_exp, ulps(friction::exp_fast(x), std::exp(x)));
+    for (float x = -1e-3f; x < 1e-3f; x += 1.234567e-7f) worst_exp = std::max(worst_exp, ulps(friction::exp_fast(x), std::exp(x)));
+    for (float x = 1.2e-38f; x < 3e38f; x *= 1.0012345f) worst_log = std::max(worst_log, ulps(friction::log_fast(x), std::log(x)));
+    for (float x = 0.9f; x < 1.1f; x += 1.234567e-6f) worst_log = std::max(worst_log, ulps(friction::log_fast(x), std::log(x)));
     EXPECT_LE(worst_exp, 4) << "exp";
     EXPECT_LE(worst_log, 4) << "log";
     // The edges.
-    const double inf = std::numeric_limits<double>::infinity(), nan = std::numeric_limits<double>::quiet_NaN();
-    EXPECT_EQ(friction::exp_fast(0), 1.0);
-    EXPECT_EQ(friction::exp_fast(-800), 0.0);
-    EXPECT_EQ(friction::exp_fast(-inf), 0.0);
-    EXPECT_EQ(friction::exp_fast(800), inf);
+    const float inf = std::numeric_limits<float>::infinity(), nan = std::numeric_limits<float>::quiet_NaN();
+    EXPECT_EQ(friction::exp_fast(0.0f), 1.0f);
+    EXPECT_EQ(friction::exp_fast(-100.0f), 0.0f);
+    EXPECT_EQ(friction::exp_fast(-inf), 0.0f);
+    EXPECT_EQ(friction::exp_fast(100.0f), inf);
     EXPECT_EQ(friction::exp_fast(inf), inf);
     EXPECT_TRUE(std::isnan(friction::exp_fast(nan)));
-    EXPECT_EQ(friction::log_fast(1), 0.0);
-    EXPECT_EQ(friction::log_fast(0), -inf);
+    EXPECT_EQ(friction::log_fast(1.0f), 0.0f);
+    EXPECT_EQ(friction::log_fast(0.0f), -inf);
     EXPECT_EQ(friction::log_fast(inf), inf);
-    EXPECT_TRUE(std::isnan(friction::log_fast(-1)));
+    EXPECT_TRUE(std::isnan(friction::log_fast(-1.0f)));
     EXPECT_TRUE(std::isnan(friction::log_fast(nan)));
 }
 
@@ -193,13 +196,13 @@ shape = "exponential"
 )";
     const auto sc = scenario::parse_scenario_file(dir / "laws.toml");
     ASSERT_EQ(sc.friction_laws.size(), 4u);
-    EXPECT_NEAR(friction::mu(sc.friction_laws[0].model.law, 0.5, 1, 1e6), eq8(0.5, 1, 1), 1e-12);
+    EXPECT_NEAR(friction::mu(sc.friction_laws[0].model.law, 0.5, 1, 1e6), eq8(0.5, 1, 1), 1e-6);
     const auto& m = std::get<friction::Mizoguchi>(sc.friction_laws[1].model.law);
     EXPECT_DOUBLE_EQ(m.mu_p, 0.5);
     EXPECT_DOUBLE_EQ(m.sigma_c, 2.0);  // kept in MPa
     EXPECT_DOUBLE_EQ(m.v_c, 1 / 6.4);  // the rest from yigong_full
     EXPECT_NEAR(friction::mu(sc.friction_laws[2].model.law, 0, 2.0, 0), 0.4, 1e-12);
-    EXPECT_NEAR(friction::mu(sc.friction_laws[3].model.law, 0.5, 0, 0), 0.2 + 0.4 * std::exp(-1.0), 1e-12);
+    EXPECT_NEAR(friction::mu(sc.friction_laws[3].model.law, 0.5, 0, 0), 0.2 + 0.4 * std::exp(-1.0), 1e-6);
     ASSERT_EQ(test::run_cli("friction " + (dir / "laws.toml").string() + ":eq8 --d 0.5 --v 1 --sigma 1", dir / "out.txt"), 0) << test::read_file(dir / "out.txt");
     EXPECT_NEAR(std::stod(test::read_file(dir / "out.txt")), eq8(0.5, 1, 1), 1e-5);
     EXPECT_EQ(test::run_cli("friction " + (dir / "laws.toml").string() + ":nope", dir / "bad.txt"), 2);

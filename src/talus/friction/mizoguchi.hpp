@@ -35,29 +35,34 @@ struct Mizoguchi {
     // computed, and the special cases are picked by selects on the inputs, since GCC does not
     // vectorize a select on a constant of the law; those enter as arithmetic instead.
 
+    // The transcendental parts in float (fast_math.hpp), the combination in double.
+
     /// a x^b for x >= 0, with its limit at x = 0 (infinite for b < 0, a for b = 0, 0 for b > 0).
-    TALUS_HD static Real power_term(Real a, Real x, Real b) {
-        const Real p = a * exp_fast(b * log_fast(x));  // x = 0: log = -inf, so exp gives inf or 0
+    TALUS_HD static float power_term(float a, float x, float b) {
+        const float p = a * exp_fast(b * log_fast(x));  // x = 0: log = -inf, so exp gives inf or 0
         // NaN only from 0 x inf: b = 0 at x = 0 (the limit is a), or a = 0 (the term is 0).
-        const Real fallback = a * static_cast<Real>(b == 0);
+        const float fallback = a * static_cast<float>(b == 0);
         return p != p ? fallback : p;
     }
-    /// a exp(-x / c), or 0 when c = 0 (the term is off: -x / 0 = -inf, or NaN at x = 0).
-    TALUS_HD static Real decay_term(Real a, Real x, Real c) {
-        const Real e = a * exp_fast(-x * (1 / c));  // 1 / c: once per loop, not per particle
-        return e != e ? 0 : e;
+    /// exp(-x / c), or 0 when c = 0 (the term is off: -x / 0 = -inf, or NaN at x = 0).
+    TALUS_HD static float decay_term(float x, float c) {
+        const float e = exp_fast(-x * (1 / c));  // 1 / c: once per loop, not per particle
+        return e != e ? 0.0f : e;
     }
     /// The steady state; without_terms: V_c = sigma_c = 0 is known (seed Eq. 8), and the two
     /// exponentials, which would be 0, are not computed (the same result, for loops that know).
     template <bool without_terms = false>
     TALUS_HD Real steady(Real v, Real sigma_mpa) const {
         Real ss = mu_inf;
-        if constexpr (!without_terms) ss += decay_term(mu_p, v, v_c) + decay_term(mu_p, sigma_mpa, sigma_c);
+        if constexpr (!without_terms)
+            ss += mu_p * static_cast<Real>(decay_term(static_cast<float>(v), static_cast<float>(v_c)) +
+                                           decay_term(static_cast<float>(sigma_mpa), static_cast<float>(sigma_c)));
         const Real cap = mu_p / static_cast<Real>(cap_at_peak);  // no cap: inf (or NaN, which caps nothing either)
         return ss > cap ? cap : ss;
     }
-    TALUS_HD Real weakening_distance(Real v, Real sigma_mpa) const {
-        return power_term(dc_a, v, dc_b) + power_term(dc_c, sigma_mpa, dc_e);
+    TALUS_HD float weakening_distance(Real v, Real sigma_mpa) const {
+        return power_term(static_cast<float>(dc_a), static_cast<float>(v), static_cast<float>(dc_b)) +
+               power_term(static_cast<float>(dc_c), static_cast<float>(sigma_mpa), static_cast<float>(dc_e));
     }
     /// True when mu_ss has no V or sigma term (seed Eq. 8): mu<true> may then be used.
     TALUS_HD bool steady_is_constant() const { return !(v_c > 0) && !(sigma_c > 0); }
@@ -67,10 +72,10 @@ struct Mizoguchi {
         v = std::fabs(v);
         const Real s = std::fabs(sigma) * 1e-6;  // Pa -> MPa
         const Real ss = steady<without_terms>(v, s);
-        const Real dc = weakening_distance(v, s);
-        const Real decay = exp_fast(-2.995732273553991 * d / dc);  // ln(0.05) = -2.9957; d / inf = 0
+        const float dc = weakening_distance(v, s);
+        const Real decay = exp_fast(-2.99573227f * static_cast<float>(d) / dc);  // ln(0.05) = -2.9957; d / inf = 0
         Real out = ss + (mu_p - ss) * decay;
-        out = dc > 0 ? out : ss;  // D_c = 0: instant weakening
+        out = dc > 0.0f ? out : ss;  // D_c = 0: instant weakening
         return d == 0 ? mu_p : out;
     }
 };

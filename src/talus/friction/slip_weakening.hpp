@@ -15,7 +15,7 @@ struct SlipWeakening {
     bool exponential = false;
     TALUS_HD Real mu(Real d, Real, Real) const {
         const Real x = std::fabs(d) / d_c;
-        const Real smooth = mu_d + (mu_s - mu_d) * exp_fast(-x);
+        const Real smooth = mu_d + (mu_s - mu_d) * static_cast<Real>(exp_fast(static_cast<float>(-x)));
         const Real linear = x >= 1 ? mu_d : mu_s - (mu_s - mu_d) * x;
         // Both shapes, then a blend (not a select on the bool), so that loops over particles vectorize.
         const Real w = exponential ? 1.0 : 0.0;
