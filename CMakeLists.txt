@@ -28,6 +28,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 find_package(CLI11 REQUIRED)
 find_package(GDAL REQUIRED)
+find_package(Eigen3 REQUIRED NO_MODULE)
 
 set(TALUS_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor)
 # sqrt without errno: no branch after every square root in the contact loop (results unchanged).
@@ -36,8 +37,10 @@ add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-fno-math-errno>)
 # conditions (the friction laws) vectorize. The generated code changes, so results may differ
 # from a build without it in the last bits (as between compilers); each build is deterministic.
 add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-fno-trapping-math>)
-# Vector instructions: x86-64-v3 (AVX2, FMA) when the build machine has them; "generic" for a
-# portable binary. Results are deterministic for a given build and thread count either way.
+# Vector instructions: the build machine's level, x86-64-v4 (AVX-512 F/BW/CD/DQ/VL, 32 vector
+# registers: the friction laws' update loop runs 1.3x faster than with v3, bench/RESULTS.md) or
+# x86-64-v3 (AVX2, FMA); "generic" for a portable binary. Results are deterministic for a given
+# build and thread count either way.
 set(TALUS_ARCH "auto" CACHE STRING "auto | generic | any -march value")
 if(TALUS_ARCH STREQUAL "auto")
   set(TALUS_ARCH "generic")
@@ -45,6 +48,10 @@ if(TALUS_ARCH STREQUAL "auto")
     file(READ /proc/cpuinfo _cpuinfo)
     if(_cpuinfo MATCHES " avx2 " AND _cpuinfo MATCHES " fma " AND _cpuinfo MATCHES " bmi2 ")
       set(TALUS_ARCH "x86-64-v3")
+      if(_cpuinfo MATCHES " avx512f " AND _cpuinfo MATCHES " avx512bw " AND _cpuinfo MATCHES " avx512cd "
+         AND _cpuinfo MATCHES " avx512dq " AND _cpuinfo MATCHES " avx512vl ")
+        set(TALUS_ARCH "x86-64-v4")
+      endif()
     endif()
   endif()
 endif()

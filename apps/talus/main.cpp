@@ -1,7 +1,8 @@
-// talus: landslide runout simulation. Subcommands: run, check, srm, lab, friction, traction-length, terrain, info.
+// talus: landslide runout simulation. Subcommands: run, check, srm, lab, friction, traction-length, cracks, terrain, info.
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 #include <omp.h>
@@ -13,6 +14,8 @@
 #include <toml++/toml.h>
 
 #include "talus/build_info.hpp"
+
+#include "talus/analysis/cracks.hpp"
 #ifdef TALUS_HAVE_CUDA
 #include "talus/backend/cuda.hpp"
 #endif
@@ -341,6 +344,78 @@ int traction_command(TractionOptions o) {
     return 0;
 }
 
+struct CrackCommand {
+    std::string dir, link, min_length, after, mode = "tension", csv;
+    bool json = false;
+};
+
+/// `talus cracks DIR`: cluster a run's bond breaks into crack traces, in the order they formed.
+int cracks_command(const CrackCommand& o) {
+    const fs::path dir = o.dir;
+    auto breaks = analysis::read_bond_breaks((dir / "bond_breaks.csv").string());
+    if (!o.after.empty()) {  // e.g. the breaks of a preparation stage left out
+        const double t0 = values_of(o.after, Dimension::time, 1, "--after").at(0);
+        std::erase_if(breaks, [&](const dem::BondBreak& b) { return b.time < t0; });
+    }
+    // Defaults scale with the particles: link 2 mean diameters, minimum trace 5 diameters.
+    double mean_radius = 0;
+    if (o.link.empty() || o.min_length.empty()) {
+        const fs::path table = dir / "final_particles.csv";
+        std::ifstream in(table);
+        if (!in) throw InputError(Diagnostic{table.string(), 0, 0, "--link, --min-length", "the defaults need the run's final_particles.csv; give both lengths instead"});
+        std::string line;
+        std::getline(in, line);
+        std::size_t count = 0;
+        while (std::getline(in, line)) {
+            std::stringstream ss(line);
+            std::string v;
+            for (int k = 0; k <= 7 && std::getline(ss, v, ','); ++k) {}
+            mean_radius += std::stod(v);
+            ++count;
+        }
+        if (count == 0) throw InputError(Diagnostic{table.string(), 2, 0, "", "no particles"});
+        mean_radius /= static_cast<double>(count);
+    }
+    analysis::CrackOptions opt;
+    opt.link_distance = o.link.empty() ? 4 * mean_radius : values_of(o.link, Dimension::length, 1, "--link").at(0);
+    opt.min_length = o.min_length.empty() ? 10 * mean_radius : values_of(o.min_length, Dimension::length, 1, "--min-length").at(0);
+    if (!(opt.link_distance > 0) || !(opt.min_length > 0)) throw InputError(Diagnostic{"", 0, 0, "--link, --min-length", "expected lengths > 0 m"});
+    opt.tension = o.mode != "shear";
+    opt.shear = o.mode != "tension";
+    const auto report = analysis::find_cracks(breaks, opt);
+    auto dip = [](const analysis::Crack& c) { return std::asin(std::min(1.0, std::fabs(c.direction.z))) * 180 / std::numbers::pi; };
+    std::string table = "crack,formed_at,started_at,breaks,length,centroid_x,centroid_y,centroid_z,dip_deg,end_a_x,end_a_y,end_a_z,end_b_x,end_b_y,end_b_z\n";
+    for (std::size_t k = 0; k < report.cracks.size(); ++k) {
+        const auto& c = report.cracks[k];
+        table += fmt::format("{},{:.6g},{:.6g},{},{:.4g},{:.6g},{:.6g},{:.6g},{:.3g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g}\n", k + 1, c.formed_at, c.started_at,
+                             c.breaks, c.length, c.centroid.x, c.centroid.y, c.centroid.z, dip(c), c.end_a.x, c.end_a.y, c.end_a.z, c.end_b.x, c.end_b.y, c.end_b.z);
+    }
+    if (!o.csv.empty()) {
+        std::ofstream(o.csv) << table;
+        spdlog::info("wrote {}", o.csv);
+    }
+    if (o.json) {
+        io::JsonObject j;
+        j.add("breaks", static_cast<double>(report.events)).add("microcracks", static_cast<double>(report.isolated));
+        j.add("link_distance_m", opt.link_distance).add("min_length_m", opt.min_length);
+        std::vector<io::JsonObject> rows;
+        for (const auto& c : report.cracks) {
+            io::JsonObject row;
+            row.add("formed_at", c.formed_at).add("started_at", c.started_at).add("breaks", static_cast<double>(c.breaks)).add("length_m", c.length);
+            row.add("centroid", std::vector<double>{c.centroid.x, c.centroid.y, c.centroid.z}).add("dip_deg", dip(c));
+            row.add("end_a", std::vector<double>{c.end_a.x, c.end_a.y, c.end_a.z}).add("end_b", std::vector<double>{c.end_b.x, c.end_b.y, c.end_b.z});
+            rows.push_back(row);
+        }
+        j.add("cracks", rows);
+        fmt::print("{}\n", j.str());
+        return 0;
+    }
+    fmt::print("{} {} breaks: {} cracks, {} microcracks (link {:.3g} m, cracks from {:.3g} m long)\n", report.events, o.mode, report.cracks.size(),
+               report.isolated, opt.link_distance, opt.min_length);
+    if (o.csv.empty()) fmt::print("{}", table);
+    return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -439,6 +514,16 @@ int main(int argc, char** argv) {
     tl_cmd->add_option("--tie", tl.ties, "NAME=K with --sweep: NAME follows the swept input, NAME = K x its value (repeatable)");
     tl_cmd->add_option("--plot", tl.plot, "with --sweep: write a PNG of L_H against the swept input");
 
+    CrackCommand cr;
+    auto* cr_cmd = app.add_subcommand("cracks", "cluster a run's bond breaks (bond_breaks.csv) into crack traces, in the order they formed");
+    cr_cmd->add_option("DIR", cr.dir, "output directory of a run with bonds")->required()->check(CLI::ExistingDirectory);
+    cr_cmd->add_option("--link", cr.link, "breaks closer than this are one crack (default 2 mean particle diameters)");
+    cr_cmd->add_option("--min-length", cr.min_length, "a cluster is a crack once its trace is this long (default 5 mean diameters)");
+    cr_cmd->add_option("--after", cr.after, "only breaks at or after this time (e.g. the start of a stage), in s");
+    cr_cmd->add_option("--mode", cr.mode, "which breaks count: tension, shear or all")->check(CLI::IsMember({"tension", "shear", "all"}))->capture_default_str();
+    cr_cmd->add_option("--csv", cr.csv, "write the cracks as CSV to this file");
+    cr_cmd->add_flag("--json", cr.json, "print the cracks as JSON");
+
     app.add_subcommand("info", "print the build: version, backends, threads, dependencies");
 
     try {
@@ -450,6 +535,7 @@ int main(int argc, char** argv) {
     configure_logging(verbosity);
     try {
         if (app.got_subcommand("info")) return print_info();
+        if (app.got_subcommand("cracks")) return cracks_command(cr);
         if (app.got_subcommand("traction-length")) return traction_command(tl);
         if (app.got_subcommand("friction")) return friction_command(fr_law, fr_d, fr_v, fr_sigma, fr_plot);
         if (app.got_subcommand("lab")) return lab_command(lab_file, lab, lab_tests, lab_normal, lab_csv, lab_json);

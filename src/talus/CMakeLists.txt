@@ -36,10 +36,11 @@ add_library(talus
   stability/traction_length.cpp
   calibrate/lab_tests.cpp
   friction/law.cpp
+  analysis/cracks.cpp
 )
 target_include_directories(talus PUBLIC ${PROJECT_SOURCE_DIR}/src ${PROJECT_BINARY_DIR}/generated)
 target_compile_options(talus PRIVATE ${TALUS_WARNINGS})
-target_link_libraries(talus PUBLIC OpenMP::OpenMP_CXX fmt::fmt spdlog::spdlog PkgConfig::TOMLPP GDAL::GDAL)
+target_link_libraries(talus PUBLIC OpenMP::OpenMP_CXX fmt::fmt spdlog::spdlog PkgConfig::TOMLPP GDAL::GDAL Eigen3::Eigen)
 target_compile_definitions(talus PUBLIC TALUS_VERSION="${PROJECT_VERSION}")
 if(TALUS_CUDA)
   target_compile_definitions(talus PUBLIC TALUS_HAVE_CUDA=1)

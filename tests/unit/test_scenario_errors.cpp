@@ -1,5 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <fmt/format.h>
+#include <fstream>
+
 #include "talus/core/error.hpp"
 #include "test_support.hpp"
 
@@ -258,4 +261,42 @@ TEST(ScenarioErrors, FrictionLawUseSaysWhatIsWrong) {
     EXPECT_NE(e.find("would use two particle-mode friction laws"), std::string::npos) << e;
     e = errors_of(staged + laws + "[[stage]]\nduration = 1\ncontacts = [{ groups = [\"particles\", \"other\"], friction = \"nope\" }]\n");
     EXPECT_NE(e.find("stage[0].contacts[0].friction: \"nope\" is not a number or a [[friction_law]] name"), std::string::npos) << e;
+}
+
+TEST(ScenarioErrors, StageRemovesWallsByName) {
+    // A stage's remove_walls names [[wall]]s; an unknown one is an error listing the walls.
+    std::string walls = base + R"(
+[[wall]]
+name = "floor"
+kind = "plane"
+point = [0, 0, 0.9]
+normal = [0, 0, 1]
+material = "rock"
+[[stage]]
+name = "hold"
+duration = "0.2 s"
+[[stage]]
+name = "drop"
+duration = "0.3 s"
+remove_walls = ["flor"]
+)";
+    const std::string duration = "duration = \"1 s\"\n";
+    walls.erase(walls.find(duration), duration.size());  // a staged run lasts as long as its stages
+    const std::string e = errors_of(walls);
+    EXPECT_NE(e.find("stage[1].remove_walls"), std::string::npos) << e;
+    EXPECT_NE(e.find("no [[wall]] named \"flor\"; the walls are: floor"), std::string::npos) << e;
+    // Removed at the stage start: the sphere resting on the floor falls freely from t = 0.2 s.
+    const auto dir = test::temp_dir("remove_walls");
+    std::string ok = walls;
+    ok.replace(ok.find("\"flor\""), 6, "\"floor\"");
+    std::ofstream(dir / "drop.toml") << ok;
+    ASSERT_EQ(test::run_cli(fmt::format("-q run {} --out {} --overwrite --no-progress", (dir / "drop.toml").string(), (dir / "out").string()), dir / "log.txt"), 0)
+        << test::read_file(dir / "log.txt");
+    const std::string table = test::read_file(dir / "out" / "final_particles.csv");
+    const std::string row = table.substr(table.find('\n') + 1);
+    const double z = std::stod(row.substr(row.find(',', row.find(',', row.find(',') + 1) + 1) + 1));
+    // Resting at z = 1 (on the wall at 0.9), then 0.3 s of free fall: 0.44 m (measured 0.43:
+    // the fall starts a few steps of about 1 ms after 0.2 s).
+    EXPECT_NEAR(z, 1.0 - 0.5 * 9.81 * 0.3 * 0.3, 0.02);
+    EXPECT_LT(z, 0.9);  // and the floor is gone
 }

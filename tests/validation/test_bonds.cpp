@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 #include <numbers>
 
+#include "talus/analysis/cracks.hpp"
 #include "test_support.hpp"
 
 using namespace talus;
@@ -197,4 +198,23 @@ shear_strength = "5 kPa"
         const bool crosses = (xi < 0.7) != (xj < 0.7);
         EXPECT_EQ(b.broken != 0, crosses) << "bond between x = " << xi << " and " << xj;
     }
+    // The breaks are logged where the sections were: midway between the two (equal) particles,
+    // the columns at x = 0.5 and 0.7 m (the latter's centres lie on the joint, on its far side).
+    ASSERT_EQ(s.bond_breaks().size(), 9u);
+    for (const dem::BondBreak& e : s.bond_breaks()) {
+        const auto i = static_cast<std::size_t>(s.index_of_id(e.id_i)), j = static_cast<std::size_t>(s.index_of_id(e.id_j));
+        const Vec3 mid = 0.5 * (s.particles.position[i] + s.particles.position[j]);
+        EXPECT_NEAR(e.position.x, 0.6, 0.01);
+        EXPECT_NEAR(norm(e.position - mid), 0, 0.01);
+        EXPECT_EQ(e.mode, static_cast<int>(dem::ParallelBond::Break::tension));
+        EXPECT_GT(e.time, 0);
+        EXPECT_LE(e.time, s.time());
+    }
+    const auto cracks = analysis::find_cracks(s.bond_breaks(), {0.25, 0.3, true, false});
+    ASSERT_EQ(cracks.cracks.size(), 1u);
+    const auto& c = cracks.cracks[0];
+    EXPECT_EQ(c.breaks, 9u);
+    EXPECT_NEAR(c.centroid.x, 0.6, 0.01);
+    EXPECT_NEAR(c.length, 0.4 * std::sqrt(2.0), 0.01);
+    EXPECT_LT(std::fabs(c.direction.x), 0.05);  // within the joint's plane
 }

@@ -148,6 +148,15 @@ void Solver::update_walls() {
         if (m.active && m_time >= m.until) m.active = false;
 }
 
+int Solver::remove_wall(const std::string& name) {
+    int removed = 0;
+    for (auto& w : planes)
+        if (w.active && (w.name == name || w.name.rfind(name + ".", 0) == 0)) w.active = false, ++removed;
+    for (auto& m : meshes)
+        if (m.active && m.name == name) m.active = false, ++removed;
+    return removed;
+}
+
 void Solver::rebuild() {
     ++m_rebuilds;
     const std::size_t n = particles.size();
@@ -521,7 +530,7 @@ void Solver::pair_forces(int thread, std::int32_t lo, std::int32_t hi, bool adva
     Real dwork = 0, fwork = 0;
     Trouble worst{};
     Bond* bond_list = bonds.data();
-    std::int64_t broke[3] = {0, 0, 0};
+    auto& breaks = m_thread_breaks[static_cast<std::size_t>(thread)];
     // Friction laws (null when no pair uses one).
     const std::int32_t* law_of_pair = friction_model_of_pair.empty() ? nullptr : friction_model_of_pair.data();
     const Real* particle_mu = particles.friction.data();
@@ -593,7 +602,7 @@ void Solver::pair_forces(int thread, std::int32_t lo, std::int32_t hi, bool adva
             }
             if (bonded) {
                 const BondLoad bl = bond_load(bond_list[b], Kinematics{vi, wi, v[j], w[j], ri, rj}, -nrm, r, advance_bonds);
-                if (bl.broke) ++broke[bl.broke];  // rare: no store on the common path
+                if (bl.broke) record_break(breaks, bond_list[b], xi - (ri + 0.5 * (r - radsum)) * nrm, bl.broke);  // rare
                 fi += bl.fi;
                 ti += bl.ti;
                 fj -= bl.fi;
@@ -613,8 +622,6 @@ void Solver::pair_forces(int thread, std::int32_t lo, std::int32_t hi, bool adva
         tq[i] += ti;
         if (normal_sum) normal_sum[i] += ni;
     }
-    m_thread_breaks[static_cast<std::size_t>(thread)][0] = broke[static_cast<int>(ParallelBond::Break::tension)];
-    m_thread_breaks[static_cast<std::size_t>(thread)][1] = broke[static_cast<int>(ParallelBond::Break::shear)];
     damping_work += dwork;
     friction_work += fwork;
     m_thread_trouble[static_cast<std::size_t>(thread)] = worst;
@@ -843,11 +850,14 @@ void Solver::compute_forces(bool kick) {
         pair_forces(t, lo, hi, kick, dwork[static_cast<std::size_t>(t) * 8], fwork[static_cast<std::size_t>(t) * 8]);
         wall_forces(lo, hi, t, dwork[static_cast<std::size_t>(t) * 8], fwork[static_cast<std::size_t>(t) * 8]);
     }
-    for (const auto& tb : m_thread_breaks) {
-        m_broken_tension += tb[0];
-        m_broken_shear += tb[1];
+    for (auto& tb : m_thread_breaks) {  // in thread order: deterministic
+        m_bond_breaks.insert(m_bond_breaks.end(), tb.begin(), tb.end());
+        tb.clear();
     }
     if (!m_unlisted_bonds.empty()) bond_forces(kick);
+    for (std::size_t e = m_counted_breaks; e < m_bond_breaks.size(); ++e)
+        (m_bond_breaks[e].mode == static_cast<int>(ParallelBond::Break::tension) ? m_broken_tension : m_broken_shear) += 1;
+    m_counted_breaks = m_bond_breaks.size();
     if (!anchors.empty()) anchor_forces();
 #pragma omp parallel for schedule(static, 1) num_threads(threads)
     for (int t = 0; t < threads; ++t) {
@@ -1073,6 +1083,10 @@ std::vector<Real> Solver::friction_field() const {
     return out;
 }
 
+void Solver::record_break(std::vector<BondBreak>& to, const Bond& b, const Vec3& where, int mode) const {
+    to.push_back({m_time, where, particles.id[static_cast<std::size_t>(b.i)], particles.id[static_cast<std::size_t>(b.j)], mode});
+}
+
 void Solver::bond_forces(bool advance) {
     Particles& p = particles;
     for (const std::int32_t q : m_unlisted_bonds) {
@@ -1085,7 +1099,7 @@ void Solver::bond_forces(bool advance) {
         const Kinematics kin{p.velocity[i], p.angular_velocity[i], p.velocity[j], p.angular_velocity[j], p.radius[i], p.radius[j]};
         const BondLoad bl = bond_load(b, kin, (1 / dist) * d, dist, advance);
         if (bl.broke) {
-            (bl.broke == static_cast<int>(ParallelBond::Break::tension) ? m_broken_tension : m_broken_shear) += 1;
+            record_break(m_bond_breaks, b, p.position[i] + (p.radius[i] + 0.5 * (dist - p.radius[i] - p.radius[j])) / dist * d, bl.broke);
             continue;
         }
         p.force[i] += bl.fi;
@@ -1249,7 +1263,7 @@ template <class T>
 void write_pod(std::ostream& out, const T& x) { out.write(reinterpret_cast<const char*>(&x), sizeof x); }
 template <class T>
 void read_pod(std::istream& in, T& x) { in.read(reinterpret_cast<char*>(&x), sizeof x); }
-constexpr std::uint64_t state_magic = 0x74616c7573444534ULL;  // "talusDE4": with bonds, the (staged) property tables and friction laws
+constexpr std::uint64_t state_magic = 0x74616c7573444535ULL;  // "talusDE5": with bonds and their breaks, the (staged) property tables and friction laws
 }  // namespace
 
 void Solver::save_state(std::ostream& out) const {
@@ -1287,11 +1301,15 @@ void Solver::save_state(std::ostream& out) const {
     write_vec(out, p.friction); write_vec(out, p.normal_stress);
     write_vec(out, m_slip); write_vec(out, m_wall_slip);
     write_vec(out, friction_model_of_pair);
+    write_vec(out, m_bond_breaks);
 }
 
 void Solver::load_state(std::istream& in) {
     std::uint64_t magic = 0;
     read_pod(in, magic);
+    if (magic != state_magic && (magic >> 8) == (state_magic >> 8))
+        throw std::runtime_error(fmt::format("the checkpoint was written by another version of talus (format {}, this one reads {}); rerun from the start",
+                                             static_cast<char>(magic & 0xff), static_cast<char>(state_magic & 0xff)));
     if (magic != state_magic) throw std::runtime_error("not a talus DEM checkpoint");
     read_pod(in, m_time);
     read_pod(in, m_steps);
@@ -1334,6 +1352,8 @@ void Solver::load_state(std::istream& in) {
     read_vec(in, law_of_pair);
     if (!law_of_pair.empty() && law_of_pair.size() != contact_table.size()) throw std::runtime_error("checkpoint friction laws do not match the scenario");
     friction_model_of_pair = law_of_pair;
+    read_vec(in, m_bond_breaks);
+    m_counted_breaks = m_bond_breaks.size();
     if (!in) throw std::runtime_error("checkpoint is truncated");
     if (static_cast<int>(thread_begin.size()) != settings.threads + 1) {
         throw std::runtime_error("the checkpoint was written with " + std::to_string(thread_begin.size() - 1) +

@@ -39,6 +39,15 @@ struct Bond {
     Real broken_at = 0;       // simulated time [s]
 };
 
+/// A bond that broke, where and when: the crack events that analysis/cracks.hpp clusters into
+/// crack traces (PFC's crack logging).
+struct BondBreak {
+    Real time = 0;              // [s]
+    Vec3 position;              // the bond section's centre when it broke [m]
+    std::int64_t id_i = 0, id_j = 0;  // particle ids
+    std::int32_t mode = 0;      // ParallelBond::Break: tension or shear
+};
+
 /// A ground anchor: a tendon from particle i (its head, on the sliding mass) to a point fixed
 /// in stable ground. It pulls only in tension, k x (length - rest length), and breaks for good
 /// when the tension reaches its capacity.
@@ -104,6 +113,13 @@ public:
     std::int64_t bonds_broken_tension() const { return m_broken_tension; }
     std::int64_t bonds_broken_shear() const { return m_broken_shear; }
     std::int64_t anchors_broken() const { return m_anchors_broken; }
+    /// Every bond break so far, in the order they happened (within a step: pair pass by thread,
+    /// then bonds outside the neighbour list).
+    const std::vector<BondBreak>& bond_breaks() const { return m_bond_breaks; }
+
+    /// Removes the wall of this name now (a box's planes are "name.xmin" ...), with its contact
+    /// history, as `until` would: a stage releasing a constraint. Returns the planes and meshes removed.
+    int remove_wall(const std::string& name);
 
     /// Call after changing `bonds` or the contact_friction of `bond_params` outside the solver:
     /// contacts across jointed bonds take the joint's friction.
@@ -181,7 +197,10 @@ private:
     // evaluated with their pair's contact, in the same parallel pass; the few whose pair is not
     // in the list (stretched beyond the skin) in a serial pass over m_unlisted_bonds.
     std::vector<std::int32_t> m_entry_bond, m_unlisted_bonds;
-    std::vector<std::array<std::int64_t, 8>> m_thread_breaks;  // per thread: [0] tension, [1] shear (padded)
+    std::vector<std::vector<BondBreak>> m_thread_breaks;  // per thread, this pass
+    std::vector<BondBreak> m_bond_breaks;
+    std::size_t m_counted_breaks = 0;  // breaks already in m_broken_tension / m_broken_shear
+    void record_break(std::vector<BondBreak>& to, const Bond& b, const Vec3& where, int mode) const;
     // Friction laws (prepare() derives these from friction_models and friction_model_of_pair).
     std::vector<std::int32_t> m_particle_model_of_class;  // per class: its particle-mode model, or -1
     std::vector<Real> m_model_floor;                      // per model: friction::floor of its law

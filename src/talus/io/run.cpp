@@ -104,6 +104,7 @@ private:
     void write_checkpoint();
     void write_summary(const std::string& stopped_by, double wall);
     void write_final_particles();
+    void write_bond_breaks();
     void write_deposit_maps();
     void begin_stage(int k);
     void finish_stage(int ended_by);
@@ -136,7 +137,7 @@ void write_text(const fs::path& file, const std::string& text) {
 
 std::vector<std::string> Runner::monitor_columns(const Monitor& m) const {
     std::vector<std::string> c{"time", "x", "y", "z", "vx", "vy", "vz", "speed", "dx", "dy", "dz", "wx", "wy", "wz", "fx", "fy", "fz"};
-    if (m.group >= 0) c.push_back("max_speed");
+    if (m.group >= 0) c.insert(c.end(), {"max_speed", "max_displacement"});
     if (!m_sc.friction_laws.empty()) c.insert(c.end(), {"normal_stress", "friction"});
     return c;
 }
@@ -233,7 +234,7 @@ void Runner::write_monitors(bool force) {
         m_sched.monitor_next[k] += every;
         while (m_sched.monitor_next[k] <= s.time()) m_sched.monitor_next[k] += every;
         Vec3 x, v, d, w, f;
-        double max_speed = 0;
+        double max_speed = 0, max_displacement = 0;
         if (m.group < 0) {
             const auto i = static_cast<std::size_t>(s.index_of_id(m.id));
             x = p.position[i]; v = p.velocity[i]; d = p.position[i] - p.initial_position[i];
@@ -246,13 +247,14 @@ void Runner::write_monitors(bool force) {
                 x += p.position[i]; v += p.velocity[i]; d += p.position[i] - p.initial_position[i];
                 w += p.angular_velocity[i]; f += p.force[i];
                 max_speed = std::max(max_speed, norm(p.velocity[i]));
+                max_displacement = std::max(max_displacement, norm(p.position[i] - p.initial_position[i]));
                 if (laws) { sigma += p.normal_stress[i]; mu += friction[i]; }
                 ++count;
             }
             if (count > 0) { x *= 1 / count; v *= 1 / count; d *= 1 / count; w *= 1 / count; f *= 1 / count; sigma /= count; mu /= count; }
         }
         std::vector<double> row{s.time(), x.x, x.y, x.z, v.x, v.y, v.z, norm(v), d.x, d.y, d.z, w.x, w.y, w.z, f.x, f.y, f.z};
-        if (m.group >= 0) row.push_back(max_speed);
+        if (m.group >= 0) row.insert(row.end(), {max_speed, max_displacement});
         if (laws) row.insert(row.end(), {sigma, mu});
         m.out << csv_row(row);
         m.out.flush();
@@ -405,6 +407,7 @@ void Runner::begin_stage(int k) {
                                               "expected a smaller dt, or dt = \"auto\"", st.name, critical, s.settings.dt));
         }
     }
+    for (const auto& name : st.remove_walls) s.remove_wall(name);
     if (st.reset_displacement) {
         for (std::size_t i = 0; i < s.particles.size(); ++i) {
             s.particles.initial_position[i] = s.particles.position[i];
@@ -482,6 +485,18 @@ void Runner::write_final_particles() {
                        m_sim.group_names[static_cast<std::size_t>(p.group[i])], p.initial_position[i].x, p.initial_position[i].y,
                        p.initial_position[i].z);
     write_text(m_dir / "final_particles.csv", fmt::to_string(out));
+}
+
+void Runner::write_bond_breaks() {
+    // Every bond break, in order: the crack events `talus cracks` clusters into crack traces.
+    const dem::Solver& s = m_sim.solver;
+    if (s.bonds.empty()) return;
+    fmt::memory_buffer out;
+    fmt::format_to(std::back_inserter(out), "time,x,y,z,mode,id_i,id_j\n");
+    for (const dem::BondBreak& b : s.bond_breaks())
+        fmt::format_to(std::back_inserter(out), "{:.9g},{:.9g},{:.9g},{:.9g},{},{},{}\n", b.time, b.position.x, b.position.y, b.position.z,
+                       b.mode == static_cast<int>(dem::ParallelBond::Break::tension) ? "tension" : "shear", b.id_i, b.id_j);
+    write_text(m_dir / "bond_breaks.csv", fmt::to_string(out));
 }
 
 void Runner::write_deposit_maps() {
@@ -742,6 +757,7 @@ RunResult Runner::run() {
         write_history();
     }
     write_final_particles();
+    write_bond_breaks();
     if (stopped_by != "interrupted") write_deposit_maps();
     write_summary(stopped_by, wall);
     spdlog::info("{} steps, t = {:.6g} s, stopped by {}, {:.2f} s wall, {:.3g} particle-steps/s", s.steps(), s.time(), stopped_by, wall,

@@ -258,6 +258,11 @@ std::string resolved_scenario_toml(const Scenario& sc, const BuiltSimulation& bu
                           {"reset_displacement", st.reset_displacement}, {"anchor_capacity", k.anchor_capacity},
                           {"bond_strength", k.bond_strength}, {"friction", k.friction}};
             if (st.ratio_below) t.insert("ratio_below", *st.ratio_below);
+            if (!st.remove_walls.empty()) {
+                toml::array walls;
+                for (const auto& w : st.remove_walls) walls.push_back(w);
+                t.insert("remove_walls", walls);
+            }
             if (k.joint_friction) t.insert("joint_friction", *k.joint_friction);
             if (!k.contacts.empty()) {
                 toml::array contacts;

@@ -6,6 +6,7 @@
 #include <tuple>
 #include <cmath>
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <fstream>
 #include <map>
 #include <numbers>
@@ -637,6 +638,18 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
             d.error(r.where("min_time"), r.key_path("min_time"), "is not below the stage's duration; expected min_time < duration");
         st.install = r.boolean("install", false).value_or(false);
         st.reset_displacement = r.boolean("reset_displacement", false).value_or(st.install);
+        if (auto walls = r.strings("remove_walls", false)) {
+            for (const auto& name : *walls) {
+                const bool known = std::any_of(sc.walls.begin(), sc.walls.end(), [&](const WallSpec& w) { return w.name == name; });
+                if (!known) {
+                    std::vector<std::string> names;
+                    for (const auto& w : sc.walls) names.push_back(w.name);
+                    d.error(r.where("remove_walls"), r.key_path("remove_walls"),
+                            fmt::format("no [[wall]] named \"{}\"; the walls are: {}", name, names.empty() ? std::string("none") : fmt::format("{}", fmt::join(names, ", "))));
+                }
+            }
+            st.remove_walls = *walls;
+        }
         auto& k = st.strengths;
         k.anchor_capacity = r.quantity_or("anchor_capacity", Dimension::dimensionless, 1, non_negative("a factor >= 0 on the anchors' capacity"));
         k.bond_strength = r.quantity_or("bond_strength", Dimension::dimensionless, 1, non_negative("a factor >= 0 on the bond strengths"));

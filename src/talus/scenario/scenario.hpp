@@ -188,6 +188,7 @@ struct StageSpec {
     Real min_time = 0;                 // ... but not before this much of the stage [s]
     bool install = false;              // make the [[bond]]s and [[anchor]]s at the stage start
     bool reset_displacement = false;   // displacements count from the stage start (implied by install)
+    std::vector<std::string> remove_walls;  // [[wall]] names removed at the stage start (PFC's "delete the constraint wall")
     StrengthScaling strengths;
 };
 

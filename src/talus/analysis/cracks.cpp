@@ -1,0 +1,172 @@
+#include "talus/analysis/cracks.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <numeric>
+#include <stdexcept>
+#include <map>
+#include <unordered_map>
+
+#include <fmt/format.h>
+
+#include "talus/core/error.hpp"
+#include "talus/dem/parallel_bond.hpp"
+
+namespace talus::analysis {
+
+namespace {
+
+struct Cluster {
+    Vec3 lo, hi;               // bounding box of its breaks
+    Real started_at = 0;
+    Real formed_at = -1;       // < 0: not (yet) a crack
+    std::size_t breaks = 0;
+};
+
+Real diagonal(const Cluster& c) { return norm(c.hi - c.lo); }
+
+}  // namespace
+
+CrackReport find_cracks(const std::vector<dem::BondBreak>& all, const CrackOptions& opt) {
+    if (!(opt.link_distance > 0)) throw std::invalid_argument("the crack link distance must be > 0 m");
+    if (!(opt.min_length > 0)) throw std::invalid_argument("the minimum crack length must be > 0 m");
+    std::vector<const dem::BondBreak*> events;
+    for (const auto& b : all) {
+        const bool tension = b.mode == static_cast<int>(dem::ParallelBond::Break::tension);
+        if (tension ? opt.tension : opt.shear) events.push_back(&b);
+    }
+    std::stable_sort(events.begin(), events.end(), [](const auto* a, const auto* b) { return a->time < b->time; });
+    const std::size_t n = events.size();
+    std::vector<std::size_t> parent(n);
+    std::iota(parent.begin(), parent.end(), 0);
+    auto root = [&](std::size_t a) {
+        while (parent[a] != a) a = parent[a] = parent[parent[a]];
+        return a;
+    };
+    std::vector<Cluster> cluster(n);
+    // Events by grid cell of the link distance: a neighbour within it is in one of the 27 cells around.
+    const Real h = opt.link_distance;
+    auto cell_of = [&](const Vec3& x) {
+        return std::array<std::int64_t, 3>{static_cast<std::int64_t>(std::floor(x.x / h)), static_cast<std::int64_t>(std::floor(x.y / h)),
+                                           static_cast<std::int64_t>(std::floor(x.z / h))};
+    };
+    auto key = [](std::int64_t i, std::int64_t j, std::int64_t k) {
+        return static_cast<std::uint64_t>(i) * 73856093u ^ static_cast<std::uint64_t>(j) * 19349663u ^ static_cast<std::uint64_t>(k) * 83492791u;
+    };
+    std::unordered_map<std::uint64_t, std::vector<std::size_t>> grid;
+    for (std::size_t e = 0; e < n; ++e) {
+        const Vec3& x = events[e]->position;
+        const Real t = events[e]->time;
+        cluster[e] = {x, x, t, -1, 1};
+        auto merge = [&](std::size_t other) {
+            std::size_t a = root(e), b = root(other);
+            if (a == b) return;
+            if (b < a) std::swap(a, b);  // the older cluster's root stays
+            Cluster& ca = cluster[a];
+            const Cluster& cb = cluster[b];
+            ca.lo = {std::min(ca.lo.x, cb.lo.x), std::min(ca.lo.y, cb.lo.y), std::min(ca.lo.z, cb.lo.z)};
+            ca.hi = {std::max(ca.hi.x, cb.hi.x), std::max(ca.hi.y, cb.hi.y), std::max(ca.hi.z, cb.hi.z)};
+            ca.started_at = std::min(ca.started_at, cb.started_at);
+            if (cb.formed_at >= 0 && (ca.formed_at < 0 || cb.formed_at < ca.formed_at)) ca.formed_at = cb.formed_at;
+            ca.breaks += cb.breaks;
+            parent[b] = a;
+        };
+        const auto c = cell_of(x);
+        for (std::int64_t di = -1; di <= 1; ++di)
+            for (std::int64_t dj = -1; dj <= 1; ++dj)
+                for (std::int64_t dk = -1; dk <= 1; ++dk) {
+                    const auto it = grid.find(key(c[0] + di, c[1] + dj, c[2] + dk));
+                    if (it == grid.end()) continue;
+                    for (std::size_t other : it->second)
+                        if (norm2(events[other]->position - x) <= h * h) merge(other);
+                }
+        grid[key(c[0], c[1], c[2])].push_back(e);
+        Cluster& now = cluster[root(e)];
+        if (now.formed_at < 0 && diagonal(now) >= opt.min_length) now.formed_at = t;
+    }
+    // Each crack's shape from its breaks: centroid, principal direction, and the ends along it.
+    std::map<std::size_t, std::vector<std::size_t>> members;  // by root: a fixed order
+    CrackReport report;
+    report.events = n;
+    for (std::size_t e = 0; e < n; ++e) {
+        const std::size_t r = root(e);
+        if (cluster[r].formed_at >= 0) members[r].push_back(e);
+        else if (r == e) ++report.isolated;
+    }
+    for (const auto& [r, list] : members) {
+        const Cluster& cl = cluster[r];
+        Crack crack;
+        crack.formed_at = cl.formed_at;
+        crack.started_at = cl.started_at;
+        crack.breaks = cl.breaks;
+        crack.length = diagonal(cl);
+        for (std::size_t e : list) crack.centroid += events[e]->position;
+        crack.centroid = (1 / static_cast<Real>(list.size())) * crack.centroid;
+        Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+        for (std::size_t e : list) {
+            const Vec3 d = events[e]->position - crack.centroid;
+            const Eigen::Vector3d v(d.x, d.y, d.z);
+            cov += v * v.transpose();
+        }
+        const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+        const Eigen::Vector3d axis = eig.eigenvectors().col(2);  // the largest eigenvalue's
+        crack.direction = {axis.x(), axis.y(), axis.z()};
+        if (crack.direction.z < 0 || (crack.direction.z == 0 && crack.direction.x < 0)) crack.direction = -1.0 * crack.direction;  // upward
+        Real smin = 0, smax = 0;
+        crack.end_a = crack.end_b = crack.centroid;
+        for (std::size_t e : list) {
+            const Real s = dot(events[e]->position - crack.centroid, crack.direction);
+            if (s < smin) smin = s, crack.end_a = events[e]->position;
+            if (s > smax) smax = s, crack.end_b = events[e]->position;
+        }
+        report.cracks.push_back(crack);
+    }
+    std::stable_sort(report.cracks.begin(), report.cracks.end(), [](const Crack& a, const Crack& b) {
+        return a.formed_at != b.formed_at ? a.formed_at < b.formed_at : a.started_at < b.started_at;
+    });
+    return report;
+}
+
+}  // namespace talus::analysis
+
+namespace talus::analysis {
+
+std::vector<dem::BondBreak> read_bond_breaks(const std::string& file) {
+    std::ifstream in(file);
+    if (!in) throw InputError(Diagnostic{file, 0, 0, "", "cannot read it (a run with bonds writes bond_breaks.csv in its output directory)"});
+    std::vector<dem::BondBreak> out;
+    std::string line;
+    int number = 0;
+    while (std::getline(in, line)) {
+        ++number;
+        if (number == 1) {
+            if (line.rfind("time,x,y,z,mode", 0) != 0) throw InputError(Diagnostic{file, 1, 0, "", "expected the header time,x,y,z,mode,id_i,id_j"});
+            continue;
+        }
+        if (line.empty()) continue;
+        std::vector<std::string> f;
+        std::stringstream ss(line);
+        for (std::string v; std::getline(ss, v, ',');) f.push_back(v);
+        dem::BondBreak b;
+        try {
+            if (f.size() != 7) throw std::invalid_argument("fields");
+            b.time = std::stod(f[0]);
+            b.position = {std::stod(f[1]), std::stod(f[2]), std::stod(f[3])};
+            if (f[4] != "tension" && f[4] != "shear") throw std::invalid_argument("mode");
+            b.mode = static_cast<int>(f[4] == "tension" ? dem::ParallelBond::Break::tension : dem::ParallelBond::Break::shear);
+            b.id_i = std::stoll(f[5]);
+            b.id_j = std::stoll(f[6]);
+        } catch (const std::exception&) {
+            throw InputError(Diagnostic{file, number, 0, "", fmt::format("\"{}\": expected time,x,y,z,tension|shear,id_i,id_j", line)});
+        }
+        out.push_back(b);
+    }
+    return out;
+}
+
+}  // namespace talus::analysis
