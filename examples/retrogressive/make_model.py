@@ -195,23 +195,36 @@ fixed = true
 region = {{ kind = "box", min = [{TOE_X + 1.0}, -0.5, {ROAD_Z}], max = [{TOE_X + 2.2}, 0.5, {ROAD_Z + 3.6}] }}
 fill = {{ kind = "lattice", packing = "cubic", radius = 0.3 }}
 """)
-    def body(name, group, material, layer, r, polygon=None):
+    # Two dense fills, the upper 15 m and the deep rock, split into layers by zones: a fill
+    # of its own would jam in the thin interlayer and in the wedges under the road.
+    out.append(f"""[[body]]
+name = "upper"
+group = "L1"
+material = "L1"
+region = {{ kind = "between_surfaces", top = "layer_L1_top.asc", bottom = "layer_L2_bottom.asc" }}
+fill = {{ kind = "random", radius_min = {fine[0]}, radius_max = {fine[1]}, porosity = 0.2 }}
+
+[[body]]
+name = "deep"
+group = "L4"
+material = "L4"
+region = {{ kind = "between_surfaces", top = "layer_L3_top.asc", bottom = "layer_L4_bottom.asc" }}
+fill = {{ kind = "random", radius_min = {coarse[0]}, radius_max = {coarse[1]}, porosity = 0.2 }}
+""")
+
+    def zone(group, material, layer, of, polygon=None):
         cut = f', polygon = "{polygon}"' if polygon else ""
-        return f"""[[body]]
-name = "{name}"
+        return f"""[[zone]]
 group = "{group}"
 material = "{material}"
+of = ["{of}"]
 region = {{ kind = "between_surfaces", top = "layer_{layer}_top.asc", bottom = "layer_{layer}_bottom.asc"{cut} }}
-fill = {{ kind = "random", radius_min = {r[0]}, radius_max = {r[1]}, porosity = 0.24 }}
 """
-    out.append(body("L1", "L1", "L1", "L1", fine))
-    thin = resolution["interlayer"]
-    out.append(body("interlayer", "IL", "interlayer", "interlayer", thin, "natural.geojson"))
+    out.append(zone("IL", "interlayer", "interlayer", "L1"))
     for k in range(1, STRIPS + 1):
-        out.append(body(f"interlayer_weak{k}", f"IL_w{k}", "interlayer", "interlayer", thin, f"weak_{k}.geojson"))
-    out.append(body("L2", "L2", "L2", "L2", fine))
-    out.append(body("L3", "L3", "L3", "L3", coarse))
-    out.append(body("L4", "L4", "L4", "L4", coarse))
+        out.append(zone(f"IL_w{k}", "interlayer", "interlayer", "IL", f"weak_{k}.geojson"))
+    out.append(zone("L2", "L2", "L2", "L1"))
+    out.append(zone("L3", "L3", "L3", "L4"))
 
     def bond(groups, modulus, strength, unit="MPa", angle=21.0):
         g = ", ".join(f'"{x}"' for x in groups)
@@ -247,16 +260,21 @@ tensile_strength = "{JOINT_S} kPa"
 cohesion = "{JOINT_S} kPa"
 friction_angle = "35 deg"     # rough joints: their shear strength grows with the overburden
 
-# Equilibrium first, bonded, behind the face wall, with bonds 100 times stronger and friction
-# 2.5 times higher so that nothing yields while gravity loads the packing; then the face wall
-# goes, strengths return to the scenario's and displacements count from there.
+# Settle unbonded behind the face wall to equilibrium (friction 2.5 times higher: unbonded, the
+# natural 25 deg slope is steeper than the rock's 21 deg); bond the settled packing, whose bonds
+# then carry none of its weight (PFC: "reset the contact forces and re-equilibrate"); release
+# the face and count displacements from there.
 [[stage]]
-name = "equilibrate"
+name = "settle"
 duration = "{settle} s"
 ratio_below = 1e-4
-min_time = 0.3
+min_time = 0.5
 friction = 2.5
-bond_strength = 100
+
+[[stage]]
+name = "bond"
+duration = "0.3 s"
+install = true
 
 [[stage]]
 name = "release"
@@ -272,8 +290,8 @@ every = "0.05 s"
     return "\n".join(out)
 
 
-COARSE = {"name": "coarse, for CI", "dir": "out", "every": "0.5 s", "fine": (0.3, 0.45), "interlayer": (0.15, 0.22), "coarse": (0.6, 0.9), "settle": 3.0, "release": 4.0, "joints": 1.0}
+COARSE = {"name": "coarse, for CI", "dir": "out", "every": "0.5 s", "fine": (0.3, 0.45), "interlayer": (0.15, 0.22), "coarse": (0.6, 0.9), "settle": 6.0, "release": 4.0, "joints": 1.0}
 FULL = {"name": "the seed's resolution, about 110,000 disks", "dir": "out_full", "every": "1 s", "fine": (0.08, 0.13), "interlayer": (0.08, 0.13), "coarse": (0.08, 0.13),
-        "settle": 3.0, "release": 20.0, "joints": 0.5}
+        "settle": 6.0, "release": 20.0, "joints": 0.5}
 (HERE / "scenario.toml").write_text(scenario(COARSE))
 (HERE / "scenario_full.toml").write_text(scenario(FULL))

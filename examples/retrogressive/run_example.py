@@ -107,7 +107,7 @@ def main():
     # The calculator for the same properties: the upper layer's bonds give the rock mass's tensile
     # strength, the interlayer's natural and disturbed strengths give c and f, the unit weight is
     # the packing's (solid density x g x (1 - porosity)).
-    porosity = next(b["porosity"] for b in summary["bodies"] if b["name"] == "L1")
+    porosity = next(b["porosity"] for b in summary["bodies"] if b["name"] == "upper")
     gamma = 2600 * 9.81 * (1 - porosity) / 1000
     S = model.JOINT_S
     calc = json.loads(subprocess.run([talus(), "traction-length", "--alpha", "25", "--beta", "88", "--L0", str(model.L0), "--unit-weight", f"{gamma:.4f}",

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <fmt/format.h>
 #include <fstream>
+#include <map>
 #include <numbers>
 
 #include "talus/core/error.hpp"
@@ -235,4 +236,52 @@ TEST(Regions, TwoDimensionalBodiesReadTheRastersAlongTheProfile) {
     EXPECT_NEAR(r.volume(), 200 + 0.05 * (20.5 * 20.5 - 0.25), 1e-9);
     EXPECT_TRUE(r.contains({5, 0, 5}));
     EXPECT_FALSE(r.contains({5, 0, 12}));
+}
+
+TEST(Zones, RegroupPartsOfAFillByWhereTheirCentresLie) {
+    // One lattice block 1 x 1 x 1 m (r = 0.1: 125 spheres, centres at 0.1 ... 0.9); a zone takes
+    // its two upper layers (centres above z = 0.6) into group "top" of a denser material, a second
+    // zone takes the part of "top" with x < 0.4 into "corner". A third is refused: its "of" names
+    // no body or zone group.
+    const std::string base = R"(
+[simulation]
+duration = "1 s"
+[[material]]
+name = "rock"
+density = 2000
+normal_stiffness = 1e6
+[[material]]
+name = "dense"
+density = 3000
+normal_stiffness = 1e6
+[[body]]
+name = "block"
+material = "rock"
+region = { kind = "box", min = [0, 0, 0], max = [1, 1, 1] }
+fill = { kind = "lattice", packing = "cubic", radius = 0.1 }
+[[zone]]
+group = "top"
+material = "dense"
+region = { kind = "box", min = [-1, -1, 0.6], max = [2, 2, 2] }
+[[zone]]
+group = "corner"
+of = ["top"]
+region = { kind = "box", min = [-1, -1, -1], max = [0.4, 2, 2] }
+)";
+    auto sim = test::build(base);
+    const auto& p = sim.solver.particles;
+    ASSERT_EQ(p.size(), 125u);
+    std::map<std::string, int> count;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+        const std::string g = sim.group_names[static_cast<std::size_t>(p.group[i])];
+        ++count[g];
+        const bool upper = p.position[i].z > 0.6, left = p.position[i].x < 0.4;
+        EXPECT_EQ(g, upper ? (left ? "corner" : "top") : "block") << p.position[i].x << " " << p.position[i].z;
+        const double rho = p.mass[i] / (4.0 / 3.0 * std::numbers::pi * 1e-3);
+        EXPECT_NEAR(rho, upper ? 3000 : 2000, 1e-6);  // the corner keeps the top's material
+    }
+    EXPECT_EQ(count["block"], 75);   // three layers of 25
+    EXPECT_EQ(count["top"], 30);     // two layers, less two columns of x
+    EXPECT_EQ(count["corner"], 20);
+    EXPECT_THROW(test::build(base + "[[zone]]\ngroup = \"x\"\nof = [\"nope\"]\nregion = { kind = \"box\", min = [0, 0, 0], max = [1, 1, 1] }\n"), InputError);
 }

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <fmt/format.h>
 #include <regex>
 
@@ -120,19 +121,21 @@ TEST(Examples, YigongProfileRunsAboutTenKilometres) {
 }
 
 TEST(Examples, RetrogressiveSlopeBuildsItsLayersStripsAndJoints) {
-    // Seed 002's slope (examples/retrogressive, work in progress): five layers, the interlayer's
-    // three weakened strips, bonds made at build, the upper layer's vertical joints, and a stage
-    // that removes the face wall.
+    // Seed 002's slope (examples/retrogressive, work in progress): two dense fills split by zones
+    // into five layers and the interlayer's three weakened strips, the upper layer's vertical
+    // joints (bonds made by the "bond" stage), and a stage that removes the face wall.
     const auto sc = scenario::parse_scenario_file(examples / "retrogressive" / "scenario.toml");
-    const auto built = scenario::build_simulation(sc, 2);
-    EXPECT_EQ(built.solver.settings.dimension, 2);
-    for (const char* g : {"L1", "IL", "IL_w1", "IL_w2", "IL_w3", "L2", "L3", "L4"})
-        EXPECT_NE(std::find(built.group_names.begin(), built.group_names.end(), g), built.group_names.end()) << g;
-    for (const auto& b : built.bodies) EXPECT_GT(b.particles, 0u) << b.name;
-    EXPECT_GT(built.solver.bonds.size(), built.solver.particles.size());  // more than one bond per disk
-    const auto joint_bonds = std::count_if(built.solver.bonds.begin(), built.solver.bonds.end(),
-                                           [&](const dem::Bond& b) { return built.solver.bond_params[static_cast<std::size_t>(b.params)].tensile_strength < 3e3; });
+    auto sim = scenario::build_simulation(sc, 2);
+    EXPECT_EQ(sim.solver.settings.dimension, 2);
+    std::map<std::string, int> count;
+    for (std::size_t i = 0; i < sim.solver.particles.size(); ++i) ++count[sim.group_names[static_cast<std::size_t>(sim.solver.particles.group[i])]];
+    for (const char* g : {"L1", "IL", "IL_w1", "IL_w2", "IL_w3", "L2", "L3", "L4"}) EXPECT_GT(count[g], 3) << g;
+    scenario::install_bonds_and_anchors(sim, sc);
+    EXPECT_GT(sim.solver.bonds.size(), sim.solver.particles.size());  // more than one bond per disk
+    const auto joint_bonds = std::count_if(sim.solver.bonds.begin(), sim.solver.bonds.end(),
+                                           [&](const dem::Bond& b) { return sim.solver.bond_params[static_cast<std::size_t>(b.params)].tensile_strength < 3e3; });
     EXPECT_GT(joint_bonds, 100);  // the 2 kPa joints cut the upper layer
-    ASSERT_EQ(sc.stages.size(), 2u);
-    EXPECT_EQ(sc.stages[1].remove_walls, std::vector<std::string>{"face"});
+    ASSERT_EQ(sc.stages.size(), 3u);
+    EXPECT_TRUE(sc.stages[1].install);
+    EXPECT_EQ(sc.stages[2].remove_walls, std::vector<std::string>{"face"});
 }

@@ -194,6 +194,23 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
                          b.name, rep.volume_from_particles, rep.region_volume, 100 * mismatch);
         built.bodies.push_back(rep);
     }
+    // Zones: parts of the bodies regrouped by where their particles' centres lie.
+    for (const ZoneSpec& z : sc.zones) {
+        const Region region(z.region, dim, sc.file.string());
+        std::vector<int> of;
+        for (const auto& g : z.of) of.push_back(group_of(g));
+        const int grp = group_of(z.group);
+        const int mat = z.material.empty() ? -1 : material_index.at(z.material);
+        std::size_t moved = 0;
+        for (NewParticle& c : created) {
+            if (!of.empty() && std::find(of.begin(), of.end(), c.group) == of.end()) continue;
+            if (!region.contains(c.position)) continue;
+            c.group = grp;
+            if (mat >= 0) c.material = mat;
+            ++moved;
+        }
+        if (moved == 0) spdlog::warn("zone \"{}\" (line {}): no particle's centre lies in its region", z.group, z.line);
+    }
     for (const auto& p : sc.particles) {
         Vec3 pos = p.position;
         if (dim == 2) pos.y = 0;

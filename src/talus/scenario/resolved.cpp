@@ -10,6 +10,20 @@ namespace talus::scenario {
 
 namespace {
 toml::array vec(const Vec3& v) { return toml::array{v.x, v.y, v.z}; }
+
+toml::table region_table(const RegionSpec& g) {
+    toml::table region{{"kind", g.kind}};
+    if (g.kind == "box") { region.insert("min", vec(g.min)); region.insert("max", vec(g.max)); }
+    else if (g.kind == "sphere") { region.insert("center", vec(g.center)); region.insert("radius", g.radius); }
+    else {
+        if (!g.polygon.empty()) region.insert(g.kind == "polygon" ? "file" : "polygon", g.polygon.string());
+        if (!g.top.empty()) region.insert("top", g.top.string());
+        if (!g.bottom.empty()) region.insert("bottom", g.bottom.string());
+        if (g.zmin) region.insert("zmin", *g.zmin);
+        if (g.zmax) region.insert("zmax", *g.zmax);
+    }
+    return region;
+}
 const char* mode_name(dem::LinearContact::NormalMode m) { return m == dem::LinearContact::NormalMode::full ? "full" : "no_tension"; }
 const char* slip_name(dem::LinearContact::SlipRule r) { return r == dem::LinearContact::SlipRule::pfc ? "pfc" : "lammps"; }
 /// A bond's shear strength as it was given: a strength, or a cohesion with a friction angle.
@@ -141,17 +155,7 @@ std::string resolved_scenario_toml(const Scenario& sc, const BuiltSimulation& bu
         toml::array bodies;
         for (std::size_t b = 0; b < sc.bodies.size(); ++b) {
             const BodySpec& body = sc.bodies[b];
-            toml::table region{{"kind", body.region.kind}};
-            const RegionSpec& g = body.region;
-            if (g.kind == "box") { region.insert("min", vec(g.min)); region.insert("max", vec(g.max)); }
-            else if (g.kind == "sphere") { region.insert("center", vec(g.center)); region.insert("radius", g.radius); }
-            else {
-                if (!g.polygon.empty()) region.insert(g.kind == "polygon" ? "file" : "polygon", g.polygon.string());
-                if (!g.top.empty()) region.insert("top", g.top.string());
-                if (!g.bottom.empty()) region.insert("bottom", g.bottom.string());
-                if (g.zmin) region.insert("zmin", *g.zmin);
-                if (g.zmax) region.insert("zmax", *g.zmax);
-            }
+            const toml::table region = region_table(body.region);
             toml::table fill{{"kind", body.fill.kind}};
             if (body.fill.kind == "lattice") {
                 fill.insert("packing", body.fill.packing);
@@ -177,6 +181,20 @@ std::string resolved_scenario_toml(const Scenario& sc, const BuiltSimulation& bu
             bodies.push_back(std::move(t));
         }
         root.insert("body", bodies);
+    }
+    if (!sc.zones.empty()) {
+        toml::array zones;
+        for (const ZoneSpec& z : sc.zones) {
+            toml::table t{{"group", z.group}, {"region", region_table(z.region)}};
+            if (!z.material.empty()) t.insert("material", z.material);
+            if (!z.of.empty()) {
+                toml::array of;
+                for (const auto& g : z.of) of.push_back(g);
+                t.insert("of", of);
+            }
+            zones.push_back(std::move(t));
+        }
+        root.insert("zone", zones);
     }
     if (!sc.bonds.empty()) {
         toml::array bonds;

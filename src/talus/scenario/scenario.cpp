@@ -45,7 +45,7 @@ const MaterialSpec* Scenario::material(const std::string& name) const {
 namespace {
 
 const std::vector<std::string> top_level{"simulation", "output", "material", "contact", "friction_law", "terrain", "wall",
-                                         "body", "particle", "bond", "joint_set", "anchor", "monitor", "stop", "stage", "checkpoint", "deposit"};
+                                         "body", "zone", "particle", "bond", "joint_set", "anchor", "monitor", "stop", "stage", "checkpoint", "deposit"};
 
 /// Runs f(reader, index) for each table of an array of tables [[name]].
 template <class F>
@@ -459,8 +459,27 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
         sc.particles.push_back(p);
     });
 
+    std::vector<std::string> body_groups;
+    for (const auto& b : sc.bodies) body_groups.push_back(b.group);
+    for_each_table(root, "zone", d, [&](TableReader& r, std::size_t) {
+        ZoneSpec z;
+        z.line = static_cast<int>(r.where().begin.line);
+        z.group = r.string("group", true).value_or("");
+        z.material = r.string("material", false).value_or("");
+        if (!z.material.empty()) check_material(r, z.material);
+        z.of = r.strings("of", false).value_or(std::vector<std::string>{});
+        for (const auto& g : z.of)
+            if (std::find(body_groups.begin(), body_groups.end(), g) == body_groups.end())
+                d.error(r.where("of"), r.key_path("of"), fmt::format("no body or zone group named \"{}\"; {}", g, known_names_hint(g, body_groups)));
+        if (auto g = r.table("region", true)) parse_region(*g, z.region, sc);
+        r.check_unknown();
+        body_groups.push_back(z.group);
+        sc.zones.push_back(z);
+    });
+
     std::vector<std::string> groups;
     for (const auto& b : sc.bodies) groups.push_back(b.group);
+    for (const auto& z : sc.zones) groups.push_back(z.group);
     for (const auto& p : sc.particles) groups.push_back(p.group);
     for (const auto& w : sc.walls) groups.push_back(w.group);
     if (sc.terrain) groups.push_back(sc.terrain->group);

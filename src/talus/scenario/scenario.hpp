@@ -124,6 +124,16 @@ struct BodySpec {
     int line = 0;
 };
 
+/// [[zone]]: particles of the bodies built so far whose centres lie in a region take another
+/// group (and material): layers, strips and other parts of one dense fill (PFC's "ball group
+/// ... range"). Zones apply in order, after every body is filled.
+struct ZoneSpec {
+    std::string group, material;   // material empty: unchanged
+    std::vector<std::string> of;   // only particles of these groups (empty: any)
+    RegionSpec region;
+    int line = 0;
+};
+
 /// [[bond]]: parallel bonds between touching (or nearly touching) particles of a group or
 /// between two groups, made when the scene is built.
 struct BondSpec {
@@ -237,6 +247,7 @@ struct Scenario {
     std::vector<WallSpec> walls;
     std::optional<TerrainSpec> terrain;
     std::vector<BodySpec> bodies;
+    std::vector<ZoneSpec> zones;
     std::vector<ParticleSpec> particles;
     std::vector<BondSpec> bonds;
     std::vector<JointSetSpec> joint_sets;
