@@ -126,7 +126,7 @@ JOINT_S = 2.0            # kPa
 # The soft interlayer (not tabled in the seed): natural friction 0.6 and bond cohesion 30 kPa,
 # weakened toward the face to 0.1 and 1 kPa over L0 (the calculator's linear profiles, in steps).
 INTER_FP, INTER_FR, INTER_CP, INTER_CR = 0.6, 0.1, 30.0, 1.0
-INTER_MODULUS = 1.0  # GPa
+INTER_MODULUS = 0.01  # GPa: a soft clayey band (its bonds break after mm, not um)
 
 
 def strip_values(k):
@@ -159,6 +159,8 @@ density = 2600
 contact_normal_stiffness = {modulus}e9    # seed Table: the effective modulus x 1 m
 friction = {FRICTION:.4f}               # tan 21 deg
 local_damping = 0.7                    # PFC's quasi-static default
+normal_damping = 0.3                   # and contact dashpots, so rattlers and contact ringing die out
+shear_damping = 0.3
 """)
     out.append(f"""[[material]]
 name = "interlayer"
@@ -166,6 +168,8 @@ density = 2600
 contact_normal_stiffness = {INTER_MODULUS}e9
 friction = {INTER_FP}
 local_damping = 0.7
+normal_damping = 0.3
+shear_damping = 0.3
 
 [[material]]
 name = "concrete"
@@ -259,6 +263,8 @@ groups = ["L1"]
 tensile_strength = "{JOINT_S} kPa"
 cohesion = "{JOINT_S} kPa"
 friction_angle = "35 deg"     # rough joints: their shear strength grows with the overburden
+normal_stiffness = "1e7 Pa/m" # open and soft: a few kPa then need 0.2 mm, not the rock's 1 um
+shear_stiffness = "1e7 Pa/m"
 
 # Settle unbonded behind the face wall to equilibrium (friction 2.5 times higher: unbonded, the
 # natural 25 deg slope is steeper than the rock's 21 deg); bond the settled packing, whose bonds

@@ -74,8 +74,11 @@ def along_bedding_from_face(crack):
 
 
 def in_upper_layer(crack):
+    """A crack across the upper layer: steep (a crack along the bedding is the sliding surface
+    opening, not a block breaking off) and centred between the sliding surface and the ground."""
     x, z = crack["centroid"][0], crack["centroid"][2]
-    return model.natural(x) - DEPTH - 0.5 < z <= float(model.ground(np.array([x]))[0]) + 0.5 and x < model.TOE_X
+    steep = crack["dip_deg"] >= 45
+    return steep and model.natural(x) - DEPTH - 0.5 < z <= float(model.ground(np.array([x]))[0]) + 0.5 and x < model.TOE_X
 
 
 def main():
