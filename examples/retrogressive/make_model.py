@@ -126,7 +126,12 @@ JOINT_S = 2.0            # kPa
 # The soft interlayer (not tabled in the seed): natural friction 0.6 and bond cohesion 30 kPa,
 # weakened toward the face to 0.1 and 1 kPa over L0 (the calculator's linear profiles, in steps).
 INTER_FP, INTER_FR, INTER_CP, INTER_CR = 0.6, 0.1, 30.0, 1.0
-INTER_MODULUS = 0.01  # GPa: a soft clayey band (its bonds break after mm, not um)
+INTER_MODULUS = 0.01  # GPa, of its bonds: a soft clayey band (they break after mm, not um)
+INTER_CONTACT_MODULUS = 1.0  # GPa
+# Its disks' contact friction behind L0: a granular band's macro friction after its bonds break
+# falls below its contacts' (talus lab --test shear on 100 disks: residual 0.3-0.5 of the normal
+# stress at 0.6), so they get 0.9 for a residual near the calculator's f_p = 0.6.
+INTER_CONTACT_FP = 0.9
 
 
 def strip_values(k):
@@ -165,8 +170,8 @@ shear_damping = 0.3
     out.append(f"""[[material]]
 name = "interlayer"
 density = 2600
-contact_normal_stiffness = {INTER_MODULUS}e9
-friction = {INTER_FP}
+contact_normal_stiffness = {INTER_CONTACT_MODULUS}e9
+friction = {INTER_CONTACT_FP}
 local_damping = 0.7
 normal_damping = 0.3
 shear_damping = 0.3

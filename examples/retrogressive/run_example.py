@@ -57,27 +57,18 @@ def read_vtp_arrays(path):
 
 
 def along_bedding_from_face(crack):
-    """Where a crack trace meets the sliding surface, as a distance from the face along it."""
-    c = np.array(crack["centroid"])[[0, 2]]
-    d = np.array([crack["end_b"][0] - crack["end_a"][0], crack["end_b"][2] - crack["end_a"][2]])
-    d = d / (np.linalg.norm(d) or 1.0)
-    # The sliding surface: z = natural(x) - DEPTH, a line of slope -tan(dip).
-    s = -math.tan(model.DIP)
-    z0 = model.natural(0.0) - DEPTH
-    denom = d[1] - s * d[0]
-    if abs(denom) > 1e-6:
-        t = (s * c[0] + z0 - c[1]) / denom
-        x_hit = c[0] + t * d[0]
-    else:  # parallel to the bedding: its lower end
-        x_hit = min((crack["end_a"], crack["end_b"]), key=lambda e: e[2])[0]
-    return (FACE_X - x_hit) / math.cos(model.DIP), x_hit
+    """How far behind the face a crack reaches down to the sliding surface: its lower end, as a
+    distance from the face along the bedding (x where the sliding surface daylights, minus the
+    end's x, over cos(dip))."""
+    low = min((crack["end_a"], crack["end_b"]), key=lambda e: e[2])
+    return (FACE_X - low[0]) / math.cos(model.DIP), low[0]
 
 
 def in_upper_layer(crack):
-    """A crack across the upper layer: steep (a crack along the bedding is the sliding surface
-    opening, not a block breaking off) and centred between the sliding surface and the ground."""
+    """A crack across the upper layer: steeper than the bedding (a crack along it is the sliding
+    surface opening, not a block breaking off) and centred between the sliding surface and the ground."""
     x, z = crack["centroid"][0], crack["centroid"][2]
-    steep = crack["dip_deg"] >= 45
+    steep = crack["dip_deg"] >= 35  # the bedding dips 25 deg
     return steep and model.natural(x) - DEPTH - 0.5 < z <= float(model.ground(np.array([x]))[0]) + 0.5 and x < model.TOE_X
 
 
@@ -133,7 +124,7 @@ def main():
         "first_crack": None if not first else {
             "formed_s_after_release": round(first["formed_at"] - t0, 3),
             "distance_from_face_along_bedding_m": round(distance, 2),
-            "meets_sliding_surface_at_x_m": round(x_hit, 2),
+            "lower_end_x_m": round(x_hit, 2),
             "dip_deg": round(first["dip_deg"], 1),
             "length_m": round(first["length_m"], 2),
         },

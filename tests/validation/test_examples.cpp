@@ -9,8 +9,10 @@
 #include <fstream>
 #include <map>
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <regex>
 
+#include "talus/analysis/cracks.hpp"
 #include "talus/scenario/region.hpp"
 #include "talus/terrain/deposit.hpp"
 #include "talus/terrain/raster.hpp"
@@ -138,4 +140,38 @@ TEST(Examples, RetrogressiveSlopeBuildsItsLayersStripsAndJoints) {
     ASSERT_EQ(sc.stages.size(), 3u);
     EXPECT_TRUE(sc.stages[1].install);
     EXPECT_EQ(sc.stages[2].remove_walls, std::vector<std::string>{"face"});
+}
+
+TEST(Examples, RetrogressiveSlopeCracksBehindTheFace) {
+    // The coarse scenario (about 40 s on 2 cores): after the face wall goes, a crack crosses the
+    // upper layer within the first second and reaches the sliding surface a few metres behind
+    // the face. The calculator gives L_H = 3.6 m for the same properties and the seed's PFC
+    // model cracked at 4.54 m; the band 2-8 m allows for the coarse disks (0.6-0.9 m across,
+    // joints every 1 m) and the 6 m weakened zone.
+    const auto dir = test::temp_dir("example_retrogressive");
+    ASSERT_EQ(test::run_cli(fmt::format("-q run {} --out {} --overwrite --no-progress --threads 2", (examples / "retrogressive" / "scenario.toml").string(),
+                                        (dir / "out").string()), dir / "log.txt"), 0)
+        << test::read_file(dir / "log.txt");
+    std::smatch m;
+    const std::string summary = test::read_file(dir / "out" / "summary.json");
+    ASSERT_TRUE(std::regex_search(summary, m, std::regex("\"release\",\\s*\"start_s\": ([-0-9.eE+]+)"))) << summary;
+    const double release = std::stod(m[1]);
+    auto breaks = analysis::read_bond_breaks((dir / "out" / "bond_breaks.csv").string());
+    std::erase_if(breaks, [&](const dem::BondBreak& b) { return b.time < release; });
+    // As run_example.py: link two diameters of the upper disks, a crack once it spans half the layer.
+    const auto report = analysis::find_cracks(breaks, {2 * (0.3 + 0.45), 0.5 * 8 * std::cos(25 * M_PI / 180), true, false});
+    const double tan_dip = std::tan(25 * M_PI / 180), crest_x = 100 - 20 / std::tan(88 * M_PI / 180);
+    auto natural = [&](double x) { return 25 + (crest_x - x) * tan_dip; };
+    const double face_x = 99.59;  // where the sliding surface (8 m below the natural ground) daylights
+    std::vector<double> distances;
+    for (const auto& c : report.cracks) {
+        const double dip = std::asin(std::min(1.0, std::fabs(c.direction.z))) * 180 / M_PI;
+        const bool across = dip >= 35 && c.centroid.z > natural(c.centroid.x) - 8.5 && c.centroid.x < 100;
+        if (!across || c.formed_at > release + 1.0) continue;
+        const Vec3& low = c.end_a.z < c.end_b.z ? c.end_a : c.end_b;
+        distances.push_back((face_x - low.x) / std::cos(25 * M_PI / 180));
+    }
+    ASSERT_FALSE(distances.empty()) << report.cracks.size() << " cracks, none across the upper layer within 1 s";
+    EXPECT_TRUE(std::any_of(distances.begin(), distances.end(), [](double d) { return d > 2 && d < 8; }))
+        << fmt::format("distances from the face: {}", fmt::join(distances, ", "));
 }
