@@ -116,7 +116,7 @@ def main():
     after = t >= t0
     report = {
         "particles": summary["particles"],
-        "wall_time_s": summary.get("wall_time_s"),
+        "wall_time_s": summary.get("wall_seconds"),
         "release_at_s": t0,
         "bonds": summary.get("bonds"),
         "tension_breaks": cracks["breaks"],
