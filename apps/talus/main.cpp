@@ -352,11 +352,7 @@ struct CrackCommand {
 /// `talus cracks DIR`: cluster a run's bond breaks into crack traces, in the order they formed.
 int cracks_command(const CrackCommand& o) {
     const fs::path dir = o.dir;
-    auto breaks = analysis::read_bond_breaks((dir / "bond_breaks.csv").string());
-    if (!o.after.empty()) {  // e.g. the breaks of a preparation stage left out
-        const double t0 = values_of(o.after, Dimension::time, 1, "--after").at(0);
-        std::erase_if(breaks, [&](const dem::BondBreak& b) { return b.time < t0; });
-    }
+    const auto breaks = analysis::read_bond_breaks((dir / "bond_breaks.csv").string());
     // Defaults scale with the particles: link 2 mean diameters, minimum trace 5 diameters.
     double mean_radius = 0;
     if (o.link.empty() || o.min_length.empty()) {
@@ -382,16 +378,18 @@ int cracks_command(const CrackCommand& o) {
     if (!(opt.link_distance > 0) || !(opt.min_length > 0)) throw InputError(Diagnostic{"", 0, 0, "--link, --min-length", "expected lengths > 0 m"});
     opt.tension = o.mode != "shear";
     opt.shear = o.mode != "tension";
+    if (!o.after.empty()) opt.after = values_of(o.after, Dimension::time, 1, "--after").at(0);
     const auto report = analysis::find_cracks(breaks, opt);
-    auto dip = [](const analysis::Crack& c) { return std::asin(std::min(1.0, std::fabs(c.direction.z))) * 180 / std::numbers::pi; };
     std::string table = "crack,formed_at,started_at,breaks,length,centroid_x,centroid_y,centroid_z,dip_deg,end_a_x,end_a_y,end_a_z,end_b_x,end_b_y,end_b_z\n";
     for (std::size_t k = 0; k < report.cracks.size(); ++k) {
         const auto& c = report.cracks[k];
         table += fmt::format("{},{:.6g},{:.6g},{},{:.4g},{:.6g},{:.6g},{:.6g},{:.3g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g}\n", k + 1, c.formed_at, c.started_at,
-                             c.breaks, c.length, c.centroid.x, c.centroid.y, c.centroid.z, dip(c), c.end_a.x, c.end_a.y, c.end_a.z, c.end_b.x, c.end_b.y, c.end_b.z);
+                             c.breaks, c.length, c.centroid.x, c.centroid.y, c.centroid.z, c.dip_deg, c.end_a.x, c.end_a.y, c.end_a.z, c.end_b.x, c.end_b.y, c.end_b.z);
     }
     if (!o.csv.empty()) {
-        std::ofstream(o.csv) << table;
+        std::ofstream out(o.csv);
+        out << table;
+        if (!out) throw InputError(Diagnostic{o.csv, 0, 0, "--csv", "cannot write this file"});
         spdlog::info("wrote {}", o.csv);
     }
     if (o.json) {
@@ -402,7 +400,7 @@ int cracks_command(const CrackCommand& o) {
         for (const auto& c : report.cracks) {
             io::JsonObject row;
             row.add("formed_at", c.formed_at).add("started_at", c.started_at).add("breaks", static_cast<double>(c.breaks)).add("length_m", c.length);
-            row.add("centroid", std::vector<double>{c.centroid.x, c.centroid.y, c.centroid.z}).add("dip_deg", dip(c));
+            row.add("centroid", std::vector<double>{c.centroid.x, c.centroid.y, c.centroid.z}).add("dip_deg", c.dip_deg);
             row.add("end_a", std::vector<double>{c.end_a.x, c.end_a.y, c.end_a.z}).add("end_b", std::vector<double>{c.end_b.x, c.end_b.y, c.end_b.z});
             rows.push_back(row);
         }

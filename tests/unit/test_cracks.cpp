@@ -52,6 +52,13 @@ TEST(Cracks, TracesFormInTheOrderTheyReachTheirLength) {
     EXPECT_NEAR(std::max(a.end_a.z, a.end_b.z), 5.0, 1e-9);
     const auto& inclined = r.cracks[0];
     EXPECT_NEAR(std::asin(inclined.direction.z) * 180 / 3.141592653589793, 36.87, 0.01);  // atan(0.12 / 0.16)
+    EXPECT_NEAR(inclined.dip_deg, 36.87, 0.01);
+    EXPECT_NEAR(a.dip_deg, 90, 1e-6);
+    // Breaks before `after` are left out: from 1.17 s on, A keeps 17 of its breaks (3.2 m) and
+    // B 6 (1 m, no longer a crack).
+    const auto late = analysis::find_cracks(b, {0.5, 3.0, true, false, 1.17});
+    ASSERT_EQ(late.cracks.size(), 1u);
+    EXPECT_EQ(late.cracks[0].breaks, 17u);
     // With shear breaks too, the third line is a crack; a link shorter than the spacing splits everything.
     EXPECT_EQ(analysis::find_cracks(b, {0.5, 3.0, true, true}).cracks.size(), 3u);
     EXPECT_EQ(analysis::find_cracks(b, {0.1, 3.0, true, false}).cracks.size(), 0u);

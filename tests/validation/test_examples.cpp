@@ -156,17 +156,15 @@ TEST(Examples, RetrogressiveSlopeCracksBehindTheFace) {
     const std::string summary = test::read_file(dir / "out" / "summary.json");
     ASSERT_TRUE(std::regex_search(summary, m, std::regex("\"release\",\\s*\"start_s\": ([-0-9.eE+]+)"))) << summary;
     const double release = std::stod(m[1]);
-    auto breaks = analysis::read_bond_breaks((dir / "out" / "bond_breaks.csv").string());
-    std::erase_if(breaks, [&](const dem::BondBreak& b) { return b.time < release; });
+    const auto breaks = analysis::read_bond_breaks((dir / "out" / "bond_breaks.csv").string());
     // As run_example.py: link two diameters of the upper disks, a crack once it spans half the layer.
-    const auto report = analysis::find_cracks(breaks, {2 * (0.3 + 0.45), 0.5 * 8 * std::cos(25 * M_PI / 180), true, false});
+    const auto report = analysis::find_cracks(breaks, {2 * (0.3 + 0.45), 0.5 * 8 * std::cos(25 * M_PI / 180), true, false, release});
     const double tan_dip = std::tan(25 * M_PI / 180), crest_x = 100 - 20 / std::tan(88 * M_PI / 180);
     auto natural = [&](double x) { return 25 + (crest_x - x) * tan_dip; };
     const double face_x = 99.59;  // where the sliding surface (8 m below the natural ground) daylights
     std::vector<double> distances;
     for (const auto& c : report.cracks) {
-        const double dip = std::asin(std::min(1.0, std::fabs(c.direction.z))) * 180 / M_PI;
-        const bool across = dip >= 35 && c.centroid.z > natural(c.centroid.x) - 8.5 && c.centroid.x < 100;
+        const bool across = c.dip_deg >= 35 && c.centroid.z > natural(c.centroid.x) - 8.5 && c.centroid.x < 100;
         if (!across || c.formed_at > release + 1.0) continue;
         const Vec3& low = c.end_a.z < c.end_b.z ? c.end_a : c.end_b;
         distances.push_back((face_x - low.x) / std::cos(25 * M_PI / 180));

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <numbers>
 #include <numeric>
 #include <stdexcept>
 #include <map>
@@ -38,7 +39,7 @@ CrackReport find_cracks(const std::vector<dem::BondBreak>& all, const CrackOptio
     std::vector<const dem::BondBreak*> events;
     for (const auto& b : all) {
         const bool tension = b.mode == static_cast<int>(dem::ParallelBond::Break::tension);
-        if (tension ? opt.tension : opt.shear) events.push_back(&b);
+        if ((tension ? opt.tension : opt.shear) && b.time >= opt.after) events.push_back(&b);
     }
     std::stable_sort(events.begin(), events.end(), [](const auto* a, const auto* b) { return a->time < b->time; });
     const std::size_t n = events.size();
@@ -117,6 +118,7 @@ CrackReport find_cracks(const std::vector<dem::BondBreak>& all, const CrackOptio
         const Eigen::Vector3d axis = eig.eigenvectors().col(2);  // the largest eigenvalue's
         crack.direction = {axis.x(), axis.y(), axis.z()};
         if (crack.direction.z < 0 || (crack.direction.z == 0 && crack.direction.x < 0)) crack.direction = -1.0 * crack.direction;  // upward
+        crack.dip_deg = std::asin(std::min<Real>(1, crack.direction.z)) * 180 / std::numbers::pi;
         Real smin = 0, smax = 0;
         crack.end_a = crack.end_b = crack.centroid;
         for (std::size_t e : list) {

@@ -18,6 +18,7 @@ struct CrackOptions {
     Real min_length = 0;     // [m] a cluster is a crack once its trace is this long
     bool tension = true;     // which breaks count
     bool shear = false;
+    Real after = -1;         // only breaks at or after this time [s] (e.g. leave out a preparation stage)
 };
 
 struct Crack {
@@ -25,7 +26,8 @@ struct Crack {
     Real started_at = 0;     // its first break [s]
     std::size_t breaks = 0;  // bond breaks in it, by the end
     Vec3 centroid;           // of its breaks [m]
-    Vec3 direction;          // unit: the principal direction of its breaks
+    Vec3 direction;          // unit: the principal direction of its breaks, pointing up
+    Real dip_deg = 0;        // of that direction, from the horizontal
     Vec3 end_a, end_b;       // the outermost breaks along that direction [m]
     Real length = 0;         // the diagonal of its breaks' bounding box, by the end [m]
 };

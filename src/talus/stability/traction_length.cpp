@@ -56,10 +56,8 @@ std::vector<double> roots_within(const std::array<double, 3>& q, double lo, doub
     return r;
 }
 
-}  // namespace
-
-double traction_margin(const TractionInput& raw, double x) {
-    const TractionInput in = resolved(raw);
+/// The margin of an input already resolved (the public one checks and completes it first).
+double margin_of(const TractionInput& in, double x) {
     const double a = in.alpha * deg, t = std::tan((in.beta - in.alpha) * deg), L0 = in.L0;
     // The block: a triangle up to the crest, then a trapezoid of height h (Eqs. 3 and 10).
     const bool trapezoid = in.trapezoid && x > in.x0;
@@ -73,6 +71,10 @@ double traction_margin(const TractionInput& raw, double x) {
     const double W = in.unit_weight * area;
     return crack * S + W * std::cos(a) * f + x * c - W * std::sin(a);  // Eq. 7 minus Eq. 6
 }
+
+}  // namespace
+
+double traction_margin(const TractionInput& raw, double x) { return margin_of(resolved(raw), x); }
 
 TractionResult traction_length(const TractionInput& raw) {
     const TractionInput in = resolved(raw);
@@ -123,7 +125,7 @@ TractionResult traction_length(const TractionInput& raw) {
         const double lo = points[k], hi = points[k + 1];
         if (!(hi > lo)) continue;
         const double probe = std::isinf(hi) ? 2 * lo + 1 : 0.5 * (lo + hi);
-        if (!(traction_margin(in, probe) < 0)) continue;
+        if (!(margin_of(in, probe) < 0)) continue;
         if (!runs.empty() && runs.back().second == lo) runs.back().second = hi;
         else runs.emplace_back(lo, hi);
     }
