@@ -5,7 +5,10 @@
 
 #include <cmath>
 #include <fmt/format.h>
+#include <fstream>
 #include <map>
+#include <string>
+#include <utility>
 
 #include "talus/core/rng.hpp"
 #include "talus/dem/linear_contact.hpp"
@@ -164,74 +167,30 @@ install = true
 BENCHMARK(BM_BondedRandomPackingSteps)->Args({0, 1})->Args({1, 1})->Args({0, 2})->Args({1, 2})->Unit(benchmark::kMillisecond)->UseRealTime();
 
 /// What a friction law costs per step (issue 5: less than 10 %): the column collapse of size S
-/// (10,240 spheres, bench/column_collapse) 0.1 s after its gate opened, stepped with constant
-/// friction 0.5 (arg 0 = 0), the Yigong law (seed Eq. 8, mu_p 0.5) in particle mode (1) or in
-/// contact mode (2), on every pair the column takes part in; arg 1 = threads. Every repetition
-/// starts from the same state, so with --benchmark_enable_random_interleaving the variants see
-/// the same machine: the ratio of medians is sharper than separate runs on a shared VM.
+/// (10,240 spheres, bench/column_collapse/collapse.toml.in, read from the source tree) 0.1 s
+/// after its gate opened, stepped with constant friction 0.5 (arg 0 = 0), the Yigong law (seed
+/// Eq. 8, mu_p 0.5) in particle mode (1) or in contact mode (2), on every pair the column takes
+/// part in; arg 1 = threads. Every repetition starts from the same state, so with
+/// --benchmark_enable_random_interleaving the variants see the same machine: the ratio of
+/// medians is sharper than separate runs on a shared VM.
 static void BM_CollapseFrictionLaw(benchmark::State& state) {
     static std::map<std::int64_t, scenario::BuiltSimulation> flowing;
     const std::int64_t variant = state.range(0);
     if (!flowing.count(variant)) {
-        std::string text = R"(
-[simulation]
-duration = "1 s"
-dt = "8.0e-5 s"
-[[material]]
-name = "glass"
-density = 2600
-contact_normal_stiffness = 2.0e4
-contact_shear_stiffness = 5714.285714
-normal_damping_rate = 825.8156
-shear_damping_rate = 412.9078
-friction = 0.5
-slip_rule = "lammps"
-[[wall]]
-name = "floor"
-kind = "plane"
-point = [0, 0, 0]
-normal = [0, 0, 1]
-material = "glass"
-[[wall]]
-name = "back"
-kind = "plane"
-point = [0, 0, 0]
-normal = [1, 0, 0]
-material = "glass"
-[[wall]]
-name = "side_y0"
-kind = "plane"
-point = [0, 0, 0]
-normal = [0, 1, 0]
-material = "glass"
-[[wall]]
-name = "side_yW"
-kind = "plane"
-point = [0, 0.44, 0]
-normal = [0, -1, 0]
-material = "glass"
-[[wall]]
-name = "end"
-kind = "plane"
-point = [2.816, 0, 0]
-normal = [-1, 0, 0]
-material = "glass"
-[[body]]
-name = "column"
-material = "glass"
-region = { kind = "box", min = [0, 0, 0], max = [0.352, 0.44, 0.704] }
-fill = { kind = "lattice", packing = "cubic", radius = 0.01, spacing = 0.022, jitter = 0.001, jitter_generator = "lcg64", jitter_seed = 12345 }
-)";
-        if (variant != 0) {
+        std::ifstream in(std::string(TALUS_SOURCE_DIR) + "/bench/column_collapse/collapse.toml.in");
+        std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+        for (const auto& [key, value] : {std::pair<std::string, std::string>{"@NY@", "20"}, {"@W@", "0.440000000"}, {"@DURATION@", "1.6"}, {"@EVERY@", "0.32"}})
+            for (auto at = text.find(key); at != std::string::npos; at = text.find(key)) text.replace(at, key.size(), value);
+        if (variant != 0) {  // as bench/column_collapse/friction_cost.sh
             text += "[[friction_law]]\nname = \"weakening\"\nlaw = \"yigong\"\nmu_p = 0.5\n";
             text += variant == 1 ? "mode = \"particle\"\n" : "mode = \"contact\"\n";
-            for (const char* g : {"column", "floor", "back", "side_y0", "side_yW", "end"})
+            for (const char* g : {"column", "floor", "back", "side_y0", "side_yW", "end", "gate"})
                 text += fmt::format("[[contact]]\ngroups = [\"column\", \"{}\"]\nfriction = \"weakening\"\n", g);
         }
-        const auto sc = scenario::parse_scenario_text(text, "bench.toml", ".");
+        const auto sc = scenario::parse_scenario_text(text, "collapse.toml", ".");
         scenario::BuiltSimulation sim = scenario::build_simulation(sc, 2);
         sim.solver.initialize();
-        while (sim.solver.time() < 0.1) sim.solver.step();  // the column slumping, no gate
+        while (sim.solver.time() < 0.42) sim.solver.step();  // settled behind the gate, then 0.1 s of collapse
         flowing.emplace(variant, std::move(sim));
     }
     scenario::BuiltSimulation sim = flowing.at(variant);
