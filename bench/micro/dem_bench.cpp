@@ -168,15 +168,16 @@ BENCHMARK(BM_BondedRandomPackingSteps)->Args({0, 1})->Args({1, 1})->Args({0, 2})
 
 /// What a friction law costs per step (issue 5: less than 10 %): the column collapse of size S
 /// (10,240 spheres, bench/column_collapse/collapse.toml.in, read from the source tree) 0.1 s
-/// after its gate opened, stepped with constant friction 0.5 (arg 0 = 0), the Yigong law (seed
-/// Eq. 8, mu_p 0.5) in particle mode (1) or in contact mode (2), on every pair the column takes
-/// part in; arg 1 = threads. Every repetition starts from the same state, so with
-/// --benchmark_enable_random_interleaving the variants see the same machine: the ratio of
+/// after its gate opened, run with constant friction 0.5, and stepped from there with constant
+/// friction (arg 0 = 0) or with the Yigong law (seed Eq. 8, mu_p 0.5) switched on for every pair
+/// the column takes part in, in particle mode (1) or in contact mode (2); arg 1 = threads.
+/// Every variant and every repetition starts from the same state, so the difference is what
+/// evaluating the law costs, not the other flow that a weaker friction makes (friction_cost.sh
+/// measures the two together over the whole collapse). With
+/// --benchmark_enable_random_interleaving the variants also see the same machine: the ratio of
 /// medians is sharper than separate runs on a shared VM.
 static void BM_CollapseFrictionLaw(benchmark::State& state) {
-    static std::map<std::int64_t, scenario::BuiltSimulation> flowing;
-    const std::int64_t variant = state.range(0);
-    if (!flowing.count(variant)) {
+    auto scenario_text = [](std::int64_t variant) {
         std::ifstream in(std::string(TALUS_SOURCE_DIR) + "/bench/column_collapse/collapse.toml.in");
         std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
         for (const auto& [key, value] : {std::pair<std::string, std::string>{"@NY@", "20"}, {"@W@", "0.440000000"}, {"@DURATION@", "1.6"}, {"@EVERY@", "0.32"}})
@@ -187,13 +188,22 @@ static void BM_CollapseFrictionLaw(benchmark::State& state) {
             for (const char* g : {"column", "floor", "back", "side_y0", "side_yW", "end", "gate"})
                 text += fmt::format("[[contact]]\ngroups = [\"column\", \"{}\"]\nfriction = \"weakening\"\n", g);
         }
-        const auto sc = scenario::parse_scenario_text(text, "collapse.toml", ".");
-        scenario::BuiltSimulation sim = scenario::build_simulation(sc, 2);
+        return scenario::parse_scenario_text(text, "collapse.toml", ".");
+    };
+    static const scenario::BuiltSimulation flowing = [&] {
+        scenario::BuiltSimulation sim = scenario::build_simulation(scenario_text(0), 2);
         sim.solver.initialize();
         while (sim.solver.time() < 0.42) sim.solver.step();  // settled behind the gate, then 0.1 s of collapse
-        flowing.emplace(variant, std::move(sim));
+        return sim;
+    }();
+    static std::map<std::int64_t, dem::Solver> laws;  // the variants' friction models and pair tables
+    const std::int64_t variant = state.range(0);
+    if (variant != 0 && !laws.count(variant)) laws.emplace(variant, scenario::build_simulation(scenario_text(variant), 2).solver);
+    scenario::BuiltSimulation sim = flowing;
+    if (variant != 0) {
+        sim.solver.friction_models = laws.at(variant).friction_models;
+        sim.solver.friction_model_of_pair = laws.at(variant).friction_model_of_pair;
     }
-    scenario::BuiltSimulation sim = flowing.at(variant);
     sim.solver.settings.threads = static_cast<int>(state.range(1));
     sim.solver.initialize();
     for (auto _ : state) sim.solver.step();
