@@ -155,7 +155,17 @@ dir    = "{resolution['dir']}"
 every  = "{resolution['every']}"
 history_every = "0.05 s"
 fields = ["speed"]
-"""]
+""" + ("" if "checkpoint" not in resolution else f"""
+# Hours of a run: a checkpoint every {resolution['checkpoint']}; continue with `talus run --resume {resolution['dir']}`
+# (or run_example.py --full --resume).
+[checkpoint]
+every = "{resolution['checkpoint']}"
+
+# The release may end once the slope is at rest (at most settle + bond + release).
+[[stop]]
+max_speed_below = "0.05 m/s"
+after = "{resolution['at_rest_after']} s"
+""")]
     inter_groups = ["IL"] + [f"IL_w{k}" for k in range(1, STRIPS + 1)]
     for name, (modulus, _, _) in TABLES.items():
         out.append(f"""[[material]]
@@ -303,6 +313,6 @@ every = "0.05 s"
 
 COARSE = {"name": "coarse, for CI", "dir": "out", "every": "0.5 s", "fine": (0.3, 0.45), "interlayer": (0.15, 0.22), "coarse": (0.6, 0.9), "settle": 6.0, "release": 4.0, "joints": 1.0}
 FULL = {"name": "the seed's resolution, about 110,000 disks", "dir": "out_full", "every": "1 s", "fine": (0.08, 0.13), "interlayer": (0.08, 0.13), "coarse": (0.08, 0.13),
-        "settle": 6.0, "release": 20.0, "joints": 0.5}
+        "settle": 6.0, "release": 20.0, "joints": 0.5, "checkpoint": "0.25 s", "at_rest_after": 14.0}
 (HERE / "scenario.toml").write_text(scenario(COARSE))
 (HERE / "scenario_full.toml").write_text(scenario(FULL))

@@ -72,9 +72,20 @@ def in_upper_layer(crack):
     return steep and model.natural(x) - DEPTH - 0.5 < z <= float(model.ground(np.array([x]))[0]) + 0.5 and x < model.TOE_X
 
 
+def record_segment(out, fresh):
+    """Appends this talus invocation (its summary.json) to out/segments.json: a long run that was
+    stopped and resumed reports the wall time of all its parts."""
+    path = out / "segments.json"
+    segments = [] if fresh or not path.exists() else json.loads(path.read_text())
+    summary = json.loads((out / "summary.json").read_text())
+    segments.append({k: summary.get(k) for k in ("wall_seconds", "resumed_from_time", "simulated_time", "stopped_by", "threads")})
+    path.write_text(json.dumps(segments, indent=2) + "\n")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--full", action="store_true", help="the seed's resolution (scenario_full.toml): hours")
+    ap.add_argument("--resume", action="store_true", help="continue an interrupted run from its latest checkpoint (talus run --resume)")
     ap.add_argument("--no-run", action="store_true", help="analyse an existing output directory")
     ap.add_argument("--threads", type=int, default=0)
     args = ap.parse_args()
@@ -84,9 +95,14 @@ def main():
     results.mkdir(exist_ok=True)
     res = model.FULL if args.full else model.COARSE
     if not args.no_run:
-        cmd = [talus(), "run", str(scenario), "--overwrite", "--no-progress"] + (["--threads", str(args.threads)] if args.threads else [])
-        subprocess.run(cmd, check=True, cwd=HERE)
+        start = ["--resume", str(out)] if args.resume else [str(scenario), "--overwrite"]
+        cmd = [talus(), "run"] + start + ["--no-progress"] + (["--threads", str(args.threads)] if args.threads else [])
+        done = subprocess.run(cmd, cwd=HERE)
+        record_segment(out, fresh=not args.resume)
+        if done.returncode != 0:
+            sys.exit(f"talus run exited with {done.returncode}; continue with --resume")
     summary = json.loads((out / "summary.json").read_text())
+    segments = json.loads((out / "segments.json").read_text()) if (out / "segments.json").exists() else [summary]
     # Cracks of the tension breaks; a link of two diameters of the upper layer's disks; a trace
     # counts once it spans half the layer's thickness.
     link = 2 * (res["fine"][0] + res["fine"][1])
@@ -116,7 +132,8 @@ def main():
     after = t >= t0
     report = {
         "particles": summary["particles"],
-        "wall_time_s": summary.get("wall_seconds"),
+        "wall_time_s": round(sum(seg.get("wall_seconds", 0) for seg in segments), 1),
+        "run_segments": len(segments),
         "release_at_s": t0,
         "bonds": summary.get("bonds"),
         "tension_breaks": cracks["breaks"],

@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 #include <fstream>
 #include <numbers>
+#include <sstream>
 
 #include "talus/io/run.hpp"
 #include "talus/stability/strength_reduction.hpp"
@@ -302,4 +303,125 @@ friction = {}
     EXPECT_LT(held, 1e-3);
     // Sliding on mu = 0.1 for ~0.5 s: a = g (sin - 0.1 cos) = 2.43 m/s2, about 0.3 m.
     EXPECT_GT(moved, 0.1);
+}
+
+namespace {
+
+/// One sphere (radius 0.1 m) resting on the plane z = 0 under gravity tilted by 30 deg, so the
+/// plane is a 30 deg incline down +x; friction 0.7 > tan 30: it cannot slide, only roll.
+/// `stages`: its [[stage]] tables. Returns the sphere's final position.
+Vec3 sphere_after_stages(const std::string& name, const std::string& stages, int split_at_percent = 0) {
+    const double th = 30 * std::numbers::pi / 180;
+    const auto dir = test::temp_dir(name);
+    std::ofstream(dir / "staged.toml") << fmt::format(R"(
+[simulation]
+gravity = [{:.9f}, 0, {:.9f}]
+[output]
+frames = false
+[[material]]
+name = "rock"
+density = 2600
+normal_stiffness = 1e6
+friction = 0.7
+normal_damping = 0.3
+[[wall]]
+kind = "plane"
+point = [0, 0, 0]
+normal = [0, 0, 1]
+material = "rock"
+[[particle]]
+position = [0, 0, 0.1]
+radius = 0.1
+material = "rock"
+{}
+)", 9.81 * std::sin(th), -9.81 * std::cos(th), stages);
+    auto sc = scenario::parse_scenario_file(dir / "staged.toml");
+    io::RunOptions opt;
+    opt.threads = 1;
+    opt.progress = false;
+    sc.output.dir = (dir / "out").string();
+    const auto whole = io::run_scenario(sc, opt);
+    if (split_at_percent > 0) {  // the same run stopped inside a stage and resumed: the same state
+        sc.output.dir = (dir / "split").string();
+        opt.stop_at = split_at_percent / 100.0 * whole.simulated_time;
+        io::run_scenario(sc, opt);
+        opt.stop_at.reset();
+        EXPECT_EQ(io::resume_run(dir / "split", opt).state_checksum, whole.state_checksum) << "resumed at " << split_at_percent << " %";
+    }
+    std::ifstream in(dir / "out" / "final_particles.csv");
+    std::string header, row;
+    std::getline(in, header);
+    std::getline(in, row);
+    std::vector<double> v;
+    std::stringstream ss(row);
+    for (std::string cell; v.size() < 4 && std::getline(ss, cell, ',');) v.push_back(std::stod(cell));  // id, x, y, z
+    return {v.at(1), v.at(2), v.at(3)};
+}
+
+}  // namespace
+
+TEST(Stages, FixRotationHoldsASphereThatWouldRoll) {
+    // A stage with fix_rotation: the sphere, which cannot slide, stays; the next stage frees it
+    // and it rolls without slipping, a = 5/7 g sin 30 = 3.50 m/s2, 0.4375 m in 0.5 s.
+    // Tolerance 4 %: the contact's springs and dashpots (the roll starts from the resting overlap).
+    const std::string stages = R"(
+[[stage]]
+name = "hold"
+duration = "0.5 s"
+fix_rotation = true
+[[stage]]
+name = "roll"
+duration = "0.5 s"
+)";
+    const Vec3 x = sphere_after_stages("stage_fix_rotation", stages, 25);  // resumed inside "hold"
+    const double rolled = 5.0 / 7.0 * 9.81 * 0.5 * 0.5 * 0.5 * 0.5;
+    EXPECT_NEAR(x.x, rolled, 0.04 * rolled);
+    // Without it the sphere rolls for the whole second: four times as far.
+    const Vec3 free = sphere_after_stages("stage_free_rotation", "[[stage]]\nduration = \"0.5 s\"\n[[stage]]\nduration = \"0.5 s\"\n");
+    EXPECT_NEAR(free.x, 4 * rolled, 0.04 * 4 * rolled);
+}
+
+TEST(Stages, LocalDampingForOneStage) {
+    // A sphere in free fall with local damping 0.5 for the first stage (0.4 s) falls at
+    // g (1 - 0.5), then at g once the next stage restores its material's 0:
+    // 0.5 (g/2) 0.4^2 + (g/2 0.4) 0.2 + 0.5 g 0.2^2 = 0.981 m (damped throughout: 0.883 m;
+    // never: 1.766 m). Tolerance 1 %: the first step starts at rest, where local damping does not act.
+    const auto dir = test::temp_dir("stage_local_damping");
+    std::ofstream(dir / "fall.toml") << R"(
+[simulation]
+gravity = [0, 0, -9.81]
+[output]
+frames = false
+[[material]]
+name = "rock"
+density = 2600
+normal_stiffness = 1e6
+friction = 0.5
+[[particle]]
+position = [0, 0, 10]
+radius = 0.1
+material = "rock"
+[[stage]]
+name = "damped"
+duration = "0.4 s"
+local_damping = 0.5
+[[stage]]
+name = "free"
+duration = "0.2 s"
+)";
+    auto sc = scenario::parse_scenario_file(dir / "fall.toml");
+    sc.output.dir = (dir / "out").string();
+    io::RunOptions opt;
+    opt.threads = 1;
+    opt.progress = false;
+    io::run_scenario(sc, opt);
+    const std::string table = test::read_file(dir / "out" / "final_particles.csv");
+    std::stringstream ss(table.substr(table.find('\n') + 1));
+    std::vector<double> v;
+    for (std::string cell; v.size() < 4 && std::getline(ss, cell, ',');) v.push_back(std::stod(cell));  // id, x, y, z
+    const double g = 9.81, fallen = 10 - v.at(3);
+    const double expected = 0.5 * (g / 2) * 0.16 + (g / 2 * 0.4) * 0.2 + 0.5 * g * 0.04;
+    EXPECT_NEAR(fallen, expected, 0.01 * expected);
+    // The resolved scenario keeps the key.
+    EXPECT_NE(test::read_file(dir / "out" / "scenario.resolved.toml").find("local_damping = 0.5"), std::string::npos);
 }

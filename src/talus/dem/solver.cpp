@@ -910,7 +910,7 @@ void Solver::compute_forces(bool kick) {
             }
             if (kick) {  // the second half kick of velocity Verlet, while the particle is in cache
                 particles.velocity[i] += (half_dt * particles.inv_mass[i]) * f;
-                particles.angular_velocity[i] += (half_dt * particles.inv_inertia[i]) * particles.torque[i];
+                if (!settings.rotation_frozen) particles.angular_velocity[i] += (half_dt * particles.inv_inertia[i]) * particles.torque[i];
             }
         }
         // The seed's rule: the law is evaluated after the step, and its mu is used by the next.
@@ -1138,7 +1138,7 @@ void Solver::step() {
         Vec3& v = p.velocity[i];
         Vec3& w = p.angular_velocity[i];
         v += (half * p.inv_mass[i]) * p.force[i];
-        w += (half * p.inv_inertia[i]) * p.torque[i];
+        if (!settings.rotation_frozen) w += (half * p.inv_inertia[i]) * p.torque[i];
         if (planar) {
             v.y = 0;
             w.x = w.z = 0;

@@ -21,6 +21,7 @@ struct Settings {
     Vec3 gravity{0, 0, -9.81};   // [m/s2]
     Real skin = 0;               // neighbour-list skin [m]; 0 = 0.2 x the mean diameter
     int threads = 1;             // OpenMP threads used by the step
+    bool rotation_frozen = false;  // no particle turns (a stage's fix_rotation)
 };
 
 /// Energy figures [J]. Dissipated terms are cumulative since the start of the run.

@@ -384,6 +384,8 @@ bool Runner::load_checkpoint() {
     m_sim.solver.load_state(in);
     for (int k = 0; k <= m_stages.current && k < static_cast<int>(m_sc.stages.size()); ++k)
         if (m_sc.stages[static_cast<std::size_t>(k)].install) m_sim.installed = true;
+    if (m_stages.current >= 0 && m_stages.current < static_cast<int>(m_sc.stages.size()))  // not in the state file
+        scenario::apply_stage_motion(m_sim, m_sc.stages[static_cast<std::size_t>(m_stages.current)]);
     m_resumed_from = m_sim.solver.time();
     return true;
 }
@@ -415,6 +417,7 @@ void Runner::begin_stage(int k) {
         }
     }
     scenario::apply_strengths(m_sim, st.strengths);
+    scenario::apply_stage_motion(m_sim, st);
     if (st.reset_displacement) s.reset_friction_history();  // the laws' d counts from here too
     spdlog::info("stage {} \"{}\" begins at t = {:.6g} s (at most {:.6g} s{})", k + 1, st.name, s.time(), st.duration,
                  st.ratio_below ? fmt::format(", until the unbalanced ratio is below {:.3g}", *st.ratio_below) : "");

@@ -285,6 +285,7 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
     for (int a = 0; a < nc; ++a) {
         const MaterialSpec& ma = sc.materials[static_cast<std::size_t>(class_key[static_cast<std::size_t>(a)].first)];
         solver.classes[static_cast<std::size_t>(a)].local_damping = ma.local_damping;
+        built.base_local_damping.push_back(ma.local_damping);
         for (int b = 0; b < nc; ++b) {
             const MaterialSpec& mb = sc.materials[static_cast<std::size_t>(class_key[static_cast<std::size_t>(b)].first)];
             if (ma.damping_is_rate != mb.damping_is_rate) {
@@ -458,6 +459,14 @@ void install_bonds_and_anchors(BuiltSimulation& built, const Scenario& sc, bool 
     }
 
     solver.refresh_bonds();
+}
+
+void apply_stage_motion(BuiltSimulation& built, const StageSpec& stage) {
+    dem::Solver& solver = built.solver;
+    for (std::size_t c = 0; c < solver.classes.size(); ++c)
+        solver.classes[c].local_damping = stage.local_damping.value_or(built.base_local_damping[c]);
+    solver.settings.rotation_frozen = stage.fix_rotation;
+    if (stage.fix_rotation) std::fill(solver.particles.angular_velocity.begin(), solver.particles.angular_velocity.end(), Vec3{});
 }
 
 void apply_strengths(BuiltSimulation& built, const StrengthScaling& k) {

@@ -40,6 +40,7 @@ struct BuiltSimulation {
     std::size_t own_bond_params = 0;                          // how many are the [[bond]]s' own
     std::vector<Real> base_anchor_capacity;                   // per anchor, in install order
     std::vector<std::int32_t> base_friction_model_of_pair;    // per class pair: [[friction_law]] index or -1
+    std::vector<Real> base_local_damping;                     // per contact class: its material's
 };
 
 /// The contact of two materials: stiffness in series (seed 000 Eq. 1), the smaller friction
@@ -61,6 +62,10 @@ void install_bonds_and_anchors(BuiltSimulation& built, const Scenario& sc, bool 
 /// Sets the strengths in force to the scenario's values scaled as asked (see StrengthScaling).
 /// Broken bonds and anchors stay broken.
 void apply_strengths(BuiltSimulation& built, const StrengthScaling& scaling);
+
+/// A stage's `local_damping` and `fix_rotation`: in force for the stage, the materials' own
+/// damping and free rotation where it says nothing.
+void apply_stage_motion(BuiltSimulation& built, const StageSpec& stage);
 
 /// Threads to use: the CLI value if > 0, else the scenario's, else all cores.
 int resolve_threads(int cli_threads, int scenario_threads);

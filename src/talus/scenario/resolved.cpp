@@ -281,6 +281,8 @@ std::string resolved_scenario_toml(const Scenario& sc, const BuiltSimulation& bu
                 for (const auto& w : st.remove_walls) walls.push_back(w);
                 t.insert("remove_walls", walls);
             }
+            if (st.local_damping) t.insert("local_damping", *st.local_damping);
+            if (st.fix_rotation) t.insert("fix_rotation", true);
             if (k.joint_friction) t.insert("joint_friction", *k.joint_friction);
             if (!k.contacts.empty()) {
                 toml::array contacts;

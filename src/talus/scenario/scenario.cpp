@@ -669,6 +669,8 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
             }
             st.remove_walls = *walls;
         }
+        st.local_damping = r.quantity("local_damping", Dimension::dimensionless, false, {0.0, 1.0, false, "a local damping coefficient in [0, 1)"});
+        st.fix_rotation = r.boolean("fix_rotation", false).value_or(false);
         auto& k = st.strengths;
         k.anchor_capacity = r.quantity_or("anchor_capacity", Dimension::dimensionless, 1, non_negative("a factor >= 0 on the anchors' capacity"));
         k.bond_strength = r.quantity_or("bond_strength", Dimension::dimensionless, 1, non_negative("a factor >= 0 on the bond strengths"));

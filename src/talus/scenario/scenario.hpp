@@ -199,6 +199,8 @@ struct StageSpec {
     bool install = false;              // make the [[bond]]s and [[anchor]]s at the stage start
     bool reset_displacement = false;   // displacements count from the stage start (implied by install)
     std::vector<std::string> remove_walls;  // [[wall]] names removed at the stage start (PFC's "delete the constraint wall")
+    std::optional<Real> local_damping;  // every particle's local damping in this stage (else its material's)
+    bool fix_rotation = false;          // no particle turns in this stage: unbonded disks then settle where they would roll
     StrengthScaling strengths;
 };
 
