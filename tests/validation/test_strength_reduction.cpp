@@ -307,41 +307,23 @@ friction = {}
 
 namespace {
 
-/// One sphere (radius 0.1 m) resting on the plane z = 0 under gravity tilted by 30 deg, so the
-/// plane is a 30 deg incline down +x; friction 0.7 > tan 30: it cannot slide, only roll.
-/// `stages`: its [[stage]] tables. Returns the sphere's final position.
-Vec3 sphere_after_stages(const std::string& name, const std::string& stages, int split_at_percent = 0) {
-    const double th = 30 * std::numbers::pi / 180;
+struct Finished {
+    Vec3 x;                     // the first particle's final position
+    std::filesystem::path out;  // the output directory
+};
+
+/// Runs `toml` (written to a temporary directory `name`). split_at_percent > 0: also runs it
+/// stopped there and resumed, and expects the same state.
+Finished run_to_end(const std::string& name, const std::string& toml, int split_at_percent = 0) {
     const auto dir = test::temp_dir(name);
-    std::ofstream(dir / "staged.toml") << fmt::format(R"(
-[simulation]
-gravity = [{:.9f}, 0, {:.9f}]
-[output]
-frames = false
-[[material]]
-name = "rock"
-density = 2600
-normal_stiffness = 1e6
-friction = 0.7
-normal_damping = 0.3
-[[wall]]
-kind = "plane"
-point = [0, 0, 0]
-normal = [0, 0, 1]
-material = "rock"
-[[particle]]
-position = [0, 0, 0.1]
-radius = 0.1
-material = "rock"
-{}
-)", 9.81 * std::sin(th), -9.81 * std::cos(th), stages);
+    std::ofstream(dir / "staged.toml") << toml;
     auto sc = scenario::parse_scenario_file(dir / "staged.toml");
     io::RunOptions opt;
     opt.threads = 1;
     opt.progress = false;
     sc.output.dir = (dir / "out").string();
     const auto whole = io::run_scenario(sc, opt);
-    if (split_at_percent > 0) {  // the same run stopped inside a stage and resumed: the same state
+    if (split_at_percent > 0) {
         sc.output.dir = (dir / "split").string();
         opt.stop_at = split_at_percent / 100.0 * whole.simulated_time;
         io::run_scenario(sc, opt);
@@ -355,7 +337,32 @@ material = "rock"
     std::vector<double> v;
     std::stringstream ss(row);
     for (std::string cell; v.size() < 4 && std::getline(ss, cell, ',');) v.push_back(std::stod(cell));  // id, x, y, z
-    return {v.at(1), v.at(2), v.at(3)};
+    return {{v.at(1), v.at(2), v.at(3)}, dir / "out"};
+}
+
+/// One sphere (radius 0.1 m, density 2600) at `z`, material local damping 0; with `incline`,
+/// resting on the plane z = 0 under gravity tilted by 30 deg, so that the plane is a 30 deg
+/// incline down +x, with friction 0.7 > tan 30: the sphere cannot slide, only roll.
+std::string one_sphere(bool incline, double z, const std::string& stages) {
+    const double th = incline ? 30 * std::numbers::pi / 180 : 0;
+    return fmt::format(R"(
+[simulation]
+gravity = [{:.9f}, 0, {:.9f}]
+[output]
+frames = false
+[[material]]
+name = "rock"
+density = 2600
+normal_stiffness = 1e6
+friction = 0.7
+normal_damping = 0.3
+{}
+[[particle]]
+position = [0, 0, {}]
+radius = 0.1
+material = "rock"
+{}
+)", 9.81 * std::sin(th), -9.81 * std::cos(th), incline ? "[[wall]]\nkind = \"plane\"\npoint = [0, 0, 0]\nnormal = [0, 0, 1]\nmaterial = \"rock\"" : "", z, stages);
 }
 
 }  // namespace
@@ -373,11 +380,11 @@ fix_rotation = true
 name = "roll"
 duration = "0.5 s"
 )";
-    const Vec3 x = sphere_after_stages("stage_fix_rotation", stages, 25);  // resumed inside "hold"
+    const Vec3 x = run_to_end("stage_fix_rotation", one_sphere(true, 0.1, stages), 25).x;  // resumed inside "hold"
     const double rolled = 5.0 / 7.0 * 9.81 * 0.5 * 0.5 * 0.5 * 0.5;
     EXPECT_NEAR(x.x, rolled, 0.04 * rolled);
     // Without it the sphere rolls for the whole second: four times as far.
-    const Vec3 free = sphere_after_stages("stage_free_rotation", "[[stage]]\nduration = \"0.5 s\"\n[[stage]]\nduration = \"0.5 s\"\n");
+    const Vec3 free = run_to_end("stage_free_rotation", one_sphere(true, 0.1, "[[stage]]\nduration = \"0.5 s\"\n[[stage]]\nduration = \"0.5 s\"\n")).x;
     EXPECT_NEAR(free.x, 4 * rolled, 0.04 * 4 * rolled);
 }
 
@@ -386,21 +393,7 @@ TEST(Stages, LocalDampingForOneStage) {
     // g (1 - 0.5), then at g once the next stage restores its material's 0:
     // 0.5 (g/2) 0.4^2 + (g/2 0.4) 0.2 + 0.5 g 0.2^2 = 0.981 m (damped throughout: 0.883 m;
     // never: 1.766 m). Tolerance 1 %: the first step starts at rest, where local damping does not act.
-    const auto dir = test::temp_dir("stage_local_damping");
-    std::ofstream(dir / "fall.toml") << R"(
-[simulation]
-gravity = [0, 0, -9.81]
-[output]
-frames = false
-[[material]]
-name = "rock"
-density = 2600
-normal_stiffness = 1e6
-friction = 0.5
-[[particle]]
-position = [0, 0, 10]
-radius = 0.1
-material = "rock"
+    const std::string stages = R"(
 [[stage]]
 name = "damped"
 duration = "0.4 s"
@@ -409,19 +402,8 @@ local_damping = 0.5
 name = "free"
 duration = "0.2 s"
 )";
-    auto sc = scenario::parse_scenario_file(dir / "fall.toml");
-    sc.output.dir = (dir / "out").string();
-    io::RunOptions opt;
-    opt.threads = 1;
-    opt.progress = false;
-    io::run_scenario(sc, opt);
-    const std::string table = test::read_file(dir / "out" / "final_particles.csv");
-    std::stringstream ss(table.substr(table.find('\n') + 1));
-    std::vector<double> v;
-    for (std::string cell; v.size() < 4 && std::getline(ss, cell, ',');) v.push_back(std::stod(cell));  // id, x, y, z
-    const double g = 9.81, fallen = 10 - v.at(3);
-    const double expected = 0.5 * (g / 2) * 0.16 + (g / 2 * 0.4) * 0.2 + 0.5 * g * 0.04;
-    EXPECT_NEAR(fallen, expected, 0.01 * expected);
-    // The resolved scenario keeps the key.
-    EXPECT_NE(test::read_file(dir / "out" / "scenario.resolved.toml").find("local_damping = 0.5"), std::string::npos);
+    const Finished run = run_to_end("stage_local_damping", one_sphere(false, 10, stages), 30);  // resumed inside "damped"
+    const double g = 9.81, expected = 0.5 * (g / 2) * 0.16 + (g / 2 * 0.4) * 0.2 + 0.5 * g * 0.04;
+    EXPECT_NEAR(10 - run.x.z, expected, 0.01 * expected);
+    EXPECT_NE(test::read_file(run.out / "scenario.resolved.toml").find("local_damping = 0.5"), std::string::npos);
 }
