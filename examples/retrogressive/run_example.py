@@ -27,6 +27,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
+from matplotlib.collections import EllipseCollection
 import numpy as np
 
 HERE = pathlib.Path(__file__).resolve().parent
@@ -175,13 +176,17 @@ def main():
         a = read_vtp_arrays(frames[k])
         pts = a["position"]
         disp = np.linalg.norm(a["displacement"], axis=1)
-        fig, ax = plt.subplots(figsize=(9, 4.2), dpi=120)
-        sc = ax.scatter(pts[:, 0], pts[:, 2], c=disp, s=2, cmap="viridis", vmin=0, vmax=max(0.05, float(np.percentile(disp, 99.5))))
+        fig, ax = plt.subplots(figsize=(11, 6.2), dpi=100)
+        # Each disk at its true size, so the gaps between the blocks show.
+        sc = EllipseCollection(2 * a["radius"], 2 * a["radius"], 0, units="xy", offsets=pts[:, [0, 2]], offset_transform=ax.transData,
+                               array=disp, cmap="viridis", linewidths=0)
+        sc.set_clim(0, max(0.05, float(np.percentile(disp, 99.5))))
+        ax.add_collection(sc)
         for c in upper:
             if c["formed_at"] <= times[k] + 1e-9:
                 ax.plot([c["end_a"][0], c["end_b"][0]], [c["end_a"][2], c["end_b"][2]], color="tab:red", lw=1.5)
-        ax.set_xlim(60, 125)
-        ax.set_ylim(0, 50)
+        ax.set_xlim(0, model.LENGTH)
+        ax.set_ylim(0, 70)
         ax.set_aspect("equal")
         ax.set_title(f"t = {times[k] - t0:.2f} s after the release (red: tension cracks)", fontsize=9)
         fig.colorbar(sc, ax=ax, label="displacement since the release [m]")
