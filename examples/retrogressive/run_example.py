@@ -108,8 +108,8 @@ def main():
     # counts once it spans half the layer's thickness.
     link = 2 * (res["fine"][0] + res["fine"][1])
     min_length = 0.5 * H_NORMAL
-    release = next(s for s in summary["stages"] if s["name"] == "release")
-    t0 = release["start_s"]
+    release = next((s for s in summary["stages"] if s["name"] == "release"), None)
+    t0 = release["start_s"] if release else summary["stages"][-1]["end_s"]  # stopped during the release: it began there
     cracks = json.loads(subprocess.run([talus(), "-q", "cracks", str(out), "--link", str(link), "--min-length", str(min_length), "--after", str(t0), "--json",
                                         "--csv", str(results / "cracks.csv")], check=True, capture_output=True, text=True, cwd=HERE).stdout)
     upper = [c for c in cracks["cracks"] if in_upper_layer(c)]
