@@ -174,7 +174,7 @@ void parse_material(TableReader& r, MaterialSpec& m) {
                               "damping rates (LAMMPS style) and damping ratios (PFC style) cannot be mixed in one material");
     }
     m.damping_is_rate = is_rate_n || is_rate_t;
-    m.local_damping = r.quantity_or("local_damping", Dimension::dimensionless, 0, {0.0, 1.0, false, "a local damping coefficient in [0, 1)"});
+    m.local_damping = r.quantity_or("local_damping", Dimension::dimensionless, 0, local_damping_bounds());
     m.rolling_friction = r.quantity_or("rolling_friction", Dimension::dimensionless, 0, non_negative("a rolling friction coefficient >= 0"));
     const auto slip = r.choice("slip_rule", {"pfc", "lammps"}, false);
     m.slip_rule = slip ? (*slip == "lammps" ? LinearContact::SlipRule::lammps : LinearContact::SlipRule::pfc)
@@ -233,7 +233,7 @@ void parse_fill(TableReader& r, FillSpec& f) {
     f.porosity = r.quantity_or("porosity", Dimension::dimensionless, 0.4, {0.0, 1.0, true, "a porosity in (0, 1)"});
     f.count = r.integer("count", false, {0.0, 1e10, true, "a particle count > 0"});
     f.gravity = r.vec3("gravity", Dimension::acceleration, false);
-    f.local_damping = r.quantity_or("local_damping", Dimension::dimensionless, 0.7, {0.0, 1.0, false, "a local damping in [0, 1)"});
+    f.local_damping = r.quantity_or("local_damping", Dimension::dimensionless, 0.7, local_damping_bounds());
     f.friction = r.quantity("friction", Dimension::dimensionless, false, non_negative("a friction coefficient >= 0"));
     f.rest_speed = r.quantity_or("rest_speed", Dimension::velocity, 0, positive("a speed > 0"));
     f.max_time = r.quantity_or("max_time", Dimension::time, 0, positive("a time > 0"));
@@ -669,7 +669,7 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
             }
             st.remove_walls = *walls;
         }
-        st.local_damping = r.quantity("local_damping", Dimension::dimensionless, false, {0.0, 1.0, false, "a local damping coefficient in [0, 1)"});
+        st.local_damping = r.quantity("local_damping", Dimension::dimensionless, false, local_damping_bounds());
         st.fix_rotation = r.boolean("fix_rotation", false).value_or(false);
         auto& k = st.strengths;
         k.anchor_capacity = r.quantity_or("anchor_capacity", Dimension::dimensionless, 1, non_negative("a factor >= 0 on the anchors' capacity"));

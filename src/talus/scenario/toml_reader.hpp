@@ -42,6 +42,8 @@ struct Bounds {
 };
 inline Bounds positive(std::string what) { return {0.0, std::nullopt, true, std::move(what)}; }
 inline Bounds non_negative(std::string what) { return {0.0, std::nullopt, false, std::move(what)}; }
+/// PFC's local damping coefficient: 0 <= alpha < 1 (at 1 a particle could not accelerate).
+inline Bounds local_damping_bounds() { return {0.0, 1.0, false, "a local damping coefficient in [0, 1)"}; }
 inline Bounds unbounded() { return {}; }
 
 class TableReader {
