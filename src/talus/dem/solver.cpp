@@ -43,12 +43,14 @@ void Solver::initialize() {
     prepare();
     particles.friction.assign(n, std::numeric_limits<Real>::quiet_NaN());
     particles.normal_stress.assign(n, 0);
-    m_slip.clear();
+    m_contact_law.clear();
+    m_force_pass = 0;
     m_wall_count.assign(n, 0);
     m_wall_key.assign(n * wall_slots, -1);
     m_wall_shear.assign(n * wall_slots, Vec3{});
     m_wall_overlap.assign(n * wall_slots, 0);
     m_wall_slip.assign(n * wall_slots, 0);
+    m_wall_mu.assign(n * wall_slots, std::numeric_limits<Real>::quiet_NaN());
     if (m_rolling_enabled) m_wall_rolling.assign(n * wall_slots, Vec3{});
     m_plane_loads.assign(planes.size(), WallLoad{});
     m_mesh_loads.assign(meshes.size(), WallLoad{});
@@ -70,10 +72,12 @@ void Solver::prepare() {
     m_particle_model_of_class.assign(static_cast<std::size_t>(nc), -1);
     m_contact_laws = false;
     m_particle_laws = false;
-    m_model_floor.clear();
+    m_model_rest_mu.clear();
+    m_model_is_contact.clear();
     for (const friction::Model& m : friction_models) {
         m_particle_laws = m_particle_laws || m.mode == friction::Model::Mode::particle;
-        m_model_floor.push_back(friction::floor(m.law));
+        m_model_rest_mu.push_back(friction::mu(m.law, 0, 0, 0));
+        m_model_is_contact.push_back(m.mode == friction::Model::Mode::contact);
     }
     if (!friction_model_of_pair.empty()) {
         if (friction_model_of_pair.size() != contact_table.size())
@@ -226,6 +230,7 @@ void Solver::rebuild() {
         m_scratch_rolling.resize(m_wall_rolling.size());
         m_scratch_overlap.resize(m_wall_overlap.size());
         m_scratch_slip.resize(m_wall_slip.size());
+        m_scratch_mu.resize(m_wall_mu.size());
         m_scratch_count.resize(n);
 #pragma omp parallel for schedule(static) num_threads(threads)
         for (std::size_t i = 0; i < n; ++i) {
@@ -235,7 +240,10 @@ void Solver::rebuild() {
                 m_scratch_key[i * wall_slots + k] = m_wall_key[o * wall_slots + k];
                 m_scratch_shear[i * wall_slots + k] = m_wall_shear[o * wall_slots + k];
                 m_scratch_overlap[i * wall_slots + k] = m_wall_overlap[o * wall_slots + k];
-                if (m_contact_laws) m_scratch_slip[i * wall_slots + k] = m_wall_slip[o * wall_slots + k];
+                if (m_contact_laws) {
+                    m_scratch_slip[i * wall_slots + k] = m_wall_slip[o * wall_slots + k];
+                    m_scratch_mu[i * wall_slots + k] = m_wall_mu[o * wall_slots + k];
+                }
                 if (m_rolling_enabled) m_scratch_rolling[i * wall_slots + k] = m_wall_rolling[o * wall_slots + k];
             }
         }
@@ -244,6 +252,7 @@ void Solver::rebuild() {
         m_wall_rolling.swap(m_scratch_rolling);
         m_wall_overlap.swap(m_scratch_overlap);
         m_wall_slip.swap(m_scratch_slip);
+        m_wall_mu.swap(m_scratch_mu);
         m_wall_count.swap(m_scratch_count);
         // Bonds and anchors follow their particles: old index -> new index.
         if (!bonds.empty() || !anchors.empty()) {
@@ -272,12 +281,12 @@ void Solver::rebuild() {
     m_old_partners.swap(m_partners);
     m_old_shear.swap(m_shear);
     m_old_rolling.swap(m_rolling);
-    m_old_slip.swap(m_slip);
+    m_old_contact_law.swap(m_contact_law);
     const auto& old_offsets = m_old_offsets;
     const auto& old_partners = m_old_partners;
     const auto& old_shear = m_old_shear;
     const auto& old_rolling = m_old_rolling;
-    const bool slips = m_contact_laws && !m_old_slip.empty();
+    const bool slips = m_contact_laws && !m_old_contact_law.empty();
     m_offsets.assign(n + 1, 0);
     const Vec3* x = particles.position.data();
     const Real* rad = particles.radius.data();
@@ -316,7 +325,7 @@ void Solver::rebuild() {
     m_partners.resize(entries);
     m_shear.resize(entries);  // every entry is written below: no zero fill
     if (m_rolling_enabled) m_rolling.resize(entries);
-    if (m_contact_laws) m_slip.resize(entries);
+    if (m_contact_laws) m_contact_law.resize(entries);
     const bool have_history = !old_partners.empty();
     const bool mapped = !m_history_map.empty();
 #pragma omp parallel for schedule(static) num_threads(threads)
@@ -327,7 +336,7 @@ void Solver::rebuild() {
             m_partners[k] = j;
             m_shear[k] = Vec3{};
             if (m_rolling_enabled) m_rolling[k] = Vec3{};
-            if (m_contact_laws) m_slip[k] = 0;
+            if (m_contact_laws) m_contact_law[k] = ContactLaw{};
             if (have_history) {
                 const std::int32_t oj = mapped ? m_history_map[static_cast<std::size_t>(j)] : j;
                 const std::int32_t owner = std::min(oi, oj), other = std::max(oi, oj);
@@ -339,7 +348,7 @@ void Solver::rebuild() {
                         const Real sign = (owner == oi) ? 1 : -1;
                         m_shear[k] = sign * old_shear[static_cast<std::size_t>(e)];
                         if (m_rolling_enabled) m_rolling[k] = sign * old_rolling[static_cast<std::size_t>(e)];
-                        if (slips) m_slip[k] = m_old_slip[static_cast<std::size_t>(e)];
+                        if (slips) m_contact_law[k] = m_old_contact_law[static_cast<std::size_t>(e)];
                         break;
                     }
                 }
@@ -407,6 +416,7 @@ void Solver::rebuild() {
     m_thread_normal.resize(static_cast<std::size_t>(threads));
     m_thread_trouble.assign(static_cast<std::size_t>(threads), Trouble{});
     m_thread_breaks.assign(static_cast<std::size_t>(threads), {});
+    m_thread_law_batch.resize(2 * static_cast<std::size_t>(threads));  // per thread: pairs, walls
     for (int t = 0; t < threads; ++t) {
         if (threads > 1) {
             m_thread_force[static_cast<std::size_t>(t)].resize(n);
@@ -492,19 +502,47 @@ void Solver::update_thread_reach() {
 }
 
 Real Solver::contact_stress(Real normal_force, Real r_min, int dimension) {
-    if (normal_force <= 0) return 0;
+    // Selects, not branches: evaluate_law_batch's loop vectorizes with this inlined.
     const Real area = dimension == 2 ? 2 * r_min : 3.141592653589793 * r_min * r_min;
-    return normal_force / area;
+    const Real stress = normal_force / area;
+    return normal_force > 0 ? stress : 0;
 }
 
-// Inlined into the contact passes. spring_force: k_n x overlap, the contact's elastic normal force.
-[[gnu::always_inline]] inline Solver::ContactFriction Solver::law_friction(std::int32_t model, Real mu_i, Real mu_j, Real* slip, const Vec3& vt,
-                                                                          Real spring_force, Real r_min) const {
-    const friction::Model& m = friction_models[static_cast<std::size_t>(model)];
-    if (m.mode == friction::Model::Mode::particle) return {std::min(mu_i, mu_j)};
-    const Real rate = norm(vt);
-    *slip += rate * settings.dt;
-    return {m_model_floor[static_cast<std::size_t>(model)], &m.law, *slip, rate, spring_force, r_min, settings.dimension};
+// Inlined into the contact passes.
+[[gnu::always_inline]] inline void Solver::queue_law(LawBatch& batch, std::size_t entry, std::int32_t model, Real slip, const Vec3& vt,
+                                                     Real spring_force, Real r_min) {
+    const std::size_t q = batch.size++;
+    batch.entry[q] = static_cast<std::int32_t>(entry);
+    batch.model[q] = model;
+    batch.slip[q] = slip;
+    batch.rate2[q] = norm2(vt);
+    batch.spring_force[q] = spring_force;
+    batch.r_min[q] = r_min;
+}
+
+void Solver::evaluate_law_batch(LawBatch& b) const {
+    const std::size_t n = b.size;
+    const int dimension = settings.dimension;
+    const Real dt = settings.dt;
+    std::array<Real, LawBatch::capacity> rate, stress;
+#pragma omp simd
+    for (std::size_t q = 0; q < n; ++q) {
+        rate[q] = std::sqrt(b.rate2[q]);
+        b.slip[q] += rate[q] * dt;
+        stress[q] = contact_stress(b.spring_force[q], b.r_min[q], dimension);
+    }
+    // Each law in a loop of its own, with the law's type known, so that the loop vectorizes.
+    for (std::size_t m = 0; m < friction_models.size(); ++m) {
+        if (friction_models[m].mode != friction::Model::Mode::contact) continue;
+        const auto model = static_cast<std::int32_t>(m);
+        friction::with_law(friction_models[m].law, [&](const auto& law, auto evaluate) {
+#pragma omp simd
+            for (std::size_t q = 0; q < n; ++q) {
+                const Real mu = evaluate(law, b.slip[q], rate[q], stress[q]);
+                b.mu[q] = b.model[q] == model ? mu : b.mu[q];
+            }
+        });
+    }
 }
 
 void Solver::pair_forces(int thread, std::int32_t lo, std::int32_t hi, bool advance_bonds, Real& damping_work, Real& friction_work) {
@@ -534,7 +572,16 @@ void Solver::pair_forces(int thread, std::int32_t lo, std::int32_t hi, bool adva
     // Friction laws (null when no pair uses one).
     const std::int32_t* law_of_pair = friction_model_of_pair.empty() ? nullptr : friction_model_of_pair.data();
     const Real* particle_mu = particles.friction.data();
-    Real* slip = m_contact_laws ? m_slip.data() : nullptr;
+    ContactLaw* contact_law = m_contact_laws ? m_contact_law.data() : nullptr;
+    LawBatch& law_batch = m_thread_law_batch[2 * static_cast<std::size_t>(thread)];
+    const std::uint64_t pass = m_force_pass;
+    auto evaluate_queued = [&] {
+        evaluate_law_batch(law_batch);
+        for (std::size_t q = 0; q < law_batch.size; ++q) contact_law[law_batch.entry[q]] = {law_batch.slip[q], law_batch.mu[q], pass};
+        law_batch.size = 0;
+    };
+    const Real* rest_mu = m_model_rest_mu.data();
+    const std::uint8_t* contact_mode = m_model_is_contact.data();
     Real* normal_sum = m_particle_laws ? m_normal_sum.data() : nullptr;
     Real* normal_buffer = m_particle_laws && buffered ? m_thread_normal[static_cast<std::size_t>(thread)].data() : nullptr;
     for (std::int32_t i = lo; i < hi; ++i) {
@@ -555,7 +602,6 @@ void Solver::pair_forces(int thread, std::int32_t lo, std::int32_t hi, bool adva
             if (!touching) {
                 shear[k] = Vec3{};
                 if (rolling) m_rolling[static_cast<std::size_t>(k)] = Vec3{};
-                if (slip) slip[k] = 0;
                 if (!bonded) continue;
             }
             const Real r = std::sqrt(rsq);
@@ -568,11 +614,21 @@ void Solver::pair_forces(int thread, std::int32_t lo, std::int32_t hi, bool adva
                 const Vec3 vt = vr - vn * nrm - cross(ri * wi + rj * w[j], nrm);
                 const Real overlap = radsum - r;
                 const LinearContact::Params& p = row[cls[j]];
-                ContactFriction mu{p.friction};
+                LinearContact::FixedFriction mu{p.friction};
                 const Real joint_mu = b >= 0 ? bond_params[static_cast<std::size_t>(bond_list[b].params)].contact_friction : -1;
                 const std::int32_t law = law_of_pair ? law_of_pair[cls[i] * nc + cls[j]] : -1;
                 if (joint_mu >= 0) mu = {joint_mu};  // a contact across a joint: the joint's friction
-                else if (law >= 0) mu = law_friction(law, particle_mu[i], particle_mu[j], slip ? slip + k : nullptr, vt, p.normal_stiffness * overlap, std::min(ri, rj));
+                else if (law >= 0) {
+                    if (contact_mode[law]) {
+                        const ContactLaw& c = contact_law[k];  // read before the batch overwrites it
+                        const bool goes_on = c.pass + 1 == pass;  // it touched in the previous pass
+                        mu = {goes_on && c.mu == c.mu ? c.mu : rest_mu[law]};
+                        queue_law(law_batch, static_cast<std::size_t>(k), law, goes_on ? c.slip : 0, vt, p.normal_stiffness * overlap, std::min(ri, rj));
+                        if (law_batch.size == LawBatch::capacity) evaluate_queued();
+                    } else {
+                        mu = {std::min(particle_mu[i], particle_mu[j])};
+                    }
+                }
                 const Real mj = mass[j];
                 const Real m_eff = mi * mj / (mi + mj);
                 // Blow-up guard: an overlap beyond the smaller radius means the step is unstable.
@@ -622,6 +678,7 @@ void Solver::pair_forces(int thread, std::int32_t lo, std::int32_t hi, bool adva
         tq[i] += ti;
         if (normal_sum) normal_sum[i] += ni;
     }
+    if (law_batch.size > 0) evaluate_queued();
     damping_work += dwork;
     friction_work += fwork;
     m_thread_trouble[static_cast<std::size_t>(thread)] = worst;
@@ -638,6 +695,18 @@ void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& dam
     Vec3 new_shear[wall_slots], new_rolling[wall_slots];
     Real new_overlap[wall_slots], new_slip[wall_slots];
     const std::int32_t* law_of_pair = friction_model_of_pair.empty() ? nullptr : friction_model_of_pair.data();
+    Real new_mu[wall_slots];
+    LawBatch& law_batch = m_thread_law_batch[2 * static_cast<std::size_t>(thread) + 1];
+    const Real* rest_mu = m_model_rest_mu.data();
+    const std::uint8_t* contact_mode = m_model_is_contact.data();
+    auto evaluate_queued = [&] {
+        evaluate_law_batch(law_batch);
+        for (std::size_t q = 0; q < law_batch.size; ++q) {
+            m_wall_slip[static_cast<std::size_t>(law_batch.entry[q])] = law_batch.slip[q];
+            m_wall_mu[static_cast<std::size_t>(law_batch.entry[q])] = law_batch.mu[q];
+        }
+        law_batch.size = 0;
+    };
     struct Touch {
         int wall, tri;
         geometry::Feature kind;
@@ -673,12 +742,15 @@ void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& dam
         auto wall_contact = [&](std::int64_t key, int wall_class, Real overlap, const Vec3& nrm, WallLoad& load) {
             if (nn >= wall_slots) return;  // more simultaneous wall contacts than slots: ignored
             Vec3 shear{}, rolling{};
-            Real slip = 0;
+            Real slip = 0, prior_mu = std::numeric_limits<Real>::quiet_NaN();
             for (int s = 0; s < old_count; ++s)
                 if (m_wall_key[base + static_cast<std::size_t>(s)] == key) {
                     shear = m_wall_shear[base + static_cast<std::size_t>(s)];
                     if (m_rolling_enabled) rolling = m_wall_rolling[base + static_cast<std::size_t>(s)];
-                    if (m_contact_laws) slip = m_wall_slip[base + static_cast<std::size_t>(s)];
+                    if (m_contact_laws) {
+                        slip = m_wall_slip[base + static_cast<std::size_t>(s)];
+                        prior_mu = m_wall_mu[base + static_cast<std::size_t>(s)];
+                    }
                     break;
                 }
             const Vec3 vi = particles.velocity[i], wi = particles.angular_velocity[i];
@@ -686,10 +758,15 @@ void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& dam
             const Vec3 vt = vi - vn * nrm - cross(ri * wi, nrm);
             const auto pair = static_cast<std::size_t>(ci * nc + wall_class);
             const LinearContact::Params& p = contact_table[pair];
-            ContactFriction mu{p.friction};
+            LinearContact::FixedFriction mu{p.friction};
             if (law_of_pair && law_of_pair[pair] >= 0) {
-                const Real mu_i = particles.friction[i];
-                mu = law_friction(law_of_pair[pair], mu_i, mu_i, &slip, vt, p.normal_stiffness * overlap, ri);
+                const std::int32_t law = law_of_pair[pair];
+                if (contact_mode[law]) {  // as in the pair pass; the slot is this contact's after the copy below
+                    mu = {prior_mu == prior_mu ? prior_mu : rest_mu[law]};
+                    queue_law(law_batch, base + static_cast<std::size_t>(nn), law, slip, vt, p.normal_stiffness * overlap, ri);
+                } else {
+                    mu = {particles.friction[i]};
+                }
             }
             const auto res = LinearContact::evaluate(p, mu, overlap, nrm, vn, vt, particles.mass[i], shear, dt);
             damping_work += res.damping_work;
@@ -710,6 +787,7 @@ void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& dam
             new_rolling[nn] = rolling;
             new_overlap[nn] = overlap;
             new_slip[nn] = slip;
+            new_mu[nn] = prior_mu;
             ++nn;
         };
         // Distances to all planes first (a tight loop on local copies), contacts after.
@@ -801,15 +879,22 @@ void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& dam
             m_wall_key[base + static_cast<std::size_t>(s)] = new_key[s];
             m_wall_shear[base + static_cast<std::size_t>(s)] = new_shear[s];
             m_wall_overlap[base + static_cast<std::size_t>(s)] = new_overlap[s];
-            if (m_contact_laws) m_wall_slip[base + static_cast<std::size_t>(s)] = new_slip[s];
+            if (m_contact_laws) {
+                m_wall_slip[base + static_cast<std::size_t>(s)] = new_slip[s];
+                m_wall_mu[base + static_cast<std::size_t>(s)] = new_mu[s];
+            }
             if (m_rolling_enabled) m_wall_rolling[base + static_cast<std::size_t>(s)] = new_rolling[s];
         }
         for (int s = nn; s < old_count; ++s) m_wall_key[base + static_cast<std::size_t>(s)] = -1;
         m_wall_count[i] = static_cast<std::uint8_t>(nn);
+        // Between particles, once this one's slots are in place; room for the next one's.
+        if (law_batch.size > LawBatch::capacity - wall_slots) evaluate_queued();
     }
+    if (law_batch.size > 0) evaluate_queued();
 }
 
 void Solver::compute_forces(bool kick) {
+    ++m_force_pass;
     const Real half_dt = 0.5 * settings.dt;
     const int threads = settings.threads;
     const auto nt = static_cast<std::size_t>(threads);
@@ -969,7 +1054,7 @@ void Solver::update_particle_friction(std::size_t lo, std::size_t hi, bool fresh
         // those): forget = +inf makes the old value lose every comparison.
         const Real forget = m.monotonic && !fresh ? 0.0 : std::numeric_limits<Real>::infinity();
         const Real w_path = m.path_length ? 1.0 : 0.0;
-        auto update = [&](const auto& law, auto evaluate) {
+        friction::with_law(m.law, [&](const auto& law, auto evaluate) {
 #pragma omp simd
             for (std::size_t i = lo; i < hi; ++i) {
                 const Vec3 moved = x[i] - x0[i];
@@ -980,16 +1065,7 @@ void Solver::update_particle_friction(std::size_t lo, std::size_t hi, bool fresh
                 const Real next = kept < now ? kept : now;
                 mu[i] = model_of_class[cls[i]] == model ? next : old;
             }
-        };
-        std::visit([&](const auto& shared_law) {
-            const auto law = shared_law;  // a local copy: its constants stay in registers
-            using Law = std::decay_t<decltype(law)>;
-            if constexpr (std::is_same_v<Law, friction::Mizoguchi>) {
-                if (law.steady_is_constant())  // seed Eq. 8: two exponentials fewer per particle
-                    return update(law, [](const auto& l, Real d, Real vv, Real s) { return l.template mu<true>(d, vv, s); });
-            }
-            update(law, [](const auto& l, Real d, Real vv, Real s) { return l.mu(d, vv, s); });
-        }, m.law);
+        });
     }
 }
 
@@ -998,13 +1074,16 @@ void Solver::refresh_friction() {
     prepare();
     // Slips are kept only while a contact-mode law is in use: one that starts now starts from 0.
     if (m_contact_laws && !had_contact_laws) {
-        std::fill(m_slip.begin(), m_slip.end(), 0.0);
+        std::fill(m_contact_law.begin(), m_contact_law.end(), ContactLaw{});
         std::fill(m_wall_slip.begin(), m_wall_slip.end(), 0.0);
     }
     const std::size_t n = particles.size();
     if (particles.friction.size() != n) particles.friction.assign(n, std::numeric_limits<Real>::quiet_NaN());
     if (particles.normal_stress.size() != n) particles.normal_stress.assign(n, 0);
-    if (m_contact_laws && m_slip.size() != m_partners.size()) m_slip.assign(m_partners.size(), 0);
+    if (m_contact_laws && m_contact_law.size() != m_partners.size()) m_contact_law.assign(m_partners.size(), ContactLaw{});
+    // The law may be another one now: every contact takes its value at rest for one pass.
+    for (ContactLaw& c : m_contact_law) c.mu = std::numeric_limits<Real>::quiet_NaN();
+    std::fill(m_wall_mu.begin(), m_wall_mu.end(), std::numeric_limits<Real>::quiet_NaN());
     if (m_particle_laws) {
         if (m_normal_sum.size() != n) m_normal_sum.assign(n, 0);
         if (settings.threads > 1)
@@ -1024,7 +1103,7 @@ void Solver::refresh_friction() {
 }
 
 void Solver::reset_friction_history() {
-    std::fill(m_slip.begin(), m_slip.end(), 0.0);
+    for (ContactLaw& c : m_contact_law) c.slip = 0;
     std::fill(m_wall_slip.begin(), m_wall_slip.end(), 0.0);
     std::fill(particles.friction.begin(), particles.friction.end(), std::numeric_limits<Real>::quiet_NaN());
     refresh_friction();
@@ -1047,17 +1126,10 @@ std::vector<Real> Solver::friction_field() const {
         for (std::size_t i = 0; i < n; ++i)
             for (std::int32_t k = m_offsets[i]; k < m_offsets[i + 1]; ++k) {
                 const auto j = static_cast<std::size_t>(m_partners[static_cast<std::size_t>(k)]);
-                const friction::Model* m = contact_mode(p.contact_class[i], p.contact_class[j]);
-                if (!m) continue;
-                const Vec3 d = p.position[i] - p.position[j];
-                const Real dist = norm(d), overlap = p.radius[i] + p.radius[j] - dist;
-                if (overlap <= 0) continue;
-                const Vec3 nrm = d / dist;
-                const Vec3 vr = p.velocity[i] - p.velocity[j];
-                const Vec3 vt = vr - dot(vr, nrm) * nrm - cross(p.radius[i] * p.angular_velocity[i] + p.radius[j] * p.angular_velocity[j], nrm);
-                const Real kn = contact_params(p.contact_class[i], p.contact_class[j]).normal_stiffness;
-                const Real mu = friction::mu(m->law, m_slip[static_cast<std::size_t>(k)], norm(vt),
-                                             contact_stress(kn * overlap, std::min(p.radius[i], p.radius[j]), settings.dimension));
+                if (!contact_mode(p.contact_class[i], p.contact_class[j])) continue;
+                const ContactLaw& c = m_contact_law[static_cast<std::size_t>(k)];
+                if (c.pass != m_force_pass || std::isnan(c.mu)) continue;  // not touching
+                const Real mu = c.mu;  // the law at the last pass
                 sum[i] += mu; sum[j] += mu;
                 ++count[i]; ++count[j];
             }
@@ -1066,11 +1138,8 @@ std::vector<Real> Solver::friction_field() const {
                 const std::size_t slot = i * wall_slots + static_cast<std::size_t>(s);
                 const auto wall = static_cast<std::size_t>(m_wall_key[slot] >> 40);
                 const int cls = wall < planes.size() ? planes[wall].contact_class : meshes[wall - planes.size()].contact_class;
-                const friction::Model* m = contact_mode(p.contact_class[i], cls);
-                if (!m) continue;
-                // The slot keeps no normal: the particle's speed stands for the slip rate here.
-                const Real kn = contact_params(p.contact_class[i], cls).normal_stiffness;
-                sum[i] += friction::mu(m->law, m_wall_slip[slot], norm(p.velocity[i]), contact_stress(kn * m_wall_overlap[slot], p.radius[i], settings.dimension));
+                if (!contact_mode(p.contact_class[i], cls) || std::isnan(m_wall_mu[slot])) continue;
+                sum[i] += m_wall_mu[slot];
                 ++count[i];
             }
     }
@@ -1263,7 +1332,7 @@ template <class T>
 void write_pod(std::ostream& out, const T& x) { out.write(reinterpret_cast<const char*>(&x), sizeof x); }
 template <class T>
 void read_pod(std::istream& in, T& x) { in.read(reinterpret_cast<char*>(&x), sizeof x); }
-constexpr std::uint64_t state_magic = 0x74616c7573444535ULL;  // "talusDE5": with bonds and their breaks, the (staged) property tables and friction laws
+constexpr std::uint64_t state_magic = 0x74616c7573444536ULL;  // "talusDE6": with bonds and their breaks, the (staged) property tables and friction laws, contacts' lagged mu
 }  // namespace
 
 void Solver::save_state(std::ostream& out) const {
@@ -1299,7 +1368,8 @@ void Solver::save_state(std::ostream& out) const {
     write_vec(out, contact_table);  // stages scale strengths: the tables in force are state
     write_vec(out, bond_params);
     write_vec(out, p.friction); write_vec(out, p.normal_stress);
-    write_vec(out, m_slip); write_vec(out, m_wall_slip);
+    write_pod(out, m_force_pass);
+    write_vec(out, m_contact_law); write_vec(out, m_wall_slip); write_vec(out, m_wall_mu);
     write_vec(out, friction_model_of_pair);
     write_vec(out, m_bond_breaks);
 }
@@ -1347,7 +1417,12 @@ void Solver::load_state(std::istream& in) {
     contact_table = table;
     read_vec(in, bond_params);
     read_vec(in, p.friction); read_vec(in, p.normal_stress);
-    read_vec(in, m_slip); read_vec(in, m_wall_slip);
+    read_pod(in, m_force_pass);
+    std::vector<ContactLaw> contact_law;
+    std::vector<Real> wall_mu;
+    read_vec(in, contact_law);
+    read_vec(in, m_wall_slip);
+    read_vec(in, wall_mu);
     std::vector<std::int32_t> law_of_pair;
     read_vec(in, law_of_pair);
     if (!law_of_pair.empty() && law_of_pair.size() != contact_table.size()) throw std::runtime_error("checkpoint friction laws do not match the scenario");
@@ -1364,6 +1439,10 @@ void Solver::load_state(std::istream& in) {
     m_thread_normal.assign(static_cast<std::size_t>(settings.threads), {});
     prepare();           // the flags of the loaded tables first, so the loaded slips are kept
     refresh_friction();
+    if (m_contact_laws) {  // the lagged values, which refresh_friction forgets
+        m_contact_law = contact_law;
+        m_wall_mu = wall_mu;
+    }
     map_bond_contacts();
     m_index_of_id.clear();
     for (std::size_t i = 0; i < p.size(); ++i) {

@@ -4,6 +4,7 @@
 #include <array>
 #include <cstdint>
 #include <iosfwd>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -166,19 +167,6 @@ private:
     BondLoad bond_load(Bond& b, const Kinematics& k, const Vec3& n, Real dist, bool advance) const;
     void anchor_forces();
     void map_bond_contacts();  // m_entry_bond and m_unlisted_bonds from the bonds and the neighbour list
-    /// A contact's friction for LinearContact::evaluate: a known coefficient (law null), or a
-    /// contact-mode law evaluated only if the contact could slide above the law's floor.
-    struct ContactFriction {
-        Real mu_floor = 0;
-        const friction::FrictionLaw* law = nullptr;
-        Real slip = 0, rate = 0, spring_force = 0, r_min = 0;  // the stress (a division) only if asked
-        int dimension = 3;
-        Real floor() const { return mu_floor; }
-        Real operator()() const { return law ? friction::mu(*law, slip, rate, contact_stress(spring_force, r_min, dimension)) : mu_floor; }
-    };
-    /// The friction of one contact under friction model `model` (see friction::Model). slip: the
-    /// contact's accumulated slip, advanced here (contact mode).
-    ContactFriction law_friction(std::int32_t model, Real mu_i, Real mu_j, Real* slip, const Vec3& vt, Real spring_force, Real r_min) const;
     /// Particle-mode laws: the particles' normal stress from this pass's sums and their new mu.
     void update_particle_friction(std::size_t lo, std::size_t hi, bool fresh);
 
@@ -204,11 +192,34 @@ private:
     void record_break(std::vector<BondBreak>& to, const Bond& b, const Vec3& where, int mode) const;
     // Friction laws (prepare() derives these from friction_models and friction_model_of_pair).
     std::vector<std::int32_t> m_particle_model_of_class;  // per class: its particle-mode model, or -1
-    std::vector<Real> m_model_floor;                      // per model: friction::floor of its law
-    bool m_contact_laws = false;    // some pair uses a contact-mode law: m_slip and m_wall_slip are kept
+    std::vector<Real> m_model_rest_mu;                    // per model: its law at d = V = sigma = 0
+    std::vector<std::uint8_t> m_model_is_contact;         // per model: 1 for contact mode
+    bool m_contact_laws = false;    // some pair uses a contact-mode law: m_contact_law and the wall slips are kept
     bool m_particle_laws = false;   // some model is particle-mode: normal force sums are kept
-    std::vector<Real> m_slip;       // accumulated slip per list entry [m] (contact-mode laws)
-    std::vector<Real> m_old_slip;
+    // Contact-mode laws: each contact uses the mu of its slip, rate and stress at the previous
+    // pass (a one-step lag, as particle mode has; a new contact the law at rest), so that the
+    // law is evaluated in vectorized batches after the contacts, not one contact at a time
+    // inside them, where it cost as much as the contact itself.
+    struct ContactLaw {  // per list entry
+        Real slip = 0;   // accumulated slip [m]
+        Real mu = std::numeric_limits<Real>::quiet_NaN();  // the law after pass `pass` (NaN: the law changed since)
+        std::uint64_t pass = ~std::uint64_t{0};            // the last force pass in which it touched (~0: none)
+    };
+    // Entries that do not touch are never visited (reading them cost 7 % of a step): `pass` says
+    // whether a touching contact goes on from the previous pass or starts anew.
+    std::vector<ContactLaw> m_contact_law, m_old_contact_law;
+    std::uint64_t m_force_pass = 0;  // force passes so far
+    struct LawBatch {
+        static constexpr std::size_t capacity = 256;  // 12 KB: stays in L1 between filling and evaluating
+        std::size_t size = 0;
+        std::array<std::int32_t, capacity> entry, model;
+        std::array<Real, capacity> slip, rate2, spring_force, r_min, mu;  // rate2: |v_t|^2
+    };
+    std::vector<LawBatch> m_thread_law_batch;  // per thread: [2t] pair contacts, [2t + 1] wall contacts
+    /// Queues a contact (its entry in the contact-law arrays) with its slip so far.
+    void queue_law(LawBatch& batch, std::size_t entry, std::int32_t model, Real slip, const Vec3& vt, Real spring_force, Real r_min);
+    /// Advances the queued contacts' slip and evaluates their laws (batch.slip, batch.mu).
+    void evaluate_law_batch(LawBatch& batch) const;
     std::vector<Real> m_normal_sum; // per particle: the sum of its contacts' normal forces this pass [N]
     std::vector<std::vector<Real>> m_thread_normal;  // per thread, as m_thread_force
 
@@ -218,7 +229,7 @@ private:
     std::vector<std::uint8_t> m_wall_count;
     std::vector<std::int64_t> m_wall_key;
     std::vector<Vec3> m_wall_shear, m_wall_rolling;
-    std::vector<Real> m_wall_overlap, m_wall_slip;
+    std::vector<Real> m_wall_overlap, m_wall_slip, m_wall_mu;
     std::vector<std::int32_t> m_mesh_cand_offsets, m_mesh_candidates;  // (wall << 24 | triangle)
 
     // Threads: static partition of particles balanced on list entries; buffers for forces on j
@@ -239,7 +250,7 @@ private:
     std::vector<Vec3> m_old_shear, m_old_rolling;
     std::vector<std::int64_t> m_scratch_key;
     std::vector<Vec3> m_scratch_shear, m_scratch_rolling;
-    std::vector<Real> m_scratch_overlap, m_scratch_slip;
+    std::vector<Real> m_scratch_overlap, m_scratch_slip, m_scratch_mu;
     std::vector<std::uint8_t> m_scratch_count;
 };
 

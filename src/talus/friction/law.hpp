@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <string>
+#include <type_traits>
 #include <variant>
 
 #include "talus/friction/constant.hpp"
@@ -37,16 +38,20 @@ inline Real mu(const FrictionLaw& law, Real d, Real v, Real sigma) {
     return std::visit([&](const auto& l) { return l.mu(d, v, sigma); }, law);
 }
 
-/// The smallest mu the law gives for any d, V and sigma (the contact pass skips evaluating a
-/// law for contacts that stick even at this coefficient).
-inline Real floor(const FrictionLaw& law) {
-    struct Floor {
-        Real operator()(const Constant& c) const { return c.value; }
-        Real operator()(const Mizoguchi& m) const { return std::min(m.mu_inf, m.mu_p); }  // between mu_ss >= mu_inf and mu_p
-        Real operator()(const VelocityWeakening& v) const { return std::min(v.mu_w, v.mu_s); }
-        Real operator()(const SlipWeakening& w) const { return std::min(w.mu_d, w.mu_s); }
-    };
-    return std::visit(Floor{}, law);
+/// Calls f(law, evaluate) with a copy of the law, its type known, and evaluate(law, d, v, sigma)
+/// its mu, for loops over many particles or contacts that vectorize (the copy keeps the law's
+/// constants in registers). Seed Eq. 8's form gets an evaluator without the two steady-state
+/// exponentials, which are 0 there: the same values, fewer operations.
+template <class F>
+void with_law(const FrictionLaw& law, F&& f) {
+    std::visit([&](const auto& shared_law) {
+        const auto local = shared_law;
+        using Law = std::decay_t<decltype(local)>;
+        if constexpr (std::is_same_v<Law, Mizoguchi>) {
+            if (local.steady_is_constant()) return f(local, [](const auto& l, Real d, Real v, Real s) { return l.template mu<true>(d, v, s); });
+        }
+        f(local, [](const auto& l, Real d, Real v, Real s) { return l.mu(d, v, s); });
+    }, law);
 }
 
 /// The named presets: "yigong" (seed 001 Eq. 8), "yigong_full" (Eqs. 6 + 7 in Eq. 1).
