@@ -67,10 +67,28 @@ Slide integrate(double sigma, double seconds) {
     return {d, v, law.mu(d, v, sigma)};
 }
 
-/// The sphere on the plane z = 0 under gravity tilted by theta, rotation held, law in `mode`.
-Slide simulate(const std::string& mode, double seconds, const char* keys = law_keys) {
+/// What the sphere slides on: the plane z = 0 (a wall contact), or the top of a fixed sphere
+/// of radius 10 km (a particle contact; over the 11 m slide its surface turns by 0.06 deg,
+/// which changes the acceleration by 0.2 % at the end and the distance by less than 0.1 %).
+enum class Bed { plane, sphere };
+constexpr double bed_radius = 1e4;
+
+/// The sphere on its bed under gravity tilted by theta, rotation held, law in `mode`.
+Slide simulate(const std::string& mode, double seconds, const char* keys = law_keys, Bed bed = Bed::plane) {
     const double m = density * 4.0 / 3 * std::numbers::pi * radius * radius * radius, k = 1e10 / 2;
     const double overlap = m * g * std::cos(theta) / k;  // start at the static overlap
+    const std::string bed_keys = bed == Bed::plane ? R"(
+[[wall]]
+name = "floor"
+kind = "plane"
+point = [0, 0, 0]
+normal = [0, 0, 1]
+material = "m")" : fmt::format(R"(
+[[particle]]
+position = [0, 0, {}]
+radius = {}
+material = "m"
+group = "floor")", -bed_radius, bed_radius);
     auto sc = test::parse(fmt::format(R"(
 [simulation]
 duration = "{} s"
@@ -87,12 +105,7 @@ shear_damping = 0.7
 name = "weak"
 mode = "{}"
 {}
-[[wall]]
-name = "floor"
-kind = "plane"
-point = [0, 0, 0]
-normal = [0, 0, 1]
-material = "m"
+{}
 [[particle]]
 position = [0, 0, {:.12f}]
 radius = {}
@@ -101,15 +114,21 @@ group = "ball"
 [[contact]]
 groups = ["ball", "floor"]
 friction = "weak"
-)", seconds, g * std::sin(theta), -g * std::cos(theta), density, mode, keys, radius - overlap, radius));
+)", seconds, g * std::sin(theta), -g * std::cos(theta), density, mode, keys, bed_keys, radius - overlap, radius));
     auto sim = scenario::build_simulation(sc, 1);
     auto& p = sim.solver.particles;
-    p.fixed[0] = dem::fixed_rotation;  // held from rolling: it can only slide
-    p.inv_inertia[0] = 0;
+    const std::size_t ball = bed == Bed::plane ? 0 : 1;  // before initialize: the file's order
+    p.fixed[ball] = dem::fixed_rotation;  // held from rolling: it can only slide
+    p.inv_inertia[ball] = 0;
+    if (bed == Bed::sphere) {
+        p.fixed[0] = dem::fixed_translation | dem::fixed_rotation;
+        p.inv_mass[0] = p.inv_inertia[0] = 0;
+    }
     sim.solver.initialize();
     test::run_for(sim.solver, seconds);
     const auto field = sim.solver.friction_field();
-    return {p.position[0].x, p.velocity[0].x, field[0]};
+    const auto at = static_cast<std::size_t>(sim.solver.index_of_id(static_cast<std::int64_t>(ball)));  // ids: the file's order; the solver sorts
+    return {p.position[at].x, p.velocity[at].x, field[at]};
 }
 
 /// The slide with mu_p all the way: a = g (sin - 0.64 cos).
@@ -124,6 +143,17 @@ TEST(FrictionWeakening, SlidingBlockFollowsTheLawInContactMode) {
     const Slide dem = simulate("contact", 3.0);
     ASSERT_GT(ode.distance, 1.5 * unweakened_distance(3.0));  // the law matters
     ASSERT_LT(ode.mu, 0.3);
+    EXPECT_NEAR(dem.distance, ode.distance, 0.01 * ode.distance);
+    EXPECT_NEAR(dem.speed, ode.speed, 0.01 * ode.speed);
+    EXPECT_NEAR(dem.mu, ode.mu, 0.01 * ode.mu);
+}
+
+TEST(FrictionWeakening, SlidingBlockFollowsTheLawOnAParticleInContactMode) {
+    // The same slide on a particle: the pair pass's law (evaluated in batches, one step behind).
+    const double m = density * 4.0 / 3 * std::numbers::pi * radius * radius * radius;
+    const double sigma = m * g * std::cos(theta) / (std::numbers::pi * radius * radius);  // r_min = the ball's
+    const Slide ode = integrate(sigma, 3.0);
+    const Slide dem = simulate("contact", 3.0, law_keys, Bed::sphere);
     EXPECT_NEAR(dem.distance, ode.distance, 0.01 * ode.distance);
     EXPECT_NEAR(dem.speed, ode.speed, 0.01 * ode.speed);
     EXPECT_NEAR(dem.mu, ode.mu, 0.01 * ode.mu);
@@ -267,15 +297,18 @@ friction = "vw"
 }
 
 TEST(FrictionWeakening, StageSwitchesToALawAndResumesBitIdentical) {
-    // Settle with constant friction, then slide with the yigong law (particle mode, monotonic):
-    // the monitor reports stress and friction; a run stopped in the second stage and resumed
-    // ends bit-identical to the uninterrupted one.
+    // Settle with constant friction, then slide with the yigong law (particle mode, monotonic;
+    // and contact mode, whose contacts carry their last mu in the checkpoint): the monitor
+    // reports stress and friction; a run stopped in the second stage and resumed ends
+    // bit-identical to the uninterrupted one.
+    for (const char* mode_keys : {"monotonic = true", "mode = \"contact\""}) {
+    SCOPED_TRACE(mode_keys);
     const auto dir = test::temp_dir("friction_stages");
     const std::string toml = column("", 0) + R"(
 [[friction_law]]
 name = "yigong"
 law = "yigong"
-monotonic = true
+)" + mode_keys + R"(
 [[stage]]
 name = "settle"
 duration = 0.2
@@ -318,5 +351,6 @@ target = { group = "grains" }
     EXPECT_DOUBLE_EQ(first_mu, 0.4);
     EXPECT_LE(last_mu, 0.64);
     EXPECT_GT(last_mu, 0.1);
-    EXPECT_GT(max_sigma, 0);
+    if (std::strcmp(mode_keys, "monotonic = true") == 0) EXPECT_GT(max_sigma, 0);  // the particle stress: particle mode's input
+    }
 }
