@@ -302,9 +302,9 @@ TEST(FrictionWeakening, StageSwitchesToALawAndResumesBitIdentical) {
     // reports stress and friction; a run stopped in the second stage and resumed ends
     // bit-identical to the uninterrupted one.
     for (const char* mode_keys : {"monotonic = true", "mode = \"contact\""}) {
-    SCOPED_TRACE(mode_keys);
-    const auto dir = test::temp_dir("friction_stages");
-    const std::string toml = column("", 0) + R"(
+        SCOPED_TRACE(mode_keys);
+        const auto dir = test::temp_dir("friction_stages");
+        const std::string toml = column("", 0) + R"(
 [[friction_law]]
 name = "yigong"
 law = "yigong"
@@ -321,36 +321,38 @@ contacts = [{ groups = ["grains", "grains"], friction = "yigong" }, { groups = [
 name = "all"
 target = { group = "grains" }
 )";
-    std::ofstream(dir / "staged.toml") << toml;
-    auto sc = scenario::parse_scenario_file(dir / "staged.toml");
-    sc.output.dir = (dir / "full").string();
-    io::RunOptions opt;
-    opt.threads = 2;
-    opt.progress = false;
-    const auto full = io::run_scenario(sc, opt);
-    sc.output.dir = (dir / "split").string();
-    opt.stop_at = 0.35;
-    ASSERT_EQ(io::run_scenario(sc, opt).stopped_by, "interrupted");
-    opt.stop_at.reset();
-    const auto rest = io::resume_run(dir / "split", opt);
-    EXPECT_EQ(rest.state_checksum, full.state_checksum);
-    // Monitor: friction is the constant 0.4 while settling, and the law's (<= 0.64) after.
-    std::ifstream in(dir / "full" / "monitor_all.csv");
-    std::string header, line;
-    std::getline(in, header);
-    ASSERT_NE(header.find(",normal_stress,friction"), std::string::npos) << header;
-    double first_mu = -1, last_mu = -1, max_sigma = 0;
-    while (std::getline(in, line)) {
-        const auto comma = line.rfind(',');
-        const double mu = std::stod(line.substr(comma + 1));
-        const auto before = line.rfind(',', comma - 1);
-        max_sigma = std::max(max_sigma, std::stod(line.substr(before + 1, comma - before - 1)));
-        if (first_mu < 0) first_mu = mu;
-        last_mu = mu;
-    }
-    EXPECT_DOUBLE_EQ(first_mu, 0.4);
-    EXPECT_LE(last_mu, 0.64);
-    EXPECT_GT(last_mu, 0.1);
-    if (std::strcmp(mode_keys, "monotonic = true") == 0) EXPECT_GT(max_sigma, 0);  // the particle stress: particle mode's input
+        std::ofstream(dir / "staged.toml") << toml;
+        auto sc = scenario::parse_scenario_file(dir / "staged.toml");
+        sc.output.dir = (dir / "full").string();
+        io::RunOptions opt;
+        opt.threads = 2;
+        opt.progress = false;
+        const auto full = io::run_scenario(sc, opt);
+        sc.output.dir = (dir / "split").string();
+        opt.stop_at = 0.35;
+        ASSERT_EQ(io::run_scenario(sc, opt).stopped_by, "interrupted");
+        opt.stop_at.reset();
+        const auto rest = io::resume_run(dir / "split", opt);
+        EXPECT_EQ(rest.state_checksum, full.state_checksum);
+        // Monitor: friction is the constant 0.4 while settling, and the law's (<= 0.64) after.
+        std::ifstream in(dir / "full" / "monitor_all.csv");
+        std::string header, line;
+        std::getline(in, header);
+        ASSERT_NE(header.find(",normal_stress,friction"), std::string::npos) << header;
+        double first_mu = -1, last_mu = -1, max_sigma = 0;
+        while (std::getline(in, line)) {
+            const auto comma = line.rfind(',');
+            const double mu = std::stod(line.substr(comma + 1));
+            const auto before = line.rfind(',', comma - 1);
+            max_sigma = std::max(max_sigma, std::stod(line.substr(before + 1, comma - before - 1)));
+            if (first_mu < 0) first_mu = mu;
+            last_mu = mu;
+        }
+        EXPECT_DOUBLE_EQ(first_mu, 0.4);
+        EXPECT_LE(last_mu, 0.64);
+        EXPECT_GT(last_mu, 0.1);
+        if (std::strcmp(mode_keys, "monotonic = true") == 0) {
+            EXPECT_GT(max_sigma, 0);  // the particle stress: particle mode's input
+        }
     }
 }
