@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fmt/format.h>
 #include <fstream>
 
@@ -213,7 +214,7 @@ friction_angle = "38 deg"
     const auto sec = dem::ParallelBond::section(built.solver.bond_params[0], 0.1, 0.1, 3);
     EXPECT_DOUBLE_EQ(sec.kn, 1e10 / 0.2);  // PFC: k_n = E / (r_i + r_j)
     EXPECT_DOUBLE_EQ(sec.ks, sec.kn / 2);
-    EXPECT_NEAR(built.solver.bond_params[0].friction_angle, 38 * 3.14159265358979 / 180, 1e-12);
+    EXPECT_NEAR(built.solver.bond_params[0].shear_friction, std::tan(38 * 3.14159265358979 / 180), 1e-12);
 }
 
 TEST(ScenarioErrors, StageTablesSayWhatIsWrong) {

@@ -21,8 +21,8 @@ struct ParallelBond {
         Real stiffness_ratio = 1;    // k_n / k_s
         Real radius_multiplier = 1;  // lambda
         Real tensile_strength = 0;   // sigma_c [Pa]
-        Real cohesion = 0;           // tau_c = cohesion + compression x tan(friction angle) [Pa]
-        Real friction_angle = 0;     // [rad]; 0 = shear strength is the cohesion alone
+        Real cohesion = 0;           // tau_c = cohesion + compression x shear_friction [Pa]
+        Real shear_friction = 0;     // tan(friction angle) [-], kept as the tangent (used every step); 0 = the cohesion alone
         Real contact_friction = -1;  // friction of the linear contact in parallel (a joint's); < 0 = the pair table's
     };
 
@@ -59,7 +59,7 @@ struct ParallelBond {
     /// Shear strength under the section's mean normal stress (compression adds friction).
     TALUS_HD static Real shear_strength(const Params& p, const State& s, const Section& c) {
         const Real compression = -s.normal_force * c.inv_area;
-        return p.cohesion + (compression > 0 && p.friction_angle > 0 ? compression * std::tan(p.friction_angle) : 0);
+        return p.cohesion + (compression > 0 ? compression * p.shear_friction : 0);
     }
 
     /// Advances the bond by the relative motion of j with respect to i over dt: n is the unit

@@ -1332,7 +1332,7 @@ template <class T>
 void write_pod(std::ostream& out, const T& x) { out.write(reinterpret_cast<const char*>(&x), sizeof x); }
 template <class T>
 void read_pod(std::istream& in, T& x) { in.read(reinterpret_cast<char*>(&x), sizeof x); }
-constexpr std::uint64_t state_magic = 0x74616c7573444536ULL;  // "talusDE6": with bonds and their breaks, the (staged) property tables and friction laws, contacts' lagged mu
+constexpr std::uint64_t state_magic = 0x74616c7573444537ULL;  // "talusDE7": with bonds and their breaks, the (staged) property tables and friction laws, contacts' lagged mu, bonds' shear friction as tan(phi)
 }  // namespace
 
 void Solver::save_state(std::ostream& out) const {

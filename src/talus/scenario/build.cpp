@@ -326,7 +326,7 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
             dem::ParallelBond::Params jp = b.params;
             jp.tensile_strength = js.tensile_strength;
             jp.cohesion = js.cohesion;
-            jp.friction_angle = js.friction_angle;
+            jp.shear_friction = js.shear_friction;
             if (js.normal_stiffness) { jp.normal_stiffness = *js.normal_stiffness; jp.effective_modulus = 0; }
             if (js.shear_stiffness) { jp.shear_stiffness = *js.shear_stiffness; jp.effective_modulus = 0; }
             if (js.friction) jp.contact_friction = *js.friction;
@@ -481,7 +481,7 @@ void apply_strengths(BuiltSimulation& built, const StrengthScaling& k) {
         dem::ParallelBond::Params p = built.base_bond_params[q];
         p.tensile_strength *= k.bond_strength;
         p.cohesion *= k.bond_strength;
-        p.friction_angle = std::atan(std::tan(p.friction_angle) * k.friction);
+        p.shear_friction *= k.friction;  // tan(phi) / F
         if (p.contact_friction >= 0) p.contact_friction *= k.friction;
         solver.bond_params[q] = p;
     }

@@ -27,10 +27,10 @@ toml::table region_table(const RegionSpec& g) {
 const char* mode_name(dem::LinearContact::NormalMode m) { return m == dem::LinearContact::NormalMode::full ? "full" : "no_tension"; }
 const char* slip_name(dem::LinearContact::SlipRule r) { return r == dem::LinearContact::SlipRule::pfc ? "pfc" : "lammps"; }
 /// A bond's shear strength as it was given: a strength, or a cohesion with a friction angle.
-void insert_shear_strength(toml::table& t, Real cohesion, Real friction_angle) {
-    if (friction_angle > 0) {
+void insert_shear_strength(toml::table& t, Real cohesion, Real shear_friction) {
+    if (shear_friction > 0) {
         t.insert("cohesion", cohesion);
-        t.insert("friction_angle", fmt::format("{} rad", friction_angle));
+        t.insert("friction_angle", fmt::format("{} rad", std::atan(shear_friction)));
     } else {
         t.insert("shear_strength", cohesion);
     }
@@ -210,7 +210,7 @@ std::string resolved_scenario_toml(const Scenario& sc, const BuiltSimulation& bu
                 t.insert("normal_stiffness", p.normal_stiffness);
                 t.insert("shear_stiffness", p.shear_stiffness);
             }
-            insert_shear_strength(t, p.cohesion, p.friction_angle);
+            insert_shear_strength(t, p.cohesion, p.shear_friction);
             bonds.push_back(std::move(t));
         }
         root.insert("bond", bonds);
@@ -241,7 +241,7 @@ std::string resolved_scenario_toml(const Scenario& sc, const BuiltSimulation& bu
                 for (const auto& name : j.groups) g.push_back(name);
                 t.insert("groups", g);
             }
-            insert_shear_strength(t, j.cohesion, j.friction_angle);
+            insert_shear_strength(t, j.cohesion, j.shear_friction);
             if (j.normal_stiffness) t.insert("normal_stiffness", *j.normal_stiffness);
             if (j.shear_stiffness) t.insert("shear_stiffness", *j.shear_stiffness);
             if (j.friction) t.insert("friction", *j.friction);

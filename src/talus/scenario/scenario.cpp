@@ -253,8 +253,8 @@ void parse_fill(TableReader& r, FillSpec& f) {
 }
 
 /// Bond strengths ([[bond]], [[joint_set]]): tensile_strength, and shear_strength (PFC's bond
-/// strength) or cohesion with friction_angle.
-void parse_bond_strength(TableReader& r, Real& tensile, Real& cohesion, Real& friction_angle) {
+/// strength) or cohesion with friction_angle (kept as its tangent, shear_friction).
+void parse_bond_strength(TableReader& r, Real& tensile, Real& cohesion, Real& shear_friction) {
     tensile = r.quantity("tensile_strength", Dimension::stress, true, positive("a strength > 0")).value_or(0);
     const auto shear = r.quantity("shear_strength", Dimension::stress, false, positive("a strength > 0"));
     const auto c = r.quantity("cohesion", Dimension::stress, false, positive("a cohesion > 0"));
@@ -263,7 +263,7 @@ void parse_bond_strength(TableReader& r, Real& tensile, Real& cohesion, Real& fr
         r.diagnostics().error(r.where("shear_strength"), r.key_path("shear_strength"),
                               "given together with cohesion / friction_angle; expected a shear strength or a cohesion with a friction angle");
     else if (shear) cohesion = *shear;
-    else if (c) { cohesion = *c; friction_angle = phi.value_or(0); }
+    else if (c) { cohesion = *c; shear_friction = std::tan(phi.value_or(0)); }
     else r.diagnostics().error(r.where(), r.key_path("shear_strength"), "missing; expected shear_strength (PFC's bond strength), or cohesion and friction_angle");
 }
 
@@ -552,7 +552,7 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
         else if (modulus) p.effective_modulus = *modulus;
         else if (kn && ks) { p.normal_stiffness = *kn; p.shear_stiffness = *ks; }
         else d.error(r.where(), r.key_path("normal_stiffness"), "missing; a bond needs normal_stiffness and shear_stiffness (per area, Pa/m), or effective_modulus with stiffness_ratio");
-        parse_bond_strength(r, p.tensile_strength, p.cohesion, p.friction_angle);
+        parse_bond_strength(r, p.tensile_strength, p.cohesion, p.shear_friction);
         r.check_unknown();
         sc.bonds.push_back(b);
     });
@@ -573,7 +573,7 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
         j.spacing = r.quantity("spacing", Dimension::length, false, positive("a spacing > 0"));
         j.groups = r.strings("groups", false).value_or(std::vector<std::string>{});
         for (const auto& g : j.groups) check_group(r, "groups", g);
-        parse_bond_strength(r, j.tensile_strength, j.cohesion, j.friction_angle);
+        parse_bond_strength(r, j.tensile_strength, j.cohesion, j.shear_friction);
         j.normal_stiffness = r.quantity("normal_stiffness", Dimension::stiffness_per_area, false, positive("a stiffness per area > 0"));
         j.shear_stiffness = r.quantity("shear_stiffness", Dimension::stiffness_per_area, false, positive("a stiffness per area > 0"));
         j.friction = r.quantity("friction", Dimension::dimensionless, false, non_negative("a friction coefficient >= 0"));

@@ -153,7 +153,7 @@ struct JointSetSpec {
     std::optional<Real> spacing;       // planes every `spacing` along the normal; none = one plane
     std::vector<std::string> groups;   // bonds of these groups (empty = all bonds)
     Real tensile_strength = 0;
-    Real cohesion = 0, friction_angle = 0;  // shear strength = cohesion + compression x tan(angle)
+    Real cohesion = 0, shear_friction = 0;  // shear strength = cohesion + compression x tan(friction angle)
     std::optional<Real> normal_stiffness, shear_stiffness;  // per area; default the bond's
     std::optional<Real> friction;      // of the contacts between particles across the joint; default the pair table's
 };
