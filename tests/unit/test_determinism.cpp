@@ -71,9 +71,14 @@ TEST(Determinism, ResumeFromCheckpointIsBitIdentical) {
         // The resumed history has the same rows as the uninterrupted one.
         EXPECT_EQ(test::read_file(full / "history.csv"), test::read_file(part / "history.csv"));
     }
-    // Resuming with another thread count is refused with a clear message.
+    // Resuming with another thread count is refused with a clear message; without --threads
+    // the run goes on with the checkpoint's (not the machine's, or the scenario's).
     EXPECT_EQ(test::run_cli("run --no-progress --threads 1 --resume " + (dir / "part2").string(), dir / "x.log"), 2);
     EXPECT_NE(test::read_file(dir / "x.log").find("written with 2 threads"), std::string::npos);
+    const fs::path again = dir / "again";
+    ASSERT_EQ(test::run_cli("run --no-progress --threads 1 --stop-at 0.13 --out " + again.string() + " " + p, dir / "a.log"), 0);
+    ASSERT_EQ(test::run_cli("run --no-progress --resume " + again.string(), dir / "b.log"), 0) << test::read_file(dir / "b.log");
+    EXPECT_EQ(checksum(dir / "full1" / "summary.json"), checksum(again / "summary.json"));
 }
 
 TEST(Determinism, BondedPileResumesBitIdentically) {

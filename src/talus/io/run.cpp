@@ -314,6 +314,16 @@ CheckpointHeader open_latest_checkpoint(const fs::path& dir, std::ifstream& in) 
     return h;
 }
 
+/// Refuses a checkpoint that this scenario and thread count cannot continue bit for bit.
+void check_resumable(const CheckpointHeader& h, const scenario::Scenario& sc, int threads, const fs::path& dir) {
+    if (h.scenario_hash != scenario_hash(sc))
+        throw InputError(Diagnostic{sc.file.string(), 0, 0, "", "the scenario changed since the checkpoint was written; resume needs the same scenario"});
+    if (h.threads != threads)
+        throw InputError(Diagnostic{(dir / "checkpoints").string(), 0, 0, "threads",
+                                    fmt::format("the checkpoint was written with {} threads; resume with --threads {} (results depend on the thread count)",
+                                                h.threads, h.threads)});
+}
+
 void Runner::write_checkpoint() {
     const fs::path cdir = m_dir / "checkpoints";
     fs::create_directories(cdir);
@@ -359,12 +369,7 @@ bool Runner::load_checkpoint() {
     const CheckpointHeader h = open_latest_checkpoint(m_dir, in);
     auto pod = [&](auto& x) { in.read(reinterpret_cast<char*>(&x), sizeof x); };
     auto str = [&]() { std::uint64_t n = 0; pod(n); std::string t(n, '\0'); in.read(t.data(), static_cast<std::streamsize>(n)); return t; };
-    if (h.scenario_hash != scenario_hash(m_sc))
-        throw InputError(Diagnostic{m_sc.file.string(), 0, 0, "", "the scenario changed since the checkpoint was written; resume needs the same scenario"});
-    if (h.threads != m_sim.solver.settings.threads)
-        throw InputError(Diagnostic{(m_dir / "checkpoints").string(), 0, 0, "threads",
-                                    fmt::format("the checkpoint was written with {} threads; resume with --threads {} (results depend on the thread count)",
-                                                h.threads, h.threads)});
+    check_resumable(h, m_sc, m_sim.solver.settings.threads, m_dir);
     m_sim.solver.settings.dt = h.dt;
     pod(m_sched.next_frame); pod(m_sched.next_history); pod(m_sched.next_checkpoint); pod(m_sched.frame);
     std::uint64_t npvd = 0;
@@ -817,11 +822,16 @@ RunResult run_scenario(const scenario::Scenario& sc, const RunOptions& opt) {
 
 RunResult resume_run(const fs::path& dir, const RunOptions& opt) {
     std::ifstream in;
-    const std::string file = open_latest_checkpoint(dir, in).scenario_file;
+    const CheckpointHeader h = open_latest_checkpoint(dir, in);
+    const std::string& file = h.scenario_file;
     scenario::Scenario sc = file.find("<embedded>") != std::string::npos
                                 ? scenario::parse_scenario_text(scenario::embedded_scenario_text(), "<embedded>", fs::current_path())
                                 : scenario::parse_scenario_file(file);
-    auto sim = scenario::build_simulation(sc, scenario::resolve_threads(opt.threads, sc.simulation.threads));
+    // The checkpoint's thread count unless told otherwise; both checked before the build, which
+    // for a large random fill takes minutes.
+    const int threads = opt.threads > 0 ? opt.threads : h.threads;
+    check_resumable(h, sc, threads, dir);
+    auto sim = scenario::build_simulation(sc, threads);
     Runner runner(sc, opt, dir, true, std::move(sim));
     return runner.run();
 }
