@@ -48,6 +48,7 @@ friction::Mizoguchi test_law() {
 
 struct Slide {
     double distance = 0, speed = 0, mu = 0;
+    double particle_stress = 0;  // the sphere's mean normal stress [Pa] at the end
 };
 
 /// RK4 of d' = v, v' = g (sin - mu(d, v, sigma) cos), from rest.
@@ -64,7 +65,7 @@ Slide integrate(double sigma, double seconds) {
         d += h / 6 * (k1d + 2 * k2d + 2 * k3d + k4d);
         v += h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v);
     }
-    return {d, v, law.mu(d, v, sigma)};
+    return {d, v, law.mu(d, v, sigma), 0};
 }
 
 /// What the sphere slides on: the plane z = 0 (a wall contact), or the top of a fixed sphere
@@ -128,7 +129,7 @@ friction = "weak"
     test::run_for(sim.solver, seconds);
     const auto field = sim.solver.friction_field();
     const auto at = static_cast<std::size_t>(sim.solver.index_of_id(static_cast<std::int64_t>(ball)));  // ids: the file's order; the solver sorts
-    return {p.position[at].x, p.velocity[at].x, field[at]};
+    return {p.position[at].x, p.velocity[at].x, field[at], sim.solver.normal_stress_field()[at]};
 }
 
 /// The slide with mu_p all the way: a = g (sin - 0.64 cos).
@@ -146,6 +147,8 @@ TEST(FrictionWeakening, SlidingBlockFollowsTheLawInContactMode) {
     EXPECT_NEAR(dem.distance, ode.distance, 0.01 * ode.distance);
     EXPECT_NEAR(dem.speed, ode.speed, 0.01 * ode.speed);
     EXPECT_NEAR(dem.mu, ode.mu, 0.01 * ode.mu);
+    // No particle-mode law: the frames' stress comes from the contact's elastic force, m g cos theta.
+    EXPECT_NEAR(dem.particle_stress, sigma / 4, 0.01 * sigma / 4);  // F / (4 pi r^2), the contact stress F / (pi r^2)
 }
 
 TEST(FrictionWeakening, SlidingBlockFollowsTheLawOnAParticleInContactMode) {
@@ -154,6 +157,7 @@ TEST(FrictionWeakening, SlidingBlockFollowsTheLawOnAParticleInContactMode) {
     const double sigma = m * g * std::cos(theta) / (std::numbers::pi * radius * radius);  // r_min = the ball's
     const Slide ode = integrate(sigma, 3.0);
     const Slide dem = simulate("contact", 3.0, law_keys, Bed::sphere);
+    EXPECT_NEAR(dem.particle_stress, sigma / 4, 0.01 * sigma / 4);
     EXPECT_NEAR(dem.distance, ode.distance, 0.01 * ode.distance);
     EXPECT_NEAR(dem.speed, ode.speed, 0.01 * ode.speed);
     EXPECT_NEAR(dem.mu, ode.mu, 0.01 * ode.mu);
@@ -165,6 +169,7 @@ TEST(FrictionWeakening, SlidingBlockFollowsTheLawInParticleMode) {
     const double sigma = m * g * std::cos(theta) / (4 * std::numbers::pi * radius * radius);
     const Slide ode = integrate(sigma, 3.0);
     const Slide dem = simulate("particle", 3.0);
+    EXPECT_NEAR(dem.particle_stress, sigma, 0.01 * sigma);  // the law's own input
     ASSERT_GT(ode.distance, 1.5 * unweakened_distance(3.0));
     ASSERT_LT(ode.mu, 0.5);
     EXPECT_NEAR(dem.distance, ode.distance, 0.01 * ode.distance);
@@ -351,8 +356,6 @@ target = { group = "grains" }
         EXPECT_DOUBLE_EQ(first_mu, 0.4);
         EXPECT_LE(last_mu, 0.64);
         EXPECT_GT(last_mu, 0.1);
-        if (std::strcmp(mode_keys, "monotonic = true") == 0) {
-            EXPECT_GT(max_sigma, 0);  // the particle stress: particle mode's input
-        }
+        EXPECT_GT(max_sigma, 0);
     }
 }

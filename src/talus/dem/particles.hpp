@@ -21,7 +21,7 @@ struct Particles {
     std::vector<Real> inv_mass, inv_inertia;  // 0 where the motion is fixed
     std::vector<Real> path_length;            // distance travelled [m]
     std::vector<Real> friction;               // particle-mode friction law: the particle's mu (NaN: none)
-    std::vector<Real> normal_stress;          // mean normal stress from contacts [Pa] (particle-mode laws only)
+    std::vector<Real> normal_stress;          // mean normal stress from contacts [Pa] (particle-mode laws' input; see Solver::normal_stress_field)
     std::vector<std::int32_t> material;       // index into the solver's materials
     std::vector<std::int32_t> group;          // index into the scenario's group names
     std::vector<std::int32_t> contact_class;  // index into the contact property table

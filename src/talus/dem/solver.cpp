@@ -1023,21 +1023,26 @@ void Solver::compute_forces(bool kick) {
     }
 }
 
+namespace {
+
+/// A particle's mean normal stress from the sum of its contacts' normal forces (Love-Weber
+/// average over the particle): r sum F_n / (dim x volume), i.e. sum F_n / (4 pi r^2) for a
+/// sphere, sum F_n / (2 pi r) for a disk of unit thickness.
+inline Real mean_normal_stress(Real force_sum, Real r, int dimension) {
+    constexpr Real pi = 3.141592653589793;
+    return dimension == 2 ? force_sum / (2 * pi * r) : force_sum / (4 * pi * r * r);
+}
+
+}  // namespace
+
 void Solver::update_particle_friction(std::size_t lo, std::size_t hi, bool fresh) {
     Particles& p = particles;
     const Real* r = p.radius.data();
     const Real* sum = m_normal_sum.data();
     Real* sigma = p.normal_stress.data();
-    // Mean normal stress (Love-Weber average over the particle): r sum F_n / (dim x volume),
-    // i.e. sum F_n / (4 pi r^2) for a sphere, sum F_n / (2 pi r) for a disk of unit thickness.
-    constexpr Real pi = 3.141592653589793;
-    if (settings.dimension == 2) {
+    const int dimension = settings.dimension;
 #pragma omp simd
-        for (std::size_t i = lo; i < hi; ++i) sigma[i] = sum[i] / (2 * pi * r[i]);
-    } else {
-#pragma omp simd
-        for (std::size_t i = lo; i < hi; ++i) sigma[i] = sum[i] / (4 * pi * r[i] * r[i]);
-    }
+    for (std::size_t i = lo; i < hi; ++i) sigma[i] = mean_normal_stress(sum[i], r[i], dimension);
     // Each law in a loop of its own, with the law's type known, so that the loop vectorizes.
     const std::int32_t* model_of_class = m_particle_model_of_class.data();
     const std::int32_t* cls = p.contact_class.data();
@@ -1107,6 +1112,31 @@ void Solver::reset_friction_history() {
     std::fill(m_wall_slip.begin(), m_wall_slip.end(), 0.0);
     std::fill(particles.friction.begin(), particles.friction.end(), std::numeric_limits<Real>::quiet_NaN());
     refresh_friction();
+}
+
+std::vector<Real> Solver::normal_stress_field() const {
+    const Particles& p = particles;
+    if (m_particle_laws) return p.normal_stress;  // complete: the pass sums every contact then
+    const std::size_t n = p.size();
+    std::vector<Real> sum(n, 0), out(n);
+    for (std::size_t i = 0; i < n; ++i)
+        for (std::int32_t k = m_offsets[i]; k < m_offsets[i + 1]; ++k) {
+            const auto j = static_cast<std::size_t>(m_partners[static_cast<std::size_t>(k)]);
+            const Real overlap = p.radius[i] + p.radius[j] - norm(p.position[i] - p.position[j]);
+            if (overlap <= 0) continue;
+            const Real f = contact_params(p.contact_class[i], p.contact_class[j]).normal_stiffness * overlap;
+            sum[i] += f;
+            sum[j] += f;
+        }
+    for (std::size_t i = 0; i < n; ++i)
+        for (int s = 0; s < m_wall_count[i]; ++s) {
+            const std::size_t slot = i * wall_slots + static_cast<std::size_t>(s);
+            const auto wall = static_cast<std::size_t>(m_wall_key[slot] >> 40);
+            const int cls = wall < planes.size() ? planes[wall].contact_class : meshes[wall - planes.size()].contact_class;
+            sum[i] += contact_params(p.contact_class[i], cls).normal_stiffness * std::max<Real>(m_wall_overlap[slot], 0);
+        }
+    for (std::size_t i = 0; i < n; ++i) out[i] = mean_normal_stress(sum[i], p.radius[i], settings.dimension);
+    return out;
 }
 
 std::vector<Real> Solver::friction_field() const {

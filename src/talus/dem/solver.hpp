@@ -133,6 +133,11 @@ public:
     /// Starts the friction laws' memory afresh (with a displacement reset): particle mu is the
     /// law's value now, not the smallest so far, and contacts' accumulated slip is zero.
     void reset_friction_history();
+    /// Each particle's mean normal stress [Pa] (docs/friction.md): with a particle-mode law, the
+    /// law's input from the last force pass (normal forces with their dashpot part); otherwise
+    /// computed now from the contacts' elastic normal forces k_n x overlap (the pass keeps no
+    /// sums then, which would cost every step).
+    std::vector<Real> normal_stress_field() const;
     /// Each particle's friction coefficient: its law's mu (particle mode), the mean mu of its
     /// contacts under a contact-mode law, else the constant friction of its class with itself.
     std::vector<Real> friction_field() const;

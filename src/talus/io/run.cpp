@@ -224,12 +224,15 @@ void Runner::write_monitors(bool force) {
     const dem::Solver& s = m_sim.solver;
     const dem::Particles& p = s.particles;
     const bool laws = !m_sc.friction_laws.empty();
-    std::vector<Real> friction;  // the friction field, computed once for all monitors due now
+    std::vector<Real> friction, stress;  // the fields, computed once for all monitors due now
     for (std::size_t k = 0; k < m_monitors.size(); ++k) {
         Monitor& m = m_monitors[k];
         const double every = m.spec.every > 0 ? m.spec.every : m_history_every;
         if (!force && s.time() + 0.5 * s.settings.dt < m_sched.monitor_next[k]) continue;
-        if (laws && friction.empty()) friction = s.friction_field();
+        if (laws && friction.empty()) {
+            friction = s.friction_field();
+            stress = s.normal_stress_field();
+        }
         double sigma = 0, mu = 0;
         m_sched.monitor_next[k] += every;
         while (m_sched.monitor_next[k] <= s.time()) m_sched.monitor_next[k] += every;
@@ -239,7 +242,7 @@ void Runner::write_monitors(bool force) {
             const auto i = static_cast<std::size_t>(s.index_of_id(m.id));
             x = p.position[i]; v = p.velocity[i]; d = p.position[i] - p.initial_position[i];
             w = p.angular_velocity[i]; f = p.force[i];
-            if (laws) { sigma = p.normal_stress[i]; mu = friction[i]; }
+            if (laws) { sigma = stress[i]; mu = friction[i]; }
         } else {
             double count = 0;
             for (std::size_t i = 0; i < p.size(); ++i) {
@@ -248,7 +251,7 @@ void Runner::write_monitors(bool force) {
                 w += p.angular_velocity[i]; f += p.force[i];
                 max_speed = std::max(max_speed, norm(p.velocity[i]));
                 max_displacement = std::max(max_displacement, norm(p.position[i] - p.initial_position[i]));
-                if (laws) { sigma += p.normal_stress[i]; mu += friction[i]; }
+                if (laws) { sigma += stress[i]; mu += friction[i]; }
                 ++count;
             }
             if (count > 0) { x *= 1 / count; v *= 1 / count; d *= 1 / count; w *= 1 / count; f *= 1 / count; sigma /= count; mu /= count; }
