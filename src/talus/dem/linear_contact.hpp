@@ -61,22 +61,12 @@ struct LinearContact {
     /// shear = history spring xi [m], updated in place.
     TALUS_HD TALUS_INLINE static Result evaluate(const Params& p, Real overlap, const Vec3& n, Real v_n, const Vec3& v_t,
                                     Real m_eff, Vec3& shear, Real dt) {
-        return evaluate(p, FixedFriction{p.friction}, overlap, n, v_n, v_t, m_eff, shear, dt);
+        return evaluate(p, p.friction, overlap, n, v_n, v_t, m_eff, shear, dt);
     }
 
-    /// A friction coefficient known before the contact is evaluated.
-    struct FixedFriction {
-        Real mu;
-        TALUS_HD Real floor() const { return mu; }
-        TALUS_HD Real operator()() const { return mu; }
-    };
-
-    /// The same update with the friction coefficient from `friction` (p.friction is not used):
-    /// friction.floor() is a lower bound of the coefficient, and friction() the coefficient
-    /// itself, asked for only when the contact could slide under the bound's limit, so a
-    /// friction law is not evaluated for contacts that stick anyway.
-    template <class Friction>
-    TALUS_HD TALUS_INLINE static Result evaluate(const Params& p, const Friction& friction, Real overlap, const Vec3& n, Real v_n,
+    /// The same update with the friction coefficient mu in place of p.friction (a joint's, or a
+    /// friction law's).
+    TALUS_HD TALUS_INLINE static Result evaluate(const Params& p, Real mu, Real overlap, const Vec3& n, Real v_n,
                                                  const Vec3& v_t, Real m_eff, Vec3& shear, Real dt) {
         const Real c_n = dashpot(p.normal_damping, p.damping_is_rate, m_eff, p.normal_stiffness);
         const Real c_t = dashpot(p.shear_damping, p.damping_is_rate, m_eff, p.shear_stiffness);
@@ -100,12 +90,9 @@ struct LinearContact {
         Real friction_work = 0;
         if (p.slip_rule == SlipRule::lammps) {
             f_t = -(k_t * shear + c_t * v_t);
-            const Real f_floor = friction.floor() * std::fabs(f_n);
+            const Real f_max = mu * std::fabs(f_n);
             const Real f_t_len2 = norm2(f_t);
-            // Squares: no square root for a sticking contact; the coefficient only if it may slide.
-            Real f_max = f_floor;
-            if (f_t_len2 > f_floor * f_floor) f_max = friction() * std::fabs(f_n);
-            if (f_t_len2 > f_max * f_max) {
+            if (f_t_len2 > f_max * f_max) {  // squares: no square root for a sticking contact
                 sliding = true;
                 const Real f_t_len = std::sqrt(f_t_len2);
                 const Vec3 trial = shear;
@@ -126,10 +113,8 @@ struct LinearContact {
         } else {
             f_t = -k_t * shear;
             const Real f_normal = f_spring > 0 ? f_spring : 0;
-            const Real f_floor = friction.floor() * f_normal;
+            const Real f_max = mu * f_normal;
             const Real f_t_len2 = norm2(f_t);
-            Real f_max = f_floor;
-            if (f_t_len2 > f_floor * f_floor) f_max = friction() * f_normal;
             if (f_t_len2 > f_max * f_max) {
                 sliding = true;
                 const Real f_t_len = std::sqrt(f_t_len2);

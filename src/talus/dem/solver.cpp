@@ -614,19 +614,19 @@ void Solver::pair_forces(int thread, std::int32_t lo, std::int32_t hi, bool adva
                 const Vec3 vt = vr - vn * nrm - cross(ri * wi + rj * w[j], nrm);
                 const Real overlap = radsum - r;
                 const LinearContact::Params& p = row[cls[j]];
-                LinearContact::FixedFriction mu{p.friction};
+                Real mu = p.friction;
                 const Real joint_mu = b >= 0 ? bond_params[static_cast<std::size_t>(bond_list[b].params)].contact_friction : -1;
                 const std::int32_t law = law_of_pair ? law_of_pair[cls[i] * nc + cls[j]] : -1;
-                if (joint_mu >= 0) mu = {joint_mu};  // a contact across a joint: the joint's friction
+                if (joint_mu >= 0) mu = joint_mu;  // a contact across a joint: the joint's friction
                 else if (law >= 0) {
                     if (contact_mode[law]) {
                         const ContactLaw& c = contact_law[k];  // read before the batch overwrites it
                         const bool goes_on = c.pass + 1 == pass;  // it touched in the previous pass
-                        mu = {goes_on && c.mu == c.mu ? c.mu : rest_mu[law]};
+                        mu = goes_on && c.mu == c.mu ? c.mu : rest_mu[law];
                         queue_law(law_batch, static_cast<std::size_t>(k), law, goes_on ? c.slip : 0, vt, p.normal_stiffness * overlap, std::min(ri, rj));
                         if (law_batch.size == LawBatch::capacity) evaluate_queued();
                     } else {
-                        mu = {std::min(particle_mu[i], particle_mu[j])};
+                        mu = std::min(particle_mu[i], particle_mu[j]);
                     }
                 }
                 const Real mj = mass[j];
@@ -758,14 +758,14 @@ void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& dam
             const Vec3 vt = vi - vn * nrm - cross(ri * wi, nrm);
             const auto pair = static_cast<std::size_t>(ci * nc + wall_class);
             const LinearContact::Params& p = contact_table[pair];
-            LinearContact::FixedFriction mu{p.friction};
+            Real mu = p.friction;
             if (law_of_pair && law_of_pair[pair] >= 0) {
                 const std::int32_t law = law_of_pair[pair];
                 if (contact_mode[law]) {  // as in the pair pass; the slot is this contact's after the copy below
-                    mu = {prior_mu == prior_mu ? prior_mu : rest_mu[law]};
+                    mu = prior_mu == prior_mu ? prior_mu : rest_mu[law];
                     queue_law(law_batch, base + static_cast<std::size_t>(nn), law, slip, vt, p.normal_stiffness * overlap, ri);
                 } else {
-                    mu = {particles.friction[i]};
+                    mu = particles.friction[i];
                 }
             }
             const auto res = LinearContact::evaluate(p, mu, overlap, nrm, vn, vt, particles.mass[i], shear, dt);
@@ -1075,6 +1075,13 @@ void Solver::update_particle_friction(std::size_t lo, std::size_t hi, bool fresh
 }
 
 void Solver::refresh_friction() {
+    fit_friction_state();
+    // The law may be another one now: every contact takes its value at rest for one pass.
+    for (ContactLaw& c : m_contact_law) c.mu = std::numeric_limits<Real>::quiet_NaN();
+    std::fill(m_wall_mu.begin(), m_wall_mu.end(), std::numeric_limits<Real>::quiet_NaN());
+}
+
+void Solver::fit_friction_state() {
     const bool had_contact_laws = m_contact_laws;
     prepare();
     // Slips are kept only while a contact-mode law is in use: one that starts now starts from 0.
@@ -1086,9 +1093,6 @@ void Solver::refresh_friction() {
     if (particles.friction.size() != n) particles.friction.assign(n, std::numeric_limits<Real>::quiet_NaN());
     if (particles.normal_stress.size() != n) particles.normal_stress.assign(n, 0);
     if (m_contact_laws && m_contact_law.size() != m_partners.size()) m_contact_law.assign(m_partners.size(), ContactLaw{});
-    // The law may be another one now: every contact takes its value at rest for one pass.
-    for (ContactLaw& c : m_contact_law) c.mu = std::numeric_limits<Real>::quiet_NaN();
-    std::fill(m_wall_mu.begin(), m_wall_mu.end(), std::numeric_limits<Real>::quiet_NaN());
     if (m_particle_laws) {
         if (m_normal_sum.size() != n) m_normal_sum.assign(n, 0);
         if (settings.threads > 1)
@@ -1114,28 +1118,41 @@ void Solver::reset_friction_history() {
     refresh_friction();
 }
 
-std::vector<Real> Solver::normal_stress_field() const {
+int Solver::wall_slot_class(std::size_t slot) const {
+    const auto wall = static_cast<std::size_t>(m_wall_key[slot] >> 40);
+    return wall < planes.size() ? planes[wall].contact_class : meshes[wall - planes.size()].contact_class;
+}
+
+template <class Pair, class Wall>
+void Solver::for_each_contact(Pair&& pair, Wall&& wall) const {
     const Particles& p = particles;
-    if (m_particle_laws) return p.normal_stress;  // complete: the pass sums every contact then
-    const std::size_t n = p.size();
-    std::vector<Real> sum(n, 0), out(n);
-    for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t i = 0; i < p.size(); ++i) {
         for (std::int32_t k = m_offsets[i]; k < m_offsets[i + 1]; ++k) {
             const auto j = static_cast<std::size_t>(m_partners[static_cast<std::size_t>(k)]);
             const Real overlap = p.radius[i] + p.radius[j] - norm(p.position[i] - p.position[j]);
-            if (overlap <= 0) continue;
+            if (overlap > 0) pair(i, j, static_cast<std::size_t>(k), overlap);
+        }
+        for (int s = 0; s < m_wall_count[i]; ++s) {
+            const std::size_t slot = i * wall_slots + static_cast<std::size_t>(s);
+            wall(i, slot, wall_slot_class(slot));
+        }
+    }
+}
+
+std::vector<Real> Solver::normal_stress_field() const {
+    const Particles& p = particles;
+    if (m_particle_laws) return p.normal_stress;  // complete: the pass sums every contact then
+    std::vector<Real> sum(p.size(), 0), out(p.size());
+    for_each_contact(
+        [&](std::size_t i, std::size_t j, std::size_t, Real overlap) {
             const Real f = contact_params(p.contact_class[i], p.contact_class[j]).normal_stiffness * overlap;
             sum[i] += f;
             sum[j] += f;
-        }
-    for (std::size_t i = 0; i < n; ++i)
-        for (int s = 0; s < m_wall_count[i]; ++s) {
-            const std::size_t slot = i * wall_slots + static_cast<std::size_t>(s);
-            const auto wall = static_cast<std::size_t>(m_wall_key[slot] >> 40);
-            const int cls = wall < planes.size() ? planes[wall].contact_class : meshes[wall - planes.size()].contact_class;
+        },
+        [&](std::size_t i, std::size_t slot, int cls) {
             sum[i] += contact_params(p.contact_class[i], cls).normal_stiffness * std::max<Real>(m_wall_overlap[slot], 0);
-        }
-    for (std::size_t i = 0; i < n; ++i) out[i] = mean_normal_stress(sum[i], p.radius[i], settings.dimension);
+        });
+    for (std::size_t i = 0; i < p.size(); ++i) out[i] = mean_normal_stress(sum[i], p.radius[i], settings.dimension);
     return out;
 }
 
@@ -1166,8 +1183,7 @@ std::vector<Real> Solver::friction_field() const {
         for (std::size_t i = 0; i < n; ++i)
             for (int s = 0; s < m_wall_count[i]; ++s) {
                 const std::size_t slot = i * wall_slots + static_cast<std::size_t>(s);
-                const auto wall = static_cast<std::size_t>(m_wall_key[slot] >> 40);
-                const int cls = wall < planes.size() ? planes[wall].contact_class : meshes[wall - planes.size()].contact_class;
+                const int cls = wall_slot_class(slot);
                 if (!contact_mode(p.contact_class[i], cls) || std::isnan(m_wall_mu[slot])) continue;
                 sum[i] += m_wall_mu[slot];
                 ++count[i];
@@ -1270,24 +1286,14 @@ Energy Solver::energy() const {
                      0.5 * particles.inertia[i] * norm2(particles.angular_velocity[i]);
         e.potential -= particles.mass[i] * dot(settings.gravity, particles.position[i]);
     }
-    const int nc = class_count();
-    for (std::size_t i = 0; i < n; ++i) {
-        for (std::int32_t k = m_offsets[i]; k < m_offsets[i + 1]; ++k) {
-            const auto j = static_cast<std::size_t>(m_partners[static_cast<std::size_t>(k)]);
-            const Real overlap = particles.radius[i] + particles.radius[j] - norm(particles.position[i] - particles.position[j]);
-            if (overlap <= 0) continue;
-            e.elastic += LinearContact::elastic_energy(
-                contact_table[static_cast<std::size_t>(particles.contact_class[i] * nc + particles.contact_class[j])], overlap,
-                m_shear[static_cast<std::size_t>(k)]);
-        }
-        for (int k = 0; k < m_wall_count[i]; ++k) {
-            const std::size_t slot = i * wall_slots + static_cast<std::size_t>(k);
-            const auto wall = static_cast<std::size_t>(m_wall_key[slot] >> 40);
-            const int cls = wall < planes.size() ? planes[wall].contact_class : meshes[wall - planes.size()].contact_class;
-            e.elastic += LinearContact::elastic_energy(
-                contact_table[static_cast<std::size_t>(particles.contact_class[i] * nc + cls)], m_wall_overlap[slot], m_wall_shear[slot]);
-        }
-    }
+    const std::int32_t* cls = particles.contact_class.data();
+    for_each_contact(
+        [&](std::size_t i, std::size_t j, std::size_t k, Real overlap) {
+            e.elastic += LinearContact::elastic_energy(contact_params(cls[i], cls[j]), overlap, m_shear[k]);
+        },
+        [&](std::size_t i, std::size_t slot, int wall_class) {
+            e.elastic += LinearContact::elastic_energy(contact_params(cls[i], wall_class), m_wall_overlap[slot], m_wall_shear[slot]);
+        });
     for (const Bond& b : bonds) {
         if (b.broken) continue;
         const ParallelBond::Params& bp = bond_params[static_cast<std::size_t>(b.params)];
@@ -1316,20 +1322,18 @@ std::size_t Solver::contact_count() const {
 Real Solver::unbalanced_force_ratio() const {
     Real unbalanced = 0, contact = 0;
     std::size_t free = 0, contacts = 0;
-    const int nc = class_count();
     for (std::size_t i = 0; i < particles.size(); ++i) {
         if (!(particles.fixed[i] & fixed_translation)) {
             unbalanced += norm(particles.force[i]);
             ++free;
         }
-        for (std::int32_t k = m_offsets[i]; k < m_offsets[i + 1]; ++k) {
-            const auto j = static_cast<std::size_t>(m_partners[static_cast<std::size_t>(k)]);
-            const Real overlap = particles.radius[i] + particles.radius[j] - norm(particles.position[i] - particles.position[j]);
-            if (overlap <= 0) continue;
-            contact += contact_table[static_cast<std::size_t>(particles.contact_class[i] * nc + particles.contact_class[j])].normal_stiffness * overlap;
-            ++contacts;
-        }
     }
+    for_each_contact(
+        [&](std::size_t i, std::size_t j, std::size_t, Real overlap) {
+            contact += contact_params(particles.contact_class[i], particles.contact_class[j]).normal_stiffness * overlap;
+            ++contacts;
+        },
+        [](std::size_t, std::size_t, int) {});  // contacts between particles only
     for (const Bond& b : bonds) {
         if (b.broken) continue;
         contact += std::fabs(b.state.normal_force);
@@ -1448,11 +1452,7 @@ void Solver::load_state(std::istream& in) {
     read_vec(in, bond_params);
     read_vec(in, p.friction); read_vec(in, p.normal_stress);
     read_pod(in, m_force_pass);
-    std::vector<ContactLaw> contact_law;
-    std::vector<Real> wall_mu;
-    read_vec(in, contact_law);
-    read_vec(in, m_wall_slip);
-    read_vec(in, wall_mu);
+    read_vec(in, m_contact_law); read_vec(in, m_wall_slip); read_vec(in, m_wall_mu);
     std::vector<std::int32_t> law_of_pair;
     read_vec(in, law_of_pair);
     if (!law_of_pair.empty() && law_of_pair.size() != contact_table.size()) throw std::runtime_error("checkpoint friction laws do not match the scenario");
@@ -1468,11 +1468,7 @@ void Solver::load_state(std::istream& in) {
     update_thread_reach();
     m_thread_normal.assign(static_cast<std::size_t>(settings.threads), {});
     prepare();           // the flags of the loaded tables first, so the loaded slips are kept
-    refresh_friction();
-    if (m_contact_laws) {  // the lagged values, which refresh_friction forgets
-        m_contact_law = contact_law;
-        m_wall_mu = wall_mu;
-    }
+    fit_friction_state();  // and the contacts' last mu: the laws are the checkpoint's
     map_bond_contacts();
     m_index_of_id.clear();
     for (std::size_t i = 0; i < p.size(); ++i) {

@@ -172,6 +172,15 @@ private:
     BondLoad bond_load(Bond& b, const Kinematics& k, const Vec3& n, Real dist, bool advance) const;
     void anchor_forces();
     void map_bond_contacts();  // m_entry_bond and m_unlisted_bonds from the bonds and the neighbour list
+    /// The contact class of the wall in wall-contact slot `slot`.
+    int wall_slot_class(std::size_t slot) const;
+    /// For each particle i in order: pair(i, j, k, overlap) for its touching list entries k (by
+    /// the positions now), then wall(i, slot, wall class) for its wall contacts.
+    template <class Pair, class Wall>
+    void for_each_contact(Pair&& pair, Wall&& wall) const;
+    /// refresh_friction without forgetting the contacts' last mu (a checkpoint's laws are the
+    /// ones that made it): flags, array sizes, the first mu of particles new to a law.
+    void fit_friction_state();
     /// Particle-mode laws: the particles' normal stress from this pass's sums and their new mu.
     void update_particle_friction(std::size_t lo, std::size_t hi, bool fresh);
 

@@ -372,8 +372,7 @@ bool Runner::load_checkpoint() {
     const CheckpointHeader h = open_latest_checkpoint(m_dir, in);
     auto pod = [&](auto& x) { in.read(reinterpret_cast<char*>(&x), sizeof x); };
     auto str = [&]() { std::uint64_t n = 0; pod(n); std::string t(n, '\0'); in.read(t.data(), static_cast<std::streamsize>(n)); return t; };
-    check_resumable(h, m_sc, m_sim.solver.settings.threads, m_dir);
-    m_sim.solver.settings.dt = h.dt;
+    m_sim.solver.settings.dt = h.dt;  // scenario and threads: checked by resume_run, before the build
     pod(m_sched.next_frame); pod(m_sched.next_history); pod(m_sched.next_checkpoint); pod(m_sched.frame);
     std::uint64_t npvd = 0;
     pod(npvd);

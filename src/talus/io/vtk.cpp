@@ -139,7 +139,7 @@ void write_particles_vtp(const std::filesystem::path& file, const dem::Solver& s
         for (std::size_t i = 0; i < n; ++i) s[i] = norm(p.velocity[i]);
         data_array(out, "Float64", "speed", 1, s);
     }
-    // With friction laws, each particle's friction coefficient and (particle mode) mean normal stress.
+    // With friction laws, each particle's friction coefficient and mean normal stress.
     if (!solver.friction_models.empty() || wants(fields, "friction")) data_array(out, "Float64", "friction", 1, solver.friction_field());
     if (!solver.friction_models.empty() || wants(fields, "normal_stress")) data_array(out, "Float64", "normal_stress", 1, solver.normal_stress_field());
     out << "      </PointData>\n    </Piece>\n  </PolyData>\n</VTKFile>\n";
