@@ -3,12 +3,15 @@
 // of 10^4 to 10^6 facets. Run: build/bench/talus_micro_bench
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <fmt/format.h>
 #include <fstream>
 #include <map>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "talus/core/rng.hpp"
 #include "talus/dem/linear_contact.hpp"
@@ -166,25 +169,24 @@ install = true
 }
 BENCHMARK(BM_BondedRandomPackingSteps)->Args({0, 1})->Args({1, 1})->Args({0, 2})->Args({1, 2})->Unit(benchmark::kMillisecond)->UseRealTime();
 
-/// What a friction law costs per step (issue 5: less than 10 %): the column collapse of size S
-/// (10,240 spheres, bench/column_collapse/collapse.toml.in, read from the source tree) 0.1 s
-/// after its gate opened, run with constant friction 0.5, and stepped from there with constant
-/// friction (arg 0 = 0) or with the Yigong law (seed Eq. 8, mu_p 0.5) switched on for every pair
-/// the column takes part in, in particle mode (1) or in contact mode (2); arg 1 = threads.
-/// Every variant and every repetition starts from the same state, so the difference is what
-/// evaluating the law costs, not the other flow that a weaker friction makes (friction_cost.sh
-/// measures the two together over the whole collapse). With
-/// --benchmark_enable_random_interleaving the variants also see the same machine: the ratio of
-/// medians is sharper than separate runs on a shared VM.
-static void BM_CollapseFrictionLaw(benchmark::State& state) {
-    auto scenario_text = [](std::int64_t variant) {
+namespace {
+
+/// The column collapse of size S (10,240 spheres, bench/column_collapse/collapse.toml.in, read
+/// from the source tree) 0.1 s after its gate opened, run with constant friction 0.5, with the
+/// friction of `variant`: constant 0.5 (0), or the Yigong law (seed Eq. 8, mu_p 0.5) switched on
+/// for every pair the column takes part in, in particle mode (1) or in contact mode (2). Every
+/// variant starts from the same state, so the difference is what evaluating the law costs, not
+/// the other flow that a weaker friction makes (friction_cost.sh measures the two together over
+/// the whole collapse).
+scenario::BuiltSimulation flowing_collapse(std::int64_t variant, int threads) {
+    auto scenario_text = [](std::int64_t v) {
         std::ifstream in(std::string(TALUS_SOURCE_DIR) + "/bench/column_collapse/collapse.toml.in");
         std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
         for (const auto& [key, value] : {std::pair<std::string, std::string>{"@NY@", "20"}, {"@W@", "0.440000000"}, {"@DURATION@", "1.6"}, {"@EVERY@", "0.32"}})
             for (auto at = text.find(key); at != std::string::npos; at = text.find(key)) text.replace(at, key.size(), value);
-        if (variant != 0) {  // as bench/column_collapse/friction_cost.sh
+        if (v != 0) {  // as bench/column_collapse/friction_cost.sh
             text += "[[friction_law]]\nname = \"weakening\"\nlaw = \"yigong\"\nmu_p = 0.5\n";
-            text += variant == 1 ? "mode = \"particle\"\n" : "mode = \"contact\"\n";
+            text += v == 1 ? "mode = \"particle\"\n" : "mode = \"contact\"\n";
             for (const char* g : {"column", "floor", "back", "side_y0", "side_yW", "end", "gate"})
                 text += fmt::format("[[contact]]\ngroups = [\"column\", \"{}\"]\nfriction = \"weakening\"\n", g);
         }
@@ -197,19 +199,63 @@ static void BM_CollapseFrictionLaw(benchmark::State& state) {
         return sim;
     }();
     static std::map<std::int64_t, dem::Solver> laws;  // the variants' friction models and pair tables
-    const std::int64_t variant = state.range(0);
     if (variant != 0 && !laws.count(variant)) laws.emplace(variant, scenario::build_simulation(scenario_text(variant), 2).solver);
     scenario::BuiltSimulation sim = flowing;
     if (variant != 0) {
         sim.solver.friction_models = laws.at(variant).friction_models;
         sim.solver.friction_model_of_pair = laws.at(variant).friction_model_of_pair;
     }
-    sim.solver.settings.threads = static_cast<int>(state.range(1));
+    sim.solver.settings.threads = threads;
     sim.solver.initialize();
+    return sim;
+}
+
+}  // namespace
+
+/// What a friction law costs per step (issue 5: less than 10 %), as time per step of each
+/// variant of flowing_collapse (arg 0; arg 1 = threads). With
+/// --benchmark_enable_random_interleaving the variants also see the same machine, but on a
+/// shared VM the load still moves between repetitions: BM_CollapseFrictionLawPaired below is the
+/// sharper measure of the ratio.
+static void BM_CollapseFrictionLaw(benchmark::State& state) {
+    scenario::BuiltSimulation sim = flowing_collapse(state.range(0), static_cast<int>(state.range(1)));
     for (auto _ : state) sim.solver.step();
+    state.counters["contacts"] = static_cast<double>(sim.solver.contact_count());
     state.counters["particle_steps_per_s"] = benchmark::Counter(static_cast<double>(state.iterations() * static_cast<std::int64_t>(sim.solver.particles.size())), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_CollapseFrictionLaw)->ArgsProduct({{0, 1, 2}, {1, 2}})->Unit(benchmark::kMillisecond)->UseRealTime();
+
+/// The same cost as a paired measurement: constant friction and the law (arg 0: 1 particle mode,
+/// 2 contact mode; arg 1 = threads) step side by side in blocks of 10 steps, A B A B, each block
+/// timed; law_cost_pct is the median over blocks of (law block / the constant block before it) - 1.
+/// Both see the same machine within tens of milliseconds, so a neighbour's load, which on a
+/// shared VM changes the ratio of separate runs by +-5 %, largely cancels.
+static void BM_CollapseFrictionLawPaired(benchmark::State& state) {
+    const int threads = static_cast<int>(state.range(1));
+    scenario::BuiltSimulation constant = flowing_collapse(0, threads);
+    scenario::BuiltSimulation law = flowing_collapse(state.range(0), threads);
+    constexpr int block = 10;
+    auto time_block = [](dem::Solver& solver) {
+        const auto t0 = std::chrono::steady_clock::now();
+        for (int k = 0; k < block; ++k) solver.step();
+        return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    };
+    std::vector<double> ratio, constant_s, law_s;
+    for (auto _ : state) {
+        constant_s.push_back(time_block(constant.solver));
+        law_s.push_back(time_block(law.solver));
+        ratio.push_back(law_s.back() / constant_s.back());
+        state.SetIterationTime(constant_s.back() + law_s.back());
+    }
+    auto median = [](std::vector<double> v) {
+        std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+        return v[v.size() / 2];
+    };
+    state.counters["law_cost_pct"] = 100 * (median(ratio) - 1);
+    state.counters["constant_ms_per_step"] = 1e3 * median(constant_s) / block;
+    state.counters["law_ms_per_step"] = 1e3 * median(law_s) / block;
+}
+BENCHMARK(BM_CollapseFrictionLawPaired)->ArgsProduct({{1, 2}, {1, 2}})->Unit(benchmark::kMillisecond)->UseManualTime();
 
 namespace {
 

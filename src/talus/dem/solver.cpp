@@ -72,13 +72,8 @@ void Solver::prepare() {
     m_particle_model_of_class.assign(static_cast<std::size_t>(nc), -1);
     m_contact_laws = false;
     m_particle_laws = false;
-    m_model_rest_mu.clear();
-    m_model_is_contact.clear();
-    for (const friction::Model& m : friction_models) {
-        m_particle_laws = m_particle_laws || m.mode == friction::Model::Mode::particle;
-        m_model_rest_mu.push_back(friction::mu(m.law, 0, 0, 0));
-        m_model_is_contact.push_back(m.mode == friction::Model::Mode::contact);
-    }
+    m_pair_law.clear();
+    for (const friction::Model& m : friction_models) m_particle_laws = m_particle_laws || m.mode == friction::Model::Mode::particle;
     if (!friction_model_of_pair.empty()) {
         if (friction_model_of_pair.size() != contact_table.size())
             throw std::invalid_argument("friction_model_of_pair must have one entry per class pair, as contact_table");
@@ -87,7 +82,10 @@ void Solver::prepare() {
                 const std::int32_t m = friction_model_of_pair[static_cast<std::size_t>(a * nc + b)];
                 if (m < 0) continue;
                 if (static_cast<std::size_t>(m) >= friction_models.size()) throw std::invalid_argument("friction_model_of_pair names a model that does not exist");
-                if (friction_models[static_cast<std::size_t>(m)].mode == friction::Model::Mode::contact) {
+                const friction::Model& model = friction_models[static_cast<std::size_t>(m)];
+                if (m_pair_law.empty()) m_pair_law.resize(friction_model_of_pair.size());
+                m_pair_law[static_cast<std::size_t>(a * nc + b)] = {friction::mu(model.law, 0, 0, 0), m, model.mode == friction::Model::Mode::contact};
+                if (model.mode == friction::Model::Mode::contact) {
                     m_contact_laws = true;
                     continue;
                 }
@@ -502,34 +500,30 @@ void Solver::update_thread_reach() {
 }
 
 Real Solver::contact_stress(Real normal_force, Real r_min, int dimension) {
-    // Selects, not branches: evaluate_law_batch's loop vectorizes with this inlined.
+    // Selects, not branches: the contact loops queue it for every law contact.
     const Real area = dimension == 2 ? 2 * r_min : 3.141592653589793 * r_min * r_min;
     const Real stress = normal_force / area;
     return normal_force > 0 ? stress : 0;
 }
 
 // Inlined into the contact passes.
-[[gnu::always_inline]] inline void Solver::queue_law(LawBatch& batch, std::size_t entry, std::int32_t model, Real slip, const Vec3& vt,
-                                                     Real spring_force, Real r_min) {
+[[gnu::always_inline]] inline void Solver::queue_law(LawBatch& batch, std::size_t entry, std::int32_t model, Real slip, const Vec3& vt, Real stress) {
     const std::size_t q = batch.size++;
     batch.entry[q] = static_cast<std::int32_t>(entry);
     batch.model[q] = model;
     batch.slip[q] = slip;
     batch.rate2[q] = norm2(vt);
-    batch.spring_force[q] = spring_force;
-    batch.r_min[q] = r_min;
+    batch.stress[q] = stress;
 }
 
 void Solver::evaluate_law_batch(LawBatch& b) const {
     const std::size_t n = b.size;
-    const int dimension = settings.dimension;
     const Real dt = settings.dt;
-    std::array<Real, LawBatch::capacity> rate, stress;
+    std::array<Real, LawBatch::capacity> rate;
 #pragma omp simd
     for (std::size_t q = 0; q < n; ++q) {
         rate[q] = std::sqrt(b.rate2[q]);
         b.slip[q] += rate[q] * dt;
-        stress[q] = contact_stress(b.spring_force[q], b.r_min[q], dimension);
     }
     // Each law in a loop of its own, with the law's type known, so that the loop vectorizes.
     for (std::size_t m = 0; m < friction_models.size(); ++m) {
@@ -538,7 +532,7 @@ void Solver::evaluate_law_batch(LawBatch& b) const {
         friction::with_law(friction_models[m].law, [&](const auto& law, auto evaluate) {
 #pragma omp simd
             for (std::size_t q = 0; q < n; ++q) {
-                const Real mu = evaluate(law, b.slip[q], rate[q], stress[q]);
+                const Real mu = evaluate(law, b.slip[q], rate[q], b.stress[q]);
                 b.mu[q] = b.model[q] == model ? mu : b.mu[q];
             }
         });
@@ -570,7 +564,8 @@ void Solver::pair_forces(int thread, std::int32_t lo, std::int32_t hi, bool adva
     Bond* bond_list = bonds.data();
     auto& breaks = m_thread_breaks[static_cast<std::size_t>(thread)];
     // Friction laws (null when no pair uses one).
-    const std::int32_t* law_of_pair = friction_model_of_pair.empty() ? nullptr : friction_model_of_pair.data();
+    const PairLaw* pair_law = m_pair_law.empty() ? nullptr : m_pair_law.data();
+    const int dimension = settings.dimension;
     const Real* particle_mu = particles.friction.data();
     ContactLaw* contact_law = m_contact_laws ? m_contact_law.data() : nullptr;
     LawBatch& law_batch = m_thread_law_batch[2 * static_cast<std::size_t>(thread)];
@@ -580,14 +575,12 @@ void Solver::pair_forces(int thread, std::int32_t lo, std::int32_t hi, bool adva
         for (std::size_t q = 0; q < law_batch.size; ++q) contact_law[law_batch.entry[q]] = {law_batch.slip[q], law_batch.mu[q], pass};
         law_batch.size = 0;
     };
-    const Real* rest_mu = m_model_rest_mu.data();
-    const std::uint8_t* contact_mode = m_model_is_contact.data();
     Real* normal_sum = m_particle_laws ? m_normal_sum.data() : nullptr;
     Real* normal_buffer = m_particle_laws && buffered ? m_thread_normal[static_cast<std::size_t>(thread)].data() : nullptr;
     for (std::int32_t i = lo; i < hi; ++i) {
         const Vec3 xi = x[i], vi = v[i], wi = w[i];
         const Real ri = rad[i], mi = mass[i];
-        const LinearContact::Params* row = table + cls[i] * nc;
+        const std::int32_t row = cls[i] * nc;  // of i's class pairs in contact_table and m_pair_law
         Vec3 fi{}, ti{};
         Real ni = 0;  // sum of normal forces on i (particle-mode laws)
         for (std::int32_t k = offsets[i]; k < offsets[i + 1]; ++k) {
@@ -613,17 +606,19 @@ void Solver::pair_forces(int thread, std::int32_t lo, std::int32_t hi, bool adva
                 const Real vn = dot(vr, nrm);
                 const Vec3 vt = vr - vn * nrm - cross(ri * wi + rj * w[j], nrm);
                 const Real overlap = radsum - r;
-                const LinearContact::Params& p = row[cls[j]];
+                const std::int32_t pair = row + cls[j];
+                const LinearContact::Params& p = table[pair];
                 Real mu = p.friction;
                 const Real joint_mu = b >= 0 ? bond_params[static_cast<std::size_t>(bond_list[b].params)].contact_friction : -1;
-                const std::int32_t law = law_of_pair ? law_of_pair[cls[i] * nc + cls[j]] : -1;
+                const PairLaw law = pair_law ? pair_law[pair] : PairLaw{};
                 if (joint_mu >= 0) mu = joint_mu;  // a contact across a joint: the joint's friction
-                else if (law >= 0) {
-                    if (contact_mode[law]) {
+                else if (law.model >= 0) {
+                    if (law.contact) {
                         const ContactLaw& c = contact_law[k];  // read before the batch overwrites it
                         const bool goes_on = c.pass + 1 == pass;  // it touched in the previous pass
-                        mu = goes_on && c.mu == c.mu ? c.mu : rest_mu[law];
-                        queue_law(law_batch, static_cast<std::size_t>(k), law, goes_on ? c.slip : 0, vt, p.normal_stiffness * overlap, std::min(ri, rj));
+                        mu = goes_on && c.mu == c.mu ? c.mu : law.rest_mu;
+                        queue_law(law_batch, static_cast<std::size_t>(k), law.model, goes_on ? c.slip : 0, vt,
+                                  contact_stress(p.normal_stiffness * overlap, std::min(ri, rj), dimension));
                         if (law_batch.size == LawBatch::capacity) evaluate_queued();
                     } else {
                         mu = std::min(particle_mu[i], particle_mu[j]);
@@ -694,11 +689,9 @@ void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& dam
     std::int64_t new_key[wall_slots];
     Vec3 new_shear[wall_slots], new_rolling[wall_slots];
     Real new_overlap[wall_slots], new_slip[wall_slots];
-    const std::int32_t* law_of_pair = friction_model_of_pair.empty() ? nullptr : friction_model_of_pair.data();
+    const PairLaw* pair_law = m_pair_law.empty() ? nullptr : m_pair_law.data();
     Real new_mu[wall_slots];
     LawBatch& law_batch = m_thread_law_batch[2 * static_cast<std::size_t>(thread) + 1];
-    const Real* rest_mu = m_model_rest_mu.data();
-    const std::uint8_t* contact_mode = m_model_is_contact.data();
     auto evaluate_queued = [&] {
         evaluate_law_batch(law_batch);
         for (std::size_t q = 0; q < law_batch.size; ++q) {
@@ -759,11 +752,12 @@ void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& dam
             const auto pair = static_cast<std::size_t>(ci * nc + wall_class);
             const LinearContact::Params& p = contact_table[pair];
             Real mu = p.friction;
-            if (law_of_pair && law_of_pair[pair] >= 0) {
-                const std::int32_t law = law_of_pair[pair];
-                if (contact_mode[law]) {  // as in the pair pass; the slot is this contact's after the copy below
-                    mu = prior_mu == prior_mu ? prior_mu : rest_mu[law];
-                    queue_law(law_batch, base + static_cast<std::size_t>(nn), law, slip, vt, p.normal_stiffness * overlap, ri);
+            const PairLaw law = pair_law ? pair_law[pair] : PairLaw{};
+            if (law.model >= 0) {
+                if (law.contact) {  // as in the pair pass; the slot is this contact's after the copy below
+                    mu = prior_mu == prior_mu ? prior_mu : law.rest_mu;
+                    queue_law(law_batch, base + static_cast<std::size_t>(nn), law.model, slip, vt,
+                              contact_stress(p.normal_stiffness * overlap, ri, settings.dimension));
                 } else {
                     mu = particles.friction[i];
                 }

@@ -206,8 +206,12 @@ private:
     void record_break(std::vector<BondBreak>& to, const Bond& b, const Vec3& where, int mode) const;
     // Friction laws (prepare() derives these from friction_models and friction_model_of_pair).
     std::vector<std::int32_t> m_particle_model_of_class;  // per class: its particle-mode model, or -1
-    std::vector<Real> m_model_rest_mu;                    // per model: its law at d = V = sigma = 0
-    std::vector<std::uint8_t> m_model_is_contact;         // per model: 1 for contact mode
+    struct PairLaw {  // what the contact passes need of a class pair's law, in one load
+        Real rest_mu = 0;        // the law at d = V = sigma = 0
+        std::int32_t model = -1; // in friction_models, or -1: the pair's constant friction
+        bool contact = false;    // contact mode
+    };
+    std::vector<PairLaw> m_pair_law;  // per class pair, as contact_table; empty when no pair has a law
     bool m_contact_laws = false;    // some pair uses a contact-mode law: m_contact_law and the wall slips are kept
     bool m_particle_laws = false;   // some model is particle-mode: normal force sums are kept
     // Contact-mode laws: each contact uses the mu of its slip, rate and stress at the previous
@@ -224,14 +228,14 @@ private:
     std::vector<ContactLaw> m_contact_law, m_old_contact_law;
     std::uint64_t m_force_pass = 0;  // force passes so far
     struct LawBatch {
-        static constexpr std::size_t capacity = 256;  // 12 KB: stays in L1 between filling and evaluating
+        static constexpr std::size_t capacity = 256;  // 10 KB: stays in L1 between filling and evaluating
         std::size_t size = 0;
         std::array<std::int32_t, capacity> entry, model;
-        std::array<Real, capacity> slip, rate2, spring_force, r_min, mu;  // rate2: |v_t|^2
+        std::array<Real, capacity> slip, rate2, stress, mu;  // rate2: |v_t|^2
     };
     std::vector<LawBatch> m_thread_law_batch;  // per thread: [2t] pair contacts, [2t + 1] wall contacts
-    /// Queues a contact (its entry in the contact-law arrays) with its slip so far.
-    void queue_law(LawBatch& batch, std::size_t entry, std::int32_t model, Real slip, const Vec3& vt, Real spring_force, Real r_min);
+    /// Queues a contact (its entry in the contact-law arrays) with its slip so far and its stress.
+    void queue_law(LawBatch& batch, std::size_t entry, std::int32_t model, Real slip, const Vec3& vt, Real stress);
     /// Advances the queued contacts' slip and evaluates their laws (batch.slip, batch.mu).
     void evaluate_law_batch(LawBatch& batch) const;
     std::vector<Real> m_normal_sum; // per particle: the sum of its contacts' normal forces this pass [N]
