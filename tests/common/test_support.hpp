@@ -7,6 +7,9 @@
 #include <filesystem>
 #include <string>
 
+#include <gtest/gtest.h>
+
+#include "talus/io/run.hpp"
 #include "talus/scenario/build.hpp"
 #include "talus/scenario/scenario.hpp"
 
@@ -32,6 +35,16 @@ inline scenario::BuiltSimulation build(const std::string& toml, int threads = 1)
 inline void run_for(dem::Solver& s, double seconds) {
     const auto steps = static_cast<long long>(seconds / s.settings.dt + 0.5);
     for (long long k = 0; k < steps; ++k) s.step();
+}
+
+/// Runs `sc` into `dir`, stopped at `stop_at` [s] (it must stop there, not end), then resumes
+/// it there with the same options; returns the resumed run's result.
+inline io::RunResult run_stopped_and_resumed(scenario::Scenario sc, const std::filesystem::path& dir, io::RunOptions opt, double stop_at) {
+    sc.output.dir = dir.string();
+    opt.stop_at = stop_at;
+    EXPECT_EQ(io::run_scenario(sc, opt).stopped_by, "interrupted") << "stopped at " << stop_at << " s";
+    opt.stop_at.reset();
+    return io::resume_run(dir, opt);
 }
 
 /// Runs the talus program; returns its exit code. Output goes to `log`.

@@ -333,12 +333,7 @@ target = { group = "grains" }
         opt.threads = 2;
         opt.progress = false;
         const auto full = io::run_scenario(sc, opt);
-        sc.output.dir = (dir / "split").string();
-        opt.stop_at = 0.35;
-        ASSERT_EQ(io::run_scenario(sc, opt).stopped_by, "interrupted");
-        opt.stop_at.reset();
-        const auto rest = io::resume_run(dir / "split", opt);
-        EXPECT_EQ(rest.state_checksum, full.state_checksum);
+        EXPECT_EQ(test::run_stopped_and_resumed(sc, dir / "split", opt, 0.35).state_checksum, full.state_checksum);
         // Monitor: friction is the constant 0.4 while settling, and the law's (<= 0.64) after.
         std::ifstream in(dir / "full" / "monitor_all.csv");
         std::string header, line;

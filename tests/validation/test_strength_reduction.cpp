@@ -168,12 +168,7 @@ TEST(Stages, ResumedStagedRunIsBitIdentical) {
     opt.threads = 1;
     opt.progress = false;
     const auto full = io::run_scenario(sc, opt);
-    sc.output.dir = (dir / "split").string();
-    opt.stop_at = 0.5 * full.simulated_time;  // inside a later stage
-    const auto first = io::run_scenario(sc, opt);
-    ASSERT_TRUE(first.stopped_by == "interrupted");
-    opt.stop_at.reset();
-    const auto rest = io::resume_run(dir / "split", opt);
+    const auto rest = test::run_stopped_and_resumed(sc, dir / "split", opt, 0.5 * full.simulated_time);  // inside a later stage
     EXPECT_EQ(rest.state_checksum, full.state_checksum);
     EXPECT_EQ(rest.stopped_by, "stages");
     EXPECT_EQ(test::read_file(dir / "split" / "stages.csv"), test::read_file(dir / "full" / "stages.csv"));
@@ -324,11 +319,8 @@ Finished run_to_end(const std::string& name, const std::string& toml, int split_
     sc.output.dir = (dir / "out").string();
     const auto whole = io::run_scenario(sc, opt);
     if (split_at_percent > 0) {
-        sc.output.dir = (dir / "split").string();
-        opt.stop_at = split_at_percent / 100.0 * whole.simulated_time;
-        io::run_scenario(sc, opt);
-        opt.stop_at.reset();
-        EXPECT_EQ(io::resume_run(dir / "split", opt).state_checksum, whole.state_checksum) << "resumed at " << split_at_percent << " %";
+        EXPECT_EQ(test::run_stopped_and_resumed(sc, dir / "split", opt, split_at_percent / 100.0 * whole.simulated_time).state_checksum,
+                  whole.state_checksum) << "resumed at " << split_at_percent << " %";
     }
     std::ifstream in(dir / "out" / "final_particles.csv");
     std::string header, row;

@@ -1156,13 +1156,8 @@ std::vector<Real> Solver::friction_field() const {
     const int nc = class_count();
     std::vector<Real> sum(n, 0), out(n);
     std::vector<int> count(n, 0);
-    const bool laws = !friction_model_of_pair.empty();
-    auto contact_mode = [&](int a, int b) -> const friction::Model* {
-        if (!laws) return nullptr;
-        const std::int32_t m = friction_model_of_pair[static_cast<std::size_t>(a * nc + b)];
-        if (m < 0 || friction_models[static_cast<std::size_t>(m)].mode != friction::Model::Mode::contact) return nullptr;
-        return &friction_models[static_cast<std::size_t>(m)];
-    };
+    // Called only with m_contact_laws, so m_pair_law is filled.
+    auto contact_mode = [&](int a, int b) { return m_pair_law[static_cast<std::size_t>(a * nc + b)].contact; };
     if (m_contact_laws) {
         for (std::size_t i = 0; i < n; ++i)
             for (std::int32_t k = m_offsets[i]; k < m_offsets[i + 1]; ++k) {
