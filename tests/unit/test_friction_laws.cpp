@@ -115,6 +115,28 @@ TEST(FrictionLaws, Equation8ShortcutGivesTheSameBits) {
             for (double s : {0.0, 1e4, 1.5e6, 2e7}) EXPECT_EQ(m.mu<true>(d, v, s), m.mu(d, v, s)) << d << " " << v << " " << s;
 }
 
+TEST(FrictionLaws, FloatInputsAgreeWithDoubleWithinFloatPrecision) {
+    // The contact-mode batch evaluates the laws with float inputs (Mizoguchi then computes in
+    // float throughout). Its transcendentals are float either way, so the two may differ by
+    // the rounding of the inputs and of the final combination: a few 1e-7, far below the 1e-3
+    // that separates the laws' curves in seed 001's Fig. 7. At the domain's limits (d = 0,
+    // V = 0, sigma = 0) the float path must be as finite as the double one.
+    for (const char* name : {"yigong", "yigong_full"}) {
+        const auto m = std::get<friction::Mizoguchi>(preset(name));
+        for (double d : {0.0, 1e-7, 0.01, 0.5, 3.0, 40.0})
+            for (double v : {0.0, 1e-9, 0.05, 1.0, 30.0})
+                for (double s : {0.0, 1.0, 1e4, 1.5e6, 2e7}) {
+                    const Real in_float = m.mu(static_cast<float>(d), static_cast<float>(v), static_cast<float>(s));
+                    ASSERT_TRUE(std::isfinite(in_float)) << name << " " << d << " " << v << " " << s;
+                    EXPECT_NEAR(in_float, m.mu(d, v, s), 1e-6) << name << " " << d << " " << v << " " << s;
+                    if (m.steady_is_constant()) {
+                        const Real shortcut = m.mu<true>(static_cast<float>(d), static_cast<float>(v), static_cast<float>(s));
+                        EXPECT_EQ(shortcut, in_float);
+                    }
+                }
+    }
+}
+
 TEST(FrictionLaws, FastExpAndLogAreWithinFourUlp) {
     // The laws' single-precision exp and log (friction/fast_math.hpp) against the C library in
     // float, across the range.

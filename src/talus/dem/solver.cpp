@@ -499,31 +499,32 @@ void Solver::update_thread_reach() {
     return out;
 }
 
-Real Solver::contact_stress(Real normal_force, Real r_min, int dimension) {
-    // Selects, not branches: the contact loops queue it for every law contact.
-    const Real area = dimension == 2 ? 2 * r_min : 3.141592653589793 * r_min * r_min;
-    const Real stress = normal_force / area;
-    return normal_force > 0 ? stress : 0;
-}
-
 // Inlined into the contact passes.
-[[gnu::always_inline]] inline void Solver::queue_law(LawBatch& batch, std::size_t entry, std::int32_t model, Real slip, const Vec3& vt, Real stress) {
+[[gnu::always_inline]] inline void Solver::queue_law(LawBatch& batch, std::size_t entry, std::int32_t model, Real slip, const Vec3& vt,
+                                                     Real normal_force, Real r_min) {
     const std::size_t q = batch.size++;
     batch.entry[q] = static_cast<std::int32_t>(entry);
     batch.model[q] = model;
     batch.slip[q] = slip;
-    batch.rate2[q] = norm2(vt);
-    batch.stress[q] = stress;
+    batch.rate2[q] = static_cast<float>(norm2(vt));
+    batch.normal_force[q] = static_cast<float>(normal_force);
+    batch.r_min[q] = static_cast<float>(r_min);
 }
 
 void Solver::evaluate_law_batch(LawBatch& b) const {
     const std::size_t n = b.size;
     const Real dt = settings.dt;
-    std::array<Real, LawBatch::capacity> rate;
+    // A contact's normal stress [Pa]: its normal force over the section of the smaller body, as
+    // a parallel bond's area (pi r^2 for spheres, 2 r x unit thickness for disks); 0 in tension.
+    const float by_r = settings.dimension == 2 ? 2.0f : 0.0f, by_r2 = settings.dimension == 2 ? 0.0f : 3.14159265f;
+    std::array<float, LawBatch::capacity> rate, slip, stress;  // the law's inputs in float
 #pragma omp simd
     for (std::size_t q = 0; q < n; ++q) {
         rate[q] = std::sqrt(b.rate2[q]);
-        b.slip[q] += rate[q] * dt;
+        b.slip[q] += static_cast<Real>(rate[q]) * dt;  // accumulated in double: increments are ~1e-6 of it
+        slip[q] = static_cast<float>(b.slip[q]);
+        const float r = b.r_min[q], f = b.normal_force[q];
+        stress[q] = f > 0.0f ? f / (r * (by_r + by_r2 * r)) : 0.0f;
     }
     // Each law in a loop of its own, with the law's type known, so that the loop vectorizes.
     for (std::size_t m = 0; m < friction_models.size(); ++m) {
@@ -532,7 +533,7 @@ void Solver::evaluate_law_batch(LawBatch& b) const {
         friction::with_law(friction_models[m].law, [&](const auto& law, auto evaluate) {
 #pragma omp simd
             for (std::size_t q = 0; q < n; ++q) {
-                const Real mu = evaluate(law, b.slip[q], rate[q], b.stress[q]);
+                const Real mu = evaluate(law, slip[q], rate[q], stress[q]);
                 b.mu[q] = b.model[q] == model ? mu : b.mu[q];
             }
         });
@@ -565,7 +566,6 @@ void Solver::pair_forces(int thread, std::int32_t lo, std::int32_t hi, bool adva
     auto& breaks = m_thread_breaks[static_cast<std::size_t>(thread)];
     // Friction laws (null when no pair uses one).
     const PairLaw* pair_law = m_pair_law.empty() ? nullptr : m_pair_law.data();
-    const int dimension = settings.dimension;
     const Real* particle_mu = particles.friction.data();
     ContactLaw* contact_law = m_contact_laws ? m_contact_law.data() : nullptr;
     LawBatch& law_batch = m_thread_law_batch[2 * static_cast<std::size_t>(thread)];
@@ -618,7 +618,7 @@ void Solver::pair_forces(int thread, std::int32_t lo, std::int32_t hi, bool adva
                         const bool goes_on = c.pass + 1 == pass;  // it touched in the previous pass
                         mu = goes_on && c.mu == c.mu ? c.mu : law.rest_mu;
                         queue_law(law_batch, static_cast<std::size_t>(k), law.model, goes_on ? c.slip : 0, vt,
-                                  contact_stress(p.normal_stiffness * overlap, std::min(ri, rj), dimension));
+                                  p.normal_stiffness * overlap, std::min(ri, rj));
                         if (law_batch.size == LawBatch::capacity) evaluate_queued();
                     } else {
                         mu = std::min(particle_mu[i], particle_mu[j]);
@@ -756,8 +756,7 @@ void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& dam
             if (law.model >= 0) {
                 if (law.contact) {  // as in the pair pass; the slot is this contact's after the copy below
                     mu = prior_mu == prior_mu ? prior_mu : law.rest_mu;
-                    queue_law(law_batch, base + static_cast<std::size_t>(nn), law.model, slip, vt,
-                              contact_stress(p.normal_stiffness * overlap, ri, settings.dimension));
+                    queue_law(law_batch, base + static_cast<std::size_t>(nn), law.model, slip, vt, p.normal_stiffness * overlap, ri);
                 } else {
                     mu = particles.friction[i];
                 }

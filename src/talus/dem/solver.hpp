@@ -142,10 +142,6 @@ public:
     /// contacts under a contact-mode law, else the constant friction of its class with itself.
     std::vector<Real> friction_field() const;
 
-    /// A contact's normal stress [Pa] for the friction laws: normal force over the section of
-    /// the smaller particle (pi r^2 in 3D, 2 r x unit thickness in 2D), as a parallel bond's area.
-    static Real contact_stress(Real normal_force, Real r_min, int dimension);
-
     /// Binary state for checkpoints: everything the next step depends on, bit for bit.
     void save_state(std::ostream& out) const;
     void load_state(std::istream& in);
@@ -228,14 +224,17 @@ private:
     std::vector<ContactLaw> m_contact_law, m_old_contact_law;
     std::uint64_t m_force_pass = 0;  // force passes so far
     struct LawBatch {
-        static constexpr std::size_t capacity = 256;  // 10 KB: stays in L1 between filling and evaluating
+        static constexpr std::size_t capacity = 256;  // 8 KB: stays in L1 between filling and evaluating
         std::size_t size = 0;
         std::array<std::int32_t, capacity> entry, model;
-        std::array<Real, capacity> slip, rate2, stress, mu;  // rate2: |v_t|^2
+        std::array<Real, capacity> slip, mu;
+        // The law's inputs in float, as its transcendentals are (fast_math.hpp): 16 lanes a vector.
+        std::array<float, capacity> rate2, normal_force, r_min;  // rate2: |v_t|^2
     };
     std::vector<LawBatch> m_thread_law_batch;  // per thread: [2t] pair contacts, [2t + 1] wall contacts
-    /// Queues a contact (its entry in the contact-law arrays) with its slip so far and its stress.
-    void queue_law(LawBatch& batch, std::size_t entry, std::int32_t model, Real slip, const Vec3& vt, Real stress);
+    /// Queues a contact (its entry in the contact-law arrays) with its slip so far, its normal
+    /// force and the smaller radius of its two bodies.
+    void queue_law(LawBatch& batch, std::size_t entry, std::int32_t model, Real slip, const Vec3& vt, Real normal_force, Real r_min);
     /// Advances the queued contacts' slip and evaluates their laws (batch.slip, batch.mu).
     void evaluate_law_batch(LawBatch& batch) const;
     std::vector<Real> m_normal_sum; // per particle: the sum of its contacts' normal forces this pass [N]

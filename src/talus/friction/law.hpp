@@ -41,16 +41,17 @@ inline Real mu(const FrictionLaw& law, Real d, Real v, Real sigma) {
 /// Calls f(law, evaluate) with a copy of the law, its type known, and evaluate(law, d, v, sigma)
 /// its mu, for loops over many particles or contacts that vectorize (the copy keeps the law's
 /// constants in registers). Seed Eq. 8's form gets an evaluator without the two steady-state
-/// exponentials, which are 0 there: the same values, fewer operations.
+/// exponentials, which are 0 there: the same values, fewer operations. The inputs may be double
+/// or float: with float, Mizoguchi computes in float throughout (twice the lanes per vector).
 template <class F>
 void with_law(const FrictionLaw& law, F&& f) {
     std::visit([&](const auto& shared_law) {
         const auto local = shared_law;
         using Law = std::decay_t<decltype(local)>;
         if constexpr (std::is_same_v<Law, Mizoguchi>) {
-            if (local.steady_is_constant()) return f(local, [](const auto& l, Real d, Real v, Real s) { return l.template mu<true>(d, v, s); });
+            if (local.steady_is_constant()) return f(local, [](const auto& l, auto d, auto v, auto s) { return l.template mu<true>(d, v, s); });
         }
-        f(local, [](const auto& l, Real d, Real v, Real s) { return l.mu(d, v, s); });
+        f(local, [](const auto& l, auto d, auto v, auto s) { return l.mu(d, v, s); });
     }, law);
 }
 

@@ -14,6 +14,7 @@
 // strengthens with slip (see docs/friction.md).
 #include <cmath>
 #include <limits>
+#include <type_traits>
 
 #include "talus/friction/fast_math.hpp"
 
@@ -49,34 +50,39 @@ struct Mizoguchi {
         const float e = exp_fast(-x * (1 / c));  // 1 / c: once per loop, not per particle
         return e != e ? 0.0f : e;
     }
+    // T, the type of the inputs, is the type of the combination: double where a caller has
+    // doubles (values that need no transcendental stay exact), float where a loop wants all its
+    // lanes in float (the contact-mode batch: 16 lanes of a 512-bit vector instead of 8).
+
     /// The steady state; without_terms: V_c = sigma_c = 0 is known (seed Eq. 8), and the two
     /// exponentials, which would be 0, are not computed (the same result, for loops that know).
-    template <bool without_terms = false>
-    TALUS_HD Real steady(Real v, Real sigma_mpa) const {
-        Real ss = mu_inf;
+    template <bool without_terms = false, class T = Real>
+    TALUS_HD T steady(T v, T sigma_mpa) const {
+        T ss = static_cast<T>(mu_inf);
         if constexpr (!without_terms)
-            ss += mu_p * static_cast<Real>(decay_term(static_cast<float>(v), static_cast<float>(v_c)) +
-                                           decay_term(static_cast<float>(sigma_mpa), static_cast<float>(sigma_c)));
-        const Real cap = mu_p / static_cast<Real>(cap_at_peak);  // no cap: inf (or NaN, which caps nothing either)
+            ss += static_cast<T>(mu_p) * static_cast<T>(decay_term(static_cast<float>(v), static_cast<float>(v_c)) +
+                                                        decay_term(static_cast<float>(sigma_mpa), static_cast<float>(sigma_c)));
+        const T cap = static_cast<T>(mu_p) / static_cast<T>(cap_at_peak);  // no cap: inf (or NaN, which caps nothing either)
         return ss > cap ? cap : ss;
     }
-    TALUS_HD float weakening_distance(Real v, Real sigma_mpa) const {
-        return power_term(static_cast<float>(dc_a), static_cast<float>(v), static_cast<float>(dc_b)) +
-               power_term(static_cast<float>(dc_c), static_cast<float>(sigma_mpa), static_cast<float>(dc_e));
+    TALUS_HD float weakening_distance(float v, float sigma_mpa) const {
+        return power_term(static_cast<float>(dc_a), v, static_cast<float>(dc_b)) +
+               power_term(static_cast<float>(dc_c), sigma_mpa, static_cast<float>(dc_e));
     }
     /// True when mu_ss has no V or sigma term (seed Eq. 8): mu<true> may then be used.
     TALUS_HD bool steady_is_constant() const { return !(v_c > 0) && !(sigma_c > 0); }
-    template <bool without_terms = false>
-    TALUS_HD Real mu(Real d, Real v, Real sigma) const {
+    template <bool without_terms = false, class T = Real>
+    TALUS_HD Real mu(T d, T v, T sigma) const {
+        static_assert(std::is_same_v<T, double> || std::is_same_v<T, float>);
         d = std::fabs(d);
         v = std::fabs(v);
-        const Real s = std::fabs(sigma) * 1e-6;  // Pa -> MPa
-        const Real ss = steady<without_terms>(v, s);
-        const float dc = weakening_distance(v, s);
-        const Real decay = exp_fast(-2.99573227f * static_cast<float>(d) / dc);  // ln(0.05) = -2.9957; d / inf = 0
-        Real out = ss + (mu_p - ss) * decay;
+        const T s = std::fabs(sigma) * static_cast<T>(1e-6);  // Pa -> MPa
+        const T ss = steady<without_terms>(v, s);
+        const float dc = weakening_distance(static_cast<float>(v), static_cast<float>(s));
+        const T decay = exp_fast(-2.99573227f * static_cast<float>(d) / dc);  // ln(0.05) = -2.9957; d / inf = 0
+        T out = ss + (static_cast<T>(mu_p) - ss) * decay;
         out = dc > 0.0f ? out : ss;  // D_c = 0: instant weakening
-        return d == 0 ? mu_p : out;
+        return d == 0 ? mu_p : static_cast<Real>(out);
     }
 };
 
