@@ -226,8 +226,8 @@ static void BM_CollapseFrictionLaw(benchmark::State& state) {
 BENCHMARK(BM_CollapseFrictionLaw)->ArgsProduct({{0, 1, 2}, {1, 2}})->Unit(benchmark::kMillisecond)->UseRealTime();
 
 /// The same cost as a paired measurement: constant friction and the law (arg 0: 1 particle mode,
-/// 2 contact mode; arg 1 = threads) step side by side in blocks of 10 steps, A B A B, each block
-/// timed; law_cost_pct is the median over blocks of (law block / the constant block before it) - 1.
+/// 2 contact mode; arg 1 = threads) step side by side in blocks of 10 steps, A B B A A B ..., each
+/// block timed; law_cost_pct is the median over pairs of (law block / its constant block) - 1.
 /// Both see the same machine within tens of milliseconds, so a neighbour's load, which on a
 /// shared VM changes the ratio of separate runs by +-5 %, largely cancels.
 static void BM_CollapseFrictionLawPaired(benchmark::State& state) {
@@ -241,9 +241,12 @@ static void BM_CollapseFrictionLawPaired(benchmark::State& state) {
         return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     };
     std::vector<double> ratio, constant_s, law_s;
+    bool law_first = false;  // A B, then B A: neither side always runs on the caches the other left
     for (auto _ : state) {
+        if (law_first) law_s.push_back(time_block(law.solver));
         constant_s.push_back(time_block(constant.solver));
-        law_s.push_back(time_block(law.solver));
+        if (!law_first) law_s.push_back(time_block(law.solver));
+        law_first = !law_first;
         ratio.push_back(law_s.back() / constant_s.back());
         state.SetIterationTime(constant_s.back() + law_s.back());
     }
