@@ -354,3 +354,41 @@ target = { group = "grains" }
         EXPECT_GT(max_sigma, 0);
     }
 }
+
+TEST(FrictionWeakening, StagesSwitchingAConstantLawOnAndOffKeepTheShearSprings) {
+    // While a contact-mode law is in use the pairs' shear springs share a record with the
+    // law's state (solver.hpp, ContactLaw); switching the law on moves them there and switching
+    // it off moves them back. With the constant law at the pairs' own friction in between, the
+    // run must end bit for bit where the run that never switches ends: a spring lost or
+    // flipped in either move would show.
+    const auto dir = test::temp_dir("friction_switch");
+    auto staged = [&](const std::string& middle) {
+        const std::string toml = column("", 0) + R"(
+[[friction_law]]
+name = "same"
+law = "constant"
+mu = 0.4
+mode = "contact"
+[[stage]]
+name = "settle"
+duration = 0.15
+[[stage]]
+name = "middle"
+duration = 0.15
+contacts = [{ groups = ["grains", "grains"], friction = )" + middle + R"( }, { groups = ["grains", "box"], friction = )" + middle + R"( }]
+[[stage]]
+name = "after"
+duration = 0.1
+contacts = [{ groups = ["grains", "grains"], friction = 0.4 }, { groups = ["grains", "box"], friction = 0.4 }]
+)";
+        const auto file = dir / (middle == "0.4" ? "plain.toml" : "switched.toml");
+        std::ofstream(file) << toml;
+        auto sc = scenario::parse_scenario_file(file);
+        sc.output.dir = (dir / file.stem()).string();
+        io::RunOptions opt;
+        opt.threads = 2;
+        opt.progress = false;
+        return io::run_scenario(sc, opt).state_checksum;
+    };
+    EXPECT_EQ(staged("\"same\""), staged("0.4"));
+}

@@ -103,6 +103,22 @@ void Solver::prepare() {
     for (Real r : particles.radius) rmax = std::max(rmax, r);
     for (auto& m : meshes)
         if (!m.mesh.grid && m.cell_start.empty()) m.build_grid(4 * rmax + settings.skin);  // cells a few particles wide
+    place_shear_springs();
+}
+
+void Solver::place_shear_springs() {
+    // Exactly one of the two arrays holds the list's springs (both are empty before the first
+    // list). A law that starts now starts every contact from zero slip.
+    const std::size_t entries = m_partners.size();
+    if (m_contact_laws && m_contact_law.size() != entries) {
+        m_contact_law.assign(entries, ContactLaw{});
+        for (std::size_t k = 0; k < std::min(entries, m_shear.size()); ++k) m_contact_law[k].shear = m_shear[k];
+        m_shear.clear();
+    } else if (!m_contact_laws && m_shear.size() != entries) {
+        m_shear.assign(entries, Vec3{});
+        for (std::size_t k = 0; k < std::min(entries, m_contact_law.size()); ++k) m_shear[k] = m_contact_law[k].shear;
+        m_contact_law.clear();
+    }
 }
 
 Real Solver::critical_time_step() const {
@@ -284,7 +300,7 @@ void Solver::rebuild() {
     const auto& old_partners = m_old_partners;
     const auto& old_shear = m_old_shear;
     const auto& old_rolling = m_old_rolling;
-    const bool slips = m_contact_laws && !m_old_contact_law.empty();
+    const bool laws = m_contact_laws;  // the springs are in m_contact_law (place_shear_springs)
     m_offsets.assign(n + 1, 0);
     const Vec3* x = particles.position.data();
     const Real* rad = particles.radius.data();
@@ -321,9 +337,15 @@ void Solver::rebuild() {
     for (std::size_t i = 0; i < n; ++i) m_offsets[i + 1] += m_offsets[i];
     const auto entries = static_cast<std::size_t>(m_offsets[n]);
     m_partners.resize(entries);
-    m_shear.resize(entries);  // every entry is written below: no zero fill
+    // Every entry is written below: no zero fill. The other layout's array is left empty.
+    if (laws) {
+        m_contact_law.resize(entries);
+        m_shear.clear();
+    } else {
+        m_shear.resize(entries);
+        m_contact_law.clear();
+    }
     if (m_rolling_enabled) m_rolling.resize(entries);
-    if (m_contact_laws) m_contact_law.resize(entries);
     const bool have_history = !old_partners.empty();
     const bool mapped = !m_history_map.empty();
 #pragma omp parallel for schedule(static) num_threads(threads)
@@ -332,9 +354,9 @@ void Solver::rebuild() {
         const std::int32_t oi = mapped ? m_history_map[i] : static_cast<std::int32_t>(i);
         for_each_neighbour(i, [&](std::int32_t j) {
             m_partners[k] = j;
-            m_shear[k] = Vec3{};
+            if (laws) m_contact_law[k] = ContactLaw{};
+            else m_shear[k] = Vec3{};
             if (m_rolling_enabled) m_rolling[k] = Vec3{};
-            if (m_contact_laws) m_contact_law[k] = ContactLaw{};
             if (have_history) {
                 const std::int32_t oj = mapped ? m_history_map[static_cast<std::size_t>(j)] : j;
                 const std::int32_t owner = std::min(oi, oj), other = std::max(oi, oj);
@@ -344,9 +366,13 @@ void Solver::rebuild() {
                         // The spring was stored from the lower old index's side; flip it if the
                         // pair's orientation (which body is i) changed.
                         const Real sign = (owner == oi) ? 1 : -1;
-                        m_shear[k] = sign * old_shear[static_cast<std::size_t>(e)];
+                        if (laws) {
+                            m_contact_law[k] = m_old_contact_law[static_cast<std::size_t>(e)];
+                            m_contact_law[k].shear = sign * m_contact_law[k].shear;
+                        } else {
+                            m_shear[k] = sign * old_shear[static_cast<std::size_t>(e)];
+                        }
                         if (m_rolling_enabled) m_rolling[k] = sign * old_rolling[static_cast<std::size_t>(e)];
-                        if (slips) m_contact_law[k] = m_old_contact_law[static_cast<std::size_t>(e)];
                         break;
                     }
                 }
@@ -555,6 +581,11 @@ void Solver::pair_forces(int thread, std::int32_t lo, std::int32_t hi, bool adva
     const std::int32_t* partners = m_partners.data();
     const std::int32_t* offsets = m_offsets.data();
     Vec3* shear = m_shear.data();
+    ContactLaw* contact_law = m_contact_laws ? m_contact_law.data() : nullptr;
+    // Entry k's shear spring. One loop for both layouts, not one instantiation each: the
+    // compiler may fuse multiply-adds differently in two copies, and a constant law must give
+    // the constant-friction result bit for bit.
+    auto spring = [&](std::int32_t k) -> Vec3& { return contact_law ? contact_law[k].shear : shear[k]; };
     const LinearContact::Params* table = contact_table.data();
     const std::int32_t* entry_bond = m_entry_bond.empty() ? nullptr : m_entry_bond.data();
     const int nc = class_count();
@@ -567,12 +598,16 @@ void Solver::pair_forces(int thread, std::int32_t lo, std::int32_t hi, bool adva
     // Friction laws (null when no pair uses one).
     const PairLaw* pair_law = m_pair_law.empty() ? nullptr : m_pair_law.data();
     const Real* particle_mu = particles.friction.data();
-    ContactLaw* contact_law = m_contact_laws ? m_contact_law.data() : nullptr;
     LawBatch& law_batch = m_thread_law_batch[2 * static_cast<std::size_t>(thread)];
     const std::uint64_t pass = m_force_pass;
     auto evaluate_queued = [&] {
         evaluate_law_batch(law_batch);
-        for (std::size_t q = 0; q < law_batch.size; ++q) contact_law[law_batch.entry[q]] = {law_batch.slip[q], law_batch.mu[q], pass};
+        for (std::size_t q = 0; q < law_batch.size; ++q) {
+            ContactLaw& c = contact_law[law_batch.entry[q]];  // its spring is this pass's already
+            c.slip = law_batch.slip[q];
+            c.mu = law_batch.mu[q];
+            c.pass = pass;
+        }
         law_batch.size = 0;
     };
     Real* normal_sum = m_particle_laws ? m_normal_sum.data() : nullptr;
@@ -593,7 +628,7 @@ void Solver::pair_forces(int thread, std::int32_t lo, std::int32_t hi, bool adva
             const bool bonded = b >= 0 && !bond_list[b].broken;
             const bool touching = rsq < radsum * radsum;
             if (!touching) {
-                shear[k] = Vec3{};
+                spring(k) = Vec3{};
                 if (rolling) m_rolling[static_cast<std::size_t>(k)] = Vec3{};
                 if (!bonded) continue;
             }
@@ -629,7 +664,7 @@ void Solver::pair_forces(int thread, std::int32_t lo, std::int32_t hi, bool adva
                 // Blow-up guard: an overlap beyond the smaller radius means the step is unstable.
                 // (Pairs without stiffness, e.g. the two halves of a shear box, may pass through.)
                 if (overlap > std::min(ri, rj) && overlap > worst.overlap && p.normal_stiffness > 0) worst = {overlap, i, j};
-                const auto res = LinearContact::evaluate(p, mu, overlap, nrm, vn, vt, m_eff, shear[k], dt);
+                const auto res = LinearContact::evaluate(p, mu, overlap, nrm, vn, vt, m_eff, spring(k), dt);
                 dwork += res.damping_work;
                 fwork += res.friction_work;
                 const Vec3 fc = res.normal_force * nrm + res.tangential_force;
@@ -1077,15 +1112,12 @@ void Solver::refresh_friction() {
 void Solver::fit_friction_state() {
     const bool had_contact_laws = m_contact_laws;
     prepare();
-    // Slips are kept only while a contact-mode law is in use: one that starts now starts from 0.
-    if (m_contact_laws && !had_contact_laws) {
-        std::fill(m_contact_law.begin(), m_contact_law.end(), ContactLaw{});
-        std::fill(m_wall_slip.begin(), m_wall_slip.end(), 0.0);
-    }
+    // Slips are kept only while a contact-mode law is in use: one that starts now starts from 0
+    // (the pairs' slips: place_shear_springs, in prepare).
+    if (m_contact_laws && !had_contact_laws) std::fill(m_wall_slip.begin(), m_wall_slip.end(), 0.0);
     const std::size_t n = particles.size();
     if (particles.friction.size() != n) particles.friction.assign(n, std::numeric_limits<Real>::quiet_NaN());
     if (particles.normal_stress.size() != n) particles.normal_stress.assign(n, 0);
-    if (m_contact_laws && m_contact_law.size() != m_partners.size()) m_contact_law.assign(m_partners.size(), ContactLaw{});
     if (m_particle_laws) {
         if (m_normal_sum.size() != n) m_normal_sum.assign(n, 0);
         if (settings.threads > 1)
@@ -1277,7 +1309,7 @@ Energy Solver::energy() const {
     const std::int32_t* cls = particles.contact_class.data();
     for_each_contact(
         [&](std::size_t i, std::size_t j, std::size_t k, Real overlap) {
-            e.elastic += LinearContact::elastic_energy(contact_params(cls[i], cls[j]), overlap, m_shear[k]);
+            e.elastic += LinearContact::elastic_energy(contact_params(cls[i], cls[j]), overlap, m_contact_laws ? m_contact_law[k].shear : m_shear[k]);
         },
         [&](std::size_t i, std::size_t slot, int wall_class) {
             e.elastic += LinearContact::elastic_energy(contact_params(cls[i], wall_class), m_wall_overlap[slot], m_wall_shear[slot]);
@@ -1354,7 +1386,7 @@ template <class T>
 void write_pod(std::ostream& out, const T& x) { out.write(reinterpret_cast<const char*>(&x), sizeof x); }
 template <class T>
 void read_pod(std::istream& in, T& x) { in.read(reinterpret_cast<char*>(&x), sizeof x); }
-constexpr std::uint64_t state_magic = 0x74616c7573444537ULL;  // "talusDE7": with bonds and their breaks, the (staged) property tables and friction laws, contacts' lagged mu, bonds' shear friction as tan(phi)
+constexpr std::uint64_t state_magic = 0x74616c7573444538ULL;  // "talusDE8": with bonds and their breaks, the (staged) property tables and friction laws, contacts' lagged mu (with their shear springs), bonds' shear friction as tan(phi)
 }  // namespace
 
 void Solver::save_state(std::ostream& out) const {

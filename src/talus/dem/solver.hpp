@@ -147,7 +147,9 @@ public:
     void load_state(std::istream& in);
 
 private:
-    void prepare();  // derived flags and mesh grids, from the tables and particles
+    void prepare();  // derived flags and mesh grids, from the tables and particles; the shear springs' place
+    /// The list's shear springs in m_contact_law while a contact-mode law is in use, else in m_shear.
+    void place_shear_springs();
     void rebuild();
     void compute_forces(bool kick);  // kick: also apply the second half kick
     void pair_forces(int thread, std::int32_t lo, std::int32_t hi, bool advance_bonds, Real& damping_work, Real& friction_work);
@@ -188,7 +190,7 @@ private:
 
     // Half neighbour list in CSR form over particle indices (j > i), with contact history.
     std::vector<std::int32_t> m_offsets, m_partners;
-    std::vector<Vec3> m_shear;    // tangential history spring per list entry [m]
+    std::vector<Vec3> m_shear;    // tangential history spring per list entry [m] (in m_contact_law instead while a contact-mode law is in use)
     std::vector<Vec3> m_rolling;  // rolling moment per list entry [N m] (only with rolling)
     std::vector<Vec3> m_reference_position;  // positions at the last rebuild
     bool m_rolling_enabled = false;
@@ -213,8 +215,11 @@ private:
     // Contact-mode laws: each contact uses the mu of its slip, rate and stress at the previous
     // pass (a one-step lag, as particle mode has; a new contact the law at rest), so that the
     // law is evaluated in vectorized batches after the contacts, not one contact at a time
-    // inside them, where it cost as much as the contact itself.
+    // inside them, where it cost as much as the contact itself. The state shares a record with
+    // the contact's shear spring, which the pass reads anyway, in entry order: in a separate
+    // array, read only for touching entries, its load missed the cache (2 % of a step).
     struct ContactLaw {  // per list entry
+        Vec3 shear{};    // the tangential history spring [m], as m_shear
         Real slip = 0;   // accumulated slip [m]
         Real mu = std::numeric_limits<Real>::quiet_NaN();  // the law after pass `pass` (NaN: the law changed since)
         std::uint64_t pass = ~std::uint64_t{0};            // the last force pass in which it touched (~0: none)
