@@ -36,7 +36,7 @@ struct Mizoguchi {
     // computed, and the special cases are picked by selects on the inputs, since GCC does not
     // vectorize a select on a constant of the law; those enter as arithmetic instead.
 
-    // The transcendental parts in float (fast_math.hpp), the combination in double.
+    // The transcendental parts in float (fast_math.hpp), the combination in the inputs' type (below).
 
     /// a x^b for x >= 0, with its limit at x = 0 (infinite for b < 0, a for b = 0, 0 for b > 0).
     TALUS_HD static float power_term(float a, float x, float b) {
