@@ -381,10 +381,8 @@ name = "after"
 duration = 0.1
 contacts = [{ groups = ["grains", "grains"], friction = 0.4 }, { groups = ["grains", "box"], friction = 0.4 }]
 )";
-        const auto file = dir / (middle == "0.4" ? "plain.toml" : "switched.toml");
-        std::ofstream(file) << toml;
-        auto sc = scenario::parse_scenario_file(file);
-        sc.output.dir = (dir / file.stem()).string();
+        auto sc = test::parse(toml, dir);
+        sc.output.dir = (dir / (middle == "0.4" ? "plain" : "switched")).string();
         io::RunOptions opt;
         opt.threads = 2;
         opt.progress = false;

@@ -229,7 +229,7 @@ private:
     std::vector<ContactLaw> m_contact_law, m_old_contact_law;
     std::uint64_t m_force_pass = 0;  // force passes so far
     struct LawBatch {
-        static constexpr std::size_t capacity = 256;  // 8 KB: stays in L1 between filling and evaluating
+        static constexpr std::size_t capacity = 256;  // 9 KB: stays in L1 between filling and evaluating
         std::size_t size = 0;
         std::array<std::int32_t, capacity> entry, model;
         std::array<Real, capacity> slip, mu;

@@ -36,7 +36,10 @@ struct Mizoguchi {
     // computed, and the special cases are picked by selects on the inputs, since GCC does not
     // vectorize a select on a constant of the law; those enter as arithmetic instead.
 
-    // The transcendental parts in float (fast_math.hpp), the combination in the inputs' type (below).
+    // The transcendental parts in float (fast_math.hpp). The combination is in T, the type of
+    // the inputs: double where a caller has doubles (values that need no transcendental stay
+    // exact), float where a loop wants all its lanes in float (the contact-mode batch: 16 lanes
+    // of a 512-bit vector instead of 8).
 
     /// a x^b for x >= 0, with its limit at x = 0 (infinite for b < 0, a for b = 0, 0 for b > 0).
     TALUS_HD static float power_term(float a, float x, float b) {
@@ -50,10 +53,6 @@ struct Mizoguchi {
         const float e = exp_fast(-x * (1 / c));  // 1 / c: once per loop, not per particle
         return e != e ? 0.0f : e;
     }
-    // T, the type of the inputs, is the type of the combination: double where a caller has
-    // doubles (values that need no transcendental stay exact), float where a loop wants all its
-    // lanes in float (the contact-mode batch: 16 lanes of a 512-bit vector instead of 8).
-
     /// The steady state; without_terms: V_c = sigma_c = 0 is known (seed Eq. 8), and the two
     /// exponentials, which would be 0, are not computed (the same result, for loops that know).
     template <bool without_terms = false, class T = Real>
