@@ -20,6 +20,7 @@
 #include "talus/backend/cuda.hpp"
 #endif
 #include "talus/core/error.hpp"
+#include "talus/core/interrupt.hpp"
 #include "talus/core/log.hpp"
 #include "talus/io/run.hpp"
 #include "talus/scenario/build.hpp"
@@ -69,8 +70,9 @@ int print_info() {
 
 /// `talus terrain`: what talus makes of a raster, optionally exported for inspection.
 int terrain_command(const std::string& file, double cell, const std::string& stl, const std::string& vtk) {
-    terrain::Raster dem = terrain::read_raster(file);
-    if (cell > 0) dem = terrain::resample(dem, cell);
+    // As terrain.cell_size: the cell size of a raster without georeference, else a resampling.
+    terrain::Raster dem = terrain::read_raster(file, 1, cell > 0 ? std::optional<double>(cell) : std::nullopt);
+    if (cell > 0 && dem.georeferenced) dem = terrain::resample(dem, cell);
     const auto mesh = terrain::heightfield_mesh(dem, file);
     double zmin = 1e300, zmax = -1e300, steepest = 0;
     long nodata = 0;
@@ -448,7 +450,7 @@ int main(int argc, char** argv) {
     double terrain_cell = 0;
     auto* terr = app.add_subcommand("terrain", "describe a raster as the terrain talus builds from it; export it as STL or VTK");
     terr->add_option("RASTER", terrain_file, "any raster GDAL reads (GeoTIFF, ESRI ASCII grid, ...)")->required()->check(CLI::ExistingFile);
-    terr->add_option("--cell-size", terrain_cell, "resample to this cell size [m] first (bilinear), as terrain.cell_size")->check(CLI::PositiveNumber);
+    terr->add_option("--cell-size", terrain_cell, "resample to this cell size [m] first (bilinear), as terrain.cell_size (for a raster without georeference: its cell size)")->check(CLI::PositiveNumber);
     terr->add_option("--stl", terrain_stl, "write the terrain mesh as binary STL");
     terr->add_option("--vtk", terrain_vtk, "write the terrain mesh as VTK PolyData (.vtp) with elevation");
 
@@ -531,6 +533,9 @@ int main(int argc, char** argv) {
         return code == 0 ? 0 : 2;
     }
     configure_logging(verbosity);
+    // Ctrl-C and SIGTERM: a run stops with a checkpoint; anything else stops where it is, having
+    // written nothing half (every file goes to a temporary name first).
+    const InterruptHandlers handlers;
     try {
         if (app.got_subcommand("info")) return print_info();
         if (app.got_subcommand("cracks")) return cracks_command(cr);
@@ -565,15 +570,24 @@ int main(int argc, char** argv) {
         if (stop_at > 0) opt.stop_at = stop_at;
         const io::RunResult res = resume_dir.empty() ? io::run_scenario(load(scenario_file), opt) : io::resume_run(resume_dir, opt);
         spdlog::info("results in {}", res.dir.string());
-        return res.interrupted ? 130 : 0;
+        return res.interrupted ? exit_code::interrupted : exit_code::ok;
     } catch (const InputError& e) {
         for (const auto& d : e.diagnostics()) fmt::print(stderr, "error: {}\n", d.format());
-        return 2;
+        return exit_code::bad_input;
     } catch (const SimulationError& e) {
         fmt::print(stderr, "error: simulation failed: {}\n", e.what());
-        return 3;
+        return exit_code::numerical;
+    } catch (const OutputError& e) {
+        fmt::print(stderr, "error: {}\n", e.what());
+        return exit_code::write_failed;
+    } catch (const Interrupted&) {
+        fmt::print(stderr, "interrupted: stopped before the run began; nothing was written\n");
+        return exit_code::interrupted;
+    } catch (const std::bad_alloc&) {
+        fmt::print(stderr, "error: out of memory; expected a smaller model (fewer or larger particles, a coarser terrain)\n");
+        return exit_code::internal;
     } catch (const std::exception& e) {
         fmt::print(stderr, "error: {}\n", e.what());
-        return 1;
+        return exit_code::internal;
     }
 }

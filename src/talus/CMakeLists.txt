@@ -11,6 +11,9 @@ add_library(talus
   core/error.cpp
   core/log.cpp
   core/progress.cpp
+  core/interrupt.cpp
+  core/resources.cpp
+  core/files.cpp
   geometry/mesh.cpp
   geometry/attitude.cpp
   terrain/raster.cpp
@@ -28,6 +31,7 @@ add_library(talus
   scenario/build.cpp
   scenario/default_scenario.cpp
   scenario/resolved.cpp
+  io/run_directory.cpp
   io/vtk.cpp
   io/json.cpp
   io/run.cpp

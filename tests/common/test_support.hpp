@@ -11,6 +11,7 @@
 
 #include "talus/io/run.hpp"
 #include "talus/scenario/build.hpp"
+#include "talus/scenario/region.hpp"
 #include "talus/scenario/scenario.hpp"
 
 namespace talus::test {
@@ -24,6 +25,11 @@ inline std::filesystem::path temp_dir(const std::string& name) {
 
 inline scenario::Scenario parse(const std::string& toml, const std::filesystem::path& dir = std::filesystem::temp_directory_path()) {
     return scenario::parse_scenario_text(toml, "test.toml", dir);
+}
+
+/// Locates a region's errors in "test.toml", for Region constructed outside a scenario.
+inline scenario::Region::Locator locator() {
+    return [](const std::string& key, std::string message) { return Diagnostic{"test.toml", 0, 0, "region." + key, std::move(message)}; };
 }
 
 inline scenario::BuiltSimulation build(const std::string& toml, int threads = 1) {

@@ -59,7 +59,7 @@ TEST(Regions, BetweenSurfacesVolumeMatchesTheExactIntegral) {
     const double H = 30, R = 80, a = R * R / H;
     terrain::write_geotiff(dir / "top.tif", grid(101, 2.0, -101, 101, [&](double x, double y) { return H - (x * x + y * y) / a; }));
     terrain::write_geotiff(dir / "bottom.tif", grid(101, 2.0, -101, 101, [](double, double) { return 0.0; }));
-    const scenario::Region cap(surfaces(dir / "top.tif", dir / "bottom.tif"), 3, "test.toml");
+    const scenario::Region cap(surfaces(dir / "top.tif", dir / "bottom.tif"), 3, test::locator());
     const double exact = std::numbers::pi * a * H * H / 2;
     EXPECT_NEAR(cap.volume(), exact, 0.005 * exact);
     EXPECT_TRUE(cap.contains({0, 0, 29}));
@@ -71,7 +71,7 @@ TEST(Regions, BetweenSurfacesVolumeMatchesTheExactIntegral) {
     auto bottom = [](double x, double y) { return 40 + 0.1 * x + 0.05 * y; };
     terrain::write_geotiff(dir / "wavy.tif", grid(101, 2.0, -101, 101, top));
     terrain::write_geotiff(dir / "plane.tif", grid(101, 2.0, -101, 101, bottom));
-    const scenario::Region slab(surfaces(dir / "wavy.tif", dir / "plane.tif"), 3, "test.toml");
+    const scenario::Region slab(surfaces(dir / "wavy.tif", dir / "plane.tif"), 3, test::locator());
     // Over the centres' hull [-100, 100]^2: the linear terms integrate to zero by symmetry and
     // the wave to 5 (40 sin 5)(60 sin(100/30)) * 2 ... in closed form:
     const double L = 100;
@@ -88,7 +88,7 @@ TEST(Regions, PolygonsFromGeoJsonWithHolesAndZRange) {
     s.polygon = dir / "src.geojson";
     s.zmin = 100;
     s.zmax = 110;
-    const scenario::Region r(s, 3, "test.toml");
+    const scenario::Region r(s, 3, test::locator());
     EXPECT_NEAR(r.volume(), (800 - 100) * 10, 1e-6);
     EXPECT_TRUE(r.contains({2, 2, 105}));
     EXPECT_FALSE(r.contains({20, 10, 105}));  // in the hole
@@ -99,7 +99,7 @@ TEST(Regions, PolygonsFromGeoJsonWithHolesAndZRange) {
     terrain::write_geotiff(dir / "bot.tif", grid(60, 1.0, -10, 40, [](double, double) { return 0.0; }));
     auto cut = surfaces(dir / "top.tif", dir / "bot.tif");
     cut.polygon = dir / "src.geojson";
-    const scenario::Region c(cut, 3, "test.toml");
+    const scenario::Region c(cut, 3, test::locator());
     EXPECT_NEAR(c.volume(), 7000, 0.005 * 7000);  // the boundary followed to a quarter cell
 }
 
@@ -108,7 +108,7 @@ TEST(Regions, ClearErrorsForMismatchedGridsAndNodata) {
     terrain::write_geotiff(dir / "a.tif", grid(20, 1.0, 0, 20, [](double, double) { return 5.0; }));
     terrain::write_geotiff(dir / "b.tif", grid(20, 2.0, 0, 40, [](double, double) { return 0.0; }));
     try {
-        scenario::Region r(surfaces(dir / "a.tif", dir / "b.tif"), 3, "test.toml");
+        scenario::Region r(surfaces(dir / "a.tif", dir / "b.tif"), 3, test::locator());
         FAIL() << "mismatched grids accepted";
     } catch (const InputError& e) {
         EXPECT_NE(std::string(e.what()).find("b.tif"), std::string::npos) << e.what();
@@ -118,7 +118,7 @@ TEST(Regions, ClearErrorsForMismatchedGridsAndNodata) {
     holed.at(3, 3) = -9999;  // at x = 3.5, y = 16.5
     terrain::write_geotiff(dir / "holed.tif", holed);
     try {
-        scenario::Region r(surfaces(dir / "a.tif", dir / "holed.tif"), 3, "test.toml");
+        scenario::Region r(surfaces(dir / "a.tif", dir / "holed.tif"), 3, test::locator());
         FAIL() << "nodata inside the body accepted";
     } catch (const InputError& e) {
         EXPECT_NE(std::string(e.what()).find("nodata at cell (col 3, row 3)"), std::string::npos) << e.what();
@@ -127,7 +127,7 @@ TEST(Regions, ClearErrorsForMismatchedGridsAndNodata) {
     write_square(dir / "east.geojson", 10, 0, 20, 20);
     auto ok = surfaces(dir / "a.tif", dir / "holed.tif");
     ok.polygon = dir / "east.geojson";
-    EXPECT_NO_THROW(scenario::Region(ok, 3, "test.toml"));
+    EXPECT_NO_THROW(scenario::Region(ok, 3, test::locator()));
 }
 
 TEST(Fills, RandomFillReachesTheTargetPorosity) {
@@ -142,7 +142,7 @@ TEST(Fills, RandomFillReachesTheTargetPorosity) {
         f.radius_min = rmin;
         f.radius_max = rmax;
         f.porosity = porosity;
-        const scenario::Region region(box, dim, "test.toml");
+        const scenario::Region region(box, dim, test::locator());
         const auto fill = scenario::fill_random(f, region, 7);
         EXPECT_LE(fill.max_overlap, 1e-3) << "dimension " << dim;
         for (const auto& s : fill.spheres) EXPECT_TRUE(region.holds(s.position, s.radius * (1 - 1e-9)));
@@ -231,7 +231,7 @@ TEST(Regions, TwoDimensionalBodiesReadTheRastersAlongTheProfile) {
     const auto dir = test::temp_dir("region_2d");
     terrain::write_geotiff(dir / "top.tif", grid(21, 1.0, 0, 10, [](double x, double) { return 10 + 0.1 * x; }));
     terrain::write_geotiff(dir / "bot.tif", grid(21, 1.0, 0, 10, [](double, double) { return 0.0; }));
-    const scenario::Region r(surfaces(dir / "top.tif", dir / "bot.tif"), 2, "test.toml");
+    const scenario::Region r(surfaces(dir / "top.tif", dir / "bot.tif"), 2, test::locator());
     // Over the centres' hull x in [0.5, 20.5]: integral of 10 + 0.1 x = 200 + 0.05 (20.5^2 - 0.5^2).
     EXPECT_NEAR(r.volume(), 200 + 0.05 * (20.5 * 20.5 - 0.25), 1e-9);
     EXPECT_TRUE(r.contains({5, 0, 5}));

@@ -43,7 +43,7 @@ TEST(Examples, MaungaWhauBodyFillsTheScarOnTheRealTerrain) {
     // particles exceeds the scar's by the grains standing proud of the surface (about 3 %).
     EXPECT_LT(std::fabs(b.volume_from_particles - b.region_volume) / b.region_volume, 0.05);
     EXPECT_TRUE(b.settled);
-    const scenario::Region scar(sc.bodies[0].region, 3, "scenario.toml");
+    const scenario::Region scar(sc.bodies[0].region, 3, test::locator());
     for (std::size_t i = 0; i < built.solver.particles.size(); ++i) EXPECT_TRUE(scar.contains(built.solver.particles.position[i]));
     ASSERT_TRUE(built.terrain.has_value());
     EXPECT_EQ(built.terrain->cols, 87);

@@ -10,6 +10,7 @@
 
 #include "talus/core/error.hpp"
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 #include "talus/geometry/triangle.hpp"
 
 namespace talus::dem {
@@ -45,13 +46,15 @@ void Solver::initialize() {
     particles.normal_stress.assign(n, 0);
     m_contact_law.clear();
     m_force_pass = 0;
+    m_wall_slots = initial_wall_slots;
+    const std::size_t slots = n * static_cast<std::size_t>(m_wall_slots);
     m_wall_count.assign(n, 0);
-    m_wall_key.assign(n * wall_slots, -1);
-    m_wall_shear.assign(n * wall_slots, Vec3{});
-    m_wall_overlap.assign(n * wall_slots, 0);
-    m_wall_slip.assign(n * wall_slots, 0);
-    m_wall_mu.assign(n * wall_slots, std::numeric_limits<Real>::quiet_NaN());
-    if (m_rolling_enabled) m_wall_rolling.assign(n * wall_slots, Vec3{});
+    m_wall_key.assign(slots, -1);
+    m_wall_shear.assign(slots, Vec3{});
+    m_wall_overlap.assign(slots, 0);
+    m_wall_slip.assign(slots, 0);
+    m_wall_mu.assign(slots, std::numeric_limits<Real>::quiet_NaN());
+    if (m_rolling_enabled) m_wall_rolling.assign(slots, Vec3{});
     m_plane_loads.assign(planes.size(), WallLoad{});
     m_mesh_loads.assign(meshes.size(), WallLoad{});
     m_offsets.assign(n + 1, 0);
@@ -250,15 +253,16 @@ void Solver::rebuild() {
         for (std::size_t i = 0; i < n; ++i) {
             const auto o = static_cast<std::size_t>(order[i]);
             m_scratch_count[i] = m_wall_count[o];
+            const auto w = static_cast<std::size_t>(m_wall_slots);
             for (std::size_t k = 0; k < m_wall_count[o]; ++k) {
-                m_scratch_key[i * wall_slots + k] = m_wall_key[o * wall_slots + k];
-                m_scratch_shear[i * wall_slots + k] = m_wall_shear[o * wall_slots + k];
-                m_scratch_overlap[i * wall_slots + k] = m_wall_overlap[o * wall_slots + k];
+                m_scratch_key[i * w + k] = m_wall_key[o * w + k];
+                m_scratch_shear[i * w + k] = m_wall_shear[o * w + k];
+                m_scratch_overlap[i * w + k] = m_wall_overlap[o * w + k];
                 if (m_contact_laws) {
-                    m_scratch_slip[i * wall_slots + k] = m_wall_slip[o * wall_slots + k];
-                    m_scratch_mu[i * wall_slots + k] = m_wall_mu[o * wall_slots + k];
+                    m_scratch_slip[i * w + k] = m_wall_slip[o * w + k];
+                    m_scratch_mu[i * w + k] = m_wall_mu[o * w + k];
                 }
-                if (m_rolling_enabled) m_scratch_rolling[i * wall_slots + k] = m_wall_rolling[o * wall_slots + k];
+                if (m_rolling_enabled) m_scratch_rolling[i * w + k] = m_wall_rolling[o * w + k];
             }
         }
         m_wall_key.swap(m_scratch_key);
@@ -440,6 +444,8 @@ void Solver::rebuild() {
     m_thread_normal.resize(static_cast<std::size_t>(threads));
     m_thread_trouble.assign(static_cast<std::size_t>(threads), Trouble{});
     m_thread_breaks.assign(static_cast<std::size_t>(threads), {});
+    m_thread_wall_overflow.assign(static_cast<std::size_t>(threads), {});
+    m_thread_wall_scratch.resize(static_cast<std::size_t>(threads));
     m_thread_law_batch.resize(2 * static_cast<std::size_t>(threads));  // per thread: pairs, walls
     for (int t = 0; t < threads; ++t) {
         if (threads > 1) {
@@ -720,12 +726,13 @@ void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& dam
     const auto n_planes = static_cast<int>(planes.size());
     auto& plane_loads = m_thread_plane_loads[static_cast<std::size_t>(thread)];
     auto& mesh_loads = m_thread_mesh_loads[static_cast<std::size_t>(thread)];
-    // Scratch declared once per call: zero-filling it per particle cost more than the contacts.
-    std::int64_t new_key[wall_slots];
-    Vec3 new_shear[wall_slots], new_rolling[wall_slots];
-    Real new_overlap[wall_slots], new_slip[wall_slots];
+    // A particle's new contacts, in a buffer kept between passes: zero-filling scratch per
+    // particle cost more than the contacts. It grows when a particle touches more features.
+    std::vector<WallSlot>& fresh = m_thread_wall_scratch[static_cast<std::size_t>(thread)];
+    if (fresh.size() < static_cast<std::size_t>(m_wall_slots)) fresh.resize(static_cast<std::size_t>(m_wall_slots));
+    auto& overflow = m_thread_wall_overflow[static_cast<std::size_t>(thread)];
+    const auto slots = static_cast<std::size_t>(m_wall_slots);
     const PairLaw* pair_law = m_pair_law.empty() ? nullptr : m_pair_law.data();
-    Real new_mu[wall_slots];
     LawBatch& law_batch = m_thread_law_batch[2 * static_cast<std::size_t>(thread) + 1];
     auto evaluate_queued = [&] {
         evaluate_law_batch(law_batch);
@@ -743,7 +750,8 @@ void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& dam
         Vec3 point;
         Real dist2;
     };
-    Touch touches[32];
+    std::vector<Touch> touches;  // the touching mesh features of one particle
+    touches.reserve(32);
     // The first max_planes_fast planes as plain arrays of their active members.
     constexpr int max_planes_fast = 16;
     Real plane_nx[max_planes_fast], plane_ny[max_planes_fast], plane_nz[max_planes_fast], plane_d[max_planes_fast];
@@ -762,13 +770,14 @@ void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& dam
         const auto i = static_cast<std::size_t>(ii);
         const Vec3 xi = particles.position[i];
         const Real ri = particles.radius[i];
-        const std::size_t base = i * wall_slots;
+        const std::size_t base = i * slots;
         const int old_count = m_wall_count[i];
         int nn = 0;
         // One contact with a body of infinite mass at rest: history looked up by key.
         const int ci = particles.contact_class[i];
         auto wall_contact = [&](std::int64_t key, int wall_class, Real overlap, const Vec3& nrm, WallLoad& load) {
-            if (nn >= wall_slots) return;  // more simultaneous wall contacts than slots: ignored
+            if (static_cast<std::size_t>(nn) == fresh.size()) fresh.resize(2 * fresh.size());
+            const bool in_slot = static_cast<std::size_t>(nn) < slots;  // else parked until the slots grow
             Vec3 shear{}, rolling{};
             Real slip = 0, prior_mu = std::numeric_limits<Real>::quiet_NaN();
             for (int s = 0; s < old_count; ++s)
@@ -791,7 +800,8 @@ void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& dam
             if (law.model >= 0) {
                 if (law.contact) {  // as in the pair pass; the slot is this contact's after the copy below
                     mu = prior_mu == prior_mu ? prior_mu : law.rest_mu;
-                    queue_law(law_batch, base + static_cast<std::size_t>(nn), law.model, slip, vt, p.normal_stiffness * overlap, ri);
+                    // A parked contact's law waits for its slot: slip and mu stay as they were for this step.
+                    if (in_slot) queue_law(law_batch, base + static_cast<std::size_t>(nn), law.model, slip, vt, p.normal_stiffness * overlap, ri);
                 } else {
                     mu = particles.friction[i];
                 }
@@ -810,13 +820,7 @@ void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& dam
             const Vec3 cp = xi - (ri - overlap) * nrm;
             load.force -= fc;
             load.moment -= cross(cp, fc);
-            new_key[nn] = key;
-            new_shear[nn] = shear;
-            new_rolling[nn] = rolling;
-            new_overlap[nn] = overlap;
-            new_slip[nn] = slip;
-            new_mu[nn] = prior_mu;
-            ++nn;
+            fresh[static_cast<std::size_t>(nn++)] = WallSlot{key, shear, rolling, overlap, slip, prior_mu};
         };
         // Distances to all planes first (a tight loop on local copies), contacts after.
         const Real px = xi.x, py = xi.y, pz = xi.z;
@@ -846,8 +850,8 @@ void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& dam
             // Gather touching features, then keep one contact per feature: faces first, an edge only
             // if no touching face owns it, a vertex only if no touching face or edge owns it, so a
             // sphere rolling over a flat seam between facets feels one contact, not two.
-            int nt = 0;
-            for (std::int32_t c = m_mesh_cand_offsets[i]; c < m_mesh_cand_offsets[i + 1] && nt < 32; ++c) {
+            touches.clear();
+            for (std::int32_t c = m_mesh_cand_offsets[i]; c < m_mesh_cand_offsets[i + 1]; ++c) {
                 const std::int32_t code = m_mesh_candidates[static_cast<std::size_t>(c)];
                 const int wdx = code >> 24, t = code & 0xFFFFFF;
                 const MeshWall& m = meshes[static_cast<std::size_t>(wdx)];
@@ -867,8 +871,9 @@ void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& dam
                     tc.feature = tri[static_cast<std::size_t>(cp.local)];
                     tc.v0 = tc.v1 = tc.feature;
                 }
-                touches[nt++] = tc;
+                touches.push_back(tc);
             }
+            const auto nt = static_cast<int>(touches.size());
             auto owned = [&](const Touch& e) {
                 for (int a = 0; a < nt; ++a) {
                     const Touch& o = touches[a];
@@ -887,7 +892,7 @@ void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& dam
                 if (e.kind != geometry::Feature::face && owned(e)) continue;
                 const std::int64_t key = mesh_key(n_planes + e.wall, e.kind, e.feature);
                 bool duplicate = false;
-                for (int s = 0; s < nn; ++s) duplicate = duplicate || new_key[s] == key;
+                for (int s = 0; s < nn; ++s) duplicate = duplicate || fresh[static_cast<std::size_t>(s)].key == key;
                 if (duplicate) continue;
                 const MeshWall& m = meshes[static_cast<std::size_t>(e.wall)];
                 const Real dist = std::sqrt(e.dist2);
@@ -903,22 +908,70 @@ void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& dam
             }
         }
         if (old_count == 0 && nn == 0) continue;
-        for (int s = 0; s < nn; ++s) {
-            m_wall_key[base + static_cast<std::size_t>(s)] = new_key[s];
-            m_wall_shear[base + static_cast<std::size_t>(s)] = new_shear[s];
-            m_wall_overlap[base + static_cast<std::size_t>(s)] = new_overlap[s];
+        const int kept = std::min(nn, m_wall_slots);
+        for (int s = 0; s < kept; ++s) {
+            const WallSlot& c = fresh[static_cast<std::size_t>(s)];
+            const std::size_t slot = base + static_cast<std::size_t>(s);
+            m_wall_key[slot] = c.key;
+            m_wall_shear[slot] = c.shear;
+            m_wall_overlap[slot] = c.overlap;
             if (m_contact_laws) {
-                m_wall_slip[base + static_cast<std::size_t>(s)] = new_slip[s];
-                m_wall_mu[base + static_cast<std::size_t>(s)] = new_mu[s];
+                m_wall_slip[slot] = c.slip;
+                m_wall_mu[slot] = c.mu;
             }
-            if (m_rolling_enabled) m_wall_rolling[base + static_cast<std::size_t>(s)] = new_rolling[s];
+            if (m_rolling_enabled) m_wall_rolling[slot] = c.rolling;
         }
-        for (int s = nn; s < old_count; ++s) m_wall_key[base + static_cast<std::size_t>(s)] = -1;
-        m_wall_count[i] = static_cast<std::uint8_t>(nn);
+        for (int s = kept; s < nn; ++s) overflow.push_back({ii, s, fresh[static_cast<std::size_t>(s)]});  // rare
+        for (int s = kept; s < old_count; ++s) m_wall_key[base + static_cast<std::size_t>(s)] = -1;
+        m_wall_count[i] = static_cast<std::uint8_t>(kept);
         // Between particles, once this one's slots are in place; room for the next one's.
-        if (law_batch.size > LawBatch::capacity - wall_slots) evaluate_queued();
+        if (law_batch.size + slots > LawBatch::capacity) evaluate_queued();
     }
     if (law_batch.size > 0) evaluate_queued();
+}
+
+void Solver::grow_wall_slots() {
+    int needed = m_wall_slots;
+    const WallOverflow* worst = nullptr;
+    for (const auto& parked : m_thread_wall_overflow)
+        for (const WallOverflow& o : parked)
+            if (o.slot + 1 > needed) { needed = o.slot + 1; worst = &o; }
+    if (needed > max_wall_slots)
+        throw SimulationError(fmt::format("at t = {:.6g} s particle {} touches {} wall features at once, more than the {} a particle can hold: "
+                                          "the mesh or terrain is much finer than the particles; expected facets at least about a radius across "
+                                          "(terrain.cell_size, a coarser STL) or smaller particles",
+                                          m_time, particles.id[static_cast<std::size_t>(worst->particle)], needed, max_wall_slots));
+    const auto old_w = static_cast<std::size_t>(m_wall_slots);
+    const auto new_w = static_cast<std::size_t>(std::min(max_wall_slots, std::max(needed, 2 * m_wall_slots)));
+    const std::size_t n = particles.size();
+    auto widen = [&](auto& v, auto fill) {
+        if (v.empty()) return;
+        std::remove_reference_t<decltype(v)> wide(n * new_w, fill);
+        for (std::size_t i = 0; i < n; ++i) std::copy_n(v.begin() + static_cast<std::ptrdiff_t>(i * old_w), old_w, wide.begin() + static_cast<std::ptrdiff_t>(i * new_w));
+        v.swap(wide);
+    };
+    widen(m_wall_key, std::int64_t{-1});
+    widen(m_wall_shear, Vec3{});
+    widen(m_wall_rolling, Vec3{});
+    widen(m_wall_overlap, Real{0});
+    widen(m_wall_slip, Real{0});
+    widen(m_wall_mu, std::numeric_limits<Real>::quiet_NaN());
+    m_wall_slots = static_cast<int>(new_w);
+    for (auto& parked : m_thread_wall_overflow) {
+        for (const WallOverflow& o : parked) {
+            const std::size_t slot = static_cast<std::size_t>(o.particle) * new_w + static_cast<std::size_t>(o.slot);
+            m_wall_key[slot] = o.contact.key;
+            m_wall_shear[slot] = o.contact.shear;
+            m_wall_overlap[slot] = o.contact.overlap;
+            if (!m_wall_slip.empty()) m_wall_slip[slot] = o.contact.slip;
+            if (!m_wall_mu.empty()) m_wall_mu[slot] = o.contact.mu;
+            if (!m_wall_rolling.empty()) m_wall_rolling[slot] = o.contact.rolling;
+            auto& count = m_wall_count[static_cast<std::size_t>(o.particle)];
+            count = static_cast<std::uint8_t>(std::max<int>(count, o.slot + 1));
+        }
+        parked.clear();
+    }
+    spdlog::debug("wall contacts: {} slots per particle (a particle touched {} features)", new_w, needed);
 }
 
 void Solver::compute_forces(bool kick) {
@@ -967,6 +1020,7 @@ void Solver::compute_forces(bool kick) {
         m_bond_breaks.insert(m_bond_breaks.end(), tb.begin(), tb.end());
         tb.clear();
     }
+    if (std::any_of(m_thread_wall_overflow.begin(), m_thread_wall_overflow.end(), [](const auto& o) { return !o.empty(); })) grow_wall_slots();
     if (!m_unlisted_bonds.empty()) bond_forces(kick);
     for (std::size_t e = m_counted_breaks; e < m_bond_breaks.size(); ++e)
         (m_bond_breaks[e].mode == static_cast<int>(ParallelBond::Break::tension) ? m_broken_tension : m_broken_shear) += 1;
@@ -1158,7 +1212,7 @@ void Solver::for_each_contact(Pair&& pair, Wall&& wall) const {
             if (overlap > 0) pair(i, j, static_cast<std::size_t>(k), overlap);
         }
         for (int s = 0; s < m_wall_count[i]; ++s) {
-            const std::size_t slot = i * wall_slots + static_cast<std::size_t>(s);
+            const std::size_t slot = i * static_cast<std::size_t>(m_wall_slots) + static_cast<std::size_t>(s);
             wall(i, slot, wall_slot_class(slot));
         }
     }
@@ -1202,7 +1256,7 @@ std::vector<Real> Solver::friction_field() const {
             }
         for (std::size_t i = 0; i < n; ++i)
             for (int s = 0; s < m_wall_count[i]; ++s) {
-                const std::size_t slot = i * wall_slots + static_cast<std::size_t>(s);
+                const std::size_t slot = i * static_cast<std::size_t>(m_wall_slots) + static_cast<std::size_t>(s);
                 const int cls = wall_slot_class(slot);
                 if (!contact_mode(p.contact_class[i], cls) || std::isnan(m_wall_mu[slot])) continue;
                 sum[i] += m_wall_mu[slot];
@@ -1451,6 +1505,13 @@ void Solver::load_state(std::istream& in) {
     read_vec(in, m_reference_position);
     read_vec(in, m_wall_count); read_vec(in, m_wall_key); read_vec(in, m_wall_shear);
     read_vec(in, m_wall_overlap); read_vec(in, m_wall_rolling);
+    const std::size_t n_loaded = p.position.size();
+    m_wall_slots = n_loaded ? static_cast<int>(m_wall_key.size() / n_loaded) : initial_wall_slots;  // slots may have grown
+    for (std::size_t size : {p.velocity.size(), p.radius.size(), p.mass.size(), p.id.size(), m_wall_count.size(), m_reference_position.size()})
+        if (size != n_loaded) throw std::runtime_error("checkpoint particle arrays differ in length: it is corrupt");
+    if (m_offsets.size() != n_loaded + 1 || m_partners.size() != static_cast<std::size_t>(m_offsets.back()) ||
+        m_wall_key.size() != n_loaded * static_cast<std::size_t>(m_wall_slots) || m_wall_slots < 1 || m_wall_slots > max_wall_slots)
+        throw std::runtime_error("checkpoint contact lists do not match its particles: it is corrupt");
     read_vec(in, m_mesh_cand_offsets); read_vec(in, m_mesh_candidates);
     std::vector<std::int32_t> thread_begin;
     read_vec(in, thread_begin);

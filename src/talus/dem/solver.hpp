@@ -245,9 +245,24 @@ private:
     std::vector<Real> m_normal_sum; // per particle: the sum of its contacts' normal forces this pass [N]
     std::vector<std::vector<Real>> m_thread_normal;  // per thread, as m_thread_force
 
-    // Wall contacts (planes and mesh features): up to wall_slots per particle, keyed by
-    // (wall, feature kind, feature index); m_wall_count[i] slots are in use.
-    static constexpr int wall_slots = 8;
+    // Wall contacts (planes and mesh features): m_wall_slots per particle, keyed by (wall,
+    // feature kind, feature index); m_wall_count[i] slots are in use. A particle that touches
+    // more features than there are slots keeps them all: the pass parks the extra contacts in
+    // m_thread_wall_overflow and grow_wall_slots() widens every particle's slots after it.
+    static constexpr int initial_wall_slots = 8, max_wall_slots = 255;  // m_wall_count is 8-bit
+    int m_wall_slots = initial_wall_slots;
+    struct WallSlot {  // one wall contact's history, as the slot arrays hold it
+        std::int64_t key = -1;
+        Vec3 shear, rolling;
+        Real overlap = 0, slip = 0, mu = std::numeric_limits<Real>::quiet_NaN();
+    };
+    struct WallOverflow {
+        std::int32_t particle = 0, slot = 0;  // slot >= m_wall_slots
+        WallSlot contact;
+    };
+    std::vector<std::vector<WallOverflow>> m_thread_wall_overflow;
+    std::vector<std::vector<WallSlot>> m_thread_wall_scratch;  // per thread: a particle's new contacts
+    void grow_wall_slots();  // after a pass that overflowed: wider slots, the parked contacts in them
     std::vector<std::uint8_t> m_wall_count;
     std::vector<std::int64_t> m_wall_key;
     std::vector<Vec3> m_wall_shear, m_wall_rolling;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <fmt/format.h>
 #include <fstream>
@@ -11,6 +12,7 @@
 #include <unordered_map>
 
 #include "talus/core/error.hpp"
+#include "talus/core/files.hpp"
 
 namespace talus::geometry {
 
@@ -116,49 +118,77 @@ TriangleMesh read_stl(const std::filesystem::path& file, Real weld_tolerance) {
     if (data.rfind("solid", 0) != 0) {
         fail(file, 0, "not an STL file: a binary STL's size must be 84 + 50 x facets, an ASCII STL starts with \"solid\"");
     }
+    // ASCII: solid, then facets of "facet normal / outer loop / 3 x vertex / endloop / endfacet",
+    // then endsolid. A file cut short (a copy that stopped, a disk that filled) must not pass
+    // as a wall with fewer facets, so the structure is followed to its end.
     std::istringstream text(data);
     std::string line;
-    int line_no = 0, in_facet = 0;
+    int line_no = 0, vertices = -1, facet_line = 0, facets = 0;  // vertices: -1 outside a loop
+    bool in_facet = false, ended = false;
     Vec3 v[3];
     while (std::getline(text, line)) {
         ++line_no;
         std::istringstream ls(line);
         std::string word;
         if (!(ls >> word)) continue;
-        if (word == "vertex") {
-            if (in_facet >= 3) fail(file, line_no, "a facet has more than 3 vertices");
+        if (ended) fail(file, line_no, fmt::format("\"{}\" after endsolid; expected the end of the file", word));
+        if (word == "facet") {
+            if (in_facet) fail(file, line_no, fmt::format("a facet begins inside the facet of line {}; expected endfacet first", facet_line));
+            in_facet = true;
+            facet_line = line_no;
+        } else if (word == "outer") {
+            if (!in_facet || vertices >= 0) fail(file, line_no, "\"outer loop\" outside a facet");
+            vertices = 0;
+        } else if (word == "vertex") {
+            if (!in_facet) fail(file, line_no, "a vertex outside a facet");
+            if (vertices < 0) vertices = 0;  // some exporters leave out "outer loop"
+            if (vertices >= 3) fail(file, line_no, "a facet has more than 3 vertices");
             Real x, y, z;
             if (!(ls >> x >> y >> z)) fail(file, line_no, "expected \"vertex X Y Z\"");
-            v[in_facet++] = {x, y, z};
+            v[vertices++] = {x, y, z};
         } else if (word == "endloop") {
-            if (in_facet != 3) fail(file, line_no, "a facet needs exactly 3 vertices");
+            if (vertices != 3) fail(file, line_no, "a facet needs exactly 3 vertices");
             add_triangle(mesh, welder, v);
-            in_facet = 0;
+            vertices = -1;
+        } else if (word == "endfacet") {
+            if (!in_facet) fail(file, line_no, "endfacet outside a facet");
+            if (vertices == 3) add_triangle(mesh, welder, v);  // without "endloop"
+            else if (vertices >= 0) fail(file, line_no, "a facet needs exactly 3 vertices");
+            vertices = -1;
+            in_facet = false;
+            ++facets;
+        } else if (word == "endsolid") {
+            if (in_facet) fail(file, line_no, fmt::format("endsolid inside the facet of line {}", facet_line));
+            ended = true;
         }
     }
-    if (mesh.triangles.empty()) fail(file, 0, "the STL file has no triangles");
+    if (in_facet)
+        fail(file, line_no, fmt::format("the file ends inside the facet that begins on line {} (no endfacet): it is truncated; "
+                                        "expected the whole file, ending with endsolid", facet_line));
+    if (!ended) fail(file, line_no, "the file ends without endsolid: it is truncated; expected the whole file, ending with endsolid");
+    if (facets == 0) fail(file, line_no, "the STL file has no facet; expected at least one triangle");
+    if (mesh.triangles.empty()) fail(file, line_no, "every facet of the STL file is degenerate; expected triangles with area");
     mesh.build_edges();
     return mesh;
 }
 
 void write_stl(const std::filesystem::path& file, const TriangleMesh& mesh) {
-    std::ofstream out(file, std::ios::binary);
-    char header[80] = {};
-    std::snprintf(header, sizeof header, "talus mesh");
-    out.write(header, 80);
+    std::string out(84 + 50 * mesh.triangles.size(), '\0');
+    std::snprintf(out.data(), 80, "talus mesh");
     const auto count = static_cast<std::uint32_t>(mesh.triangles.size());
-    out.write(reinterpret_cast<const char*>(&count), 4);
+    std::memcpy(out.data() + 80, &count, 4);
+    char* rec = out.data() + 84;
     for (const auto& t : mesh.triangles) {
         const Vec3& a = mesh.vertices[static_cast<std::size_t>(t[0])];
         const Vec3& b = mesh.vertices[static_cast<std::size_t>(t[1])];
         const Vec3& c = mesh.vertices[static_cast<std::size_t>(t[2])];
         const Vec3 n = normalized(cross(b - a, c - a));
-        float rec[12] = {float(n.x), float(n.y), float(n.z), float(a.x), float(a.y), float(a.z),
-                         float(b.x), float(b.y), float(b.z), float(c.x), float(c.y), float(c.z)};
-        out.write(reinterpret_cast<const char*>(rec), 48);
-        const std::uint16_t attr = 0;
-        out.write(reinterpret_cast<const char*>(&attr), 2);
+        const float xyz[12] = {float(n.x), float(n.y), float(n.z), float(a.x), float(a.y), float(a.z),
+                               float(b.x), float(b.y), float(b.z), float(c.x), float(c.y), float(c.z)};
+        std::memcpy(rec, xyz, 48);  // then a zero attribute count
+        rec += 50;
     }
+    write_file_atomically(file, out);
 }
 
 }  // namespace talus::geometry

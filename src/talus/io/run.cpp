@@ -2,31 +2,32 @@
 
 #include <algorithm>
 #include <chrono>
-#include <csignal>
 #include <cstring>
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <fstream>
 #include <numeric>
 #include <sstream>
 
 #include "talus/core/error.hpp"
+#include "talus/core/files.hpp"
+#include "talus/core/interrupt.hpp"
 #include "talus/core/log.hpp"
 #include "talus/core/progress.hpp"
+#include "talus/io/run_directory.hpp"
 #include "talus/io/json.hpp"
 #include "talus/io/vtk.hpp"
 #include "talus/scenario/build.hpp"
 #include "talus/scenario/default_scenario.hpp"
 #include "talus/scenario/resolved.hpp"
 #include "talus/terrain/deposit.hpp"
+#include "talus/terrain/raster.hpp"
 
 namespace talus::io {
 
 namespace fs = std::filesystem;
 
 namespace {
-
-volatile std::sig_atomic_t g_interrupt = 0;
-extern "C" void on_signal(int) { g_interrupt = 1; }
 
 std::uint64_t fnv1a(const void* data, std::size_t n, std::uint64_t h = 1469598103934665603ULL) {
     const auto* p = static_cast<const unsigned char*>(data);
@@ -52,15 +53,23 @@ void truncate_csv(const fs::path& file, double t) {
         if (std::strtod(line.c_str(), nullptr) <= t * (1 + 1e-12) + 1e-15) out += line + "\n";
     }
     in.close();
-    std::ofstream(file, std::ios::trunc) << out;
+    write_file_atomically(file, out);
+}
+
+/// The next time a series is due after t (at least one step on): every > 0, and not below the
+/// step (Runner::run raises shorter intervals), so the loop that advanced `next` by `every`
+/// until it passed t cannot run forever on an interval lost in t's rounding.
+double next_after(double next, double every, double t) {
+    if (next > t) return next;
+    return next + every * std::floor((t - next) / every + 1);
 }
 
 struct Monitor {
     scenario::MonitorSpec spec;
     std::int64_t id = -1;   // particle target
     int group = -1;         // group target (means)
-    double next = 0;
-    std::ofstream out;
+    double every = 0;       // [s], at least the time step
+    AppendFile out;
 };
 
 struct Schedule {
@@ -89,10 +98,135 @@ struct StageProgress {
     std::vector<StageReport> done;
 };
 
+std::uint64_t scenario_hash(const scenario::Scenario& sc) { return fnv1a(sc.source_text.data(), sc.source_text.size()); }
+
+/// Every file the scenario reads (with a dataset's sidecar files: a shapefile's .dbf, a grid's
+/// .prj) and a digest of its content: a resume refuses inputs that changed.
+std::vector<std::pair<std::string, std::uint64_t>> input_digests(const scenario::Scenario& sc) {
+    std::vector<std::pair<std::string, std::uint64_t>> out;
+    for (const auto& input : sc.input_files()) {
+        if (input == sc.file) continue;  // the scenario text has its own hash
+        const bool gdal = input.extension() != ".stl" && input.extension() != ".STL";
+        for (const auto& f : gdal ? terrain::dataset_files(input) : std::vector<fs::path>{input}) {
+            std::error_code ec;
+            const std::string bytes = fs::exists(f, ec) ? read_file(f) : std::string();
+            out.emplace_back(f.string(), fnv1a(bytes.data(), bytes.size()));
+        }
+    }
+    return out;
+}
+
+// Checkpoints: a header (what the run needs to match to continue), the schedule and stages, the
+// solver's state, and a checksum of all of it, so that a file cut short by a full disk or a
+// crash, or damaged later, is refused by name instead of read as garbage.
+constexpr std::uint64_t checkpoint_magic = 0x74616c7573434b32ULL;  // "talusCK2"
+constexpr std::uint64_t checkpoint_magic_v1 = 0x74616c7573434b31ULL;
+
+struct Checkpoint {
+    fs::path file;
+    std::uint64_t scenario_hash = 0;
+    std::string scenario_file;
+    int threads = 0;
+    double dt = 0;
+    std::vector<std::pair<std::string, std::uint64_t>> inputs;  // input_digests() when it was written
+    std::string bytes;     // the whole file
+    std::size_t body = 0;  // where the schedule begins
+};
+
+[[noreturn]] void corrupt(const fs::path& file, const std::string& why) {
+    throw InputError(Diagnostic{file.string(), 0, 0, "", fmt::format("{}; expected a whole checkpoint: resume from another one (checkpoints/ "
+                                                                     "keeps the newest [checkpoint] keep), or rerun from the start", why)});
+}
+
+/// Bounds-checked reads from a checkpoint's bytes.
+class CheckpointReader {
+public:
+    CheckpointReader(const Checkpoint& c, std::size_t at) : m_c(c), m_at(at) {}
+    template <class T>
+    void pod(T& x) {
+        need(sizeof x);
+        std::memcpy(&x, m_c.bytes.data() + m_at, sizeof x);
+        m_at += sizeof x;
+    }
+    std::string str() {
+        std::uint64_t n = 0;
+        pod(n);
+        need(n);
+        std::string t = m_c.bytes.substr(m_at, n);
+        m_at += n;
+        return t;
+    }
+    std::size_t at() const { return m_at; }
+
+private:
+    void need(std::uint64_t n) const {
+        if (n > m_c.bytes.size() - 8 - m_at) corrupt(m_c.file, "the checkpoint ends before its content does");
+    }
+    const Checkpoint& m_c;
+    std::size_t m_at;
+};
+
+/// Reads the latest checkpoint of a run directory whole and checks it; its header is read.
+Checkpoint read_latest_checkpoint(const fs::path& dir) {
+    std::ifstream latest(dir / "checkpoints" / "latest");
+    std::string name;
+    if (!latest || !(latest >> name)) throw InputError(Diagnostic{dir.string(), 0, 0, "", "no checkpoint to resume from (checkpoints/latest is missing)"});
+    Checkpoint c;
+    c.file = dir / "checkpoints" / name;
+    if (!fs::exists(c.file)) corrupt(c.file, "checkpoints/latest names this file, and it does not exist");
+    try {
+        c.bytes = read_file(c.file);
+    } catch (const InputError&) {
+        corrupt(c.file, "cannot read the checkpoint");
+    }
+    std::uint64_t magic = 0, checksum = 0;
+    if (c.bytes.size() >= 8) std::memcpy(&magic, c.bytes.data(), 8);
+    if (magic == checkpoint_magic_v1) corrupt(c.file, "the checkpoint was written by an older talus (checkpoint format 1; this one reads format 2)");
+    if (magic != checkpoint_magic) corrupt(c.file, c.bytes.empty() ? "the checkpoint is empty" : "not a talus checkpoint");
+    if (c.bytes.size() < 16) corrupt(c.file, "the checkpoint is truncated");
+    std::memcpy(&checksum, c.bytes.data() + c.bytes.size() - 8, 8);
+    if (checksum != fnv1a(c.bytes.data(), c.bytes.size() - 8)) corrupt(c.file, "the checkpoint is truncated or corrupt (its checksum does not match its content)");
+    CheckpointReader in(c, 8);
+    in.pod(c.scenario_hash);
+    c.scenario_file = in.str();
+    in.pod(c.threads);
+    in.pod(c.dt);
+    std::uint64_t n = 0;
+    in.pod(n);
+    for (std::uint64_t k = 0; k < n; ++k) {
+        std::string f = in.str();
+        std::uint64_t digest = 0;
+        in.pod(digest);
+        c.inputs.emplace_back(std::move(f), digest);
+    }
+    c.body = in.at();
+    return c;
+}
+
+/// Refuses a checkpoint that this scenario, its inputs and thread count cannot continue bit for bit.
+void check_resumable(const Checkpoint& c, const scenario::Scenario& sc, int threads) {
+    if (c.scenario_hash != scenario_hash(sc))
+        throw InputError(Diagnostic{sc.display_name, 0, 0, "", "the scenario changed since the checkpoint was written; resume needs the same scenario "
+                                                               "(start a new run for the changed one)"});
+    const auto now = input_digests(sc);
+    for (const auto& [file, digest] : c.inputs) {
+        const auto it = std::find_if(now.begin(), now.end(), [&](const auto& e) { return e.first == file; });
+        if (it == now.end() || it->second != digest)
+            throw InputError(Diagnostic{file, 0, 0, "", "changed since the checkpoint was written (its content differs, or it is gone); resume needs the "
+                                                        "inputs the run started with: restore it, or start a new run"});
+    }
+    if (now.size() != c.inputs.size())
+        throw InputError(Diagnostic{sc.display_name, 0, 0, "", "reads other input files than when the checkpoint was written; resume needs the same inputs"});
+    if (c.threads != threads)
+        throw InputError(Diagnostic{c.file.string(), 0, 0, "threads",
+                                    fmt::format("the checkpoint was written with {} threads; resume with --threads {} (results depend on the thread count)",
+                                                c.threads, c.threads)});
+}
+
 class Runner {
 public:
-    Runner(const scenario::Scenario& sc, const RunOptions& opt, fs::path dir, bool resuming, scenario::BuiltSimulation sim)
-        : m_sc(sc), m_opt(opt), m_dir(std::move(dir)), m_resuming(resuming), m_sim(std::move(sim)) {}
+    Runner(const scenario::Scenario& sc, const RunOptions& opt, RunDirectory dir, scenario::BuiltSimulation sim, std::optional<Checkpoint> from)
+        : m_sc(sc), m_opt(opt), m_held(std::move(dir)), m_dir(m_held.path()), m_resuming(from.has_value()), m_from(std::move(from)), m_sim(std::move(sim)) {}
 
     RunResult run();
 
@@ -109,17 +243,23 @@ private:
     void begin_stage(int k);
     void finish_stage(int ended_by);
     void write_stages_csv();
-    bool load_checkpoint();
+    void load_checkpoint();
     std::vector<std::string> monitor_columns(const Monitor& m) const;
+
+    /// Output intervals below the time step are raised to it, with a warning.
+    double at_least_dt(double every, const char* key) const;
 
     const scenario::Scenario& m_sc;
     RunOptions m_opt;
+    RunDirectory m_held;  // the lock on the output directory, for the whole run
     fs::path m_dir;
     bool m_resuming;
+    std::optional<Checkpoint> m_from;  // the checkpoint a resumed run continues
     scenario::BuiltSimulation m_sim;
     std::vector<Monitor> m_monitors;
     Schedule m_sched;
-    std::ofstream m_history;
+    AppendFile m_history;
+    std::string m_last_checkpoint;  // the newest whole checkpoint's file name, for messages
     double m_frame_every = 0, m_history_every = 0;
     double m_resumed_from = -1;
     double m_last_history_time = -1;  // a row per time: the final row is not repeated
@@ -127,13 +267,6 @@ private:
     double m_last_ratio = 0;              // unbalanced force ratio of the last history row (stop rules read it)
     StageProgress m_stages;
 };
-
-std::uint64_t scenario_hash(const scenario::Scenario& sc) { return fnv1a(sc.source_text.data(), sc.source_text.size()); }
-
-void write_text(const fs::path& file, const std::string& text) {
-    std::ofstream out(file, std::ios::binary);
-    out << text;
-}
 
 std::vector<std::string> Runner::monitor_columns(const Monitor& m) const {
     std::vector<std::string> c{"time", "x", "y", "z", "vx", "vy", "vz", "speed", "dx", "dy", "dz", "wx", "wy", "wz", "fx", "fy", "fz"};
@@ -143,51 +276,24 @@ std::vector<std::string> Runner::monitor_columns(const Monitor& m) const {
 }
 
 void Runner::open_outputs() {
-    const auto mode = m_resuming ? std::ios::app : std::ios::trunc;
     if (m_resuming) truncate_csv(m_dir / "history.csv", m_sim.solver.time());
-    m_history.open(m_dir / "history.csv", std::ios::out | mode);
+    m_history.open(m_dir / "history.csv", !m_resuming);
     if (!m_resuming)
-        m_history << "time,kinetic_energy,potential_energy,elastic_energy,friction_dissipated,damping_dissipated,mean_speed,max_speed,"
-                     "total_energy,contacts,unbalanced_ratio"
-                  << (m_sc.bonds.empty() ? "" : ",bonds_intact,bonds_broken_tension,bonds_broken_shear")
-                  << (m_sc.anchors.empty() ? "" : ",anchors_intact,anchors_broken") << (m_sc.stages.empty() ? "" : ",stage") << "\n";
+        m_history.append(fmt::format("time,kinetic_energy,potential_energy,elastic_energy,friction_dissipated,damping_dissipated,mean_speed,max_speed,"
+                                     "total_energy,contacts,unbalanced_ratio{}{}{}\n",
+                                     m_sc.bonds.empty() ? "" : ",bonds_intact,bonds_broken_tension,bonds_broken_shear",
+                                     m_sc.anchors.empty() ? "" : ",anchors_intact,anchors_broken", m_sc.stages.empty() ? "" : ",stage"));
     const dem::Solver& s = m_sim.solver;
     for (std::size_t k = 0; k < m_sc.monitors.size(); ++k) {
         Monitor m;
         m.spec = m_sc.monitors[k];
-        if (m.spec.id) {
-            m.id = *m.spec.id;
-            if (s.index_of_id(m.id) < 0)
-                throw InputError(Diagnostic{m_sc.file.string(), 0, 0, fmt::format("monitor[{}].target.id", k),
-                                            fmt::format("{} is not a particle id; expected 0..{}", m.id, s.particles.size() - 1)});
-        } else if (m.spec.near) {
-            int group = -1;
-            if (m.spec.group) {
-                for (std::size_t g = 0; g < m_sim.group_names.size(); ++g)
-                    if (m_sim.group_names[g] == *m.spec.group) group = static_cast<int>(g);
-            }
-            double best = 1e300;
-            // The particle nearest the point at the start of the run (by initial position, so a
-            // resumed run picks the same one).
-            for (std::size_t i = 0; i < s.particles.size(); ++i) {
-                if (group >= 0 && s.particles.group[i] != group) continue;
-                const double d = norm2(s.particles.initial_position[i] - *m.spec.near);
-                if (d < best || (d == best && s.particles.id[i] < m.id)) { best = d; m.id = s.particles.id[i]; }
-            }
-            if (m.id < 0)
-                throw InputError(Diagnostic{m_sc.file.string(), 0, 0, fmt::format("monitor[{}].target", k), "no particle in that group to monitor"});
-        } else {
-            for (std::size_t g = 0; g < m_sim.group_names.size(); ++g)
-                if (m_sim.group_names[g] == *m.spec.group) m.group = static_cast<int>(g);
-        }
+        m.id = m_sim.monitors[k].id;  // resolved and checked by the build
+        m.group = m_sim.monitors[k].group;
+        m.every = m.spec.every > 0 ? at_least_dt(m.spec.every, "monitor.every") : m_history_every;
         const fs::path file = m_dir / fmt::format("monitor_{}.csv", m.spec.name);
         if (m_resuming) truncate_csv(file, s.time());
-        m.out.open(file, std::ios::out | mode);
-        if (!m_resuming) {
-            const auto cols = monitor_columns(m);
-            for (std::size_t c = 0; c < cols.size(); ++c) m.out << (c ? "," : "") << cols[c];
-            m.out << "\n";
-        }
+        m.out.open(file, !m_resuming);
+        if (!m_resuming) m.out.append(fmt::format("{}\n", fmt::join(monitor_columns(m), ",")));
         m_monitors.push_back(std::move(m));
     }
     if (m_sched.monitor_next.size() != m_monitors.size()) m_sched.monitor_next.assign(m_monitors.size(), 0);
@@ -216,8 +322,7 @@ void Runner::write_history() {
     if (!m_sc.anchors.empty())
         row.insert(row.end(), {static_cast<double>(static_cast<std::int64_t>(s.anchors.size()) - s.anchors_broken()), static_cast<double>(s.anchors_broken())});
     if (!m_sc.stages.empty()) row.push_back(std::max(0, m_stages.current));
-    m_history << csv_row(row);
-    m_history.flush();
+    m_history.append(csv_row(row));
 }
 
 void Runner::write_monitors(bool force) {
@@ -227,15 +332,13 @@ void Runner::write_monitors(bool force) {
     std::vector<Real> friction, stress;  // the fields, computed once for all monitors due now
     for (std::size_t k = 0; k < m_monitors.size(); ++k) {
         Monitor& m = m_monitors[k];
-        const double every = m.spec.every > 0 ? m.spec.every : m_history_every;
         if (!force && s.time() + 0.5 * s.settings.dt < m_sched.monitor_next[k]) continue;
         if (laws && friction.empty()) {
             friction = s.friction_field();
             stress = s.normal_stress_field();
         }
         double sigma = 0, mu = 0;
-        m_sched.monitor_next[k] += every;
-        while (m_sched.monitor_next[k] <= s.time()) m_sched.monitor_next[k] += every;
+        m_sched.monitor_next[k] = next_after(m_sched.monitor_next[k] + m.every, m.every, s.time());
         Vec3 x, v, d, w, f;
         double max_speed = 0, max_displacement = 0;
         if (m.group < 0) {
@@ -259,8 +362,7 @@ void Runner::write_monitors(bool force) {
         std::vector<double> row{s.time(), x.x, x.y, x.z, v.x, v.y, v.z, norm(v), d.x, d.y, d.z, w.x, w.y, w.z, f.x, f.y, f.z};
         if (m.group >= 0) row.insert(row.end(), {max_speed, max_displacement});
         if (laws) row.insert(row.end(), {sigma, mu});
-        m.out << csv_row(row);
-        m.out.flush();
+        m.out.append(csv_row(row));
     }
 }
 
@@ -285,51 +387,11 @@ void Runner::write_frame() {
     ++m_sched.frame;
 }
 
-constexpr std::uint64_t checkpoint_magic = 0x74616c7573434b31ULL;  // "talusCK1"
-
-struct CheckpointHeader {
-    std::uint64_t scenario_hash = 0;
-    std::string scenario_file;
-    int threads = 0;
-    double dt = 0;
-};
-
-/// Opens the latest checkpoint of a run directory and reads its header; `in` is left at the
-/// schedule that follows it.
-CheckpointHeader open_latest_checkpoint(const fs::path& dir, std::ifstream& in) {
-    std::ifstream latest(dir / "checkpoints" / "latest");
-    std::string name;
-    if (!latest || !(latest >> name)) throw InputError(Diagnostic{dir.string(), 0, 0, "", "no checkpoint to resume from (checkpoints/latest is missing)"});
-    const fs::path file = dir / "checkpoints" / name;
-    in.open(file, std::ios::binary);
-    if (!in) throw InputError(Diagnostic{file.string(), 0, 0, "", "cannot open the checkpoint"});
-    std::uint64_t magic = 0, n = 0;
-    CheckpointHeader h;
-    in.read(reinterpret_cast<char*>(&magic), sizeof magic);
-    in.read(reinterpret_cast<char*>(&h.scenario_hash), sizeof h.scenario_hash);
-    in.read(reinterpret_cast<char*>(&n), sizeof n);
-    if (!in || magic != checkpoint_magic || n > 4096) throw InputError(Diagnostic{file.string(), 0, 0, "", "not a talus checkpoint"});
-    h.scenario_file.resize(n);
-    in.read(h.scenario_file.data(), static_cast<std::streamsize>(n));
-    in.read(reinterpret_cast<char*>(&h.threads), sizeof h.threads);
-    in.read(reinterpret_cast<char*>(&h.dt), sizeof h.dt);
-    if (!in) throw InputError(Diagnostic{file.string(), 0, 0, "", "the checkpoint is truncated"});
-    return h;
-}
-
-/// Refuses a checkpoint that this scenario and thread count cannot continue bit for bit.
-void check_resumable(const CheckpointHeader& h, const scenario::Scenario& sc, int threads, const fs::path& dir) {
-    if (h.scenario_hash != scenario_hash(sc))
-        throw InputError(Diagnostic{sc.file.string(), 0, 0, "", "the scenario changed since the checkpoint was written; resume needs the same scenario"});
-    if (h.threads != threads)
-        throw InputError(Diagnostic{(dir / "checkpoints").string(), 0, 0, "threads",
-                                    fmt::format("the checkpoint was written with {} threads; resume with --threads {} (results depend on the thread count)",
-                                                h.threads, h.threads)});
-}
-
 void Runner::write_checkpoint() {
     const fs::path cdir = m_dir / "checkpoints";
-    fs::create_directories(cdir);
+    std::error_code ec;
+    fs::create_directories(cdir, ec);
+    if (ec) throw OutputError(cdir.string(), ec.message());
     const dem::Solver& s = m_sim.solver;
     const std::string name = fmt::format("checkpoint_{:012}.bin", s.steps());
     std::ostringstream out(std::ios::binary);
@@ -341,6 +403,10 @@ void Runner::write_checkpoint() {
     str(m_sc.file.string());
     pod(s.settings.threads);
     pod(s.settings.dt);
+    const auto inputs = input_digests(m_sc);
+    const std::uint64_t ninputs = inputs.size();
+    pod(ninputs);
+    for (const auto& [file, digest] : inputs) { str(file); pod(digest); }
     pod(m_sched.next_frame); pod(m_sched.next_history); pod(m_sched.next_checkpoint); pod(m_sched.frame);
     const std::uint64_t npvd = m_sched.pvd.size();
     pod(npvd);
@@ -353,48 +419,56 @@ void Runner::write_checkpoint() {
     pod(nstages);
     for (const auto& r : m_stages.done) pod(r);
     s.save_state(out);
-    const fs::path tmp = cdir / (name + ".tmp");
-    write_text(tmp, out.str());
-    fs::rename(tmp, cdir / name);
-    write_text(cdir / "latest", name + "\n");
-    // Keep the newest `keep` checkpoints.
+    std::string bytes = out.str();
+    const std::uint64_t checksum = fnv1a(bytes.data(), bytes.size());
+    bytes.append(reinterpret_cast<const char*>(&checksum), sizeof checksum);
+    // The checkpoint whole first, then `latest` names it, then older ones go: a failure at any
+    // point leaves `latest` naming a whole checkpoint.
+    write_file_atomically(cdir / name, bytes, Durability::synced);
+    write_file_atomically(cdir / "latest", name + "\n", Durability::synced);
+    m_last_checkpoint = name;
     std::vector<fs::path> all;
     for (const auto& e : fs::directory_iterator(cdir))
         if (e.path().extension() == ".bin") all.push_back(e.path());
     std::sort(all.begin(), all.end());
     const auto keep = static_cast<std::size_t>(std::max(1, m_sc.checkpoint.keep));
-    for (std::size_t i = 0; i + keep < all.size(); ++i) fs::remove(all[i]);
+    for (std::size_t i = 0; i + keep < all.size(); ++i) fs::remove(all[i], ec);
     spdlog::debug("checkpoint {} at t = {:.6g} s", name, s.time());
 }
 
-bool Runner::load_checkpoint() {
-    std::ifstream in;
-    const CheckpointHeader h = open_latest_checkpoint(m_dir, in);
-    auto pod = [&](auto& x) { in.read(reinterpret_cast<char*>(&x), sizeof x); };
-    auto str = [&]() { std::uint64_t n = 0; pod(n); std::string t(n, '\0'); in.read(t.data(), static_cast<std::streamsize>(n)); return t; };
-    m_sim.solver.settings.dt = h.dt;  // scenario and threads: checked by resume_run, before the build
-    pod(m_sched.next_frame); pod(m_sched.next_history); pod(m_sched.next_checkpoint); pod(m_sched.frame);
+void Runner::load_checkpoint() {
+    const Checkpoint& c = *m_from;
+    CheckpointReader in(c, c.body);
+    m_sim.solver.settings.dt = c.dt;  // scenario, inputs and threads: checked by resume_run, before the build
+    in.pod(m_sched.next_frame); in.pod(m_sched.next_history); in.pod(m_sched.next_checkpoint); in.pod(m_sched.frame);
     std::uint64_t npvd = 0;
-    pod(npvd);
+    in.pod(npvd);
     m_sched.pvd.clear();
-    for (std::uint64_t k = 0; k < npvd; ++k) { PvdEntry e; pod(e.time); e.file = str(); m_sched.pvd.push_back(e); }
+    for (std::uint64_t k = 0; k < npvd; ++k) { PvdEntry e; in.pod(e.time); e.file = in.str(); m_sched.pvd.push_back(e); }
     std::uint64_t nmon = 0;
-    pod(nmon);
+    in.pod(nmon);
+    if (nmon != m_sc.monitors.size()) corrupt(c.file, "the checkpoint's monitors do not match the scenario's");
     m_sched.monitor_next.assign(nmon, 0);
-    for (auto& t : m_sched.monitor_next) pod(t);
-    pod(m_stages.current); pod(m_stages.start); pod(m_stages.start_steps);
+    for (auto& t : m_sched.monitor_next) in.pod(t);
+    in.pod(m_stages.current); in.pod(m_stages.start); in.pod(m_stages.start_steps);
     std::uint64_t nstages = 0;
-    pod(nstages);
-    if (!in || nstages > m_sc.stages.size()) throw InputError(Diagnostic{(m_dir / "checkpoints").string(), 0, 0, "", "the checkpoint is truncated or corrupt"});
+    in.pod(nstages);
+    if (nstages > m_sc.stages.size() || m_stages.current >= static_cast<int>(m_sc.stages.size()))
+        corrupt(c.file, "the checkpoint's stages do not match the scenario's");
     m_stages.done.assign(nstages, StageReport{});
-    for (auto& r : m_stages.done) pod(r);
-    m_sim.solver.load_state(in);
+    for (auto& r : m_stages.done) in.pod(r);
+    std::istringstream state(c.bytes.substr(in.at(), c.bytes.size() - 8 - in.at()), std::ios::binary);
+    try {
+        m_sim.solver.load_state(state);
+    } catch (const std::exception& e) {  // the solver's own checks: a state that does not fit this scenario
+        corrupt(c.file, e.what());
+    }
     for (int k = 0; k <= m_stages.current && k < static_cast<int>(m_sc.stages.size()); ++k)
         if (m_sc.stages[static_cast<std::size_t>(k)].install) m_sim.installed = true;
     if (m_stages.current >= 0 && m_stages.current < static_cast<int>(m_sc.stages.size()))  // not in the state file
         scenario::apply_stage_motion(m_sim, m_sc.stages[static_cast<std::size_t>(m_stages.current)]);
     m_resumed_from = m_sim.solver.time();
-    return true;
+    m_last_checkpoint = c.file.filename().string();
 }
 
 void Runner::begin_stage(int k) {
@@ -476,9 +550,7 @@ void Runner::write_stages_csv() {
                        r.max_displacement, r.mean_speed, r.max_speed, r.bonds_broken, percent(r.bonds_broken, r.bonds), r.anchors_broken,
                        percent(r.anchors_broken, r.anchors));
     }
-    const fs::path tmp = m_dir / "stages.csv.tmp";
-    write_text(tmp, fmt::to_string(out));
-    fs::rename(tmp, m_dir / "stages.csv");
+    write_file_atomically(m_dir / "stages.csv", fmt::to_string(out));
 }
 
 void Runner::write_final_particles() {
@@ -494,7 +566,7 @@ void Runner::write_final_particles() {
                        p.position[i].y, p.position[i].z, p.velocity[i].x, p.velocity[i].y, p.velocity[i].z, p.radius[i],
                        m_sim.group_names[static_cast<std::size_t>(p.group[i])], p.initial_position[i].x, p.initial_position[i].y,
                        p.initial_position[i].z);
-    write_text(m_dir / "final_particles.csv", fmt::to_string(out));
+    write_file_atomically(m_dir / "final_particles.csv", fmt::to_string(out));
 }
 
 void Runner::write_bond_breaks() {
@@ -506,7 +578,7 @@ void Runner::write_bond_breaks() {
     for (const dem::BondBreak& b : s.bond_breaks())
         fmt::format_to(std::back_inserter(out), "{:.9g},{:.9g},{:.9g},{:.9g},{},{},{}\n", b.time, b.position.x, b.position.y, b.position.z,
                        b.mode == static_cast<int>(dem::ParallelBond::Break::tension) ? "tension" : "shear", b.id_i, b.id_j);
-    write_text(m_dir / "bond_breaks.csv", fmt::to_string(out));
+    write_file_atomically(m_dir / "bond_breaks.csv", fmt::to_string(out));
 }
 
 void Runner::write_deposit_maps() {
@@ -641,24 +713,29 @@ void Runner::write_summary(const std::string& stopped_by, double wall) {
         walls.push_back(wj);
     }
     j.add("walls", walls);
-    const fs::path tmp = m_dir / "summary.json.tmp";
-    write_text(tmp, j.str());
-    fs::rename(tmp, m_dir / "summary.json");
+    write_file_atomically(m_dir / "summary.json", j.str());
+}
+
+double Runner::at_least_dt(double every, const char* key) const {
+    const double dt = m_sim.solver.settings.dt;
+    if (every >= dt) return every;
+    spdlog::warn("{} = {:.4g} s is below the time step {:.4g} s: written every step instead", key, every, dt);
+    return dt;
 }
 
 RunResult Runner::run() {
     dem::Solver& s = m_sim.solver;
     const double duration = m_sc.simulation.duration;
-    m_frame_every = m_sc.output.every > 0 ? m_sc.output.every : duration / 20;
-    m_history_every = m_sc.output.history_every.value_or(m_frame_every);
+    m_frame_every = at_least_dt(m_sc.output.every > 0 ? m_sc.output.every : duration / 20, "output.every");
+    m_history_every = m_sc.output.history_every ? at_least_dt(*m_sc.output.history_every, "output.history_every") : m_frame_every;
+    const double checkpoint_every = m_sc.checkpoint.every > 0 ? at_least_dt(m_sc.checkpoint.every, "checkpoint.every") : 0;
     if (m_resuming) {
         s.initialize();  // walls, grids, sizes; the state is then replaced by the checkpoint's
         load_checkpoint();
     } else {
-        fs::create_directories(m_dir);
-        write_text(m_dir / "scenario.toml", m_sc.source_text);
+        write_file_atomically(m_dir / "scenario.toml", m_sc.source_text);
         s.initialize();  // resolves the default skin, written below
-        write_text(m_dir / "scenario.resolved.toml", scenario::resolved_scenario_toml(m_sc, m_sim));
+        write_file_atomically(m_dir / "scenario.resolved.toml", scenario::resolved_scenario_toml(m_sc, m_sim));
     }
     spdlog::info("{} particles, {} walls, dt = {:.4g} s ({}; critical {:.4g} s), {} thread{}", s.particles.size(),
                  s.planes.size() + s.meshes.size(), s.settings.dt, m_sim.dt_auto ? fmt::format("auto, safety {}", m_sc.simulation.dt_safety) : "given",
@@ -680,12 +757,10 @@ RunResult Runner::run() {
         write_frame();
         m_sched.next_frame = m_frame_every;
         m_sched.next_history = m_history_every;
-        m_sched.next_checkpoint = m_sc.checkpoint.every;
+        m_sched.next_checkpoint = checkpoint_every;
     }
 
-    g_interrupt = 0;
-    auto old_int = std::signal(SIGINT, on_signal);
-    auto old_term = std::signal(SIGTERM, on_signal);
+    const InterruptHandlers handlers;  // Ctrl-C and SIGTERM stop the loop with a checkpoint
     Progress progress(duration, m_opt.progress && Progress::stderr_is_terminal());
     const auto start = std::chrono::steady_clock::now();
     const double dt = s.settings.dt;
@@ -720,7 +795,7 @@ RunResult Runner::run() {
             bool history_now = t + eps >= m_sched.next_history;
             if (history_now) {
                 write_history();
-                while (m_sched.next_history <= t + eps) m_sched.next_history += m_history_every;
+                m_sched.next_history = next_after(m_sched.next_history, m_history_every, t + eps);
                 // Stop rules are checked at history intervals.
                 double vmax = 0;
                 for (const auto& v : s.particles.velocity) vmax = std::max(vmax, norm2(v));
@@ -735,41 +810,51 @@ RunResult Runner::run() {
             write_monitors(false);
             if (t + eps >= m_sched.next_frame) {
                 write_frame();
-                while (m_sched.next_frame <= t + eps) m_sched.next_frame += m_frame_every;
+                m_sched.next_frame = next_after(m_sched.next_frame, m_frame_every, t + eps);
             }
-            if (m_sc.checkpoint.every > 0 && t + eps >= m_sched.next_checkpoint) {
-                while (m_sched.next_checkpoint <= t + eps) m_sched.next_checkpoint += m_sc.checkpoint.every;
+            if (checkpoint_every > 0 && t + eps >= m_sched.next_checkpoint) {
+                m_sched.next_checkpoint = next_after(m_sched.next_checkpoint, checkpoint_every, t + eps);
                 write_checkpoint();
             }
             if (m_opt.stop_at && t + eps >= *m_opt.stop_at && stopped_by.empty()) { stopped_by = "interrupted"; }
-            if (g_interrupt) { stopped_by = "interrupted"; interrupted = true; }
+            if (interrupt_requested()) { stopped_by = "interrupted"; interrupted = true; }
             progress.update(t, s.steps(), static_cast<double>(s.particles.size()));
         }
+        progress.finish();
+        clear_interrupt();
+        const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        if (staged && stopped_by != "interrupted" && stopped_by != "stages") finish_stage(stage_stop_rule);
+        if (stopped_by == "interrupted") {
+            write_checkpoint();
+            spdlog::info("stopped at t = {:.6g} s; continue with: talus run --resume {}", s.time(), m_dir.string());
+        } else {
+            const double t = s.time();
+            if (m_sched.pvd.empty() || m_sched.pvd.back().time < t - eps) write_frame();
+            write_history();
+        }
+        write_final_particles();
+        write_bond_breaks();
+        if (stopped_by != "interrupted") write_deposit_maps();
+        write_summary(stopped_by, wall);
     } catch (const SimulationError&) {
         // Keep what was written (frames, history, the last checkpoint) and say why it ended.
         progress.finish();
-        std::signal(SIGINT, old_int);
-        std::signal(SIGTERM, old_term);
         write_summary("failed", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
         throw;
+    } catch (const OutputError& e) {
+        // A file could not be written: stop at once, say which, and where the run can go on from.
+        progress.finish();
+        try {
+            write_summary("write_failed", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+        } catch (const OutputError&) {  // the disk that refused the file refuses the summary too: the first error is the one to report
+        }
+        throw OutputError(e.file(), fmt::format("{}; the run stopped at t = {:.6g} s. {}", e.reason(), s.time(),
+                                                m_last_checkpoint.empty()
+                                                    ? std::string("It has no checkpoint to continue from.")
+                                                    : fmt::format("Its last whole checkpoint is checkpoints/{}: make room, then continue with "
+                                                                  "talus run --resume {}", m_last_checkpoint, m_dir.string())));
     }
-    progress.finish();
-    std::signal(SIGINT, old_int);
-    std::signal(SIGTERM, old_term);
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    if (staged && stopped_by != "interrupted" && stopped_by != "stages") finish_stage(stage_stop_rule);
-    if (stopped_by == "interrupted") {
-        write_checkpoint();
-        spdlog::info("stopped at t = {:.6g} s; continue with: talus run --resume {}", s.time(), m_dir.string());
-    } else {
-        const double t = s.time();
-        if (m_sched.pvd.empty() || m_sched.pvd.back().time < t - eps) write_frame();
-        write_history();
-    }
-    write_final_particles();
-    write_bond_breaks();
-    if (stopped_by != "interrupted") write_deposit_maps();
-    write_summary(stopped_by, wall);
     spdlog::info("{} steps, t = {:.6g} s, stopped by {}, {:.2f} s wall, {:.3g} particle-steps/s", s.steps(), s.time(), stopped_by, wall,
                  wall > 0 ? static_cast<double>(s.steps()) * static_cast<double>(s.particles.size()) / wall : 0.0);
     RunResult res;
@@ -807,34 +892,32 @@ std::string state_checksum(const dem::Solver& solver) {
 
 RunResult run_scenario(const scenario::Scenario& sc, const RunOptions& opt) {
     const fs::path dir = output_dir_for(sc, opt);
-    // Refuse to mix results: checked before anything is written.
-    if (fs::exists(dir) && !fs::is_directory(dir))
-        throw InputError(Diagnostic{sc.file.string(), 0, 0, "output.dir", fmt::format("\"{}\" exists and is not a directory", dir.string())});
-    if (fs::exists(dir) && !fs::is_empty(dir)) {
-        if (!(sc.output.overwrite || opt.overwrite))
-            throw InputError(Diagnostic{sc.file.string(), 0, 0, "output.dir",
-                                        fmt::format("\"{}\" exists and is not empty; expected a new directory, or output.overwrite = true (or --overwrite)", dir.string())});
-    }
-    // Built before the directory is touched, so every input error surfaces with nothing written.
+    const bool overwrite = sc.output.overwrite || opt.overwrite;
+    const Diagnostic where = opt.output_dir ? Diagnostic{"", 0, 0, "--out", ""} : sc.locate("output.dir", "");
+    const auto inputs = sc.input_files();
+    // Refused before the build (which can take minutes), and nothing is written or removed until
+    // the build and every check on the built model have passed.
+    RunDirectory::check_new_run(dir, overwrite, inputs, where);
     auto sim = scenario::build_simulation(sc, scenario::resolve_threads(opt.threads, sc.simulation.threads));
-    if (fs::exists(dir)) fs::remove_all(dir);
-    Runner runner(sc, opt, dir, false, std::move(sim));
+    throw_if_interrupted();
+    Runner runner(sc, opt, RunDirectory::create(dir, overwrite, inputs, where), std::move(sim), std::nullopt);
     return runner.run();
 }
 
 RunResult resume_run(const fs::path& dir, const RunOptions& opt) {
-    std::ifstream in;
-    const CheckpointHeader h = open_latest_checkpoint(dir, in);
-    const std::string& file = h.scenario_file;
+    RunDirectory held = RunDirectory::resume(dir);  // before reading: a run still writing checkpoints there is refused
+    Checkpoint from = read_latest_checkpoint(dir);
+    const std::string& file = from.scenario_file;
     scenario::Scenario sc = file.find("<embedded>") != std::string::npos
                                 ? scenario::parse_scenario_text(scenario::embedded_scenario_text(), "<embedded>", fs::current_path())
                                 : scenario::parse_scenario_file(file);
     // The checkpoint's thread count unless told otherwise; both checked before the build, which
     // for a large random fill takes minutes.
-    const int threads = opt.threads > 0 ? opt.threads : h.threads;
-    check_resumable(h, sc, threads, dir);
+    const int threads = opt.threads > 0 ? opt.threads : from.threads;
+    check_resumable(from, sc, threads);
     auto sim = scenario::build_simulation(sc, threads);
-    Runner runner(sc, opt, dir, true, std::move(sim));
+    throw_if_interrupted();
+    Runner runner(sc, opt, std::move(held), std::move(sim), std::move(from));
     return runner.run();
 }
 

@@ -3,10 +3,11 @@
 #include <cstdint>
 #include <cstring>
 #include <fmt/format.h>
-#include <fstream>
 #include <functional>
 #include <sstream>
 #include <cmath>
+
+#include "talus/core/files.hpp"
 
 namespace talus::io {
 
@@ -27,13 +28,17 @@ std::string base64(const unsigned char* data, std::size_t n) {
     return out;
 }
 
-/// One binary DataArray: a UInt32 byte count header then the values, all base64-encoded.
+/// The VTKFile element's opening tag: byte counts are UInt64, so that an array over 4 GiB (a
+/// few hundred million particles' positions) does not wrap.
+constexpr const char* vtk_file_tag = "<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n";
+
+/// One binary DataArray: a UInt64 byte count header then the values, all base64-encoded.
 template <class T>
 void data_array(std::ostream& out, const char* type, const std::string& name, int components, const std::vector<T>& values) {
-    const auto bytes = static_cast<std::uint32_t>(values.size() * sizeof(T));
-    std::vector<unsigned char> buf(4 + bytes);
-    std::memcpy(buf.data(), &bytes, 4);
-    if (bytes) std::memcpy(buf.data() + 4, values.data(), bytes);
+    const std::uint64_t bytes = values.size() * sizeof(T);
+    std::vector<unsigned char> buf(sizeof bytes + bytes);
+    std::memcpy(buf.data(), &bytes, sizeof bytes);
+    if (bytes) std::memcpy(buf.data() + sizeof bytes, values.data(), bytes);
     out << fmt::format("        <DataArray type=\"{}\" Name=\"{}\" NumberOfComponents=\"{}\" format=\"binary\">\n", type, name, components);
     out << "          " << base64(buf.data(), buf.size()) << "\n        </DataArray>\n";
 }
@@ -52,15 +57,6 @@ bool wants(const std::vector<std::string>& fields, const char* f) {
     for (const auto& s : fields)
         if (s == f) return true;
     return false;
-}
-
-void write_atomically(const std::filesystem::path& file, const std::string& text) {
-    const auto tmp = file.string() + ".tmp";
-    {
-        std::ofstream out(tmp, std::ios::binary);
-        out << text;
-    }
-    std::filesystem::rename(tmp, file);
 }
 
 /// One PolyData piece: points, cells of one kind ("Polys" or "Lines") as connectivity and
@@ -85,7 +81,7 @@ struct PolyData {
 
 void write_polydata(const std::filesystem::path& file, const PolyData& d) {
     std::ostringstream out;
-    out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt32\">\n";
+    out << "<?xml version=\"1.0\"?>\n" << vtk_file_tag;
     out << fmt::format("  <PolyData>\n    <Piece NumberOfPoints=\"{}\" NumberOf{}=\"{}\">\n", d.points.size() / 3, d.cells, d.offsets.size());
     if (d.point_data) {
         out << fmt::format("      <PointData Scalars=\"{}\">\n", d.point_scalars);
@@ -104,7 +100,7 @@ void write_polydata(const std::filesystem::path& file, const PolyData& d) {
         out << "      </CellData>\n";
     }
     out << "    </Piece>\n  </PolyData>\n</VTKFile>\n";
-    write_atomically(file, out.str());
+    write_file_atomically(file, out.str());
 }
 
 }  // namespace
@@ -113,7 +109,7 @@ void write_particles_vtp(const std::filesystem::path& file, const dem::Solver& s
     const dem::Particles& p = solver.particles;
     const std::size_t n = p.size();
     std::ostringstream out;
-    out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt32\">\n";
+    out << "<?xml version=\"1.0\"?>\n" << vtk_file_tag;
     out << fmt::format("  <PolyData>\n    <Piece NumberOfPoints=\"{}\" NumberOfVerts=\"{}\">\n", n, n);
     out << "      <Points>\n";
     data_array(out, "Float64", "position", 3, flat(p.position));
@@ -143,7 +139,7 @@ void write_particles_vtp(const std::filesystem::path& file, const dem::Solver& s
     if (!solver.friction_models.empty() || wants(fields, "friction")) data_array(out, "Float64", "friction", 1, solver.friction_field());
     if (!solver.friction_models.empty() || wants(fields, "normal_stress")) data_array(out, "Float64", "normal_stress", 1, solver.normal_stress_field());
     out << "      </PointData>\n    </Piece>\n  </PolyData>\n</VTKFile>\n";
-    write_atomically(file, out.str());
+    write_file_atomically(file, out.str());
 }
 
 void write_walls_vtp(const std::filesystem::path& file, const dem::Solver& solver, double extent) {
@@ -243,7 +239,7 @@ void write_pvd(const std::filesystem::path& file, const std::vector<PvdEntry>& e
     for (const auto& e : entries)
         out << fmt::format("    <DataSet timestep=\"{:.9g}\" group=\"\" part=\"0\" file=\"{}\"/>\n", e.time, e.file);
     out << "  </Collection>\n</VTKFile>\n";
-    write_atomically(file, out.str());
+    write_file_atomically(file, out.str());
 }
 
 }  // namespace talus::io

@@ -10,6 +10,7 @@
 #include <spdlog/spdlog.h>
 
 #include "talus/core/error.hpp"
+#include "talus/core/resources.hpp"
 #include "talus/core/rng.hpp"
 #include "talus/geometry/mesh.hpp"
 #include "talus/geometry/solid.hpp"
@@ -117,6 +118,74 @@ std::vector<std::int32_t> friction_models_of_pairs(const BuiltSimulation& built,
     return out;
 }
 
+namespace {
+
+/// Refuses, before anything is filled, a scene larger than simulation.max_particles or than the
+/// memory available, naming the body that asks for the most.
+void check_scene_size(const Scenario& sc, const std::vector<Region>& regions) {
+    double total = static_cast<double>(sc.particles.size()), largest = -1;
+    std::size_t worst = 0;
+    for (std::size_t bi = 0; bi < regions.size(); ++bi) {
+        const double n = estimated_particle_count(sc.bodies[bi].fill, regions[bi]);
+        total += n;
+        if (n > largest) { largest = n; worst = bi; }
+    }
+    const double memory = static_cast<double>(available_memory_bytes()), needed = total * bytes_per_particle;
+    const bool too_many = total > static_cast<double>(sc.simulation.max_particles), too_large = memory > 0 && needed > memory;
+    if (!too_many && !too_large) return;
+    std::string key = fmt::format("body[{}].fill", worst);  // at the key that sets the particles' size, as given
+    for (const char* k : {"count", "spacing", "radius", "radius_min"})
+        if (sc.positions.count(fmt::format("{}.{}", key, k))) { key += fmt::format(".{}", k); break; }
+    const std::string limit = too_large ? fmt::format("more than the {} of memory available", format_bytes(memory))
+                                        : fmt::format("more than simulation.max_particles = {}", sc.simulation.max_particles);
+    throw InputError(sc.locate(key,
+                               fmt::format("body \"{}\" would be filled with about {:.3g} particles ({:.3g} in the scene, about {} at {} each), {}; "
+                                           "expected larger particles or a smaller body{}", sc.bodies[worst].name, largest, total, format_bytes(needed),
+                                           format_bytes(bytes_per_particle), limit, too_large ? "" : ", or a larger simulation.max_particles")));
+}
+
+/// Each [[monitor]]'s particle or group, checked against the built model.
+std::vector<MonitorTarget> monitor_targets(const Scenario& sc, const BuiltSimulation& built) {
+    const dem::Particles& p = built.solver.particles;
+    auto group_index = [&](const std::string& name) {
+        const auto it = std::find(built.group_names.begin(), built.group_names.end(), name);
+        const int g = it == built.group_names.end() ? -1 : static_cast<int>(it - built.group_names.begin());
+        return std::find(p.group.begin(), p.group.end(), g) == p.group.end() ? -1 : g;  // -1: no particle in it (a wall's group)
+    };
+    std::vector<MonitorTarget> out;
+    for (std::size_t k = 0; k < sc.monitors.size(); ++k) {
+        const MonitorSpec& m = sc.monitors[k];
+        MonitorTarget t;
+        if (m.id) {
+            t.id = *m.id;
+            if (t.id >= static_cast<std::int64_t>(p.size()))
+                throw InputError(sc.locate(fmt::format("monitor[{}].target.id", k),
+                                           fmt::format("{} is not a particle id; the scene has particles 0..{}", t.id, p.size() - 1)));
+        } else if (m.near) {
+            const int group = m.group ? group_index(*m.group) : -1;
+            if (m.group && group < 0)
+                throw InputError(sc.locate(fmt::format("monitor[{}].target.group", k), fmt::format("group \"{}\" has no particle to monitor", *m.group)));
+            // The particle nearest the point at the start of the run (by initial position, so a
+            // resumed run picks the same one).
+            double best = std::numeric_limits<double>::infinity();
+            for (std::size_t i = 0; i < p.size(); ++i) {
+                if (group >= 0 && p.group[i] != group) continue;
+                const double d = norm2(p.initial_position[i] - *m.near);
+                if (d < best || (d == best && p.id[i] < t.id)) { best = d; t.id = p.id[i]; }
+            }
+        } else {
+            t.group = group_index(*m.group);
+            if (t.group < 0)
+                throw InputError(sc.locate(fmt::format("monitor[{}].target.group", k),
+                                           fmt::format("group \"{}\" has no particle to monitor (a wall's or the terrain's group has none)", *m.group)));
+        }
+        out.push_back(t);
+    }
+    return out;
+}
+
+}  // namespace
+
 BuiltSimulation build_simulation(const Scenario& sc, int threads) {
     BuiltSimulation built;
     dem::Solver& solver = built.solver;
@@ -146,23 +215,35 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
         return it->second;
     };
 
-    // Particles.
+    // Particles. The regions first, and the scene's size from them before any fill runs: a
+    // typo'd radius must be refused, not take the machine's memory.
+    std::vector<Region> regions;
+    for (std::size_t bi = 0; bi < sc.bodies.size(); ++bi)
+        regions.emplace_back(sc.bodies[bi].region, dim, [&](const std::string& key, std::string message) {
+            return sc.locate(fmt::format("body[{}].region.{}", bi, key), std::move(message));
+        });
+    check_scene_size(sc, regions);
     std::vector<NewParticle> created;
     for (std::size_t bi = 0; bi < sc.bodies.size(); ++bi) {
         const BodySpec& b = sc.bodies[bi];
         const int mat = material_index.at(b.material), grp = group_of(b.group);
         const auto seed = static_cast<std::uint64_t>(b.fill.jitter_seed ? b.fill.jitter_seed : sc.simulation.seed * 1000003 + static_cast<std::int64_t>(bi));
-        const Region region(b.region, dim, sc.file.string());
+        const Region& region = regions[bi];
         const MaterialSpec& material = sc.materials[static_cast<std::size_t>(mat)];
         FillResult fill;
-        if (b.fill.kind == "lattice") fill = fill_lattice(b.fill, region, seed);
-        else if (b.fill.kind == "random") fill = fill_random(b.fill, region, seed);
-        else fill = fill_deposit(b.fill, region, seed, material.density, mixed_contact(material, material),
-                                 b.fill.gravity.value_or(sc.simulation.gravity), threads);
-        if (fill.spheres.empty()) {
-            throw InputError(Diagnostic{sc.file.string(), b.line, 1, fmt::format("body[{}]", bi),
-                                        "the fill placed no particles in the region; expected a region larger than one particle"});
+        try {
+            if (b.fill.kind == "lattice") fill = fill_lattice(b.fill, region, seed);
+            else if (b.fill.kind == "random") fill = fill_random(b.fill, region, seed);
+            else fill = fill_deposit(b.fill, region, seed, material.density, mixed_contact(material, material),
+                                     b.fill.gravity.value_or(sc.simulation.gravity), threads);
+        } catch (const InputError& e) {  // the fills do not know where the body was given
+            std::vector<Diagnostic> located;
+            for (const Diagnostic& d : e.diagnostics())
+                located.push_back(d.file.empty() ? sc.locate(fmt::format("body[{}].fill", bi), d.message) : d);
+            throw InputError(located);
         }
+        if (fill.spheres.empty())
+            throw InputError(sc.locate(fmt::format("body[{}].fill", bi), "the fill placed no particles in the region; expected a region larger than one particle"));
         BodyReport rep;
         rep.name = b.name;
         rep.fill = b.fill.kind;
@@ -195,8 +276,11 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
         built.bodies.push_back(rep);
     }
     // Zones: parts of the bodies regrouped by where their particles' centres lie.
-    for (const ZoneSpec& z : sc.zones) {
-        const Region region(z.region, dim, sc.file.string());
+    for (std::size_t zi = 0; zi < sc.zones.size(); ++zi) {
+        const ZoneSpec& z = sc.zones[zi];
+        const Region region(z.region, dim, [&](const std::string& key, std::string message) {
+            return sc.locate(fmt::format("zone[{}].region.{}", zi, key), std::move(message));
+        });
         std::vector<int> of;
         for (const auto& g : z.of) of.push_back(group_of(g));
         const int grp = group_of(z.group);
@@ -209,7 +293,10 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
             if (mat >= 0) c.material = mat;
             ++moved;
         }
-        if (moved == 0) spdlog::warn("zone \"{}\" (line {}): no particle's centre lies in its region", z.group, z.line);
+        if (moved == 0)
+            throw InputError(sc.locate(fmt::format("zone[{}].region", zi),
+                                       fmt::format("no particle{} has its centre in this region, so group \"{}\" would be empty; "
+                                                   "expected a region over the bodies' particles", z.of.empty() ? "" : " of the groups in `of`", z.group)));
     }
     for (const auto& p : sc.particles) {
         Vec3 pos = p.position;
@@ -230,6 +317,10 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
             P.angular_velocity[i].x = P.angular_velocity[i].z = 0;
         }
         P.set_solid(i, c.radius, m.density, dim, c.fixed);
+        if (!(std::isfinite(P.mass[i]) && P.mass[i] > 0 && std::isfinite(P.inertia[i]) && P.inertia[i] > 0))
+            throw InputError(sc.locate(fmt::format("material[{}].density", c.material),
+                                       fmt::format("{:g} kg/m3 gives a particle of radius {:g} m a mass of {:g} kg and a moment of inertia of {:g} kg m2; "
+                                                   "expected a density that gives finite, positive values", m.density, c.radius, P.mass[i], P.inertia[i])));
         P.material[i] = c.material;
         P.group[i] = c.group;
         P.contact_class[i] = class_of(c.material, c.group);
@@ -265,8 +356,18 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
     // Terrain: the raster's surface as a mesh wall (resampled first if asked).
     if (sc.terrain) {
         const auto& t = *sc.terrain;
-        terrain::Raster dem = terrain::read_raster(t.file);
-        if (t.cell_size) dem = terrain::resample(dem, *t.cell_size);
+        // A raster without georeference takes cell_size as its cell size; one with it is resampled.
+        terrain::Raster dem = terrain::read_raster(t.file, 1, t.cell_size);
+        if (t.cell_size && dem.georeferenced) {
+            const double cells = std::round((dem.xmax() - dem.xmin()) / *t.cell_size) * std::round((dem.ymax() - dem.ymin()) / *t.cell_size);
+            const double memory = static_cast<double>(available_memory_bytes()), needed = cells * terrain::bytes_per_terrain_cell;
+            if (cells > 2e9 || (memory > 0 && needed > memory))
+                throw InputError(sc.locate("terrain.cell_size", fmt::format("{:g} m would make the terrain {:.3g} cells (about {} as facets), more than {}; "
+                                                                             "expected a cell size nearer the raster's {:g} m",
+                                                                             *t.cell_size, cells, format_bytes(needed),
+                                                                             cells > 2e9 ? std::string("a grid can index") : format_bytes(memory) + " of memory available", dem.dx)));
+            dem = terrain::resample(dem, *t.cell_size);
+        }
         const int mat = material_index.at(t.material), grp = group_of(t.group);
         dem::MeshWall m;
         m.name = "terrain";
@@ -289,9 +390,9 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
         for (int b = 0; b < nc; ++b) {
             const MaterialSpec& mb = sc.materials[static_cast<std::size_t>(class_key[static_cast<std::size_t>(b)].first)];
             if (ma.damping_is_rate != mb.damping_is_rate) {
-                throw InputError(Diagnostic{sc.file.string(), mb.line, 1, fmt::format("material.{}", mb.name),
-                                            fmt::format("damping is given as a rate in one of \"{}\" and \"{}\" and as a ratio in the other; "
-                                                        "expected the same style for materials that touch", ma.name, mb.name)});
+                throw InputError(sc.locate(fmt::format("material[{}]", class_key[static_cast<std::size_t>(b)].first),
+                                       fmt::format("damping is given as a rate in one of \"{}\" and \"{}\" and as a ratio in the other; "
+                                                   "expected the same style for materials that touch", ma.name, mb.name)));
             }
             LinearContact::Params p = mixed_contact(ma, mb);
             const std::string& ga = built.group_names[static_cast<std::size_t>(class_key[static_cast<std::size_t>(a)].second)];
@@ -305,6 +406,11 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
                 if (c.shear_damping) { p.shear_damping = *c.shear_damping; p.damping_is_rate = false; }
                 if (c.rolling_friction) p.rolling_friction = *c.rolling_friction;
             }
+            if (!(std::isfinite(p.normal_stiffness) && p.normal_stiffness > 0 && std::isfinite(p.shear_stiffness)))
+                throw InputError(sc.locate(fmt::format("material[{}].normal_stiffness", class_key[static_cast<std::size_t>(a)].first),
+                                           fmt::format("the contact of \"{}\" and \"{}\" gets a normal stiffness of {:g} N/m and a shear stiffness of {:g} N/m "
+                                                       "(the two bodies' springs in series); expected stiffnesses that give finite values", ma.name, mb.name,
+                                                       p.normal_stiffness, p.shear_stiffness)));
             solver.contact_table[static_cast<std::size_t>(a * nc + b)] = p;
         }
     }
@@ -342,16 +448,20 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
 
     built.critical_dt = solver.critical_time_step();
     built.dt_auto = !sc.simulation.dt.has_value();
+    if (!(std::isfinite(built.critical_dt) && built.critical_dt > 0))
+        throw InputError(sc.locate("simulation", fmt::format("the critical time step sqrt(m/k) of the stiffest contact is {:g} s; expected a finite, positive "
+                                                              "time step: check the materials' densities and stiffnesses", built.critical_dt)));
     if (sc.simulation.dt) {
         if (*sc.simulation.dt > built.critical_dt) {
-            throw InputError(Diagnostic{sc.file.string(), sc.simulation.dt_line, sc.simulation.dt_column, "simulation.dt",
-                                        fmt::format("{:.4g} s is above the critical time step {:.4g} s (sqrt(m/k) of the stiffest contact); "
-                                                    "expected dt <= {:.4g} s, or dt = \"auto\"", *sc.simulation.dt, built.critical_dt, built.critical_dt)});
+            throw InputError(sc.locate("simulation.dt",
+                                       fmt::format("{:.4g} s is above the critical time step {:.4g} s (sqrt(m/k) of the stiffest contact); "
+                                                   "expected dt <= {:.4g} s, or dt = \"auto\"", *sc.simulation.dt, built.critical_dt, built.critical_dt)));
         }
         solver.settings.dt = *sc.simulation.dt;
     } else {
         solver.settings.dt = sc.simulation.dt_safety * built.critical_dt;
     }
+    built.monitors = monitor_targets(sc, built);
     if (deferred) {
         solver.bonds.clear();
         solver.anchors.clear();
@@ -446,8 +556,8 @@ void install_bonds_and_anchors(BuiltSimulation& built, const Scenario& sc, bool 
                     if (d2 < best_d) { best_d = d2; best = static_cast<std::int64_t>(i); }
                 }
                 if (best < 0)
-                    throw InputError(Diagnostic{sc.file.string(), a.line, 1, fmt::format("anchor[{}].group", ai),
-                                                fmt::format("group \"{}\" has no particles to anchor; expected a group of a [[body]] or [[particle]]", a.group)});
+                    throw InputError(sc.locate(fmt::format("anchor[{}].group", ai),
+                                               fmt::format("group \"{}\" has no particles to anchor; expected a group of a [[body]] or [[particle]]", a.group)));
                 dem::Anchor an;
                 an.i = static_cast<std::int32_t>(best);
                 an.ground = head + a.length * dir;

@@ -24,11 +24,18 @@ struct BodyReport {
     bool settled = true;             // deposit fills: came to rest before fill.max_time
 };
 
+/// What a [[monitor]] follows: one particle (by id) or the mean of a group.
+struct MonitorTarget {
+    std::int64_t id = -1;  // a particle target
+    int group = -1;        // a group target (index into group_names)
+};
+
 struct BuiltSimulation {
     dem::Solver solver;
     std::vector<std::string> group_names;     // index = particles.group
     std::vector<std::string> material_names;  // index = particles.material
     std::vector<BodyReport> bodies;
+    std::vector<MonitorTarget> monitors;     // per [[monitor]], resolved and checked at build
     std::optional<terrain::Raster> terrain;  // the terrain grid as used (resampled), for deposit maps
     Real critical_dt = 0;
     bool dt_auto = true;
@@ -52,7 +59,14 @@ dem::LinearContact::Params mixed_contact(const MaterialSpec& a, const MaterialSp
 /// a group would carry two particle-mode laws.
 std::vector<std::int32_t> friction_models_of_pairs(const BuiltSimulation& built, const Scenario& sc, const std::vector<StrengthScaling::Pair>& stage);
 
-/// Builds the solver. threads: 0 = all cores. Throws InputError (e.g. dt above the critical step).
+/// Bytes a particle takes in a run, for refusing a scene that would not fit in memory before it
+/// is filled: the collapse benchmark measured 2.5 kB a particle (bench/RESULTS.md, d3b5237, one
+/// thread); the margin covers the fills' temporaries and a second thread's buffers.
+inline constexpr double bytes_per_particle = 3000;
+
+/// Builds the solver and checks everything that needs the built model (monitor targets, finite
+/// masses and time step, the scene's size against memory); every error is located in the
+/// scenario like the parser's. threads: 0 = all cores.
 BuiltSimulation build_simulation(const Scenario& sc, int threads);
 
 /// Makes the [[bond]]s and [[anchor]]s on the particles' current positions: at build, or at the

@@ -6,6 +6,7 @@
 #include <spdlog/spdlog.h>
 
 #include "talus/core/error.hpp"
+#include "talus/core/interrupt.hpp"
 #include "talus/core/rng.hpp"
 #include "talus/dem/solver.hpp"
 #include "talus/geometry/solid.hpp"
@@ -25,14 +26,31 @@ std::vector<Real> draw_radii(const FillSpec& f, Real volume, int dim, Rng& rng) 
     while (f.count ? radii.size() < static_cast<std::size_t>(*f.count) : total < volume) {
         radii.push_back(f.radius_min == f.radius_max ? f.radius_min : rng.uniform(f.radius_min, f.radius_max));
         total += geometry::ball_volume(radii.back(), dim);
-        if (radii.size() > 50'000'000) throw InputError(Diagnostic{"", 0, 0, "fill", "more than 50 million particles; expected larger radii"});
     }
     return radii;
 }
 
+/// The mean volume of a ball with radius uniform in [rmin, rmax] (the mean of r^3, or r^2 in 2D).
+Real mean_ball_volume(Real rmin, Real rmax, int dim) {
+    if (rmax <= rmin) return geometry::ball_volume(rmin, dim);
+    const int k = dim + 1;  // the integral of r^dim is r^(dim+1) / (dim+1)
+    const Real mean_power = (std::pow(rmax, k) - std::pow(rmin, k)) / (k * (rmax - rmin));
+    return geometry::ball_volume(1, dim) * mean_power;
+}
+
+/// Share of the box around the region that the deposit fill rains into (the cut removes the rest).
+Real deposit_footprint(const Region& region) {
+    const Vec3 lo = region.lower(), hi = region.upper();
+    const Real box_area = region.dimension() == 2 ? hi.x - lo.x : (hi.x - lo.x) * (hi.y - lo.y);
+    return std::clamp(region.map_area() / box_area, 0.05, 1.0);
+}
+constexpr Real deposit_overfill = 1.3;  // rain 30 % more than a loose packing of the region holds
+Real deposit_rain_porosity(int dim) { return dim == 3 ? 0.42 : 0.2; }  // a loose random packing
+
 /// Random centres where `place` accepts the particle, in the box [lo, hi].
 void scatter(std::vector<Sphere>& out, const std::vector<Real>& radii, Vec3 lo, Vec3 hi, int dim, Rng& rng, const Projection& place) {
     for (Real r : radii) {
+        throw_if_interrupted();
         for (int attempt = 0;; ++attempt) {
             if (attempt == 20000)
                 throw InputError(Diagnostic{"", 0, 0, "fill", fmt::format("found no place for a particle of radius {:.3g} m in 20000 tries; "
@@ -59,6 +77,7 @@ Real relax(std::vector<Sphere>& s, Vec3 lo, Vec3 hi, int dim, Real tolerance, in
     const int growth_sweeps = std::min(200, max_sweeps / 4);
     Real max_overlap = 0;
     for (int sweep = 0;; ++sweep) {
+        throw_if_interrupted();
         const Real scale = sweep < growth_sweeps ? 0.8 + 0.2 * sweep / growth_sweeps : 1.0;
         grid.build(s.size(), [&](std::size_t i) { return s[i].position; });
         max_overlap = 0;
@@ -92,6 +111,21 @@ Real relax(std::vector<Sphere>& s, Vec3 lo, Vec3 hi, int dim, Real tolerance, in
 }
 
 }  // namespace
+
+Real estimated_particle_count(const FillSpec& f, const Region& region) {
+    const int dim = region.dimension();
+    const Real volume = region.volume();
+    if (f.kind == "lattice") {
+        const Real s = f.spacing.value_or(2 * f.radius);
+        // The space one site takes: s^3 cubic, s^3 / sqrt(2) hexagonal close packed (2D: s^2, s^2 sqrt(3) / 2).
+        const Real cell = f.packing == "cubic" ? std::pow(s, dim) : (dim == 3 ? s * s * s / std::sqrt(2.0) : s * s * std::sqrt(3.0) / 2);
+        return volume / cell;
+    }
+    if (f.count) return static_cast<Real>(*f.count);
+    const Real ball = mean_ball_volume(f.radius_min, f.radius_max, dim);
+    if (f.kind == "random") return (1 - f.porosity) * volume / ball;
+    return deposit_overfill * (1 - deposit_rain_porosity(dim)) * volume / deposit_footprint(region) / ball;
+}
 
 FillResult fill_lattice(const FillSpec& f, const Region& region, std::uint64_t seed) {
     const int dim = region.dimension();
@@ -199,10 +233,8 @@ FillResult fill_deposit(const FillSpec& f, const Region& region, std::uint64_t s
     const Vec3 lo = region.lower(), hi = region.upper();
     // Enough rain to overfill the region at a loose random packing, in a column over its box's
     // floor: the part falling outside the body's footprint is cut away, so it is added.
-    const Real guess_porosity = dim == 3 ? 0.42 : 0.2;
     const Real box_area = dim == 2 ? hi.x - lo.x : (hi.x - lo.x) * (hi.y - lo.y);
-    const Real footprint = std::clamp(region.map_area() / box_area, 0.05, 1.0);
-    std::vector<Real> radii = draw_radii(f, 1.3 * (1 - guess_porosity) * region.volume() / footprint, dim, rng);
+    std::vector<Real> radii = draw_radii(f, deposit_overfill * (1 - deposit_rain_porosity(dim)) * region.volume() / deposit_footprint(region), dim, rng);
     Real solid = 0;
     for (Real r : radii) solid += geometry::ball_volume(r, dim);
     const Real rain_height = solid / (0.3 * box_area) + 4 * f.radius_max;
@@ -270,6 +302,7 @@ FillResult fill_deposit(const FillSpec& f, const Region& region, std::uint64_t s
     // Steps until the fastest particle is below rest_speed (after min_time) or max_time passes.
     auto settle = [&](dem::Solver& solver, Real min_time) {
         while (solver.time() < max_time) {
+            throw_if_interrupted();
             for (int k = 0; k < 200; ++k) solver.step();
             if (solver.time() < min_time) continue;
             Real vmax = 0;

@@ -22,6 +22,11 @@ struct FillResult {
     std::size_t removed = 0;   // deposit: particles cut away (outside or above the top); random: jammed ones dropped
 };
 
+/// About how many particles the fill will make in the region, computed without making them
+/// (the region's volume over the space a particle takes in the packing), so that a scene too
+/// large for the machine is refused before it is allocated.
+Real estimated_particle_count(const FillSpec& f, const Region& region);
+
 /// Lattice sites where the region holds a particle, x fastest, then y, then z.
 FillResult fill_lattice(const FillSpec& f, const Region& region, std::uint64_t seed);
 

@@ -16,10 +16,8 @@ namespace {
 constexpr Real nan = std::numeric_limits<Real>::quiet_NaN();
 }
 
-Region::Region(const RegionSpec& spec, int dimension, const std::string& where) : m_spec(spec), m_dim(dimension) {
-    auto fail = [&](const std::string& key, const std::string& what) {
-        throw InputError(Diagnostic{where, spec.line, 1, "region." + key, what});
-    };
+Region::Region(const RegionSpec& spec, int dimension, const Locator& locate) : m_spec(spec), m_dim(dimension) {
+    auto fail = [&](const std::string& key, const std::string& what) { throw InputError(locate(key, what)); };
     if (spec.kind == "box") {
         m_lower = spec.min;
         m_upper = spec.max;

@@ -3,6 +3,7 @@
 // elevation rasters (the pre-event surface and the sliding surface) or a map-view polygon
 // extruded between a z range or between surfaces. In 2D (disks in the x-z plane) rasters are
 // read along the profile y = 0 and volumes are areas times the unit thickness.
+#include <functional>
 #include <optional>
 #include <string>
 
@@ -14,9 +15,11 @@ namespace talus::scenario {
 
 class Region {
 public:
-    /// Loads the rasters and polygon the spec names; throws InputError naming `where` (the
-    /// scenario file) and the key for mismatched grids, nodata inside the area used, an empty body.
-    Region(const RegionSpec& spec, int dimension, const std::string& where);
+    /// Says where an error about one of the region's keys ("top", "polygon") was given.
+    using Locator = std::function<Diagnostic(const std::string& key, std::string message)>;
+    /// Loads the rasters and polygon the spec names; throws InputError located by `locate` for
+    /// mismatched grids, nodata inside the area used, an empty body.
+    Region(const RegionSpec& spec, int dimension, const Locator& locate);
 
     const std::string& kind() const { return m_spec.kind; }
     int dimension() const { return m_dim; }

@@ -36,6 +36,34 @@ fs::path Scenario::resolve(const fs::path& p) const {
     return file.parent_path() / p;
 }
 
+Diagnostic Scenario::locate(const std::string& key, std::string message) const {
+    // "a[1].b.c": try it, then "a[1].b", then "a[1]".
+    for (std::string k = key; !k.empty();) {
+        if (const auto it = positions.find(k); it != positions.end())
+            return Diagnostic{display_name, it->second.line, it->second.column, key, std::move(message)};
+        const auto dot = k.find_last_of('.');
+        k = dot == std::string::npos ? std::string() : k.substr(0, dot);
+    }
+    return Diagnostic{display_name, 0, 0, key, std::move(message)};
+}
+
+std::vector<fs::path> Scenario::input_files() const {
+    std::vector<fs::path> out;
+    if (file.string().find("<embedded>") == std::string::npos) out.push_back(file);
+    if (terrain) out.push_back(terrain->file);
+    auto region = [&](const RegionSpec& r) {
+        for (const fs::path* f : {&r.top, &r.bottom, &r.polygon})
+            if (!f->empty()) out.push_back(*f);
+    };
+    for (const auto& b : bodies) region(b.region);
+    for (const auto& z : zones) region(z.region);
+    for (const auto& w : walls)
+        if (w.kind == "mesh") out.push_back(w.file);
+    std::sort(out.begin(), out.end());
+    out.erase(std::unique(out.begin(), out.end()), out.end());
+    return out;
+}
+
 const MaterialSpec* Scenario::material(const std::string& name) const {
     for (const auto& m : materials)
         if (m.name == name) return &m;
@@ -89,6 +117,7 @@ void parse_simulation(TableReader& r, SimulationSpec& s, bool staged) {
     s.gravity = r.vec3("gravity", Dimension::acceleration, false).value_or(s.gravity);
     s.seed = r.integer("seed", false).value_or(1);
     s.threads = static_cast<int>(r.integer("threads", false, {0.0, 4096.0, false, "a thread count >= 0 (0 = all cores)"}).value_or(0));
+    s.max_particles = r.integer("max_particles", false, {1.0, 1e12, false, "a particle count >= 1"}).value_or(s.max_particles);
     s.skin = r.quantity("skin", Dimension::length, false, positive("a neighbour skin > 0"));
     r.check_unknown();
 }
@@ -102,10 +131,9 @@ void parse_output(TableReader& r, OutputSpec& o) {
     if (auto f = r.strings("fields", false)) {
         const auto& known = known_frame_fields();
         for (const auto& name : *f) {
-            if (name == "friction" || name == "stress") {
+            if (name == "stress") {
                 r.diagnostics().error(r.where("fields"), r.key_path("fields"),
-                                      fmt::format("\"{}\" needs a capability this build does not have yet (friction laws, stress); {}", name,
-                                                  known_names_hint(name, known)));
+                                      fmt::format("\"stress\" (the stress tensor) is not available yet in this build; {}", known_names_hint(name, known)));
             } else if (std::find(known.begin(), known.end(), name) == known.end()) {
                 r.diagnostics().error(r.where("fields"), r.key_path("fields"), fmt::format("unknown field \"{}\"; {}", name, known_names_hint(name, known)));
             }
@@ -272,6 +300,7 @@ void parse_bond_strength(TableReader& r, Real& tensile, Real& cohesion, Real& sh
 Scenario parse_scenario_text(const std::string& text, const std::string& display_name, const fs::path& base_dir) {
     Scenario sc;
     sc.file = base_dir / fs::path(display_name).filename();
+    sc.display_name = display_name;
     sc.source_text = text;
     Diagnostics d(display_name);
     toml::table root;
@@ -719,6 +748,7 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
 
     if (sc.bodies.empty() && sc.particles.empty() && d.empty()) d.error("body", "the scenario has no particles; expected at least one [[body]] or [[particle]]");
     d.throw_if_any();
+    sc.positions = d.positions();
     return sc;
 }
 

@@ -2,10 +2,12 @@
 // The scenario: a validated, SI-unit description of a run (see docs/scenario.md).
 #include <filesystem>
 #include <limits>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "talus/core/error.hpp"
 #include "talus/core/vec3.hpp"
 #include "talus/dem/linear_contact.hpp"
 #include "talus/dem/parallel_bond.hpp"
@@ -25,6 +27,7 @@ struct SimulationSpec {
     Vec3 gravity{0, 0, -9.81};
     std::int64_t seed = 1;
     int threads = 0;                // 0 = all cores
+    std::int64_t max_particles = 50'000'000;  // a scene estimated larger is refused before it is filled (a typo'd radius)
     std::optional<Real> skin;       // neighbour skin [m]
 };
 
@@ -240,7 +243,9 @@ struct CheckpointSpec {
 
 struct Scenario {
     std::filesystem::path file;     // where it was read from ("<embedded>" for the default)
+    std::string display_name;       // the file as the user named it (errors start with it)
     std::string source_text;        // the TOML as given
+    std::map<std::string, SourcePosition> positions;  // key path (as in errors) -> where it was given
     SimulationSpec simulation;
     OutputSpec output;
     std::vector<MaterialSpec> materials;
@@ -261,6 +266,11 @@ struct Scenario {
     DepositSpec deposit;
 
     std::filesystem::path resolve(const std::filesystem::path& p) const;  // relative to the file
+    /// An error about `key` found after parsing (in the built model), located where the key was
+    /// given, or where the nearest enclosing table was: "slope.toml:41:10: monitor[0].target.id: ...".
+    Diagnostic locate(const std::string& key, std::string message) const;
+    /// Every file the scenario reads: the scenario itself (unless embedded), rasters, polygons, meshes.
+    std::vector<std::filesystem::path> input_files() const;
     const MaterialSpec* material(const std::string& name) const;
 };
 

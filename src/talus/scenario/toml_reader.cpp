@@ -15,6 +15,10 @@ void Diagnostics::error(std::string key, std::string message) {
     m_list.push_back(Diagnostic{m_file, 0, 0, std::move(key), std::move(message)});
 }
 
+void Diagnostics::record(const std::string& key_path, const toml::source_region& where) {
+    m_positions.try_emplace(key_path, SourcePosition{static_cast<int>(where.begin.line), static_cast<int>(where.begin.column)});
+}
+
 void Diagnostics::throw_if_any() const {
     if (!m_list.empty()) throw InputError(m_list);
 }
@@ -70,7 +74,9 @@ std::string known_names_hint(std::string_view word, const std::vector<std::strin
 }
 
 TableReader::TableReader(const toml::table& table, std::string path, Diagnostics& diags)
-    : m_table(&table), m_path(std::move(path)), m_diags(&diags) {}
+    : m_table(&table), m_path(std::move(path)), m_diags(&diags) {
+    m_diags->record(m_path, table.source());
+}
 
 std::string TableReader::key_path(std::string_view key) const {
     return m_path.empty() ? std::string(key) : fmt::format("{}.{}", m_path, key);
@@ -78,7 +84,9 @@ std::string TableReader::key_path(std::string_view key) const {
 
 const toml::node* TableReader::node(std::string_view key) {
     m_used.emplace(key);
-    return m_table->get(key);
+    const toml::node* n = m_table->get(key);
+    if (n) m_diags->record(key_path(key), n->source());
+    return n;
 }
 
 toml::source_region TableReader::where(std::string_view key) const {

@@ -2,6 +2,7 @@
 // Reading TOML tables with validation: every error names file:line:column, the key, the value
 // and what was expected; unknown keys get a "did you mean" hint. Errors are collected, so a
 // user sees all of them at once.
+#include <map>
 #include <optional>
 #include <set>
 #include <string>
@@ -18,6 +19,9 @@ namespace talus::scenario {
 class Diagnostics {
 public:
     explicit Diagnostics(std::string file) : m_file(std::move(file)) {}
+    /// Records where `key_path` was given, for errors found after parsing (Scenario::locate).
+    void record(const std::string& key_path, const toml::source_region& where);
+    const std::map<std::string, SourcePosition>& positions() const { return m_positions; }
     void error(const toml::source_region& where, std::string key, std::string message);
     void error(std::string key, std::string message);  // no position known
     bool empty() const { return m_list.empty(); }
@@ -28,6 +32,7 @@ public:
 private:
     std::string m_file;
     std::vector<Diagnostic> m_list;
+    std::map<std::string, SourcePosition> m_positions;
 };
 
 /// Closest of `known` to `word` (edit distance <= 2 or a shared prefix), or "".

@@ -5,9 +5,12 @@
 #include <cpl_conv.h>
 #include <fmt/format.h>
 #include <gdal_priv.h>
+#include <atomic>
+#include <cpl_vsi.h>
 #include <mutex>
 
 #include "talus/core/error.hpp"
+#include "talus/core/files.hpp"
 
 namespace talus::terrain {
 
@@ -42,7 +45,7 @@ double Raster::sample(double x, double y) const {
     return (1 - tr) * ((1 - tc) * a + tc * b) + tr * ((1 - tc) * d + tc * e);
 }
 
-Raster read_raster(const std::filesystem::path& file, int band) {
+Raster read_raster(const std::filesystem::path& file, int band, std::optional<double> cell_size) {
     register_drivers();
     const std::string name = file.string();
     if (!std::filesystem::exists(file)) fail(name, "the raster file does not exist");
@@ -55,7 +58,12 @@ Raster read_raster(const std::filesystem::path& file, int band) {
     if (band < 1 || band > ds->GetRasterCount()) fail(name, fmt::format("has {} band(s); band {} was asked for", ds->GetRasterCount(), band));
     double gt[6];
     if (ds->GetGeoTransform(gt) != CE_None) {
-        gt[0] = 0; gt[1] = 1; gt[2] = 0; gt[3] = r.rows; gt[4] = 0; gt[5] = -1;  // GDAL's default: pixel units
+        // GDAL's default would be 1 m pixels: a silent guess at the scale of the whole landslide.
+        if (!cell_size)
+            fail(name, "has no georeference (no geotransform), so its cell size is unknown; expected a georeferenced raster (a GeoTIFF with "
+                       "its geotransform, an ESRI ASCII grid), or terrain.cell_size to give the cell size (its lower-left corner is then at x = 0, y = 0)");
+        gt[0] = 0; gt[1] = *cell_size; gt[2] = 0; gt[3] = r.rows * *cell_size; gt[4] = 0; gt[5] = -*cell_size;
+        r.georeferenced = false;
     }
     if (gt[2] != 0 || gt[4] != 0)
         fail(name, fmt::format("has a rotated geotransform (terms {}, {}); expected a north-up grid: warp it first, e.g. gdalwarp", gt[2], gt[4]));
@@ -75,16 +83,33 @@ Raster read_raster(const std::filesystem::path& file, int band) {
     return r;
 }
 
+std::vector<std::filesystem::path> dataset_files(const std::filesystem::path& file) {
+    register_drivers();
+    std::vector<std::filesystem::path> out{file};
+    GDALDataset* ds = static_cast<GDALDataset*>(GDALOpenEx(file.c_str(), GDAL_OF_RASTER | GDAL_OF_VECTOR | GDAL_OF_READONLY, nullptr, nullptr, nullptr));
+    if (!ds) return out;
+    char** list = ds->GetFileList();
+    for (char** f = list; f && *f; ++f)
+        if (std::filesystem::path(*f) != file) out.emplace_back(*f);
+    CSLDestroy(list);
+    GDALClose(ds);
+    return out;
+}
+
 void write_geotiff(const std::filesystem::path& file, const Raster& raster) {
     register_drivers();
     GDALDriver* drv = GetGDALDriverManager()->GetDriverByName("GTiff");
-    if (!drv) throw std::runtime_error("GDAL has no GTiff driver");
-    const std::string tmp = file.string() + ".tmp.tif";
+    if (!drv) throw OutputError(file.string(), "GDAL has no GTiff driver");
+    // Encoded in memory, then written through the checked writer: a full disk or an I/O error
+    // is reported, and the file is whole or absent.
+    static std::atomic<unsigned> serial{0};
+    const std::string mem = fmt::format("/vsimem/talus_{}_{}.tif", reinterpret_cast<std::uintptr_t>(&raster), serial++);
     char** options = nullptr;
     options = CSLSetNameValue(options, "COMPRESS", "DEFLATE");
-    GDALDataset* ds = drv->Create(tmp.c_str(), raster.cols, raster.rows, 1, GDT_Float64, options);
+    CPLErrorReset();
+    GDALDataset* ds = drv->Create(mem.c_str(), raster.cols, raster.rows, 1, GDT_Float64, options);
     CSLDestroy(options);
-    if (!ds) throw std::runtime_error(fmt::format("{}: cannot create the GeoTIFF ({})", file.string(), CPLGetLastErrorMsg()));
+    if (!ds) throw OutputError(file.string(), fmt::format("GDAL cannot create the GeoTIFF ({})", CPLGetLastErrorMsg()));
     double gt[6] = {raster.x0, raster.dx, 0, raster.y0, 0, raster.dy};
     ds->SetGeoTransform(gt);
     if (!raster.projection.empty()) ds->SetProjection(raster.projection.c_str());
@@ -93,8 +118,12 @@ void write_geotiff(const std::filesystem::path& file, const Raster& raster) {
     const CPLErr err = b->RasterIO(GF_Write, 0, 0, raster.cols, raster.rows, const_cast<double*>(raster.values.data()), raster.cols,
                                    raster.rows, GDT_Float64, 0, 0);
     GDALClose(ds);
-    if (err != CE_None) throw std::runtime_error(fmt::format("{}: writing the GeoTIFF failed", file.string()));
-    std::filesystem::rename(tmp, file);
+    vsi_l_offset size = 0;
+    GByte* bytes = VSIGetMemFileBuffer(mem.c_str(), &size, FALSE);
+    struct Unlink { const std::string& f; ~Unlink() { VSIUnlink(f.c_str()); } } unlink{mem};
+    if (err != CE_None || CPLGetLastErrorType() >= CE_Failure || !bytes || size == 0)
+        throw OutputError(file.string(), fmt::format("encoding the GeoTIFF failed ({})", CPLGetLastErrorMsg()));
+    write_file_atomically(file, std::string_view(reinterpret_cast<const char*>(bytes), static_cast<std::size_t>(size)));
 }
 
 Raster resample(const Raster& in, double cell) {

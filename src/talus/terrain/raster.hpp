@@ -16,6 +16,7 @@ struct Raster {
     double dx = 1, dy = -1;   // cell size; dy < 0 for north-up
     std::string projection;   // WKT, may be empty
     std::optional<double> nodata;
+    bool georeferenced = true;   // false: the file had no geotransform, and the cell size was given
     std::vector<double> values;  // row-major, rows * cols
 
     double& at(int col, int row) { return values[static_cast<std::size_t>(row) * static_cast<std::size_t>(cols) + static_cast<std::size_t>(col)]; }
@@ -32,8 +33,17 @@ struct Raster {
 };
 
 /// Reads band `band` (1-based). Throws InputError naming the file for an unreadable file, a
-/// rotated or south-up geotransform, or a missing band.
-Raster read_raster(const std::filesystem::path& file, int band = 1);
+/// rotated or south-up geotransform, a missing band, or no geotransform at all: a raster without
+/// georeference is read only when `cell_size` is given, with its lower-left corner at (0, 0).
+Raster read_raster(const std::filesystem::path& file, int band = 1, std::optional<double> cell_size = std::nullopt);
+
+/// Memory a terrain grid cell takes as a heightfield wall (the value, a vertex, two facets and
+/// their edges, the deposit maps), for refusing a resampling that would not fit.
+inline constexpr double bytes_per_terrain_cell = 160;
+
+/// The files a GDAL dataset consists of (a shapefile's .shp, .shx, .dbf, .prj; a grid's .prj or
+/// .aux.xml), the named file first; just the file where GDAL cannot open it.
+std::vector<std::filesystem::path> dataset_files(const std::filesystem::path& file);
 
 /// Writes a single-band Float64 GeoTIFF with the raster's georeference and nodata (atomically:
 /// a temporary file renamed into place).
