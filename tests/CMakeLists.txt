@@ -24,3 +24,15 @@ add_test(NAME validation COMMAND talus_validation_tests --gtest_filter=-*Long*)
 set_tests_properties(validation PROPERTIES LABELS "validation")
 add_test(NAME validation_long COMMAND talus_validation_tests --gtest_filter=*Long*)
 set_tests_properties(validation_long PROPERTIES LABELS "long")
+
+# Robustness: the program as a careless user, a fuzzer and a failing machine meet it (issue 17).
+# Not under the sanitizers (hundreds of runs); *Long* cases only in `make test-all`.
+file(GLOB robustness_sources CONFIGURE_DEPENDS robustness/*.cpp)
+add_executable(talus_robustness_tests ${robustness_sources})
+target_link_libraries(talus_robustness_tests PRIVATE talus_test_support)
+target_compile_options(talus_robustness_tests PRIVATE ${TALUS_WARNINGS})
+add_dependencies(talus_robustness_tests talus_app)
+add_test(NAME robustness COMMAND talus_robustness_tests --gtest_filter=-*Long*)
+set_tests_properties(robustness PROPERTIES LABELS "robustness")
+add_test(NAME robustness_long COMMAND talus_robustness_tests --gtest_filter=*Long*)
+set_tests_properties(robustness_long PROPERTIES LABELS "long")

@@ -20,6 +20,7 @@
 #include "talus/backend/cuda.hpp"
 #endif
 #include "talus/core/error.hpp"
+#include "talus/core/files.hpp"
 #include "talus/core/interrupt.hpp"
 #include "talus/core/log.hpp"
 #include "talus/io/run.hpp"
@@ -152,12 +153,9 @@ int lab_command(const std::string& file, calibrate::LabOptions opt, const std::s
         throw InputError(Diagnostic{"", 0, 0, "--normal-stress", "direct shear needs at least one normal stress, e.g. --normal-stress \"1 MPa\""});
     auto write_curve = [&](const std::string& name, const std::string& header, const auto& curve) {
         if (csv_prefix.empty()) return;
-        const std::string path = csv_prefix + name + ".csv";
-        std::FILE* f = std::fopen(path.c_str(), "w");
-        if (!f) throw InputError(Diagnostic{path, 0, 0, "--csv", "cannot write this file"});
-        fmt::print(f, "{}\n", header);
-        for (const auto& c : curve) fmt::print(f, "{:.8g},{:.8g},{:.8g}\n", c[0], c[1], c[2]);
-        std::fclose(f);
+        std::string text = header + "\n";
+        for (const auto& c : curve) text += fmt::format("{:.8g},{:.8g},{:.8g}\n", c[0], c[1], c[2]);
+        write_file_atomically(csv_prefix + name + ".csv", text);
     };
     io::JsonObject j;
     j.add("group", opt.group);
@@ -389,9 +387,7 @@ int cracks_command(const CrackCommand& o) {
                              c.breaks, c.length, c.centroid.x, c.centroid.y, c.centroid.z, c.dip_deg, c.end_a.x, c.end_a.y, c.end_a.z, c.end_b.x, c.end_b.y, c.end_b.z);
     }
     if (!o.csv.empty()) {
-        std::ofstream out(o.csv);
-        out << table;
-        if (!out) throw InputError(Diagnostic{o.csv, 0, 0, "--csv", "cannot write this file"});
+        write_file_atomically(o.csv, table);
         spdlog::info("wrote {}", o.csv);
     }
     if (o.json) {

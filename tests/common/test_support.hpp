@@ -1,6 +1,15 @@
 #pragma once
 // Helpers shared by the tests: build a simulation from TOML text, step it, run the CLI.
+#include <chrono>
+#include <csignal>
 #include <cstdlib>
+#include <cstring>
+#include <fcntl.h>
+#include <fmt/format.h>
+#include <sys/resource.h>
+#include <thread>
+#include <unistd.h>
+#include <vector>
 #include <fstream>
 #include <iterator>
 #include <sys/wait.h>
@@ -58,6 +67,96 @@ inline int run_cli(const std::string& args, const std::filesystem::path& log) {
     const std::string cmd = std::string(TALUS_EXE) + " " + args + " > " + log.string() + " 2>&1";
     const int rc = std::system(cmd.c_str());
     return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+/// The talus program as a child process, with limits set in the child (address space, file
+/// size) and output to a log: for tests of signals, locks, full disks and memory limits.
+struct ProcessLimits {
+    std::uint64_t memory = 0;     // RLIMIT_AS [bytes]; 0: none
+    std::uint64_t file_size = 0;  // RLIMIT_FSIZE [bytes] (writes beyond fail with EFBIG); 0: none
+    std::filesystem::path cwd;    // empty: the test's
+};
+
+inline ProcessLimits memory_limit(std::uint64_t bytes) { ProcessLimits l; l.memory = bytes; return l; }
+inline ProcessLimits file_size_limit(std::uint64_t bytes) { ProcessLimits l; l.file_size = bytes; return l; }
+inline ProcessLimits in_directory(const std::filesystem::path& cwd) { ProcessLimits l; l.cwd = cwd; return l; }
+
+class Process {
+public:
+    using Limits = ProcessLimits;
+    Process(const std::vector<std::string>& args, const std::filesystem::path& log, const Limits& limits = Limits{}) {
+        m_start = std::chrono::steady_clock::now();
+        m_pid = ::fork();
+        if (m_pid == 0) {
+            if (!limits.cwd.empty() && ::chdir(limits.cwd.c_str()) != 0) ::_exit(120);
+            if (limits.memory) { rlimit r{limits.memory, limits.memory}; ::setrlimit(RLIMIT_AS, &r); }
+            if (limits.file_size) {
+                rlimit r{limits.file_size, limits.file_size};
+                ::setrlimit(RLIMIT_FSIZE, &r);
+                std::signal(SIGXFSZ, SIG_IGN);  // a write past the limit then fails with EFBIG instead of killing
+            }
+            const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+            ::dup2(fd, 1);
+            ::dup2(fd, 2);
+            std::vector<char*> argv{const_cast<char*>(TALUS_EXE)};
+            for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+            argv.push_back(nullptr);
+            ::execv(TALUS_EXE, argv.data());
+            ::_exit(127);
+        }
+    }
+    Process(const Process&) = delete;
+    ~Process() {
+        if (!m_done) { ::kill(m_pid, SIGKILL); wait_for(10); }
+    }
+    pid_t pid() const { return m_pid; }
+    /// Waits up to `seconds`; true when the process ended (then exit_code() or signal() says how).
+    bool wait_for(double seconds) {
+        const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+        while (!m_done) {
+            int status = 0;
+            const pid_t r = ::waitpid(m_pid, &status, WNOHANG);
+            if (r == m_pid) {
+                m_done = true;
+                m_exit = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+                m_signal = WIFSIGNALED(status) ? WTERMSIG(status) : 0;
+                m_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - m_start).count();
+                break;
+            }
+            if (std::chrono::steady_clock::now() >= until) return false;
+            std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        }
+        return true;
+    }
+    void signal(int sig) const { ::kill(m_pid, sig); }
+    int exit_code() const { return m_exit; }
+    int signal_number() const { return m_signal; }
+    double seconds() const { return m_seconds; }
+
+private:
+    pid_t m_pid = -1;
+    bool m_done = false;
+    int m_exit = -1, m_signal = 0;
+    double m_seconds = 0;
+    std::chrono::steady_clock::time_point m_start;
+};
+
+/// Decodes base64 (the VTK writer's binary arrays).
+inline std::string base64_decode(const std::string& in) {
+    std::string out;
+    int value = 0, bits = -8;
+    for (char c : in) {
+        const char* table = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+        const char* at = std::strchr(table, c);
+        if (c == '=' || !at || c == '\0') continue;
+        value = (value << 6) + static_cast<int>(at - table);
+        bits += 6;
+        if (bits >= 0) {
+            out.push_back(static_cast<char>((value >> bits) & 0xFF));
+            bits -= 8;
+        }
+    }
+    return out;
 }
 
 inline std::string read_file(const std::filesystem::path& p) {

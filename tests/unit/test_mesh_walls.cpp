@@ -132,3 +132,152 @@ TEST(MeshWall, HeightfieldLookupFindsWhatABruteForceSearchFinds) {
         ASSERT_EQ(fast, brute) << "query " << q << " at (" << c.x << ", " << c.y << ", " << c.z << "), reach " << reach;
     }
 }
+
+namespace {
+
+/// A sphere of radius 1 at the origin, held still, and `walls` TOML around it.
+std::string caged(const std::string& walls, bool fixed = true) {
+    return R"(
+[simulation]
+duration = "0.01 s"
+gravity = [0, 0, )" + std::string(fixed ? "0" : "-9.81") + R"(]
+threads = 1
+[[material]]
+name = "rock"
+density = 2600
+normal_stiffness = 1e6
+friction = 0.5
+)" + walls + "\n[[particle]]\nposition = [0, 0, 0]\nradius = 1\nmaterial = \"rock\"\nfixed = " + (fixed ? "true" : "false") + "\n";
+}
+
+/// Planes 0.9 from the centre along `dirs`, facing it: each overlaps the sphere by 0.1.
+std::string planes_around(const std::vector<Vec3>& dirs) {
+    std::string out;
+    for (std::size_t k = 0; k < dirs.size(); ++k) {
+        const Vec3 d = normalized(dirs[k]), p = 0.9 * d;
+        out += fmt::format("[[wall]]\nname = \"w{}\"\nkind = \"plane\"\npoint = [{:.17g}, {:.17g}, {:.17g}]\nnormal = [{:.17g}, {:.17g}, {:.17g}]\nmaterial = \"rock\"\n",
+                           k, p.x, p.y, p.z, -d.x, -d.y, -d.z);
+    }
+    return out;
+}
+
+std::vector<Vec3> icosahedron() {
+    const double f = (1 + std::sqrt(5.0)) / 2;
+    std::vector<Vec3> v;
+    for (double a : {-1.0, 1.0})
+        for (double b : {-f, f}) {
+            v.push_back({0, a, b});
+            v.push_back({a, b, 0});
+            v.push_back({b, 0, a});
+        }
+    return v;
+}
+
+}  // namespace
+
+TEST(WallContacts, AParticleTouchingMoreWallsThanItsSlotsKeepsEveryContact) {
+    // Twelve planes around one sphere (a particle starts with 8 wall-contact slots): each must
+    // push with k_n x overlap, k_n = 1e6 / 2 (the two bodies in series), overlap 0.1 m. Before,
+    // the contacts past the eighth were dropped without a word.
+    auto sim = test::build(caged(planes_around(icosahedron())));
+    test::run_for(sim.solver, 0.002);
+    ASSERT_EQ(sim.solver.plane_loads().size(), 12u);
+    const auto dirs = icosahedron();
+    for (std::size_t k = 0; k < 12; ++k) {
+        const Vec3 f = sim.solver.plane_loads()[k].force, d = normalized(dirs[k]);
+        EXPECT_NEAR(norm(f), 5e4, 5e4 * 1e-9) << "plane " << k;
+        EXPECT_NEAR(dot(f, d), 5e4, 5e4 * 1e-9) << "plane " << k;  // pushed away from the sphere
+    }
+}
+
+TEST(WallContacts, AMeshOfManyTouchingFacetsKeepsEveryContact) {
+    // 40 small separate facets on a ring 60 deg from the downward axis, each 0.9 from the centre
+    // and facing it: the mesh's load is 40 x 5e4 N x cos(60 deg) straight down (the ring's
+    // horizontal parts cancel). The old limits (8 slots, 32 touching facets) gave less.
+    const auto dir = test::temp_dir("many_facets");
+    geometry::TriangleMesh ring;
+    const double theta = std::acos(0.5);
+    for (int k = 0; k < 40; ++k) {
+        const double phi = 2 * std::acos(-1.0) * k / 40;
+        const Vec3 d{std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi), -std::cos(theta)};
+        const Vec3 c = 0.9 * d, t1 = normalized(cross(d, Vec3{0, 0, 1})), t2 = cross(d, t1);
+        const int base = static_cast<int>(ring.vertices.size());
+        for (int v = 0; v < 3; ++v) {
+            const double a = 2 * std::acos(-1.0) * v / 3;
+            ring.vertices.push_back(c + 0.02 * (std::cos(a) * t1 + std::sin(a) * t2));
+        }
+        ring.triangles.push_back({base, base + 1, base + 2});
+    }
+    ring.build_edges();
+    geometry::write_stl(dir / "ring.stl", ring);
+    auto sim = test::build(caged("[[wall]]\nname = \"ring\"\nkind = \"mesh\"\nfile = \"" + (dir / "ring.stl").string() + "\"\nmaterial = \"rock\"\n"));
+    test::run_for(sim.solver, 0.002);
+    const Vec3 f = sim.solver.mesh_loads()[0].force;
+    EXPECT_NEAR(f.z, -40 * 5e4 * 0.5, 1e6 * 1e-6);
+    EXPECT_NEAR(f.x, 0, 1e6 * 1e-6);
+    EXPECT_NEAR(f.y, 0, 1e6 * 1e-6);
+}
+
+TEST(WallContacts, GrownSlotsResumeBitForBit) {
+    // A free sphere squeezed between twelve planes under gravity, stopped and resumed after its
+    // slots grew: the checkpoint carries the wider slots.
+    const auto dir = test::temp_dir("slots_resume");
+    std::string text = caged(planes_around(icosahedron()), false) + "[checkpoint]\nevery = \"0.2 s\"\n";
+    text.replace(text.find("duration = \"0.01 s\""), 19, "duration = \"1 s\"");
+    std::ofstream(dir / "s.toml") << text;
+    auto sc = scenario::parse_scenario_file(dir / "s.toml");  // a resume reads the scenario from its file
+    io::RunOptions opt;
+    opt.progress = false;
+    sc.output.dir = (dir / "whole").string();
+    const auto whole = io::run_scenario(sc, opt);
+    const auto resumed = test::run_stopped_and_resumed(sc, dir / "resumed", opt, 0.5);
+    EXPECT_EQ(resumed.state_checksum, whole.state_checksum);
+    EXPECT_EQ(resumed.steps, whole.steps);
+}
+
+TEST(WallContacts, MoreTouchingFeaturesThanAParticleCanHoldStopTheRun) {
+    // 260 planes around one sphere: beyond the 255 slots a particle can have, the run stops as
+    // a blow-up does (exit code 3), saying why, instead of losing contacts.
+    std::vector<Vec3> dirs;
+    const double golden = std::acos(-1.0) * (3 - std::sqrt(5.0));
+    for (int k = 0; k < 260; ++k) {
+        const double z = 1 - 2 * (k + 0.5) / 260, r = std::sqrt(1 - z * z);
+        dirs.push_back({r * std::cos(golden * k), r * std::sin(golden * k), z});
+    }
+    try {
+        test::build(caged(planes_around(dirs)));
+        FAIL() << "260 touching planes accepted";
+    } catch (const SimulationError& e) {
+        EXPECT_NE(std::string(e.what()).find("particle 0 touches more than 255 wall features at once"), std::string::npos) << e.what();
+    }
+}
+
+TEST(MeshWall, TruncatedOrEmptyAsciiStlIsAnErrorNamingTheLine) {
+    const auto dir = test::temp_dir("stl_truncated");
+    const std::string facet = "facet normal 0 0 1\n outer loop\n  vertex 0 0 0\n  vertex 1 0 0\n  vertex 0 1 0\n endloop\nendfacet\n";
+    const std::string facet2 = "facet normal 0 0 1\n outer loop\n  vertex 1 0 0\n  vertex 1 1 0\n  vertex 0 1 0\n endloop\nendfacet\n";
+    auto error_of = [&](const std::string& name, const std::string& text) {
+        std::ofstream(dir / name) << text;
+        try {
+            geometry::read_stl(dir / name);
+        } catch (const InputError& e) {
+            return std::string(e.what());
+        }
+        return std::string();
+    };
+    // Cut inside the second facet (a copy that stopped): lines 1-8 whole, the facet of line 9 cut after a vertex.
+    const std::string whole = "solid cut\n" + facet + facet2 + "endsolid cut\n";
+    const std::string cut = whole.substr(0, whole.find("vertex 1 1 0"));
+    std::string e = error_of("cut.stl", cut);
+    EXPECT_NE(e.find((dir / "cut.stl").string() + ":12:1: the file ends inside the facet that begins on line 9"), std::string::npos) << e;
+    e = error_of("noend.stl", "solid x\n" + facet);
+    EXPECT_NE(e.find("the file ends without endsolid: it is truncated"), std::string::npos) << e;
+    e = error_of("empty.stl", "solid x\nendsolid x\n");
+    EXPECT_NE(e.find("has no facet"), std::string::npos) << e;
+    EXPECT_EQ(error_of("whole.stl", whole), "");
+    EXPECT_EQ(geometry::read_stl(dir / "whole.stl").triangles.size(), 2u);
+    // Through a scenario: exit code 2, the STL named with its line.
+    std::ofstream(dir / "s.toml") << caged("[[wall]]\nname = \"cut\"\nkind = \"mesh\"\nfile = \"cut.stl\"\nmaterial = \"rock\"\n");
+    EXPECT_EQ(test::run_cli("check " + (dir / "s.toml").string(), dir / "c.log"), 2);
+    EXPECT_NE(test::read_file(dir / "c.log").find("cut.stl:12:1: the file ends inside the facet"), std::string::npos) << test::read_file(dir / "c.log");
+}

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <fstream>
 #include <functional>
+#include <fmt/format.h>
 #include <gdal_priv.h>
 
 #include "talus/core/error.hpp"
@@ -128,4 +129,37 @@ TEST(Raster, ClearErrors) {
     a.at(5, 6) = -9999;
     const std::string nd = error_of([&] { terrain::require_no_nodata(a, "pre.tif"); });
     EXPECT_NE(nd.find("nodata at cell (column 5, row 6), x = 1027.5, y = 2017.5"), std::string::npos) << nd;
+}
+
+TEST(Raster, AGridWithoutGeoreferenceNeedsItsCellSize) {
+    // A TIFF with no geotransform: GDAL would report 1 m pixels, a silent guess at the scale of
+    // the whole landslide.
+    const auto dir = talus::test::temp_dir("raster_nogeo");
+    const std::string file = (dir / "plain.tif").string();
+    GDALAllRegister();
+    GDALDriver* drv = GetGDALDriverManager()->GetDriverByName("GTiff");
+    GDALDataset* ds = drv->Create(file.c_str(), 4, 3, 1, GDT_Float64, nullptr);
+    std::vector<double> z(12, 7.0);
+    ASSERT_EQ(ds->GetRasterBand(1)->RasterIO(GF_Write, 0, 0, 4, 3, z.data(), 4, 3, GDT_Float64, 0, 0), CE_None);
+    GDALClose(ds);
+    try {
+        talus::terrain::read_raster(file);
+        FAIL() << "a raster without georeference was read";
+    } catch (const talus::InputError& e) {
+        EXPECT_NE(std::string(e.what()).find("has no georeference"), std::string::npos) << e.what();
+    }
+    const auto r = talus::terrain::read_raster(file, 1, 2.5);  // terrain.cell_size
+    EXPECT_FALSE(r.georeferenced);
+    EXPECT_DOUBLE_EQ(r.dx, 2.5);
+    EXPECT_DOUBLE_EQ(r.xmin(), 0);
+    EXPECT_DOUBLE_EQ(r.ymin(), 0);
+    EXPECT_DOUBLE_EQ(r.ymax(), 7.5);
+    // Through a scenario: refused with the raster named, accepted with the cell size.
+    const std::string sc = "[simulation]\nduration = \"0.01 s\"\n[[material]]\nname = \"rock\"\ndensity = 2600\nnormal_stiffness = 1e6\n"
+                           "[terrain]\nfile = \"plain.tif\"\nmaterial = \"rock\"\n{}\n[[particle]]\nposition = [5, 3, 7.2]\nradius = 0.1\nmaterial = \"rock\"\n";
+    std::ofstream(dir / "a.toml") << fmt::format(fmt::runtime(sc), "");
+    EXPECT_EQ(talus::test::run_cli("check " + (dir / "a.toml").string(), dir / "a.log"), 2);
+    EXPECT_NE(talus::test::read_file(dir / "a.log").find("plain.tif: has no georeference"), std::string::npos) << talus::test::read_file(dir / "a.log");
+    std::ofstream(dir / "b.toml") << fmt::format(fmt::runtime(sc), "cell_size = \"2.5 m\"");
+    EXPECT_EQ(talus::test::run_cli("check " + (dir / "b.toml").string(), dir / "b.log"), 0) << talus::test::read_file(dir / "b.log");
 }

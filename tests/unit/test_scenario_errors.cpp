@@ -86,6 +86,19 @@ TEST(ScenarioErrors, MissingRequiredKeyAndUnknownMaterial) {
     EXPECT_NE(errors_of(u).find("no material named \"rok\"; did you mean \"rock\"?"), std::string::npos);
 }
 
+TEST(ScenarioErrors, AnEmptyMaterialNameIsAnErrorNotACrash) {
+    // Found by the scenario fuzz (tests/robustness): material = "" passed the check and the
+    // build failed with "map::at", exit code 1.
+    std::string u = base;
+    u.replace(u.find("material = \"rock\""), 17, "material = \"\"");
+    EXPECT_NE(errors_of(u).find("test.toml:14:12: particle[0].material: no material named \"\""), std::string::npos) << errors_of(u);
+    std::string n = base;
+    n.replace(n.find("name = \"rock\""), 13, "name = \"\"");
+    EXPECT_NE(errors_of(n).find("material[0].name: is empty; expected a material name"), std::string::npos) << errors_of(n);
+    const std::string terrain = base + "[terrain]\nfile = \"" + std::string(TALUS_SOURCE_DIR) + "/data/maunga_whau_10m.asc\"\nmaterial = \"\"\n";
+    EXPECT_NE(errors_of(terrain).find("terrain.material: no material named \"\""), std::string::npos) << errors_of(terrain);
+}
+
 TEST(ScenarioErrors, UnitsAreChecked) {
     std::string t = base;
     t.replace(t.find("duration = \"1 s\""), 16, "duration = \"1 m\"");

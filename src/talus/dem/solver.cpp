@@ -445,7 +445,6 @@ void Solver::rebuild() {
     m_thread_trouble.assign(static_cast<std::size_t>(threads), Trouble{});
     m_thread_breaks.assign(static_cast<std::size_t>(threads), {});
     m_thread_wall_overflow.assign(static_cast<std::size_t>(threads), {});
-    m_thread_wall_scratch.resize(static_cast<std::size_t>(threads));
     m_thread_law_batch.resize(2 * static_cast<std::size_t>(threads));  // per thread: pairs, walls
     for (int t = 0; t < threads; ++t) {
         if (threads > 1) {
@@ -726,10 +725,13 @@ void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& dam
     const auto n_planes = static_cast<int>(planes.size());
     auto& plane_loads = m_thread_plane_loads[static_cast<std::size_t>(thread)];
     auto& mesh_loads = m_thread_mesh_loads[static_cast<std::size_t>(thread)];
-    // A particle's new contacts, in a buffer kept between passes: zero-filling scratch per
-    // particle cost more than the contacts. It grows when a particle touches more features.
-    std::vector<WallSlot>& fresh = m_thread_wall_scratch[static_cast<std::size_t>(thread)];
-    if (fresh.size() < static_cast<std::size_t>(m_wall_slots)) fresh.resize(static_cast<std::size_t>(m_wall_slots));
+    // A particle's new contacts. Scratch declared once per call: zero-filling it per particle
+    // cost more than the contacts. (Plain arrays: a vector of WallSlot here changed how the
+    // compiler fused the contact arithmetic, and the results in the last bits.)
+    std::int64_t new_key[max_wall_slots];
+    Vec3 new_shear[max_wall_slots], new_rolling[max_wall_slots];
+    Real new_overlap[max_wall_slots], new_slip[max_wall_slots];
+    Real new_mu[max_wall_slots];
     auto& overflow = m_thread_wall_overflow[static_cast<std::size_t>(thread)];
     const auto slots = static_cast<std::size_t>(m_wall_slots);
     const PairLaw* pair_law = m_pair_law.empty() ? nullptr : m_pair_law.data();
@@ -776,7 +778,10 @@ void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& dam
         // One contact with a body of infinite mass at rest: history looked up by key.
         const int ci = particles.contact_class[i];
         auto wall_contact = [&](std::int64_t key, int wall_class, Real overlap, const Vec3& nrm, WallLoad& load) {
-            if (static_cast<std::size_t>(nn) == fresh.size()) fresh.resize(2 * fresh.size());
+            if (nn >= max_wall_slots) {  // more than a particle can hold: grow_wall_slots() stops the run
+                if (overflow.empty() || overflow.back().particle != ii || overflow.back().slot < max_wall_slots) overflow.push_back({ii, max_wall_slots, {}});
+                return;
+            }
             const bool in_slot = static_cast<std::size_t>(nn) < slots;  // else parked until the slots grow
             Vec3 shear{}, rolling{};
             Real slip = 0, prior_mu = std::numeric_limits<Real>::quiet_NaN();
@@ -820,7 +825,13 @@ void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& dam
             const Vec3 cp = xi - (ri - overlap) * nrm;
             load.force -= fc;
             load.moment -= cross(cp, fc);
-            fresh[static_cast<std::size_t>(nn++)] = WallSlot{key, shear, rolling, overlap, slip, prior_mu};
+            new_key[nn] = key;
+            new_shear[nn] = shear;
+            new_rolling[nn] = rolling;
+            new_overlap[nn] = overlap;
+            new_slip[nn] = slip;
+            new_mu[nn] = prior_mu;
+            ++nn;
         };
         // Distances to all planes first (a tight loop on local copies), contacts after.
         const Real px = xi.x, py = xi.y, pz = xi.z;
@@ -892,7 +903,7 @@ void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& dam
                 if (e.kind != geometry::Feature::face && owned(e)) continue;
                 const std::int64_t key = mesh_key(n_planes + e.wall, e.kind, e.feature);
                 bool duplicate = false;
-                for (int s = 0; s < nn; ++s) duplicate = duplicate || fresh[static_cast<std::size_t>(s)].key == key;
+                for (int s = 0; s < nn; ++s) duplicate = duplicate || new_key[s] == key;
                 if (duplicate) continue;
                 const MeshWall& m = meshes[static_cast<std::size_t>(e.wall)];
                 const Real dist = std::sqrt(e.dist2);
@@ -910,7 +921,7 @@ void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& dam
         if (old_count == 0 && nn == 0) continue;
         const int kept = std::min(nn, m_wall_slots);
         for (int s = 0; s < kept; ++s) {
-            const WallSlot& c = fresh[static_cast<std::size_t>(s)];
+            const WallSlot c{new_key[s], new_shear[s], new_rolling[s], new_overlap[s], new_slip[s], new_mu[s]};
             const std::size_t slot = base + static_cast<std::size_t>(s);
             m_wall_key[slot] = c.key;
             m_wall_shear[slot] = c.shear;
@@ -921,7 +932,7 @@ void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& dam
             }
             if (m_rolling_enabled) m_wall_rolling[slot] = c.rolling;
         }
-        for (int s = kept; s < nn; ++s) overflow.push_back({ii, s, fresh[static_cast<std::size_t>(s)]});  // rare
+        for (int s = kept; s < nn; ++s) overflow.push_back({ii, s, WallSlot{new_key[s], new_shear[s], new_rolling[s], new_overlap[s], new_slip[s], new_mu[s]}});  // rare
         for (int s = kept; s < old_count; ++s) m_wall_key[base + static_cast<std::size_t>(s)] = -1;
         m_wall_count[i] = static_cast<std::uint8_t>(kept);
         // Between particles, once this one's slots are in place; room for the next one's.
@@ -936,11 +947,13 @@ void Solver::grow_wall_slots() {
     for (const auto& parked : m_thread_wall_overflow)
         for (const WallOverflow& o : parked)
             if (o.slot + 1 > needed) { needed = o.slot + 1; worst = &o; }
-    if (needed > max_wall_slots)
-        throw SimulationError(fmt::format("at t = {:.6g} s particle {} touches {} wall features at once, more than the {} a particle can hold: "
+    if (needed > max_wall_slots) {
+        const std::int64_t id = particles.id[static_cast<std::size_t>(worst->particle)];
+        for (auto& parked : m_thread_wall_overflow) parked.clear();
+        throw SimulationError(fmt::format("at t = {:.6g} s particle {} touches more than {} wall features at once, the most a particle can hold: "
                                           "the mesh or terrain is much finer than the particles; expected facets at least about a radius across "
-                                          "(terrain.cell_size, a coarser STL) or smaller particles",
-                                          m_time, particles.id[static_cast<std::size_t>(worst->particle)], needed, max_wall_slots));
+                                          "(terrain.cell_size, a coarser STL) or smaller particles", m_time, id, max_wall_slots));
+    }
     const auto old_w = static_cast<std::size_t>(m_wall_slots);
     const auto new_w = static_cast<std::size_t>(std::min(max_wall_slots, std::max(needed, 2 * m_wall_slots)));
     const std::size_t n = particles.size();

@@ -261,7 +261,6 @@ private:
         WallSlot contact;
     };
     std::vector<std::vector<WallOverflow>> m_thread_wall_overflow;
-    std::vector<std::vector<WallSlot>> m_thread_wall_scratch;  // per thread: a particle's new contacts
     void grow_wall_slots();  // after a pass that overflowed: wider slots, the parked contacts in them
     std::vector<std::uint8_t> m_wall_count;
     std::vector<std::int64_t> m_wall_key;

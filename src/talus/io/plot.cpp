@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "talus/core/files.hpp"
 #include "talus/plot_scripts.hpp"  // generated from scripts/plots/*.py (src/talus/CMakeLists.txt)
 
 namespace talus::io {
@@ -53,8 +54,8 @@ void run_plot_script(const std::string& name, const fs::path& out, const std::st
     const fs::path dir = fs::temp_directory_path() / fmt::format("talus_plot_{}", ::getpid());
     fs::create_directories(dir);
     const fs::path script = dir / (name + ".py"), partial = dir / ("plot" + out.extension().string());
-    std::ofstream(script) << text;
-    std::ofstream(dir / "table.csv") << table;
+    write_file_atomically(script, text);
+    write_file_atomically(dir / "table.csv", table);
     std::string command = quoted(python) + " " + quoted(script.string()) + " " + quoted(partial.string()) + " " + quoted((dir / "table.csv").string());
     for (const auto& a : args) command += " " + quoted(a);
     command += " 2>" + quoted((dir / "stderr.txt").string());
@@ -67,7 +68,7 @@ void run_plot_script(const std::string& name, const fs::path& out, const std::st
     if (rc == 0) {
         std::error_code ec;
         fs::rename(partial, out, ec);
-        if (ec) fs::copy_file(partial, out, fs::copy_options::overwrite_existing);  // another file system
+        if (ec) write_file_atomically(out, read_file(partial));  // another file system: still whole or absent
     }
     fs::remove_all(dir);
     if (rc != 0) throw std::runtime_error(fmt::format("the plot script {} failed (exit code {}): {}", name, rc, err));

@@ -134,8 +134,8 @@ struct Checkpoint {
 };
 
 [[noreturn]] void corrupt(const fs::path& file, const std::string& why) {
-    throw InputError(Diagnostic{file.string(), 0, 0, "", fmt::format("{}; expected a whole checkpoint: resume from another one (checkpoints/ "
-                                                                     "keeps the newest [checkpoint] keep), or rerun from the start", why)});
+    throw InputError(Diagnostic{file.string(), 0, 0, "", fmt::format("{}; expected a whole checkpoint: point checkpoints/latest at an older "
+                                                                     "one that is whole, or rerun from the start", why)});
 }
 
 /// Bounds-checked reads from a checkpoint's bytes.
@@ -246,9 +246,6 @@ private:
     void load_checkpoint();
     std::vector<std::string> monitor_columns(const Monitor& m) const;
 
-    /// Output intervals below the time step are raised to it, with a warning.
-    double at_least_dt(double every, const char* key) const;
-
     const scenario::Scenario& m_sc;
     RunOptions m_opt;
     RunDirectory m_held;  // the lock on the output directory, for the whole run
@@ -289,7 +286,7 @@ void Runner::open_outputs() {
         m.spec = m_sc.monitors[k];
         m.id = m_sim.monitors[k].id;  // resolved and checked by the build
         m.group = m_sim.monitors[k].group;
-        m.every = m.spec.every > 0 ? at_least_dt(m.spec.every, "monitor.every") : m_history_every;
+        m.every = m_sim.monitors[k].every;
         const fs::path file = m_dir / fmt::format("monitor_{}.csv", m.spec.name);
         if (m_resuming) truncate_csv(file, s.time());
         m.out.open(file, !m_resuming);
@@ -457,7 +454,11 @@ void Runner::load_checkpoint() {
         corrupt(c.file, "the checkpoint's stages do not match the scenario's");
     m_stages.done.assign(nstages, StageReport{});
     for (auto& r : m_stages.done) in.pod(r);
-    std::istringstream state(c.bytes.substr(in.at(), c.bytes.size() - 8 - in.at()), std::ios::binary);
+    // The solver's state straight from the checkpoint's bytes (no second copy of a large state).
+    struct View : std::streambuf {
+        View(const char* begin, const char* end) { setg(const_cast<char*>(begin), const_cast<char*>(begin), const_cast<char*>(end)); }
+    } view(c.bytes.data() + in.at(), c.bytes.data() + c.bytes.size() - 8);
+    std::istream state(&view);
     try {
         m_sim.solver.load_state(state);
     } catch (const std::exception& e) {  // the solver's own checks: a state that does not fit this scenario
@@ -469,6 +470,7 @@ void Runner::load_checkpoint() {
         scenario::apply_stage_motion(m_sim, m_sc.stages[static_cast<std::size_t>(m_stages.current)]);
     m_resumed_from = m_sim.solver.time();
     m_last_checkpoint = c.file.filename().string();
+    m_from.reset();  // its bytes are not needed again
 }
 
 void Runner::begin_stage(int k) {
@@ -716,19 +718,13 @@ void Runner::write_summary(const std::string& stopped_by, double wall) {
     write_file_atomically(m_dir / "summary.json", j.str());
 }
 
-double Runner::at_least_dt(double every, const char* key) const {
-    const double dt = m_sim.solver.settings.dt;
-    if (every >= dt) return every;
-    spdlog::warn("{} = {:.4g} s is below the time step {:.4g} s: written every step instead", key, every, dt);
-    return dt;
-}
 
 RunResult Runner::run() {
     dem::Solver& s = m_sim.solver;
     const double duration = m_sc.simulation.duration;
-    m_frame_every = at_least_dt(m_sc.output.every > 0 ? m_sc.output.every : duration / 20, "output.every");
-    m_history_every = m_sc.output.history_every ? at_least_dt(*m_sc.output.history_every, "output.history_every") : m_frame_every;
-    const double checkpoint_every = m_sc.checkpoint.every > 0 ? at_least_dt(m_sc.checkpoint.every, "checkpoint.every") : 0;
+    m_frame_every = m_sim.intervals.frame;
+    m_history_every = m_sim.intervals.history;
+    const double checkpoint_every = m_sim.intervals.checkpoint;
     if (m_resuming) {
         s.initialize();  // walls, grids, sizes; the state is then replaced by the checkpoint's
         load_checkpoint();
@@ -767,6 +763,7 @@ RunResult Runner::run() {
     const double eps = 0.5 * dt;
     std::string stopped_by;
     bool interrupted = false;
+    double wall = 0;
     try {
         constexpr long long equilibrium_check_every = 50;  // steps between unbalanced-ratio checks in a stage
         while (stopped_by.empty()) {
@@ -822,7 +819,7 @@ RunResult Runner::run() {
         }
         progress.finish();
         clear_interrupt();
-        const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
         if (staged && stopped_by != "interrupted" && stopped_by != "stages") finish_stage(stage_stop_rule);
         if (stopped_by == "interrupted") {
             write_checkpoint();
@@ -839,7 +836,10 @@ RunResult Runner::run() {
     } catch (const SimulationError&) {
         // Keep what was written (frames, history, the last checkpoint) and say why it ended.
         progress.finish();
-        write_summary("failed", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+        try {
+            write_summary("failed", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+        } catch (const OutputError&) {  // the blow-up is the error to report
+        }
         throw;
     } catch (const OutputError& e) {
         // A file could not be written: stop at once, say which, and where the run can go on from.
@@ -854,7 +854,6 @@ RunResult Runner::run() {
                                                     : fmt::format("Its last whole checkpoint is checkpoints/{}: make room, then continue with "
                                                                   "talus run --resume {}", m_last_checkpoint, m_dir.string())));
     }
-    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     spdlog::info("{} steps, t = {:.6g} s, stopped by {}, {:.2f} s wall, {:.3g} particle-steps/s", s.steps(), s.time(), stopped_by, wall,
                  wall > 0 ? static_cast<double>(s.steps()) * static_cast<double>(s.particles.size()) / wall : 0.0);
     RunResult res;

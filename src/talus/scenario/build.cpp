@@ -144,6 +144,20 @@ void check_scene_size(const Scenario& sc, const std::vector<Region>& regions) {
                                            format_bytes(bytes_per_particle), limit, too_large ? "" : ", or a larger simulation.max_particles")));
 }
 
+Real at_least(Real every, Real dt, const std::string& key) {
+    if (every >= dt) return every;
+    spdlog::warn("{} = {:.4g} s is below the time step {:.4g} s: written every step instead", key, every, dt);
+    return dt;
+}
+
+OutputIntervals output_intervals(const Scenario& sc, Real dt) {
+    OutputIntervals o;
+    o.frame = at_least(sc.output.every > 0 ? sc.output.every : sc.simulation.duration / 20, dt, "output.every");
+    o.history = sc.output.history_every ? at_least(*sc.output.history_every, dt, "output.history_every") : o.frame;
+    o.checkpoint = sc.checkpoint.every > 0 ? at_least(sc.checkpoint.every, dt, "checkpoint.every") : 0;
+    return o;
+}
+
 /// Each [[monitor]]'s particle or group, checked against the built model.
 std::vector<MonitorTarget> monitor_targets(const Scenario& sc, const BuiltSimulation& built) {
     const dem::Particles& p = built.solver.particles;
@@ -179,6 +193,7 @@ std::vector<MonitorTarget> monitor_targets(const Scenario& sc, const BuiltSimula
                 throw InputError(sc.locate(fmt::format("monitor[{}].target.group", k),
                                            fmt::format("group \"{}\" has no particle to monitor (a wall's or the terrain's group has none)", *m.group)));
         }
+        t.every = m.every > 0 ? at_least(m.every, built.solver.settings.dt, fmt::format("monitor[{}].every", k)) : built.intervals.history;
         out.push_back(t);
     }
     return out;
@@ -461,6 +476,7 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
     } else {
         solver.settings.dt = sc.simulation.dt_safety * built.critical_dt;
     }
+    built.intervals = output_intervals(sc, solver.settings.dt);
     built.monitors = monitor_targets(sc, built);
     if (deferred) {
         solver.bonds.clear();

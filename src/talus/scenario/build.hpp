@@ -28,6 +28,14 @@ struct BodyReport {
 struct MonitorTarget {
     std::int64_t id = -1;  // a particle target
     int group = -1;        // a group target (index into group_names)
+    Real every = 0;        // [s], as the output intervals
+};
+
+/// The output intervals in force [s]: the scenario's, or their defaults, and never below the
+/// time step (a shorter one is raised to it, with a warning: an interval lost in the time's
+/// rounding stopped the run before its first step).
+struct OutputIntervals {
+    Real frame = 0, history = 0, checkpoint = 0;  // checkpoint 0: none
 };
 
 struct BuiltSimulation {
@@ -36,6 +44,7 @@ struct BuiltSimulation {
     std::vector<std::string> material_names;  // index = particles.material
     std::vector<BodyReport> bodies;
     std::vector<MonitorTarget> monitors;     // per [[monitor]], resolved and checked at build
+    OutputIntervals intervals;
     std::optional<terrain::Raster> terrain;  // the terrain grid as used (resampled), for deposit maps
     Real critical_dt = 0;
     bool dt_auto = true;

@@ -47,18 +47,19 @@ std::string resolved_scenario_toml(const Scenario& sc, const BuiltSimulation& bu
                                           {"gravity", vec(s.settings.gravity)},
                                           {"seed", sc.simulation.seed},
                                           {"threads", s.settings.threads},
+                                          {"max_particles", sc.simulation.max_particles},
                                           {"skin", s.settings.skin}};
     if (sc.stages.empty()) simulation.insert("duration", sc.simulation.duration);  // staged: the stages' sum
     root.insert("simulation", simulation);
     toml::array fields;
     for (const auto& f : sc.output.fields) fields.push_back(f);
     root.insert("output", toml::table{{"dir", sc.output.dir},
-                                      {"every", sc.output.every > 0 ? sc.output.every : sc.simulation.duration / 20},
-                                      {"history_every", sc.output.history_every.value_or(sc.output.every > 0 ? sc.output.every : sc.simulation.duration / 20)},
+                                      {"every", built.intervals.frame},
+                                      {"history_every", built.intervals.history},
                                       {"fields", fields},
                                       {"frames", sc.output.frames},
                                       {"overwrite", sc.output.overwrite}});
-    if (sc.checkpoint.every > 0) root.insert("checkpoint", toml::table{{"every", sc.checkpoint.every}, {"keep", sc.checkpoint.keep}});
+    if (built.intervals.checkpoint > 0) root.insert("checkpoint", toml::table{{"every", built.intervals.checkpoint}, {"keep", sc.checkpoint.keep}});
     toml::array materials;
     for (const auto& m : sc.materials) {
         toml::table t{{"name", m.name},

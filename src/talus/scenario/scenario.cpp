@@ -177,6 +177,7 @@ void parse_damping(TableReader& r, std::string_view ratio_key, std::string_view 
 
 void parse_material(TableReader& r, MaterialSpec& m) {
     m.name = r.string("name", true).value_or("");
+    if (r.has("name") && m.name.empty()) r.diagnostics().error(r.where("name"), r.key_path("name"), "is empty; expected a material name");
     m.line = static_cast<int>(r.where().begin.line);
     m.density = r.quantity("density", Dimension::density, true, positive("a density > 0")).value_or(0);
     // Stiffness per body (PFC: contact = springs in series) or per contact (LAMMPS style).
@@ -423,19 +424,21 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
     });
     std::vector<std::string> material_names;
     for (const auto& m : sc.materials) material_names.push_back(m.name);
-    auto check_material = [&](TableReader& r, const std::string& name) {
-        if (!name.empty() && !sc.material(name))
-            d.error(r.where("material"), r.key_path("material"), fmt::format("no material named \"{}\"; {}", name, known_names_hint(name, material_names)));
+    // A material name that is given (a string, empty or not) must name a [[material]]; a missing
+    // or mistyped key is reported by the reader.
+    auto check_material_node = [&](const toml::node* n, const std::string& key) {
+        if (!n || !n->is_string()) return;
+        const std::string name = *n->value<std::string>();
+        if (!sc.material(name)) d.error(n->source(), key, fmt::format("no material named \"{}\"; {}", name, known_names_hint(name, material_names)));
     };
-
-    if (sc.terrain && !sc.terrain->material.empty() && !sc.material(sc.terrain->material))
-        d.error("terrain.material", fmt::format("no material named \"{}\"; {}", sc.terrain->material, known_names_hint(sc.terrain->material, material_names)));
+    auto check_material = [&](TableReader& r) { check_material_node(r.node("material"), r.key_path("material")); };
+    if (sc.terrain) check_material_node(root["terrain"]["material"].node(), "terrain.material");
     for_each_table(root, "wall", d, [&](TableReader& r, std::size_t i) {
         WallSpec w;
         w.kind = r.choice("kind", {"plane", "box", "mesh"}, true).value_or("");
         w.name = r.string("name", false).value_or(fmt::format("wall{}", i));
         w.material = r.string("material", true).value_or("");
-        check_material(r, w.material);
+        check_material(r);
         w.group = r.string("group", false).value_or(w.name);
         w.until = r.quantity_or("until", Dimension::time, never, non_negative("a time >= 0"));
         if (w.kind == "plane") {
@@ -465,7 +468,7 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
         b.name = r.string("name", false).value_or(fmt::format("body{}", i));
         b.group = r.string("group", false).value_or(b.name);
         b.material = r.string("material", true).value_or("");
-        check_material(r, b.material);
+        check_material(r);
         if (auto g = r.table("region", true)) parse_region(*g, b.region, sc);
         if (auto f = r.table("fill", true)) parse_fill(*f, b.fill);
         b.velocity = r.vec3("velocity", Dimension::velocity, false).value_or(Vec3{});
@@ -479,7 +482,7 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
         p.position = r.vec3("position", Dimension::length, true).value_or(Vec3{});
         p.radius = r.quantity("radius", Dimension::length, true, positive("a radius > 0")).value_or(1);
         p.material = r.string("material", true).value_or("");
-        check_material(r, p.material);
+        check_material(r);
         p.group = r.string("group", false).value_or("particles");
         p.velocity = r.vec3("velocity", Dimension::velocity, false).value_or(Vec3{});
         p.angular_velocity = r.vec3("angular_velocity", Dimension::rate, false).value_or(Vec3{});
@@ -495,7 +498,7 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
         z.line = static_cast<int>(r.where().begin.line);
         z.group = r.string("group", true).value_or("");
         z.material = r.string("material", false).value_or("");
-        if (!z.material.empty()) check_material(r, z.material);
+        check_material(r);
         z.of = r.strings("of", false).value_or(std::vector<std::string>{});
         for (const auto& g : z.of)
             if (std::find(body_groups.begin(), body_groups.end(), g) == body_groups.end())
