@@ -348,5 +348,10 @@ TEST(Checkpoints, ResumeRefusesAnInputFileThatChanged) {
     EXPECT_TRUE(contains(test::read_file(dir / "r2.log"), (dir / "ground.tif").string() + ": changed since the checkpoint was written"))
         << test::read_file(dir / "r2.log");
     terrain::write_geotiff(dir / "ground.tif", original);
+    // What a process killed in the middle of a write leaves: temporaries, which the resume clears.
+    write(dir / "out" / "frame_00002.vtp.tmp", "half a fr");
+    write(dir / "out" / "checkpoints" / "checkpoint_000000000099.bin.tmp", "half a checkpoint");
     EXPECT_EQ(run("run --no-progress --resume " + (dir / "out").string(), dir / "r3.log"), 0) << test::read_file(dir / "r3.log");
+    EXPECT_FALSE(fs::exists(dir / "out" / "frame_00002.vtp.tmp"));
+    EXPECT_FALSE(fs::exists(dir / "out" / "checkpoints" / "checkpoint_000000000099.bin.tmp"));
 }

@@ -160,7 +160,14 @@ RunDirectory RunDirectory::create(const fs::path& dir, bool overwrite, const std
 
 RunDirectory RunDirectory::resume(const fs::path& dir) {
     // A run of an older talus has no marker yet: its checkpoints make it a talus directory.
-    return RunDirectory(dir, hold(dir, Diagnostic{dir.string(), 0, 0, "--resume", ""}));
+    RunDirectory held(dir, hold(dir, Diagnostic{dir.string(), 0, 0, "--resume", ""}));
+    // A process killed while it wrote (a second Ctrl-C, a power cut) leaves its temporary files:
+    // never named by anything, they go now that this process holds the directory.
+    std::error_code ec;
+    for (const fs::path& d : {dir, dir / "checkpoints"})
+        for (const auto& e : fs::directory_iterator(d, ec))
+            if (e.path().extension() == ".tmp" && e.is_regular_file()) fs::remove(e.path(), ec);
+    return held;
 }
 
 RunDirectory::RunDirectory(RunDirectory&& other) noexcept : m_dir(std::move(other.m_dir)), m_fd(std::exchange(other.m_fd, -1)) {}
