@@ -23,6 +23,13 @@ add_library(talus
   dem/particles.cpp
   dem/walls.cpp
   dem/solver.cpp
+  dem/neighbour_list.cpp
+  dem/pair_pass.cpp
+  dem/wall_pass.cpp
+  dem/step.cpp
+  dem/friction_state.cpp
+  dem/diagnostics.cpp
+  dem/state_io.cpp
   dem/damping.cpp
   scenario/toml_reader.cpp
   scenario/scenario.cpp

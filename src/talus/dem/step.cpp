@@ -1,0 +1,225 @@
+// One step: velocity Verlet around the force passes, the bonds outside the list, anchors, local damping.
+#include "talus/dem/solver.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "talus/core/error.hpp"
+#include <fmt/format.h>
+#include "talus/dem/solver_internal.hpp"
+
+namespace talus::dem {
+
+void Solver::compute_forces(bool kick) {
+    ++m_force_pass;
+    const Real half_dt = 0.5 * settings.dt;
+    const int threads = settings.threads;
+    const auto nt = static_cast<std::size_t>(threads);
+    m_thread_plane_loads.assign(nt, std::vector<WallLoad>(planes.size()));
+    m_thread_mesh_loads.assign(nt, std::vector<WallLoad>(meshes.size()));
+    std::vector<Real> dwork(nt * 8, 0), fwork(nt * 8, 0);  // padded against false sharing
+    const Vec3 g = settings.gravity;
+    const Real dt = settings.dt;
+    const bool planar = settings.dimension == 2;
+    // Three passes over virtual threads t = 0..threads-1 (the partition is fixed at rebuild, so
+    // results depend on `threads`, never on how many OS threads OpenMP actually gives us).
+#pragma omp parallel for schedule(static, 1) num_threads(threads)
+    for (int t = 0; t < threads; ++t) {
+        const std::int32_t lo = m_thread_begin[static_cast<std::size_t>(t)];
+        const std::int32_t hi = m_thread_begin[static_cast<std::size_t>(t) + 1];
+        for (std::int32_t i = lo; i < hi; ++i) {
+            particles.force[static_cast<std::size_t>(i)] = Vec3{};
+            particles.torque[static_cast<std::size_t>(i)] = Vec3{};
+        }
+        if (m_particle_laws) std::fill(m_normal_sum.begin() + lo, m_normal_sum.begin() + hi, 0.0);
+        if (threads > 1) {
+            auto& fb = m_thread_force[static_cast<std::size_t>(t)];
+            auto& tb = m_thread_torque[static_cast<std::size_t>(t)];
+            const std::int32_t reach = m_thread_reach[static_cast<std::size_t>(t)];
+            std::fill(fb.begin() + hi, fb.begin() + reach, Vec3{});
+            std::fill(tb.begin() + hi, tb.begin() + reach, Vec3{});
+            if (m_particle_laws) {
+                auto& nb = m_thread_normal[static_cast<std::size_t>(t)];
+                std::fill(nb.begin() + hi, nb.begin() + reach, 0.0);
+            }
+        }
+    }
+#pragma omp parallel for schedule(static, 1) num_threads(threads)
+    for (int t = 0; t < threads; ++t) {
+        // Wall forces go in the same pass: they only touch this thread's own particles.
+        const std::int32_t lo = m_thread_begin[static_cast<std::size_t>(t)];
+        const std::int32_t hi = m_thread_begin[static_cast<std::size_t>(t) + 1];
+        pair_forces(t, lo, hi, kick, dwork[static_cast<std::size_t>(t) * 8], fwork[static_cast<std::size_t>(t) * 8]);
+        wall_forces(lo, hi, t, dwork[static_cast<std::size_t>(t) * 8], fwork[static_cast<std::size_t>(t) * 8]);
+    }
+    for (auto& tb : m_thread_breaks) {  // in thread order: deterministic
+        m_bond_breaks.insert(m_bond_breaks.end(), tb.begin(), tb.end());
+        tb.clear();
+    }
+    if (std::any_of(m_thread_wall_overflow.begin(), m_thread_wall_overflow.end(), [](const auto& o) { return !o.empty(); })) grow_wall_slots();
+    if (!m_unlisted_bonds.empty()) bond_forces(kick);
+    for (std::size_t e = m_counted_breaks; e < m_bond_breaks.size(); ++e)
+        (m_bond_breaks[e].mode == static_cast<int>(ParallelBond::Break::tension) ? m_broken_tension : m_broken_shear) += 1;
+    m_counted_breaks = m_bond_breaks.size();
+    if (!anchors.empty()) anchor_forces();
+#pragma omp parallel for schedule(static, 1) num_threads(threads)
+    for (int t = 0; t < threads; ++t) {
+        const std::int32_t lo = m_thread_begin[static_cast<std::size_t>(t)];
+        const std::int32_t hi = m_thread_begin[static_cast<std::size_t>(t) + 1];
+        Real& dw = dwork[static_cast<std::size_t>(t) * 8];
+        // Forces on j particles owned by later threads, summed in thread order (deterministic).
+        for (int s = 0; s < t; ++s) {
+            const auto& fb = m_thread_force[static_cast<std::size_t>(s)];
+            const auto& tb = m_thread_torque[static_cast<std::size_t>(s)];
+            const std::int32_t end = std::min(hi, m_thread_reach[static_cast<std::size_t>(s)]);
+            for (std::int32_t i = lo; i < end; ++i) {
+                particles.force[static_cast<std::size_t>(i)] += fb[static_cast<std::size_t>(i)];
+                particles.torque[static_cast<std::size_t>(i)] += tb[static_cast<std::size_t>(i)];
+            }
+            if (m_particle_laws) {
+                const auto& nb = m_thread_normal[static_cast<std::size_t>(s)];
+                for (std::int32_t i = lo; i < end; ++i) m_normal_sum[static_cast<std::size_t>(i)] += nb[static_cast<std::size_t>(i)];
+            }
+        }
+        for (std::int32_t ii = lo; ii < hi; ++ii) {
+            const auto i = static_cast<std::size_t>(ii);
+            Vec3& f = particles.force[i];
+            f += particles.mass[i] * g;
+            const Real alpha = classes[static_cast<std::size_t>(particles.contact_class[i])].local_damping;
+            if (alpha > 0) {
+                // PFC local damping: a force -alpha |F| sign(v) per component, also on moments.
+                // Not on prescribed motion: there the force is the reaction a platen measures.
+                const Vec3& v = particles.velocity[i];
+                const Vec3& w = particles.angular_velocity[i];
+                Vec3& m = particles.torque[i];
+                const bool free_translation = !(particles.fixed[i] & fixed_translation);
+                const bool free_rotation = !(particles.fixed[i] & fixed_rotation);
+                for (int k = 0; k < 3; ++k) {
+                    if (v[k] != 0 && free_translation) {
+                        const Real fd = alpha * std::fabs(f[k]);
+                        f[k] -= std::copysign(fd, v[k]);
+                        dw += fd * std::fabs(v[k]) * dt;
+                    }
+                    if (w[k] != 0 && free_rotation) {
+                        const Real md = alpha * std::fabs(m[k]);
+                        m[k] -= std::copysign(md, w[k]);
+                        dw += md * std::fabs(w[k]) * dt;
+                    }
+                }
+            }
+            if (planar) {
+                f.y = 0;
+                particles.torque[i].x = particles.torque[i].z = 0;
+            }
+            if (kick) {  // the second half kick of velocity Verlet, while the particle is in cache
+                particles.velocity[i] += (half_dt * particles.inv_mass[i]) * f;
+                if (!settings.rotation_frozen) particles.angular_velocity[i] += (half_dt * particles.inv_inertia[i]) * particles.torque[i];
+            }
+        }
+        // The seed's rule: the law is evaluated after the step, and its mu is used by the next.
+        if (kick && m_particle_laws) update_particle_friction(static_cast<std::size_t>(lo), static_cast<std::size_t>(hi), false);
+    }
+    for (std::size_t t = 0; t < nt; ++t) {
+        m_damping_work += dwork[t * 8];
+        m_friction_work += fwork[t * 8];
+    }
+    for (std::size_t w = 0; w < planes.size(); ++w) {
+        WallLoad sum{};
+        for (std::size_t t = 0; t < nt; ++t) {
+            sum.force += m_thread_plane_loads[t][w].force;
+            sum.moment += m_thread_plane_loads[t][w].moment;
+        }
+        m_plane_loads[w] = sum;
+    }
+    for (std::size_t w = 0; w < meshes.size(); ++w) {
+        WallLoad sum{};
+        for (std::size_t t = 0; t < nt; ++t) {
+            sum.force += m_thread_mesh_loads[t][w].force;
+            sum.moment += m_thread_mesh_loads[t][w].moment;
+        }
+        m_mesh_loads[w] = sum;
+    }
+}
+
+void Solver::record_break(std::vector<BondBreak>& to, const Bond& b, const Vec3& where, int mode) const {
+    to.push_back({m_time, where, particles.id[static_cast<std::size_t>(b.i)], particles.id[static_cast<std::size_t>(b.j)], mode});
+}
+
+void Solver::bond_forces(bool advance) {
+    Particles& p = particles;
+    for (const std::int32_t q : m_unlisted_bonds) {
+        Bond& b = bonds[static_cast<std::size_t>(q)];
+        if (b.broken) continue;
+        const auto i = static_cast<std::size_t>(b.i), j = static_cast<std::size_t>(b.j);
+        const Vec3 d = p.position[j] - p.position[i];
+        const Real dist = norm(d);
+        if (dist <= 0) continue;
+        const Kinematics kin{p.velocity[i], p.angular_velocity[i], p.velocity[j], p.angular_velocity[j], p.radius[i], p.radius[j]};
+        const BondLoad bl = bond_load(b, kin, (1 / dist) * d, dist, advance);
+        if (bl.broke) {
+            record_break(m_bond_breaks, b, p.position[i] + (p.radius[i] + 0.5 * (dist - p.radius[i] - p.radius[j])) / dist * d, bl.broke);
+            continue;
+        }
+        p.force[i] += bl.fi;
+        p.force[j] -= bl.fi;
+        p.torque[i] += bl.ti;
+        p.torque[j] += bl.tj;
+    }
+}
+
+void Solver::anchor_forces() {
+    for (Anchor& a : anchors) {
+        if (a.broken) continue;
+        const auto i = static_cast<std::size_t>(a.i);
+        const Vec3 d = a.ground - particles.position[i];
+        const Real len = norm(d);
+        a.tension = len > a.rest_length ? a.stiffness * (len - a.rest_length) : 0;
+        if (a.tension >= a.capacity) {
+            a.broken = 1;
+            a.broken_at = m_time;
+            ++m_anchors_broken;
+            continue;
+        }
+        if (a.tension > 0) particles.force[i] += (a.tension / len) * d;
+    }
+}
+
+void Solver::step() {
+    const std::size_t n = particles.size();
+    const Real dt = settings.dt, half = 0.5 * dt;
+    const Real trigger = 0.25 * settings.skin * settings.skin;  // (skin / 2)^2
+    const bool planar = settings.dimension == 2;
+    bool need_rebuild = false;
+    Particles& p = particles;
+#pragma omp parallel for schedule(static) num_threads(settings.threads) reduction(|| : need_rebuild)
+    for (std::size_t i = 0; i < n; ++i) {
+        Vec3& v = p.velocity[i];
+        Vec3& w = p.angular_velocity[i];
+        v += (half * p.inv_mass[i]) * p.force[i];
+        if (!settings.rotation_frozen) w += (half * p.inv_inertia[i]) * p.torque[i];
+        if (planar) {
+            v.y = 0;
+            w.x = w.z = 0;
+        }
+        p.position[i] += dt * v;
+        p.path_length[i] += dt * norm(v);
+        if (norm2(p.position[i] - m_reference_position[i]) > trigger) need_rebuild = true;
+    }
+    m_time += dt;
+    ++m_steps;
+    update_walls();
+    if (need_rebuild) rebuild();
+    compute_forces(true);
+    for (const Trouble& t : m_thread_trouble) {
+        if (t.overlap <= 0) continue;
+        const auto& ps = particles;
+        throw SimulationError(fmt::format(
+            "at t = {:.6g} s particles {} and {} overlap by {:.3g} m, more than the smaller radius ({:.3g} m): the time step "
+            "is too large for the contact stiffness or the particles are driven together too fast; reduce dt or dt_safety",
+            m_time, ps.id[static_cast<std::size_t>(t.i)], ps.id[static_cast<std::size_t>(t.j)], t.overlap,
+            std::min(ps.radius[static_cast<std::size_t>(t.i)], ps.radius[static_cast<std::size_t>(t.j)])));
+    }
+}
+
+}  // namespace talus::dem
