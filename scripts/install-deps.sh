@@ -6,7 +6,7 @@ set -euo pipefail
 
 packages=(
   build-essential cmake ninja-build pkg-config
-  libtomlplusplus-dev libcli11-dev libspdlog-dev libfmt-dev libeigen3-dev
+  libtomlplusplus-dev libcli11-dev libspdlog-dev libfmt-dev libeigen3-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libgdal-dev
   libomp-dev

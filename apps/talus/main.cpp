@@ -23,14 +23,14 @@
 #include "talus/core/files.hpp"
 #include "talus/core/interrupt.hpp"
 #include "talus/core/log.hpp"
-#include "talus/io/run.hpp"
+#include "talus/run/run.hpp"
 #include "talus/scenario/build.hpp"
 #include "talus/scenario/default_scenario.hpp"
 #include "talus/geometry/mesh.hpp"
 #include "talus/calibrate/lab_tests.hpp"
 #include "talus/friction/law.hpp"
 #include "talus/core/units.hpp"
-#include "talus/io/json.hpp"
+#include "talus/core/json.hpp"
 #include "talus/io/plot.hpp"
 #include "talus/io/vtk.hpp"
 #include "talus/stability/strength_reduction.hpp"
@@ -115,17 +115,7 @@ int srm_command(const std::string& file, stability::ReductionOptions opt, const 
     const auto sc = scenario::parse_scenario_file(file);
     const auto r = stability::strength_reduction(sc, opt);
     if (json) {
-        std::vector<io::JsonObject> trials;
-        for (const auto& t : r.trials) {
-            io::JsonObject tj;
-            tj.add("factor", t.factor).add("stable", t.stable).add("reason", t.reason).add("time_s", t.time)
-              .add("max_displacement_m", t.max_displacement).add("unbalanced_ratio", t.unbalanced_ratio);
-            trials.push_back(tj);
-        }
-        io::JsonObject j;
-        j.add("factor_of_safety", r.factor_of_safety).add("bracketed", r.bracketed).add("stable_factor", r.stable_factor)
-         .add("failed_factor", r.failed_factor).add("trials", trials);
-        fmt::print("{}\n", j.str());
+        fmt::print("{}\n", stability::to_json(r).dump(2));
         return 0;
     }
     fmt::print("factor,stable,reason,time_s,max_displacement_m,unbalanced_ratio\n");
@@ -157,17 +147,12 @@ int lab_command(const std::string& file, calibrate::LabOptions opt, const std::s
         for (const auto& c : curve) text += fmt::format("{:.8g},{:.8g},{:.8g}\n", c[0], c[1], c[2]);
         write_file_atomically(csv_prefix + name + ".csv", text);
     };
-    io::JsonObject j;
-    j.add("group", opt.group);
+    Json j{{"group", opt.group}};
     if (ucs) {
         const auto r = calibrate::uniaxial_compression(sc, opt);
         write_curve("ucs", "axial_strain,axial_stress_Pa,lateral_strain", r.curve);
         if (json) {
-            io::JsonObject u;
-            u.add("particles", r.particles).add("bonds", r.bonds).add("width_m", r.width).add("height_m", r.height).add("ucs_Pa", r.ucs)
-             .add("peak_strain", r.peak_strain).add("young_modulus_Pa", r.young).add("poisson_ratio", r.poisson).add("softened", r.softened)
-             .add("bonds_broken_tension", r.broken_tension).add("bonds_broken_shear", r.broken_shear);
-            j.add("uniaxial_compression", u);
+            j["uniaxial_compression"] = calibrate::to_json(r);
         } else {
             fmt::print("uniaxial compression of \"{}\" ({} particles, {} bonds, {:.4g} x {:.4g} m):\n", opt.group, r.particles, r.bonds, r.width, r.height);
             fmt::print("  UCS {:.4g} MPa at axial strain {:.4g} %\n  Young's modulus {:.4g} GPa, Poisson's ratio {:.3f} (10-50 % of the peak)\n",
@@ -177,22 +162,20 @@ int lab_command(const std::string& file, calibrate::LabOptions opt, const std::s
         }
     }
     if (shear) {
-        std::vector<io::JsonObject> rows;
+        Json rows = Json::array();
         for (double sn : opt.normal_stress) {
             const auto r = calibrate::direct_shear(sc, opt, sn);
             write_curve(fmt::format("shear_{:g}kPa", sn / 1e3), "shear_displacement_m,shear_stress_Pa,normal_displacement_m", r.curve);
             if (json) {
-                io::JsonObject row;
-                row.add("normal_stress_Pa", sn).add("peak_Pa", r.peak).add("residual_Pa", r.residual).add("peak_displacement_m", r.peak_displacement);
-                rows.push_back(row);
+                rows.push_back(calibrate::to_json(sn, r));
             } else {
                 fmt::print("direct shear of \"{}\" at {:.4g} MPa normal stress: peak {:.4g} MPa at {:.3g} m, residual {:.4g} MPa\n", opt.group, sn / 1e6,
                            r.peak / 1e6, r.peak_displacement, r.residual / 1e6);
             }
         }
-        if (json) j.add("direct_shear", rows);
+        if (json) j["direct_shear"] = rows;
     }
-    if (json) fmt::print("{}\n", j.str());
+    if (json) fmt::print("{}\n", j.dump(2));
     return 0;
 }
 
@@ -315,19 +298,8 @@ int traction_command(TractionOptions o) {
         return 0;
     }
     const stability::TractionResult r = stability::traction_length(o.input);
-    constexpr double none = std::numeric_limits<double>::quiet_NaN();  // null in JSON
     if (o.json) {
-        io::JsonObject j;
-        j.add("L_H", r.L_H.value_or(none));
-        j.add("branch", r.branch);
-        j.add("unstable_from", r.unstable_from.value_or(none));
-        j.add("whole_slope_beyond", r.whole_slope_beyond.value_or(none));
-        j.add("A", std::vector<double>(r.A.begin(), r.A.end()));
-        if (o.input.trapezoid) {
-            j.add("C", std::vector<double>(r.C.begin(), r.C.end()));
-            j.add("h", r.h).add("x0", r.x0);
-        }
-        fmt::print("{}\n", j.str());
+        fmt::print("{}\n", stability::to_json(r, o.input.trapezoid).dump(2));
         return 0;
     }
     if (r.L_H) {
@@ -391,19 +363,7 @@ int cracks_command(const CrackCommand& o) {
         spdlog::info("wrote {}", o.csv);
     }
     if (o.json) {
-        io::JsonObject j;
-        j.add("breaks", static_cast<double>(report.events)).add("microcracks", static_cast<double>(report.isolated));
-        j.add("link_distance_m", opt.link_distance).add("min_length_m", opt.min_length);
-        std::vector<io::JsonObject> rows;
-        for (const auto& c : report.cracks) {
-            io::JsonObject row;
-            row.add("formed_at", c.formed_at).add("started_at", c.started_at).add("breaks", static_cast<double>(c.breaks)).add("length_m", c.length);
-            row.add("centroid", std::vector<double>{c.centroid.x, c.centroid.y, c.centroid.z}).add("dip_deg", c.dip_deg);
-            row.add("end_a", std::vector<double>{c.end_a.x, c.end_a.y, c.end_a.z}).add("end_b", std::vector<double>{c.end_b.x, c.end_b.y, c.end_b.z});
-            rows.push_back(row);
-        }
-        j.add("cracks", rows);
-        fmt::print("{}\n", j.str());
+        fmt::print("{}\n", analysis::to_json(report, opt).dump(2));
         return 0;
     }
     fmt::print("{} {} breaks: {} cracks, {} microcracks (link {:.3g} m, cracks from {:.3g} m long)\n", report.events, o.mode, report.cracks.size(),
@@ -544,10 +504,10 @@ int main(int argc, char** argv) {
             const auto sc = scenario::parse_scenario_file(check_file);
             const auto built = scenario::build_simulation(sc, scenario::resolve_threads(check_threads, sc.simulation.threads));
             fmt::print("{}: ok\n  {} particles in {} bodies, {} walls, {} contact classes\n  dt = {:.4g} s ({}, critical {:.4g} s), duration {} s\n",
-                       check_file, built.solver.particles.size(), built.bodies.size(), built.solver.planes.size() + built.solver.meshes.size(),
-                       built.solver.class_count(), built.solver.settings.dt, built.dt_auto ? "auto" : "given", built.critical_dt,
+                       check_file, built.solver.particles.size(), built.scene.bodies.size(), built.solver.planes.size() + built.solver.meshes.size(),
+                       built.solver.class_count(), built.solver.settings.dt, built.scene.dt_auto ? "auto" : "given", built.scene.critical_dt,
                        sc.simulation.duration);
-            for (const auto& b : built.bodies)
+            for (const auto& b : built.scene.bodies)
                 fmt::print("  body {}: {} fill, {} particles, porosity {:.3f}{}; volume {:.4g} m3 from the region, {:.4g} m3 from the particles "
                            "(solid {:.4g} m3 / (1 - porosity)); largest overlap {:.2g} % of a radius; {} particles removed by the fill\n",
                            b.name, b.fill, b.particles, b.porosity, b.porosity_target ? fmt::format(" (target {:.3f})", *b.porosity_target) : "",
@@ -558,13 +518,13 @@ int main(int argc, char** argv) {
             std::fputs(scenario::embedded_scenario_text(), stdout);
             return 0;
         }
-        io::RunOptions opt;
+        run::RunOptions opt;
         opt.threads = threads;
         opt.overwrite = overwrite;
         opt.progress = !no_progress;
         if (!out_dir.empty()) opt.output_dir = out_dir;
         if (stop_at > 0) opt.stop_at = stop_at;
-        const io::RunResult res = resume_dir.empty() ? io::run_scenario(load(scenario_file), opt) : io::resume_run(resume_dir, opt);
+        const run::RunResult res = resume_dir.empty() ? run::run_scenario(load(scenario_file), opt) : run::resume_run(resume_dir, opt);
         spdlog::info("results in {}", res.dir.string());
         return res.interrupted ? exit_code::interrupted : exit_code::ok;
     } catch (const InputError& e) {

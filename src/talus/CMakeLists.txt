@@ -36,12 +36,19 @@ add_library(talus
   scenario/region.cpp
   scenario/fill.cpp
   scenario/build.cpp
+  scenario/scene_checks.cpp
+  scenario/stages.cpp
   scenario/default_scenario.cpp
   scenario/resolved.cpp
   io/run_directory.cpp
   io/vtk.cpp
-  io/json.cpp
-  io/run.cpp
+  io/series.cpp
+  io/frames.cpp
+  io/results.cpp
+  run/engine.cpp
+  run/checkpoint.cpp
+  run/runner.cpp
+  dem/engine.cpp
   io/plot.cpp
   stability/strength_reduction.cpp
   stability/traction_length.cpp
@@ -51,7 +58,7 @@ add_library(talus
 )
 target_include_directories(talus PUBLIC ${PROJECT_SOURCE_DIR}/src ${PROJECT_BINARY_DIR}/generated)
 target_compile_options(talus PRIVATE ${TALUS_WARNINGS})
-target_link_libraries(talus PUBLIC OpenMP::OpenMP_CXX fmt::fmt spdlog::spdlog PkgConfig::TOMLPP GDAL::GDAL Eigen3::Eigen)
+target_link_libraries(talus PUBLIC OpenMP::OpenMP_CXX fmt::fmt spdlog::spdlog PkgConfig::TOMLPP GDAL::GDAL Eigen3::Eigen nlohmann_json::nlohmann_json)
 target_compile_definitions(talus PUBLIC TALUS_VERSION="${PROJECT_VERSION}")
 if(TALUS_CUDA)
   target_compile_definitions(talus PUBLIC TALUS_HAVE_CUDA=1)

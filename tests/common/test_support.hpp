@@ -18,7 +18,8 @@
 
 #include <gtest/gtest.h>
 
-#include "talus/io/run.hpp"
+#include "talus/core/json.hpp"
+#include "talus/run/run.hpp"
 #include "talus/scenario/build.hpp"
 #include "talus/scenario/region.hpp"
 #include "talus/scenario/scenario.hpp"
@@ -54,12 +55,12 @@ inline void run_for(dem::Solver& s, double seconds) {
 
 /// Runs `sc` into `dir`, stopped at `stop_at` [s] (it must stop there, not end), then resumes
 /// it there with the same options; returns the resumed run's result.
-inline io::RunResult run_stopped_and_resumed(scenario::Scenario sc, const std::filesystem::path& dir, io::RunOptions opt, double stop_at) {
+inline run::RunResult run_stopped_and_resumed(scenario::Scenario sc, const std::filesystem::path& dir, run::RunOptions opt, double stop_at) {
     sc.output.dir = dir.string();
     opt.stop_at = stop_at;
-    EXPECT_EQ(io::run_scenario(sc, opt).stopped_by, "interrupted") << "stopped at " << stop_at << " s";
+    EXPECT_EQ(run::run_scenario(sc, opt).stopped_by, "interrupted") << "stopped at " << stop_at << " s";
     opt.stop_at.reset();
-    return io::resume_run(dir, opt);
+    return run::resume_run(dir, opt);
 }
 
 /// Runs the talus program; returns its exit code. Output goes to `log`.
@@ -162,6 +163,12 @@ inline std::string base64_decode(const std::string& in) {
 inline std::string read_file(const std::filesystem::path& p) {
     std::ifstream in(p);
     return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+/// A JSON file (summary.json, a --json output) parsed; an empty object where it is missing.
+inline Json read_json(const std::filesystem::path& p) {
+    const std::string text = read_file(p);
+    return text.empty() ? Json::object() : Json::parse(text);
 }
 
 }  // namespace talus::test

@@ -241,8 +241,8 @@ TEST(Robustness, AnOutputIntervalBelowTheStepIsRaisedToIt) {
     EXPECT_EQ(p.exit_code(), 0) << test::read_file(dir / "e.log");
     EXPECT_NE(test::read_file(dir / "e.log").find("output.every = 1e-300 s is below the time step"), std::string::npos) << test::read_file(dir / "e.log");
     // A frame a step, and the first one.
-    const std::string pvd = test::read_file(dir / "out" / "frames.pvd"), summary = test::read_file(dir / "out" / "summary.json");
-    const auto steps = std::stol(summary.substr(summary.find("\"steps\": ") + 9));
+    const std::string pvd = test::read_file(dir / "out" / "frames.pvd");
+    const long steps = test::read_json(dir / "out" / "summary.json")["steps"];
     EXPECT_GT(steps, 20);
     EXPECT_EQ(std::count(pvd.begin(), pvd.end(), '\n'), 5 + steps + 1);  // 5 lines of XML around one line a frame
 }

@@ -171,7 +171,7 @@ region = {{ kind = "between_surfaces", top = "{}", bottom = "{}" }}
 fill = {{ kind = "random", radius_min = 0.8, radius_max = 1.2, porosity = 0.45 }}
 )", (dir / "top.tif").string(), (dir / "bot.tif").string()));
     const auto built = scenario::build_simulation(sc, 2);
-    const auto& b = built.bodies.at(0);
+    const auto& b = built.scene.bodies.at(0);
     EXPECT_NEAR(b.region_volume, 40 * 40 * 20, 1e-6 * 40 * 40 * 20);
     EXPECT_NEAR(b.porosity, 0.45, 0.02);
     EXPECT_NEAR(b.volume_from_particles, b.region_volume, 0.02 * b.region_volume);
@@ -201,7 +201,7 @@ region = { kind = "box", min = [0, 0, 0], max = [2, 1.5, 1.0] }
 fill = { kind = "deposit", radius_min = 0.08, radius_max = 0.12, max_time = 60 }  # the heap creeps for longer than the default 20 free-fall times
 )");
     auto built = scenario::build_simulation(sc, 2);
-    const auto& b = built.bodies.at(0);
+    const auto& b = built.scene.bodies.at(0);
     EXPECT_GT(b.removed, 0u);
     EXPECT_GT(b.particles, 250u);
     EXPECT_GT(b.porosity, 0.3);  // a poured, frictional packing: looser than random close
@@ -273,7 +273,7 @@ region = { kind = "box", min = [-1, -1, -1], max = [0.4, 2, 2] }
     ASSERT_EQ(p.size(), 125u);
     std::map<std::string, int> count;
     for (std::size_t i = 0; i < p.size(); ++i) {
-        const std::string g = sim.group_names[static_cast<std::size_t>(p.group[i])];
+        const std::string g = sim.scene.group_names[static_cast<std::size_t>(p.group[i])];
         ++count[g];
         const bool upper = p.position[i].z > 0.6, left = p.position[i].x < 0.4;
         EXPECT_EQ(g, upper ? (left ? "corner" : "top") : "block") << p.position[i].x << " " << p.position[i].z;

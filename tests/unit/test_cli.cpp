@@ -70,10 +70,12 @@ TEST(Cli, RunWritesTheContractFiles) {
     EXPECT_EQ(history.rfind("time,kinetic_energy,potential_energy,elastic_energy,friction_dissipated,damping_dissipated,mean_speed,max_speed", 0), 0u);
     const std::string mon = test::read_file(dir / "out" / "monitor_ball.csv");
     EXPECT_EQ(mon.rfind("time,x,y,z,vx,vy,vz,speed,dx,dy,dz,wx,wy,wz,fx,fy,fz\n", 0), 0u);
-    const std::string summary = test::read_file(dir / "out" / "summary.json");
-    for (const char* k : {"talus_version", "scenario", "method", "dimension", "particles", "steps", "\"dt\"", "simulated_time", "wall_seconds",
+    const Json summary = test::read_json(dir / "out" / "summary.json");
+    for (const char* k : {"talus_version", "scenario", "method", "dimension", "particles", "steps", "dt", "simulated_time", "wall_seconds",
                           "threads", "particle_steps_per_second", "stopped_by"})
-        EXPECT_NE(summary.find(k), std::string::npos) << k;
+        EXPECT_TRUE(summary.contains(k)) << k;
+    EXPECT_EQ(summary["particles"], 1);
+    EXPECT_EQ(summary["stopped_by"], "duration");
     // A second run into the same, non-empty directory is refused.
     EXPECT_EQ(test::run_cli("run " + (dir / "s.toml").string(), dir / "r2.log"), 2);
     EXPECT_NE(test::read_file(dir / "r2.log").find("exists and is not empty"), std::string::npos);
@@ -107,7 +109,7 @@ velocity = [-2, 0, 0]
     EXPECT_EQ(test::run_cli("run --no-progress " + (dir / "b.toml").string(), dir / "r.log"), 3);
     const std::string log = test::read_file(dir / "r.log");
     EXPECT_NE(log.find("more than the smaller radius"), std::string::npos) << log;
-    EXPECT_NE(test::read_file(dir / "out" / "summary.json").find("\"stopped_by\": \"failed\""), std::string::npos);
+    EXPECT_EQ(test::read_json(dir / "out" / "summary.json")["stopped_by"], "failed");
 }
 
 TEST(Cli, TerrainDescribesAndExportsARaster) {

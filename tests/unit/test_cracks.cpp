@@ -76,9 +76,9 @@ TEST(Cracks, CommandReadsARunsBreaksAndSaysWhatIsWrong) {
     }
     // Defaults from the mean radius 0.1 m: link 0.4 m, cracks from 1 m.
     ASSERT_EQ(test::run_cli("cracks " + dir.string() + " --json", dir / "out.json"), 0);
-    const std::string json = test::read_file(dir / "out.json");
-    EXPECT_NE(json.find("\"min_length_m\": 1"), std::string::npos) << json;
-    EXPECT_NE(json.find("\"formed_at\": 0.5"), std::string::npos) << json;  // 1 m at the 6th break
+    const Json json = test::read_json(dir / "out.json");
+    EXPECT_EQ(json["min_length_m"], 1.0) << json.dump(2);
+    EXPECT_EQ(json["cracks"][0]["formed_at"], 0.5) << json.dump(2);  // 1 m at the 6th break
     ASSERT_EQ(test::run_cli("cracks " + dir.string() + " --min-length 2m --csv " + (dir / "c.csv").string(), dir / "out.txt"), 0);
     EXPECT_NE(test::read_file(dir / "c.csv").find("\n1,1,0,30,"), std::string::npos) << test::read_file(dir / "c.csv");
     std::ofstream(dir / "bond_breaks.csv", std::ios::app) << "0.5,1,2\n";

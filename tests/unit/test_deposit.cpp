@@ -96,9 +96,9 @@ threshold = "0.05 m"
     EXPECT_NEAR(t.x0, 0, 1e-12);
     EXPECT_TRUE(std::filesystem::exists(dir / "out" / "deposit_thickness_surface.tif"));
     EXPECT_TRUE(std::filesystem::exists(dir / "out" / "terrain.vtp"));
-    const std::string summary = test::read_file(dir / "out" / "summary.json");
-    EXPECT_NE(summary.find("\"deposit\""), std::string::npos);
-    EXPECT_NE(summary.find("\"area_m2\""), std::string::npos);
+    const Json summary = test::read_json(dir / "out" / "summary.json");
+    ASSERT_TRUE(summary.contains("deposit"));
+    EXPECT_TRUE(summary["deposit"]["volume_method"].contains("area_m2"));
     // 3 x 3 m of 0.6 m of cubic packing: the volume method returns the bulk volume 5.4 m3.
     const auto f = terrain::deposit_figures(t, 0.05, 3);
     EXPECT_NEAR(f.volume, 3 * 3 * 0.6, 0.03 * 5.4);

@@ -1,7 +1,6 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
-#include <regex>
 
 #include "test_support.hpp"
 
@@ -37,12 +36,7 @@ region = { kind = "box", min = [0, 0, 0.05], max = [0.3, 0.3, 0.4] }
 fill = { kind = "random", radius_min = 0.01, radius_max = 0.015, porosity = 0.7 }
 )";
 
-std::string checksum(const fs::path& summary) {
-    const std::string s = test::read_file(summary);
-    std::smatch m;
-    std::regex_search(s, m, std::regex("\"state_checksum\": \"([0-9a-f]+)\""));
-    return m.size() > 1 ? m[1].str() : "";
-}
+std::string checksum(const fs::path& summary) { return test::read_json(summary).value("state_checksum", ""); }
 }  // namespace
 
 TEST(Determinism, SameThreadsSameBits) {
@@ -65,7 +59,7 @@ TEST(Determinism, ResumeFromCheckpointIsBitIdentical) {
         ASSERT_EQ(test::run_cli("run --no-progress --threads " + t + " --out " + full.string() + " " + p, dir / "f.log"), 0);
         ASSERT_EQ(test::run_cli("run --no-progress --threads " + t + " --stop-at 0.13 --out " + part.string() + " " + p, dir / "p.log"), 0)
             << test::read_file(dir / "p.log");
-        EXPECT_NE(test::read_file(part / "summary.json").find("\"stopped_by\": \"interrupted\""), std::string::npos);
+        EXPECT_EQ(test::read_json(part / "summary.json")["stopped_by"], "interrupted");
         ASSERT_EQ(test::run_cli("run --no-progress --threads " + t + " --resume " + part.string(), dir / "r.log"), 0) << test::read_file(dir / "r.log");
         EXPECT_EQ(checksum(full / "summary.json"), checksum(part / "summary.json")) << "threads " << threads;
         // The resumed history has the same rows as the uninterrupted one.
@@ -103,15 +97,12 @@ shear_strength = "30 kPa"
     const std::string history = test::read_file(full / "history.csv");
     EXPECT_EQ(history, test::read_file(part / "history.csv"));
     EXPECT_NE(history.find("bonds_broken_tension"), std::string::npos);
-    const std::string summary = test::read_file(full / "summary.json");
-    std::smatch made, broken_t, broken_s;
-    ASSERT_TRUE(std::regex_search(summary, made, std::regex("\"made\": ([0-9]+)")));
-    ASSERT_TRUE(std::regex_search(summary, broken_t, std::regex("\"broken_tension\": ([0-9]+)")));
-    ASSERT_TRUE(std::regex_search(summary, broken_s, std::regex("\"broken_shear\": ([0-9]+)")));
-    EXPECT_GT(std::stoi(made[1]), 50);
-    EXPECT_GT(std::stoi(broken_t[1]) + std::stoi(broken_s[1]), 0);
-    EXPECT_LT(std::stoi(broken_t[1]) + std::stoi(broken_s[1]), std::stoi(made[1]));
+    const Json bonds = test::read_json(full / "summary.json")["bonds"];
+    const int made = bonds["made"], broken = bonds["broken_tension"].get<int>() + bonds["broken_shear"].get<int>();
+    EXPECT_GT(made, 50);
+    EXPECT_GT(broken, 0);
+    EXPECT_LT(broken, made);
     // Bonds, intact and broken, as lines in a series beside the frames.
     EXPECT_TRUE(fs::exists(full / "bonds.pvd"));
-    EXPECT_NE(test::read_file(full / "bonds_00000.vtp").find("NumberOfLines=\"" + made[1].str() + "\""), std::string::npos);
+    EXPECT_NE(test::read_file(full / "bonds_00000.vtp").find("NumberOfLines=\"" + std::to_string(made) + "\""), std::string::npos);
 }

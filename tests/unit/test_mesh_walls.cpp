@@ -226,10 +226,10 @@ TEST(WallContacts, GrownSlotsResumeBitForBit) {
     text.replace(text.find("duration = \"0.01 s\""), 19, "duration = \"1 s\"");
     std::ofstream(dir / "s.toml") << text;
     auto sc = scenario::parse_scenario_file(dir / "s.toml");  // a resume reads the scenario from its file
-    io::RunOptions opt;
+    run::RunOptions opt;
     opt.progress = false;
     sc.output.dir = (dir / "whole").string();
-    const auto whole = io::run_scenario(sc, opt);
+    const auto whole = run::run_scenario(sc, opt);
     const auto resumed = test::run_stopped_and_resumed(sc, dir / "resumed", opt, 0.5);
     EXPECT_EQ(resumed.state_checksum, whole.state_checksum);
     EXPECT_EQ(resumed.steps, whole.steps);

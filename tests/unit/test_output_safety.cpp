@@ -86,7 +86,7 @@ fill = { kind = "lattice", packing = "cubic", radius = 0.05 }
 
 void write(const fs::path& file, const std::string& text) { std::ofstream(file) << text; }
 
-int run(const std::string& args, const fs::path& log) { return test::run_cli(args, log); }
+int talus_cli(const std::string& args, const fs::path& log) { return test::run_cli(args, log); }
 
 /// Every file under `dir`, with its content, for "nothing was touched" checks.
 std::map<std::string, std::string> snapshot(const fs::path& dir) {
@@ -112,7 +112,7 @@ TEST(OutputSafety, OverwriteRefusesADirectoryTalusDidNotWrite) {
     write(dir / "s.toml", one_ball());
     fs::create_directories(dir / "out");
     write(dir / "out" / "thesis.txt", "three years of work\n");
-    EXPECT_EQ(run("run --no-progress --overwrite " + (dir / "s.toml").string(), dir / "r.log"), 2);
+    EXPECT_EQ(talus_cli("run --no-progress --overwrite " + (dir / "s.toml").string(), dir / "r.log"), 2);
     const std::string log = test::read_file(dir / "r.log");
     EXPECT_TRUE(contains(log, where("s.toml", one_ball(), "\"out\"", "output.dir:"))) << log;  // where the directory was named
     EXPECT_TRUE(contains(log, "was not written by talus")) << log;
@@ -139,7 +139,7 @@ TEST(OutputSafety, OverwriteRefusesTheCurrentDirectoryAndDirectoriesHoldingTheIn
     fs::create_directories(proj / "model");
     write(proj / "model" / "s.toml", one_ball());
     write(proj / io::run_marker, "\n");
-    EXPECT_EQ(run("run --no-progress --overwrite --out " + proj.string() + " " + (proj / "model" / "s.toml").string(), proj.parent_path() / "si.log"), 2);
+    EXPECT_EQ(talus_cli("run --no-progress --overwrite --out " + proj.string() + " " + (proj / "model" / "s.toml").string(), proj.parent_path() / "si.log"), 2);
     EXPECT_TRUE(contains(test::read_file(proj.parent_path() / "si.log"), "an input of this run")) << test::read_file(proj.parent_path() / "si.log");
     EXPECT_TRUE(fs::exists(proj / "model" / "s.toml"));
 }
@@ -173,11 +173,11 @@ TEST(OutputSafety, OverwriteNeverReplacesHomeRootOrAnAncestorOfTheCurrentDirecto
 TEST(OutputSafety, OverwriteReplacesARunDirectoryTalusWrote) {
     const auto dir = test::temp_dir("safety_replace");
     write(dir / "s.toml", one_ball());
-    ASSERT_EQ(run("run --no-progress " + (dir / "s.toml").string(), dir / "r1.log"), 0) << test::read_file(dir / "r1.log");
+    ASSERT_EQ(talus_cli("run --no-progress " + (dir / "s.toml").string(), dir / "r1.log"), 0) << test::read_file(dir / "r1.log");
     EXPECT_TRUE(fs::exists(dir / "out" / io::run_marker));
     EXPECT_TRUE(contains(test::read_file(dir / "out" / io::run_marker), "pid "));
     write(dir / "out" / "stale.csv", "left from before\n");
-    ASSERT_EQ(run("run --no-progress --overwrite " + (dir / "s.toml").string(), dir / "r2.log"), 0) << test::read_file(dir / "r2.log");
+    ASSERT_EQ(talus_cli("run --no-progress --overwrite " + (dir / "s.toml").string(), dir / "r2.log"), 0) << test::read_file(dir / "r2.log");
     EXPECT_FALSE(fs::exists(dir / "out" / "stale.csv"));
     EXPECT_TRUE(fs::exists(dir / "out" / "summary.json"));
 }
@@ -185,29 +185,29 @@ TEST(OutputSafety, OverwriteReplacesARunDirectoryTalusWrote) {
 TEST(OutputSafety, ErrorsInTheBuiltModelComeBeforeAnythingIsWrittenOrRemoved) {
     const auto dir = test::temp_dir("safety_late");
     write(dir / "s.toml", one_ball());
-    ASSERT_EQ(run("run --no-progress " + (dir / "s.toml").string(), dir / "r1.log"), 0) << test::read_file(dir / "r1.log");
+    ASSERT_EQ(talus_cli("run --no-progress " + (dir / "s.toml").string(), dir / "r1.log"), 0) << test::read_file(dir / "r1.log");
     const auto results = snapshot(dir / "out");
     // A monitor on a particle that does not exist.
     std::string bad = one_ball();
     bad.replace(bad.find("target = { id = 0 }"), 19, "target = { id = 999999 }");
     write(dir / "bad.toml", bad);
-    EXPECT_EQ(run("run --no-progress --overwrite --out " + (dir / "out").string() + " " + (dir / "bad.toml").string(), dir / "r2.log"), 2);
+    EXPECT_EQ(talus_cli("run --no-progress --overwrite --out " + (dir / "out").string() + " " + (dir / "bad.toml").string(), dir / "r2.log"), 2);
     const std::string log = test::read_file(dir / "r2.log");
     EXPECT_TRUE(contains(log, where("bad.toml", bad, "999999", "monitor[0].target.id: 999999 is not a particle id; the scene has particles 0..0"))) << log;
     EXPECT_EQ(snapshot(dir / "out"), results);  // the old results, untouched
-    EXPECT_EQ(run("check " + (dir / "bad.toml").string(), dir / "c.log"), 2);
+    EXPECT_EQ(talus_cli("check " + (dir / "bad.toml").string(), dir / "c.log"), 2);
     EXPECT_TRUE(contains(test::read_file(dir / "c.log"), where("bad.toml", bad, "999999", "monitor[0].target.id"))) << test::read_file(dir / "c.log");
 
     // A group with no particle to monitor (the wall's), and a zone whose region holds none.
     std::string wall_group = one_ball();
     wall_group.replace(wall_group.find("target = { id = 0 }"), 19, "target = { group = \"floor\" }");
     write(dir / "wall.toml", wall_group);
-    EXPECT_EQ(run("check " + (dir / "wall.toml").string(), dir / "w.log"), 2);
+    EXPECT_EQ(talus_cli("check " + (dir / "wall.toml").string(), dir / "w.log"), 2);
     EXPECT_TRUE(contains(test::read_file(dir / "w.log"), where("wall.toml", wall_group, "\"floor\" }", "monitor[0].target.group: group \"floor\" has no particle to monitor")))
         << test::read_file(dir / "w.log");
     const std::string zone = many_balls("[[zone]]\ngroup = \"toe\"\nregion = { kind = \"box\", min = [10, 10, 10], max = [11, 11, 11] }\n");
     write(dir / "zone.toml", zone);
-    EXPECT_EQ(run("check " + (dir / "zone.toml").string(), dir / "z.log"), 2);
+    EXPECT_EQ(talus_cli("check " + (dir / "zone.toml").string(), dir / "z.log"), 2);
     EXPECT_TRUE(contains(test::read_file(dir / "z.log"), where("zone.toml", zone, "{ kind = \"box\", min = [10", "zone[0].region: no particle has its centre in this region")))
         << test::read_file(dir / "z.log");
 }
@@ -218,10 +218,10 @@ TEST(OutputSafety, ASecondRunIntoALockedDirectoryIsRefusedNamingTheHolder) {
     test::Process first({"run", "--no-progress", (dir / "s.toml").string()}, dir / "first.log");
     for (int k = 0; k < 500 && !fs::exists(dir / "out" / "history.csv"); ++k) std::this_thread::sleep_for(std::chrono::milliseconds(20));
     ASSERT_TRUE(fs::exists(dir / "out" / "history.csv")) << test::read_file(dir / "first.log");
-    EXPECT_EQ(run("run --no-progress --overwrite " + (dir / "s.toml").string(), dir / "second.log"), 2);
+    EXPECT_EQ(talus_cli("run --no-progress --overwrite " + (dir / "s.toml").string(), dir / "second.log"), 2);
     const std::string second = test::read_file(dir / "second.log");
     EXPECT_TRUE(contains(second, fmt::format("is in use by talus process {}", first.pid()))) << second;
-    EXPECT_EQ(run("run --no-progress --resume " + (dir / "out").string(), dir / "resume.log"), 2);
+    EXPECT_EQ(talus_cli("run --no-progress --resume " + (dir / "out").string(), dir / "resume.log"), 2);
     EXPECT_TRUE(contains(test::read_file(dir / "resume.log"), "is in use by talus process")) << test::read_file(dir / "resume.log");
     EXPECT_FALSE(first.wait_for(0.2)) << "the first run was stopped: " << test::read_file(dir / "first.log");
     EXPECT_TRUE(fs::exists(dir / "out" / "history.csv"));
@@ -229,7 +229,7 @@ TEST(OutputSafety, ASecondRunIntoALockedDirectoryIsRefusedNamingTheHolder) {
     first.signal(SIGKILL);
     ASSERT_TRUE(first.wait_for(10));
     write(dir / "s.toml", one_ball());
-    EXPECT_EQ(run("run --no-progress --overwrite " + (dir / "s.toml").string(), dir / "third.log"), 0) << test::read_file(dir / "third.log");
+    EXPECT_EQ(talus_cli("run --no-progress --overwrite " + (dir / "s.toml").string(), dir / "third.log"), 0) << test::read_file(dir / "third.log");
 }
 
 namespace {
@@ -255,8 +255,8 @@ void expect_whole_results(const fs::path& out, const fs::path& scratch, bool che
     const fs::path copy = scratch / "copy";
     fs::remove_all(copy);
     fs::copy(out, copy, fs::copy_options::recursive);
-    EXPECT_EQ(run("run --no-progress --resume " + copy.string(), scratch / "resume.log"), 0) << test::read_file(scratch / "resume.log");
-    EXPECT_TRUE(contains(test::read_file(copy / "summary.json"), "\"stopped_by\": \"duration\""));
+    EXPECT_EQ(talus_cli("run --no-progress --resume " + copy.string(), scratch / "resume.log"), 0) << test::read_file(scratch / "resume.log");
+    EXPECT_EQ(test::read_json(copy / "summary.json")["stopped_by"], "duration");
 }
 
 }  // namespace
@@ -271,7 +271,7 @@ TEST(OutputSafety, AFullDiskStopsTheRunNamingTheFileAndKeepsTheLastCheckpoint) {
     if (::mount("tmpfs", disk.c_str(), "tmpfs", 0, "size=6m") != 0) GTEST_SKIP() << "cannot mount a tmpfs here (needs root): " << std::strerror(errno);
     struct Unmount { fs::path d; ~Unmount() { ::umount2(d.c_str(), MNT_DETACH); } } unmount{disk};
     write(dir / "s.toml", many_balls());
-    const int rc = run("run --no-progress --out " + (disk / "out").string() + " " + (dir / "s.toml").string(), dir / "r.log");
+    const int rc = talus_cli("run --no-progress --out " + (disk / "out").string() + " " + (dir / "s.toml").string(), dir / "r.log");
     const std::string log = test::read_file(dir / "r.log");
     EXPECT_EQ(rc, 4) << log;
     EXPECT_TRUE(contains(log, "error: cannot write " + (disk / "out").string())) << log;
@@ -299,7 +299,7 @@ TEST(OutputSafety, AWriteThatFailsStopsTheRunWithExitCodeFour) {
 TEST(Checkpoints, DamagedCheckpointsAreLocatedInputErrors) {
     const auto dir = test::temp_dir("ckpt_damaged");
     write(dir / "s.toml", one_ball());
-    ASSERT_EQ(run("run --no-progress --stop-at 0.03 " + (dir / "s.toml").string(), dir / "r.log"), 0) << test::read_file(dir / "r.log");
+    ASSERT_EQ(talus_cli("run --no-progress --stop-at 0.03 " + (dir / "s.toml").string(), dir / "r.log"), 0) << test::read_file(dir / "r.log");
     std::string name = test::read_file(dir / "out" / "checkpoints" / "latest");
     name = name.substr(0, name.find('\n'));
     const std::string whole = test::read_file(dir / "out" / "checkpoints" / name);
@@ -309,7 +309,7 @@ TEST(Checkpoints, DamagedCheckpointsAreLocatedInputErrors) {
         fs::remove_all(copy);
         fs::copy(dir / "out", copy, fs::copy_options::recursive);
         std::ofstream(copy / "checkpoints" / name, std::ios::binary | std::ios::trunc) << bytes;
-        const int rc = run("run --no-progress --resume " + copy.string(), dir / (label + ".log"));
+        const int rc = talus_cli("run --no-progress --resume " + copy.string(), dir / (label + ".log"));
         const std::string log = test::read_file(dir / (label + ".log"));
         EXPECT_EQ(rc, 2) << label << ": " << log;
         EXPECT_TRUE(contains(log, "error: " + (copy / "checkpoints" / name).string() + ": ")) << label << ": " << log;
@@ -323,7 +323,7 @@ TEST(Checkpoints, DamagedCheckpointsAreLocatedInputErrors) {
     EXPECT_TRUE(contains(damaged("foreign", "not a checkpoint at all, just text"), "not a talus checkpoint"));
     // `latest` naming a file that is gone.
     fs::remove(dir / "out" / "checkpoints" / name);
-    EXPECT_EQ(run("run --no-progress --resume " + (dir / "out").string(), dir / "gone.log"), 2);
+    EXPECT_EQ(talus_cli("run --no-progress --resume " + (dir / "out").string(), dir / "gone.log"), 2);
     EXPECT_TRUE(contains(test::read_file(dir / "gone.log"), "does not exist")) << test::read_file(dir / "gone.log");
 }
 
@@ -340,18 +340,18 @@ TEST(Checkpoints, ResumeRefusesAnInputFileThatChanged) {
     std::string sc = one_ball();
     sc.replace(sc.find("[[wall]]"), sc.find("[[particle]]") - sc.find("[[wall]]"), "[terrain]\nfile = \"ground.tif\"\nmaterial = \"rock\"\n");
     write(dir / "s.toml", sc);
-    ASSERT_EQ(run("run --no-progress --stop-at 0.02 " + (dir / "s.toml").string(), dir / "r1.log"), 0) << test::read_file(dir / "r1.log");
+    ASSERT_EQ(talus_cli("run --no-progress --stop-at 0.02 " + (dir / "s.toml").string(), dir / "r1.log"), 0) << test::read_file(dir / "r1.log");
     const terrain::Raster original = r;
     r.values[5] = 0.01;  // one cell raised by a centimetre
     terrain::write_geotiff(dir / "ground.tif", r);
-    EXPECT_EQ(run("run --no-progress --resume " + (dir / "out").string(), dir / "r2.log"), 2);
+    EXPECT_EQ(talus_cli("run --no-progress --resume " + (dir / "out").string(), dir / "r2.log"), 2);
     EXPECT_TRUE(contains(test::read_file(dir / "r2.log"), (dir / "ground.tif").string() + ": changed since the checkpoint was written"))
         << test::read_file(dir / "r2.log");
     terrain::write_geotiff(dir / "ground.tif", original);
     // What a process killed in the middle of a write leaves: temporaries, which the resume clears.
     write(dir / "out" / "frame_00002.vtp.tmp", "half a fr");
     write(dir / "out" / "checkpoints" / "checkpoint_000000000099.bin.tmp", "half a checkpoint");
-    EXPECT_EQ(run("run --no-progress --resume " + (dir / "out").string(), dir / "r3.log"), 0) << test::read_file(dir / "r3.log");
+    EXPECT_EQ(talus_cli("run --no-progress --resume " + (dir / "out").string(), dir / "r3.log"), 0) << test::read_file(dir / "r3.log");
     EXPECT_FALSE(fs::exists(dir / "out" / "frame_00002.vtp.tmp"));
     EXPECT_FALSE(fs::exists(dir / "out" / "checkpoints" / "checkpoint_000000000099.bin.tmp"));
 }

@@ -153,13 +153,13 @@ region = { kind = "box", min = [2, 0, 0], max = [3, 0, 1] }
 fill = { kind = "random", radius_min = 0.02, radius_max = 0.03, porosity = 0.6 }
 )";
     const auto built = scenario::build_simulation(test::parse(t), 1);
-    ASSERT_EQ(built.bodies.size(), 2u);
-    EXPECT_EQ(built.bodies[0].particles, 50u);  // 10 x 5 disks
+    ASSERT_EQ(built.scene.bodies.size(), 2u);
+    EXPECT_EQ(built.scene.bodies[0].particles, 50u);  // 10 x 5 disks
     // Porosity is measured by sampling 200,000 points: 1 sigma = sqrt(p (1 - p) / n) = 0.001.
-    EXPECT_NEAR(built.bodies[0].particle_volume / built.bodies[0].region_volume, 3.14159265358979 / 4, 1e-9);
-    EXPECT_NEAR(built.bodies[0].porosity, 1 - 3.14159265358979 / 4, 0.005);
-    EXPECT_GT(built.bodies[1].particles, 100u);
-    EXPECT_NEAR(built.bodies[1].porosity, 0.6, 0.02);
+    EXPECT_NEAR(built.scene.bodies[0].particle_volume / built.scene.bodies[0].region_volume, 3.14159265358979 / 4, 1e-9);
+    EXPECT_NEAR(built.scene.bodies[0].porosity, 1 - 3.14159265358979 / 4, 0.005);
+    EXPECT_GT(built.scene.bodies[1].particles, 100u);
+    EXPECT_NEAR(built.scene.bodies[1].porosity, 0.6, 0.02);
     for (const auto& x : built.solver.particles.position) EXPECT_EQ(x.y, 0);
 }
 

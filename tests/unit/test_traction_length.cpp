@@ -163,7 +163,7 @@ TEST(TractionLength, ImpossibleInputIsRefusedByTheCommand) {
     ASSERT_EQ(test::run_cli(seed_flags, dir / "ok.txt"), 0);
     EXPECT_NE(test::read_file(dir / "ok.txt").find("L_H = 4.64"), std::string::npos) << test::read_file(dir / "ok.txt");
     ASSERT_EQ(test::run_cli(seed_flags + " --json", dir / "json.txt"), 0);
-    EXPECT_NE(test::read_file(dir / "json.txt").find("\"branch\": \"x<=L0\""), std::string::npos) << test::read_file(dir / "json.txt");
+    EXPECT_EQ(test::read_json(dir / "json.txt")["branch"], "x<=L0") << test::read_file(dir / "json.txt");
     const std::string rest = " --Sp 0.1 --cp 17.5 --Sr 0.07 --cr 8.75 --fr 0.38";
     EXPECT_EQ(test::run_cli("traction-length --alpha 25 --beta 20 --L0 6 --unit-weight 26 --fp 0.6" + rest, dir / "beta.txt"), 2);
     EXPECT_NE(test::read_file(dir / "beta.txt").find("--beta"), std::string::npos) << test::read_file(dir / "beta.txt");

@@ -71,7 +71,7 @@ TEST(Anchors, RunWritesAnchorCountsAndLines) {
     std::ofstream(dir / "a.toml") << anchored("", "[0, 0, -9.81]", "-90 deg") << "[output]\ndir = \"out\"\nevery = \"0.5 s\"\n";
     ASSERT_EQ(test::run_cli("-q run --no-progress --stop-at 1 " + (dir / "a.toml").string(), dir / "log.txt"), 0) << test::read_file(dir / "log.txt");
     EXPECT_NE(test::read_file(dir / "out" / "history.csv").find(",anchors_intact,anchors_broken"), std::string::npos);
-    EXPECT_NE(test::read_file(dir / "out" / "summary.json").find("\"installed\": 1"), std::string::npos);
+    EXPECT_EQ(test::read_json(dir / "out" / "summary.json")["anchors"]["installed"], 1);
     EXPECT_NE(test::read_file(dir / "out" / "anchors_00000.vtp").find("NumberOfLines=\"1\""), std::string::npos);
     EXPECT_TRUE(std::filesystem::exists(dir / "out" / "anchors.pvd"));
 }

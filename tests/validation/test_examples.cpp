@@ -10,7 +10,6 @@
 #include <map>
 #include <fmt/format.h>
 #include <fmt/ranges.h>
-#include <regex>
 
 #include "talus/analysis/cracks.hpp"
 #include "talus/scenario/region.hpp"
@@ -24,18 +23,13 @@ namespace fs = std::filesystem;
 namespace {
 const fs::path examples = fs::path(TALUS_SOURCE_DIR) / "examples";
 
-double json_number(const std::string& json, const std::string& key) {
-    std::smatch m;
-    if (!std::regex_search(json, m, std::regex("\"" + key + "\": ([-0-9.eE+]+)"))) return std::nan("");
-    return std::stod(m[1]);
-}
 }  // namespace
 
 TEST(Examples, MaungaWhauBodyFillsTheScarOnTheRealTerrain) {
     const auto sc = scenario::parse_scenario_file(examples / "maunga_whau" / "scenario.toml");
     const auto built = scenario::build_simulation(sc, 2);
-    ASSERT_EQ(built.bodies.size(), 1u);
-    const auto& b = built.bodies[0];
+    ASSERT_EQ(built.scene.bodies.size(), 1u);
+    const auto& b = built.scene.bodies[0];
     // The scar of make_source.py: 69,000 m3 on the 10 m grid.
     EXPECT_NEAR(b.region_volume, 69'300, 1'000);
     EXPECT_GT(b.particles, 1500u);
@@ -45,8 +39,8 @@ TEST(Examples, MaungaWhauBodyFillsTheScarOnTheRealTerrain) {
     EXPECT_TRUE(b.settled);
     const scenario::Region scar(sc.bodies[0].region, 3, test::locator());
     for (std::size_t i = 0; i < built.solver.particles.size(); ++i) EXPECT_TRUE(scar.contains(built.solver.particles.position[i]));
-    ASSERT_TRUE(built.terrain.has_value());
-    EXPECT_EQ(built.terrain->cols, 87);
+    ASSERT_TRUE(built.scene.terrain.has_value());
+    EXPECT_EQ(built.scene.terrain->cols, 87);
 }
 
 namespace {
@@ -55,12 +49,12 @@ void run_example_to_rest(const std::string& name, double min_area) {
     ASSERT_EQ(test::run_cli(fmt::format("-q run {} --out {} --no-progress", (examples / name / "scenario.toml").string(), (dir / "out").string()),
                             dir / "log.txt"), 0)
         << test::read_file(dir / "log.txt");
-    const std::string summary = test::read_file(dir / "out" / "summary.json");
-    EXPECT_NE(summary.find("\"stopped_by\": \"max_speed_below\""), std::string::npos) << summary;
+    const Json summary = test::read_json(dir / "out" / "summary.json");
+    EXPECT_EQ(summary["stopped_by"], "max_speed_below") << summary.dump(2);
     const auto t = terrain::read_raster(dir / "out" / "deposit_thickness.tif");
-    const auto f = terrain::deposit_figures(t, json_number(summary, "threshold_m"), 3);
+    const auto f = terrain::deposit_figures(t, summary["deposit"]["threshold_m"], 3);
     EXPECT_GT(f.area, min_area);
-    EXPECT_NEAR(json_number(summary, "area_m2"), f.area, 1e-6 * f.area);
+    EXPECT_NEAR(summary["deposit"]["volume_method"]["area_m2"].get<double>(), f.area, 1e-6 * f.area);
 }
 }  // namespace
 
@@ -82,16 +76,15 @@ TEST(Examples, CiduAnchorReductionFailsAtHalfStrengthLong) {
     for (int k = 0; k < 3; ++k) EXPECT_NE(rows[static_cast<std::size_t>(k) + 1].find(",equilibrium,"), std::string::npos) << rows[static_cast<std::size_t>(k) + 1];
     EXPECT_NE(rows[4].find(",duration,"), std::string::npos) << rows[4];
     EXPECT_NE(rows[4].find(",100.0000"), std::string::npos) << rows[4];  // every anchor broke
-    const std::string summary = test::read_file(dir / "out" / "summary.json");
-    EXPECT_GT(json_number(summary, "max_displacement_m"), 0);
+    EXPECT_GT(test::read_json(dir / "out" / "summary.json")["stages"][5]["max_displacement_m"].get<double>(), 0);
 }
 
 TEST(Examples, YigongProfileBuildsWithTheLawOnTheMovingMass) {
     const auto sc = scenario::parse_scenario_file(examples / "yigong_profile" / "scenario.toml");
     const auto built = scenario::build_simulation(sc, 2);
     EXPECT_EQ(built.solver.settings.dimension, 2);
-    ASSERT_EQ(built.bodies.size(), 2u);
-    for (const auto& b : built.bodies) EXPECT_NEAR(b.porosity, 0.3, 0.01) << b.name;  // the seed's porosity
+    ASSERT_EQ(built.scene.bodies.size(), 2u);
+    for (const auto& b : built.scene.bodies) EXPECT_NEAR(b.porosity, 0.3, 0.01) << b.name;  // the seed's porosity
     ASSERT_EQ(built.solver.friction_models.size(), 1u);
     EXPECT_FALSE(built.solver.friction_model_of_pair.empty());
 }
@@ -130,7 +123,7 @@ TEST(Examples, RetrogressiveSlopeBuildsItsLayersStripsAndJoints) {
     auto sim = scenario::build_simulation(sc, 2);
     EXPECT_EQ(sim.solver.settings.dimension, 2);
     std::map<std::string, int> count;
-    for (std::size_t i = 0; i < sim.solver.particles.size(); ++i) ++count[sim.group_names[static_cast<std::size_t>(sim.solver.particles.group[i])]];
+    for (std::size_t i = 0; i < sim.solver.particles.size(); ++i) ++count[sim.scene.group_names[static_cast<std::size_t>(sim.solver.particles.group[i])]];
     for (const char* g : {"L1", "IL", "IL_w1", "IL_w2", "IL_w3", "L2", "L3", "L4"}) EXPECT_GT(count[g], 3) << g;
     scenario::install_bonds_and_anchors(sim, sc);
     EXPECT_GT(sim.solver.bonds.size(), sim.solver.particles.size());  // more than one bond per disk
@@ -152,10 +145,11 @@ TEST(Examples, RetrogressiveSlopeCracksBehindTheFace) {
     ASSERT_EQ(test::run_cli(fmt::format("-q run {} --out {} --overwrite --no-progress --threads 2", (examples / "retrogressive" / "scenario.toml").string(),
                                         (dir / "out").string()), dir / "log.txt"), 0)
         << test::read_file(dir / "log.txt");
-    std::smatch m;
-    const std::string summary = test::read_file(dir / "out" / "summary.json");
-    ASSERT_TRUE(std::regex_search(summary, m, std::regex("\"release\",\\s*\"start_s\": ([-0-9.eE+]+)"))) << summary;
-    const double release = std::stod(m[1]);
+    const Json summary = test::read_json(dir / "out" / "summary.json");
+    double release = -1;
+    for (const auto& stage : summary["stages"])
+        if (stage["name"] == "release") release = stage["start_s"];
+    ASSERT_GE(release, 0) << summary.dump(2);
     const auto breaks = analysis::read_bond_breaks((dir / "out" / "bond_breaks.csv").string());
     // As run_example.py: link two diameters of the upper disks, a crack once it spans half the layer.
     const auto report = analysis::find_cracks(breaks, {2 * (0.3 + 0.45), 0.5 * 8 * std::cos(25 * M_PI / 180), true, false, release});

@@ -17,7 +17,7 @@
 #include <fstream>
 #include <numbers>
 
-#include "talus/io/run.hpp"
+#include "talus/run/run.hpp"
 #include "test_support.hpp"
 
 using namespace talus;
@@ -329,10 +329,10 @@ target = { group = "grains" }
         std::ofstream(dir / "staged.toml") << toml;
         auto sc = scenario::parse_scenario_file(dir / "staged.toml");
         sc.output.dir = (dir / "full").string();
-        io::RunOptions opt;
+        run::RunOptions opt;
         opt.threads = 2;
         opt.progress = false;
-        const auto full = io::run_scenario(sc, opt);
+        const auto full = run::run_scenario(sc, opt);
         EXPECT_EQ(test::run_stopped_and_resumed(sc, dir / "split", opt, 0.35).state_checksum, full.state_checksum);
         // Monitor: friction is the constant 0.4 while settling, and the law's (<= 0.64) after.
         std::ifstream in(dir / "full" / "monitor_all.csv");
@@ -383,10 +383,10 @@ contacts = [{ groups = ["grains", "grains"], friction = 0.4 }, { groups = ["grai
 )";
         auto sc = test::parse(toml, dir);
         sc.output.dir = (dir / (middle == "0.4" ? "plain" : "switched")).string();
-        io::RunOptions opt;
+        run::RunOptions opt;
         opt.threads = 2;
         opt.progress = false;
-        return io::run_scenario(sc, opt).state_checksum;
+        return run::run_scenario(sc, opt).state_checksum;
     };
     EXPECT_EQ(staged("\"same\""), staged("0.4"));
 }

@@ -174,6 +174,5 @@ ratio_below = 1e-4
 after = "0.05 s"
 )";
     ASSERT_EQ(test::run_cli("-q run --no-progress " + (dir / "s.toml").string(), dir / "log.txt"), 0) << test::read_file(dir / "log.txt");
-    const std::string summary = test::read_file(dir / "out" / "summary.json");
-    EXPECT_NE(summary.find("\"stopped_by\": \"ratio_below\""), std::string::npos) << summary;
+    EXPECT_EQ(test::read_json(dir / "out" / "summary.json")["stopped_by"], "ratio_below");
 }

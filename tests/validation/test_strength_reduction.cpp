@@ -13,7 +13,7 @@
 #include <numbers>
 #include <sstream>
 
-#include "talus/io/run.hpp"
+#include "talus/run/run.hpp"
 #include "talus/stability/strength_reduction.hpp"
 #include "test_support.hpp"
 
@@ -133,13 +133,13 @@ TEST(Stages, AnchorReductionHoldsThenFails) {
     const auto dir = test::temp_dir("stages_anchor");
     auto sc = test::parse(block(0.3, anchor_stages), dir);
     sc.output.dir = (dir / "out").string();
-    io::RunOptions opt;
+    run::RunOptions opt;
     opt.threads = 1;
     opt.progress = false;
-    const auto res = io::run_scenario(sc, opt);
+    const auto res = run::run_scenario(sc, opt);
     EXPECT_EQ(res.stopped_by, "stages");
     const std::string csv = test::read_file(dir / "out" / "stages.csv");
-    const std::string summary = test::read_file(dir / "out" / "summary.json");
+    const Json summary = test::read_json(dir / "out" / "summary.json");
     // Rows: stage 1 and 2 end in equilibrium, stage 3 by its duration with both anchors broken.
     EXPECT_NE(csv.find("1,\"anchors 100 %\""), std::string::npos);
     std::vector<std::string> rows;
@@ -153,7 +153,7 @@ TEST(Stages, AnchorReductionHoldsThenFails) {
     EXPECT_NE(rows[2].find(",2,100.0000"), std::string::npos) << rows[2];         // both anchors
     // After the anchors broke the block slid: a(t) = g (sin - mu cos) (less local damping) for
     // the rest of the stage: far beyond the anchors' elastic stretch.
-    EXPECT_NE(summary.find("\"ended_by\": \"duration\""), std::string::npos);
+    EXPECT_EQ(summary["stages"][2]["ended_by"], "duration");
     EXPECT_GT(res.simulated_time, 0.1);
 }
 
@@ -164,10 +164,10 @@ TEST(Stages, ResumedStagedRunIsBitIdentical) {
     }
     auto sc = scenario::parse_scenario_file(dir / "staged.toml");
     sc.output.dir = (dir / "full").string();
-    io::RunOptions opt;
+    run::RunOptions opt;
     opt.threads = 1;
     opt.progress = false;
-    const auto full = io::run_scenario(sc, opt);
+    const auto full = run::run_scenario(sc, opt);
     const auto rest = test::run_stopped_and_resumed(sc, dir / "split", opt, 0.5 * full.simulated_time);  // inside a later stage
     EXPECT_EQ(rest.state_checksum, full.state_checksum);
     EXPECT_EQ(rest.stopped_by, "stages");
@@ -217,18 +217,18 @@ duration = 0.2
 install = true
 )", dir);
     sc.output.dir = (dir / "out").string();
-    io::RunOptions opt;
+    run::RunOptions opt;
     opt.threads = 1;
     opt.progress = false;
-    const auto res = io::run_scenario(sc, opt);
+    const auto res = run::run_scenario(sc, opt);
     EXPECT_EQ(res.stopped_by, "stages");
-    const std::string summary = test::read_file(dir / "out" / "summary.json");
+    const Json summary = test::read_json(dir / "out" / "summary.json");
     // 27 spheres 1 cm apart: none within the 5 mm gap when built, so every bond comes from the
     // settled packing: the 9 columns close up as they settle (2 bonds each), the rows stay 1 cm
     // apart side by side.
     auto built = scenario::build_simulation(sc, 1);
     EXPECT_TRUE(built.solver.bonds.empty());
-    EXPECT_NE(summary.find("\"made\": 18"), std::string::npos) << summary;
+    EXPECT_EQ(summary["bonds"]["made"], 18) << summary.dump(2);
     const std::string csv = test::read_file(dir / "out" / "stages.csv");
     const auto last = csv.rfind("2,\"bonded\"");
     ASSERT_NE(last, std::string::npos) << csv;
@@ -313,11 +313,11 @@ Finished run_to_end(const std::string& name, const std::string& toml, int split_
     const auto dir = test::temp_dir(name);
     std::ofstream(dir / "staged.toml") << toml;
     auto sc = scenario::parse_scenario_file(dir / "staged.toml");
-    io::RunOptions opt;
+    run::RunOptions opt;
     opt.threads = 1;
     opt.progress = false;
     sc.output.dir = (dir / "out").string();
-    const auto whole = io::run_scenario(sc, opt);
+    const auto whole = run::run_scenario(sc, opt);
     if (split_at_percent > 0) {
         EXPECT_EQ(test::run_stopped_and_resumed(sc, dir / "split", opt, split_at_percent / 100.0 * whole.simulated_time).state_checksum,
                   whole.state_checksum) << "resumed at " << split_at_percent << " %";

@@ -20,6 +20,16 @@
 
 namespace talus::analysis {
 
+Json to_json(const CrackReport& report, const CrackOptions& opt) {
+    auto xyz = [](const Vec3& v) { return Json::array({v.x, v.y, v.z}); };
+    Json cracks = Json::array();
+    for (const auto& c : report.cracks)
+        cracks.push_back({{"formed_at", c.formed_at}, {"started_at", c.started_at}, {"breaks", c.breaks}, {"length_m", c.length},
+                          {"centroid", xyz(c.centroid)}, {"dip_deg", c.dip_deg}, {"end_a", xyz(c.end_a)}, {"end_b", xyz(c.end_b)}});
+    return {{"breaks", report.events}, {"microcracks", report.isolated}, {"link_distance_m", opt.link_distance}, {"min_length_m", opt.min_length},
+            {"cracks", cracks}};
+}
+
 namespace {
 
 struct Cluster {

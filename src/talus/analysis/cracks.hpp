@@ -4,6 +4,7 @@
 // counts as a crack once its trace (the diagonal of its events' bounding box) reaches a minimum
 // length. Clusters are grown in the order the bonds broke, so each crack knows when it first
 // reached that length: the first crack of a slope is the one that got there first.
+#include "talus/core/json.hpp"
 #include <cstddef>
 #include <string>
 #include <vector>
@@ -40,6 +41,9 @@ struct CrackReport {
 
 /// Throws std::invalid_argument for a link distance or minimum length that is not > 0.
 CrackReport find_cracks(const std::vector<dem::BondBreak>& breaks, const CrackOptions& options);
+
+/// `talus cracks --json`: the counts, the options used and every crack.
+Json to_json(const CrackReport& report, const CrackOptions& options);
 
 }  // namespace talus::analysis
 

@@ -290,4 +290,14 @@ ShearResult direct_shear(const scenario::Scenario& sc, const LabOptions& o, doub
     return r;
 }
 
+Json to_json(const UcsResult& r) {
+    return {{"particles", r.particles}, {"bonds", r.bonds}, {"width_m", r.width}, {"height_m", r.height}, {"ucs_Pa", r.ucs},
+            {"peak_strain", r.peak_strain}, {"young_modulus_Pa", r.young}, {"poisson_ratio", r.poisson}, {"softened", r.softened},
+            {"bonds_broken_tension", r.broken_tension}, {"bonds_broken_shear", r.broken_shear}};
+}
+
+Json to_json(double normal_stress, const ShearResult& r) {
+    return {{"normal_stress_Pa", normal_stress}, {"peak_Pa", r.peak}, {"residual_Pa", r.residual}, {"peak_displacement_m", r.peak_displacement}};
+}
+
 }  // namespace talus::calibrate

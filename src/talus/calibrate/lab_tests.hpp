@@ -7,6 +7,7 @@
 // (kind, radii, porosity) in a box, bonded by its [[bond]] table, no gravity, local damping 0.7
 // (PFC's for quasi-static tests). Platens and shear-box halves are layers of the specimen's own
 // particles moved at a prescribed velocity (bonded, rough platens).
+#include "talus/core/json.hpp"
 #include <array>
 #include <string>
 #include <vector>
@@ -45,5 +46,9 @@ struct ShearResult {
 
 UcsResult uniaxial_compression(const scenario::Scenario& sc, const LabOptions& options);
 ShearResult direct_shear(const scenario::Scenario& sc, const LabOptions& options, double normal_stress);
+
+/// `talus lab --json`: a test's figures (the curves go to --csv).
+Json to_json(const UcsResult& result);
+Json to_json(double normal_stress, const ShearResult& result);
 
 }  // namespace talus::calibrate

@@ -43,20 +43,14 @@ void data_array(std::ostream& out, const char* type, const std::string& name, in
     out << "          " << base64(buf.data(), buf.size()) << "\n        </DataArray>\n";
 }
 
-std::vector<double> flat(const std::vector<Vec3>& v) {
-    std::vector<double> out(v.size() * 3);
-    for (std::size_t i = 0; i < v.size(); ++i) {
+std::vector<double> flat(const Vec3* v, std::size_t n) {
+    std::vector<double> out(n * 3);
+    for (std::size_t i = 0; i < n; ++i) {
         out[3 * i] = v[i].x;
         out[3 * i + 1] = v[i].y;
         out[3 * i + 2] = v[i].z;
     }
     return out;
-}
-
-bool wants(const std::vector<std::string>& fields, const char* f) {
-    for (const auto& s : fields)
-        if (s == f) return true;
-    return false;
 }
 
 /// One PolyData piece: points, cells of one kind ("Polys" or "Lines") as connectivity and
@@ -103,68 +97,64 @@ void write_polydata(const std::filesystem::path& file, const PolyData& d) {
     write_file_atomically(file, out.str());
 }
 
+/// A field as a DataArray: Int32 or Float64.
+void field_array(std::ostream& out, const run::Field& f) {
+    if (f.integral) data_array(out, "Int32", f.name, f.components, f.integer);
+    else data_array(out, "Float64", f.name, f.components, f.real);
+}
+
 }  // namespace
 
-void write_particles_vtp(const std::filesystem::path& file, const dem::Solver& solver, const std::vector<std::string>& fields) {
-    const dem::Particles& p = solver.particles;
-    const std::size_t n = p.size();
+void write_particles_vtp(const std::filesystem::path& file, const run::ParticleView& p, const std::vector<run::Field>& fields) {
+    const std::size_t n = p.count;
     std::ostringstream out;
     out << "<?xml version=\"1.0\"?>\n" << vtk_file_tag;
     out << fmt::format("  <PolyData>\n    <Piece NumberOfPoints=\"{}\" NumberOfVerts=\"{}\">\n", n, n);
     out << "      <Points>\n";
-    data_array(out, "Float64", "position", 3, flat(p.position));
+    data_array(out, "Float64", "position", 3, flat(p.position, n));
     out << "      </Points>\n      <Verts>\n";
     std::vector<std::int64_t> conn(n), offs(n);
     for (std::size_t i = 0; i < n; ++i) { conn[i] = static_cast<std::int64_t>(i); offs[i] = static_cast<std::int64_t>(i + 1); }
     data_array(out, "Int64", "connectivity", 1, conn);
     data_array(out, "Int64", "offsets", 1, offs);
     out << "      </Verts>\n      <PointData Scalars=\"radius\" Vectors=\"velocity\">\n";
-    data_array(out, "Int64", "id", 1, p.id);
-    data_array(out, "Float64", "radius", 1, p.radius);
-    data_array(out, "Float64", "velocity", 3, flat(p.velocity));
+    data_array(out, "Int64", "id", 1, std::vector<std::int64_t>(p.id, p.id + n));
+    data_array(out, "Float64", "radius", 1, std::vector<double>(p.radius, p.radius + n));
+    data_array(out, "Float64", "velocity", 3, flat(p.velocity, n));
     std::vector<Vec3> disp(n);
     for (std::size_t i = 0; i < n; ++i) disp[i] = p.position[i] - p.initial_position[i];
-    data_array(out, "Float64", "displacement", 3, flat(disp));
-    data_array(out, "Int32", "group", 1, p.group);
-    if (wants(fields, "material")) data_array(out, "Int32", "material", 1, p.material);
-    if (wants(fields, "angular_velocity")) data_array(out, "Float64", "angular_velocity", 3, flat(p.angular_velocity));
-    if (wants(fields, "force")) data_array(out, "Float64", "force", 3, flat(p.force));
-    if (wants(fields, "path_length")) data_array(out, "Float64", "path_length", 1, p.path_length);
-    if (wants(fields, "speed")) {
-        std::vector<double> s(n);
-        for (std::size_t i = 0; i < n; ++i) s[i] = norm(p.velocity[i]);
-        data_array(out, "Float64", "speed", 1, s);
-    }
-    // With friction laws, each particle's friction coefficient and mean normal stress.
-    if (!solver.friction_models.empty() || wants(fields, "friction")) data_array(out, "Float64", "friction", 1, solver.friction_field());
-    if (!solver.friction_models.empty() || wants(fields, "normal_stress")) data_array(out, "Float64", "normal_stress", 1, solver.normal_stress_field());
+    data_array(out, "Float64", "displacement", 3, flat(disp.data(), n));
+    data_array(out, "Int32", "group", 1, std::vector<std::int32_t>(p.group, p.group + n));
+    for (const run::Field& f : fields) field_array(out, f);
     out << "      </PointData>\n    </Piece>\n  </PolyData>\n</VTKFile>\n";
     write_file_atomically(file, out.str());
 }
 
-void write_walls_vtp(const std::filesystem::path& file, const dem::Solver& solver, double extent) {
+void write_walls_vtp(const std::filesystem::path& file, const std::vector<run::Boundary>& boundaries, double extent) {
     PolyData d;
     std::vector<std::int32_t> wall_id;
     int wid = 0;
-    for (const auto& w : solver.planes) {
-        const Vec3 n = w.normal;
+    for (const auto& w : boundaries) {  // planes first, then meshes, as the solver numbers walls
+        if (!w.plane_normal) continue;
+        const Vec3 n = *w.plane_normal;
         const Vec3 t1 = normalized(std::fabs(n.x) < 0.9 ? cross(n, Vec3{1, 0, 0}) : cross(n, Vec3{0, 1, 0}));
         const Vec3 t2 = cross(n, t1);
         const auto base = static_cast<std::int64_t>(d.points.size() / 3);
         for (int k = 0; k < 4; ++k) {
             const Real a = (k == 0 || k == 3) ? -extent : extent, b = (k < 2) ? -extent : extent;
-            const Vec3 q = w.point + a * t1 + b * t2;
+            const Vec3 q = *w.plane_point + a * t1 + b * t2;
             d.points.insert(d.points.end(), {q.x, q.y, q.z});
         }
         for (int k = 0; k < 4; ++k) d.connectivity.push_back(base + k);
         d.offsets.push_back(static_cast<std::int64_t>(d.connectivity.size()));
         wall_id.push_back(wid++);
     }
-    for (const auto& m : solver.meshes) {
-        if (m.mesh.grid) continue;
+    for (const auto& w : boundaries) {
+        if (!w.mesh || w.mesh->grid) continue;
+        const geometry::TriangleMesh& m = *w.mesh;
         const auto base = static_cast<std::int64_t>(d.points.size() / 3);
-        for (const auto& v : m.mesh.vertices) d.points.insert(d.points.end(), {v.x, v.y, v.z});
-        for (const auto& t : m.mesh.triangles) {
+        for (const auto& v : m.vertices) d.points.insert(d.points.end(), {v.x, v.y, v.z});
+        for (const auto& t : m.triangles) {
             for (int k = 0; k < 3; ++k) d.connectivity.push_back(base + t[static_cast<std::size_t>(k)]);
             d.offsets.push_back(static_cast<std::int64_t>(d.connectivity.size()));
             wall_id.push_back(wid);
@@ -176,43 +166,13 @@ void write_walls_vtp(const std::filesystem::path& file, const dem::Solver& solve
     write_polydata(file, d);
 }
 
-void write_bonds_vtp(const std::filesystem::path& file, const dem::Solver& solver) {
-    const auto& p = solver.particles;
+void write_lines_vtp(const std::filesystem::path& file, const run::LineSeries& lines) {
     PolyData d;
     d.cells = "Lines";
-    std::vector<double> fn, fs, when;
-    std::vector<std::int32_t> state;
-    for (const dem::Bond& b : solver.bonds) {
-        d.add_line(p.position[static_cast<std::size_t>(b.i)], p.position[static_cast<std::size_t>(b.j)]);
-        state.push_back(b.broken);
-        fn.push_back(b.state.normal_force);
-        fs.push_back(norm(b.state.shear_force));
-        when.push_back(b.broken ? b.broken_at : -1.0);
-    }
-    d.cell_scalars = "state";
+    for (std::size_t k = 0; k + 1 < lines.ends.size(); k += 2) d.add_line(lines.ends[k], lines.ends[k + 1]);
+    d.cell_scalars = lines.scalars.c_str();
     d.cell_data = [&](std::ostream& out) {
-        data_array(out, "Int32", "state", 1, state);
-        data_array(out, "Float64", "normal_force", 1, fn);
-        data_array(out, "Float64", "shear_force", 1, fs);
-        data_array(out, "Float64", "broken_at", 1, when);
-    };
-    write_polydata(file, d);
-}
-
-void write_anchors_vtp(const std::filesystem::path& file, const dem::Solver& solver) {
-    PolyData d;
-    d.cells = "Lines";
-    std::vector<double> tension;
-    std::vector<std::int32_t> state;
-    for (const dem::Anchor& a : solver.anchors) {
-        d.add_line(solver.particles.position[static_cast<std::size_t>(a.i)], a.ground);
-        state.push_back(a.broken);
-        tension.push_back(a.broken ? 0.0 : a.tension);
-    }
-    d.cell_scalars = "state";
-    d.cell_data = [&](std::ostream& out) {
-        data_array(out, "Int32", "state", 1, state);
-        data_array(out, "Float64", "tension", 1, tension);
+        for (const run::Field& f : lines.cell_data) field_array(out, f);
     };
     write_polydata(file, d);
 }

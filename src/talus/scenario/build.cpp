@@ -1,4 +1,5 @@
 #include "talus/scenario/build.hpp"
+#include "talus/scenario/scene_checks.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -67,140 +68,6 @@ LinearContact::Params mixed_contact(const MaterialSpec& ma, const MaterialSpec& 
     return p;
 }
 
-namespace {
-
-/// Calls visit(pair index, item) for every class pair whose groups are the item's two groups
-/// (either way round), item by item in order, as `groups = ["a", "b"]` tables apply.
-template <class Item, class Visit>
-void for_group_pairs(const BuiltSimulation& built, const std::vector<Item>& items, Visit&& visit) {
-    const auto nc = static_cast<int>(built.class_group.size());
-    auto group_of = [&](int cls) -> const std::string& { return built.group_names[static_cast<std::size_t>(built.class_group[static_cast<std::size_t>(cls)])]; };
-    for (int a = 0; a < nc; ++a)
-        for (int b = 0; b < nc; ++b)
-            for (const Item& item : items)
-                if ((group_of(a) == item.group_a && group_of(b) == item.group_b) || (group_of(a) == item.group_b && group_of(b) == item.group_a))
-                    visit(static_cast<std::size_t>(a * nc + b), item);
-}
-
-}  // namespace
-
-std::vector<std::int32_t> friction_models_of_pairs(const BuiltSimulation& built, const Scenario& sc, const std::vector<StrengthScaling::Pair>& stage) {
-    const auto nc = static_cast<int>(built.class_group.size());
-    auto group_of = [&](int cls) -> const std::string& { return built.group_names[static_cast<std::size_t>(built.class_group[static_cast<std::size_t>(cls)])]; };
-    std::vector<std::int32_t> out(static_cast<std::size_t>(nc * nc), -1);
-    std::vector<int> line(out.size(), 0);  // the table that set the pair's law
-    for_group_pairs(built, sc.contacts, [&](std::size_t idx, const ContactSpec& c) {
-        if (c.friction_law) { out[idx] = c.friction_model; line[idx] = c.line; }
-        else if (c.friction) out[idx] = -1;
-    });
-    for_group_pairs(built, stage, [&](std::size_t idx, const StrengthScaling::Pair& c) {
-        out[idx] = c.friction_model;
-        line[idx] = c.line;
-    });
-    // A particle carries one mu: its class may be in pairs of one particle-mode law only.
-    for (int a = 0; a < nc; ++a) {
-        std::int32_t own = -1;
-        int own_line = 0;
-        for (int b = 0; b < nc; ++b) {
-            const auto idx = static_cast<std::size_t>(a * nc + b);
-            const std::int32_t m = out[idx];
-            if (m < 0 || sc.friction_laws[static_cast<std::size_t>(m)].model.mode != friction::Model::Mode::particle) continue;
-            if (own >= 0 && own != m)
-                throw InputError(Diagnostic{sc.file.string(), line[idx], 1, "contact.friction",
-                                            fmt::format("group \"{}\" would use two particle-mode friction laws, \"{}\" (line {}) and \"{}\"; a particle carries one mu: "
-                                                        "expected one particle-mode law per group, or mode = \"contact\" for one of them",
-                                                        group_of(a), sc.friction_laws[static_cast<std::size_t>(own)].name, own_line,
-                                                        sc.friction_laws[static_cast<std::size_t>(m)].name)});
-            own = m;
-            own_line = line[idx];
-        }
-    }
-    return out;
-}
-
-namespace {
-
-/// Refuses, before anything is filled, a scene larger than simulation.max_particles or than the
-/// memory available, naming the body that asks for the most.
-void check_scene_size(const Scenario& sc, const std::vector<Region>& regions) {
-    double total = static_cast<double>(sc.particles.size()), largest = -1;
-    std::size_t worst = 0;
-    for (std::size_t bi = 0; bi < regions.size(); ++bi) {
-        const double n = estimated_particle_count(sc.bodies[bi].fill, regions[bi]);
-        total += n;
-        if (n > largest) { largest = n; worst = bi; }
-    }
-    const double memory = static_cast<double>(available_memory_bytes()), needed = total * bytes_per_particle;
-    const bool too_many = total > static_cast<double>(sc.simulation.max_particles), too_large = memory > 0 && needed > memory;
-    if (!too_many && !too_large) return;
-    std::string key = fmt::format("body[{}].fill", worst);  // at the key that sets the particles' size, as given
-    for (const char* k : {"count", "spacing", "radius", "radius_min"})
-        if (sc.positions.count(fmt::format("{}.{}", key, k))) { key += fmt::format(".{}", k); break; }
-    const std::string limit = too_large ? fmt::format("more than the {} of memory available", format_bytes(memory))
-                                        : fmt::format("more than simulation.max_particles = {}", sc.simulation.max_particles);
-    throw InputError(sc.locate(key,
-                               fmt::format("body \"{}\" would be filled with about {:.3g} particles ({:.3g} in the scene, about {} at {} each), {}; "
-                                           "expected larger particles or a smaller body{}", sc.bodies[worst].name, largest, total, format_bytes(needed),
-                                           format_bytes(bytes_per_particle), limit, too_large ? "" : ", or a larger simulation.max_particles")));
-}
-
-Real at_least(Real every, Real dt, const std::string& key) {
-    if (every >= dt) return every;
-    spdlog::warn("{} = {:.4g} s is below the time step {:.4g} s: written every step instead", key, every, dt);
-    return dt;
-}
-
-OutputIntervals output_intervals(const Scenario& sc, Real dt) {
-    OutputIntervals o;
-    o.frame = at_least(sc.output.every > 0 ? sc.output.every : sc.simulation.duration / 20, dt, "output.every");
-    o.history = sc.output.history_every ? at_least(*sc.output.history_every, dt, "output.history_every") : o.frame;
-    o.checkpoint = sc.checkpoint.every > 0 ? at_least(sc.checkpoint.every, dt, "checkpoint.every") : 0;
-    return o;
-}
-
-/// Each [[monitor]]'s particle or group, checked against the built model.
-std::vector<MonitorTarget> monitor_targets(const Scenario& sc, const BuiltSimulation& built) {
-    const dem::Particles& p = built.solver.particles;
-    auto group_index = [&](const std::string& name) {
-        const auto it = std::find(built.group_names.begin(), built.group_names.end(), name);
-        const int g = it == built.group_names.end() ? -1 : static_cast<int>(it - built.group_names.begin());
-        return std::find(p.group.begin(), p.group.end(), g) == p.group.end() ? -1 : g;  // -1: no particle in it (a wall's group)
-    };
-    std::vector<MonitorTarget> out;
-    for (std::size_t k = 0; k < sc.monitors.size(); ++k) {
-        const MonitorSpec& m = sc.monitors[k];
-        MonitorTarget t;
-        if (m.id) {
-            t.id = *m.id;
-            if (t.id >= static_cast<std::int64_t>(p.size()))
-                throw InputError(sc.locate(fmt::format("monitor[{}].target.id", k),
-                                           fmt::format("{} is not a particle id; the scene has particles 0..{}", t.id, p.size() - 1)));
-        } else if (m.near) {
-            const int group = m.group ? group_index(*m.group) : -1;
-            if (m.group && group < 0)
-                throw InputError(sc.locate(fmt::format("monitor[{}].target.group", k), fmt::format("group \"{}\" has no particle to monitor", *m.group)));
-            // The particle nearest the point at the start of the run (by initial position, so a
-            // resumed run picks the same one).
-            double best = std::numeric_limits<double>::infinity();
-            for (std::size_t i = 0; i < p.size(); ++i) {
-                if (group >= 0 && p.group[i] != group) continue;
-                const double d = norm2(p.initial_position[i] - *m.near);
-                if (d < best || (d == best && p.id[i] < t.id)) { best = d; t.id = p.id[i]; }
-            }
-        } else {
-            t.group = group_index(*m.group);
-            if (t.group < 0)
-                throw InputError(sc.locate(fmt::format("monitor[{}].target.group", k),
-                                           fmt::format("group \"{}\" has no particle to monitor (a wall's or the terrain's group has none)", *m.group)));
-        }
-        t.every = m.every > 0 ? at_least(m.every, built.solver.settings.dt, fmt::format("monitor[{}].every", k)) : built.intervals.history;
-        out.push_back(t);
-    }
-    return out;
-}
-
-}  // namespace
-
 BuiltSimulation build_simulation(const Scenario& sc, int threads) {
     BuiltSimulation built;
     dem::Solver& solver = built.solver;
@@ -213,12 +80,12 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
 
     std::map<std::string, int> material_index, group_index;
     for (const auto& m : sc.materials) {
-        material_index[m.name] = static_cast<int>(built.material_names.size());
-        built.material_names.push_back(m.name);
+        material_index[m.name] = static_cast<int>(built.scene.material_names.size());
+        built.scene.material_names.push_back(m.name);
     }
     auto group_of = [&](const std::string& g) {
-        auto [it, inserted] = group_index.try_emplace(g, static_cast<int>(built.group_names.size()));
-        if (inserted) built.group_names.push_back(g);
+        auto [it, inserted] = group_index.try_emplace(g, static_cast<int>(built.scene.group_names.size()));
+        if (inserted) built.scene.group_names.push_back(g);
         return it->second;
     };
     // Contact classes: one per (material, group) in use.
@@ -288,7 +155,7 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
         if (mismatch > 0.02)
             spdlog::warn("body \"{}\": particle volume / (1 - porosity) = {:.4g} m3 differs from the region's {:.4g} m3 by {:.1f} %",
                          b.name, rep.volume_from_particles, rep.region_volume, 100 * mismatch);
-        built.bodies.push_back(rep);
+        built.scene.bodies.push_back(rep);
     }
     // Zones: parts of the bodies regrouped by where their particles' centres lie.
     for (std::size_t zi = 0; zi < sc.zones.size(); ++zi) {
@@ -387,7 +254,7 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
         dem::MeshWall m;
         m.name = "terrain";
         m.mesh = terrain::heightfield_mesh(dem, t.file.string());
-        built.terrain = dem;
+        built.scene.terrain = dem;
         require_indexable(m.mesh, t.file.string(), "terrain.cell_size");
         m.contact_class = class_of(mat, grp);
         m.group = grp;
@@ -410,8 +277,8 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
                                                    "expected the same style for materials that touch", ma.name, mb.name)));
             }
             LinearContact::Params p = mixed_contact(ma, mb);
-            const std::string& ga = built.group_names[static_cast<std::size_t>(class_key[static_cast<std::size_t>(a)].second)];
-            const std::string& gb = built.group_names[static_cast<std::size_t>(class_key[static_cast<std::size_t>(b)].second)];
+            const std::string& ga = built.scene.group_names[static_cast<std::size_t>(class_key[static_cast<std::size_t>(a)].second)];
+            const std::string& gb = built.scene.group_names[static_cast<std::size_t>(class_key[static_cast<std::size_t>(b)].second)];
             for (const auto& c : sc.contacts) {
                 if (!((c.group_a == ga && c.group_b == gb) || (c.group_a == gb && c.group_b == ga))) continue;
                 if (c.friction) p.friction = *c.friction;
@@ -461,174 +328,29 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
     const bool deferred = std::any_of(sc.stages.begin(), sc.stages.end(), [](const StageSpec& st) { return st.install; });
     install_bonds_and_anchors(built, sc, !deferred);
 
-    built.critical_dt = solver.critical_time_step();
-    built.dt_auto = !sc.simulation.dt.has_value();
-    if (!(std::isfinite(built.critical_dt) && built.critical_dt > 0))
+    built.scene.critical_dt = solver.critical_time_step();
+    built.scene.dt_auto = !sc.simulation.dt.has_value();
+    if (!(std::isfinite(built.scene.critical_dt) && built.scene.critical_dt > 0))
         throw InputError(sc.locate("simulation", fmt::format("the critical time step sqrt(m/k) of the stiffest contact is {:g} s; expected a finite, positive "
-                                                              "time step: check the materials' densities and stiffnesses", built.critical_dt)));
+                                                              "time step: check the materials' densities and stiffnesses", built.scene.critical_dt)));
     if (sc.simulation.dt) {
-        if (*sc.simulation.dt > built.critical_dt) {
+        if (*sc.simulation.dt > built.scene.critical_dt) {
             throw InputError(sc.locate("simulation.dt",
                                        fmt::format("{:.4g} s is above the critical time step {:.4g} s (sqrt(m/k) of the stiffest contact); "
-                                                   "expected dt <= {:.4g} s, or dt = \"auto\"", *sc.simulation.dt, built.critical_dt, built.critical_dt)));
+                                                   "expected dt <= {:.4g} s, or dt = \"auto\"", *sc.simulation.dt, built.scene.critical_dt, built.scene.critical_dt)));
         }
         solver.settings.dt = *sc.simulation.dt;
     } else {
-        solver.settings.dt = sc.simulation.dt_safety * built.critical_dt;
+        solver.settings.dt = sc.simulation.dt_safety * built.scene.critical_dt;
     }
-    built.intervals = output_intervals(sc, solver.settings.dt);
-    built.monitors = monitor_targets(sc, built);
+    built.scene.intervals = output_intervals(sc, solver.settings.dt);
+    built.scene.monitors = monitor_targets(sc, built);
     if (deferred) {
         solver.bonds.clear();
         solver.anchors.clear();
         built.installed = false;
     }
     return built;
-}
-
-void install_bonds_and_anchors(BuiltSimulation& built, const Scenario& sc, bool warn_if_none) {
-    dem::Solver& solver = built.solver;
-    dem::Particles& P = solver.particles;
-    solver.bonds.clear();
-    solver.anchors.clear();
-    built.installed = true;
-    std::map<std::string, int> group_index;
-    for (std::size_t g = 0; g < built.group_names.size(); ++g) group_index[built.group_names[g]] = static_cast<int>(g);
-    // Bonds: pairs of the groups whose surfaces are within the gap; the first [[bond]] that
-    // matches a pair makes it.
-    if (!sc.bonds.empty()) {
-        Real rmax = 0, gap = 0;
-        Vec3 lo = P.position[0], hi = P.position[0];
-        for (std::size_t i = 0; i < P.size(); ++i) {
-            rmax = std::max(rmax, P.radius[i]);
-            for (int a = 0; a < 3; ++a) {
-                lo[a] = std::min(lo[a], P.position[i][a]);
-                hi[a] = std::max(hi[a], P.position[i][a]);
-            }
-        }
-        for (const auto& b : sc.bonds) gap = std::max(gap, b.gap);
-        SphereGrid grid(lo, hi, 2 * rmax + gap, 3, P.size());
-        grid.build(P.size(), [&](std::size_t i) { return P.position[i]; });
-        std::vector<std::array<std::int32_t, 3>> pairs;  // i, j, bond set
-        for (std::size_t i = 0; i < P.size(); ++i) {
-            const std::string& gi = built.group_names[static_cast<std::size_t>(P.group[i])];
-            grid.near(P.position[i], [&](std::size_t jj) {
-                if (jj <= i) return;
-                const Real surface_gap = norm(P.position[jj] - P.position[i]) - P.radius[i] - P.radius[jj];
-                const std::string& gj = built.group_names[static_cast<std::size_t>(P.group[jj])];
-                for (std::size_t k = 0; k < sc.bonds.size(); ++k) {
-                    const BondSpec& bs = sc.bonds[k];
-                    const bool groups_match = (bs.group_a == gi && bs.group_b == gj) || (bs.group_a == gj && bs.group_b == gi);
-                    if (!groups_match || surface_gap > bs.gap + 1e-9 * (P.radius[i] + P.radius[jj])) continue;
-                    pairs.push_back({static_cast<std::int32_t>(i), static_cast<std::int32_t>(jj), static_cast<std::int32_t>(k)});
-                    break;
-                }
-            });
-        }
-        std::sort(pairs.begin(), pairs.end());  // in particle order
-        // Joint sets: a bond whose particles lie on opposite sides of a plane of the set (the
-        // first set that cuts it) takes the joint's properties: the parameter set of its
-        // (bond table, joint set) pair.
-        auto side = [](const JointSetSpec& js, const Vec3& x) {
-            const Real h = dot(js.normal, x - js.origin);
-            return js.spacing ? static_cast<std::int64_t>(std::floor(h / *js.spacing)) : static_cast<std::int64_t>(h >= 0);
-        };
-        for (const auto& q : pairs) {
-            dem::Bond bond;
-            bond.i = q[0];
-            bond.j = q[1];
-            bond.params = q[2];
-            const auto i = static_cast<std::size_t>(q[0]), j = static_cast<std::size_t>(q[1]);
-            for (std::size_t k = 0; k < sc.joint_sets.size(); ++k) {
-                const JointSetSpec& js = sc.joint_sets[k];
-                auto in_groups = [&](std::size_t p) {
-                    const std::string& g = built.group_names[static_cast<std::size_t>(P.group[p])];
-                    return js.groups.empty() || std::find(js.groups.begin(), js.groups.end(), g) != js.groups.end();
-                };
-                if (!in_groups(i) || !in_groups(j) || side(js, P.position[i]) == side(js, P.position[j])) continue;
-                bond.params = static_cast<std::int32_t>(sc.bonds.size() + static_cast<std::size_t>(q[2]) * sc.joint_sets.size() + k);
-                break;
-            }
-            solver.bonds.push_back(bond);
-        }
-        if (solver.bonds.empty() && warn_if_none)
-            spdlog::warn("[[bond]]: no pair of particles of the named groups is within the gap; no bonds were made");
-    }
-
-    // Anchors: each head on the nearest particle of the group, the tendon running `length`
-    // into the ground at the azimuth and inclination; installed without pre-tension.
-    for (std::size_t ai = 0; ai < sc.anchors.size(); ++ai) {
-        const AnchorSpec& a = sc.anchors[ai];
-        const Vec3 dir{std::cos(a.inclination) * std::sin(a.azimuth), std::cos(a.inclination) * std::cos(a.azimuth), -std::sin(a.inclination)};
-        const int grp = group_index.count(a.group) ? group_index.at(a.group) : -1;
-        for (int row = 0; row < a.rows; ++row)
-            for (int k = 0; k < a.count; ++k) {
-                const Vec3 head = a.start + (a.count > 1 ? static_cast<Real>(k) / (a.count - 1) : 0.0) * (a.end - a.start) + static_cast<Real>(row) * a.row_offset;
-                std::int64_t best = -1;
-                Real best_d = std::numeric_limits<Real>::infinity();
-                for (std::size_t i = 0; i < P.size(); ++i) {
-                    if (P.group[i] != grp) continue;
-                    const Real d2 = norm2(P.position[i] - head);
-                    if (d2 < best_d) { best_d = d2; best = static_cast<std::int64_t>(i); }
-                }
-                if (best < 0)
-                    throw InputError(sc.locate(fmt::format("anchor[{}].group", ai),
-                                               fmt::format("group \"{}\" has no particles to anchor; expected a group of a [[body]] or [[particle]]", a.group)));
-                dem::Anchor an;
-                an.i = static_cast<std::int32_t>(best);
-                an.ground = head + a.length * dir;
-                an.rest_length = norm(an.ground - P.position[static_cast<std::size_t>(best)]);
-                an.stiffness = a.stiffness;
-                an.capacity = a.capacity;
-                solver.anchors.push_back(an);
-            }
-    }
-
-    solver.refresh_bonds();
-}
-
-void apply_stage_motion(BuiltSimulation& built, const StageSpec& stage) {
-    dem::Solver& solver = built.solver;
-    for (std::size_t c = 0; c < solver.classes.size(); ++c)
-        solver.classes[c].local_damping = stage.local_damping.value_or(built.base_local_damping[c]);
-    solver.settings.rotation_frozen = stage.fix_rotation;
-    if (stage.fix_rotation) std::fill(solver.particles.angular_velocity.begin(), solver.particles.angular_velocity.end(), Vec3{});
-}
-
-void apply_strengths(BuiltSimulation& built, const StrengthScaling& k) {
-    dem::Solver& solver = built.solver;
-    for (std::size_t idx = 0; idx < solver.contact_table.size(); ++idx) {
-        solver.contact_table[idx] = built.base_contact_table[idx];
-        solver.contact_table[idx].friction *= k.friction;
-    }
-    for_group_pairs(built, k.contacts, [&](std::size_t idx, const StrengthScaling::Pair& pair) { solver.contact_table[idx].friction = pair.friction; });
-    const std::size_t bond_tables = built.base_bond_params.size();
-    for (std::size_t q = 0; q < bond_tables; ++q) {
-        dem::ParallelBond::Params p = built.base_bond_params[q];
-        p.tensile_strength *= k.bond_strength;
-        p.cohesion *= k.bond_strength;
-        p.shear_friction *= k.friction;  // tan(phi) / F
-        if (p.contact_friction >= 0) p.contact_friction *= k.friction;
-        solver.bond_params[q] = p;
-    }
-    if (k.joint_friction) {
-        // Parameter sets after the [[bond]]s' own are the jointed ones (see build_simulation).
-        const std::size_t own = built.own_bond_params;
-        for (std::size_t q = own; q < bond_tables; ++q) solver.bond_params[q].contact_friction = *k.joint_friction;
-    }
-    for (std::size_t a = 0; a < solver.anchors.size(); ++a) solver.anchors[a].capacity = built.base_anchor_capacity[a] * k.anchor_capacity;
-    solver.refresh_bonds();
-    if (!solver.friction_models.empty()) {
-        // The scenario's pairs, then the stage's (build_simulation checked every stage's result).
-        std::vector<std::int32_t> laws = built.base_friction_model_of_pair;
-        for_group_pairs(built, k.contacts, [&](std::size_t idx, const StrengthScaling::Pair& pair) { laws[idx] = pair.friction_model; });
-        const bool any = std::any_of(laws.begin(), laws.end(), [](std::int32_t m) { return m >= 0; });
-        if (!any) laws.clear();
-        if (laws != solver.friction_model_of_pair) {
-            solver.friction_model_of_pair = laws;
-            solver.refresh_friction();
-        }
-    }
 }
 
 }  // namespace talus::scenario

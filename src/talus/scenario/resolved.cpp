@@ -54,12 +54,12 @@ std::string resolved_scenario_toml(const Scenario& sc, const BuiltSimulation& bu
     toml::array fields;
     for (const auto& f : sc.output.fields) fields.push_back(f);
     root.insert("output", toml::table{{"dir", sc.output.dir},
-                                      {"every", built.intervals.frame},
-                                      {"history_every", built.intervals.history},
+                                      {"every", built.scene.intervals.frame},
+                                      {"history_every", built.scene.intervals.history},
                                       {"fields", fields},
                                       {"frames", sc.output.frames},
                                       {"overwrite", sc.output.overwrite}});
-    if (built.intervals.checkpoint > 0) root.insert("checkpoint", toml::table{{"every", built.intervals.checkpoint}, {"keep", sc.checkpoint.keep}});
+    if (built.scene.intervals.checkpoint > 0) root.insert("checkpoint", toml::table{{"every", built.scene.intervals.checkpoint}, {"keep", sc.checkpoint.keep}});
     toml::array materials;
     for (const auto& m : sc.materials) {
         toml::table t{{"name", m.name},
@@ -301,7 +301,7 @@ std::string resolved_scenario_toml(const Scenario& sc, const BuiltSimulation& bu
     }
     std::ostringstream out;
     out << "# The scenario as talus ran it: SI units, defaults and derived values filled in.\n"
-        << "# dt_critical = " << built.critical_dt << " s; this file can be run as it is.\n\n"
+        << "# dt_critical = " << built.scene.critical_dt << " s; this file can be run as it is.\n\n"
         << root << "\n";
     return out.str();
 }

@@ -122,4 +122,13 @@ ReductionResult strength_reduction(const scenario::Scenario& sc, const Reduction
     return res;
 }
 
+Json to_json(const ReductionResult& r) {
+    Json trials = Json::array();
+    for (const auto& t : r.trials)
+        trials.push_back({{"factor", t.factor}, {"stable", t.stable}, {"reason", t.reason}, {"time_s", t.time},
+                          {"max_displacement_m", t.max_displacement}, {"unbalanced_ratio", t.unbalanced_ratio}});
+    return {{"factor_of_safety", r.factor_of_safety}, {"bracketed", r.bracketed}, {"stable_factor", r.stable_factor},
+            {"failed_factor", r.failed_factor}, {"trials", trials}};
+}
+
 }  // namespace talus::stability

@@ -2,6 +2,7 @@
 // Factor of safety by strength reduction (the DEM form of Dawson et al. 1999): every chosen
 // strength is divided by a trial factor F, the model is cycled, and F is bisected between the
 // largest factor that still reaches equilibrium and the smallest that fails.
+#include "talus/core/json.hpp"
 #include <string>
 #include <vector>
 
@@ -40,5 +41,8 @@ struct ReductionResult {
 scenario::StrengthScaling reduction_scaling(double factor, const ReductionOptions& options);
 
 ReductionResult strength_reduction(const scenario::Scenario& sc, const ReductionOptions& options);
+
+/// `talus srm --json`: the factor, its bracket and every trial.
+Json to_json(const ReductionResult& result);
 
 }  // namespace talus::stability

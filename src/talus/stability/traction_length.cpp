@@ -180,4 +180,16 @@ std::vector<TractionSweepRow> traction_sweep(TractionInput in, const std::string
     return rows;
 }
 
+Json to_json(const TractionResult& r, bool trapezoid) {
+    auto or_null = [](const std::optional<double>& v) { return v ? Json(*v) : Json(nullptr); };
+    Json j{{"L_H", or_null(r.L_H)}, {"branch", r.branch}, {"unstable_from", or_null(r.unstable_from)},
+           {"whole_slope_beyond", or_null(r.whole_slope_beyond)}, {"A", r.A}};
+    if (trapezoid) {
+        j["C"] = r.C;
+        j["h"] = r.h;
+        j["x0"] = r.x0;
+    }
+    return j;
+}
+
 }  // namespace talus::stability

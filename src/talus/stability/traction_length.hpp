@@ -9,6 +9,7 @@
 //
 // Units: lengths in m, strengths S and c in kPa, unit weight in kN/m3 (consistent: kN per m of
 // slope width), frictions as coefficients, angles in degrees.
+#include "talus/core/json.hpp"
 #include <array>
 #include <optional>
 #include <string>
@@ -42,6 +43,10 @@ struct TractionResult {
 
 /// Throws InputError naming the flag for an impossible geometry or input.
 TractionResult traction_length(const TractionInput& in);
+
+/// `talus traction-length --json`: L_H, its branch and bounds (null where there is none), the
+/// coefficients A (and C, h, x0 for the trapezoid).
+Json to_json(const TractionResult& result, bool trapezoid);
 
 /// F_R - F_D of a block of length x > 0 (Eqs. 3-7 with the block's own geometry), kN per m.
 double traction_margin(const TractionInput& in, double x);

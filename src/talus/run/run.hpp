@@ -1,14 +1,19 @@
 #pragma once
-// Running a scenario: the time loop with its observers (history, monitors, VTK frames, stop
-// rules, checkpoints, progress) and the run summary.
+// Running a scenario with whichever engine its method names: the time loop with its stages,
+// stop rules, progress, signals and checkpoints, and the observers (history, monitors, frames,
+// summary, deposit maps), written once against the engine seam (run/engine.hpp).
 #include <filesystem>
+#include <memory>
 #include <optional>
 #include <string>
 
-#include "talus/dem/solver.hpp"
-#include "talus/scenario/scenario.hpp"
+#include "talus/run/engine.hpp"
 
-namespace talus::io {
+namespace talus::scenario {
+struct Scenario;
+}
+
+namespace talus::run {
 
 struct RunOptions {
     int threads = 0;                                  // > 0 overrides the scenario
@@ -20,12 +25,16 @@ struct RunOptions {
 
 struct RunResult {
     std::filesystem::path dir;
-    std::string stopped_by;   // "duration", "max_speed_below", "time", "interrupted"
+    std::string stopped_by;   // "duration", "stages", "max_speed_below", "ratio_below", "time", "interrupted"
     double simulated_time = 0;
     long long steps = 0;
     std::string state_checksum;
     bool interrupted = false;  // by a signal (exit code 130)
 };
+
+/// The engine of the scenario's method, built and checked (every error located in the
+/// scenario). `sc` must outlive it. threads: 0 = all cores.
+std::unique_ptr<Engine> build_engine(const scenario::Scenario& sc, int threads);
 
 RunResult run_scenario(const scenario::Scenario& sc, const RunOptions& options);
 
@@ -33,7 +42,4 @@ RunResult run_scenario(const scenario::Scenario& sc, const RunOptions& options);
 /// run bit for bit when the thread count is the same.
 RunResult resume_run(const std::filesystem::path& dir, const RunOptions& options);
 
-/// Digest of the particle state (positions, velocities, spins, in id order), for reproducibility checks.
-std::string state_checksum(const dem::Solver& solver);
-
-}  // namespace talus::io
+}  // namespace talus::run

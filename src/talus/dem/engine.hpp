@@ -1,0 +1,64 @@
+#pragma once
+// The DEM engine behind the engine seam (run/engine.hpp): a built scenario (the solver and the
+// tables its stages scale) answering the run loop's and the observers' questions.
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "talus/run/engine.hpp"
+#include "talus/scenario/build.hpp"
+
+namespace talus::dem {
+
+class Engine final : public run::Engine {
+public:
+    /// `sc` must outlive the engine (stages read it).
+    Engine(const scenario::Scenario& sc, scenario::BuiltSimulation built) : m_sc(sc), m_built(std::move(built)) {}
+
+    const run::Scene& scene() const override { return m_built.scene; }
+    std::string resolved_scenario() const override;
+    void initialize() override { solver().initialize(); }
+    void step() override { solver().step(); }
+    double time() const override { return solver().time(); }
+    double dt() const override { return solver().settings.dt; }
+    std::int64_t steps() const override { return solver().steps(); }
+    int threads() const override { return solver().settings.threads; }
+
+    run::ParticleView particles() const override;
+    std::vector<std::string> frame_fields(const std::vector<std::string>& asked) const override;
+    run::Field field(const std::string& name) const override;
+    std::vector<std::string> monitor_fields() const override;
+    std::int64_t index_of(std::int64_t id) const override { return solver().index_of_id(id); }
+
+    std::vector<run::Scalar> energy() const override;
+    std::vector<std::string> counter_names() const override;
+    std::vector<double> counters() const override;
+    std::optional<double> equilibrium() const override;
+
+    std::vector<run::Boundary> boundaries() const override;
+    std::vector<run::LineSeries> line_series() const override;
+    std::vector<run::Table> tables() const override;
+    std::vector<run::Scalar> stage_figures() const override;
+    void describe(run::Json& summary) const override;
+
+    void begin_stage(const scenario::StageSpec& stage) override;
+    void resume_stages(const scenario::Scenario& sc, int current) override;
+
+    void save(std::ostream& out) const override;
+    void load(std::istream& in) override;
+
+    const Solver& solver() const { return m_built.solver; }
+    Solver& solver() { return m_built.solver; }
+    const scenario::BuiltSimulation& built() const { return m_built; }
+
+private:
+    const scenario::Scenario& m_sc;
+    scenario::BuiltSimulation m_built;
+    // The unbalanced force ratio costs a pass over the contacts: computed once a step, however
+    // many observers ask (history, stop rules, stages).
+    mutable std::optional<std::pair<std::int64_t, double>> m_ratio;
+};
+
+}  // namespace talus::dem

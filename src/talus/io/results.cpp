@@ -1,0 +1,70 @@
+#include "talus/io/results.hpp"
+
+#include <algorithm>
+#include <fmt/format.h>
+#include <numeric>
+
+#include "talus/core/files.hpp"
+#include "talus/scenario/scenario.hpp"
+#include "talus/terrain/deposit.hpp"
+
+namespace talus::io {
+
+namespace fs = std::filesystem;
+
+void write_final_particles(const fs::path& dir, const run::Engine& engine, const run::Scene& scene) {
+    const run::ParticleView p = engine.particles();
+    std::vector<std::size_t> order(p.count);
+    std::iota(order.begin(), order.end(), 0);
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return p.id[a] < p.id[b]; });
+    fmt::memory_buffer out;
+    fmt::format_to(std::back_inserter(out), "id,x,y,z,vx,vy,vz,radius,group,x0,y0,z0\n");
+    for (std::size_t i : order)
+        fmt::format_to(std::back_inserter(out), "{},{:.9g},{:.9g},{:.9g},{:.6g},{:.6g},{:.6g},{:.6g},{},{:.9g},{:.9g},{:.9g}\n", p.id[i], p.position[i].x,
+                       p.position[i].y, p.position[i].z, p.velocity[i].x, p.velocity[i].y, p.velocity[i].z, p.radius[i],
+                       scene.group_names[static_cast<std::size_t>(p.group[i])], p.initial_position[i].x, p.initial_position[i].y,
+                       p.initial_position[i].z);
+    write_file_atomically(dir / "final_particles.csv", fmt::to_string(out));
+}
+
+void write_tables(const fs::path& dir, const run::Engine& engine) {
+    for (const run::Table& t : engine.tables()) write_file_atomically(dir / t.file, t.text);
+}
+
+std::optional<run::Json> write_deposit_maps(const fs::path& dir, const run::Engine& engine, const run::Scene& scene, const scenario::Scenario& sc) {
+    if (!scene.terrain) return std::nullopt;
+    const int dim = sc.simulation.dimension;
+    const run::ParticleView p = engine.particles();
+    std::vector<Vec3> pos;
+    std::vector<Real> rad;
+    double mean_r = 0;
+    for (std::size_t i = 0; i < p.count; ++i) {
+        if (p.translation_fixed(i)) continue;
+        pos.push_back(p.position[i]);
+        rad.push_back(p.radius[i]);
+        mean_r += p.radius[i];
+    }
+    if (pos.empty()) return std::nullopt;
+    mean_r /= static_cast<double>(pos.size());
+    // Porosity: as given, or the bodies' (weighted by region volume).
+    double porosity = 0, weight = 0;
+    for (const auto& b : scene.bodies) {
+        porosity += b.porosity * b.region_volume;
+        weight += b.region_volume;
+    }
+    porosity = sc.deposit.porosity.value_or(weight > 0 ? porosity / weight : 0);
+    const double threshold = sc.deposit.threshold.value_or(mean_r);
+    const auto maps = terrain::deposit_maps(*scene.terrain, pos, rad, porosity, dim);
+    const bool by_volume = sc.deposit.method == "volume";
+    terrain::write_geotiff(dir / "deposit_thickness.tif", by_volume ? maps.volume : maps.surface);
+    terrain::write_geotiff(dir / (by_volume ? "deposit_thickness_surface.tif" : "deposit_thickness_volume.tif"), by_volume ? maps.surface : maps.volume);
+    auto figures = [&](const terrain::Raster& r) {
+        const auto f = terrain::deposit_figures(r, threshold, dim);
+        return run::Json{{dim == 2 ? "length_m" : "area_m2", f.area}, {"max_thickness_m", f.max_thickness}, {"mean_thickness_m", f.mean_thickness},
+                         {dim == 2 ? "volume_m2_per_m" : "volume_m3", f.volume}};
+    };
+    return run::Json{{"file", "deposit_thickness.tif"}, {"method", sc.deposit.method}, {"threshold_m", threshold}, {"porosity", porosity},
+                     {"volume_method", figures(maps.volume)}, {"surface_method", figures(maps.surface)}};
+}
+
+}  // namespace talus::io

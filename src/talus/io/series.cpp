@@ -1,0 +1,145 @@
+#include "talus/io/series.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <fstream>
+
+#include "talus/scenario/scenario.hpp"
+
+namespace talus::io {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string csv_row(const std::vector<double>& values) {
+    fmt::memory_buffer out;
+    for (std::size_t i = 0; i < values.size(); ++i) fmt::format_to(std::back_inserter(out), "{}{:.10g}", i ? "," : "", values[i]);
+    out.push_back('\n');
+    return fmt::to_string(out);
+}
+
+}  // namespace
+
+double next_after(double next, double every, double t) {
+    if (next > t) return next;
+    return next + every * std::floor((t - next) / every + 1);
+}
+
+void truncate_series(const fs::path& file, double t) {
+    std::ifstream in(file);
+    if (!in) return;
+    std::string line, out;
+    bool header = true;
+    while (std::getline(in, line)) {
+        if (header) { out += line + "\n"; header = false; continue; }
+        if (std::strtod(line.c_str(), nullptr) <= t * (1 + 1e-12) + 1e-15) out += line + "\n";
+    }
+    in.close();
+    write_file_atomically(file, out);
+}
+
+void HistoryWriter::open(const fs::path& dir, const run::Engine& engine, bool staged, bool resuming) {
+    m_staged = staged;
+    const fs::path file = dir / "history.csv";
+    if (resuming) truncate_series(file, engine.time());
+    m_file.open(file, !resuming);
+    if (resuming) return;
+    std::vector<std::string> columns{"time"};
+    for (const auto& e : engine.energy()) columns.push_back(e.name);
+    columns.insert(columns.end(), {"mean_speed", "max_speed", "total_energy"});
+    for (const auto& c : engine.counter_names()) columns.push_back(c);
+    if (staged) columns.emplace_back("stage");
+    m_file.append(fmt::format("{}\n", fmt::join(columns, ",")));
+}
+
+void HistoryWriter::write(const run::Engine& engine, int stage) {
+    const double t = engine.time();
+    if (t <= m_last_time) return;
+    m_last_time = t;
+    const run::ParticleView p = engine.particles();
+    double sum_speed = 0, max_speed = 0;
+    for (std::size_t i = 0; i < p.count; ++i) {
+        const double sp = norm(p.velocity[i]);
+        sum_speed += sp;
+        max_speed = std::max(max_speed, sp);
+    }
+    const double n = std::max<double>(1, static_cast<double>(p.count));
+    std::vector<double> row{t};
+    double total = 0;
+    for (const auto& e : engine.energy()) {
+        row.push_back(e.value);
+        total += e.value;
+    }
+    row.insert(row.end(), {sum_speed / n, max_speed, total});
+    for (double c : engine.counters()) row.push_back(c);
+    if (m_staged) row.push_back(std::max(0, stage));
+    m_file.append(csv_row(row));
+}
+
+void MonitorWriter::open(const fs::path& dir, const std::vector<scenario::MonitorSpec>& specs, const run::Scene& scene, const run::Engine& engine,
+                         bool resuming) {
+    m_fields = engine.monitor_fields();
+    for (std::size_t k = 0; k < specs.size(); ++k) {
+        Monitor m;
+        m.name = specs[k].name;
+        m.target = scene.monitors[k];  // resolved and checked by the build
+        const fs::path file = dir / fmt::format("monitor_{}.csv", m.name);
+        if (resuming) truncate_series(file, engine.time());
+        m.out.open(file, !resuming);
+        if (!resuming) {
+            std::vector<std::string> c{"time", "x", "y", "z", "vx", "vy", "vz", "speed", "dx", "dy", "dz", "wx", "wy", "wz", "fx", "fy", "fz"};
+            if (m.target.group >= 0) c.insert(c.end(), {"max_speed", "max_displacement"});
+            c.insert(c.end(), m_fields.begin(), m_fields.end());
+            m.out.append(fmt::format("{}\n", fmt::join(c, ",")));
+        }
+        m_monitors.push_back(std::move(m));
+    }
+}
+
+void MonitorWriter::write(const run::Engine& engine, bool force, std::vector<double>& next) {
+    const run::ParticleView p = engine.particles();
+    const double t = engine.time(), dt = engine.dt();
+    std::vector<run::Field> fields;  // computed once for all monitors due now
+    for (std::size_t k = 0; k < m_monitors.size(); ++k) {
+        Monitor& m = m_monitors[k];
+        if (!force && t + 0.5 * dt < next[k]) continue;
+        if (fields.empty())
+            for (const auto& name : m_fields) fields.push_back(engine.field(name));
+        next[k] = next_after(next[k] + m.target.every, m.target.every, t);
+        auto spin = [&](std::size_t i) { return p.spin ? p.spin[i] : Vec3{}; };
+        auto force_on = [&](std::size_t i) { return p.force ? p.force[i] : Vec3{}; };
+        Vec3 x, v, d, w, f;
+        std::vector<double> extra(fields.size(), 0.0);
+        double max_speed = 0, max_displacement = 0;
+        if (m.target.group < 0) {
+            const auto i = static_cast<std::size_t>(engine.index_of(m.target.id));
+            x = p.position[i]; v = p.velocity[i]; d = p.position[i] - p.initial_position[i];
+            w = spin(i); f = force_on(i);
+            for (std::size_t q = 0; q < fields.size(); ++q) extra[q] = fields[q].real[i];
+        } else {
+            double count = 0;
+            for (std::size_t i = 0; i < p.count; ++i) {
+                if (p.group[i] != m.target.group) continue;
+                x += p.position[i]; v += p.velocity[i]; d += p.position[i] - p.initial_position[i];
+                w += spin(i); f += force_on(i);
+                max_speed = std::max(max_speed, norm(p.velocity[i]));
+                max_displacement = std::max(max_displacement, norm(p.position[i] - p.initial_position[i]));
+                for (std::size_t q = 0; q < fields.size(); ++q) extra[q] += fields[q].real[i];
+                ++count;
+            }
+            if (count > 0) {
+                x *= 1 / count; v *= 1 / count; d *= 1 / count; w *= 1 / count; f *= 1 / count;
+                for (double& e : extra) e /= count;
+            }
+        }
+        std::vector<double> row{t, x.x, x.y, x.z, v.x, v.y, v.z, norm(v), d.x, d.y, d.z, w.x, w.y, w.z, f.x, f.y, f.z};
+        if (m.target.group >= 0) row.insert(row.end(), {max_speed, max_displacement});
+        row.insert(row.end(), extra.begin(), extra.end());
+        m.out.append(csv_row(row));
+    }
+}
+
+}  // namespace talus::io

@@ -1,0 +1,58 @@
+#pragma once
+// The time series a run appends to: history.csv (energies, speeds and the engine's counters)
+// and monitor_<name>.csv (one particle, or a group's means). Rows are whole or absent; a
+// resumed run first drops the rows after its checkpoint's time.
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "talus/core/files.hpp"
+#include "talus/run/engine.hpp"
+#include "talus/run/scene.hpp"
+
+namespace talus::scenario {
+struct MonitorSpec;
+}
+
+namespace talus::io {
+
+/// When a series is next due after time t: `next` if it is later, else the first next + k x
+/// every (k >= 1) past t, in one step however far t has run ahead (an interval lost in t's
+/// rounding cannot loop forever).
+double next_after(double next, double every, double t);
+
+/// Keeps the header and the rows up to time t (the first column) of a CSV series.
+void truncate_series(const std::filesystem::path& file, double t);
+
+class HistoryWriter {
+public:
+    /// Opens dir/history.csv: anew with its header, or (resuming) cut back to the engine's time.
+    void open(const std::filesystem::path& dir, const run::Engine& engine, bool staged, bool resuming);
+    /// A row for the engine's time (once per time: a final row is not repeated); `stage` is
+    /// written when the run is staged.
+    void write(const run::Engine& engine, int stage);
+
+private:
+    AppendFile m_file;
+    double m_last_time = -1;
+    bool m_staged = false;
+};
+
+class MonitorWriter {
+public:
+    void open(const std::filesystem::path& dir, const std::vector<scenario::MonitorSpec>& specs, const run::Scene& scene,
+              const run::Engine& engine, bool resuming);
+    /// A row for each monitor due (all when `force`), advancing `next` (one time per monitor).
+    void write(const run::Engine& engine, bool force, std::vector<double>& next);
+
+private:
+    struct Monitor {
+        std::string name;
+        run::MonitorTarget target;
+        AppendFile out;
+    };
+    std::vector<Monitor> m_monitors;
+    std::vector<std::string> m_fields;  // the engine's extra columns
+};
+
+}  // namespace talus::io

@@ -1,0 +1,20 @@
+#pragma once
+// Checks and derived values of the build (scene_checks.cpp), for build_simulation.
+#include <vector>
+
+#include "talus/scenario/build.hpp"
+#include "talus/scenario/region.hpp"
+
+namespace talus::scenario {
+
+/// Refuses, before anything is filled, a scene larger than simulation.max_particles or than the
+/// memory available, naming (at its size key) the body that asks for the most.
+void check_scene_size(const Scenario& sc, const std::vector<Region>& regions);
+
+/// The output intervals in force for the time step `dt` (shorter ones raised to it, with a warning).
+OutputIntervals output_intervals(const Scenario& sc, Real dt);
+
+/// Each [[monitor]]'s particle or group, checked against the built model (located errors).
+std::vector<MonitorTarget> monitor_targets(const Scenario& sc, const BuiltSimulation& built);
+
+}  // namespace talus::scenario
