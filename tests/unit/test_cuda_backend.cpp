@@ -38,6 +38,12 @@ TEST(CudaBackend, ContactLawMatchesHost) {
         EXPECT_NEAR(out[k].shear.x, shear.x, 1e-15);
     }
 }
+
+TEST(CudaBackend, PrimitivesMatchTheHost) {
+    const auto check = cuda::check_primitives_on_device();
+    if (!check.ran) GTEST_SKIP() << "no CUDA device here; the device primitives were compiled";
+    for (const auto& m : check.mismatches) ADD_FAILURE() << m;
+}
 #else
 TEST(CudaBackend, NotCompiled) { GTEST_SKIP() << "configure with -DTALUS_CUDA=ON to build the CUDA backend"; }
 #endif

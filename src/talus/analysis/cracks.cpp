@@ -181,4 +181,28 @@ std::vector<dem::BondBreak> read_bond_breaks(const std::string& file) {
     return out;
 }
 
+double mean_radius_of_run(const std::filesystem::path& dir) {
+    const std::filesystem::path table = dir / "final_particles.csv";
+    std::ifstream in(table);
+    if (!in) throw InputError(Diagnostic{table.string(), 0, 0, "--link, --min-length", "the defaults need the run's final_particles.csv; give both lengths instead"});
+    std::string line;
+    std::getline(in, line);
+    const auto header_ok = line.rfind("id,x,y,z,vx,vy,vz,radius", 0) == 0;
+    if (!header_ok) throw InputError(Diagnostic{table.string(), 1, 1, "", "expected the header id,x,y,z,vx,vy,vz,radius,..."});
+    double sum = 0;
+    std::size_t count = 0;
+    for (int number = 2; std::getline(in, line); ++number) {
+        std::stringstream ss(line);
+        std::string v;
+        for (int k = 0; k <= 7 && std::getline(ss, v, ','); ++k) {}
+        char* end = nullptr;
+        const double r = std::strtod(v.c_str(), &end);
+        if (end == v.c_str() || !(r > 0)) throw InputError(Diagnostic{table.string(), number, 1, "", fmt::format("\"{}\": expected a radius > 0 in the 8th column", v)});
+        sum += r;
+        ++count;
+    }
+    if (count == 0) throw InputError(Diagnostic{table.string(), 2, 0, "", "no particles"});
+    return sum / static_cast<double>(count);
+}
+
 }  // namespace talus::analysis

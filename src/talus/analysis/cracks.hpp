@@ -7,6 +7,7 @@
 #include "talus/core/json.hpp"
 #include <cstddef>
 #include <string>
+#include <filesystem>
 #include <vector>
 
 #include "talus/core/vec3.hpp"
@@ -52,5 +53,9 @@ namespace talus::analysis {
 /// The bond_breaks.csv a run writes (time,x,y,z,mode,id_i,id_j); throws InputError naming the
 /// file and line for a malformed one.
 std::vector<dem::BondBreak> read_bond_breaks(const std::string& file);
+
+/// The mean particle radius of a run (its final_particles.csv), for lengths that scale with the
+/// particles; throws InputError naming the file when it is missing, empty or malformed.
+double mean_radius_of_run(const std::filesystem::path& dir);
 
 }  // namespace talus::analysis

@@ -26,4 +26,12 @@ struct ContactOutcome {
 /// Evaluates every case on device 0. Returns false (and leaves `out` empty) without a device.
 bool evaluate_on_device(const std::vector<ContactCase>& cases, std::vector<ContactOutcome>& out);
 
+/// The device policy's for_each, reduce, exclusive_scan and sort_by_key (backend/device.cuh) on
+/// known inputs, against the host policies: `ran` is false without a device.
+struct PrimitiveCheck {
+    bool ran = false;
+    std::vector<std::string> mismatches;
+};
+PrimitiveCheck check_primitives_on_device();
+
 }  // namespace talus::cuda

@@ -136,8 +136,10 @@ std::vector<run::Boundary> Engine::boundaries() const {
         b.plane_point = s.planes[w].point;
         b.plane_normal = s.planes[w].normal;
         b.active = s.planes[w].active;
-        b.force = s.plane_loads()[w].force;
-        b.moment = s.plane_loads()[w].moment;
+        if (w < s.plane_loads().size()) {  // none before initialize()
+            b.force = s.plane_loads()[w].force;
+            b.moment = s.plane_loads()[w].moment;
+        }
         out.push_back(b);
     }
     for (std::size_t w = 0; w < s.meshes.size(); ++w) {
@@ -145,8 +147,10 @@ std::vector<run::Boundary> Engine::boundaries() const {
         b.name = s.meshes[w].name;
         b.mesh = &s.meshes[w].mesh;
         b.active = s.meshes[w].active;
-        b.force = s.mesh_loads()[w].force;
-        b.moment = s.mesh_loads()[w].moment;
+        if (w < s.mesh_loads().size()) {
+            b.force = s.mesh_loads()[w].force;
+            b.moment = s.mesh_loads()[w].moment;
+        }
         out.push_back(b);
     }
     return out;

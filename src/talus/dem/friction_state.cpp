@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 
+#include "talus/backend/backend.hpp"
 #include "talus/dem/solver_internal.hpp"
 
 namespace talus::dem {
@@ -18,7 +19,7 @@ void Solver::update_particle_friction(std::size_t lo, std::size_t hi, bool fresh
     const Real* sum = m_normal_sum.data();
     Real* sigma = p.normal_stress.data();
     const int dimension = settings.dimension;
-#pragma omp simd
+TALUS_SIMD
     for (std::size_t i = lo; i < hi; ++i) sigma[i] = mean_normal_stress(sum[i], r[i], dimension);
     // Each law in a loop of its own, with the law's type known, so that the loop vectorizes.
     const std::int32_t* model_of_class = m_particle_model_of_class.data();
@@ -37,7 +38,7 @@ void Solver::update_particle_friction(std::size_t lo, std::size_t hi, bool fresh
         const Real forget = m.monotonic && !fresh ? 0.0 : std::numeric_limits<Real>::infinity();
         const Real w_path = m.path_length ? 1.0 : 0.0;
         friction::with_law(m.law, [&](const auto& law, auto evaluate) {
-#pragma omp simd
+TALUS_SIMD
             for (std::size_t i = lo; i < hi; ++i) {
                 const Vec3 moved = x[i] - x0[i];
                 const Real d = w_path * path[i] + (1 - w_path) * std::sqrt(norm2(moved));

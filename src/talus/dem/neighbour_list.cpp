@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "talus/core/error.hpp"
+#include "talus/backend/backend.hpp"
 #include "talus/dem/solver_internal.hpp"
 #include "talus/geometry/triangle.hpp"
 
@@ -18,19 +19,24 @@ void Solver::rebuild() {
     const std::size_t n = particles.size();
     const int threads = settings.threads;
     if (n == 0) return;
-    Real rmax = 0;
-    Real lox = infinity, loy = infinity, loz = infinity, hix = -infinity, hiy = -infinity, hiz = -infinity;
-    bool finite = true;
-#pragma omp parallel for schedule(static) num_threads(threads) reduction(min : lox, loy, loz) reduction(max : hix, hiy, hiz, rmax) reduction(&& : finite)
-    for (std::size_t i = 0; i < n; ++i) {
-        const Vec3& x = particles.position[i];
-        finite = finite && std::isfinite(x.x + x.y + x.z);
-        lox = std::min(lox, x.x); loy = std::min(loy, x.y); loz = std::min(loz, x.z);
-        hix = std::max(hix, x.x); hiy = std::max(hiy, x.y); hiz = std::max(hiz, x.z);
-        rmax = std::max(rmax, particles.radius[i]);
-    }
-    if (!finite) throw SimulationError("a particle position became NaN or infinite; the time step is probably too large");
-    const Vec3 lo{lox, loy, loz}, hi{hix, hiy, hiz};
+    struct Extent {  // the particles' box and largest radius
+        Vec3 lo{infinity, infinity, infinity}, hi{-infinity, -infinity, -infinity};
+        Real rmax = 0;
+        bool finite = true;
+    };
+    const Extent extent = backend::reduce(
+        backend::Host{threads}, n, Extent{},
+        [&](std::size_t i) {
+            const Vec3& x = particles.position[i];
+            return Extent{x, x, particles.radius[i], std::isfinite(x.x + x.y + x.z)};
+        },
+        [](const Extent& a, const Extent& b) {
+            return Extent{{std::min(a.lo.x, b.lo.x), std::min(a.lo.y, b.lo.y), std::min(a.lo.z, b.lo.z)},
+                          {std::max(a.hi.x, b.hi.x), std::max(a.hi.y, b.hi.y), std::max(a.hi.z, b.hi.z)}, std::max(a.rmax, b.rmax), a.finite && b.finite};
+        });
+    if (!extent.finite) throw SimulationError("a particle position became NaN or infinite; the time step is probably too large");
+    const Vec3 lo = extent.lo, hi = extent.hi;
+    const Real rmax = extent.rmax;
     // Cells at least one interaction range wide; coarser if particles are spread very far apart.
     Real cell = 2 * rmax + settings.skin;
     int nx, ny, nz;
@@ -44,14 +50,13 @@ void Solver::rebuild() {
     const std::size_t cells = static_cast<std::size_t>(nx) * ny * nz;
     std::vector<std::int32_t> cell_of(n);
     const Real inv_cell = 1 / cell;
-#pragma omp parallel for schedule(static) num_threads(threads)
-    for (std::size_t i = 0; i < n; ++i) {
+    backend::for_each(backend::Host{threads}, n, [&](std::size_t i) {
         const Vec3& x = particles.position[i];
         const int cx = std::min(nx - 1, static_cast<int>((x.x - lo.x) * inv_cell));
         const int cy = std::min(ny - 1, static_cast<int>((x.y - lo.y) * inv_cell));
         const int cz = std::min(nz - 1, static_cast<int>((x.z - lo.z) * inv_cell));
         cell_of[i] = (cz * ny + cy) * nx + cx;
-    }
+    });
     // Stable counting sort by cell: particles that are near in space become near in memory.
     std::vector<std::int32_t> cell_start(cells + 1, 0);
     for (std::size_t i = 0; i < n; ++i) ++cell_start[static_cast<std::size_t>(cell_of[i]) + 1];
@@ -84,8 +89,7 @@ void Solver::rebuild() {
         m_scratch_slip.resize(m_wall_slip.size());
         m_scratch_mu.resize(m_wall_mu.size());
         m_scratch_count.resize(n);
-#pragma omp parallel for schedule(static) num_threads(threads)
-        for (std::size_t i = 0; i < n; ++i) {
+        backend::for_each(backend::Host{threads}, n, [&](std::size_t i) {
             const auto o = static_cast<std::size_t>(order[i]);
             m_scratch_count[i] = m_wall_count[o];
             const auto w = static_cast<std::size_t>(m_wall_slots);
@@ -99,7 +103,7 @@ void Solver::rebuild() {
                 }
                 if (m_rolling_enabled) m_scratch_rolling[i * w + k] = m_wall_rolling[o * w + k];
             }
-        }
+        });
         m_wall_key.swap(m_scratch_key);
         m_wall_shear.swap(m_scratch_shear);
         m_wall_rolling.swap(m_scratch_rolling);
@@ -167,12 +171,11 @@ void Solver::rebuild() {
             }
         }
     };
-#pragma omp parallel for schedule(static) num_threads(threads)
-    for (std::size_t i = 0; i < n; ++i) {
+    backend::for_each(backend::Host{threads}, n, [&](std::size_t i) {
         std::int32_t count = 0;
         for_each_neighbour(i, [&](std::int32_t) { ++count; });
         m_offsets[i + 1] = count;
-    }
+    });
     for (std::size_t i = 0; i < n; ++i) m_offsets[i + 1] += m_offsets[i];
     const auto entries = static_cast<std::size_t>(m_offsets[n]);
     m_partners.resize(entries);
@@ -187,8 +190,7 @@ void Solver::rebuild() {
     if (m_rolling_enabled) m_rolling.resize(entries);
     const bool have_history = !old_partners.empty();
     const bool mapped = !m_history_map.empty();
-#pragma omp parallel for schedule(static) num_threads(threads)
-    for (std::size_t i = 0; i < n; ++i) {
+    backend::for_each(backend::Host{threads}, n, [&](std::size_t i) {
         auto k = static_cast<std::size_t>(m_offsets[i]);
         const std::int32_t oi = mapped ? m_history_map[i] : static_cast<std::int32_t>(i);
         for_each_neighbour(i, [&](std::int32_t j) {
@@ -218,7 +220,7 @@ void Solver::rebuild() {
             }
             ++k;
         });
-    }
+    });
     m_reference_position = particles.position;
     map_bond_contacts();
 
@@ -227,8 +229,7 @@ void Solver::rebuild() {
     m_mesh_candidates.clear();
     if (!meshes.empty()) {
         std::vector<std::vector<std::int32_t>> per(n);
-#pragma omp parallel for schedule(static) num_threads(threads)
-        for (std::size_t i = 0; i < n; ++i) {
+        backend::for_each(backend::Host{threads}, n, [&](std::size_t i) {
             const Real reach = rad[i] + skin;
             const Vec3 r3{reach, reach, reach};
             for (std::size_t w = 0; w < meshes.size(); ++w) {
@@ -244,7 +245,7 @@ void Solver::rebuild() {
             }
             std::sort(per[i].begin(), per[i].end());
             per[i].erase(std::unique(per[i].begin(), per[i].end()), per[i].end());
-        }
+        });
         for (std::size_t i = 0; i < n; ++i) m_mesh_cand_offsets[i + 1] = m_mesh_cand_offsets[i] + static_cast<std::int32_t>(per[i].size());
         m_mesh_candidates.reserve(static_cast<std::size_t>(m_mesh_cand_offsets[n]));
         for (auto& v : per) m_mesh_candidates.insert(m_mesh_candidates.end(), v.begin(), v.end());
@@ -254,8 +255,7 @@ void Solver::rebuild() {
     // and wall contacts cost differently), never on timings, so results depend on `threads` only.
     {
         std::vector<std::int64_t> cost(n + 1, 0);
-#pragma omp parallel for schedule(static) num_threads(threads)
-        for (std::size_t i = 0; i < n; ++i) {
+        backend::for_each(backend::Host{threads}, n, [&](std::size_t i) {
             std::int64_t c = 4 + 6 * m_wall_count[i] + (m_offsets[i + 1] - m_offsets[i]);
             for (std::int32_t k = m_offsets[i]; k < m_offsets[i + 1]; ++k) {
                 const auto j = static_cast<std::size_t>(m_partners[static_cast<std::size_t>(k)]);
@@ -263,7 +263,7 @@ void Solver::rebuild() {
                 if (norm2(x[i] - x[j]) < rs * rs) c += 12;
             }
             cost[i + 1] = c;
-        }
+        });
         for (std::size_t i = 0; i < n; ++i) cost[i + 1] += cost[i];
         m_thread_begin.assign(static_cast<std::size_t>(threads) + 1, static_cast<std::int32_t>(n));
         m_thread_begin[0] = 0;
@@ -325,15 +325,14 @@ void Solver::update_thread_reach() {
     // Each thread's buffer only spans the later particles its pairs reach: [end of own range, reach).
     const auto threads = static_cast<int>(m_thread_begin.size()) - 1;
     m_thread_reach.assign(static_cast<std::size_t>(threads), 0);
-#pragma omp parallel for schedule(static, 1) num_threads(threads)
-    for (int t = 0; t < threads; ++t) {
+    backend::for_each(backend::Host{threads}, threads, [&](int t) {
         const auto lo = static_cast<std::size_t>(m_thread_begin[static_cast<std::size_t>(t)]);
         const auto hi = static_cast<std::size_t>(m_thread_begin[static_cast<std::size_t>(t) + 1]);
         std::int32_t reach = static_cast<std::int32_t>(hi);
         for (auto k = static_cast<std::size_t>(m_offsets[lo]); k < static_cast<std::size_t>(m_offsets[hi]); ++k)
             reach = std::max(reach, m_partners[k] + 1);
         m_thread_reach[static_cast<std::size_t>(t)] = reach;
-    }
+    });
 }
 
 }  // namespace talus::dem

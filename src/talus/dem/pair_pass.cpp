@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 
+#include "talus/backend/backend.hpp"
 #include "talus/dem/solver_internal.hpp"
 
 namespace talus::dem {
@@ -16,7 +17,7 @@ void Solver::evaluate_law_batch(LawBatch& b) const {
     // a parallel bond's area (pi r^2 for spheres, 2 r x unit thickness for disks); 0 in tension.
     const float by_r = settings.dimension == 2 ? 2.0f : 0.0f, by_r2 = settings.dimension == 2 ? 0.0f : 3.14159265f;
     std::array<float, LawBatch::capacity> rate, slip, stress;  // the law's inputs in float
-#pragma omp simd
+TALUS_SIMD
     for (std::size_t q = 0; q < n; ++q) {
         rate[q] = std::sqrt(b.rate2[q]);
         b.slip[q] += static_cast<Real>(rate[q]) * dt;  // accumulated in double: increments are ~1e-6 of it
@@ -29,7 +30,7 @@ void Solver::evaluate_law_batch(LawBatch& b) const {
         if (friction_models[m].mode != friction::Model::Mode::contact) continue;
         const auto model = static_cast<std::int32_t>(m);
         friction::with_law(friction_models[m].law, [&](const auto& law, auto evaluate) {
-#pragma omp simd
+TALUS_SIMD
             for (std::size_t q = 0; q < n; ++q) {
                 const Real mu = evaluate(law, slip[q], rate[q], stress[q]);
                 b.mu[q] = b.model[q] == model ? mu : b.mu[q];

@@ -1,5 +1,6 @@
 #include "talus/dem/particles.hpp"
 
+#include "talus/backend/backend.hpp"
 #include "talus/geometry/solid.hpp"
 
 namespace talus::dem {
@@ -8,8 +9,7 @@ namespace {
 template <class T>
 void permute_one(std::vector<T>& v, const std::vector<std::int32_t>& order, std::vector<T>& scratch, int threads) {
     scratch.resize(v.size());
-#pragma omp parallel for schedule(static) num_threads(threads)
-    for (std::size_t i = 0; i < order.size(); ++i) scratch[i] = v[static_cast<std::size_t>(order[i])];
+    backend::for_each(backend::Host{threads}, order.size(), [&](std::size_t i) { scratch[i] = v[static_cast<std::size_t>(order[i])]; });
     v.swap(scratch);
 }
 

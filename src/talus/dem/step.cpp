@@ -7,6 +7,7 @@
 
 #include "talus/core/error.hpp"
 #include <fmt/format.h>
+#include "talus/backend/backend.hpp"
 #include "talus/dem/solver_internal.hpp"
 
 namespace talus::dem {
@@ -24,8 +25,7 @@ void Solver::compute_forces(bool kick) {
     const bool planar = settings.dimension == 2;
     // Three passes over virtual threads t = 0..threads-1 (the partition is fixed at rebuild, so
     // results depend on `threads`, never on how many OS threads OpenMP actually gives us).
-#pragma omp parallel for schedule(static, 1) num_threads(threads)
-    for (int t = 0; t < threads; ++t) {
+    backend::for_each(backend::Host{threads}, threads, [&](int t) {
         const std::int32_t lo = m_thread_begin[static_cast<std::size_t>(t)];
         const std::int32_t hi = m_thread_begin[static_cast<std::size_t>(t) + 1];
         for (std::int32_t i = lo; i < hi; ++i) {
@@ -44,15 +44,14 @@ void Solver::compute_forces(bool kick) {
                 std::fill(nb.begin() + hi, nb.begin() + reach, 0.0);
             }
         }
-    }
-#pragma omp parallel for schedule(static, 1) num_threads(threads)
-    for (int t = 0; t < threads; ++t) {
+    });
+    backend::for_each(backend::Host{threads}, threads, [&](int t) {
         // Wall forces go in the same pass: they only touch this thread's own particles.
         const std::int32_t lo = m_thread_begin[static_cast<std::size_t>(t)];
         const std::int32_t hi = m_thread_begin[static_cast<std::size_t>(t) + 1];
         pair_forces(t, lo, hi, kick, dwork[static_cast<std::size_t>(t) * 8], fwork[static_cast<std::size_t>(t) * 8]);
         wall_forces(lo, hi, t, dwork[static_cast<std::size_t>(t) * 8], fwork[static_cast<std::size_t>(t) * 8]);
-    }
+    });
     for (auto& tb : m_thread_breaks) {  // in thread order: deterministic
         m_bond_breaks.insert(m_bond_breaks.end(), tb.begin(), tb.end());
         tb.clear();
@@ -63,8 +62,7 @@ void Solver::compute_forces(bool kick) {
         (m_bond_breaks[e].mode == static_cast<int>(ParallelBond::Break::tension) ? m_broken_tension : m_broken_shear) += 1;
     m_counted_breaks = m_bond_breaks.size();
     if (!anchors.empty()) anchor_forces();
-#pragma omp parallel for schedule(static, 1) num_threads(threads)
-    for (int t = 0; t < threads; ++t) {
+    backend::for_each(backend::Host{threads}, threads, [&](int t) {
         const std::int32_t lo = m_thread_begin[static_cast<std::size_t>(t)];
         const std::int32_t hi = m_thread_begin[static_cast<std::size_t>(t) + 1];
         Real& dw = dwork[static_cast<std::size_t>(t) * 8];
@@ -119,7 +117,7 @@ void Solver::compute_forces(bool kick) {
         }
         // The seed's rule: the law is evaluated after the step, and its mu is used by the next.
         if (kick && m_particle_laws) update_particle_friction(static_cast<std::size_t>(lo), static_cast<std::size_t>(hi), false);
-    }
+    });
     for (std::size_t t = 0; t < nt; ++t) {
         m_damping_work += dwork[t * 8];
         m_friction_work += fwork[t * 8];
@@ -190,10 +188,9 @@ void Solver::step() {
     const Real dt = settings.dt, half = 0.5 * dt;
     const Real trigger = 0.25 * settings.skin * settings.skin;  // (skin / 2)^2
     const bool planar = settings.dimension == 2;
-    bool need_rebuild = false;
     Particles& p = particles;
-#pragma omp parallel for schedule(static) num_threads(settings.threads) reduction(|| : need_rebuild)
-    for (std::size_t i = 0; i < n; ++i) {
+    // Half kick and drift; the reduction says whether any particle moved past half the skin.
+    const bool need_rebuild = backend::for_each_any(backend::Host{settings.threads}, n, [&](std::size_t i) {
         Vec3& v = p.velocity[i];
         Vec3& w = p.angular_velocity[i];
         v += (half * p.inv_mass[i]) * p.force[i];
@@ -204,8 +201,8 @@ void Solver::step() {
         }
         p.position[i] += dt * v;
         p.path_length[i] += dt * norm(v);
-        if (norm2(p.position[i] - m_reference_position[i]) > trigger) need_rebuild = true;
-    }
+        return norm2(p.position[i] - m_reference_position[i]) > trigger;
+    });
     m_time += dt;
     ++m_steps;
     update_walls();

@@ -7,9 +7,9 @@
 #include <array>
 #include <limits>
 #include <map>
-#include <omp.h>
 #include <spdlog/spdlog.h>
 
+#include "talus/backend/backend.hpp"
 #include "talus/core/error.hpp"
 #include "talus/core/resources.hpp"
 #include "talus/core/rng.hpp"
@@ -28,7 +28,7 @@ using dem::LinearContact;
 int resolve_threads(int cli_threads, int scenario_threads) {
     if (cli_threads > 0) return cli_threads;
     if (scenario_threads > 0) return scenario_threads;
-    return std::max(1, omp_get_num_procs());
+    return std::max(1, backend::core_count());
 }
 
 namespace {

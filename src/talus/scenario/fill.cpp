@@ -5,6 +5,7 @@
 #include <functional>
 #include <spdlog/spdlog.h>
 
+#include "talus/backend/backend.hpp"
 #include "talus/core/error.hpp"
 #include "talus/core/interrupt.hpp"
 #include "talus/core/rng.hpp"
@@ -74,16 +75,17 @@ Real relax(std::vector<Sphere>& s, Vec3 lo, Vec3 hi, int dim, Real tolerance, in
     for (const auto& p : s) rmax = std::max(rmax, p.radius);
     SphereGrid grid(lo, hi, 2 * rmax, dim, s.size());
     std::vector<Vec3> push(s.size());
+    std::vector<Real> worst_overlap(s.size());
     const int growth_sweeps = std::min(200, max_sweeps / 4);
     Real max_overlap = 0;
     for (int sweep = 0;; ++sweep) {
         throw_if_interrupted();
         const Real scale = sweep < growth_sweeps ? 0.8 + 0.2 * sweep / growth_sweeps : 1.0;
         grid.build(s.size(), [&](std::size_t i) { return s[i].position; });
-        max_overlap = 0;
-#pragma omp parallel for schedule(static) reduction(max : max_overlap)
-        for (std::size_t i = 0; i < s.size(); ++i) {
+        // Each particle's push (Jacobi: from the positions before the sweep) and worst overlap.
+        backend::for_each(backend::Host{}, s.size(), [&](std::size_t i) {
             Vec3 d_i;
+            Real worst = 0;
             grid.near(s[i].position, [&](std::size_t j) {
                 if (j == i) return;
                 Vec3 d = s[i].position - s[j].position;
@@ -91,13 +93,15 @@ Real relax(std::vector<Sphere>& s, Vec3 lo, Vec3 hi, int dim, Real tolerance, in
                 if (ov <= 0) return;
                 d = dist < 1e-12 ? Vec3{i < j ? 1.0 : -1.0, 0, 0} : (1 / dist) * d;  // coincident: split along x
                 d_i += (0.5 * ov) * d;
-                max_overlap = std::max(max_overlap, ov / (scale * std::min(s[i].radius, s[j].radius)));
+                worst = std::max(worst, ov / (scale * std::min(s[i].radius, s[j].radius)));
             });
             push[i] = d_i;
-        }
+            worst_overlap[i] = worst;
+        });
+        max_overlap = backend::reduce(backend::Host{}, s.size(), Real{0}, [&](std::size_t i) { return worst_overlap[i]; },
+                                      [](Real a, Real b) { return std::max(a, b); });
         if ((scale == 1.0 && max_overlap <= tolerance) || sweep >= max_sweeps) break;
-#pragma omp parallel for schedule(static)
-        for (std::size_t i = 0; i < s.size(); ++i) {
+        backend::for_each(backend::Host{}, s.size(), [&](std::size_t i) {
             // Where the full push leaves the region, half of it may not.
             for (Real part : {1.0, 0.5, 0.25}) {
                 if (auto q = place(s[i].position + part * push[i], s[i].radius)) {
@@ -105,7 +109,7 @@ Real relax(std::vector<Sphere>& s, Vec3 lo, Vec3 hi, int dim, Real tolerance, in
                     break;
                 }
             }
-        }
+        });
     }
     return max_overlap;
 }

@@ -1,0 +1,41 @@
+#pragma once
+// The talus program's subcommands (main.cpp parses the command line and dispatches to these).
+#include <string>
+#include <vector>
+
+#include "talus/calibrate/lab_tests.hpp"
+#include "talus/run/run.hpp"
+#include "talus/scenario/scenario.hpp"
+#include "talus/stability/strength_reduction.hpp"
+#include "talus/stability/traction_length.hpp"
+
+namespace talus::cli {
+
+/// The scenario file, or the embedded default scenario when `file` is empty.
+scenario::Scenario load(const std::string& file);
+
+int info_command();
+int check_command(const std::string& file, int threads);
+/// `talus run`: a new run of `scenario_file`, or (resume_dir given) the continuation of one.
+int run_command(const std::string& scenario_file, const std::string& resume_dir, const run::RunOptions& options);
+int terrain_command(const std::string& file, double cell, const std::string& stl, const std::string& vtk);
+int srm_command(const std::string& file, stability::ReductionOptions opt, const std::string& reduce, bool json);
+int lab_command(const std::string& file, calibrate::LabOptions opt, const std::string& tests, const std::vector<std::string>& normal,
+                const std::string& csv_prefix, bool json);
+int friction_command(const std::string& name, const std::string& d, const std::string& v, const std::string& sigma, const std::string& plot);
+
+struct TractionOptions {
+    stability::TractionInput input;
+    std::string shape = "triangle", sweep, plot;
+    std::vector<std::string> ties;
+    bool json = false;
+};
+int traction_command(TractionOptions o);
+
+struct CrackCommand {
+    std::string dir, link, min_length, after, mode = "tension", csv;
+    bool json = false;
+};
+int cracks_command(const CrackCommand& o);
+
+}  // namespace talus::cli

@@ -1,0 +1,63 @@
+#pragma once
+// The device policy of the parallel primitives (backend/backend.hpp), for .cu translation units
+// compiled by nvcc with -DTALUS_CUDA=ON: the same four calls over device arrays, with CUB and
+// Thrust from the CUDA toolkit. The functor is a TALUS_HD one over plain views (pointers and
+// sizes): no std::string, std::vector, std::visit or allocation inside.
+#include <cstdint>
+
+#include <cuda_runtime.h>
+#include <thrust/device_ptr.h>
+#include <thrust/execution_policy.h>
+#include <thrust/iterator/counting_iterator.h>
+#include <thrust/scan.h>
+#include <thrust/sort.h>
+#include <thrust/transform_reduce.h>
+
+#include "talus/backend/backend.hpp"
+
+namespace talus::backend {
+
+/// The CUDA device this process uses (cudaSetDevice is the caller's).
+struct Device {
+    int block = 256;  // threads a block
+};
+
+namespace detail {
+template <class Index, class F>
+__global__ void for_each_kernel(Index n, F f) {
+    const Index i = static_cast<Index>(blockIdx.x) * blockDim.x + threadIdx.x;
+    if (i < n) f(i);
+}
+}  // namespace detail
+
+/// f(i) for every i in [0, n) on the device, one thread an index. Synchronizes before it
+/// returns; a launch or kernel error is returned (cudaSuccess when none).
+template <class Index, class F>
+cudaError_t for_each(const Device& exec, Index n, F f) {
+    if (n == 0) return cudaSuccess;
+    const auto blocks = static_cast<unsigned>((n + exec.block - 1) / exec.block);
+    detail::for_each_kernel<<<blocks, exec.block>>>(n, f);
+    const cudaError_t launched = cudaGetLastError();
+    return launched != cudaSuccess ? launched : cudaDeviceSynchronize();
+}
+
+/// The reduction of map(i) over [0, n) on the device. Exact for min, max and logical
+/// operations; a floating-point sum is deterministic for a device and n (Thrust's fixed tree).
+template <class T, class Index, class Map, class Combine>
+T reduce(const Device&, Index n, T init, Map map, Combine combine) {
+    return thrust::transform_reduce(thrust::device, thrust::counting_iterator<Index>(0), thrust::counting_iterator<Index>(n), map, init, combine);
+}
+
+/// out[i] = init + in[0] + ... + in[i-1] over device arrays (`out` may be `in`).
+template <class T>
+void exclusive_scan(const Device&, const T* in, std::size_t n, T* out, T init) {
+    thrust::exclusive_scan(thrust::device, in, in + n, out, init);
+}
+
+/// Sorts device keys ascending, and values with them; equal keys keep their order.
+template <class Key, class Value>
+void sort_by_key(const Device&, Key* keys, Value* values, std::size_t n) {
+    thrust::stable_sort_by_key(thrust::device, keys, keys + n, values);
+}
+
+}  // namespace talus::backend
