@@ -58,10 +58,15 @@ int srm_command(const std::string& file, stability::ReductionOptions opt, const 
     opt.friction = opt.bonds = opt.anchors = false;
     std::stringstream list(reduce);
     for (std::string item; std::getline(list, item, ',');) {
-        if (item == "friction") opt.friction = true;
-        else if (item == "bonds") opt.bonds = true;
-        else if (item == "anchors") opt.anchors = true;
-        else throw InputError(Diagnostic{"", 0, 0, "--reduce", fmt::format("unknown strength \"{}\"; expected a list of friction, bonds, anchors", item)});
+        if (item == "friction")
+            opt.friction = true;
+        else if (item == "bonds")
+            opt.bonds = true;
+        else if (item == "anchors")
+            opt.anchors = true;
+        else
+            throw InputError(
+                Diagnostic{"", 0, 0, "--reduce", fmt::format("unknown strength \"{}\"; expected a list of friction, bonds, anchors", item)});
     }
     const auto sc = scenario::parse_scenario_file(file);
     const auto r = stability::strength_reduction(sc, opt);
@@ -71,10 +76,14 @@ int srm_command(const std::string& file, stability::ReductionOptions opt, const 
     }
     fmt::print("factor,stable,reason,time_s,max_displacement_m,unbalanced_ratio\n");
     for (const auto& t : r.trials)
-        fmt::print("{:.5f},{},{},{:.5g},{:.5g},{:.4g}\n", t.factor, t.stable ? "yes" : "no", t.reason, t.time, t.max_displacement, t.unbalanced_ratio);
-    if (r.bracketed) fmt::print("factor of safety {:.3f} (stable at {:.4f}, fails at {:.4f})\n", r.factor_of_safety, r.stable_factor, r.failed_factor);
-    else if (r.trials.size() == 1) fmt::print("factor of safety below {:.4f}: the slope fails at the smallest factor tried\n", r.failed_factor);
-    else fmt::print("factor of safety above {:.4f}: the slope is stable at the largest factor tried\n", r.stable_factor);
+        fmt::print("{:.5f},{},{},{:.5g},{:.5g},{:.4g}\n", t.factor, t.stable ? "yes" : "no", t.reason, t.time, t.max_displacement,
+                   t.unbalanced_ratio);
+    if (r.bracketed)
+        fmt::print("factor of safety {:.3f} (stable at {:.4f}, fails at {:.4f})\n", r.factor_of_safety, r.stable_factor, r.failed_factor);
+    else if (r.trials.size() == 1)
+        fmt::print("factor of safety below {:.4f}: the slope fails at the smallest factor tried\n", r.failed_factor);
+    else
+        fmt::print("factor of safety above {:.4f}: the slope is stable at the largest factor tried\n", r.stable_factor);
     return 0;
 }
 
@@ -86,7 +95,9 @@ int lab_command(const std::string& file, calibrate::LabOptions opt, const std::s
     for (const auto& text : normal) {
         const auto q = parse_quantity(text, Dimension::stress);
         if (!q.value || *q.value <= 0)
-            throw InputError(Diagnostic{"", 0, 0, "--normal-stress", fmt::format("\"{}\": {}; expected a stress > 0 such as \"2 MPa\"", text, q.value ? "not positive" : q.error)});
+            throw InputError(
+                Diagnostic{"", 0, 0, "--normal-stress",
+                           fmt::format("\"{}\": {}; expected a stress > 0 such as \"2 MPa\"", text, q.value ? "not positive" : q.error)});
         opt.normal_stress.push_back(*q.value);
     }
     const bool ucs = tests == "ucs" || tests == "all", shear = tests == "shear" || tests == "all";
@@ -105,11 +116,12 @@ int lab_command(const std::string& file, calibrate::LabOptions opt, const std::s
         if (json) {
             j["uniaxial_compression"] = calibrate::to_json(r);
         } else {
-            fmt::print("uniaxial compression of \"{}\" ({} particles, {} bonds, {:.4g} x {:.4g} m):\n", opt.group, r.particles, r.bonds, r.width, r.height);
+            fmt::print("uniaxial compression of \"{}\" ({} particles, {} bonds, {:.4g} x {:.4g} m):\n", opt.group, r.particles, r.bonds, r.width,
+                       r.height);
             fmt::print("  UCS {:.4g} MPa at axial strain {:.4g} %\n  Young's modulus {:.4g} GPa, Poisson's ratio {:.3f} (10-50 % of the peak)\n",
                        r.ucs / 1e6, 100 * r.peak_strain, r.young / 1e9, r.poisson);
-            fmt::print("  {} after the peak; bonds broken: {} in tension, {} in shear\n", r.softened ? "softened" : "did not soften within --max-strain",
-                       r.broken_tension, r.broken_shear);
+            fmt::print("  {} after the peak; bonds broken: {} in tension, {} in shear\n",
+                       r.softened ? "softened" : "did not soften within --max-strain", r.broken_tension, r.broken_shear);
         }
     }
     if (shear) {
@@ -120,8 +132,8 @@ int lab_command(const std::string& file, calibrate::LabOptions opt, const std::s
             if (json) {
                 rows.push_back(calibrate::to_json(sn, r));
             } else {
-                fmt::print("direct shear of \"{}\" at {:.4g} MPa normal stress: peak {:.4g} MPa at {:.3g} m, residual {:.4g} MPa\n", opt.group, sn / 1e6,
-                           r.peak / 1e6, r.peak_displacement, r.residual / 1e6);
+                fmt::print("direct shear of \"{}\" at {:.4g} MPa normal stress: peak {:.4g} MPa at {:.3g} m, residual {:.4g} MPa\n", opt.group,
+                           sn / 1e6, r.peak / 1e6, r.peak_displacement, r.residual / 1e6);
             }
         }
         if (json) j["direct_shear"] = rows;
@@ -143,10 +155,14 @@ int friction_command(const std::string& name, const std::string& d, const std::s
             if (f.name == law_name) law = f.model.law;
         }
         if (std::find(names.begin(), names.end(), law_name) == names.end())
-            throw InputError(Diagnostic{file, 0, 0, "friction_law", fmt::format("no [[friction_law]] named \"{}\"; the scenario has: {}", law_name,
-                                                                                names.empty() ? std::string("none") : fmt::format("{}", fmt::join(names, ", ")))});
+            throw InputError(Diagnostic{file, 0, 0, "friction_law",
+                                        fmt::format("no [[friction_law]] named \"{}\"; the scenario has: {}", law_name,
+                                                    names.empty() ? std::string("none") : fmt::format("{}", fmt::join(names, ", ")))});
     } else if (!friction::preset(name, law)) {
-        throw InputError(Diagnostic{"", 0, 0, "LAW", fmt::format("no friction law preset named \"{}\"; expected yigong (seed 001 Eq. 8), yigong_full (Eqs. 6 + 7) or SCENARIO.toml:NAME", name)});
+        throw InputError(Diagnostic{
+            "", 0, 0, "LAW",
+            fmt::format("no friction law preset named \"{}\"; expected yigong (seed 001 Eq. 8), yigong_full (Eqs. 6 + 7) or SCENARIO.toml:NAME",
+                        name)});
     }
     auto ds = values_of(d, Dimension::length, 1, "--d");
     auto vs = values_of(v, Dimension::velocity, 1, "--v");
@@ -158,7 +174,8 @@ int friction_command(const std::string& name, const std::string& d, const std::s
         if (vs.size() == 1 && vs[0] == 0) vs = {0.1, 1, 10, 50};
         if (ss.size() == 1 && ss[0] == 0) ss = {0.5e6, 1.5e6, 5e6};
         if (vs.size() * ss.size() > 24)
-            throw InputError(Diagnostic{"", 0, 0, "--plot", fmt::format("{} curves (V x sigma values) would not be readable; expected at most 24", vs.size() * ss.size())});
+            throw InputError(Diagnostic{
+                "", 0, 0, "--plot", fmt::format("{} curves (V x sigma values) would not be readable; expected at most 24", vs.size() * ss.size())});
     }
     if (plot.empty() && ds.size() == 1 && vs.size() == 1 && ss.size() == 1) {
         fmt::print("{:.6g}\n", friction::mu(law, ds[0], vs[0], ss[0]));
@@ -210,8 +227,11 @@ int traction_command(TractionOptions o) {
             fmt::print("{}", table);
             return 0;
         }
-        std::string title = fmt::format("{} slope: alpha {:g} deg, beta {:g} deg, L0 {:g} m, unit weight {:g} kN/m3, S_p {:g}, c_p {:g}, S_r {:g}, c_r {:g} kPa, f_p {:g}, f_r {:g}",
-                                        o.shape, o.input.alpha, o.input.beta, o.input.L0, o.input.unit_weight, o.input.Sp, o.input.cp, o.input.Sr, o.input.cr, o.input.fp, o.input.fr);
+        std::string title = fmt::format(
+            "{} slope: alpha {:g} deg, beta {:g} deg, L0 {:g} m, unit weight {:g} kN/m3, S_p {:g}, c_p {:g}, S_r {:g}, c_r {:g} kPa, f_p {:g}, f_r "
+            "{:g}",
+            o.shape, o.input.alpha, o.input.beta, o.input.L0, o.input.unit_weight, o.input.Sp, o.input.cp, o.input.Sr, o.input.cr, o.input.fp,
+            o.input.fr);
         title += fmt::format("; {} swept", name);
         for (const auto& [tied, k] : ties) title += fmt::format(", {} = {:g} {}", tied, k, name);
         io::run_plot_script("traction_sweep", o.plot, table, {title});
@@ -233,7 +253,8 @@ int traction_command(TractionOptions o) {
                    *r.whole_slope_beyond, o.input.fp, std::tan(o.input.alpha * std::numbers::pi / 180));
     }
     if (r.L_H && r.whole_slope_beyond)
-        fmt::print("warning: every block longer than {:.3g} m slides too (f_p = {:g} < tan(alpha)): the slope is unstable as a whole\n", *r.whole_slope_beyond, o.input.fp);
+        fmt::print("warning: every block longer than {:.3g} m slides too (f_p = {:g} < tan(alpha)): the slope is unstable as a whole\n",
+                   *r.whole_slope_beyond, o.input.fp);
     return 0;
 }
 
@@ -251,11 +272,13 @@ int cracks_command(const CrackCommand& o) {
     opt.shear = o.mode != "tension";
     if (!o.after.empty()) opt.after = values_of(o.after, Dimension::time, 1, "--after").at(0);
     const auto report = analysis::find_cracks(breaks, opt);
-    std::string table = "crack,formed_at,started_at,breaks,length,centroid_x,centroid_y,centroid_z,dip_deg,end_a_x,end_a_y,end_a_z,end_b_x,end_b_y,end_b_z\n";
+    std::string table =
+        "crack,formed_at,started_at,breaks,length,centroid_x,centroid_y,centroid_z,dip_deg,end_a_x,end_a_y,end_a_z,end_b_x,end_b_y,end_b_z\n";
     for (std::size_t k = 0; k < report.cracks.size(); ++k) {
         const auto& c = report.cracks[k];
-        table += fmt::format("{},{:.6g},{:.6g},{},{:.4g},{:.6g},{:.6g},{:.6g},{:.3g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g}\n", k + 1, c.formed_at, c.started_at,
-                             c.breaks, c.length, c.centroid.x, c.centroid.y, c.centroid.z, c.dip_deg, c.end_a.x, c.end_a.y, c.end_a.z, c.end_b.x, c.end_b.y, c.end_b.z);
+        table += fmt::format("{},{:.6g},{:.6g},{},{:.4g},{:.6g},{:.6g},{:.6g},{:.3g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g}\n", k + 1, c.formed_at,
+                             c.started_at, c.breaks, c.length, c.centroid.x, c.centroid.y, c.centroid.z, c.dip_deg, c.end_a.x, c.end_a.y, c.end_a.z,
+                             c.end_b.x, c.end_b.y, c.end_b.z);
     }
     if (!o.csv.empty()) {
         write_file_atomically(o.csv, table);

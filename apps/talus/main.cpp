@@ -18,8 +18,10 @@ int main(int argc, char** argv) {
     app.set_version_flag("--version", std::string("talus ") + TALUS_VERSION);
     app.require_subcommand(1);
     int verbosity = 1;
-    app.add_flag_function("-q,--quiet", [&](std::int64_t) { verbosity = 0; }, "only warnings and errors");
-    app.add_flag_function("-v,--verbose", [&](std::int64_t) { verbosity = 2; }, "debug messages");
+    app.add_flag_function(
+        "-q,--quiet", [&](std::int64_t) { verbosity = 0; }, "only warnings and errors");
+    app.add_flag_function(
+        "-v,--verbose", [&](std::int64_t) { verbosity = 2; }, "debug messages");
 
     std::string scenario_file, out_dir, resume_dir;
     int threads = 0;
@@ -45,7 +47,9 @@ int main(int argc, char** argv) {
     double terrain_cell = 0;
     auto* terr = app.add_subcommand("terrain", "describe a raster as the terrain talus builds from it; export it as STL or VTK");
     terr->add_option("RASTER", terrain_file, "any raster GDAL reads (GeoTIFF, ESRI ASCII grid, ...)")->required()->check(CLI::ExistingFile);
-    terr->add_option("--cell-size", terrain_cell, "resample to this cell size [m] first (bilinear), as terrain.cell_size (for a raster without georeference: its cell size)")->check(CLI::PositiveNumber);
+    terr->add_option("--cell-size", terrain_cell,
+                     "resample to this cell size [m] first (bilinear), as terrain.cell_size (for a raster without georeference: its cell size)")
+        ->check(CLI::PositiveNumber);
     terr->add_option("--stl", terrain_stl, "write the terrain mesh as binary STL");
     terr->add_option("--vtk", terrain_vtk, "write the terrain mesh as VTK PolyData (.vtp) with elevation");
 
@@ -57,9 +61,13 @@ int main(int argc, char** argv) {
     srm_cmd->add_option("--min", srm.factor_min, "smallest factor tried")->capture_default_str();
     srm_cmd->add_option("--max", srm.factor_max, "largest factor tried")->capture_default_str();
     srm_cmd->add_option("--tolerance", srm.tolerance, "width of the final bracket")->capture_default_str()->check(CLI::PositiveNumber);
-    srm_cmd->add_option("--time", srm.trial_time, "simulated time a trial may take [s] (default 10 x the fall time over the mass's height)")->check(CLI::PositiveNumber);
-    srm_cmd->add_option("--ratio", srm.ratio_below, "equilibrium: unbalanced force ratio below this")->capture_default_str()->check(CLI::PositiveNumber);
-    srm_cmd->add_option("--max-displacement", srm.max_displacement, "failure: a free particle moved more than this [m] (default its mean diameter)")->check(CLI::PositiveNumber);
+    srm_cmd->add_option("--time", srm.trial_time, "simulated time a trial may take [s] (default 10 x the fall time over the mass's height)")
+        ->check(CLI::PositiveNumber);
+    srm_cmd->add_option("--ratio", srm.ratio_below, "equilibrium: unbalanced force ratio below this")
+        ->capture_default_str()
+        ->check(CLI::PositiveNumber);
+    srm_cmd->add_option("--max-displacement", srm.max_displacement, "failure: a free particle moved more than this [m] (default its mean diameter)")
+        ->check(CLI::PositiveNumber);
     srm_cmd->add_option("--reduce", srm_reduce, "strengths divided by F: friction, bonds, anchors")->capture_default_str();
     srm_cmd->add_option("--threads", srm.threads, "threads (as for run)");
     srm_cmd->add_flag("--json", srm_json, "print the result as JSON");
@@ -74,38 +82,51 @@ int main(int argc, char** argv) {
     lab_cmd->add_option("--group", lab.group, "the body's group: its material, fill and [[bond]] make the specimen")->required();
     lab_cmd->add_option("--test", lab_tests, "ucs, shear or all")->check(CLI::IsMember({"ucs", "shear", "all"}))->capture_default_str();
     lab_cmd->add_option("--normal-stress", lab_normal, "direct shear normal stress (repeat for several), e.g. \"1 MPa\"");
-    lab_cmd->add_option("--size", lab.diameters_across, "specimen width in mean particle diameters")->capture_default_str()->check(CLI::Range(4.0, 200.0));
-    lab_cmd->add_option("--strain-per-step", lab.strain_per_step, "loading: axial strain per step (shear: twice that, of the width)")->capture_default_str()->check(CLI::PositiveNumber);
-    lab_cmd->add_option("--max-strain", lab.max_strain, "end uniaxial compression here if it has not softened")->capture_default_str()->check(CLI::PositiveNumber);
+    lab_cmd->add_option("--size", lab.diameters_across, "specimen width in mean particle diameters")
+        ->capture_default_str()
+        ->check(CLI::Range(4.0, 200.0));
+    lab_cmd->add_option("--strain-per-step", lab.strain_per_step, "loading: axial strain per step (shear: twice that, of the width)")
+        ->capture_default_str()
+        ->check(CLI::PositiveNumber);
+    lab_cmd->add_option("--max-strain", lab.max_strain, "end uniaxial compression here if it has not softened")
+        ->capture_default_str()
+        ->check(CLI::PositiveNumber);
     lab_cmd->add_option("--csv", lab_csv, "write the curves to PREFIXucs.csv and PREFIXshear_<kPa>kPa.csv");
     lab_cmd->add_option("--threads", lab.threads, "threads (as for run)");
     lab_cmd->add_flag("--json", lab_json, "print the results as JSON");
 
     std::string fr_law, fr_d = "0", fr_v = "0", fr_sigma = "0", fr_plot;
     auto* fr_cmd = app.add_subcommand("friction", "evaluate a friction law: mu alone for single values, a CSV (d,v,sigma,mu) over ranges");
-    fr_cmd->add_option("LAW", fr_law, "a preset, yigong (seed 001 Eq. 8) or yigong_full (Eqs. 6 + 7), or SCENARIO.toml:NAME for a [[friction_law]]")->required();
+    fr_cmd->add_option("LAW", fr_law, "a preset, yigong (seed 001 Eq. 8) or yigong_full (Eqs. 6 + 7), or SCENARIO.toml:NAME for a [[friction_law]]")
+        ->required();
     fr_cmd->add_option("--d", fr_d, "slip distance [m], or FROM:TO:STEP; units may be given (\"50 cm\")")->capture_default_str();
     fr_cmd->add_option("--v", fr_v, "slip rate [m/s], or FROM:TO:STEP")->capture_default_str();
     fr_cmd->add_option("--sigma", fr_sigma, "normal stress [MPa], or FROM:TO:STEP; units may be given (\"500 kPa\")")->capture_default_str();
-    fr_cmd->add_option("--plot", fr_plot, "write a PNG of mu against d for several V and sigma (default d 0-20 m, V 0.1/1/10/50 m/s, sigma 0.5/1.5/5 MPa)");
+    fr_cmd->add_option("--plot", fr_plot,
+                       "write a PNG of mu against d for several V and sigma (default d 0-20 m, V 0.1/1/10/50 m/s, sigma 0.5/1.5/5 MPa)");
 
     TractionOptions tl;
     auto* tl_cmd = app.add_subcommand("traction-length", "lateral length of traction instability of a slope cut at its toe (seed 002, Eqs. 1-10)");
     tl_cmd->add_option("--alpha", tl.input.alpha, "bedding dip [deg]")->required();
     tl_cmd->add_option("--beta", tl.input.beta, "excavation slope angle [deg]")->required();
     tl_cmd->add_option("--L0", tl.input.L0, "width of the weakened zone [m]")->required();
-    tl_cmd->add_option("--unit-weight", tl.input.unit_weight, "average unit weight of the overlying strata [kN/m3], consistent with strengths in kPa")->required();
+    tl_cmd->add_option("--unit-weight", tl.input.unit_weight, "average unit weight of the overlying strata [kN/m3], consistent with strengths in kPa")
+        ->required();
     tl_cmd->add_option("--Sp", tl.input.Sp, "natural tensile strength [kPa]")->required();
     tl_cmd->add_option("--cp", tl.input.cp, "natural cohesion [kPa]")->required();
     tl_cmd->add_option("--fp", tl.input.fp, "natural friction coefficient")->required();
     tl_cmd->add_option("--Sr", tl.input.Sr, "disturbed tensile strength [kPa]")->required();
     tl_cmd->add_option("--cr", tl.input.cr, "disturbed cohesion [kPa]")->required();
     tl_cmd->add_option("--fr", tl.input.fr, "disturbed friction coefficient")->required();
-    tl_cmd->add_option("--shape", tl.shape, "triangle (Eq. 9) or trapezoid (Eq. 10: behind the crest the ground parallels the bedding)")->check(CLI::IsMember({"triangle", "trapezoid"}))->capture_default_str();
+    tl_cmd->add_option("--shape", tl.shape, "triangle (Eq. 9) or trapezoid (Eq. 10: behind the crest the ground parallels the bedding)")
+        ->check(CLI::IsMember({"triangle", "trapezoid"}))
+        ->capture_default_str();
     tl_cmd->add_option("--h", tl.input.h, "trapezoid: the crest's height above the sliding plane [m]");
     tl_cmd->add_option("--x0", tl.input.x0, "trapezoid: the crest's abscissa along the bedding [m] (h = x0 tan(beta - alpha); give either)");
-    tl_cmd->add_flag("--json", tl.json, "print {\"L_H\", \"branch\", \"unstable_from\", \"whole_slope_beyond\", \"A\": [...]} (and \"C\" for the trapezoid)");
-    tl_cmd->add_option("--sweep", tl.sweep, "NAME=FROM:TO:STEP: a CSV of L_H over one input (alpha, beta, L0, unit-weight, Sp, cp, fp, Sr, cr, fr, h, x0)");
+    tl_cmd->add_flag("--json", tl.json,
+                     "print {\"L_H\", \"branch\", \"unstable_from\", \"whole_slope_beyond\", \"A\": [...]} (and \"C\" for the trapezoid)");
+    tl_cmd->add_option("--sweep", tl.sweep,
+                       "NAME=FROM:TO:STEP: a CSV of L_H over one input (alpha, beta, L0, unit-weight, Sp, cp, fp, Sr, cr, fr, h, x0)");
     tl_cmd->add_option("--tie", tl.ties, "NAME=K with --sweep: NAME follows the swept input, NAME = K x its value (repeatable)");
     tl_cmd->add_option("--plot", tl.plot, "with --sweep: write a PNG of L_H against the swept input");
 
@@ -115,7 +136,9 @@ int main(int argc, char** argv) {
     cr_cmd->add_option("--link", cr.link, "breaks closer than this are one crack (default 2 mean particle diameters)");
     cr_cmd->add_option("--min-length", cr.min_length, "a cluster is a crack once its trace is this long (default 5 mean diameters)");
     cr_cmd->add_option("--after", cr.after, "only breaks at or after this time (e.g. the start of a stage), in s");
-    cr_cmd->add_option("--mode", cr.mode, "which breaks count: tension, shear or all")->check(CLI::IsMember({"tension", "shear", "all"}))->capture_default_str();
+    cr_cmd->add_option("--mode", cr.mode, "which breaks count: tension, shear or all")
+        ->check(CLI::IsMember({"tension", "shear", "all"}))
+        ->capture_default_str();
     cr_cmd->add_option("--csv", cr.csv, "write the cracks as CSV to this file");
     cr_cmd->add_flag("--json", cr.json, "print the cracks as JSON");
 

@@ -35,7 +35,9 @@ namespace talus::cli {
 
 scenario::Scenario load(const std::string& file) {
     if (file.empty()) {
-        spdlog::info("no scenario given: running the embedded default scenario (a small Cidu-like dip-slope slide in stages; see `talus run --print-default`)");
+        spdlog::info(
+            "no scenario given: running the embedded default scenario (a small Cidu-like dip-slope slide in stages; see `talus run "
+            "--print-default`)");
         return scenario::parse_scenario_text(scenario::embedded_scenario_text(), "<embedded>", fs::current_path());
     }
     return scenario::parse_scenario_file(file);
@@ -54,8 +56,8 @@ int info_command() {
     fmt::print("OpenMP threads available: {} (cores: {})\n", backend::default_threads(), backend::core_count());
     fmt::print("methods: dem (3D spheres, 2D disks)\n");
     fmt::print("dependencies: toml++ {}.{}.{}, CLI11 {}, spdlog {}.{}.{}, fmt {}.{}.{}, GDAL {}\n", TOML_LIB_MAJOR, TOML_LIB_MINOR, TOML_LIB_PATCH,
-               CLI11_VERSION, SPDLOG_VER_MAJOR, SPDLOG_VER_MINOR, SPDLOG_VER_PATCH, FMT_VERSION / 10000, FMT_VERSION / 100 % 100,
-               FMT_VERSION % 100, terrain::gdal_version());
+               CLI11_VERSION, SPDLOG_VER_MAJOR, SPDLOG_VER_MINOR, SPDLOG_VER_PATCH, FMT_VERSION / 10000, FMT_VERSION / 100 % 100, FMT_VERSION % 100,
+               terrain::gdal_version());
     return 0;
 }
 
@@ -63,13 +65,15 @@ int check_command(const std::string& file, int threads) {
     const auto sc = scenario::parse_scenario_file(file);
     const auto engine = run::build_engine(sc, scenario::resolve_threads(threads, sc.simulation.threads));
     const run::Scene& scene = engine->scene();
-    fmt::print("{}: ok\n  {} particles in {} bodies, {} walls\n  dt = {:.4g} s ({}, critical {:.4g} s), duration {} s\n", file, engine->particles().count,
-               scene.bodies.size(), engine->boundaries().size(), engine->dt(), scene.dt_auto ? "auto" : "given", scene.critical_dt, sc.simulation.duration);
+    fmt::print("{}: ok\n  {} particles in {} bodies, {} walls\n  dt = {:.4g} s ({}, critical {:.4g} s), duration {} s\n", file,
+               engine->particles().count, scene.bodies.size(), engine->boundaries().size(), engine->dt(), scene.dt_auto ? "auto" : "given",
+               scene.critical_dt, sc.simulation.duration);
     for (const auto& b : scene.bodies)
-        fmt::print("  body {}: {} fill, {} particles, porosity {:.3f}{}; volume {:.4g} m3 from the region, {:.4g} m3 from the particles "
-                   "(solid {:.4g} m3 / (1 - porosity)); largest overlap {:.2g} % of a radius; {} particles removed by the fill\n",
-                   b.name, b.fill, b.particles, b.porosity, b.porosity_target ? fmt::format(" (target {:.3f})", *b.porosity_target) : "", b.region_volume,
-                   b.volume_from_particles, b.particle_volume, 100 * b.max_overlap, b.removed);
+        fmt::print(
+            "  body {}: {} fill, {} particles, porosity {:.3f}{}; volume {:.4g} m3 from the region, {:.4g} m3 from the particles "
+            "(solid {:.4g} m3 / (1 - porosity)); largest overlap {:.2g} % of a radius; {} particles removed by the fill\n",
+            b.name, b.fill, b.particles, b.porosity, b.porosity_target ? fmt::format(" (target {:.3f})", *b.porosity_target) : "", b.region_volume,
+            b.volume_from_particles, b.particle_volume, 100 * b.max_overlap, b.removed);
     return 0;
 }
 
@@ -88,7 +92,10 @@ int terrain_command(const std::string& file, double cell, const std::string& stl
     double zmin = 1e300, zmax = -1e300, steepest = 0;
     long nodata = 0;
     for (double z : dem.values) {
-        if (dem.is_nodata(z)) { ++nodata; continue; }
+        if (dem.is_nodata(z)) {
+            ++nodata;
+            continue;
+        }
         zmin = std::min(zmin, z);
         zmax = std::max(zmax, z);
     }
@@ -97,10 +104,10 @@ int terrain_command(const std::string& file, double cell, const std::string& stl
                                         mesh.vertices[static_cast<std::size_t>(t[2])] - mesh.vertices[static_cast<std::size_t>(t[0])]));
         steepest = std::max(steepest, std::acos(std::clamp(n.z, -1.0, 1.0)) * 180 / 3.14159265358979);
     }
-    fmt::print("{}: {} x {} cells of {:.4g} x {:.4g} m, x {:.2f} .. {:.2f}, y {:.2f} .. {:.2f}\n", file, dem.cols, dem.rows, dem.dx,
-               -dem.dy, dem.xmin(), dem.xmax(), dem.ymin(), dem.ymax());
-    fmt::print("  elevation {:.2f} .. {:.2f} m, {} nodata cells, {} facets, steepest facet {:.1f} deg\n", zmin, zmax, nodata,
-               mesh.triangles.size(), steepest);
+    fmt::print("{}: {} x {} cells of {:.4g} x {:.4g} m, x {:.2f} .. {:.2f}, y {:.2f} .. {:.2f}\n", file, dem.cols, dem.rows, dem.dx, -dem.dy,
+               dem.xmin(), dem.xmax(), dem.ymin(), dem.ymax());
+    fmt::print("  elevation {:.2f} .. {:.2f} m, {} nodata cells, {} facets, steepest facet {:.1f} deg\n", zmin, zmax, nodata, mesh.triangles.size(),
+               steepest);
     if (!stl.empty()) {
         geometry::write_stl(stl, mesh);
         fmt::print("  wrote {}\n", stl);

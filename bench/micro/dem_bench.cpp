@@ -64,13 +64,15 @@ material = "glass"
 material = "glass"
 region = { kind = "box", min = [0, 0, 0], max = [0.352, 0.44, 0.704] }
 fill = { kind = "lattice", packing = "cubic", radius = 0.01, spacing = 0.022, jitter = 0.001, jitter_generator = "lcg64", jitter_seed = 12345 }
-)", "bench.toml", ".");
+)",
+                                                  "bench.toml", ".");
     auto sim = scenario::build_simulation(sc, static_cast<int>(state.range(0)));
     sim.solver.initialize();
     for (int k = 0; k < 1500; ++k) sim.solver.step();  // into the dense part of the settling
     for (auto _ : state) sim.solver.step();
     state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(sim.solver.particles.size()));
-    state.counters["particle_steps_per_s"] = benchmark::Counter(static_cast<double>(state.iterations() * static_cast<std::int64_t>(sim.solver.particles.size())), benchmark::Counter::kIsRate);
+    state.counters["particle_steps_per_s"] = benchmark::Counter(
+        static_cast<double>(state.iterations() * static_cast<std::int64_t>(sim.solver.particles.size())), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_ColumnSteps)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
@@ -107,14 +109,17 @@ normal_stiffness = "1e10 Pa/m"
 shear_stiffness = "5e9 Pa/m"
 tensile_strength = "10 MPa"
 shear_strength = "10 MPa"
-)" : ""), "bench.toml", ".");
+)"
+              : ""),
+                                                  "bench.toml", ".");
     auto sim = scenario::build_simulation(sc, static_cast<int>(state.range(1)));
     sim.solver.initialize();
     for (int k = 0; k < 200; ++k) sim.solver.step();
     for (auto _ : state) sim.solver.step();
     state.counters["particles"] = static_cast<double>(sim.solver.particles.size());
     state.counters["bonds"] = static_cast<double>(sim.solver.bonds.size());
-    state.counters["particle_steps_per_s"] = benchmark::Counter(static_cast<double>(state.iterations() * static_cast<std::int64_t>(sim.solver.particles.size())), benchmark::Counter::kIsRate);
+    state.counters["particle_steps_per_s"] = benchmark::Counter(
+        static_cast<double>(state.iterations() * static_cast<std::int64_t>(sim.solver.particles.size())), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_BondedBlockSteps)->Args({0, 1})->Args({1, 1})->Args({0, 2})->Args({1, 2})->Unit(benchmark::kMillisecond)->UseRealTime();
 
@@ -154,7 +159,8 @@ shear_strength = "10 MPa"
 name = "bond"
 duration = 1
 install = true
-)", "bench.toml", ".");
+)",
+                                                                       "bench.toml", ".");
     static const scenario::BuiltSimulation poured = scenario::build_simulation(sc, 1);  // bonds deferred to the stage
     scenario::BuiltSimulation sim = poured;
     sim.solver.settings.threads = static_cast<int>(state.range(1));
@@ -165,7 +171,8 @@ install = true
     state.counters["particles"] = static_cast<double>(sim.solver.particles.size());
     state.counters["bonds"] = static_cast<double>(sim.solver.bonds.size());
     state.counters["contacts"] = static_cast<double>(sim.solver.contact_count());
-    state.counters["particle_steps_per_s"] = benchmark::Counter(static_cast<double>(state.iterations() * static_cast<std::int64_t>(sim.solver.particles.size())), benchmark::Counter::kIsRate);
+    state.counters["particle_steps_per_s"] = benchmark::Counter(
+        static_cast<double>(state.iterations() * static_cast<std::int64_t>(sim.solver.particles.size())), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_BondedRandomPackingSteps)->Args({0, 1})->Args({1, 1})->Args({0, 2})->Args({1, 2})->Unit(benchmark::kMillisecond)->UseRealTime();
 
@@ -182,7 +189,8 @@ scenario::BuiltSimulation flowing_collapse(std::int64_t variant, int threads) {
     auto scenario_text = [](std::int64_t v) {
         std::ifstream in(std::string(TALUS_SOURCE_DIR) + "/bench/column_collapse/collapse.toml.in");
         std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-        for (const auto& [key, value] : {std::pair<std::string, std::string>{"@NY@", "20"}, {"@W@", "0.440000000"}, {"@DURATION@", "1.6"}, {"@EVERY@", "0.32"}})
+        for (const auto& [key, value] :
+             {std::pair<std::string, std::string>{"@NY@", "20"}, {"@W@", "0.440000000"}, {"@DURATION@", "1.6"}, {"@EVERY@", "0.32"}})
             for (auto at = text.find(key); at != std::string::npos; at = text.find(key)) text.replace(at, key.size(), value);
         if (v != 0) {  // as bench/column_collapse/friction_cost.sh
             text += "[[friction_law]]\nname = \"weakening\"\nlaw = \"yigong\"\nmu_p = 0.5\n";
@@ -221,7 +229,8 @@ static void BM_CollapseFrictionLaw(benchmark::State& state) {
     scenario::BuiltSimulation sim = flowing_collapse(state.range(0), static_cast<int>(state.range(1)));
     for (auto _ : state) sim.solver.step();
     state.counters["contacts"] = static_cast<double>(sim.solver.contact_count());
-    state.counters["particle_steps_per_s"] = benchmark::Counter(static_cast<double>(state.iterations() * static_cast<std::int64_t>(sim.solver.particles.size())), benchmark::Counter::kIsRate);
+    state.counters["particle_steps_per_s"] = benchmark::Counter(
+        static_cast<double>(state.iterations() * static_cast<std::int64_t>(sim.solver.particles.size())), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_CollapseFrictionLaw)->ArgsProduct({{0, 1, 2}, {1, 2}})->Unit(benchmark::kMillisecond)->UseRealTime();
 
@@ -270,8 +279,7 @@ terrain::Raster bumpy_terrain(std::int64_t facets) {
     dem.dy = -10;
     dem.values.resize(static_cast<std::size_t>(dem.cols) * static_cast<std::size_t>(dem.rows));
     for (int row = 0; row < dem.rows; ++row)
-        for (int col = 0; col < dem.cols; ++col)
-            dem.at(col, row) = 20 * std::sin(0.05 * col) * std::cos(0.07 * row) + 0.3 * 10 * col;
+        for (int col = 0; col < dem.cols; ++col) dem.at(col, row) = 20 * std::sin(0.05 * col) * std::cos(0.07 * row) + 0.3 * 10 * col;
     return dem;
 }
 
@@ -340,7 +348,8 @@ static void BM_TerrainSteps(benchmark::State& state) {
     for (int i = 0; i < n; ++i) {
         const double x = xc + 9 * (i % 20), y = yc + 9 * ((i / 20) % 10);
         const int layer = i / 200;
-        s.particles.position[static_cast<std::size_t>(i)] = s.particles.initial_position[static_cast<std::size_t>(i)] = {x, y, dem.sample(x, y) + 4.5 + 9 * layer};
+        s.particles.position[static_cast<std::size_t>(i)] =
+            s.particles.initial_position[static_cast<std::size_t>(i)] = {x, y, dem.sample(x, y) + 4.5 + 9 * layer};
         s.particles.set_solid(static_cast<std::size_t>(i), 4, 2600, 3, false);
         s.particles.id[static_cast<std::size_t>(i)] = i;
     }

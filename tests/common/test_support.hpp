@@ -78,9 +78,21 @@ struct ProcessLimits {
     std::filesystem::path cwd;    // empty: the test's
 };
 
-inline ProcessLimits memory_limit(std::uint64_t bytes) { ProcessLimits l; l.memory = bytes; return l; }
-inline ProcessLimits file_size_limit(std::uint64_t bytes) { ProcessLimits l; l.file_size = bytes; return l; }
-inline ProcessLimits in_directory(const std::filesystem::path& cwd) { ProcessLimits l; l.cwd = cwd; return l; }
+inline ProcessLimits memory_limit(std::uint64_t bytes) {
+    ProcessLimits l;
+    l.memory = bytes;
+    return l;
+}
+inline ProcessLimits file_size_limit(std::uint64_t bytes) {
+    ProcessLimits l;
+    l.file_size = bytes;
+    return l;
+}
+inline ProcessLimits in_directory(const std::filesystem::path& cwd) {
+    ProcessLimits l;
+    l.cwd = cwd;
+    return l;
+}
 
 class Process {
 public:
@@ -90,7 +102,10 @@ public:
         m_pid = ::fork();
         if (m_pid == 0) {
             if (!limits.cwd.empty() && ::chdir(limits.cwd.c_str()) != 0) ::_exit(120);
-            if (limits.memory) { rlimit r{limits.memory, limits.memory}; ::setrlimit(RLIMIT_AS, &r); }
+            if (limits.memory) {
+                rlimit r{limits.memory, limits.memory};
+                ::setrlimit(RLIMIT_AS, &r);
+            }
             if (limits.file_size) {
                 rlimit r{limits.file_size, limits.file_size};
                 ::setrlimit(RLIMIT_FSIZE, &r);
@@ -108,7 +123,10 @@ public:
     }
     Process(const Process&) = delete;
     ~Process() {
-        if (!m_done) { ::kill(m_pid, SIGKILL); wait_for(10); }
+        if (!m_done) {
+            ::kill(m_pid, SIGKILL);
+            wait_for(10);
+        }
     }
     pid_t pid() const { return m_pid; }
     /// Waits up to `seconds`; true when the process ended (then exit_code() or signal() says how).

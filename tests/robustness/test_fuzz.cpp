@@ -51,8 +51,10 @@ void collect(const toml::node& n, Path& path, std::vector<Path>& out) {
 std::string path_text(const Path& p) {
     std::string s;
     for (const Step& step : p) {
-        if (const auto* k = std::get_if<std::string>(&step)) s += (s.empty() ? "" : ".") + *k;
-        else s += fmt::format("[{}]", std::get<std::size_t>(step));
+        if (const auto* k = std::get_if<std::string>(&step))
+            s += (s.empty() ? "" : ".") + *k;
+        else
+            s += fmt::format("[{}]", std::get<std::size_t>(step));
     }
     return s;
 }
@@ -62,15 +64,20 @@ std::string path_text(const Path& p) {
 std::vector<std::function<void(toml::node&, toml::node* parent, const Step& where)>> operations() {
     using Op = std::function<void(toml::node&, toml::node*, const Step&)>;
     auto set = [](toml::node* parent, const Step& where, auto value) {
-        if (auto* t = parent->as_table()) t->insert_or_assign(std::get<std::string>(where), value);
-        else if (auto* a = parent->as_array()) a->replace(a->cbegin() + static_cast<std::ptrdiff_t>(std::get<std::size_t>(where)), value);
+        if (auto* t = parent->as_table())
+            t->insert_or_assign(std::get<std::string>(where), value);
+        else if (auto* a = parent->as_array())
+            a->replace(a->cbegin() + static_cast<std::ptrdiff_t>(std::get<std::size_t>(where)), value);
     };
     std::vector<Op> ops;
     for (double x : {0.0, -1.0, 1e308, -1e308, 1e-300, std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity()})
-        ops.push_back([=](toml::node& n, toml::node* parent, const Step& w) { if (n.is_number()) set(parent, w, x); });
+        ops.push_back([=](toml::node& n, toml::node* parent, const Step& w) {
+            if (n.is_number()) set(parent, w, x);
+        });
     for (double scale : {1e6, 1e-6})
         ops.push_back([=](toml::node& n, toml::node* parent, const Step& w) {
-            if (n.is_number()) set(parent, w, n.value<double>().value_or(1) * scale);
+            if (n.is_number())
+                set(parent, w, n.value<double>().value_or(1) * scale);
             else if (auto s = n.value<std::string>()) {
                 std::istringstream in(*s);
                 double v = 0;
@@ -78,13 +85,19 @@ std::vector<std::function<void(toml::node&, toml::node* parent, const Step& wher
                 if (in >> v && std::getline(in, unit)) set(parent, w, fmt::format("{:g}{}", v * scale, unit));  // "2 m" -> "2e-06 m"
             }
         });
-    ops.push_back([=](toml::node& n, toml::node* parent, const Step& w) { if (n.is_integer()) set(parent, w, std::numeric_limits<std::int64_t>::max()); });
+    ops.push_back([=](toml::node& n, toml::node* parent, const Step& w) {
+        if (n.is_integer()) set(parent, w, std::numeric_limits<std::int64_t>::max());
+    });
     for (const char* text : {"", "furlongs", "1e308 m", "-3 m", "nan m", "2 mm/s"})
-        ops.push_back([=](toml::node& n, toml::node* parent, const Step& w) { if (n.is_string() || n.is_number()) set(parent, w, std::string(text)); });
+        ops.push_back([=](toml::node& n, toml::node* parent, const Step& w) {
+            if (n.is_string() || n.is_number()) set(parent, w, std::string(text));
+        });
     ops.push_back([=](toml::node& n, toml::node* parent, const Step& w) {  // a typo: the last letter dropped
         if (auto s = n.value<std::string>(); s && n.is_string() && !s->empty()) set(parent, w, s->substr(0, s->size() - 1));
     });
-    ops.push_back([=](toml::node& n, toml::node* parent, const Step& w) { if (auto b = n.value<bool>(); b && n.is_boolean()) set(parent, w, !*b); });
+    ops.push_back([=](toml::node& n, toml::node* parent, const Step& w) {
+        if (auto b = n.value<bool>(); b && n.is_boolean()) set(parent, w, !*b);
+    });
     ops.push_back([=](toml::node&, toml::node* parent, const Step& w) {  // the key left out
         if (auto* t = parent->as_table()) t->erase(std::get<std::string>(w));
     });
@@ -100,8 +113,10 @@ std::vector<std::function<void(toml::node&, toml::node* parent, const Step& wher
 toml::node* at(toml::node* root, const Path& path, std::size_t upto) {
     toml::node* n = root;
     for (std::size_t k = 0; k < upto && n; ++k) {
-        if (const auto* key = std::get_if<std::string>(&path[k])) n = n->as_table() ? n->as_table()->get(*key) : nullptr;
-        else n = n->as_array() ? n->as_array()->get(std::get<std::size_t>(path[k])) : nullptr;
+        if (const auto* key = std::get_if<std::string>(&path[k]))
+            n = n->as_table() ? n->as_table()->get(*key) : nullptr;
+        else
+            n = n->as_array() ? n->as_array()->get(std::get<std::size_t>(path[k])) : nullptr;
     }
     return n;
 }
@@ -150,7 +165,10 @@ void fuzz(const std::string& label, const std::string& text, const fs::path& bas
     for (std::size_t k = 0; k < list.size(); ++k) {
         const fs::path file = base_dir / fmt::format(".fuzz_{}_{}.toml", label, k);
         std::ofstream(file) << list[k].first;
-        struct Remove { fs::path f; ~Remove() { fs::remove(f); } } remove{file};
+        struct Remove {
+            fs::path f;
+            ~Remove() { fs::remove(f); }
+        } remove{file};
         const std::string what = fmt::format("mutant {} of {}: {}", k, label, list[k].second);
         // A memory limit, so that a mutant that allocated without bound fails here, not the machine.
         const auto limits = test::memory_limit(6ULL << 30);
@@ -161,8 +179,9 @@ void fuzz(const std::string& label, const std::string& text, const fs::path& bas
             continue;
         }
         const std::string check_log = test::read_file(dir / "check.log");
-        EXPECT_TRUE(check.exit_code() == 0 || check.exit_code() == 2) << what << ": check exit " << check.exit_code() << " signal "
-                                                                        << check.signal_number() << "\n" << check_log;
+        EXPECT_TRUE(check.exit_code() == 0 || check.exit_code() == 2)
+            << what << ": check exit " << check.exit_code() << " signal " << check.signal_number() << "\n"
+            << check_log;
         if (check.exit_code() == 2) {
             ++refused;
             EXPECT_NE(check_log.find("error: "), std::string::npos) << what << "\n" << check_log;
@@ -223,13 +242,16 @@ TEST(Robustness, NonFiniteDerivedValuesAreLocatedErrors) {
     std::ofstream(dir / "d.toml") << dense;
     EXPECT_EQ(test::run_cli("check " + (dir / "d.toml").string(), dir / "d.log"), 2);
     const std::string log = test::read_file(dir / "d.log");
-    EXPECT_NE(log.find(fmt::format("d.toml:{}:20: material[0].density: 1e+308 kg/m3 gives a particle of radius 1.5 m a mass of inf kg", line_of(dense, "1e308"))),
-              std::string::npos) << log;
+    EXPECT_NE(log.find(fmt::format("d.toml:{}:20: material[0].density: 1e+308 kg/m3 gives a particle of radius 1.5 m a mass of inf kg",
+                                   line_of(dense, "1e308"))),
+              std::string::npos)
+        << log;
     // Stiffnesses whose springs in series overflow: 1e308 x 1e308 / 2e308 is not a number.
     std::ofstream(dir / "k.toml") << default_with("1.44e11         # N/m per ball", "1e308         # N/m per ball");
     EXPECT_EQ(test::run_cli("check " + (dir / "k.toml").string(), dir / "k.log"), 2);
     EXPECT_NE(test::read_file(dir / "k.log").find("material[0].normal_stiffness: the contact of \"rock\" and \"rock\" gets a normal stiffness of"),
-              std::string::npos) << test::read_file(dir / "k.log");
+              std::string::npos)
+        << test::read_file(dir / "k.log");
 }
 
 TEST(Robustness, AnOutputIntervalBelowTheStepIsRaisedToIt) {
@@ -239,7 +261,8 @@ TEST(Robustness, AnOutputIntervalBelowTheStepIsRaisedToIt) {
     test::Process p({"run", "--no-progress", "--stop-at", "0.003", "--out", (dir / "out").string(), (dir / "e.toml").string()}, dir / "e.log");
     ASSERT_TRUE(p.wait_for(60)) << test::read_file(dir / "e.log");
     EXPECT_EQ(p.exit_code(), 0) << test::read_file(dir / "e.log");
-    EXPECT_NE(test::read_file(dir / "e.log").find("output.every = 1e-300 s is below the time step"), std::string::npos) << test::read_file(dir / "e.log");
+    EXPECT_NE(test::read_file(dir / "e.log").find("output.every = 1e-300 s is below the time step"), std::string::npos)
+        << test::read_file(dir / "e.log");
     // A frame a step, and the first one.
     const std::string pvd = test::read_file(dir / "out" / "frames.pvd");
     const long steps = test::read_json(dir / "out" / "summary.json")["steps"];

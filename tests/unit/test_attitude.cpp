@@ -18,11 +18,11 @@ void expect_attitude(const geometry::AttitudeResult& r, double dip_direction, do
 }  // namespace
 
 TEST(Attitude, QuadrantStrikeDipOfTheCiduJointSets) {
-    expect_attitude(geometry::parse_strike_dip("N45E/15E"), 135, 15);   // A-1, the bedding
-    expect_attitude(geometry::parse_strike_dip("N44E/45E"), 134, 45);
-    expect_attitude(geometry::parse_strike_dip("N67E/60E"), 157, 60);   // B
-    expect_attitude(geometry::parse_strike_dip("N55W/55N"), 35, 55);    // C
-    expect_attitude(geometry::parse_strike_dip("N26W/50S"), 244, 50);   // D
+    expect_attitude(geometry::parse_strike_dip("N45E/15E"), 135, 15);    // A-1, the bedding
+    expect_attitude(geometry::parse_strike_dip("N44E/45E"), 134, 45);
+    expect_attitude(geometry::parse_strike_dip("N67E/60E"), 157, 60);    // B
+    expect_attitude(geometry::parse_strike_dip("N55W/55N"), 35, 55);     // C
+    expect_attitude(geometry::parse_strike_dip("N26W/50S"), 244, 50);    // D
     expect_attitude(geometry::parse_strike_dip("N45°E/15°E"), 135, 15);  // with degree signs, as printed
     expect_attitude(geometry::parse_strike_dip("s30e / 20w"), 240, 20);  // S30E = 150; W side: 240
 }

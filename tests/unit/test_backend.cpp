@@ -29,20 +29,32 @@ TEST(Backend, ReduceIsExactForMinMaxAndDeterministicForSums) {
     std::vector<double> x(100003);
     for (double& v : x) v = u(rng);
     auto maxv = [](double a, double b) { return std::max(a, b); };
-    const double serial_max = backend::reduce(backend::Serial{}, x.size(), -std::numeric_limits<double>::infinity(), [&](std::size_t i) { return x[i]; }, maxv);
+    const double serial_max = backend::reduce(
+        backend::Serial{}, x.size(), -std::numeric_limits<double>::infinity(), [&](std::size_t i) { return x[i]; }, maxv);
     EXPECT_EQ(serial_max, *std::max_element(x.begin(), x.end()));
     for (int threads : {1, 2, 5}) {
-        EXPECT_EQ(backend::reduce(backend::Host{threads}, x.size(), -std::numeric_limits<double>::infinity(), [&](std::size_t i) { return x[i]; }, maxv), serial_max);
+        EXPECT_EQ(backend::reduce(
+                      backend::Host{threads}, x.size(), -std::numeric_limits<double>::infinity(), [&](std::size_t i) { return x[i]; }, maxv),
+                  serial_max);
         auto plus = [](double a, double b) { return a + b; };
-        const double s1 = backend::reduce(backend::Host{threads}, x.size(), 0.0, [&](std::size_t i) { return x[i]; }, plus);
-        const double s2 = backend::reduce(backend::Host{threads}, x.size(), 0.0, [&](std::size_t i) { return x[i]; }, plus);
+        const double s1 = backend::reduce(
+            backend::Host{threads}, x.size(), 0.0, [&](std::size_t i) { return x[i]; }, plus);
+        const double s2 = backend::reduce(
+            backend::Host{threads}, x.size(), 0.0, [&](std::size_t i) { return x[i]; }, plus);
         EXPECT_EQ(s1, s2) << "threads " << threads;  // the same bits every time for a thread count
-        EXPECT_NEAR(s1, backend::reduce(backend::Serial{}, x.size(), 0.0, [&](std::size_t i) { return x[i]; }, plus), 1e-8);
+        EXPECT_NEAR(s1,
+                    backend::reduce(
+                        backend::Serial{}, x.size(), 0.0, [&](std::size_t i) { return x[i]; }, plus),
+                    1e-8);
     }
     // The initial value counts once: a count of 0, 1 and 10 elements on 3 threads, from 42.
     for (std::size_t n : {0, 1, 10}) {
-        EXPECT_EQ(backend::reduce(backend::Host{3}, n, 42, [](std::size_t) { return 1; }, std::plus<>()), 42 + static_cast<int>(n));
-        EXPECT_EQ(backend::reduce(backend::Serial{}, n, 42, [](std::size_t) { return 1; }, std::plus<>()), 42 + static_cast<int>(n));
+        EXPECT_EQ(backend::reduce(
+                      backend::Host{3}, n, 42, [](std::size_t) { return 1; }, std::plus<>()),
+                  42 + static_cast<int>(n));
+        EXPECT_EQ(backend::reduce(
+                      backend::Serial{}, n, 42, [](std::size_t) { return 1; }, std::plus<>()),
+                  42 + static_cast<int>(n));
     }
 }
 

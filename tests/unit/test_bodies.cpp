@@ -110,9 +110,7 @@ TEST(Regions, ClearErrorsForMismatchedGridsAndNodata) {
     try {
         scenario::Region r(surfaces(dir / "a.tif", dir / "b.tif"), 3, test::locator());
         FAIL() << "mismatched grids accepted";
-    } catch (const InputError& e) {
-        EXPECT_NE(std::string(e.what()).find("b.tif"), std::string::npos) << e.what();
-    }
+    } catch (const InputError& e) { EXPECT_NE(std::string(e.what()).find("b.tif"), std::string::npos) << e.what(); }
     auto holed = grid(20, 1.0, 0, 20, [](double, double) { return 0.0; });
     holed.nodata = -9999;
     holed.at(3, 3) = -9999;  // at x = 3.5, y = 16.5
@@ -120,9 +118,7 @@ TEST(Regions, ClearErrorsForMismatchedGridsAndNodata) {
     try {
         scenario::Region r(surfaces(dir / "a.tif", dir / "holed.tif"), 3, test::locator());
         FAIL() << "nodata inside the body accepted";
-    } catch (const InputError& e) {
-        EXPECT_NE(std::string(e.what()).find("nodata at cell (col 3, row 3)"), std::string::npos) << e.what();
-    }
+    } catch (const InputError& e) { EXPECT_NE(std::string(e.what()).find("nodata at cell (col 3, row 3)"), std::string::npos) << e.what(); }
     // A polygon that keeps the body away from the hole makes the same pair usable.
     write_square(dir / "east.geojson", 10, 0, 20, 20);
     auto ok = surfaces(dir / "a.tif", dir / "holed.tif");
@@ -169,7 +165,8 @@ name = "slide"
 material = "rock"
 region = {{ kind = "between_surfaces", top = "{}", bottom = "{}" }}
 fill = {{ kind = "random", radius_min = 0.8, radius_max = 1.2, porosity = 0.45 }}
-)", (dir / "top.tif").string(), (dir / "bot.tif").string()));
+)",
+                                            (dir / "top.tif").string(), (dir / "bot.tif").string()));
     const auto built = scenario::build_simulation(sc, 2);
     const auto& b = built.scene.bodies.at(0);
     EXPECT_NEAR(b.region_volume, 40 * 40 * 20, 1e-6 * 40 * 40 * 20);
@@ -204,7 +201,7 @@ fill = { kind = "deposit", radius_min = 0.08, radius_max = 0.12, max_time = 60 }
     const auto& b = built.scene.bodies.at(0);
     EXPECT_GT(b.removed, 0u);
     EXPECT_GT(b.particles, 250u);
-    EXPECT_GT(b.porosity, 0.3);  // a poured, frictional packing: looser than random close
+    EXPECT_GT(b.porosity, 0.3);   // a poured, frictional packing: looser than random close
     EXPECT_LT(b.porosity, 0.52);  // five grains deep in a walled box: wall and surface layers pack loose
     auto& s = built.solver;
     for (const Vec3& p : s.particles.position) {
@@ -280,8 +277,9 @@ region = { kind = "box", min = [-1, -1, -1], max = [0.4, 2, 2] }
         const double rho = p.mass[i] / (4.0 / 3.0 * std::numbers::pi * 1e-3);
         EXPECT_NEAR(rho, upper ? 3000 : 2000, 1e-6);  // the corner keeps the top's material
     }
-    EXPECT_EQ(count["block"], 75);   // three layers of 25
-    EXPECT_EQ(count["top"], 30);     // two layers, less two columns of x
+    EXPECT_EQ(count["block"], 75);  // three layers of 25
+    EXPECT_EQ(count["top"], 30);    // two layers, less two columns of x
     EXPECT_EQ(count["corner"], 20);
-    EXPECT_THROW(test::build(base + "[[zone]]\ngroup = \"x\"\nof = [\"nope\"]\nregion = { kind = \"box\", min = [0, 0, 0], max = [1, 1, 1] }\n"), InputError);
+    EXPECT_THROW(test::build(base + "[[zone]]\ngroup = \"x\"\nof = [\"nope\"]\nregion = { kind = \"box\", min = [0, 0, 0], max = [1, 1, 1] }\n"),
+                 InputError);
 }

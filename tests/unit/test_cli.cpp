@@ -67,12 +67,13 @@ TEST(Cli, RunWritesTheContractFiles) {
     for (const char* f : {"frames.pvd", "frame_00000.vtp", "history.csv", "monitor_ball.csv", "summary.json", "walls.vtp", "scenario.toml"})
         EXPECT_TRUE(fs::exists(dir / "out" / f)) << f;
     const std::string history = test::read_file(dir / "out" / "history.csv");
-    EXPECT_EQ(history.rfind("time,kinetic_energy,potential_energy,elastic_energy,friction_dissipated,damping_dissipated,mean_speed,max_speed", 0), 0u);
+    EXPECT_EQ(history.rfind("time,kinetic_energy,potential_energy,elastic_energy,friction_dissipated,damping_dissipated,mean_speed,max_speed", 0),
+              0u);
     const std::string mon = test::read_file(dir / "out" / "monitor_ball.csv");
     EXPECT_EQ(mon.rfind("time,x,y,z,vx,vy,vz,speed,dx,dy,dz,wx,wy,wz,fx,fy,fz\n", 0), 0u);
     const Json summary = test::read_json(dir / "out" / "summary.json");
-    for (const char* k : {"talus_version", "scenario", "method", "dimension", "particles", "steps", "dt", "simulated_time", "wall_seconds",
-                          "threads", "particle_steps_per_second", "stopped_by"})
+    for (const char* k : {"talus_version", "scenario", "method", "dimension", "particles", "steps", "dt", "simulated_time", "wall_seconds", "threads",
+                          "particle_steps_per_second", "stopped_by"})
         EXPECT_TRUE(summary.contains(k)) << k;
     EXPECT_EQ(summary["particles"], 1);
     EXPECT_EQ(summary["stopped_by"], "duration");
@@ -115,8 +116,9 @@ velocity = [-2, 0, 0]
 TEST(Cli, TerrainDescribesAndExportsARaster) {
     const auto dir = test::temp_dir("cli_terrain");
     const fs::path dem = fs::path(TALUS_SOURCE_DIR) / "data" / "maunga_whau_10m.asc";
-    ASSERT_EQ(test::run_cli("terrain " + dem.string() + " --stl " + (dir / "t.stl").string() + " --vtk " + (dir / "t.vtp").string(),
-                            dir / "log.txt"), 0) << test::read_file(dir / "log.txt");
+    ASSERT_EQ(test::run_cli("terrain " + dem.string() + " --stl " + (dir / "t.stl").string() + " --vtk " + (dir / "t.vtp").string(), dir / "log.txt"),
+              0)
+        << test::read_file(dir / "log.txt");
     const std::string log = test::read_file(dir / "log.txt");
     EXPECT_NE(log.find("87 x 61 cells of 10 x 10 m"), std::string::npos) << log;
     EXPECT_NE(log.find("10320 facets"), std::string::npos) << log;  // 2 x 86 x 60

@@ -9,8 +9,8 @@ using dem::LinearContact;
 
 // Seed 000 Table 1 (after Giani et al. 2004): restitution -> damping ratio, given to 2 decimals.
 TEST(Damping, ReproducesSeedTable1) {
-    const double table[][2] = {{0.50, 0.21}, {0.35, 0.32}, {0.30, 0.36}, {0.25, 0.40},   // normal
-                               {0.95, 0.02}, {0.85, 0.05}, {0.70, 0.11}};              // shear
+    const double table[][2] = {{0.50, 0.21}, {0.35, 0.32}, {0.30, 0.36}, {0.25, 0.40},  // normal
+                               {0.95, 0.02}, {0.85, 0.05}, {0.70, 0.11}};               // shear
     for (const auto& row : table) {
         const double beta = dem::damping_from_restitution(row[0], LinearContact::NormalMode::full);
         EXPECT_NEAR(beta, row[1], 0.006) << "e = " << row[0];  // the table rounds to 0.01

@@ -87,7 +87,8 @@ region = {{ kind = "box", min = [1, 1, 0.0], max = [4, 4, 0.6] }}
 fill = {{ kind = "lattice", packing = "cubic", radius = 0.1 }}
 [deposit]
 threshold = "0.05 m"
-)", (dir / "out").string(), (dir / "flat.tif").string());
+)",
+                                         (dir / "out").string(), (dir / "flat.tif").string());
     std::ofstream(dir / "s.toml") << toml;
     ASSERT_EQ(test::run_cli("-q run " + (dir / "s.toml").string(), dir / "log.txt"), 0) << test::read_file(dir / "log.txt");
     const auto t = terrain::read_raster(dir / "out" / "deposit_thickness.tif");

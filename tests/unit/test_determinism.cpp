@@ -60,7 +60,8 @@ TEST(Determinism, ResumeFromCheckpointIsBitIdentical) {
         ASSERT_EQ(test::run_cli("run --no-progress --threads " + t + " --stop-at 0.13 --out " + part.string() + " " + p, dir / "p.log"), 0)
             << test::read_file(dir / "p.log");
         EXPECT_EQ(test::read_json(part / "summary.json")["stopped_by"], "interrupted");
-        ASSERT_EQ(test::run_cli("run --no-progress --threads " + t + " --resume " + part.string(), dir / "r.log"), 0) << test::read_file(dir / "r.log");
+        ASSERT_EQ(test::run_cli("run --no-progress --threads " + t + " --resume " + part.string(), dir / "r.log"), 0)
+            << test::read_file(dir / "r.log");
         EXPECT_EQ(checksum(full / "summary.json"), checksum(part / "summary.json")) << "threads " << threads;
         // The resumed history has the same rows as the uninterrupted one.
         EXPECT_EQ(test::read_file(full / "history.csv"), test::read_file(part / "history.csv"));

@@ -64,7 +64,8 @@ TEST(FrictionLaws, YigongFullIsEquations6And7CappedAtThePeak) {
 }
 
 TEST(FrictionLaws, EveryLawIsFiniteAtTheEdgesOfItsDomain) {
-    std::vector<friction::FrictionLaw> laws{preset("yigong"), preset("yigong_full"), friction::Constant{0.4}, friction::VelocityWeakening{},
+    std::vector<friction::FrictionLaw> laws{preset("yigong"),          preset("yigong_full"),
+                                            friction::Constant{0.4},   friction::VelocityWeakening{},
                                             friction::SlipWeakening{}, friction::SlipWeakening{0.6, 0.1, 1.0, true}};
     friction::Mizoguchi no_terms;  // D_c = 0: instant weakening
     no_terms.dc_a = no_terms.dc_c = 0;
@@ -225,26 +226,26 @@ shape = "exponential"
     EXPECT_DOUBLE_EQ(m.v_c, 1 / 6.4);  // the rest from yigong_full
     EXPECT_NEAR(friction::mu(sc.friction_laws[2].model.law, 0, 2.0, 0), 0.4, 1e-12);
     EXPECT_NEAR(friction::mu(sc.friction_laws[3].model.law, 0.5, 0, 0), 0.2 + 0.4 * std::exp(-1.0), 1e-6);
-    ASSERT_EQ(test::run_cli("friction " + (dir / "laws.toml").string() + ":eq8 --d 0.5 --v 1 --sigma 1", dir / "out.txt"), 0) << test::read_file(dir / "out.txt");
+    ASSERT_EQ(test::run_cli("friction " + (dir / "laws.toml").string() + ":eq8 --d 0.5 --v 1 --sigma 1", dir / "out.txt"), 0)
+        << test::read_file(dir / "out.txt");
     EXPECT_NEAR(std::stod(test::read_file(dir / "out.txt")), eq8(0.5, 1, 1), 1e-5);
     EXPECT_EQ(test::run_cli("friction " + (dir / "laws.toml").string() + ":nope", dir / "bad.txt"), 2);
-    EXPECT_NE(test::read_file(dir / "bad.txt").find("no [[friction_law]] named \"nope\"; the scenario has: eq8, softer, lucas, slip"), std::string::npos)
+    EXPECT_NE(test::read_file(dir / "bad.txt").find("no [[friction_law]] named \"nope\"; the scenario has: eq8, softer, lucas, slip"),
+              std::string::npos)
         << test::read_file(dir / "bad.txt");
     // A bad constant names its key.
-    std::ofstream(dir / "bad.toml") << "[simulation]\nduration = 1\n[[material]]\nname = \"r\"\ndensity = 1\nnormal_stiffness = 1\n"
-                                       "[[particle]]\nposition = [0, 0, 0]\nradius = 1\nmaterial = \"r\"\n[[friction_law]]\nlaw = \"velocity_weakening\"\nv_w = 0\n";
+    std::ofstream(dir / "bad.toml")
+        << "[simulation]\nduration = 1\n[[material]]\nname = \"r\"\ndensity = 1\nnormal_stiffness = 1\n"
+           "[[particle]]\nposition = [0, 0, 0]\nradius = 1\nmaterial = \"r\"\n[[friction_law]]\nlaw = \"velocity_weakening\"\nv_w = 0\n";
     try {
         scenario::parse_scenario_file(dir / "bad.toml");
         ADD_FAILURE() << "v_w = 0 accepted";
-    } catch (const InputError& e) {
-        EXPECT_NE(std::string(e.what()).find("friction_law[0].v_w"), std::string::npos) << e.what();
-    }
-    std::ofstream(dir / "bad2.toml") << "[simulation]\nduration = 1\n[[material]]\nname = \"r\"\ndensity = 1\nnormal_stiffness = 1\n"
-                                        "[[particle]]\nposition = [0, 0, 0]\nradius = 1\nmaterial = \"r\"\n[[friction_law]]\nlaw = \"yigong_full\"\nsigma_c = -1\n";
+    } catch (const InputError& e) { EXPECT_NE(std::string(e.what()).find("friction_law[0].v_w"), std::string::npos) << e.what(); }
+    std::ofstream(dir / "bad2.toml")
+        << "[simulation]\nduration = 1\n[[material]]\nname = \"r\"\ndensity = 1\nnormal_stiffness = 1\n"
+           "[[particle]]\nposition = [0, 0, 0]\nradius = 1\nmaterial = \"r\"\n[[friction_law]]\nlaw = \"yigong_full\"\nsigma_c = -1\n";
     try {
         scenario::parse_scenario_file(dir / "bad2.toml");
         ADD_FAILURE() << "sigma_c = -1 accepted";
-    } catch (const InputError& e) {
-        EXPECT_NE(std::string(e.what()).find("friction_law[0].sigma_c: -1 is negative"), std::string::npos) << e.what();
-    }
+    } catch (const InputError& e) { EXPECT_NE(std::string(e.what()).find("friction_law[0].sigma_c: -1 is negative"), std::string::npos) << e.what(); }
 }

@@ -42,7 +42,8 @@ name = "rock"
 density = 2600
 normal_stiffness = 1e6
 friction = 0.5
-)" + wall + "\n[[particle]]\nposition = [" + std::to_string(x) + ", " + std::to_string(y) + ", 0.099]\nradius = 0.1\nmaterial = \"rock\"\n";
+)" + wall + "\n[[particle]]\nposition = [" +
+           std::to_string(x) + ", " + std::to_string(y) + ", 0.099]\nradius = 0.1\nmaterial = \"rock\"\n";
 }
 
 }  // namespace
@@ -56,7 +57,8 @@ TEST(MeshWall, StlRoundTripWeldsSharedVertices) {
     EXPECT_EQ(back.vertices.size(), 9u);
     EXPECT_EQ(back.edge_count, 16);
     // ASCII STL with one facet.
-    std::ofstream(dir / "a.stl") << "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid t\n";
+    std::ofstream(dir / "a.stl")
+        << "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid t\n";
     EXPECT_EQ(geometry::read_stl(dir / "a.stl").triangles.size(), 1u);
     std::ofstream(dir / "bad.stl") << "not an stl";
     EXPECT_THROW(geometry::read_stl(dir / "bad.stl"), InputError);
@@ -126,7 +128,9 @@ TEST(MeshWall, HeightfieldLookupFindsWhatABruteForceSearchFinds) {
                                                                 wall.mesh.vertices[static_cast<std::size_t>(tri[2])]);
             return norm2(cp.point - c) <= reach * reach;
         };
-        wall.for_each_candidate(c - r3, c + r3, [&](int t) { if (touches(t)) fast.insert(t); });
+        wall.for_each_candidate(c - r3, c + r3, [&](int t) {
+            if (touches(t)) fast.insert(t);
+        });
         for (int t = 0; t < static_cast<int>(wall.mesh.triangles.size()); ++t)
             if (touches(t)) brute.insert(t);
         ASSERT_EQ(fast, brute) << "query " << q << " at (" << c.x << ", " << c.y << ", " << c.z << "), reach " << reach;
@@ -140,14 +144,16 @@ std::string caged(const std::string& walls, bool fixed = true) {
     return R"(
 [simulation]
 duration = "0.01 s"
-gravity = [0, 0, )" + std::string(fixed ? "0" : "-9.81") + R"(]
+gravity = [0, 0, )" +
+           std::string(fixed ? "0" : "-9.81") + R"(]
 threads = 1
 [[material]]
 name = "rock"
 density = 2600
 normal_stiffness = 1e6
 friction = 0.5
-)" + walls + "\n[[particle]]\nposition = [0, 0, 0]\nradius = 1\nmaterial = \"rock\"\nfixed = " + (fixed ? "true" : "false") + "\n";
+)" + walls +
+           "\n[[particle]]\nposition = [0, 0, 0]\nradius = 1\nmaterial = \"rock\"\nfixed = " + (fixed ? "true" : "false") + "\n";
 }
 
 /// Planes 0.9 from the centre along `dirs`, facing it: each overlaps the sphere by 0.1.
@@ -155,8 +161,10 @@ std::string planes_around(const std::vector<Vec3>& dirs) {
     std::string out;
     for (std::size_t k = 0; k < dirs.size(); ++k) {
         const Vec3 d = normalized(dirs[k]), p = 0.9 * d;
-        out += fmt::format("[[wall]]\nname = \"w{}\"\nkind = \"plane\"\npoint = [{:.17g}, {:.17g}, {:.17g}]\nnormal = [{:.17g}, {:.17g}, {:.17g}]\nmaterial = \"rock\"\n",
-                           k, p.x, p.y, p.z, -d.x, -d.y, -d.z);
+        out += fmt::format(
+            "[[wall]]\nname = \"w{}\"\nkind = \"plane\"\npoint = [{:.17g}, {:.17g}, {:.17g}]\nnormal = [{:.17g}, {:.17g}, {:.17g}]\nmaterial = "
+            "\"rock\"\n",
+            k, p.x, p.y, p.z, -d.x, -d.y, -d.z);
     }
     return out;
 }
@@ -210,7 +218,8 @@ TEST(WallContacts, AMeshOfManyTouchingFacetsKeepsEveryContact) {
     }
     ring.build_edges();
     geometry::write_stl(dir / "ring.stl", ring);
-    auto sim = test::build(caged("[[wall]]\nname = \"ring\"\nkind = \"mesh\"\nfile = \"" + (dir / "ring.stl").string() + "\"\nmaterial = \"rock\"\n"));
+    auto sim =
+        test::build(caged("[[wall]]\nname = \"ring\"\nkind = \"mesh\"\nfile = \"" + (dir / "ring.stl").string() + "\"\nmaterial = \"rock\"\n"));
     test::run_for(sim.solver, 0.002);
     const Vec3 f = sim.solver.mesh_loads()[0].force;
     EXPECT_NEAR(f.z, -40 * 5e4 * 0.5, 1e6 * 1e-6);
@@ -260,9 +269,7 @@ TEST(MeshWall, TruncatedOrEmptyAsciiStlIsAnErrorNamingTheLine) {
         std::ofstream(dir / name) << text;
         try {
             geometry::read_stl(dir / name);
-        } catch (const InputError& e) {
-            return std::string(e.what());
-        }
+        } catch (const InputError& e) { return std::string(e.what()); }
         return std::string();
     };
     // Cut inside the second facet (a copy that stopped): lines 1-8 whole, the facet of line 9 cut after a vertex.
@@ -279,5 +286,6 @@ TEST(MeshWall, TruncatedOrEmptyAsciiStlIsAnErrorNamingTheLine) {
     // Through a scenario: exit code 2, the STL named with its line.
     std::ofstream(dir / "s.toml") << caged("[[wall]]\nname = \"cut\"\nkind = \"mesh\"\nfile = \"cut.stl\"\nmaterial = \"rock\"\n");
     EXPECT_EQ(test::run_cli("check " + (dir / "s.toml").string(), dir / "c.log"), 2);
-    EXPECT_NE(test::read_file(dir / "c.log").find("cut.stl:12:1: the file ends inside the facet"), std::string::npos) << test::read_file(dir / "c.log");
+    EXPECT_NE(test::read_file(dir / "c.log").find("cut.stl:12:1: the file ends inside the facet"), std::string::npos)
+        << test::read_file(dir / "c.log");
 }

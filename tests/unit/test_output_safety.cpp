@@ -23,7 +23,8 @@ namespace {
 std::string one_ball(const std::string& duration = "0.05 s", const std::string& extra = "") {
     return R"(
 [simulation]
-duration = ")" + duration + R"("
+duration = ")" +
+           duration + R"("
 threads = 1
 [output]
 dir = "out"
@@ -102,7 +103,8 @@ bool contains(const std::string& text, const std::string& part) { return text.fi
 std::string where(const std::string& file, const std::string& text, const std::string& value, const std::string& key) {
     const auto at = text.find(value);
     const auto line_start = text.rfind('\n', at) + 1;
-    return fmt::format("{}:{}:{}: {}", file, std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(at), '\n') + 1, at - line_start + 1, key);
+    return fmt::format("{}:{}:{}: {}", file, std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(at), '\n') + 1, at - line_start + 1,
+                       key);
 }
 
 }  // namespace
@@ -131,7 +133,8 @@ TEST(OutputSafety, OverwriteRefusesTheCurrentDirectoryAndDirectoriesHoldingTheIn
     test::Process p({"run", "--no-progress", "--overwrite", "s.toml"}, dir.parent_path() / "safety_cwd.log", test::in_directory(dir));
     ASSERT_TRUE(p.wait_for(60));
     EXPECT_EQ(p.exit_code(), 2);
-    EXPECT_TRUE(contains(test::read_file(dir.parent_path() / "safety_cwd.log"), "is the current directory")) << test::read_file(dir.parent_path() / "safety_cwd.log");
+    EXPECT_TRUE(contains(test::read_file(dir.parent_path() / "safety_cwd.log"), "is the current directory"))
+        << test::read_file(dir.parent_path() / "safety_cwd.log");
     EXPECT_EQ(snapshot(dir), before);
 
     // A directory that holds the scenario (in a subfolder) or a raster it reads.
@@ -139,7 +142,9 @@ TEST(OutputSafety, OverwriteRefusesTheCurrentDirectoryAndDirectoriesHoldingTheIn
     fs::create_directories(proj / "model");
     write(proj / "model" / "s.toml", one_ball());
     write(proj / io::run_marker, "\n");
-    EXPECT_EQ(talus_cli("run --no-progress --overwrite --out " + proj.string() + " " + (proj / "model" / "s.toml").string(), proj.parent_path() / "si.log"), 2);
+    EXPECT_EQ(
+        talus_cli("run --no-progress --overwrite --out " + proj.string() + " " + (proj / "model" / "s.toml").string(), proj.parent_path() / "si.log"),
+        2);
     EXPECT_TRUE(contains(test::read_file(proj.parent_path() / "si.log"), "an input of this run")) << test::read_file(proj.parent_path() / "si.log");
     EXPECT_TRUE(fs::exists(proj / "model" / "s.toml"));
 }
@@ -151,9 +156,7 @@ TEST(OutputSafety, OverwriteNeverReplacesHomeRootOrAnAncestorOfTheCurrentDirecto
     auto refusal = [&](const fs::path& d) {
         try {
             io::RunDirectory::check_new_run(d, true, {}, where);
-        } catch (const InputError& e) {
-            return std::string(e.what());
-        }
+        } catch (const InputError& e) { return std::string(e.what()); }
         return std::string();
     };
     EXPECT_TRUE(contains(refusal("/"), "is the root directory")) << refusal("/");
@@ -165,7 +168,10 @@ TEST(OutputSafety, OverwriteNeverReplacesHomeRootOrAnAncestorOfTheCurrentDirecto
     setenv("HOME", home.c_str(), 1);
     EXPECT_TRUE(contains(refusal(home), "is the home directory")) << refusal(home);
     EXPECT_TRUE(contains(refusal(home.parent_path()), "contains the home directory")) << refusal(home.parent_path());
-    if (saved) setenv("HOME", saved_home.c_str(), 1); else unsetenv("HOME");
+    if (saved)
+        setenv("HOME", saved_home.c_str(), 1);
+    else
+        unsetenv("HOME");
     EXPECT_TRUE(contains(refusal(fs::current_path().parent_path()), "contains the current directory")) << refusal(fs::current_path().parent_path());
     EXPECT_TRUE(fs::exists(home / ".bashrc"));
 }
@@ -193,7 +199,8 @@ TEST(OutputSafety, ErrorsInTheBuiltModelComeBeforeAnythingIsWrittenOrRemoved) {
     write(dir / "bad.toml", bad);
     EXPECT_EQ(talus_cli("run --no-progress --overwrite --out " + (dir / "out").string() + " " + (dir / "bad.toml").string(), dir / "r2.log"), 2);
     const std::string log = test::read_file(dir / "r2.log");
-    EXPECT_TRUE(contains(log, where("bad.toml", bad, "999999", "monitor[0].target.id: 999999 is not a particle id; the scene has particles 0..0"))) << log;
+    EXPECT_TRUE(contains(log, where("bad.toml", bad, "999999", "monitor[0].target.id: 999999 is not a particle id; the scene has particles 0..0")))
+        << log;
     EXPECT_EQ(snapshot(dir / "out"), results);  // the old results, untouched
     EXPECT_EQ(talus_cli("check " + (dir / "bad.toml").string(), dir / "c.log"), 2);
     EXPECT_TRUE(contains(test::read_file(dir / "c.log"), where("bad.toml", bad, "999999", "monitor[0].target.id"))) << test::read_file(dir / "c.log");
@@ -203,12 +210,14 @@ TEST(OutputSafety, ErrorsInTheBuiltModelComeBeforeAnythingIsWrittenOrRemoved) {
     wall_group.replace(wall_group.find("target = { id = 0 }"), 19, "target = { group = \"floor\" }");
     write(dir / "wall.toml", wall_group);
     EXPECT_EQ(talus_cli("check " + (dir / "wall.toml").string(), dir / "w.log"), 2);
-    EXPECT_TRUE(contains(test::read_file(dir / "w.log"), where("wall.toml", wall_group, "\"floor\" }", "monitor[0].target.group: group \"floor\" has no particle to monitor")))
+    EXPECT_TRUE(contains(test::read_file(dir / "w.log"),
+                         where("wall.toml", wall_group, "\"floor\" }", "monitor[0].target.group: group \"floor\" has no particle to monitor")))
         << test::read_file(dir / "w.log");
     const std::string zone = many_balls("[[zone]]\ngroup = \"toe\"\nregion = { kind = \"box\", min = [10, 10, 10], max = [11, 11, 11] }\n");
     write(dir / "zone.toml", zone);
     EXPECT_EQ(talus_cli("check " + (dir / "zone.toml").string(), dir / "z.log"), 2);
-    EXPECT_TRUE(contains(test::read_file(dir / "z.log"), where("zone.toml", zone, "{ kind = \"box\", min = [10", "zone[0].region: no particle has its centre in this region")))
+    EXPECT_TRUE(contains(test::read_file(dir / "z.log"),
+                         where("zone.toml", zone, "{ kind = \"box\", min = [10", "zone[0].region: no particle has its centre in this region")))
         << test::read_file(dir / "z.log");
 }
 
@@ -241,9 +250,7 @@ void expect_whole_results(const fs::path& out, const fs::path& scratch, bool che
     for (const auto& e : fs::recursive_directory_iterator(out)) {
         if (!e.is_regular_file()) continue;
         EXPECT_NE(e.path().extension(), ".tmp") << e.path();
-        if (e.path().filename() != io::run_marker) {
-            EXPECT_GT(fs::file_size(e.path()), 0u) << e.path();
-        }
+        if (e.path().filename() != io::run_marker) { EXPECT_GT(fs::file_size(e.path()), 0u) << e.path(); }
     }
     if (!checkpoint) {
         EXPECT_FALSE(fs::exists(out / "checkpoints" / "latest"));
@@ -268,8 +275,12 @@ TEST(OutputSafety, AFullDiskStopsTheRunNamingTheFileAndKeepsTheLastCheckpoint) {
     // A small filesystem of its own (CI runs as root); where mounting is not allowed the write
     // limit test below covers the same path.
     // 6 MB: the first frames and two checkpoints fit, the third checkpoint does not.
-    if (::mount("tmpfs", disk.c_str(), "tmpfs", 0, "size=6m") != 0) GTEST_SKIP() << "cannot mount a tmpfs here (needs root): " << std::strerror(errno);
-    struct Unmount { fs::path d; ~Unmount() { ::umount2(d.c_str(), MNT_DETACH); } } unmount{disk};
+    if (::mount("tmpfs", disk.c_str(), "tmpfs", 0, "size=6m") != 0)
+        GTEST_SKIP() << "cannot mount a tmpfs here (needs root): " << std::strerror(errno);
+    struct Unmount {
+        fs::path d;
+        ~Unmount() { ::umount2(d.c_str(), MNT_DETACH); }
+    } unmount{disk};
     write(dir / "s.toml", many_balls());
     const int rc = talus_cli("run --no-progress --out " + (disk / "out").string() + " " + (dir / "s.toml").string(), dir / "r.log");
     const std::string log = test::read_file(dir / "r.log");

@@ -33,9 +33,7 @@ terrain::Raster plane() {
 std::string error_of(const std::function<void()>& f) {
     try {
         f();
-    } catch (const InputError& e) {
-        return e.what();
-    }
+    } catch (const InputError& e) { return e.what(); }
     return "";
 }
 }  // namespace
@@ -65,7 +63,7 @@ TEST(Raster, ReadsEsriAsciiGridNorthUp) {
     EXPECT_EQ(g.cols, 3);
     EXPECT_EQ(g.rows, 2);
     EXPECT_DOUBLE_EQ(g.x0, 100);
-    EXPECT_DOUBLE_EQ(g.y0, 220);  // top edge = yllcorner + nrows * cellsize
+    EXPECT_DOUBLE_EQ(g.y0, 220);      // top edge = yllcorner + nrows * cellsize
     EXPECT_DOUBLE_EQ(g.at(0, 0), 1);  // first line is the northern row
     EXPECT_DOUBLE_EQ(g.at(1, 1), 5);
     EXPECT_TRUE(g.is_nodata(g.at(2, 1)));
@@ -145,9 +143,7 @@ TEST(Raster, AGridWithoutGeoreferenceNeedsItsCellSize) {
     try {
         talus::terrain::read_raster(file);
         FAIL() << "a raster without georeference was read";
-    } catch (const talus::InputError& e) {
-        EXPECT_NE(std::string(e.what()).find("has no georeference"), std::string::npos) << e.what();
-    }
+    } catch (const talus::InputError& e) { EXPECT_NE(std::string(e.what()).find("has no georeference"), std::string::npos) << e.what(); }
     const auto r = talus::terrain::read_raster(file, 1, 2.5);  // terrain.cell_size
     EXPECT_FALSE(r.georeferenced);
     EXPECT_DOUBLE_EQ(r.dx, 2.5);
@@ -155,11 +151,13 @@ TEST(Raster, AGridWithoutGeoreferenceNeedsItsCellSize) {
     EXPECT_DOUBLE_EQ(r.ymin(), 0);
     EXPECT_DOUBLE_EQ(r.ymax(), 7.5);
     // Through a scenario: refused with the raster named, accepted with the cell size.
-    const std::string sc = "[simulation]\nduration = \"0.01 s\"\n[[material]]\nname = \"rock\"\ndensity = 2600\nnormal_stiffness = 1e6\n"
-                           "[terrain]\nfile = \"plain.tif\"\nmaterial = \"rock\"\n{}\n[[particle]]\nposition = [5, 3, 7.2]\nradius = 0.1\nmaterial = \"rock\"\n";
+    const std::string sc =
+        "[simulation]\nduration = \"0.01 s\"\n[[material]]\nname = \"rock\"\ndensity = 2600\nnormal_stiffness = 1e6\n"
+        "[terrain]\nfile = \"plain.tif\"\nmaterial = \"rock\"\n{}\n[[particle]]\nposition = [5, 3, 7.2]\nradius = 0.1\nmaterial = \"rock\"\n";
     std::ofstream(dir / "a.toml") << fmt::format(fmt::runtime(sc), "");
     EXPECT_EQ(talus::test::run_cli("check " + (dir / "a.toml").string(), dir / "a.log"), 2);
-    EXPECT_NE(talus::test::read_file(dir / "a.log").find("plain.tif: has no georeference"), std::string::npos) << talus::test::read_file(dir / "a.log");
+    EXPECT_NE(talus::test::read_file(dir / "a.log").find("plain.tif: has no georeference"), std::string::npos)
+        << talus::test::read_file(dir / "a.log");
     std::ofstream(dir / "b.toml") << fmt::format(fmt::runtime(sc), "cell_size = \"2.5 m\"");
     EXPECT_EQ(talus::test::run_cli("check " + (dir / "b.toml").string(), dir / "b.log"), 0) << talus::test::read_file(dir / "b.log");
 }

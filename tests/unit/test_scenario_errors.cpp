@@ -32,9 +32,7 @@ std::string errors_of(const std::string& toml) {
     try {
         auto sc = test::parse(toml);
         scenario::build_simulation(sc, 1);
-    } catch (const InputError& e) {
-        return e.what();
-    }
+    } catch (const InputError& e) { return e.what(); }
     return "";
 }
 
@@ -222,7 +220,8 @@ stiffness_ratio = 2
 tensile_strength = "2 kPa"
 cohesion = "5 kPa"
 friction_angle = "38 deg"
-)"), 1);
+)"),
+                                                  1);
     EXPECT_EQ(built.solver.bonds.size(), 144u);
     const auto sec = dem::ParallelBond::section(built.solver.bond_params[0], 0.1, 0.1, 3);
     EXPECT_DOUBLE_EQ(sec.kn, 1e10 / 0.2);  // PFC: k_n = E / (r_i + r_j)
@@ -265,13 +264,15 @@ TEST(ScenarioErrors, FrictionLawUseSaysWhatIsWrong) {
     e = errors_of(two + "[[friction_law]]\nlaw = \"yigong\"\nmode = \"grain\"\n");
     EXPECT_NE(e.find("friction_law[0].mode"), std::string::npos) << e;
     // One mu per particle: a group in pairs of two particle-mode laws is refused, with the line.
-    e = errors_of(two + laws + "[[contact]]\ngroups = [\"particles\", \"particles\"]\nfriction = \"eq8\"\n"
-                              "[[contact]]\ngroups = [\"particles\", \"other\"]\nfriction = \"lucas\"\n");
+    e = errors_of(two + laws +
+                  "[[contact]]\ngroups = [\"particles\", \"particles\"]\nfriction = \"eq8\"\n"
+                  "[[contact]]\ngroups = [\"particles\", \"other\"]\nfriction = \"lucas\"\n");
     EXPECT_NE(e.find("group \"particles\" would use two particle-mode friction laws"), std::string::npos) << e;
     // ... also when a stage would make it so.
     const std::string staged = std::string(two).replace(two.find("duration = \"1 s\""), 16, "");
-    e = errors_of(staged + laws + "[[contact]]\ngroups = [\"particles\", \"particles\"]\nfriction = \"eq8\"\n"
-                                 "[[stage]]\nduration = 1\ncontacts = [{ groups = [\"particles\", \"other\"], friction = \"lucas\" }]\n");
+    e = errors_of(staged + laws +
+                  "[[contact]]\ngroups = [\"particles\", \"particles\"]\nfriction = \"eq8\"\n"
+                  "[[stage]]\nduration = 1\ncontacts = [{ groups = [\"particles\", \"other\"], friction = \"lucas\" }]\n");
     EXPECT_NE(e.find("would use two particle-mode friction laws"), std::string::npos) << e;
     e = errors_of(staged + laws + "[[stage]]\nduration = 1\ncontacts = [{ groups = [\"particles\", \"other\"], friction = \"nope\" }]\n");
     EXPECT_NE(e.find("stage[0].contacts[0].friction: \"nope\" is not a number or a [[friction_law]] name"), std::string::npos) << e;
@@ -304,7 +305,9 @@ remove_walls = ["flor"]
     std::string ok = walls;
     ok.replace(ok.find("\"flor\""), 6, "\"floor\"");
     std::ofstream(dir / "drop.toml") << ok;
-    ASSERT_EQ(test::run_cli(fmt::format("-q run {} --out {} --overwrite --no-progress", (dir / "drop.toml").string(), (dir / "out").string()), dir / "log.txt"), 0)
+    ASSERT_EQ(test::run_cli(fmt::format("-q run {} --out {} --overwrite --no-progress", (dir / "drop.toml").string(), (dir / "out").string()),
+                            dir / "log.txt"),
+              0)
         << test::read_file(dir / "log.txt");
     const std::string table = test::read_file(dir / "out" / "final_particles.csv");
     const std::string row = table.substr(table.find('\n') + 1);

@@ -18,11 +18,20 @@ namespace {
 // S_r = 0.07 kPa, f_r = 0.38, c_r = 8.75 kPa, alpha = 25 deg, beta = 88 deg.
 stability::TractionInput seed_case(double unit_weight) {
     stability::TractionInput in;
-    in.alpha = 25; in.beta = 88; in.L0 = 6; in.unit_weight = unit_weight;
-    in.Sp = 0.1; in.cp = 17.5; in.fp = 0.6; in.Sr = 0.07; in.cr = 8.75; in.fr = 0.38;
+    in.alpha = 25;
+    in.beta = 88;
+    in.L0 = 6;
+    in.unit_weight = unit_weight;
+    in.Sp = 0.1;
+    in.cp = 17.5;
+    in.fp = 0.6;
+    in.Sr = 0.07;
+    in.cr = 8.75;
+    in.fr = 0.38;
     return in;
 }
-const std::string seed_flags = "traction-length --alpha 25 --beta 88 --L0 6 --unit-weight 2600 --Sp 0.1 --cp 17.5 --fp 0.6 --Sr 0.07 --cr 8.75 --fr 0.38";
+const std::string seed_flags =
+    "traction-length --alpha 25 --beta 88 --L0 6 --unit-weight 2600 --Sp 0.1 --cp 17.5 --fp 0.6 --Sr 0.07 --cr 8.75 --fr 0.38";
 
 /// F_R - F_D of a block of length x (Eqs. 3-7), written out here independently of the library:
 /// a triangle, or past the crest x0 a trapezoid of height h.

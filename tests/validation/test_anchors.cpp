@@ -36,7 +36,8 @@ inclination = "{}"
 length = "20 m"
 capacity = "60 t"
 stiffness = "1e7 N/m"
-)", gravity, particle_extra, inclination);
+)",
+                       gravity, particle_extra, inclination);
 }
 }  // namespace
 

@@ -46,7 +46,8 @@ normal_stiffness = "1e10 Pa/m"
 shear_stiffness = "1e10 Pa/m"
 tensile_strength = "{} MPa"
 shear_strength = "{} MPa"
-)", velocity, tensile, shear);
+)",
+                       velocity, tensile, shear);
 }
 
 /// Steps until the bond breaks; returns the largest normal (tension) or shear force it carried.
@@ -119,7 +120,8 @@ normal_stiffness = {}
 shear_stiffness = {}
 tensile_strength = "1 GPa"
 shear_strength = "1 GPa"
-)", g, particles, kn, kn));
+)",
+                                       g, particles, kn, kn));
     ASSERT_EQ(sim.solver.bonds.size(), static_cast<std::size_t>(n));
     test::run_for(sim.solver, 4.0);
     const double E = kn * 2 * r, I = std::numbers::pi * std::pow(r, 4) / 4, L = n * l;
@@ -194,7 +196,8 @@ shear_strength = "5 kPa"
     EXPECT_EQ(s.bonds_broken_tension(), 9);
     EXPECT_EQ(s.bonds_broken_shear(), 0);
     for (const dem::Bond& b : s.bonds) {
-        const double xi = s.particles.initial_position[static_cast<std::size_t>(b.i)].x, xj = s.particles.initial_position[static_cast<std::size_t>(b.j)].x;
+        const double xi = s.particles.initial_position[static_cast<std::size_t>(b.i)].x,
+                     xj = s.particles.initial_position[static_cast<std::size_t>(b.j)].x;
         const bool crosses = (xi < 0.7) != (xj < 0.7);
         EXPECT_EQ(b.broken != 0, crosses) << "bond between x = " << xi << " and " << xj;
     }

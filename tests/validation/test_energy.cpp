@@ -38,8 +38,8 @@ material = "m"
         for (int j = 0; j < n_side; ++j)
             for (int k = 0; k < n_side; ++k)
                 s += fmt::format("[[particle]]\nposition = [{}, {}, {}]\nradius = 0.05\nmaterial = \"m\"\nvelocity = [{}, {}, {}]\n",
-                                 0.1 + 0.8 * i / (n_side - 1), 0.1 + 0.8 * j / (n_side - 1), 0.1 + 0.8 * k / (n_side - 1),
-                                 rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
+                                 0.1 + 0.8 * i / (n_side - 1), 0.1 + 0.8 * j / (n_side - 1), 0.1 + 0.8 * k / (n_side - 1), rng.uniform(-1, 1),
+                                 rng.uniform(-1, 1), rng.uniform(-1, 1));
     return s;
 }
 
@@ -63,7 +63,8 @@ material = "m"
 material = "m"
 region = {{ kind = "box", min = [0, 0, 0.1], max = [0.3, 0.3, 0.5] }}
 fill = {{ kind = "random", radius_min = 0.015, radius_max = 0.02, porosity = 0.75 }}
-)", dt_safety));
+)",
+                                       dt_safety));
     const double e0 = sim.solver.energy().total();
     test::run_for(sim.solver, 0.8);
     const auto e = sim.solver.energy();

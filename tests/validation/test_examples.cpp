@@ -47,7 +47,8 @@ namespace {
 void run_example_to_rest(const std::string& name, double min_area) {
     const auto dir = test::temp_dir("example_" + name);
     ASSERT_EQ(test::run_cli(fmt::format("-q run {} --out {} --no-progress", (examples / name / "scenario.toml").string(), (dir / "out").string()),
-                            dir / "log.txt"), 0)
+                            dir / "log.txt"),
+              0)
         << test::read_file(dir / "log.txt");
     const Json summary = test::read_json(dir / "out" / "summary.json");
     EXPECT_EQ(summary["stopped_by"], "max_speed_below") << summary.dump(2);
@@ -67,13 +68,15 @@ TEST(Examples, CiduAnchorReductionFailsAtHalfStrengthLong) {
     // anchors fail at 70 % and the slide begin at 50 %.)
     const auto dir = test::temp_dir("example_cidu");
     ASSERT_EQ(test::run_cli(fmt::format("-q run {} --out {} --no-progress", (examples / "cidu" / "scenario.toml").string(), (dir / "out").string()),
-                            dir / "log.txt"), 0)
+                            dir / "log.txt"),
+              0)
         << test::read_file(dir / "log.txt");
     const std::string csv = test::read_file(dir / "out" / "stages.csv");
     std::vector<std::string> rows;
     for (std::size_t a = csv.find('\n') + 1, b; (b = csv.find('\n', a)) != std::string::npos; a = b + 1) rows.push_back(csv.substr(a, b - a));
     ASSERT_EQ(rows.size(), 6u) << csv;  // seat, 100, 85, 70, 50 %, slide
-    for (int k = 0; k < 3; ++k) EXPECT_NE(rows[static_cast<std::size_t>(k) + 1].find(",equilibrium,"), std::string::npos) << rows[static_cast<std::size_t>(k) + 1];
+    for (int k = 0; k < 3; ++k)
+        EXPECT_NE(rows[static_cast<std::size_t>(k) + 1].find(",equilibrium,"), std::string::npos) << rows[static_cast<std::size_t>(k) + 1];
     EXPECT_NE(rows[4].find(",duration,"), std::string::npos) << rows[4];
     EXPECT_NE(rows[4].find(",100.0000"), std::string::npos) << rows[4];  // every anchor broke
     EXPECT_GT(test::read_json(dir / "out" / "summary.json")["stages"][5]["max_displacement_m"].get<double>(), 0);
@@ -93,8 +96,10 @@ TEST(Examples, YigongProfileRunsAboutTenKilometres) {
     // Seed 001: with its friction law the avalanche ran about 10 km, and friction fell from
     // 0.64 to 0.1 within 5 s of the start.
     const auto dir = test::temp_dir("example_yigong");
-    ASSERT_EQ(test::run_cli(fmt::format("-q run {} --out {} --no-progress", (examples / "yigong_profile" / "scenario.toml").string(), (dir / "out").string()),
-                            dir / "log.txt"), 0)
+    ASSERT_EQ(test::run_cli(
+                  fmt::format("-q run {} --out {} --no-progress", (examples / "yigong_profile" / "scenario.toml").string(), (dir / "out").string()),
+                  dir / "log.txt"),
+              0)
         << test::read_file(dir / "log.txt");
     EXPECT_NE(test::read_file(dir / "out" / "summary.json").find("\"stopped_by\": \"max_speed_below\""), std::string::npos);
     // The farthest disks (final x) beyond the crown at x = 700 m.
@@ -123,12 +128,14 @@ TEST(Examples, RetrogressiveSlopeBuildsItsLayersStripsAndJoints) {
     auto sim = scenario::build_simulation(sc, 2);
     EXPECT_EQ(sim.solver.settings.dimension, 2);
     std::map<std::string, int> count;
-    for (std::size_t i = 0; i < sim.solver.particles.size(); ++i) ++count[sim.scene.group_names[static_cast<std::size_t>(sim.solver.particles.group[i])]];
+    for (std::size_t i = 0; i < sim.solver.particles.size(); ++i)
+        ++count[sim.scene.group_names[static_cast<std::size_t>(sim.solver.particles.group[i])]];
     for (const char* g : {"L1", "IL", "IL_w1", "IL_w2", "IL_w3", "L2", "L3", "L4"}) EXPECT_GT(count[g], 3) << g;
     scenario::install_bonds_and_anchors(sim, sc);
     EXPECT_GT(sim.solver.bonds.size(), sim.solver.particles.size());  // more than one bond per disk
-    const auto joint_bonds = std::count_if(sim.solver.bonds.begin(), sim.solver.bonds.end(),
-                                           [&](const dem::Bond& b) { return sim.solver.bond_params[static_cast<std::size_t>(b.params)].tensile_strength < 3e3; });
+    const auto joint_bonds = std::count_if(sim.solver.bonds.begin(), sim.solver.bonds.end(), [&](const dem::Bond& b) {
+        return sim.solver.bond_params[static_cast<std::size_t>(b.params)].tensile_strength < 3e3;
+    });
     EXPECT_GT(joint_bonds, 100);  // the 2 kPa joints cut the upper layer
     ASSERT_EQ(sc.stages.size(), 3u);
     EXPECT_TRUE(sc.stages[1].install);
@@ -142,8 +149,10 @@ TEST(Examples, RetrogressiveSlopeCracksBehindTheFace) {
     // model cracked at 4.54 m; the band 2-8 m allows for the coarse disks (0.6-0.9 m across,
     // joints every 1 m) and the 6 m weakened zone.
     const auto dir = test::temp_dir("example_retrogressive");
-    ASSERT_EQ(test::run_cli(fmt::format("-q run {} --out {} --overwrite --no-progress --threads 2", (examples / "retrogressive" / "scenario.toml").string(),
-                                        (dir / "out").string()), dir / "log.txt"), 0)
+    ASSERT_EQ(test::run_cli(fmt::format("-q run {} --out {} --overwrite --no-progress --threads 2",
+                                        (examples / "retrogressive" / "scenario.toml").string(), (dir / "out").string()),
+                            dir / "log.txt"),
+              0)
         << test::read_file(dir / "log.txt");
     const Json summary = test::read_json(dir / "out" / "summary.json");
     double release = -1;

@@ -41,8 +41,14 @@ dc_e = -1.0)";
 
 friction::Mizoguchi test_law() {
     friction::Mizoguchi m;
-    m.mu_p = 0.64; m.mu_inf = 0.1; m.v_c = 0.3; m.sigma_c = 0.005;
-    m.dc_a = 0.5; m.dc_b = -0.5; m.dc_c = 0.01; m.dc_e = -1.0;
+    m.mu_p = 0.64;
+    m.mu_inf = 0.1;
+    m.v_c = 0.3;
+    m.sigma_c = 0.005;
+    m.dc_a = 0.5;
+    m.dc_b = -0.5;
+    m.dc_c = 0.01;
+    m.dc_e = -1.0;
     return m;
 }
 
@@ -84,12 +90,14 @@ name = "floor"
 kind = "plane"
 point = [0, 0, 0]
 normal = [0, 0, 1]
-material = "m")" : fmt::format(R"(
+material = "m")"
+                                                   : fmt::format(R"(
 [[particle]]
 position = [0, 0, {}]
 radius = {}
 material = "m"
-group = "floor")", -bed_radius, bed_radius);
+group = "floor")",
+                                                                 -bed_radius, bed_radius);
     auto sc = test::parse(fmt::format(R"(
 [simulation]
 duration = "{} s"
@@ -115,11 +123,12 @@ group = "ball"
 [[contact]]
 groups = ["ball", "floor"]
 friction = "weak"
-)", seconds, g * std::sin(theta), -g * std::cos(theta), density, mode, keys, bed_keys, radius - overlap, radius));
+)",
+                                      seconds, g * std::sin(theta), -g * std::cos(theta), density, mode, keys, bed_keys, radius - overlap, radius));
     auto sim = scenario::build_simulation(sc, 1);
     auto& p = sim.solver.particles;
     const std::size_t ball = bed == Bed::plane ? 0 : 1;  // before initialize: the file's order
-    p.fixed[ball] = dem::fixed_rotation;  // held from rolling: it can only slide
+    p.fixed[ball] = dem::fixed_rotation;                 // held from rolling: it can only slide
     p.inv_inertia[ball] = 0;
     if (bed == Bed::sphere) {
         p.fixed[0] = dem::fixed_translation | dem::fixed_rotation;
@@ -194,7 +203,8 @@ friction = "law"
 [[contact]]
 groups = ["grains", "box"]
 friction = "law"
-)", law);
+)",
+                           law);
     return fmt::format(R"(
 [simulation]
 {}
@@ -219,7 +229,8 @@ material = "m"
 region = {{ kind = "box", min = [0, 0, 0], max = [0.2, 0.3, 0.5] }}
 fill = {{ kind = "lattice", packing = "cubic", radius = 0.02, jitter = 0.002 }}
 {}
-)", duration > 0 ? fmt::format("duration = {}", duration) : "", laws);
+)",
+                       duration > 0 ? fmt::format("duration = {}", duration) : "", laws);
 }
 
 bool same_state(const dem::Particles& a, const dem::Particles& b) {
@@ -285,7 +296,8 @@ group = "ball"
 [[contact]]
 groups = ["ball", "floor"]
 friction = "vw"
-)", monotonic ? "true" : "false", 0.5 - 2650 * 4.0 / 3 * std::numbers::pi * 0.125 * 9.81 / 5e7));
+)",
+                                           monotonic ? "true" : "false", 0.5 - 2650 * 4.0 / 3 * std::numbers::pi * 0.125 * 9.81 / 5e7));
         auto& p = sim.solver.particles;
         p.fixed[0] = dem::fixed_rotation;
         p.inv_inertia[0] = 0;
@@ -375,7 +387,8 @@ duration = 0.15
 [[stage]]
 name = "middle"
 duration = 0.15
-contacts = [{ groups = ["grains", "grains"], friction = )" + middle + R"( }, { groups = ["grains", "box"], friction = )" + middle + R"( }]
+contacts = [{ groups = ["grains", "grains"], friction = )" +
+                                 middle + R"( }, { groups = ["grains", "box"], friction = )" + middle + R"( }]
 [[stage]]
 name = "after"
 duration = 0.1

@@ -39,7 +39,8 @@ material = "m"
 position = [{}, 0, {}]
 radius = {}
 material = "m"
-)", mu, slip_rule, n.x, n.z, p.x, p.z, r));
+)",
+                                       mu, slip_rule, n.x, n.z, p.x, p.z, r));
     test::run_for(sim.solver, 1.0);
     const Vec3 d = sim.solver.particles.position[0] - p;
     const Vec3 down{std::cos(th), 0, -std::sin(th)};

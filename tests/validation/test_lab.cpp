@@ -40,7 +40,8 @@ normal_stiffness = "{2} Pa/m"
 shear_stiffness = "{3} Pa/m"
 tensile_strength = "{4} MPa"
 shear_strength = "{4} MPa"
-)", contact_kn, 0.5 * contact_kn, bond_kn, 0.5 * bond_kn, strength_mpa));
+)",
+                                   contact_kn, 0.5 * contact_kn, bond_kn, 0.5 * bond_kn, strength_mpa));
 }
 
 calibrate::LabOptions options() {

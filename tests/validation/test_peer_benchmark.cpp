@@ -25,7 +25,6 @@ TEST(PeerBenchmark, TranslationalEnergyMatchesLammpsAtStep1000) {
     ASSERT_DOUBLE_EQ(sim.solver.settings.dt, 8e-5);
     for (int k = 0; k < 1000; ++k) sim.solver.step();
     double ke = 0;
-    for (std::size_t i = 0; i < sim.solver.particles.size(); ++i)
-        ke += 0.5 * sim.solver.particles.mass[i] * norm2(sim.solver.particles.velocity[i]);
+    for (std::size_t i = 0; i < sim.solver.particles.size(); ++i) ke += 0.5 * sim.solver.particles.mass[i] * norm2(sim.solver.particles.velocity[i]);
     EXPECT_NEAR(ke, 22.343027, 1e-5 * 22.343027);
 }

@@ -28,7 +28,8 @@ normal_stiffness = 1e6
 friction = 0.0
 restitution = {}
 normal_damping_mode = "{}"
-)", e, mode);
+)",
+                                e, mode);
     if (two_spheres) {
         s += "[[particle]]\nposition = [0, 0, 0]\nradius = 0.1\nmaterial = \"m\"\nvelocity = [0, 0, 0.5]\n";
         s += "[[particle]]\nposition = [0, 0, 0.201]\nradius = 0.1\nmaterial = \"m\"\nvelocity = [0, 0, -0.5]\n";

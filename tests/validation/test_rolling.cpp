@@ -37,7 +37,8 @@ radius = {}
 material = "m"
 velocity = [{}, 0, 0]
 angular_velocity = [0, {}, 0]
-)", mu_r, z0, r, v0, v0 / r));
+)",
+                                       mu_r, z0, r, v0, v0 / r));
     const double expected = v0 * v0 / (2 * 5.0 / 7.0 * mu_r * g);
     test::run_for(sim.solver, 1.5 * v0 / (5.0 / 7.0 * mu_r * g));  // past the stopping time
     const auto& p = sim.solver.particles;

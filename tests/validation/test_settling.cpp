@@ -71,7 +71,8 @@ kind = "plane"
 point = [0, 0, 0]
 normal = [1, 0, 0]
 material = "m"
-)", dimension, density);
+)",
+                                dimension, density);
     Rng rng(3);
     for (int k = 0; k < 60; ++k)
         s += fmt::format("[[particle]]\nposition = [{}, 0, {}]\nradius = 0.01\nmaterial = \"m\"\n", 0.012 + 0.025 * (k % 6) + rng.uniform(0, 0.002),

@@ -59,7 +59,9 @@ shear_stiffness = "1e8 Pa/m"
 tensile_strength = "10 MPa"
 shear_strength = "10 MPa"
 {}
-)", extra.find("[[stage]]") == std::string::npos ? "duration = 1" : "", 9.81 * std::sin(th), -9.81 * std::cos(th), friction, extra);
+)",
+                       extra.find("[[stage]]") == std::string::npos ? "duration = 1" : "", 9.81 * std::sin(th), -9.81 * std::cos(th), friction,
+                       extra);
 }
 
 }  // namespace
@@ -150,7 +152,7 @@ TEST(Stages, AnchorReductionHoldsThenFails) {
     EXPECT_NE(rows[2].find(",duration,"), std::string::npos) << rows[2];
     EXPECT_NE(rows[0].find(",0,0.0000,0,0.0000"), std::string::npos) << rows[0];  // nothing broken
     EXPECT_NE(rows[1].find(",0,0.0000,0,0.0000"), std::string::npos) << rows[1];
-    EXPECT_NE(rows[2].find(",2,100.0000"), std::string::npos) << rows[2];         // both anchors
+    EXPECT_NE(rows[2].find(",2,100.0000"), std::string::npos) << rows[2];  // both anchors
     // After the anchors broke the block slid: a(t) = g (sin - mu cos) (less local damping) for
     // the rest of the stage: far beyond the anchors' elastic stretch.
     EXPECT_EQ(summary["stages"][2]["ended_by"], "duration");
@@ -159,9 +161,7 @@ TEST(Stages, AnchorReductionHoldsThenFails) {
 
 TEST(Stages, ResumedStagedRunIsBitIdentical) {
     const auto dir = test::temp_dir("stages_resume");
-    {
-        std::ofstream(dir / "staged.toml") << block(0.3, anchor_stages);
-    }
+    { std::ofstream(dir / "staged.toml") << block(0.3, anchor_stages); }
     auto sc = scenario::parse_scenario_file(dir / "staged.toml");
     sc.output.dir = (dir / "full").string();
     run::RunOptions opt;
@@ -215,7 +215,8 @@ ratio_below = 1e-3
 name = "bonded"
 duration = 0.2
 install = true
-)", dir);
+)",
+                          dir);
     sc.output.dir = (dir / "out").string();
     run::RunOptions opt;
     opt.threads = 1;
@@ -284,7 +285,8 @@ origin = [0, 0, 0.2]
 tensile_strength = "1 Pa"
 shear_strength = "1 Pa"
 friction = {}
-)", 9.81 * std::sin(th), -9.81 * std::cos(th), joint_friction));
+)",
+                                           9.81 * std::sin(th), -9.81 * std::cos(th), joint_friction));
         test::run_for(sim.solver, 0.5);
         double dx = 0;
         for (std::size_t i = 0; i < sim.solver.particles.size(); ++i)
@@ -293,7 +295,7 @@ friction = {}
     };
     const auto [held, broken_held] = slid(0.6);
     const auto [moved, broken_moved] = slid(0.1);
-    EXPECT_EQ(broken_held, 4);   // the four bonds across the joint
+    EXPECT_EQ(broken_held, 4);  // the four bonds across the joint
     EXPECT_EQ(broken_moved, 4);
     EXPECT_LT(held, 1e-3);
     // Sliding on mu = 0.1 for ~0.5 s: a = g (sin - 0.1 cos) = 2.43 m/s2, about 0.3 m.
@@ -320,7 +322,8 @@ Finished run_to_end(const std::string& name, const std::string& toml, int split_
     const auto whole = run::run_scenario(sc, opt);
     if (split_at_percent > 0) {
         EXPECT_EQ(test::run_stopped_and_resumed(sc, dir / "split", opt, split_at_percent / 100.0 * whole.simulated_time).state_checksum,
-                  whole.state_checksum) << "resumed at " << split_at_percent << " %";
+                  whole.state_checksum)
+            << "resumed at " << split_at_percent << " %";
     }
     std::ifstream in(dir / "out" / "final_particles.csv");
     std::string header, row;
@@ -354,7 +357,9 @@ position = [0, 0, {}]
 radius = 0.1
 material = "rock"
 {}
-)", 9.81 * std::sin(th), -9.81 * std::cos(th), incline ? "[[wall]]\nkind = \"plane\"\npoint = [0, 0, 0]\nnormal = [0, 0, 1]\nmaterial = \"rock\"" : "", z, stages);
+)",
+                       9.81 * std::sin(th), -9.81 * std::cos(th),
+                       incline ? "[[wall]]\nkind = \"plane\"\npoint = [0, 0, 0]\nnormal = [0, 0, 1]\nmaterial = \"rock\"" : "", z, stages);
 }
 
 }  // namespace
@@ -376,7 +381,8 @@ duration = "0.5 s"
     const double rolled = 5.0 / 7.0 * 9.81 * 0.5 * 0.5 * 0.5 * 0.5;
     EXPECT_NEAR(x.x, rolled, 0.04 * rolled);
     // Without it the sphere rolls for the whole second: four times as far.
-    const Vec3 free = run_to_end("stage_free_rotation", one_sphere(true, 0.1, "[[stage]]\nduration = \"0.5 s\"\n[[stage]]\nduration = \"0.5 s\"\n")).x;
+    const Vec3 free =
+        run_to_end("stage_free_rotation", one_sphere(true, 0.1, "[[stage]]\nduration = \"0.5 s\"\n[[stage]]\nduration = \"0.5 s\"\n")).x;
     EXPECT_NEAR(free.x, 4 * rolled, 0.04 * 4 * rolled);
 }
 

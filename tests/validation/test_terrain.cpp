@@ -54,7 +54,8 @@ material = "m"
 position = [{}, {}, {}]
 radius = {}
 material = "m"
-)", mu, (dir / "slope.tif").string(), p.x, p.y, p.z, r));
+)",
+                                       mu, (dir / "slope.tif").string(), p.x, p.y, p.z, r));
     ASSERT_EQ(sim.solver.meshes.size(), 1u);
     EXPECT_EQ(sim.solver.meshes[0].mesh.triangles.size(), 2u * 47 * 15);
     test::run_for(sim.solver, 1.0);
@@ -79,8 +80,10 @@ TEST(Terrain, HeightfieldHoldsOrReleasesASphereExactlyAsItsPlane) {
         const double rolling = mu > std::tan(th) ? 0.8 : 0.0;
         Vec3 end[2];
         for (int plane = 0; plane < 2; ++plane) {
-            const std::string ground = plane ? fmt::format("[[wall]]\nkind = \"plane\"\npoint = [0, 0, 0]\nnormal = [{}, 0, {}]\nmaterial = \"m\"\ngroup = \"terrain\"", n.x, n.z)
-                                             : fmt::format("[terrain]\nfile = \"{}\"\nmaterial = \"m\"", (dir / "slope.tif").string());
+            const std::string ground =
+                plane ? fmt::format("[[wall]]\nkind = \"plane\"\npoint = [0, 0, 0]\nnormal = [{}, 0, {}]\nmaterial = \"m\"\ngroup = \"terrain\"", n.x,
+                                    n.z)
+                      : fmt::format("[terrain]\nfile = \"{}\"\nmaterial = \"m\"", (dir / "slope.tif").string());
             const Vec3 p = r * n + Vec3{0, 0.03, 0};
             auto sim = test::build(fmt::format(R"(
 [simulation]
@@ -98,13 +101,16 @@ normal_damping = 0.7
 position = [{}, {}, {}]
 radius = {}
 material = "m"
-)", mu, rolling, ground, p.x, p.y, p.z, r));
+)",
+                                               mu, rolling, ground, p.x, p.y, p.z, r));
             test::run_for(sim.solver, 1.0);
             end[plane] = sim.solver.particles.position[0];
         }
         const double travel = std::max(1e-3, norm(end[1] - r * n));
         EXPECT_LT(norm(end[0] - end[1]), 1e-4 * travel) << "mu = " << mu;
-        if (mu > std::tan(th)) EXPECT_LT(norm(end[1] - (r * n + Vec3{0, 0.03, 0})), 1e-3) << "a held sphere stays (it moves only elastically)";
-        else EXPECT_GT(norm(end[1] - (r * n + Vec3{0, 0.03, 0})), 1.0);
+        if (mu > std::tan(th))
+            EXPECT_LT(norm(end[1] - (r * n + Vec3{0, 0.03, 0})), 1e-3) << "a held sphere stays (it moves only elastically)";
+        else
+            EXPECT_GT(norm(end[1] - (r * n + Vec3{0, 0.03, 0})), 1.0);
     }
 }

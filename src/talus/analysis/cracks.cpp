@@ -24,18 +24,27 @@ Json to_json(const CrackReport& report, const CrackOptions& opt) {
     auto xyz = [](const Vec3& v) { return Json::array({v.x, v.y, v.z}); };
     Json cracks = Json::array();
     for (const auto& c : report.cracks)
-        cracks.push_back({{"formed_at", c.formed_at}, {"started_at", c.started_at}, {"breaks", c.breaks}, {"length_m", c.length},
-                          {"centroid", xyz(c.centroid)}, {"dip_deg", c.dip_deg}, {"end_a", xyz(c.end_a)}, {"end_b", xyz(c.end_b)}});
-    return {{"breaks", report.events}, {"microcracks", report.isolated}, {"link_distance_m", opt.link_distance}, {"min_length_m", opt.min_length},
+        cracks.push_back({{"formed_at", c.formed_at},
+                          {"started_at", c.started_at},
+                          {"breaks", c.breaks},
+                          {"length_m", c.length},
+                          {"centroid", xyz(c.centroid)},
+                          {"dip_deg", c.dip_deg},
+                          {"end_a", xyz(c.end_a)},
+                          {"end_b", xyz(c.end_b)}});
+    return {{"breaks", report.events},
+            {"microcracks", report.isolated},
+            {"link_distance_m", opt.link_distance},
+            {"min_length_m", opt.min_length},
             {"cracks", cracks}};
 }
 
 namespace {
 
 struct Cluster {
-    Vec3 lo, hi;               // bounding box of its breaks
+    Vec3 lo, hi;  // bounding box of its breaks
     Real started_at = 0;
-    Real formed_at = -1;       // < 0: not (yet) a crack
+    Real formed_at = -1;  // < 0: not (yet) a crack
     std::size_t breaks = 0;
 };
 
@@ -106,8 +115,10 @@ CrackReport find_cracks(const std::vector<dem::BondBreak>& all, const CrackOptio
     report.events = n;
     for (std::size_t e = 0; e < n; ++e) {
         const std::size_t r = root(e);
-        if (cluster[r].formed_at >= 0) members[r].push_back(e);
-        else if (r == e) ++report.isolated;
+        if (cluster[r].formed_at >= 0)
+            members[r].push_back(e);
+        else if (r == e)
+            ++report.isolated;
     }
     for (const auto& [r, list] : members) {
         const Cluster& cl = cluster[r];
@@ -184,7 +195,9 @@ std::vector<dem::BondBreak> read_bond_breaks(const std::string& file) {
 double mean_radius_of_run(const std::filesystem::path& dir) {
     const std::filesystem::path table = dir / "final_particles.csv";
     std::ifstream in(table);
-    if (!in) throw InputError(Diagnostic{table.string(), 0, 0, "--link, --min-length", "the defaults need the run's final_particles.csv; give both lengths instead"});
+    if (!in)
+        throw InputError(
+            Diagnostic{table.string(), 0, 0, "--link, --min-length", "the defaults need the run's final_particles.csv; give both lengths instead"});
     std::string line;
     std::getline(in, line);
     const auto header_ok = line.rfind("id,x,y,z,vx,vy,vz,radius", 0) == 0;
@@ -197,7 +210,8 @@ double mean_radius_of_run(const std::filesystem::path& dir) {
         for (int k = 0; k <= 7 && std::getline(ss, v, ','); ++k) {}
         char* end = nullptr;
         const double r = std::strtod(v.c_str(), &end);
-        if (end == v.c_str() || !(r > 0)) throw InputError(Diagnostic{table.string(), number, 1, "", fmt::format("\"{}\": expected a radius > 0 in the 8th column", v)});
+        if (end == v.c_str() || !(r > 0))
+            throw InputError(Diagnostic{table.string(), number, 1, "", fmt::format("\"{}\": expected a radius > 0 in the 8th column", v)});
         sum += r;
         ++count;
     }

@@ -20,7 +20,7 @@ struct CrackOptions {
     Real min_length = 0;     // [m] a cluster is a crack once its trace is this long
     bool tension = true;     // which breaks count
     bool shear = false;
-    Real after = -1;         // only breaks at or after this time [s] (e.g. leave out a preparation stage)
+    Real after = -1;  // only breaks at or after this time [s] (e.g. leave out a preparation stage)
 };
 
 struct Crack {
@@ -35,9 +35,9 @@ struct Crack {
 };
 
 struct CrackReport {
-    std::vector<Crack> cracks;       // in the order they formed
-    std::size_t events = 0;          // breaks of the counted modes
-    std::size_t isolated = 0;        // clusters that never reached min_length (microcracks)
+    std::vector<Crack> cracks;  // in the order they formed
+    std::size_t events = 0;     // breaks of the counted modes
+    std::size_t isolated = 0;   // clusters that never reached min_length (microcracks)
 };
 
 /// Throws std::invalid_argument for a link distance or minimum length that is not > 0.

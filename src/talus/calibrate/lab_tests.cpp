@@ -16,9 +16,9 @@ constexpr int sample_every = 20;  // steps between points of a curve
 
 struct Specimen {
     scenario::BuiltSimulation built;
-    double diameter = 0;            // mean particle diameter [m]
-    double width = 0, height = 0;   // [m]
-    double area = 0;                // loaded section: W x W (3D), W x 1 m (2D) [m2]
+    double diameter = 0;           // mean particle diameter [m]
+    double width = 0, height = 0;  // [m]
+    double area = 0;               // loaded section: W x W (3D), W x 1 m (2D) [m2]
 };
 
 /// A box of the group's body material and fill, bonded by the group's own [[bond]] tables.
@@ -30,8 +30,9 @@ Specimen make_specimen(const scenario::Scenario& sc, const LabOptions& o, double
         if (b.group == o.group && !body) body = &b;
     }
     if (!body)
-        throw InputError(Diagnostic{sc.file.string(), 0, 0, "--group", fmt::format("no [[body]] of group \"{}\" to make a specimen of; bodies' groups: {}", o.group,
-                                                                                   fmt::join(groups, ", "))});
+        throw InputError(
+            Diagnostic{sc.file.string(), 0, 0, "--group",
+                       fmt::format("no [[body]] of group \"{}\" to make a specimen of; bodies' groups: {}", o.group, fmt::join(groups, ", "))});
     scenario::Scenario sp;
     sp.file = sc.file;
     sp.simulation = sc.simulation;
@@ -41,7 +42,9 @@ Specimen make_specimen(const scenario::Scenario& sc, const LabOptions& o, double
     for (const auto& b : sc.bonds)
         if (b.group_a == o.group && b.group_b == o.group) sp.bonds.push_back(b);
     if (sp.bonds.empty())
-        throw InputError(Diagnostic{sc.file.string(), body->line, 1, "--group", fmt::format("group \"{}\" has no [[bond]] within it; expected groups = [\"{}\"] in a [[bond]]", o.group, o.group)});
+        throw InputError(
+            Diagnostic{sc.file.string(), body->line, 1, "--group",
+                       fmt::format("group \"{}\" has no [[bond]] within it; expected groups = [\"{}\"] in a [[bond]]", o.group, o.group)});
     const auto& f = body->fill;
     Specimen s;
     s.diameter = f.kind == "lattice" ? 2 * f.radius : f.radius_min + f.radius_max;
@@ -82,7 +85,10 @@ Specimen make_specimen(const scenario::Scenario& sc, const LabOptions& o, double
         std::vector<char> bonded(p.size(), 0);
         for (const auto& bond : solver.bonds) bonded[static_cast<std::size_t>(bond.i)] = bonded[static_cast<std::size_t>(bond.j)] = 1;
         for (std::size_t i = 0; i < p.size(); ++i)
-            if (bonded[i]) { new_index[i] = static_cast<std::int32_t>(keep.size()); keep.push_back(static_cast<std::int32_t>(i)); }
+            if (bonded[i]) {
+                new_index[i] = static_cast<std::int32_t>(keep.size());
+                keep.push_back(static_cast<std::int32_t>(i));
+            }
         if (keep.size() < p.size()) {
             spdlog::info("specimen: {} of {} particles have no bond and are left out", p.size() - keep.size(), p.size());
             p.permute(keep);
@@ -111,7 +117,12 @@ void grip(dem::Solver& s, const scenario::Scenario& sc, std::size_t i) {
 double slope(const std::vector<double>& x, const std::vector<double>& y) {
     const double n = static_cast<double>(x.size());
     double sx = 0, sy = 0, sxx = 0, sxy = 0;
-    for (std::size_t k = 0; k < x.size(); ++k) { sx += x[k]; sy += y[k]; sxx += x[k] * x[k]; sxy += x[k] * y[k]; }
+    for (std::size_t k = 0; k < x.size(); ++k) {
+        sx += x[k];
+        sy += y[k];
+        sxx += x[k] * x[k];
+        sxy += x[k] * y[k];
+    }
     const double den = n * sxx - sx * sx;
     return den > 0 ? (n * sxy - sx * sy) / den : 0;
 }
@@ -124,11 +135,16 @@ UcsResult uniaxial_compression(const scenario::Scenario& sc, const LabOptions& o
     dem::Particles& p = s.particles;
     const int dim = s.settings.dimension;
     double zmin = 1e300, zmax = -1e300;
-    for (const Vec3& x : p.position) { zmin = std::min(zmin, x.z); zmax = std::max(zmax, x.z); }
+    for (const Vec3& x : p.position) {
+        zmin = std::min(zmin, x.z);
+        zmax = std::max(zmax, x.z);
+    }
     std::vector<int> role(p.size(), 0);  // by particle id (the solver reorders its arrays): +1 top platen, -1 bottom platen
     for (std::size_t i = 0; i < p.size(); ++i) {
-        if (p.position[i].z > zmax - sp.diameter) role[static_cast<std::size_t>(p.id[i])] = 1;
-        else if (p.position[i].z < zmin + sp.diameter) role[static_cast<std::size_t>(p.id[i])] = -1;
+        if (p.position[i].z > zmax - sp.diameter)
+            role[static_cast<std::size_t>(p.id[i])] = 1;
+        else if (p.position[i].z < zmin + sp.diameter)
+            role[static_cast<std::size_t>(p.id[i])] = -1;
         if (role[static_cast<std::size_t>(p.id[i])]) grip(s, sc, i);
     }
     s.initialize();
@@ -136,8 +152,14 @@ UcsResult uniaxial_compression(const scenario::Scenario& sc, const LabOptions& o
     // Platen centres' distance: the gauge length of the strain.
     double ztop = 0, zbot = 0, ntop = 0, nbot = 0;
     for (std::size_t i = 0; i < p.size(); ++i) {
-        if (role[static_cast<std::size_t>(p.id[i])] > 0) { ztop += p.position[i].z; ++ntop; }
-        if (role[static_cast<std::size_t>(p.id[i])] < 0) { zbot += p.position[i].z; ++nbot; }
+        if (role[static_cast<std::size_t>(p.id[i])] > 0) {
+            ztop += p.position[i].z;
+            ++ntop;
+        }
+        if (role[static_cast<std::size_t>(p.id[i])] < 0) {
+            zbot += p.position[i].z;
+            ++nbot;
+        }
     }
     const double gauge = ztop / ntop - zbot / nbot;
     const double v = 0.5 * o.strain_per_step * gauge / dt;
@@ -159,8 +181,10 @@ UcsResult uniaxial_compression(const scenario::Scenario& sc, const LabOptions& o
         // Platens move with prescribed velocities, so their particles' force is the reaction.
         double ftop = 0, fbot = 0, num = 0, den = 0;
         for (std::size_t i = 0; i < p.size(); ++i) {
-            if (role[static_cast<std::size_t>(p.id[i])] > 0) ftop += p.force[i].z;
-            else if (role[static_cast<std::size_t>(p.id[i])] < 0) fbot += p.force[i].z;
+            if (role[static_cast<std::size_t>(p.id[i])] > 0)
+                ftop += p.force[i].z;
+            else if (role[static_cast<std::size_t>(p.id[i])] < 0)
+                fbot += p.force[i].z;
             else if (std::fabs(p.initial_position[i].z - zc) < 0.25 * sp.height) {
                 // Lateral strain: least-squares fit of u = e (x0 - xc) over the middle half.
                 const Vec3 u = p.position[i] - p.initial_position[i], x0 = p.initial_position[i];
@@ -171,14 +195,21 @@ UcsResult uniaxial_compression(const scenario::Scenario& sc, const LabOptions& o
         const double strain = 2 * v * (s.time() - t0) / gauge;
         const double stress = 0.5 * (ftop - fbot) / sp.area;  // compression positive: the top platen is pushed up
         r.curve.push_back({strain, stress, den > 0 ? num / den : 0});
-        if (stress > r.ucs) { r.ucs = stress; r.peak_strain = strain; }
+        if (stress > r.ucs) {
+            r.ucs = stress;
+            r.peak_strain = strain;
+        }
         if (r.ucs > 0 && stress < 0.7 * r.ucs) r.softened = true;
         if (r.ucs > 0 && stress < 0.5 * r.ucs) break;
     }
     std::vector<double> e, sig, lat;
     for (const auto& c : r.curve) {
         if (c[0] > r.peak_strain) break;
-        if (c[1] >= 0.1 * r.ucs && c[1] <= 0.5 * r.ucs) { e.push_back(c[0]); sig.push_back(c[1]); lat.push_back(c[2]); }
+        if (c[1] >= 0.1 * r.ucs && c[1] <= 0.5 * r.ucs) {
+            e.push_back(c[0]);
+            sig.push_back(c[1]);
+            lat.push_back(c[2]);
+        }
     }
     r.young = slope(e, sig);
     r.poisson = slope(e, lat);  // axial strain counts shortening, lateral strain widening, both positive
@@ -194,7 +225,10 @@ ShearResult direct_shear(const scenario::Scenario& sc, const LabOptions& o, doub
     const int dim = s.settings.dimension;
     Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
     for (const Vec3& x : p.position)
-        for (int a = 0; a < 3; ++a) { lo[a] = std::min(lo[a], x[a]); hi[a] = std::max(hi[a], x[a]); }
+        for (int a = 0; a < 3; ++a) {
+            lo[a] = std::min(lo[a], x[a]);
+            hi[a] = std::max(hi[a], x[a]);
+        }
     const double d = sp.diameter, zc = 0.5 * (lo.z + hi.z);
     // The box: each half is its end layer plus its side walls, one diameter thick, meeting at
     // mid-height, where the specimen shears. The two halves do not touch each other (their
@@ -206,8 +240,10 @@ ShearResult direct_shear(const scenario::Scenario& sc, const LabOptions& o, doub
         const Vec3& x = p.position[i];
         const bool side = x.x < lo.x + d || x.x > hi.x - d || (dim == 3 && (x.y < lo.y + d || x.y > hi.y - d));
         int& r = role[static_cast<std::size_t>(p.id[i])];
-        if (x.z > hi.z - d || (side && x.z >= zc)) r = 1;
-        else if (x.z < lo.z + d || side) r = -1;
+        if (x.z > hi.z - d || (side && x.z >= zc))
+            r = 1;
+        else if (x.z < lo.z + d || side)
+            r = -1;
         if (r) grip(s, sc, i);
         if (r > 0) upper_mass += p.mass[i];
     }
@@ -229,7 +265,9 @@ ShearResult direct_shear(const scenario::Scenario& sc, const LabOptions& o, doub
             if (r) p.contact_class[i] = r > 0 ? up : low;
         }
         std::erase_if(s.bonds, [&](const dem::Bond& b) {
-            return role[static_cast<std::size_t>(p.id[static_cast<std::size_t>(b.i)])] * role[static_cast<std::size_t>(p.id[static_cast<std::size_t>(b.j)])] < 0;
+            return role[static_cast<std::size_t>(p.id[static_cast<std::size_t>(b.i)])] *
+                       role[static_cast<std::size_t>(p.id[static_cast<std::size_t>(b.j)])] <
+                   0;
         });
     }
     s.initialize();
@@ -240,8 +278,11 @@ ShearResult direct_shear(const scenario::Scenario& sc, const LabOptions& o, doub
     auto forces = [&](double& fz_up, double& fx_up, double& fx_low) {
         fz_up = fx_up = fx_low = 0;
         for (std::size_t i = 0; i < p.size(); ++i) {
-            if (role[static_cast<std::size_t>(p.id[i])] > 0) { fz_up += p.force[i].z; fx_up += p.force[i].x; }
-            else if (role[static_cast<std::size_t>(p.id[i])] < 0) fx_low += p.force[i].x;
+            if (role[static_cast<std::size_t>(p.id[i])] > 0) {
+                fz_up += p.force[i].z;
+                fx_up += p.force[i].x;
+            } else if (role[static_cast<std::size_t>(p.id[i])] < 0)
+                fx_low += p.force[i].x;
         }
     };
     auto advance = [&]() {
@@ -263,7 +304,10 @@ ShearResult direct_shear(const scenario::Scenario& sc, const LabOptions& o, doub
     }
     double zref = 0, n_up = 0;
     for (std::size_t i = 0; i < p.size(); ++i)
-        if (role[static_cast<std::size_t>(p.id[i])] > 0) { zref += p.position[i].z; ++n_up; }
+        if (role[static_cast<std::size_t>(p.id[i])] > 0) {
+            zref += p.position[i].z;
+            ++n_up;
+        }
     zref /= n_up;
     const double shear_limit = 0.1 * sp.width;
     vx = 2 * o.strain_per_step * sp.width / dt;
@@ -281,19 +325,33 @@ ShearResult direct_shear(const scenario::Scenario& sc, const LabOptions& o, doub
             if (role[static_cast<std::size_t>(p.id[i])] > 0) z += p.position[i].z;
         const double tau = 0.5 * (fxl - fxu) / sp.area;
         r.curve.push_back({moved, tau, z / n_up - zref});
-        if (tau > r.peak) { r.peak = tau; r.peak_displacement = moved; }
+        if (tau > r.peak) {
+            r.peak = tau;
+            r.peak_displacement = moved;
+        }
     }
     double sum = 0, n = 0;
     for (const auto& c : r.curve)
-        if (c[0] >= 0.8 * shear_limit) { sum += c[1]; ++n; }
+        if (c[0] >= 0.8 * shear_limit) {
+            sum += c[1];
+            ++n;
+        }
     r.residual = n > 0 ? sum / n : 0;
     return r;
 }
 
 Json to_json(const UcsResult& r) {
-    return {{"particles", r.particles}, {"bonds", r.bonds}, {"width_m", r.width}, {"height_m", r.height}, {"ucs_Pa", r.ucs},
-            {"peak_strain", r.peak_strain}, {"young_modulus_Pa", r.young}, {"poisson_ratio", r.poisson}, {"softened", r.softened},
-            {"bonds_broken_tension", r.broken_tension}, {"bonds_broken_shear", r.broken_shear}};
+    return {{"particles", r.particles},
+            {"bonds", r.bonds},
+            {"width_m", r.width},
+            {"height_m", r.height},
+            {"ucs_Pa", r.ucs},
+            {"peak_strain", r.peak_strain},
+            {"young_modulus_Pa", r.young},
+            {"poisson_ratio", r.poisson},
+            {"softened", r.softened},
+            {"bonds_broken_tension", r.broken_tension},
+            {"bonds_broken_shear", r.broken_shear}};
 }
 
 Json to_json(double normal_stress, const ShearResult& r) {

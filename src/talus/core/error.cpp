@@ -18,10 +18,9 @@ static std::string join(const std::vector<Diagnostic>& ds) {
     return fmt::format("{}", fmt::join(lines, "\n"));
 }
 
-InputError::InputError(std::vector<Diagnostic> diagnostics)
-    : std::runtime_error(join(diagnostics)), m_diagnostics(std::move(diagnostics)) {}
+InputError::InputError(std::vector<Diagnostic> diagnostics) : std::runtime_error(join(diagnostics)), m_diagnostics(std::move(diagnostics)) {}
 
 OutputError::OutputError(std::string file, std::string reason)
-    : std::runtime_error(fmt::format("cannot write {}: {}", file, reason)), m_file(std::move(file)), m_reason(std::move(reason)) {}
+        : std::runtime_error(fmt::format("cannot write {}: {}", file, reason)), m_file(std::move(file)), m_reason(std::move(reason)) {}
 
 }  // namespace talus

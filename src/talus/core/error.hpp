@@ -61,10 +61,10 @@ public:
 /// Exit codes of the talus program (docs/scenario.md, "Exit codes").
 namespace exit_code {
 constexpr int ok = 0;
-constexpr int internal = 1;     // a bug: please report it
-constexpr int bad_input = 2;    // InputError
-constexpr int numerical = 3;    // SimulationError
-constexpr int write_failed = 4; // OutputError
+constexpr int internal = 1;      // a bug: please report it
+constexpr int bad_input = 2;     // InputError
+constexpr int numerical = 3;     // SimulationError
+constexpr int write_failed = 4;  // OutputError
 constexpr int interrupted = 130;
 }  // namespace exit_code
 

@@ -78,7 +78,8 @@ void AppendFile::append(std::string_view bytes) {
     // A row is whole or absent: a write that fails halfway is cut back off.
     const off_t before = ::lseek(m_fd, 0, SEEK_END);
     if (const int error = write_all(m_fd, bytes)) {
-        if (before >= 0 && ::ftruncate(m_fd, before) != 0) { /* the error below is the one to report */ }
+        if (before >= 0 && ::ftruncate(m_fd, before) != 0) { /* the error below is the one to report */
+        }
         fail(m_path, error);
     }
 }

@@ -8,8 +8,7 @@ namespace talus {
 
 bool Progress::stderr_is_terminal() { return isatty(fileno(stderr)) != 0; }
 
-Progress::Progress(double end_time, bool enabled)
-    : m_end(end_time), m_enabled(enabled), m_start(std::chrono::steady_clock::now()), m_last(m_start) {}
+Progress::Progress(double end_time, bool enabled) : m_end(end_time), m_enabled(enabled), m_start(std::chrono::steady_clock::now()), m_last(m_start) {}
 
 std::string format_duration(double s) {
     if (!(s >= 0) || s > 1e8) return "--:--";
@@ -31,8 +30,8 @@ void Progress::update(double time, long long steps, double particles) {
     const double rate = wall > 0 ? static_cast<double>(steps - m_start_steps) / wall : 0;
     const double sim_rate = wall > 0 ? (time - m_start_time) / wall : 0;
     const double eta = sim_rate > 0 ? (m_end - time) / sim_rate : -1;
-    std::fprintf(stderr, "\r[talus] t = %.4g / %.4g s (%3.0f%%) | %.3g steps/s, %.3g particle-steps/s | ETA %s   ", time, m_end,
-                 100.0 * time / m_end, rate, rate * particles, format_duration(eta).c_str());
+    std::fprintf(stderr, "\r[talus] t = %.4g / %.4g s (%3.0f%%) | %.3g steps/s, %.3g particle-steps/s | ETA %s   ", time, m_end, 100.0 * time / m_end,
+                 rate, rate * particles, format_duration(eta).c_str());
     std::fflush(stderr);
     m_drawn = true;
 }

@@ -18,9 +18,7 @@ std::uint64_t read_limit(const char* file) {
     if (!(in >> word) || word == "max") return 0;
     try {
         return std::stoull(word);
-    } catch (...) {
-        return 0;
-    }
+    } catch (...) { return 0; }
 }
 
 }  // namespace
@@ -43,7 +41,8 @@ std::uint64_t available_memory_bytes() {
     // cgroup v2 (and v1): the limit less what the group already uses.
     const std::uint64_t max2 = read_limit("/sys/fs/cgroup/memory.max"), used2 = read_limit("/sys/fs/cgroup/memory.current");
     if (max2 > 0) lower(max2 > used2 ? max2 - used2 : 1);
-    const std::uint64_t max1 = read_limit("/sys/fs/cgroup/memory/memory.limit_in_bytes"), used1 = read_limit("/sys/fs/cgroup/memory/memory.usage_in_bytes");
+    const std::uint64_t max1 = read_limit("/sys/fs/cgroup/memory/memory.limit_in_bytes"),
+                        used1 = read_limit("/sys/fs/cgroup/memory/memory.usage_in_bytes");
     if (max1 > 0 && max1 < (1ULL << 60)) lower(max1 > used1 ? max1 - used1 : 1);
     rlimit as{};
     if (getrlimit(RLIMIT_AS, &as) == 0 && as.rlim_cur != RLIM_INFINITY) {  // the address space already mapped counts

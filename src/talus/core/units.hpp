@@ -7,8 +7,19 @@
 namespace talus {
 
 enum class Dimension {
-    dimensionless, length, time, mass, density, force, stiffness, stress, velocity,
-    acceleration, angle, rate, energy,
+    dimensionless,
+    length,
+    time,
+    mass,
+    density,
+    force,
+    stiffness,
+    stress,
+    velocity,
+    acceleration,
+    angle,
+    rate,
+    energy,
     stiffness_per_area  // bond stiffness [Pa/m = N/m3]
 };
 

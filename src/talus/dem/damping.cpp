@@ -14,9 +14,7 @@ Real restitution_from_damping(Real beta, LinearContact::NormalMode mode) {
     return std::exp(-beta * theta / s);
 }
 
-Real minimum_restitution(LinearContact::NormalMode mode) {
-    return mode == LinearContact::NormalMode::full ? 0.0 : std::exp(-2.0);
-}
+Real minimum_restitution(LinearContact::NormalMode mode) { return mode == LinearContact::NormalMode::full ? 0.0 : std::exp(-2.0); }
 
 Real damping_from_restitution(Real e, LinearContact::NormalMode mode) {
     if (!(e > minimum_restitution(mode)) || e > 1) return -1;
@@ -24,8 +22,10 @@ Real damping_from_restitution(Real e, LinearContact::NormalMode mode) {
     Real lo = 0, hi = 1;  // restitution falls monotonically with beta on [0, 1)
     for (int it = 0; it < 200; ++it) {
         const Real mid = 0.5 * (lo + hi);
-        if (restitution_from_damping(mid, mode) > e) lo = mid;
-        else hi = mid;
+        if (restitution_from_damping(mid, mode) > e)
+            lo = mid;
+        else
+            hi = mid;
     }
     return 0.5 * (lo + hi);
 }

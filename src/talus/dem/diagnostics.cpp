@@ -65,9 +65,11 @@ std::vector<Real> Solver::friction_field() const {
                 if (!contact_mode(p.contact_class[i], p.contact_class[j])) continue;
                 const ContactLaw& c = m_contact_law[static_cast<std::size_t>(k)];
                 if (c.pass != m_force_pass || std::isnan(c.mu)) continue;  // not touching
-                const Real mu = c.mu;  // the law at the last pass
-                sum[i] += mu; sum[j] += mu;
-                ++count[i]; ++count[j];
+                const Real mu = c.mu;                                      // the law at the last pass
+                sum[i] += mu;
+                sum[j] += mu;
+                ++count[i];
+                ++count[j];
             }
         for (std::size_t i = 0; i < n; ++i)
             for (int s = 0; s < m_wall_count[i]; ++s) {
@@ -80,9 +82,12 @@ std::vector<Real> Solver::friction_field() const {
     }
     for (std::size_t i = 0; i < n; ++i) {
         const int c = p.contact_class[i];
-        if (!std::isnan(p.friction[i])) out[i] = p.friction[i];
-        else if (count[i] > 0) out[i] = sum[i] / count[i];
-        else out[i] = contact_params(c, c).friction;
+        if (!std::isnan(p.friction[i]))
+            out[i] = p.friction[i];
+        else if (count[i] > 0)
+            out[i] = sum[i] / count[i];
+        else
+            out[i] = contact_params(c, c).friction;
     }
     return out;
 }
@@ -91,8 +96,7 @@ Energy Solver::energy() const {
     Energy e;
     const std::size_t n = particles.size();
     for (std::size_t i = 0; i < n; ++i) {
-        e.kinetic += 0.5 * particles.mass[i] * norm2(particles.velocity[i]) +
-                     0.5 * particles.inertia[i] * norm2(particles.angular_velocity[i]);
+        e.kinetic += 0.5 * particles.mass[i] * norm2(particles.velocity[i]) + 0.5 * particles.inertia[i] * norm2(particles.angular_velocity[i]);
         e.potential -= particles.mass[i] * dot(settings.gravity, particles.position[i]);
     }
     const std::int32_t* cls = particles.contact_class.data();

@@ -98,8 +98,11 @@ std::vector<std::string> Engine::monitor_fields() const {
 
 std::vector<run::Scalar> Engine::energy() const {
     const Energy e = solver().energy();
-    return {{"kinetic_energy", e.kinetic}, {"potential_energy", e.potential}, {"elastic_energy", e.elastic},
-            {"friction_dissipated", e.friction_dissipated}, {"damping_dissipated", e.damping_dissipated}};
+    return {{"kinetic_energy", e.kinetic},
+            {"potential_energy", e.potential},
+            {"elastic_energy", e.elastic},
+            {"friction_dissipated", e.friction_dissipated},
+            {"damping_dissipated", e.damping_dissipated}};
 }
 
 std::vector<std::string> Engine::counter_names() const {
@@ -118,7 +121,8 @@ std::vector<double> Engine::counters() const {
                            static_cast<double>(s.bonds_broken_shear())});
     }
     if (!m_sc.anchors.empty())
-        c.insert(c.end(), {static_cast<double>(static_cast<std::int64_t>(s.anchors.size()) - s.anchors_broken()), static_cast<double>(s.anchors_broken())});
+        c.insert(c.end(),
+                 {static_cast<double>(static_cast<std::int64_t>(s.anchors.size()) - s.anchors_broken()), static_cast<double>(s.anchors_broken())});
     return c;
 }
 
@@ -216,9 +220,12 @@ std::vector<run::Table> Engine::tables() const {
 std::vector<run::Scalar> Engine::stage_figures() const {
     const Solver& s = solver();
     const auto bonds = static_cast<double>(s.bonds.size()), anchors = static_cast<double>(s.anchors.size());
-    const auto bonds_broken = static_cast<double>(s.bonds_broken_tension() + s.bonds_broken_shear()), anchors_broken = static_cast<double>(s.anchors_broken());
-    return {{"bonds_broken", bonds_broken}, {"bonds_broken_percent", percent(bonds_broken, bonds)},
-            {"anchors_broken", anchors_broken}, {"anchors_broken_percent", percent(anchors_broken, anchors)}};
+    const auto bonds_broken = static_cast<double>(s.bonds_broken_tension() + s.bonds_broken_shear()),
+               anchors_broken = static_cast<double>(s.anchors_broken());
+    return {{"bonds_broken", bonds_broken},
+            {"bonds_broken_percent", percent(bonds_broken, bonds)},
+            {"anchors_broken", anchors_broken},
+            {"anchors_broken_percent", percent(anchors_broken, anchors)}};
 }
 
 void Engine::describe(run::Json& j) const {
@@ -228,7 +235,8 @@ void Engine::describe(run::Json& j) const {
     if (!s.anchors.empty()) {
         double max_tension = 0;
         for (const auto& a : s.anchors) max_tension = std::max(max_tension, a.broken ? 0.0 : a.tension);
-        j["anchors"] = {{"installed", s.anchors.size()}, {"broken", s.anchors_broken()},
+        j["anchors"] = {{"installed", s.anchors.size()},
+                        {"broken", s.anchors_broken()},
                         {"broken_percent", percent(static_cast<double>(s.anchors_broken()), static_cast<double>(s.anchors.size()))},
                         {"max_tension_N", max_tension}};
     }
@@ -256,8 +264,10 @@ void Engine::begin_stage(const scenario::StageSpec& st) {
             s.settings.dt = m_sc.simulation.dt_safety * critical;
             spdlog::info("dt lowered to {:.4g} s for the installed bonds (critical {:.4g} s)", s.settings.dt, critical);
         } else if (!m_built.scene.dt_auto && s.settings.dt > critical) {
-            throw SimulationError(fmt::format("with the bonds installed by stage \"{}\" the critical time step is {:.4g} s, below simulation.dt = {:.4g} s; "
-                                              "expected a smaller dt, or dt = \"auto\"", st.name, critical, s.settings.dt));
+            throw SimulationError(
+                fmt::format("with the bonds installed by stage \"{}\" the critical time step is {:.4g} s, below simulation.dt = {:.4g} s; "
+                            "expected a smaller dt, or dt = \"auto\"",
+                            st.name, critical, s.settings.dt));
         }
     }
     for (const auto& name : st.remove_walls) s.remove_wall(name);

@@ -19,7 +19,7 @@ void Solver::update_particle_friction(std::size_t lo, std::size_t hi, bool fresh
     const Real* sum = m_normal_sum.data();
     Real* sigma = p.normal_stress.data();
     const int dimension = settings.dimension;
-TALUS_SIMD
+    TALUS_SIMD
     for (std::size_t i = lo; i < hi; ++i) sigma[i] = mean_normal_stress(sum[i], r[i], dimension);
     // Each law in a loop of its own, with the law's type known, so that the loop vectorizes.
     const std::int32_t* model_of_class = m_particle_model_of_class.data();
@@ -38,7 +38,7 @@ TALUS_SIMD
         const Real forget = m.monotonic && !fresh ? 0.0 : std::numeric_limits<Real>::infinity();
         const Real w_path = m.path_length ? 1.0 : 0.0;
         friction::with_law(m.law, [&](const auto& law, auto evaluate) {
-TALUS_SIMD
+            TALUS_SIMD
             for (std::size_t i = lo; i < hi; ++i) {
                 const Vec3 moved = x[i] - x0[i];
                 const Real d = w_path * path[i] + (1 - w_path) * std::sqrt(norm2(moved));
@@ -76,8 +76,10 @@ void Solver::fit_friction_state() {
     // Particles that start using a particle-mode law take its value at their current state; the
     // others lose theirs.
     for (std::size_t i = 0; i < n; ++i) {
-        const std::int32_t model = m_particle_model_of_class.empty() ? -1 : m_particle_model_of_class[static_cast<std::size_t>(particles.contact_class[i])];
-        if (model < 0) particles.friction[i] = std::numeric_limits<Real>::quiet_NaN();
+        const std::int32_t model =
+            m_particle_model_of_class.empty() ? -1 : m_particle_model_of_class[static_cast<std::size_t>(particles.contact_class[i])];
+        if (model < 0)
+            particles.friction[i] = std::numeric_limits<Real>::quiet_NaN();
         else if (std::isnan(particles.friction[i])) {
             const friction::Model& m = friction_models[static_cast<std::size_t>(model)];
             const Real d = m.path_length ? particles.path_length[i] : norm(particles.position[i] - particles.initial_position[i]);

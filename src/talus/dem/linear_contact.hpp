@@ -45,10 +45,10 @@ struct LinearContact {
     };
 
     struct Result {
-        Real normal_force;         // F_n [N], along n (positive = repulsive)
-        Vec3 tangential_force;     // F_t [N] on body i
-        Real damping_work;         // energy the dashpots took this step [J]
-        Real friction_work;        // energy the slider took this step [J]
+        Real normal_force;      // F_n [N], along n (positive = repulsive)
+        Vec3 tangential_force;  // F_t [N] on body i
+        Real damping_work;      // energy the dashpots took this step [J]
+        Real friction_work;     // energy the slider took this step [J]
         bool sliding;
     };
 
@@ -59,15 +59,15 @@ struct LinearContact {
     /// One contact update. n points from body j to body i; v_n = (v_i - v_j).n;
     /// v_t = tangential relative velocity at the contact point (i relative to j);
     /// shear = history spring xi [m], updated in place.
-    TALUS_HD TALUS_INLINE static Result evaluate(const Params& p, Real overlap, const Vec3& n, Real v_n, const Vec3& v_t,
-                                    Real m_eff, Vec3& shear, Real dt) {
+    TALUS_HD TALUS_INLINE static Result evaluate(const Params& p, Real overlap, const Vec3& n, Real v_n, const Vec3& v_t, Real m_eff, Vec3& shear,
+                                                 Real dt) {
         return evaluate(p, p.friction, overlap, n, v_n, v_t, m_eff, shear, dt);
     }
 
     /// The same update with the friction coefficient mu in place of p.friction (a joint's, or a
     /// friction law's).
-    TALUS_HD TALUS_INLINE static Result evaluate(const Params& p, Real mu, Real overlap, const Vec3& n, Real v_n,
-                                                 const Vec3& v_t, Real m_eff, Vec3& shear, Real dt) {
+    TALUS_HD TALUS_INLINE static Result evaluate(const Params& p, Real mu, Real overlap, const Vec3& n, Real v_n, const Vec3& v_t, Real m_eff,
+                                                 Vec3& shear, Real dt) {
         const Real c_n = dashpot(p.normal_damping, p.damping_is_rate, m_eff, p.normal_stiffness);
         const Real c_t = dashpot(p.shear_damping, p.damping_is_rate, m_eff, p.shear_stiffness);
         const Real f_spring = p.normal_stiffness * overlap;
@@ -147,8 +147,8 @@ struct RollingResistance {
 
     /// Updates the rolling moment history `moment` (acting on body i) in place and returns the
     /// energy the plastic limit dissipated this step [J].
-    TALUS_HD static Real evaluate(Real rolling_friction, Real normal_stiffness, Real r_eff, Real f_n,
-                                  const Vec3& n, const Vec3& omega_rel, Vec3& moment, Real dt) {
+    TALUS_HD static Real evaluate(Real rolling_friction, Real normal_stiffness, Real r_eff, Real f_n, const Vec3& n, const Vec3& omega_rel,
+                                  Vec3& moment, Real dt) {
         const Real k_r = 2.25 * normal_stiffness * rolling_friction * rolling_friction * r_eff * r_eff;
         Vec3 w = omega_rel - dot(omega_rel, n) * n;  // rolling part only
         moment -= dot(moment, n) * n;

@@ -32,7 +32,9 @@ void Solver::rebuild() {
         },
         [](const Extent& a, const Extent& b) {
             return Extent{{std::min(a.lo.x, b.lo.x), std::min(a.lo.y, b.lo.y), std::min(a.lo.z, b.lo.z)},
-                          {std::max(a.hi.x, b.hi.x), std::max(a.hi.y, b.hi.y), std::max(a.hi.z, b.hi.z)}, std::max(a.rmax, b.rmax), a.finite && b.finite};
+                          {std::max(a.hi.x, b.hi.x), std::max(a.hi.y, b.hi.y), std::max(a.hi.z, b.hi.z)},
+                          std::max(a.rmax, b.rmax),
+                          a.finite && b.finite};
         });
     if (!extent.finite) throw SimulationError("a particle position became NaN or infinite; the time step is probably too large");
     const Vec3 lo = extent.lo, hi = extent.hi;
@@ -195,14 +197,15 @@ void Solver::rebuild() {
         const std::int32_t oi = mapped ? m_history_map[i] : static_cast<std::int32_t>(i);
         for_each_neighbour(i, [&](std::int32_t j) {
             m_partners[k] = j;
-            if (laws) m_contact_law[k] = ContactLaw{};
-            else m_shear[k] = Vec3{};
+            if (laws)
+                m_contact_law[k] = ContactLaw{};
+            else
+                m_shear[k] = Vec3{};
             if (m_rolling_enabled) m_rolling[k] = Vec3{};
             if (have_history) {
                 const std::int32_t oj = mapped ? m_history_map[static_cast<std::size_t>(j)] : j;
                 const std::int32_t owner = std::min(oi, oj), other = std::max(oi, oj);
-                for (std::int32_t e = old_offsets[static_cast<std::size_t>(owner)];
-                     e < old_offsets[static_cast<std::size_t>(owner) + 1]; ++e) {
+                for (std::int32_t e = old_offsets[static_cast<std::size_t>(owner)]; e < old_offsets[static_cast<std::size_t>(owner) + 1]; ++e) {
                     if (old_partners[static_cast<std::size_t>(e)] == other) {
                         // The spring was stored from the lower old index's side; flip it if the
                         // pair's orientation (which body is i) changed.
@@ -237,9 +240,9 @@ void Solver::rebuild() {
                 if (!m.active) continue;
                 m.for_each_candidate(x[i] - r3, x[i] + r3, [&](int t) {
                     const auto& tri = m.mesh.triangles[static_cast<std::size_t>(t)];
-                    const auto cp = geometry::closest_point_on_triangle(
-                        x[i], m.mesh.vertices[static_cast<std::size_t>(tri[0])],
-                        m.mesh.vertices[static_cast<std::size_t>(tri[1])], m.mesh.vertices[static_cast<std::size_t>(tri[2])]);
+                    const auto cp = geometry::closest_point_on_triangle(x[i], m.mesh.vertices[static_cast<std::size_t>(tri[0])],
+                                                                        m.mesh.vertices[static_cast<std::size_t>(tri[1])],
+                                                                        m.mesh.vertices[static_cast<std::size_t>(tri[2])]);
                     if (norm2(cp.point - x[i]) <= reach * reach) per[i].push_back(static_cast<std::int32_t>((w << 24) | static_cast<std::size_t>(t)));
                 });
             }
@@ -304,7 +307,10 @@ void Solver::map_bond_contacts() {
         const std::int32_t hi = std::max(b.i, b.j);
         at[q] = {unlisted, static_cast<std::int32_t>(q)};
         for (std::int32_t k = m_offsets[lo]; k < m_offsets[lo + 1]; ++k)
-            if (m_partners[static_cast<std::size_t>(k)] == hi) { at[q].first = k; break; }
+            if (m_partners[static_cast<std::size_t>(k)] == hi) {
+                at[q].first = k;
+                break;
+            }
     }
     std::sort(at.begin(), at.end());
     std::vector<Bond> sorted(bonds.size());
@@ -312,8 +318,10 @@ void Solver::map_bond_contacts() {
     bonds.swap(sorted);
     m_entry_bond.assign(m_partners.size(), -1);
     for (std::size_t q = 0; q < at.size(); ++q) {
-        if (at[q].first < unlisted) m_entry_bond[static_cast<std::size_t>(at[q].first)] = static_cast<std::int32_t>(q);
-        else if (!bonds[q].broken) m_unlisted_bonds.push_back(static_cast<std::int32_t>(q));
+        if (at[q].first < unlisted)
+            m_entry_bond[static_cast<std::size_t>(at[q].first)] = static_cast<std::int32_t>(q);
+        else if (!bonds[q].broken)
+            m_unlisted_bonds.push_back(static_cast<std::int32_t>(q));
     }
 }
 

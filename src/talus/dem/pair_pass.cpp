@@ -17,7 +17,7 @@ void Solver::evaluate_law_batch(LawBatch& b) const {
     // a parallel bond's area (pi r^2 for spheres, 2 r x unit thickness for disks); 0 in tension.
     const float by_r = settings.dimension == 2 ? 2.0f : 0.0f, by_r2 = settings.dimension == 2 ? 0.0f : 3.14159265f;
     std::array<float, LawBatch::capacity> rate, slip, stress;  // the law's inputs in float
-TALUS_SIMD
+    TALUS_SIMD
     for (std::size_t q = 0; q < n; ++q) {
         rate[q] = std::sqrt(b.rate2[q]);
         b.slip[q] += static_cast<Real>(rate[q]) * dt;  // accumulated in double: increments are ~1e-6 of it
@@ -30,7 +30,7 @@ TALUS_SIMD
         if (friction_models[m].mode != friction::Model::Mode::contact) continue;
         const auto model = static_cast<std::int32_t>(m);
         friction::with_law(friction_models[m].law, [&](const auto& law, auto evaluate) {
-TALUS_SIMD
+            TALUS_SIMD
             for (std::size_t q = 0; q < n; ++q) {
                 const Real mu = evaluate(law, slip[q], rate[q], stress[q]);
                 b.mu[q] = b.model[q] == model ? mu : b.mu[q];
@@ -119,14 +119,15 @@ void Solver::pair_forces(int thread, std::int32_t lo, std::int32_t hi, bool adva
                 Real mu = p.friction;
                 const Real joint_mu = b >= 0 ? bond_params[static_cast<std::size_t>(bond_list[b].params)].contact_friction : -1;
                 const PairLaw law = pair_law ? pair_law[pair] : PairLaw{};
-                if (joint_mu >= 0) mu = joint_mu;  // a contact across a joint: the joint's friction
+                if (joint_mu >= 0)
+                    mu = joint_mu;  // a contact across a joint: the joint's friction
                 else if (law.model >= 0) {
                     if (law.contact) {
-                        const ContactLaw& c = contact_law[k];  // read before the batch overwrites it
+                        const ContactLaw& c = contact_law[k];     // read before the batch overwrites it
                         const bool goes_on = c.pass + 1 == pass;  // it touched in the previous pass
                         mu = goes_on && c.mu == c.mu ? c.mu : law.rest_mu;
-                        queue_law(law_batch, static_cast<std::size_t>(k), law.model, goes_on ? c.slip : 0, vt,
-                                  p.normal_stiffness * overlap, std::min(ri, rj));
+                        queue_law(law_batch, static_cast<std::size_t>(k), law.model, goes_on ? c.slip : 0, vt, p.normal_stiffness * overlap,
+                                  std::min(ri, rj));
                         if (law_batch.size == LawBatch::capacity) evaluate_queued();
                     } else {
                         mu = std::min(particle_mu[i], particle_mu[j]);
@@ -145,8 +146,8 @@ void Solver::pair_forces(int thread, std::int32_t lo, std::int32_t hi, bool adva
                 Vec3 ti_c = -ri * tor, tj_c = -rj * tor;
                 if (rolling && p.rolling_friction > 0) {
                     Vec3& mr = m_rolling[static_cast<std::size_t>(k)];
-                    fwork += RollingResistance::evaluate(p.rolling_friction, p.normal_stiffness, ri * rj / radsum,
-                                                         res.normal_force, nrm, wi - w[j], mr, dt);
+                    fwork += RollingResistance::evaluate(p.rolling_friction, p.normal_stiffness, ri * rj / radsum, res.normal_force, nrm, wi - w[j],
+                                                         mr, dt);
                     ti_c += mr;
                     tj_c -= mr;
                 }

@@ -15,10 +15,25 @@ void permute_one(std::vector<T>& v, const std::vector<std::int32_t>& order, std:
 
 template <class F>
 void for_each_array(Particles& p, F&& f) {
-    f(p.position); f(p.velocity); f(p.angular_velocity); f(p.force); f(p.torque); f(p.initial_position);
-    f(p.radius); f(p.mass); f(p.inertia); f(p.inv_mass); f(p.inv_inertia); f(p.path_length);
-    f(p.friction); f(p.normal_stress);
-    f(p.material); f(p.group); f(p.contact_class); f(p.fixed); f(p.id);
+    f(p.position);
+    f(p.velocity);
+    f(p.angular_velocity);
+    f(p.force);
+    f(p.torque);
+    f(p.initial_position);
+    f(p.radius);
+    f(p.mass);
+    f(p.inertia);
+    f(p.inv_mass);
+    f(p.inv_inertia);
+    f(p.path_length);
+    f(p.friction);
+    f(p.normal_stress);
+    f(p.material);
+    f(p.group);
+    f(p.contact_class);
+    f(p.fixed);
+    f(p.id);
 }
 }  // namespace
 
@@ -45,11 +60,16 @@ void Particles::permute(const std::vector<std::int32_t>& order, int threads) {
     std::vector<std::int64_t> sl;
     for_each_array(*this, [&](auto& v) {
         using T = typename std::decay_t<decltype(v)>::value_type;
-        if constexpr (std::is_same_v<T, Vec3>) permute_one(v, order, s3, threads);
-        else if constexpr (std::is_same_v<T, Real>) permute_one(v, order, sr, threads);
-        else if constexpr (std::is_same_v<T, std::int32_t>) permute_one(v, order, si, threads);
-        else if constexpr (std::is_same_v<T, std::uint8_t>) permute_one(v, order, su, threads);
-        else permute_one(v, order, sl, threads);
+        if constexpr (std::is_same_v<T, Vec3>)
+            permute_one(v, order, s3, threads);
+        else if constexpr (std::is_same_v<T, Real>)
+            permute_one(v, order, sr, threads);
+        else if constexpr (std::is_same_v<T, std::int32_t>)
+            permute_one(v, order, si, threads);
+        else if constexpr (std::is_same_v<T, std::uint8_t>)
+            permute_one(v, order, su, threads);
+        else
+            permute_one(v, order, sl, threads);
     });
 }
 

@@ -69,10 +69,12 @@ void Solver::prepare() {
             for (int b = 0; b < nc; ++b) {
                 const std::int32_t m = friction_model_of_pair[static_cast<std::size_t>(a * nc + b)];
                 if (m < 0) continue;
-                if (static_cast<std::size_t>(m) >= friction_models.size()) throw std::invalid_argument("friction_model_of_pair names a model that does not exist");
+                if (static_cast<std::size_t>(m) >= friction_models.size())
+                    throw std::invalid_argument("friction_model_of_pair names a model that does not exist");
                 const friction::Model& model = friction_models[static_cast<std::size_t>(m)];
                 if (m_pair_law.empty()) m_pair_law.resize(friction_model_of_pair.size());
-                m_pair_law[static_cast<std::size_t>(a * nc + b)] = {friction::mu(model.law, 0, 0, 0), m, model.mode == friction::Model::Mode::contact};
+                m_pair_law[static_cast<std::size_t>(a * nc + b)] = {friction::mu(model.law, 0, 0, 0), m,
+                                                                    model.mode == friction::Model::Mode::contact};
                 if (model.mode == friction::Model::Mode::contact) {
                     m_contact_laws = true;
                     continue;
@@ -80,13 +82,14 @@ void Solver::prepare() {
                 for (const int c : {a, b}) {
                     std::int32_t& own = m_particle_model_of_class[static_cast<std::size_t>(c)];
                     if (own >= 0 && own != m)
-                        throw std::invalid_argument(fmt::format("contact class {} is in pairs of two particle-mode friction laws; a particle carries one mu", c));
+                        throw std::invalid_argument(
+                            fmt::format("contact class {} is in pairs of two particle-mode friction laws; a particle carries one mu", c));
                     own = m;
                 }
             }
     }
-    m_rolling_enabled = std::any_of(contact_table.begin(), contact_table.end(),
-                                    [](const LinearContact::Params& p) { return p.rolling_friction > 0; });
+    m_rolling_enabled =
+        std::any_of(contact_table.begin(), contact_table.end(), [](const LinearContact::Params& p) { return p.rolling_friction > 0; });
     Real rmax = 0;
     for (Real r : particles.radius) rmax = std::max(rmax, r);
     for (auto& m : meshes)
@@ -136,8 +139,8 @@ Real Solver::critical_time_step() const {
         for (const std::int32_t k : {b.i, b.j}) {
             const auto q = static_cast<std::size_t>(k);
             const auto c = static_cast<std::size_t>(particles.contact_class[q]);
-            const auto sec = ParallelBond::section(bp, particles.radius[static_cast<std::size_t>(b.i)], particles.radius[static_cast<std::size_t>(b.j)],
-                                                   settings.dimension);
+            const auto sec = ParallelBond::section(bp, particles.radius[static_cast<std::size_t>(b.i)],
+                                                   particles.radius[static_cast<std::size_t>(b.j)], settings.dimension);
             const Real r = particles.radius[q];
             dt = std::min(dt, std::sqrt(particles.mass[q] / (kn_max[c] + sec.kn * sec.area)));
             dt = std::min(dt, std::sqrt(particles.inertia[q] / (r * r * kt_max[c] + r * r * sec.ks * sec.area + sec.kn * sec.inertia)));

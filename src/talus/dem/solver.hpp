@@ -17,11 +17,11 @@
 namespace talus::dem {
 
 struct Settings {
-    int dimension = 3;           // 3, or 2: disks of unit thickness moving in the x-z plane
-    Real dt = 0;                 // time step [s]
-    Vec3 gravity{0, 0, -9.81};   // [m/s2]
-    Real skin = 0;               // neighbour-list skin [m]; 0 = 0.2 x the mean diameter
-    int threads = 1;             // OpenMP threads used by the step
+    int dimension = 3;             // 3, or 2: disks of unit thickness moving in the x-z plane
+    Real dt = 0;                   // time step [s]
+    Vec3 gravity{0, 0, -9.81};     // [m/s2]
+    Real skin = 0;                 // neighbour-list skin [m]; 0 = 0.2 x the mean diameter
+    int threads = 1;               // OpenMP threads used by the step
     bool rotation_frozen = false;  // no particle turns (a stage's fix_rotation)
 };
 
@@ -44,10 +44,10 @@ struct Bond {
 /// A bond that broke, where and when: the crack events that analysis/cracks.hpp clusters into
 /// crack traces (PFC's crack logging).
 struct BondBreak {
-    Real time = 0;              // [s]
-    Vec3 position;              // the bond section's centre when it broke [m]
+    Real time = 0;                    // [s]
+    Vec3 position;                    // the bond section's centre when it broke [m]
     std::int64_t id_i = 0, id_j = 0;  // particle ids
-    std::int32_t mode = 0;      // ParallelBond::Break: tension or shear
+    std::int32_t mode = 0;            // ParallelBond::Break: tension or shear
 };
 
 /// A ground anchor: a tendon from particle i (its head, on the sliding mass) to a point fixed
@@ -95,9 +95,7 @@ public:
     std::int64_t steps() const { return m_steps; }
     std::int64_t rebuilds() const { return m_rebuilds; }
     int class_count() const { return static_cast<int>(classes.size()); }
-    const LinearContact::Params& contact_params(int a, int b) const {
-        return contact_table[static_cast<std::size_t>(a * class_count() + b)];
-    }
+    const LinearContact::Params& contact_params(int a, int b) const { return contact_table[static_cast<std::size_t>(a * class_count() + b)]; }
 
     /// Largest stable step: min over contact pairs of sqrt(m / k) (translation and rotation).
     Real critical_time_step() const;
@@ -204,23 +202,23 @@ private:
     void record_break(std::vector<BondBreak>& to, const Bond& b, const Vec3& where, int mode) const;
     // Friction laws (prepare() derives these from friction_models and friction_model_of_pair).
     std::vector<std::int32_t> m_particle_model_of_class;  // per class: its particle-mode model, or -1
-    struct PairLaw {  // what the contact passes need of a class pair's law, in one load
-        Real rest_mu = 0;        // the law at d = V = sigma = 0
-        std::int32_t model = -1; // in friction_models, or -1: the pair's constant friction
-        bool contact = false;    // contact mode
+    struct PairLaw {                                      // what the contact passes need of a class pair's law, in one load
+        Real rest_mu = 0;                                 // the law at d = V = sigma = 0
+        std::int32_t model = -1;                          // in friction_models, or -1: the pair's constant friction
+        bool contact = false;                             // contact mode
     };
     std::vector<PairLaw> m_pair_law;  // per class pair, as contact_table; empty when no pair has a law
-    bool m_contact_laws = false;    // some pair uses a contact-mode law: m_contact_law and the wall slips are kept
-    bool m_particle_laws = false;   // some model is particle-mode: normal force sums are kept
+    bool m_contact_laws = false;      // some pair uses a contact-mode law: m_contact_law and the wall slips are kept
+    bool m_particle_laws = false;     // some model is particle-mode: normal force sums are kept
     // Contact-mode laws: each contact uses the mu of its slip, rate and stress at the previous
     // pass (a one-step lag, as particle mode has; a new contact the law at rest), so that the
     // law is evaluated in vectorized batches after the contacts, not one contact at a time
     // inside them, where it cost as much as the contact itself. The state shares a record with
     // the contact's shear spring, which the pass reads anyway, in entry order: in a separate
     // array, read only for touching entries, its load missed the cache (2 % of a step).
-    struct ContactLaw {  // per list entry
-        Vec3 shear{};    // the tangential history spring [m], as m_shear
-        Real slip = 0;   // accumulated slip [m]
+    struct ContactLaw {                                    // per list entry
+        Vec3 shear{};                                      // the tangential history spring [m], as m_shear
+        Real slip = 0;                                     // accumulated slip [m]
         Real mu = std::numeric_limits<Real>::quiet_NaN();  // the law after pass `pass` (NaN: the law changed since)
         std::uint64_t pass = ~std::uint64_t{0};            // the last force pass in which it touched (~0: none)
     };
@@ -242,7 +240,7 @@ private:
     void queue_law(LawBatch& batch, std::size_t entry, std::int32_t model, Real slip, const Vec3& vt, Real normal_force, Real r_min);
     /// Advances the queued contacts' slip and evaluates their laws (batch.slip, batch.mu).
     void evaluate_law_batch(LawBatch& batch) const;
-    std::vector<Real> m_normal_sum; // per particle: the sum of its contacts' normal forces this pass [N]
+    std::vector<Real> m_normal_sum;                  // per particle: the sum of its contacts' normal forces this pass [N]
     std::vector<std::vector<Real>> m_thread_normal;  // per thread, as m_thread_force
 
     // Wall contacts (planes and mesh features): m_wall_slots per particle, keyed by (wall,

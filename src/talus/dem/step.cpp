@@ -211,11 +211,11 @@ void Solver::step() {
     for (const Trouble& t : m_thread_trouble) {
         if (t.overlap <= 0) continue;
         const auto& ps = particles;
-        throw SimulationError(fmt::format(
-            "at t = {:.6g} s particles {} and {} overlap by {:.3g} m, more than the smaller radius ({:.3g} m): the time step "
-            "is too large for the contact stiffness or the particles are driven together too fast; reduce dt or dt_safety",
-            m_time, ps.id[static_cast<std::size_t>(t.i)], ps.id[static_cast<std::size_t>(t.j)], t.overlap,
-            std::min(ps.radius[static_cast<std::size_t>(t.i)], ps.radius[static_cast<std::size_t>(t.j)])));
+        throw SimulationError(
+            fmt::format("at t = {:.6g} s particles {} and {} overlap by {:.3g} m, more than the smaller radius ({:.3g} m): the time step "
+                        "is too large for the contact stiffness or the particles are driven together too fast; reduce dt or dt_safety",
+                        m_time, ps.id[static_cast<std::size_t>(t.i)], ps.id[static_cast<std::size_t>(t.j)], t.overlap,
+                        std::min(ps.radius[static_cast<std::size_t>(t.i)], ps.radius[static_cast<std::size_t>(t.j)])));
     }
 }
 

@@ -75,7 +75,8 @@ void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& dam
         const int ci = particles.contact_class[i];
         auto wall_contact = [&](std::int64_t key, int wall_class, Real overlap, const Vec3& nrm, WallLoad& load) {
             if (nn >= max_wall_slots) {  // more than a particle can hold: grow_wall_slots() stops the run
-                if (overflow.empty() || overflow.back().particle != ii || overflow.back().slot < max_wall_slots) overflow.push_back({ii, max_wall_slots, {}});
+                if (overflow.empty() || overflow.back().particle != ii || overflow.back().slot < max_wall_slots)
+                    overflow.push_back({ii, max_wall_slots, {}});
                 return;
             }
             const bool in_slot = static_cast<std::size_t>(nn) < slots;  // else parked until the slots grow
@@ -151,7 +152,8 @@ void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& dam
         for (int k = 0; k < nt_planes; ++k) {
             const int w = touching[k];
             const PlaneWall& wall = planes[static_cast<std::size_t>(w)];
-            wall_contact(mesh_key(w, geometry::Feature::face, 0), wall.contact_class, ri - gap[k], wall.normal, plane_loads[static_cast<std::size_t>(w)]);
+            wall_contact(mesh_key(w, geometry::Feature::face, 0), wall.contact_class, ri - gap[k], wall.normal,
+                         plane_loads[static_cast<std::size_t>(w)]);
         }
         if (!meshes.empty() && m_mesh_cand_offsets[i] < m_mesh_cand_offsets[i + 1]) {
             // Gather touching features, then keep one contact per feature: faces first, an edge only
@@ -189,8 +191,7 @@ void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& dam
                     const bool has0 = tri[0] == e.v0 || tri[1] == e.v0 || tri[2] == e.v0;
                     const bool has1 = tri[0] == e.v1 || tri[1] == e.v1 || tri[2] == e.v1;
                     if (o.kind == geometry::Feature::face && has0 && has1) return true;
-                    if (e.kind == geometry::Feature::vertex && o.kind == geometry::Feature::edge && (o.v0 == e.v0 || o.v1 == e.v0))
-                        return true;
+                    if (e.kind == geometry::Feature::vertex && o.kind == geometry::Feature::edge && (o.v0 == e.v0 || o.v1 == e.v0)) return true;
                 }
                 return false;
             };
@@ -209,7 +210,8 @@ void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& dam
                 } else {  // centre on the surface: push along the face normal
                     const auto& tri = m.mesh.triangles[static_cast<std::size_t>(e.tri)];
                     const Vec3& a0 = m.mesh.vertices[static_cast<std::size_t>(tri[0])];
-                    nrm = normalized(cross(m.mesh.vertices[static_cast<std::size_t>(tri[1])] - a0, m.mesh.vertices[static_cast<std::size_t>(tri[2])] - a0));
+                    nrm = normalized(
+                        cross(m.mesh.vertices[static_cast<std::size_t>(tri[1])] - a0, m.mesh.vertices[static_cast<std::size_t>(tri[2])] - a0));
                 }
                 wall_contact(key, m.contact_class, ri - dist, nrm, mesh_loads[static_cast<std::size_t>(e.wall)]);
             }
@@ -228,7 +230,8 @@ void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& dam
             }
             if (m_rolling_enabled) m_wall_rolling[slot] = c.rolling;
         }
-        for (int s = kept; s < nn; ++s) overflow.push_back({ii, s, WallSlot{new_key[s], new_shear[s], new_rolling[s], new_overlap[s], new_slip[s], new_mu[s]}});  // rare
+        for (int s = kept; s < nn; ++s)
+            overflow.push_back({ii, s, WallSlot{new_key[s], new_shear[s], new_rolling[s], new_overlap[s], new_slip[s], new_mu[s]}});  // rare
         for (int s = kept; s < old_count; ++s) m_wall_key[base + static_cast<std::size_t>(s)] = -1;
         m_wall_count[i] = static_cast<std::uint8_t>(kept);
         // Between particles, once this one's slots are in place; room for the next one's.
@@ -242,13 +245,18 @@ void Solver::grow_wall_slots() {
     const WallOverflow* worst = nullptr;
     for (const auto& parked : m_thread_wall_overflow)
         for (const WallOverflow& o : parked)
-            if (o.slot + 1 > needed) { needed = o.slot + 1; worst = &o; }
+            if (o.slot + 1 > needed) {
+                needed = o.slot + 1;
+                worst = &o;
+            }
     if (needed > max_wall_slots) {
         const std::int64_t id = particles.id[static_cast<std::size_t>(worst->particle)];
         for (auto& parked : m_thread_wall_overflow) parked.clear();
-        throw SimulationError(fmt::format("at t = {:.6g} s particle {} touches more than {} wall features at once, the most a particle can hold: "
-                                          "the mesh or terrain is much finer than the particles; expected facets at least about a radius across "
-                                          "(terrain.cell_size, a coarser STL) or smaller particles", m_time, id, max_wall_slots));
+        throw SimulationError(
+            fmt::format("at t = {:.6g} s particle {} touches more than {} wall features at once, the most a particle can hold: "
+                        "the mesh or terrain is much finer than the particles; expected facets at least about a radius across "
+                        "(terrain.cell_size, a coarser STL) or smaller particles",
+                        m_time, id, max_wall_slots));
     }
     const auto old_w = static_cast<std::size_t>(m_wall_slots);
     const auto new_w = static_cast<std::size_t>(std::min(max_wall_slots, std::max(needed, 2 * m_wall_slots)));
@@ -256,7 +264,8 @@ void Solver::grow_wall_slots() {
     auto widen = [&](auto& v, auto fill) {
         if (v.empty()) return;
         std::remove_reference_t<decltype(v)> wide(n * new_w, fill);
-        for (std::size_t i = 0; i < n; ++i) std::copy_n(v.begin() + static_cast<std::ptrdiff_t>(i * old_w), old_w, wide.begin() + static_cast<std::ptrdiff_t>(i * new_w));
+        for (std::size_t i = 0; i < n; ++i)
+            std::copy_n(v.begin() + static_cast<std::ptrdiff_t>(i * old_w), old_w, wide.begin() + static_cast<std::ptrdiff_t>(i * new_w));
         v.swap(wide);
     };
     widen(m_wall_key, std::int64_t{-1});

@@ -45,8 +45,10 @@ void MeshWall::build_grid(Real target_cell_size) {
                 for (int j = l[1]; j <= h[1]; ++j)
                     for (int i = l[0]; i <= h[0]; ++i) {
                         const auto c = static_cast<std::size_t>((k * ny + j) * nx + i);
-                        if (pass == 0) ++counts[c];
-                        else cell_triangles[static_cast<std::size_t>(fill[c]++)] = static_cast<int>(t);
+                        if (pass == 0)
+                            ++counts[c];
+                        else
+                            cell_triangles[static_cast<std::size_t>(fill[c]++)] = static_cast<int>(t);
                     }
         }
     }

@@ -45,14 +45,16 @@ inline Real mu(const FrictionLaw& law, Real d, Real v, Real sigma) {
 /// or float: with float, Mizoguchi computes in float throughout (twice the lanes per vector).
 template <class F>
 void with_law(const FrictionLaw& law, F&& f) {
-    std::visit([&](const auto& shared_law) {
-        const auto local = shared_law;
-        using Law = std::decay_t<decltype(local)>;
-        if constexpr (std::is_same_v<Law, Mizoguchi>) {
-            if (local.steady_is_constant()) return f(local, [](const auto& l, auto d, auto v, auto s) { return l.template mu<true>(d, v, s); });
-        }
-        f(local, [](const auto& l, auto d, auto v, auto s) { return l.mu(d, v, s); });
-    }, law);
+    std::visit(
+        [&](const auto& shared_law) {
+            const auto local = shared_law;
+            using Law = std::decay_t<decltype(local)>;
+            if constexpr (std::is_same_v<Law, Mizoguchi>) {
+                if (local.steady_is_constant()) return f(local, [](const auto& l, auto d, auto v, auto s) { return l.template mu<true>(d, v, s); });
+            }
+            f(local, [](const auto& l, auto d, auto v, auto s) { return l.mu(d, v, s); });
+        },
+        law);
 }
 
 /// The named presets: "yigong" (seed 001 Eq. 8), "yigong_full" (Eqs. 6 + 7 in Eq. 1).

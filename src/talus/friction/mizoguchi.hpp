@@ -24,10 +24,10 @@
 namespace talus::friction {
 
 struct Mizoguchi {
-    Real mu_p = 0.64;       // peak
-    Real mu_inf = 0.10;     // steady state at infinite V and sigma
-    Real v_c = 1 / 6.4;     // [m/s]; 0 = no rate term in mu_ss
-    Real sigma_c = 1 / 1.6; // [MPa]; 0 = no stress term in mu_ss
+    Real mu_p = 0.64;                // peak
+    Real mu_inf = 0.10;              // steady state at infinite V and sigma
+    Real v_c = 1 / 6.4;              // [m/s]; 0 = no rate term in mu_ss
+    Real sigma_c = 1 / 1.6;          // [MPa]; 0 = no stress term in mu_ss
     Real dc_a = 0.52, dc_b = -0.84;  // D_c rate term a V^b [m]
     Real dc_c = 2.5, dc_e = -1.1;    // D_c stress term c sigma^e [m]
     bool cap_at_peak = true;

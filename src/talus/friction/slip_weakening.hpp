@@ -11,7 +11,7 @@ namespace talus::friction {
 
 struct SlipWeakening {
     Real mu_s = 0.6, mu_d = 0.1;
-    Real d_c = 1.0;            // [m], > 0 (checked when read)
+    Real d_c = 1.0;  // [m], > 0 (checked when read)
     bool exponential = false;
     TALUS_HD Real mu(Real d, Real, Real) const {
         const Real x = std::fabs(d) / d_c;

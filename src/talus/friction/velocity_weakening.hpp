@@ -9,9 +9,9 @@
 namespace talus::friction {
 
 struct VelocityWeakening {
-    Real mu_s = 0.6;   // static
-    Real mu_w = 0.1;   // fully weakened
-    Real v_w = 1.0;    // [m/s], > 0 (checked when read)
+    Real mu_s = 0.6;  // static
+    Real mu_w = 0.1;  // fully weakened
+    Real v_w = 1.0;   // [m/s], > 0 (checked when read)
     TALUS_HD Real mu(Real, Real v, Real) const { return mu_w + (mu_s - mu_w) / (1 + std::fabs(v) / v_w); }
 };
 

@@ -17,7 +17,10 @@ std::string trim_upper(std::string_view s) {
     for (std::size_t k = 0; k < s.size(); ++k) {
         const auto c = static_cast<unsigned char>(s[k]);
         if (std::isspace(c)) continue;
-        if (c == 0xC2 && k + 1 < s.size() && static_cast<unsigned char>(s[k + 1]) == 0xB0) { ++k; continue; }  // the degree sign
+        if (c == 0xC2 && k + 1 < s.size() && static_cast<unsigned char>(s[k + 1]) == 0xB0) {
+            ++k;
+            continue;
+        }  // the degree sign
         out += static_cast<char>(std::toupper(c));
     }
     return out;
@@ -37,11 +40,16 @@ std::optional<double> number(const std::string& s, std::size_t& pos) {
 std::optional<std::pair<double, double>> compass(const std::string& letters) {
     double e = 0, n = 0;
     for (char c : letters) {
-        if (c == 'N') n += 1;
-        else if (c == 'S') n -= 1;
-        else if (c == 'E') e += 1;
-        else if (c == 'W') e -= 1;
-        else return std::nullopt;
+        if (c == 'N')
+            n += 1;
+        else if (c == 'S')
+            n -= 1;
+        else if (c == 'E')
+            e += 1;
+        else if (c == 'W')
+            e -= 1;
+        else
+            return std::nullopt;
     }
     if (letters.empty() || letters.size() > 2 || (e == 0 && n == 0)) return std::nullopt;
     return std::pair{e, n};
@@ -62,13 +70,15 @@ AttitudeResult parse_strike_dip(std::string_view text) {
         pos = 1;
         const auto a = number(strike_text, pos);
         if (!a || pos + 1 != strike_text.size() || (strike_text[pos] != 'E' && strike_text[pos] != 'W') || *a < 0 || *a > 90)
-            return {std::nullopt, fmt::format("\"{}\": strike \"{}\" is not a quadrant bearing (N or S, 0-90, E or W); {}", text, strike_text, expected)};
+            return {std::nullopt,
+                    fmt::format("\"{}\": strike \"{}\" is not a quadrant bearing (N or S, 0-90, E or W); {}", text, strike_text, expected)};
         const bool north = strike_text[0] == 'N', east = strike_text[pos] == 'E';
         strike = north ? (east ? *a : 360 - *a) : (east ? 180 - *a : 180 + *a);
     } else {
         const auto a = number(strike_text, pos);
         if (!a || pos != strike_text.size() || *a < 0 || *a > 360)
-            return {std::nullopt, fmt::format("\"{}\": strike \"{}\" is not an azimuth 0-360 or a quadrant bearing; {}", text, strike_text, expected)};
+            return {std::nullopt,
+                    fmt::format("\"{}\": strike \"{}\" is not an azimuth 0-360 or a quadrant bearing; {}", text, strike_text, expected)};
         strike = *a;
     }
     pos = 0;

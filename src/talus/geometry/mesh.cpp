@@ -152,8 +152,10 @@ TriangleMesh read_stl(const std::filesystem::path& file, Real weld_tolerance) {
             vertices = -1;
         } else if (word == "endfacet") {
             if (!in_facet) fail(file, line_no, "endfacet outside a facet");
-            if (vertices == 3) add_triangle(mesh, welder, v);  // without "endloop"
-            else if (vertices >= 0) fail(file, line_no, "a facet needs exactly 3 vertices");
+            if (vertices == 3)
+                add_triangle(mesh, welder, v);  // without "endloop"
+            else if (vertices >= 0)
+                fail(file, line_no, "a facet needs exactly 3 vertices");
             vertices = -1;
             in_facet = false;
             ++facets;
@@ -163,8 +165,10 @@ TriangleMesh read_stl(const std::filesystem::path& file, Real weld_tolerance) {
         }
     }
     if (in_facet)
-        fail(file, line_no, fmt::format("the file ends inside the facet that begins on line {} (no endfacet): it is truncated; "
-                                        "expected the whole file, ending with endsolid", facet_line));
+        fail(file, line_no,
+             fmt::format("the file ends inside the facet that begins on line {} (no endfacet): it is truncated; "
+                         "expected the whole file, ending with endsolid",
+                         facet_line));
     if (!ended) fail(file, line_no, "the file ends without endsolid: it is truncated; expected the whole file, ending with endsolid");
     if (facets == 0) fail(file, line_no, "the STL file has no facet; expected at least one triangle");
     if (mesh.triangles.empty()) fail(file, line_no, "every facet of the STL file is degenerate; expected triangles with area");

@@ -14,15 +14,15 @@ namespace talus::geometry {
 /// each grid quad split into two consecutive triangles, so that a point's quad is found by
 /// arithmetic instead of a search.
 struct GridLayout {
-    Real x0 = 0, y0 = 0;          // the first vertex (north-west corner of the vertex grid)
-    Real dx = 1, dy = -1;         // vertex spacing; dy < 0 (rows run south)
-    int cols = 0, rows = 0;       // vertices per row and per column
+    Real x0 = 0, y0 = 0;              // the first vertex (north-west corner of the vertex grid)
+    Real dx = 1, dy = -1;             // vertex spacing; dy < 0 (rows run south)
+    int cols = 0, rows = 0;           // vertices per row and per column
     std::vector<int> first_triangle;  // per quad (cols-1) x (rows-1), row-major; -1 = no quad (nodata)
 };
 
 struct TriangleMesh {
     std::vector<Vec3> vertices;
-    std::vector<std::array<int, 3>> triangles;      // vertex indices
+    std::vector<std::array<int, 3>> triangles;       // vertex indices
     std::vector<std::array<int, 3>> triangle_edges;  // edge indices: (a,b), (b,c), (c,a)
     int edge_count = 0;
     std::optional<GridLayout> grid;  // set for heightfields

@@ -29,9 +29,7 @@ TALUS_HD inline ClosestPoint closest_point_on_triangle(const Vec3& p, const Vec3
     const Real vb = d5 * d2 - d1 * d6;
     if (vb <= 0 && d2 >= 0 && d6 <= 0) return {a + (d2 / (d2 - d6)) * ac, Feature::edge, 2};
     const Real va = d3 * d6 - d5 * d4;
-    if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
-        return {b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b), Feature::edge, 1};
-    }
+    if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) { return {b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b), Feature::edge, 1}; }
     const Real denom = 1 / (va + vb + vc);
     return {a + (vb * denom) * ab + (vc * denom) * ac, Feature::face, 0};
 }

@@ -8,7 +8,8 @@ namespace talus::io {
 
 namespace fs = std::filesystem;
 
-void write_frame(const fs::path& dir, const run::Engine& engine, const std::vector<std::string>& asked, std::int64_t frame, std::vector<PvdEntry>& pvd) {
+void write_frame(const fs::path& dir, const run::Engine& engine, const std::vector<std::string>& asked, std::int64_t frame,
+                 std::vector<PvdEntry>& pvd) {
     const std::string name = fmt::format("frame_{:05}.vtp", frame);
     std::vector<run::Field> fields;
     for (const auto& f : engine.frame_fields(asked)) fields.push_back(engine.field(f));
@@ -29,7 +30,8 @@ void write_boundaries(const fs::path& dir, const run::Engine& engine) {
     for (std::size_t i = 0; i < p.count; ++i)
         extent = std::max({extent, std::fabs(p.position[i].x), std::fabs(p.position[i].y), std::fabs(p.position[i].z)});
     const auto boundaries = engine.boundaries();
-    const bool walls = std::any_of(boundaries.begin(), boundaries.end(), [](const run::Boundary& b) { return b.plane_normal || (b.mesh && !b.mesh->grid); });
+    const bool walls =
+        std::any_of(boundaries.begin(), boundaries.end(), [](const run::Boundary& b) { return b.plane_normal || (b.mesh && !b.mesh->grid); });
     if (walls) write_walls_vtp(dir / "walls.vtp", boundaries, 2 * extent);
     for (const auto& b : boundaries)
         if (b.mesh && b.mesh->grid) write_mesh_vtp(dir / "terrain.vtp", *b.mesh);

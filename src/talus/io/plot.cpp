@@ -19,8 +19,10 @@ namespace {
 std::string quoted(const std::string& s) {  // for /bin/sh: '...', with ' as '\''
     std::string q(1, '\'');
     for (char c : s) {
-        if (c == '\'') q.append("'\\''");
-        else q.push_back(c);
+        if (c == '\'')
+            q.append("'\\''");
+        else
+            q.push_back(c);
     }
     q.push_back('\'');
     return q;
@@ -50,13 +52,15 @@ void run_plot_script(const std::string& name, const fs::path& out, const std::st
     if (!text) throw std::logic_error("no plot script named " + name);
     const std::string python = python_with_matplotlib();
     if (python.empty())
-        throw std::runtime_error("plots need python3 with matplotlib, which is not installed; scripts/install-deps.sh installs it (Debian: python3-matplotlib)");
+        throw std::runtime_error(
+            "plots need python3 with matplotlib, which is not installed; scripts/install-deps.sh installs it (Debian: python3-matplotlib)");
     const fs::path dir = fs::temp_directory_path() / fmt::format("talus_plot_{}", ::getpid());
     fs::create_directories(dir);
     const fs::path script = dir / (name + ".py"), partial = dir / ("plot" + out.extension().string());
     write_file_atomically(script, text);
     write_file_atomically(dir / "table.csv", table);
-    std::string command = quoted(python) + " " + quoted(script.string()) + " " + quoted(partial.string()) + " " + quoted((dir / "table.csv").string());
+    std::string command =
+        quoted(python) + " " + quoted(script.string()) + " " + quoted(partial.string()) + " " + quoted((dir / "table.csv").string());
     for (const auto& a : args) command += " " + quoted(a);
     command += " 2>" + quoted((dir / "stderr.txt").string());
     const int rc = shell(command);

@@ -20,8 +20,8 @@ void write_final_particles(const fs::path& dir, const run::Engine& engine, const
     fmt::memory_buffer out;
     fmt::format_to(std::back_inserter(out), "id,x,y,z,vx,vy,vz,radius,group,x0,y0,z0\n");
     for (std::size_t i : order)
-        fmt::format_to(std::back_inserter(out), "{},{:.9g},{:.9g},{:.9g},{:.6g},{:.6g},{:.6g},{:.6g},{},{:.9g},{:.9g},{:.9g}\n", p.id[i], p.position[i].x,
-                       p.position[i].y, p.position[i].z, p.velocity[i].x, p.velocity[i].y, p.velocity[i].z, p.radius[i],
+        fmt::format_to(std::back_inserter(out), "{},{:.9g},{:.9g},{:.9g},{:.6g},{:.6g},{:.6g},{:.6g},{},{:.9g},{:.9g},{:.9g}\n", p.id[i],
+                       p.position[i].x, p.position[i].y, p.position[i].z, p.velocity[i].x, p.velocity[i].y, p.velocity[i].z, p.radius[i],
                        scene.group_names[static_cast<std::size_t>(p.group[i])], p.initial_position[i].x, p.initial_position[i].y,
                        p.initial_position[i].z);
     write_file_atomically(dir / "final_particles.csv", fmt::to_string(out));
@@ -57,14 +57,21 @@ std::optional<run::Json> write_deposit_maps(const fs::path& dir, const run::Engi
     const auto maps = terrain::deposit_maps(*scene.terrain, pos, rad, porosity, dim);
     const bool by_volume = sc.deposit.method == "volume";
     terrain::write_geotiff(dir / "deposit_thickness.tif", by_volume ? maps.volume : maps.surface);
-    terrain::write_geotiff(dir / (by_volume ? "deposit_thickness_surface.tif" : "deposit_thickness_volume.tif"), by_volume ? maps.surface : maps.volume);
+    terrain::write_geotiff(dir / (by_volume ? "deposit_thickness_surface.tif" : "deposit_thickness_volume.tif"),
+                           by_volume ? maps.surface : maps.volume);
     auto figures = [&](const terrain::Raster& r) {
         const auto f = terrain::deposit_figures(r, threshold, dim);
-        return run::Json{{dim == 2 ? "length_m" : "area_m2", f.area}, {"max_thickness_m", f.max_thickness}, {"mean_thickness_m", f.mean_thickness},
+        return run::Json{{dim == 2 ? "length_m" : "area_m2", f.area},
+                         {"max_thickness_m", f.max_thickness},
+                         {"mean_thickness_m", f.mean_thickness},
                          {dim == 2 ? "volume_m2_per_m" : "volume_m3", f.volume}};
     };
-    return run::Json{{"file", "deposit_thickness.tif"}, {"method", sc.deposit.method}, {"threshold_m", threshold}, {"porosity", porosity},
-                     {"volume_method", figures(maps.volume)}, {"surface_method", figures(maps.surface)}};
+    return run::Json{{"file", "deposit_thickness.tif"},
+                     {"method", sc.deposit.method},
+                     {"threshold_m", threshold},
+                     {"porosity", porosity},
+                     {"volume_method", figures(maps.volume)},
+                     {"surface_method", figures(maps.surface)}};
 }
 
 }  // namespace talus::io

@@ -40,9 +40,12 @@ std::string holder_of(const fs::path& marker) {
     std::ifstream in(marker);
     std::string line, pid, host, since;
     while (std::getline(in, line)) {
-        if (line.rfind("pid ", 0) == 0) pid = line.substr(4);
-        else if (line.rfind("host ", 0) == 0) host = line.substr(5);
-        else if (line.rfind("started ", 0) == 0) since = line.substr(8);
+        if (line.rfind("pid ", 0) == 0)
+            pid = line.substr(4);
+        else if (line.rfind("host ", 0) == 0)
+            host = line.substr(5);
+        else if (line.rfind("started ", 0) == 0)
+            since = line.substr(8);
     }
     if (pid.empty()) return "";
     return fmt::format("talus process {}{}{}", pid, host.empty() ? "" : " on " + host, since.empty() ? "" : ", running since " + since);
@@ -103,13 +106,17 @@ void RunDirectory::check_new_run(const fs::path& dir, bool overwrite, const std:
     if (!fs::is_directory(dir, ec)) refuse(where, dir, "exists and is not a directory; expected a directory for the results");
     if (is_empty_dir(dir)) return;
     if (!overwrite)
-        refuse(where, dir, "exists and is not empty; expected a new directory, or --overwrite (output.overwrite = true) to replace a directory talus wrote");
+        refuse(where, dir,
+               "exists and is not empty; expected a new directory, or --overwrite (output.overwrite = true) to replace a directory talus wrote");
     if (const auto why = protected_reason(dir, inputs))
-        refuse(where, dir, fmt::format("{}: --overwrite replaces only a directory of results; expected a directory of its own for the results", *why));
+        refuse(where, dir,
+               fmt::format("{}: --overwrite replaces only a directory of results; expected a directory of its own for the results", *why));
     const fs::path marker = dir / run_marker;
     if (!fs::exists(marker, ec))
-        refuse(where, dir, fmt::format("was not written by talus (it has no {} file), so --overwrite does not replace it; "
-                                       "expected a new directory, or move its files away first", run_marker));
+        refuse(where, dir,
+               fmt::format("was not written by talus (it has no {} file), so --overwrite does not replace it; "
+                           "expected a new directory, or move its files away first",
+                           run_marker));
     const int fd = lock_marker(marker, false);
     if (fd < 0) refuse(where, dir, errno == EWOULDBLOCK ? in_use(dir) : fmt::format("cannot be opened ({})", std::strerror(errno)));
     ::close(fd);  // only a probe: create() takes the lock for the run

@@ -34,7 +34,11 @@ void truncate_series(const fs::path& file, double t) {
     std::string line, out;
     bool header = true;
     while (std::getline(in, line)) {
-        if (header) { out += line + "\n"; header = false; continue; }
+        if (header) {
+            out += line + "\n";
+            header = false;
+            continue;
+        }
         if (std::strtod(line.c_str(), nullptr) <= t * (1 + 1e-12) + 1e-15) out += line + "\n";
     }
     in.close();
@@ -116,22 +120,32 @@ void MonitorWriter::write(const run::Engine& engine, bool force, std::vector<dou
         double max_speed = 0, max_displacement = 0;
         if (m.target.group < 0) {
             const auto i = static_cast<std::size_t>(engine.index_of(m.target.id));
-            x = p.position[i]; v = p.velocity[i]; d = p.position[i] - p.initial_position[i];
-            w = spin(i); f = force_on(i);
+            x = p.position[i];
+            v = p.velocity[i];
+            d = p.position[i] - p.initial_position[i];
+            w = spin(i);
+            f = force_on(i);
             for (std::size_t q = 0; q < fields.size(); ++q) extra[q] = fields[q].real[i];
         } else {
             double count = 0;
             for (std::size_t i = 0; i < p.count; ++i) {
                 if (p.group[i] != m.target.group) continue;
-                x += p.position[i]; v += p.velocity[i]; d += p.position[i] - p.initial_position[i];
-                w += spin(i); f += force_on(i);
+                x += p.position[i];
+                v += p.velocity[i];
+                d += p.position[i] - p.initial_position[i];
+                w += spin(i);
+                f += force_on(i);
                 max_speed = std::max(max_speed, norm(p.velocity[i]));
                 max_displacement = std::max(max_displacement, norm(p.position[i] - p.initial_position[i]));
                 for (std::size_t q = 0; q < fields.size(); ++q) extra[q] += fields[q].real[i];
                 ++count;
             }
             if (count > 0) {
-                x *= 1 / count; v *= 1 / count; d *= 1 / count; w *= 1 / count; f *= 1 / count;
+                x *= 1 / count;
+                v *= 1 / count;
+                d *= 1 / count;
+                w *= 1 / count;
+                f *= 1 / count;
                 for (double& e : extra) e /= count;
             }
         }

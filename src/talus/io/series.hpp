@@ -40,8 +40,8 @@ private:
 
 class MonitorWriter {
 public:
-    void open(const std::filesystem::path& dir, const std::vector<scenario::MonitorSpec>& specs, const run::Scene& scene,
-              const run::Engine& engine, bool resuming);
+    void open(const std::filesystem::path& dir, const std::vector<scenario::MonitorSpec>& specs, const run::Scene& scene, const run::Engine& engine,
+              bool resuming);
     /// A row for each monitor due (all when `force`), advancing `next` (one time per monitor).
     void write(const run::Engine& engine, bool force, std::vector<double>& next);
 

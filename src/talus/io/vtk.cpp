@@ -18,8 +18,8 @@ std::string base64(const unsigned char* data, std::size_t n) {
     std::string out;
     out.reserve((n + 2) / 3 * 4);
     for (std::size_t i = 0; i < n; i += 3) {
-        const std::uint32_t b = (std::uint32_t(data[i]) << 16) | (i + 1 < n ? std::uint32_t(data[i + 1]) << 8 : 0) |
-                                (i + 2 < n ? std::uint32_t(data[i + 2]) : 0);
+        const std::uint32_t b =
+            (std::uint32_t(data[i]) << 16) | (i + 1 < n ? std::uint32_t(data[i + 1]) << 8 : 0) | (i + 2 < n ? std::uint32_t(data[i + 2]) : 0);
         out += tbl[(b >> 18) & 63];
         out += tbl[(b >> 12) & 63];
         out += i + 1 < n ? tbl[(b >> 6) & 63] : '=';
@@ -99,8 +99,10 @@ void write_polydata(const std::filesystem::path& file, const PolyData& d) {
 
 /// A field as a DataArray: Int32 or Float64.
 void field_array(std::ostream& out, const run::Field& f) {
-    if (f.integral) data_array(out, "Int32", f.name, f.components, f.integer);
-    else data_array(out, "Float64", f.name, f.components, f.real);
+    if (f.integral)
+        data_array(out, "Int32", f.name, f.components, f.integer);
+    else
+        data_array(out, "Float64", f.name, f.components, f.real);
 }
 
 }  // namespace
@@ -114,7 +116,10 @@ void write_particles_vtp(const std::filesystem::path& file, const run::ParticleV
     data_array(out, "Float64", "position", 3, flat(p.position, n));
     out << "      </Points>\n      <Verts>\n";
     std::vector<std::int64_t> conn(n), offs(n);
-    for (std::size_t i = 0; i < n; ++i) { conn[i] = static_cast<std::int64_t>(i); offs[i] = static_cast<std::int64_t>(i + 1); }
+    for (std::size_t i = 0; i < n; ++i) {
+        conn[i] = static_cast<std::int64_t>(i);
+        offs[i] = static_cast<std::int64_t>(i + 1);
+    }
     data_array(out, "Int64", "connectivity", 1, conn);
     data_array(out, "Int64", "offsets", 1, offs);
     out << "      </Verts>\n      <PointData Scalars=\"radius\" Vectors=\"velocity\">\n";
@@ -196,8 +201,7 @@ void write_mesh_vtp(const std::filesystem::path& file, const geometry::TriangleM
 void write_pvd(const std::filesystem::path& file, const std::vector<PvdEntry>& entries) {
     std::ostringstream out;
     out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"1.0\" byte_order=\"LittleEndian\">\n  <Collection>\n";
-    for (const auto& e : entries)
-        out << fmt::format("    <DataSet timestep=\"{:.9g}\" group=\"\" part=\"0\" file=\"{}\"/>\n", e.time, e.file);
+    for (const auto& e : entries) out << fmt::format("    <DataSet timestep=\"{:.9g}\" group=\"\" part=\"0\" file=\"{}\"/>\n", e.time, e.file);
     out << "  </Collection>\n</VTKFile>\n";
     write_file_atomically(file, out.str());
 }

@@ -20,7 +20,7 @@ namespace {
 
 // Format 3: the engine writes its own time step; stage reports field by field, with the
 // engine's figures by name (format 2 wrote the report struct, padding included).
-constexpr std::uint64_t checkpoint_magic = 0x74616c7573434b33ULL;  // "talusCK3"
+constexpr std::uint64_t checkpoint_magic = 0x74616c7573434b33ULL;        // "talusCK3"
 constexpr std::uint64_t checkpoint_magic_older = 0x74616c7573434b30ULL;  // "talusCK" and a digit below 3
 
 std::uint64_t fnv1a(const void* data, std::size_t n, std::uint64_t h = 1469598103934665603ULL) {
@@ -30,8 +30,10 @@ std::uint64_t fnv1a(const void* data, std::size_t n, std::uint64_t h = 146959810
 }
 
 [[noreturn]] void corrupt(const fs::path& file, const std::string& why) {
-    throw InputError(Diagnostic{file.string(), 0, 0, "", fmt::format("{}; expected a whole checkpoint: point checkpoints/latest at an older "
-                                                                     "one that is whole, or rerun from the start", why)});
+    throw InputError(Diagnostic{file.string(), 0, 0, "",
+                                fmt::format("{}; expected a whole checkpoint: point checkpoints/latest at an older "
+                                            "one that is whole, or rerun from the start",
+                                            why)});
 }
 
 /// Appends values to a checkpoint's bytes.
@@ -166,23 +168,24 @@ std::string write_checkpoint(const fs::path& dir, const scenario::Scenario& sc, 
 Checkpoint read_latest_checkpoint(const fs::path& dir) {
     std::ifstream latest(dir / "checkpoints" / "latest");
     std::string name;
-    if (!latest || !(latest >> name)) throw InputError(Diagnostic{dir.string(), 0, 0, "", "no checkpoint to resume from (checkpoints/latest is missing)"});
+    if (!latest || !(latest >> name))
+        throw InputError(Diagnostic{dir.string(), 0, 0, "", "no checkpoint to resume from (checkpoints/latest is missing)"});
     Checkpoint c;
     c.file = dir / "checkpoints" / name;
     if (!fs::exists(c.file)) corrupt(c.file, "checkpoints/latest names this file, and it does not exist");
     try {
         c.bytes = read_file(c.file);
-    } catch (const InputError&) {
-        corrupt(c.file, "cannot read the checkpoint");
-    }
+    } catch (const InputError&) { corrupt(c.file, "cannot read the checkpoint"); }
     std::uint64_t magic = 0, checksum = 0;
     if (c.bytes.size() >= 8) std::memcpy(&magic, c.bytes.data(), 8);
     if (magic >= checkpoint_magic_older && magic < checkpoint_magic)
-        corrupt(c.file, fmt::format("the checkpoint was written by an older talus (checkpoint format {}; this one reads format 3)", static_cast<char>(magic & 0xff)));
+        corrupt(c.file, fmt::format("the checkpoint was written by an older talus (checkpoint format {}; this one reads format 3)",
+                                    static_cast<char>(magic & 0xff)));
     if (magic != checkpoint_magic) corrupt(c.file, c.bytes.empty() ? "the checkpoint is empty" : "not a talus checkpoint");
     if (c.bytes.size() < 16) corrupt(c.file, "the checkpoint is truncated");
     std::memcpy(&checksum, c.bytes.data() + c.bytes.size() - 8, 8);
-    if (checksum != fnv1a(c.bytes.data(), c.bytes.size() - 8)) corrupt(c.file, "the checkpoint is truncated or corrupt (its checksum does not match its content)");
+    if (checksum != fnv1a(c.bytes.data(), c.bytes.size() - 8))
+        corrupt(c.file, "the checkpoint is truncated or corrupt (its checksum does not match its content)");
     Reader in(c, 8);
     in.pod(c.scenario_hash);
     c.scenario_file = in.str();
@@ -201,21 +204,25 @@ Checkpoint read_latest_checkpoint(const fs::path& dir) {
 
 void check_resumable(const Checkpoint& c, const scenario::Scenario& sc, int threads) {
     if (c.scenario_hash != scenario_hash(sc))
-        throw InputError(Diagnostic{sc.display_name, 0, 0, "", "the scenario changed since the checkpoint was written; resume needs the same scenario "
-                                                               "(start a new run for the changed one)"});
+        throw InputError(Diagnostic{sc.display_name, 0, 0, "",
+                                    "the scenario changed since the checkpoint was written; resume needs the same scenario "
+                                    "(start a new run for the changed one)"});
     const auto now = input_digests(sc);
     for (const auto& [file, digest] : c.inputs) {
         const auto it = std::find_if(now.begin(), now.end(), [&](const auto& e) { return e.first == file; });
         if (it == now.end() || it->second != digest)
-            throw InputError(Diagnostic{file, 0, 0, "", "changed since the checkpoint was written (its content differs, or it is gone); resume needs the "
-                                                        "inputs the run started with: restore it, or start a new run"});
+            throw InputError(Diagnostic{file, 0, 0, "",
+                                        "changed since the checkpoint was written (its content differs, or it is gone); resume needs the "
+                                        "inputs the run started with: restore it, or start a new run"});
     }
     if (now.size() != c.inputs.size())
-        throw InputError(Diagnostic{sc.display_name, 0, 0, "", "reads other input files than when the checkpoint was written; resume needs the same inputs"});
+        throw InputError(
+            Diagnostic{sc.display_name, 0, 0, "", "reads other input files than when the checkpoint was written; resume needs the same inputs"});
     if (c.threads != threads)
-        throw InputError(Diagnostic{c.file.string(), 0, 0, "threads",
-                                    fmt::format("the checkpoint was written with {} threads; resume with --threads {} (results depend on the thread count)",
-                                                c.threads, c.threads)});
+        throw InputError(
+            Diagnostic{c.file.string(), 0, 0, "threads",
+                       fmt::format("the checkpoint was written with {} threads; resume with --threads {} (results depend on the thread count)",
+                                   c.threads, c.threads)});
 }
 
 void load_checkpoint(const Checkpoint& c, const scenario::Scenario& sc, Engine& engine, Schedule& schedule, StageProgress& stages) {

@@ -52,8 +52,8 @@ struct Checkpoint {
     std::string scenario_file;
     std::int32_t threads = 0;
     std::vector<std::pair<std::string, std::uint64_t>> inputs;  // input_digests() when it was written
-    std::string bytes;     // the whole file
-    std::size_t body = 0;  // where the schedule begins
+    std::string bytes;                                          // the whole file
+    std::size_t body = 0;                                       // where the schedule begins
 };
 
 /// The scenario text's digest, and every file the scenario reads (with a dataset's sidecar

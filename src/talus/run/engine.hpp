@@ -29,7 +29,7 @@ struct ParticleView {
     const Vec3* position = nullptr;
     const Vec3* velocity = nullptr;
     const Vec3* initial_position = nullptr;
-    const Vec3* spin = nullptr;  // angular velocity [rad/s]; null where particles do not turn
+    const Vec3* spin = nullptr;   // angular velocity [rad/s]; null where particles do not turn
     const Vec3* force = nullptr;  // the force on each in the last step [N]
     const Real* mass = nullptr;
     const Real* radius = nullptr;
@@ -45,7 +45,7 @@ struct ParticleView {
 struct Field {
     std::string name;
     int components = 1;
-    bool integral = false;              // the values are in `integer` (Int32), else in `real` (Float64)
+    bool integral = false;  // the values are in `integer` (Int32), else in `real` (Float64)
     std::vector<double> real;
     std::vector<std::int32_t> integer;
 };
@@ -61,7 +61,7 @@ struct Scalar {
 struct Boundary {
     std::string name;
     std::optional<Vec3> plane_point, plane_normal;  // an infinite plane ...
-    const geometry::TriangleMesh* mesh = nullptr;    // ... or a mesh (a heightfield: the terrain)
+    const geometry::TriangleMesh* mesh = nullptr;   // ... or a mesh (a heightfield: the terrain)
     bool active = true;
     Vec3 force, moment;  // on the boundary from the particles [N], [N m] about the origin
 };
@@ -72,7 +72,7 @@ struct LineSeries {
     std::string name;
     std::vector<Vec3> ends;  // two points a line
     std::vector<Field> cell_data;
-    std::string scalars;     // the default cell array
+    std::string scalars;  // the default cell array
 };
 
 /// A table the engine adds to a run's results (bond_breaks.csv): a header line and rows.

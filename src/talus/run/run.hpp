@@ -25,7 +25,7 @@ struct RunOptions {
 
 struct RunResult {
     std::filesystem::path dir;
-    std::string stopped_by;   // "duration", "stages", "max_speed_below", "ratio_below", "time", "interrupted"
+    std::string stopped_by;  // "duration", "stages", "max_speed_below", "ratio_below", "time", "interrupted"
     double simulated_time = 0;
     long long steps = 0;
     std::string state_checksum;

@@ -31,8 +31,13 @@ namespace {
 class Runner {
 public:
     Runner(const scenario::Scenario& sc, const RunOptions& opt, io::RunDirectory dir, std::unique_ptr<Engine> engine, std::optional<Checkpoint> from)
-        : m_sc(sc), m_opt(opt), m_held(std::move(dir)), m_dir(m_held.path()), m_engine(std::move(engine)), m_scene(m_engine->scene()),
-          m_from(std::move(from)) {}
+            : m_sc(sc),
+              m_opt(opt),
+              m_held(std::move(dir)),
+              m_dir(m_held.path()),
+              m_engine(std::move(engine)),
+              m_scene(m_engine->scene()),
+              m_from(std::move(from)) {}
 
     RunResult run();
 
@@ -66,9 +71,7 @@ void Runner::write_frame() {
     ++m_sched.frame;
 }
 
-void Runner::write_checkpoint() {
-    m_last_checkpoint = run::write_checkpoint(m_dir, m_sc, *m_engine, m_sched, m_stages, m_sc.checkpoint.keep);
-}
+void Runner::write_checkpoint() { m_last_checkpoint = run::write_checkpoint(m_dir, m_sc, *m_engine, m_sched, m_stages, m_sc.checkpoint.keep); }
 
 void Runner::begin_stage(int k) {
     const scenario::StageSpec& st = m_sc.stages[static_cast<std::size_t>(k)];
@@ -109,24 +112,29 @@ void Runner::finish_stage(std::int32_t ended_by) {
     std::string figures;
     for (const Scalar& f : r.figures) figures += fmt::format(", {} {:.4g}", f.name, f.value);
     const scenario::StageSpec& st = m_sc.stages[static_cast<std::size_t>(m_stages.current)];
-    spdlog::info("stage {} \"{}\" ended by {} at t = {:.6g} s: unbalanced ratio {:.3g}, displacement mean {:.4g} m, max {:.4g} m{}", m_stages.current + 1,
-                 st.name, stage_end_name(ended_by), r.end, r.unbalanced_ratio, r.mean_displacement, r.max_displacement, figures);
+    spdlog::info("stage {} \"{}\" ended by {} at t = {:.6g} s: unbalanced ratio {:.3g}, displacement mean {:.4g} m, max {:.4g} m{}",
+                 m_stages.current + 1, st.name, stage_end_name(ended_by), r.end, r.unbalanced_ratio, r.mean_displacement, r.max_displacement,
+                 figures);
 }
 
 void Runner::write_stages_csv() const {
     fmt::memory_buffer out;
-    fmt::format_to(std::back_inserter(out), "stage,name,start_s,end_s,steps,ended_by,unbalanced_ratio,mean_displacement_m,max_displacement_m,mean_speed,max_speed");
+    fmt::format_to(std::back_inserter(out),
+                   "stage,name,start_s,end_s,steps,ended_by,unbalanced_ratio,mean_displacement_m,max_displacement_m,mean_speed,max_speed");
     if (!m_stages.done.empty())
         for (const Scalar& f : m_stages.done.front().figures) fmt::format_to(std::back_inserter(out), ",{}", f.name);
     out.push_back('\n');
     for (std::size_t k = 0; k < m_stages.done.size(); ++k) {
         const StageReport& r = m_stages.done[k];
-        fmt::format_to(std::back_inserter(out), "{},\"{}\",{:.10g},{:.10g},{},{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g}", k + 1, m_sc.stages[k].name, r.start, r.end,
-                       r.steps, stage_end_name(r.ended_by), r.unbalanced_ratio, r.mean_displacement, r.max_displacement, r.mean_speed, r.max_speed);
+        fmt::format_to(std::back_inserter(out), "{},\"{}\",{:.10g},{:.10g},{},{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g}", k + 1, m_sc.stages[k].name,
+                       r.start, r.end, r.steps, stage_end_name(r.ended_by), r.unbalanced_ratio, r.mean_displacement, r.max_displacement, r.mean_speed,
+                       r.max_speed);
         for (const Scalar& f : r.figures) {
             // Counts as integers, percentages to four places.
-            if (f.name.size() > 8 && f.name.compare(f.name.size() - 8, 8, "_percent") == 0) fmt::format_to(std::back_inserter(out), ",{:.4f}", f.value);
-            else fmt::format_to(std::back_inserter(out), ",{}", static_cast<long long>(f.value));
+            if (f.name.size() > 8 && f.name.compare(f.name.size() - 8, 8, "_percent") == 0)
+                fmt::format_to(std::back_inserter(out), ",{:.4f}", f.value);
+            else
+                fmt::format_to(std::back_inserter(out), ",{}", static_cast<long long>(f.value));
         }
         out.push_back('\n');
     }
@@ -166,9 +174,15 @@ void Runner::write_summary(const std::string& stopped_by, double wall) {
     j["energy_J"] = energy;
     Json bodies = Json::array();
     for (const auto& b : m_scene.bodies) {
-        Json bj{{"name", b.name}, {"fill", b.fill}, {"particles", b.particles}, {"region_volume_m3", b.region_volume},
-                {"particle_volume_m3", b.particle_volume}, {"porosity", b.porosity}, {"volume_from_particles_m3", b.volume_from_particles},
-                {"volume_difference", (b.volume_from_particles - b.region_volume) / b.region_volume}, {"max_overlap_ratio", b.max_overlap}};
+        Json bj{{"name", b.name},
+                {"fill", b.fill},
+                {"particles", b.particles},
+                {"region_volume_m3", b.region_volume},
+                {"particle_volume_m3", b.particle_volume},
+                {"porosity", b.porosity},
+                {"volume_from_particles_m3", b.volume_from_particles},
+                {"volume_difference", (b.volume_from_particles - b.region_volume) / b.region_volume},
+                {"max_overlap_ratio", b.max_overlap}};
         if (b.porosity_target) bj["porosity_target"] = *b.porosity_target;
         if (b.fill != "lattice") bj["removed"] = b.removed;
         if (b.fill == "deposit") {
@@ -184,9 +198,17 @@ void Runner::write_summary(const std::string& stopped_by, double wall) {
         Json stages = Json::array();
         for (std::size_t k = 0; k < m_stages.done.size(); ++k) {
             const StageReport& r = m_stages.done[k];
-            Json sj{{"name", m_sc.stages[k].name}, {"start_s", r.start}, {"end_s", r.end}, {"steps", r.steps}, {"ended_by", stage_end_name(r.ended_by)},
-                    {"equilibrium", r.ended_by == stage_equilibrium}, {"unbalanced_ratio", r.unbalanced_ratio}, {"mean_displacement_m", r.mean_displacement},
-                    {"max_displacement_m", r.max_displacement}, {"mean_speed", r.mean_speed}, {"max_speed", r.max_speed}};
+            Json sj{{"name", m_sc.stages[k].name},
+                    {"start_s", r.start},
+                    {"end_s", r.end},
+                    {"steps", r.steps},
+                    {"ended_by", stage_end_name(r.ended_by)},
+                    {"equilibrium", r.ended_by == stage_equilibrium},
+                    {"unbalanced_ratio", r.unbalanced_ratio},
+                    {"mean_displacement_m", r.mean_displacement},
+                    {"max_displacement_m", r.max_displacement},
+                    {"mean_speed", r.mean_speed},
+                    {"max_speed", r.max_speed}};
             for (const Scalar& f : r.figures) sj[f.name] = f.value;
             stages.push_back(sj);
         }
@@ -333,7 +355,8 @@ RunResult Runner::run() {
                                                   m_last_checkpoint.empty()
                                                       ? std::string("It has no checkpoint to continue from.")
                                                       : fmt::format("Its last whole checkpoint is checkpoints/{}: make room, then continue with "
-                                                                    "talus run --resume {}", m_last_checkpoint, m_dir.string())));
+                                                                    "talus run --resume {}",
+                                                                    m_last_checkpoint, m_dir.string())));
     }
     const auto n = static_cast<double>(e.particles().count);
     spdlog::info("{} steps, t = {:.6g} s, stopped by {}, {:.2f} s wall, {:.3g} particle-steps/s", e.steps(), e.time(), stopped_by, wall,
@@ -358,7 +381,9 @@ fs::path output_dir_for(const scenario::Scenario& sc, const RunOptions& opt) {
 }  // namespace
 
 std::unique_ptr<Engine> build_engine(const scenario::Scenario& sc, int threads) {
-    if (sc.simulation.method != "dem") throw InputError(sc.locate("simulation.method", fmt::format("\"{}\" is not available in this build; expected \"dem\"", sc.simulation.method)));
+    if (sc.simulation.method != "dem")
+        throw InputError(
+            sc.locate("simulation.method", fmt::format("\"{}\" is not available in this build; expected \"dem\"", sc.simulation.method)));
     return std::make_unique<dem::Engine>(sc, scenario::build_simulation(sc, threads));
 }
 

@@ -15,15 +15,15 @@ namespace talus::run {
 struct BodyReport {
     std::string name, fill;
     std::size_t particles = 0;
-    Real region_volume = 0;          // from the geometry or rasters [m3] (2D: area x unit thickness)
-    Real particle_volume = 0;        // solid volume of the particles [m3]
-    Real porosity = 0;               // measured by sampling points of the region
+    Real region_volume = 0;               // from the geometry or rasters [m3] (2D: area x unit thickness)
+    Real particle_volume = 0;             // solid volume of the particles [m3]
+    Real porosity = 0;                    // measured by sampling points of the region
     std::optional<Real> porosity_target;  // random fills
-    Real volume_from_particles = 0;  // particle_volume / (1 - porosity) [m3]
-    Real max_overlap = 0;            // largest overlap / smaller radius left by the fill
-    std::size_t removed = 0;         // deposit: particles cut away; random: jammed particles dropped
-    Real settle_time = 0;            // deposit fills: settling time [s]
-    bool settled = true;             // deposit fills: came to rest before fill.max_time
+    Real volume_from_particles = 0;       // particle_volume / (1 - porosity) [m3]
+    Real max_overlap = 0;                 // largest overlap / smaller radius left by the fill
+    std::size_t removed = 0;              // deposit: particles cut away; random: jammed particles dropped
+    Real settle_time = 0;                 // deposit fills: settling time [s]
+    bool settled = true;                  // deposit fills: came to rest before fill.max_time
 };
 
 /// What a [[monitor]] follows: one particle (by id) or the mean of a group.
@@ -44,10 +44,10 @@ struct Scene {
     std::vector<std::string> group_names;     // index = ParticleView::group
     std::vector<std::string> material_names;  // index = the "material" field
     std::vector<BodyReport> bodies;
-    std::vector<MonitorTarget> monitors;      // per [[monitor]], resolved and checked at build
+    std::vector<MonitorTarget> monitors;  // per [[monitor]], resolved and checked at build
     OutputIntervals intervals;
-    std::optional<terrain::Raster> terrain;   // the terrain grid as used (resampled), for deposit maps
-    Real critical_dt = 0;                     // the engine's stability bound on the step [s]
+    std::optional<terrain::Raster> terrain;  // the terrain grid as used (resampled), for deposit maps
+    Real critical_dt = 0;                    // the engine's stability bound on the step [s]
     bool dt_auto = true;
 };
 

@@ -46,8 +46,9 @@ Real series(Real a, Real b) { return a * b / (a + b); }
 void require_indexable(const geometry::TriangleMesh& mesh, const std::string& file, const std::string& remedy) {
     constexpr std::size_t limit = (1u << 24) - 1;
     if (mesh.triangles.size() > limit)
-        throw InputError(Diagnostic{file, 0, 0, "", fmt::format("has {} facets; a wall may have at most {}; expected fewer, e.g. through {}",
-                                                                mesh.triangles.size(), limit, remedy)});
+        throw InputError(Diagnostic{
+            file, 0, 0, "",
+            fmt::format("has {} facets; a wall may have at most {}; expected fewer, e.g. through {}", mesh.triangles.size(), limit, remedy)});
 }
 
 }  // namespace
@@ -61,9 +62,11 @@ LinearContact::Params mixed_contact(const MaterialSpec& ma, const MaterialSpec& 
     p.shear_damping = 0.5 * (ma.shear_damping + mb.shear_damping);
     p.damping_is_rate = ma.damping_is_rate;
     p.normal_mode = (ma.normal_mode == LinearContact::NormalMode::no_tension || mb.normal_mode == LinearContact::NormalMode::no_tension)
-                        ? LinearContact::NormalMode::no_tension : LinearContact::NormalMode::full;
+                        ? LinearContact::NormalMode::no_tension
+                        : LinearContact::NormalMode::full;
     p.slip_rule = (ma.slip_rule == LinearContact::SlipRule::lammps || mb.slip_rule == LinearContact::SlipRule::lammps)
-                      ? LinearContact::SlipRule::lammps : LinearContact::SlipRule::pfc;
+                      ? LinearContact::SlipRule::lammps
+                      : LinearContact::SlipRule::pfc;
     p.rolling_friction = std::min(ma.rolling_friction, mb.rolling_friction);
     return p;
 }
@@ -109,15 +112,19 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
     for (std::size_t bi = 0; bi < sc.bodies.size(); ++bi) {
         const BodySpec& b = sc.bodies[bi];
         const int mat = material_index.at(b.material), grp = group_of(b.group);
-        const auto seed = static_cast<std::uint64_t>(b.fill.jitter_seed ? b.fill.jitter_seed : sc.simulation.seed * 1000003 + static_cast<std::int64_t>(bi));
+        const auto seed =
+            static_cast<std::uint64_t>(b.fill.jitter_seed ? b.fill.jitter_seed : sc.simulation.seed * 1000003 + static_cast<std::int64_t>(bi));
         const Region& region = regions[bi];
         const MaterialSpec& material = sc.materials[static_cast<std::size_t>(mat)];
         FillResult fill;
         try {
-            if (b.fill.kind == "lattice") fill = fill_lattice(b.fill, region, seed);
-            else if (b.fill.kind == "random") fill = fill_random(b.fill, region, seed);
-            else fill = fill_deposit(b.fill, region, seed, material.density, mixed_contact(material, material),
-                                     b.fill.gravity.value_or(sc.simulation.gravity), threads);
+            if (b.fill.kind == "lattice")
+                fill = fill_lattice(b.fill, region, seed);
+            else if (b.fill.kind == "random")
+                fill = fill_random(b.fill, region, seed);
+            else
+                fill = fill_deposit(b.fill, region, seed, material.density, mixed_contact(material, material),
+                                    b.fill.gravity.value_or(sc.simulation.gravity), threads);
         } catch (const InputError& e) {  // the fills do not know where the body was given
             std::vector<Diagnostic> located;
             for (const Diagnostic& d : e.diagnostics())
@@ -125,7 +132,8 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
             throw InputError(located);
         }
         if (fill.spheres.empty())
-            throw InputError(sc.locate(fmt::format("body[{}].fill", bi), "the fill placed no particles in the region; expected a region larger than one particle"));
+            throw InputError(sc.locate(fmt::format("body[{}].fill", bi),
+                                       "the fill placed no particles in the region; expected a region larger than one particle"));
         BodyReport rep;
         rep.name = b.name;
         rep.fill = b.fill.kind;
@@ -143,18 +151,20 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
         rep.settle_time = fill.settle_time;
         rep.settled = fill.settled;
         if (b.fill.kind == "random" && fill.removed > 0)
-            spdlog::warn("body \"{}\": the packing jammed and {} particles ({:.1f} %) were dropped; the body is only a few particles thick "
-                         "for porosity {:.2f}: use smaller particles, a higher porosity or a deposit fill",
-                         b.name, fill.removed, 100.0 * static_cast<double>(fill.removed) / static_cast<double>(fill.removed + fill.spheres.size()),
-                         b.fill.porosity);
+            spdlog::warn(
+                "body \"{}\": the packing jammed and {} particles ({:.1f} %) were dropped; the body is only a few particles thick "
+                "for porosity {:.2f}: use smaller particles, a higher porosity or a deposit fill",
+                b.name, fill.removed, 100.0 * static_cast<double>(fill.removed) / static_cast<double>(fill.removed + fill.spheres.size()),
+                b.fill.porosity);
         if (b.fill.kind == "random" && std::fabs(rep.porosity - b.fill.porosity) > 0.02)
-            spdlog::warn("body \"{}\": porosity {:.3f} reached, target {:.3f} (overlaps up to {:.1f} % of a radius remain); "
-                         "random packings of {} jam near porosity {}", b.name, rep.porosity, b.fill.porosity, 100 * fill.max_overlap,
-                         dim == 3 ? "spheres" : "disks", dim == 3 ? "0.36" : "0.16");
+            spdlog::warn(
+                "body \"{}\": porosity {:.3f} reached, target {:.3f} (overlaps up to {:.1f} % of a radius remain); "
+                "random packings of {} jam near porosity {}",
+                b.name, rep.porosity, b.fill.porosity, 100 * fill.max_overlap, dim == 3 ? "spheres" : "disks", dim == 3 ? "0.36" : "0.16");
         const Real mismatch = std::fabs(rep.volume_from_particles - rep.region_volume) / rep.region_volume;
         if (mismatch > 0.02)
-            spdlog::warn("body \"{}\": particle volume / (1 - porosity) = {:.4g} m3 differs from the region's {:.4g} m3 by {:.1f} %",
-                         b.name, rep.volume_from_particles, rep.region_volume, 100 * mismatch);
+            spdlog::warn("body \"{}\": particle volume / (1 - porosity) = {:.4g} m3 differs from the region's {:.4g} m3 by {:.1f} %", b.name,
+                         rep.volume_from_particles, rep.region_volume, 100 * mismatch);
         built.scene.bodies.push_back(rep);
     }
     // Zones: parts of the bodies regrouped by where their particles' centres lie.
@@ -178,7 +188,8 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
         if (moved == 0)
             throw InputError(sc.locate(fmt::format("zone[{}].region", zi),
                                        fmt::format("no particle{} has its centre in this region, so group \"{}\" would be empty; "
-                                                   "expected a region over the bodies' particles", z.of.empty() ? "" : " of the groups in `of`", z.group)));
+                                                   "expected a region over the bodies' particles",
+                                                   z.of.empty() ? "" : " of the groups in `of`", z.group)));
     }
     for (const auto& p : sc.particles) {
         Vec3 pos = p.position;
@@ -200,9 +211,11 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
         }
         P.set_solid(i, c.radius, m.density, dim, c.fixed);
         if (!(std::isfinite(P.mass[i]) && P.mass[i] > 0 && std::isfinite(P.inertia[i]) && P.inertia[i] > 0))
-            throw InputError(sc.locate(fmt::format("material[{}].density", c.material),
-                                       fmt::format("{:g} kg/m3 gives a particle of radius {:g} m a mass of {:g} kg and a moment of inertia of {:g} kg m2; "
-                                                   "expected a density that gives finite, positive values", m.density, c.radius, P.mass[i], P.inertia[i])));
+            throw InputError(
+                sc.locate(fmt::format("material[{}].density", c.material),
+                          fmt::format("{:g} kg/m3 gives a particle of radius {:g} m a mass of {:g} kg and a moment of inertia of {:g} kg m2; "
+                                      "expected a density that gives finite, positive values",
+                                      m.density, c.radius, P.mass[i], P.inertia[i])));
         P.material[i] = c.material;
         P.group[i] = c.group;
         P.contact_class[i] = class_of(c.material, c.group);
@@ -244,10 +257,12 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
             const double cells = std::round((dem.xmax() - dem.xmin()) / *t.cell_size) * std::round((dem.ymax() - dem.ymin()) / *t.cell_size);
             const double memory = static_cast<double>(available_memory_bytes()), needed = cells * terrain::bytes_per_terrain_cell;
             if (cells > 2e9 || (memory > 0 && needed > memory))
-                throw InputError(sc.locate("terrain.cell_size", fmt::format("{:g} m would make the terrain {:.3g} cells (about {} as facets), more than {}; "
-                                                                             "expected a cell size nearer the raster's {:g} m",
-                                                                             *t.cell_size, cells, format_bytes(needed),
-                                                                             cells > 2e9 ? std::string("a grid can index") : format_bytes(memory) + " of memory available", dem.dx)));
+                throw InputError(
+                    sc.locate("terrain.cell_size",
+                              fmt::format("{:g} m would make the terrain {:.3g} cells (about {} as facets), more than {}; "
+                                          "expected a cell size nearer the raster's {:g} m",
+                                          *t.cell_size, cells, format_bytes(needed),
+                                          cells > 2e9 ? std::string("a grid can index") : format_bytes(memory) + " of memory available", dem.dx)));
             dem = terrain::resample(dem, *t.cell_size);
         }
         const int mat = material_index.at(t.material), grp = group_of(t.group);
@@ -273,8 +288,9 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
             const MaterialSpec& mb = sc.materials[static_cast<std::size_t>(class_key[static_cast<std::size_t>(b)].first)];
             if (ma.damping_is_rate != mb.damping_is_rate) {
                 throw InputError(sc.locate(fmt::format("material[{}]", class_key[static_cast<std::size_t>(b)].first),
-                                       fmt::format("damping is given as a rate in one of \"{}\" and \"{}\" and as a ratio in the other; "
-                                                   "expected the same style for materials that touch", ma.name, mb.name)));
+                                           fmt::format("damping is given as a rate in one of \"{}\" and \"{}\" and as a ratio in the other; "
+                                                       "expected the same style for materials that touch",
+                                                       ma.name, mb.name)));
             }
             LinearContact::Params p = mixed_contact(ma, mb);
             const std::string& ga = built.scene.group_names[static_cast<std::size_t>(class_key[static_cast<std::size_t>(a)].second)];
@@ -284,15 +300,22 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
                 if (c.friction) p.friction = *c.friction;
                 if (c.normal_stiffness) p.normal_stiffness = *c.normal_stiffness;
                 if (c.shear_stiffness) p.shear_stiffness = *c.shear_stiffness;
-                if (c.normal_damping) { p.normal_damping = *c.normal_damping; p.damping_is_rate = false; }
-                if (c.shear_damping) { p.shear_damping = *c.shear_damping; p.damping_is_rate = false; }
+                if (c.normal_damping) {
+                    p.normal_damping = *c.normal_damping;
+                    p.damping_is_rate = false;
+                }
+                if (c.shear_damping) {
+                    p.shear_damping = *c.shear_damping;
+                    p.damping_is_rate = false;
+                }
                 if (c.rolling_friction) p.rolling_friction = *c.rolling_friction;
             }
             if (!(std::isfinite(p.normal_stiffness) && p.normal_stiffness > 0 && std::isfinite(p.shear_stiffness)))
-                throw InputError(sc.locate(fmt::format("material[{}].normal_stiffness", class_key[static_cast<std::size_t>(a)].first),
-                                           fmt::format("the contact of \"{}\" and \"{}\" gets a normal stiffness of {:g} N/m and a shear stiffness of {:g} N/m "
-                                                       "(the two bodies' springs in series); expected stiffnesses that give finite values", ma.name, mb.name,
-                                                       p.normal_stiffness, p.shear_stiffness)));
+                throw InputError(
+                    sc.locate(fmt::format("material[{}].normal_stiffness", class_key[static_cast<std::size_t>(a)].first),
+                              fmt::format("the contact of \"{}\" and \"{}\" gets a normal stiffness of {:g} N/m and a shear stiffness of {:g} N/m "
+                                          "(the two bodies' springs in series); expected stiffnesses that give finite values",
+                                          ma.name, mb.name, p.normal_stiffness, p.shear_stiffness)));
             solver.contact_table[static_cast<std::size_t>(a * nc + b)] = p;
         }
     }
@@ -315,14 +338,21 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
             jp.tensile_strength = js.tensile_strength;
             jp.cohesion = js.cohesion;
             jp.shear_friction = js.shear_friction;
-            if (js.normal_stiffness) { jp.normal_stiffness = *js.normal_stiffness; jp.effective_modulus = 0; }
-            if (js.shear_stiffness) { jp.shear_stiffness = *js.shear_stiffness; jp.effective_modulus = 0; }
+            if (js.normal_stiffness) {
+                jp.normal_stiffness = *js.normal_stiffness;
+                jp.effective_modulus = 0;
+            }
+            if (js.shear_stiffness) {
+                jp.shear_stiffness = *js.shear_stiffness;
+                jp.effective_modulus = 0;
+            }
             if (js.friction) jp.contact_friction = *js.friction;
             solver.bond_params.push_back(jp);
         }
     built.base_bond_params = solver.bond_params;
     built.own_bond_params = sc.bonds.size();
-    for (const auto& a : sc.anchors) built.base_anchor_capacity.insert(built.base_anchor_capacity.end(), static_cast<std::size_t>(a.count * a.rows), a.capacity);
+    for (const auto& a : sc.anchors)
+        built.base_anchor_capacity.insert(built.base_anchor_capacity.end(), static_cast<std::size_t>(a.count * a.rows), a.capacity);
     // Bonds and anchors are made now, also when a stage installs them later: the time step
     // must be stable for them (the stage checks again once it has made them).
     const bool deferred = std::any_of(sc.stages.begin(), sc.stages.end(), [](const StageSpec& st) { return st.install; });
@@ -331,13 +361,16 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
     built.scene.critical_dt = solver.critical_time_step();
     built.scene.dt_auto = !sc.simulation.dt.has_value();
     if (!(std::isfinite(built.scene.critical_dt) && built.scene.critical_dt > 0))
-        throw InputError(sc.locate("simulation", fmt::format("the critical time step sqrt(m/k) of the stiffest contact is {:g} s; expected a finite, positive "
-                                                              "time step: check the materials' densities and stiffnesses", built.scene.critical_dt)));
+        throw InputError(
+            sc.locate("simulation", fmt::format("the critical time step sqrt(m/k) of the stiffest contact is {:g} s; expected a finite, positive "
+                                                "time step: check the materials' densities and stiffnesses",
+                                                built.scene.critical_dt)));
     if (sc.simulation.dt) {
         if (*sc.simulation.dt > built.scene.critical_dt) {
-            throw InputError(sc.locate("simulation.dt",
-                                       fmt::format("{:.4g} s is above the critical time step {:.4g} s (sqrt(m/k) of the stiffest contact); "
-                                                   "expected dt <= {:.4g} s, or dt = \"auto\"", *sc.simulation.dt, built.scene.critical_dt, built.scene.critical_dt)));
+            throw InputError(
+                sc.locate("simulation.dt", fmt::format("{:.4g} s is above the critical time step {:.4g} s (sqrt(m/k) of the stiffest contact); "
+                                                       "expected dt <= {:.4g} s, or dt = \"auto\"",
+                                                       *sc.simulation.dt, built.scene.critical_dt, built.scene.critical_dt)));
         }
         solver.settings.dt = *sc.simulation.dt;
     } else {

@@ -45,7 +45,7 @@ Real deposit_footprint(const Region& region) {
     const Real box_area = region.dimension() == 2 ? hi.x - lo.x : (hi.x - lo.x) * (hi.y - lo.y);
     return std::clamp(region.map_area() / box_area, 0.05, 1.0);
 }
-constexpr Real deposit_overfill = 1.3;  // rain 30 % more than a loose packing of the region holds
+constexpr Real deposit_overfill = 1.3;                                 // rain 30 % more than a loose packing of the region holds
 Real deposit_rain_porosity(int dim) { return dim == 3 ? 0.42 : 0.2; }  // a loose random packing
 
 /// Random centres where `place` accepts the particle, in the box [lo, hi].
@@ -54,8 +54,10 @@ void scatter(std::vector<Sphere>& out, const std::vector<Real>& radii, Vec3 lo, 
         throw_if_interrupted();
         for (int attempt = 0;; ++attempt) {
             if (attempt == 20000)
-                throw InputError(Diagnostic{"", 0, 0, "fill", fmt::format("found no place for a particle of radius {:.3g} m in 20000 tries; "
-                                                                          "expected a region thicker than one particle", r)});
+                throw InputError(Diagnostic{"", 0, 0, "fill",
+                                            fmt::format("found no place for a particle of radius {:.3g} m in 20000 tries; "
+                                                        "expected a region thicker than one particle",
+                                                        r)});
             Vec3 p{rng.uniform(lo.x, hi.x), dim == 2 ? 0.0 : rng.uniform(lo.y, hi.y), rng.uniform(lo.z, hi.z)};
             if (auto q = place(p, r); q && norm(*q - p) <= r) {
                 out.push_back({*q, r});
@@ -98,8 +100,8 @@ Real relax(std::vector<Sphere>& s, Vec3 lo, Vec3 hi, int dim, Real tolerance, in
             push[i] = d_i;
             worst_overlap[i] = worst;
         });
-        max_overlap = backend::reduce(backend::Host{}, s.size(), Real{0}, [&](std::size_t i) { return worst_overlap[i]; },
-                                      [](Real a, Real b) { return std::max(a, b); });
+        max_overlap = backend::reduce(
+            backend::Host{}, s.size(), Real{0}, [&](std::size_t i) { return worst_overlap[i]; }, [](Real a, Real b) { return std::max(a, b); });
         if ((scale == 1.0 && max_overlap <= tolerance) || sweep >= max_sweeps) break;
         backend::for_each(backend::Host{}, s.size(), [&](std::size_t i) {
             // Where the full push leaves the region, half of it may not.
@@ -142,8 +144,7 @@ FillResult fill_lattice(const FillSpec& f, const Region& region, std::uint64_t s
         const int nx = count(hi.x - lo.x, s), ny = dim == 2 ? 1 : count(hi.y - lo.y, s), nz = count(hi.z - lo.z, s);
         for (int k = 0; k < nz; ++k)
             for (int j = 0; j < ny; ++j)
-                for (int i = 0; i < nx; ++i)
-                    sites.push_back({lo.x + (i + 0.5) * s, dim == 2 ? 0.0 : lo.y + (j + 0.5) * s, lo.z + (k + 0.5) * s});
+                for (int i = 0; i < nx; ++i) sites.push_back({lo.x + (i + 0.5) * s, dim == 2 ? 0.0 : lo.y + (j + 0.5) * s, lo.z + (k + 0.5) * s});
     } else {
         // Hexagonal close packing (ABAB layers); in 2D a hexagonal arrangement of disks in x-z.
         const Real d = f.spacing.value_or(2 * r);
@@ -165,8 +166,7 @@ FillResult fill_lattice(const FillSpec& f, const Region& region, std::uint64_t s
                 for (int j = 0; j < ny; ++j) {
                     const Real xoff = std::fmod(xoff_layer + (j % 2) * a, d);
                     const int nx = count(hi.x - lo.x - xoff, d);
-                    for (int i = 0; i < nx; ++i)
-                        sites.push_back({lo.x + a + xoff + i * d, lo.y + a + yoff + j * dy, lo.z + a + k * layer});
+                    for (int i = 0; i < nx; ++i) sites.push_back({lo.x + a + xoff + i * d, lo.y + a + yoff + j * dy, lo.z + a + k * layer});
                 }
             }
         }
@@ -216,8 +216,7 @@ FillResult fill_random(const FillSpec& f, const Region& region, std::uint64_t se
             grid.near(a.position, [&](std::size_t j) {
                 if (j <= i || drop[j] || drop[i]) return;
                 const Sphere& b = out.spheres[j];
-                if (a.radius + b.radius - norm(a.position - b.position) > 5e-2 * std::min(a.radius, b.radius))
-                    drop[a.radius < b.radius ? i : j] = 1;
+                if (a.radius + b.radius - norm(a.position - b.position) > 5e-2 * std::min(a.radius, b.radius)) drop[a.radius < b.radius ? i : j] = 1;
             });
         }
         std::vector<Sphere> kept;
@@ -230,15 +229,16 @@ FillResult fill_random(const FillSpec& f, const Region& region, std::uint64_t se
     return out;
 }
 
-FillResult fill_deposit(const FillSpec& f, const Region& region, std::uint64_t seed, Real density,
-                        const dem::LinearContact::Params& contact, const Vec3& gravity, int threads) {
+FillResult fill_deposit(const FillSpec& f, const Region& region, std::uint64_t seed, Real density, const dem::LinearContact::Params& contact,
+                        const Vec3& gravity, int threads) {
     const int dim = region.dimension();
     Rng rng(seed);
     const Vec3 lo = region.lower(), hi = region.upper();
     // Enough rain to overfill the region at a loose random packing, in a column over its box's
     // floor: the part falling outside the body's footprint is cut away, so it is added.
     const Real box_area = dim == 2 ? hi.x - lo.x : (hi.x - lo.x) * (hi.y - lo.y);
-    std::vector<Real> radii = draw_radii(f, deposit_overfill * (1 - deposit_rain_porosity(dim)) * region.volume() / deposit_footprint(region), dim, rng);
+    std::vector<Real> radii =
+        draw_radii(f, deposit_overfill * (1 - deposit_rain_porosity(dim)) * region.volume() / deposit_footprint(region), dim, rng);
     Real solid = 0;
     for (Real r : radii) solid += geometry::ball_volume(r, dim);
     const Real rain_height = solid / (0.3 * box_area) + 4 * f.radius_max;
@@ -326,13 +326,17 @@ FillResult fill_deposit(const FillSpec& f, const Region& region, std::uint64_t s
         kept.clear();
         const dem::Particles& P = solver.particles;
         for (std::size_t i = 0; i < P.size(); ++i) {
-            if (region.contains(P.position[i])) kept.push_back({P.position[i], P.radius[i]});
-            else ++out.removed;
+            if (region.contains(P.position[i]))
+                kept.push_back({P.position[i], P.radius[i]});
+            else
+                ++out.removed;
         }
     }
     if (!out.settled)
-        spdlog::warn("deposit fill: still moving after {:.3g} s of settling (rest_speed {:.3g} m/s); the cut is made anyway, raise fill.max_time to settle further",
-                     max_time, rest_speed);
+        spdlog::warn(
+            "deposit fill: still moving after {:.3g} s of settling (rest_speed {:.3g} m/s); the cut is made anyway, raise fill.max_time to settle "
+            "further",
+            max_time, rest_speed);
     out.spheres = std::move(kept);
     return out;
 }

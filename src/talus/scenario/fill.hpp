@@ -16,10 +16,10 @@ struct Sphere {
 
 struct FillResult {
     std::vector<Sphere> spheres;
-    Real max_overlap = 0;      // largest overlap / smaller radius left between particles
-    Real settle_time = 0;      // deposit: simulated settling time [s]
-    bool settled = true;       // deposit: reached rest_speed before max_time
-    std::size_t removed = 0;   // deposit: particles cut away (outside or above the top); random: jammed ones dropped
+    Real max_overlap = 0;     // largest overlap / smaller radius left between particles
+    Real settle_time = 0;     // deposit: simulated settling time [s]
+    bool settled = true;      // deposit: reached rest_speed before max_time
+    std::size_t removed = 0;  // deposit: particles cut away (outside or above the top); random: jammed ones dropped
 };
 
 /// About how many particles the fill will make in the region, computed without making them
@@ -40,8 +40,8 @@ FillResult fill_random(const FillSpec& f, const Region& region, std::uint64_t se
 /// Fill-and-remove: particles rain into a column over the region, settle under gravity with
 /// local damping on the region's floor inside its bounding walls, and those whose centres end
 /// outside the region (or above its top) are removed.
-FillResult fill_deposit(const FillSpec& f, const Region& region, std::uint64_t seed, Real density,
-                        const dem::LinearContact::Params& contact, const Vec3& gravity, int threads);
+FillResult fill_deposit(const FillSpec& f, const Region& region, std::uint64_t seed, Real density, const dem::LinearContact::Params& contact,
+                        const Vec3& gravity, int threads);
 
 /// Porosity measured by sampling: 1 - the fraction of random points inside the region that
 /// lie inside a particle (overlaps count once; parts outside the region do not count).

@@ -36,24 +36,31 @@ Region::Region(const RegionSpec& spec, int dimension, const Locator& locate) : m
                 a.importFromWkt(grid->projection.c_str());
                 b.importFromWkt(m_polygon->projection.c_str());
                 if (!a.IsSame(&b))
-                    fail("polygon", fmt::format("\"{}\" is in another coordinate system than the rasters; expected both in {}; reproject it, e.g. ogr2ogr -t_srs",
-                                                spec.polygon.string(), a.GetName() ? a.GetName() : "the rasters' system"));
+                    fail(
+                        "polygon",
+                        fmt::format("\"{}\" is in another coordinate system than the rasters; expected both in {}; reproject it, e.g. ogr2ogr -t_srs",
+                                    spec.polygon.string(), a.GetName() ? a.GetName() : "the rasters' system"));
             }
         }
         // Map-view extent: the rasters' cell centres, cut to the polygon.
         Real xlo = -std::numeric_limits<Real>::infinity(), xhi = -xlo, ylo = xlo, yhi = xhi;
         for (const auto* r : {m_top ? &*m_top : nullptr, m_bottom ? &*m_bottom : nullptr}) {
             if (!r) continue;
-            xlo = std::max(xlo, r->x_center(0)); xhi = std::min(xhi, r->x_center(r->cols - 1));
-            ylo = std::max(ylo, r->y_center(r->rows - 1)); yhi = std::min(yhi, r->y_center(0));
+            xlo = std::max(xlo, r->x_center(0));
+            xhi = std::min(xhi, r->x_center(r->cols - 1));
+            ylo = std::max(ylo, r->y_center(r->rows - 1));
+            yhi = std::min(yhi, r->y_center(0));
         }
         if (m_polygon) {
-            xlo = std::max(xlo, m_polygon->xmin); xhi = std::min(xhi, m_polygon->xmax);
-            ylo = std::max(ylo, m_polygon->ymin); yhi = std::min(yhi, m_polygon->ymax);
+            xlo = std::max(xlo, m_polygon->xmin);
+            xhi = std::min(xhi, m_polygon->xmax);
+            ylo = std::max(ylo, m_polygon->ymin);
+            yhi = std::min(yhi, m_polygon->ymax);
         }
         if (!(xlo < xhi) || !(ylo < yhi) || (m_dim == 2 && !(ylo <= 0 && 0 <= yhi)))
-            fail(m_polygon ? "polygon" : "top", m_dim == 2 ? "the rasters and polygon do not cross the profile y = 0; expected a 2D region on the line y = 0"
-                                                           : "the polygon does not overlap the rasters; expected them to share an area");
+            fail(m_polygon ? "polygon" : "top", m_dim == 2
+                                                    ? "the rasters and polygon do not cross the profile y = 0; expected a 2D region on the line y = 0"
+                                                    : "the polygon does not overlap the rasters; expected them to share an area");
         // Nodata inside the area used is an error: the body's surfaces must be known everywhere.
         for (const auto* r : {m_top ? &*m_top : nullptr, m_bottom ? &*m_bottom : nullptr}) {
             if (!r) continue;
@@ -64,10 +71,11 @@ Region::Region(const RegionSpec& spec, int dimension, const Locator& locate) : m
                     if (!r->is_nodata(r->at(col, row))) continue;
                     if (m_polygon && !m_polygon->contains(x, y)) continue;
                     if (m_dim == 2 && std::fabs(y) > std::fabs(r->dy)) continue;
-                    throw InputError(Diagnostic{name, 0, 0, "",
-                                                fmt::format("has nodata at cell (col {}, row {}), x = {:.2f}, y = {:.2f}, inside the body's area; "
-                                                            "expected values everywhere the body lies (restrict it with region.polygon, or fill the gap)",
-                                                            col, row, x, y)});
+                    throw InputError(
+                        Diagnostic{name, 0, 0, "",
+                                   fmt::format("has nodata at cell (col {}, row {}), x = {:.2f}, y = {:.2f}, inside the body's area; "
+                                               "expected values everywhere the body lies (restrict it with region.polygon, or fill the gap)",
+                                               col, row, x, y)});
                 }
         }
         if (m_dim == 2) ylo = yhi = 0;
@@ -154,8 +162,7 @@ Real Region::slope_factor(const terrain::Raster* r, Real x, Real y) const {
 
 bool Region::contains(const Vec3& p) const {
     if (m_spec.kind == "box") {
-        return p.x >= m_lower.x && p.x <= m_upper.x && p.z >= m_lower.z && p.z <= m_upper.z &&
-               (m_dim == 2 || (p.y >= m_lower.y && p.y <= m_upper.y));
+        return p.x >= m_lower.x && p.x <= m_upper.x && p.z >= m_lower.z && p.z <= m_upper.z && (m_dim == 2 || (p.y >= m_lower.y && p.y <= m_upper.y));
     }
     if (m_spec.kind == "sphere") {
         Vec3 d = p - m_spec.center;
@@ -228,9 +235,7 @@ Real Region::volume() const {
         const Vec3 e = m_upper - m_lower;
         return m_dim == 2 ? e.x * e.z : e.x * e.y * e.z;
     }
-    if (m_spec.kind == "sphere") {
-        return geometry::ball_volume(m_spec.radius, m_dim);
-    }
+    if (m_spec.kind == "sphere") { return geometry::ball_volume(m_spec.radius, m_dim); }
     if (!m_top && !m_bottom && m_dim == 3) return m_polygon->area() * (*m_spec.zmax - *m_spec.zmin);
     // Midpoint rule over the grid's cell quads (between centres), subdivided where a polygon
     // cuts them so its boundary is followed to a quarter cell.

@@ -53,7 +53,7 @@ public:
 private:
     bool surfaces() const { return m_spec.kind == "between_surfaces" || m_spec.kind == "polygon"; }
     bool in_map(Real x, Real y) const;
-    bool map_holds(Real x, Real y, Real r) const;  // the disk of radius r around (x, y) is in the map
+    bool map_holds(Real x, Real y, Real r) const;                       // the disk of radius r around (x, y) is in the map
     Real slope_factor(const terrain::Raster* r, Real x, Real y) const;  // 1 / cos(slope)
 
     RegionSpec m_spec;

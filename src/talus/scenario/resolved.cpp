@@ -13,9 +13,13 @@ toml::array vec(const Vec3& v) { return toml::array{v.x, v.y, v.z}; }
 
 toml::table region_table(const RegionSpec& g) {
     toml::table region{{"kind", g.kind}};
-    if (g.kind == "box") { region.insert("min", vec(g.min)); region.insert("max", vec(g.max)); }
-    else if (g.kind == "sphere") { region.insert("center", vec(g.center)); region.insert("radius", g.radius); }
-    else {
+    if (g.kind == "box") {
+        region.insert("min", vec(g.min));
+        region.insert("max", vec(g.max));
+    } else if (g.kind == "sphere") {
+        region.insert("center", vec(g.center));
+        region.insert("radius", g.radius);
+    } else {
         if (!g.polygon.empty()) region.insert(g.kind == "polygon" ? "file" : "polygon", g.polygon.string());
         if (!g.top.empty()) region.insert("top", g.top.string());
         if (!g.bottom.empty()) region.insert("bottom", g.bottom.string());
@@ -40,15 +44,9 @@ void insert_shear_strength(toml::table& t, Real cohesion, Real shear_friction) {
 std::string resolved_scenario_toml(const Scenario& sc, const BuiltSimulation& built) {
     const dem::Solver& s = built.solver;
     toml::table root;
-    toml::table simulation{{"method", sc.simulation.method},
-                                          {"dimension", sc.simulation.dimension},
-                                          {"dt", s.settings.dt},
-                                          {"dt_safety", sc.simulation.dt_safety},
-                                          {"gravity", vec(s.settings.gravity)},
-                                          {"seed", sc.simulation.seed},
-                                          {"threads", s.settings.threads},
-                                          {"max_particles", sc.simulation.max_particles},
-                                          {"skin", s.settings.skin}};
+    toml::table simulation{{"method", sc.simulation.method},       {"dimension", sc.simulation.dimension},         {"dt", s.settings.dt},
+                           {"dt_safety", sc.simulation.dt_safety}, {"gravity", vec(s.settings.gravity)},           {"seed", sc.simulation.seed},
+                           {"threads", s.settings.threads},        {"max_particles", sc.simulation.max_particles}, {"skin", s.settings.skin}};
     if (sc.stages.empty()) simulation.insert("duration", sc.simulation.duration);  // staged: the stages' sum
     root.insert("simulation", simulation);
     toml::array fields;
@@ -59,7 +57,8 @@ std::string resolved_scenario_toml(const Scenario& sc, const BuiltSimulation& bu
                                       {"fields", fields},
                                       {"frames", sc.output.frames},
                                       {"overwrite", sc.output.overwrite}});
-    if (built.scene.intervals.checkpoint > 0) root.insert("checkpoint", toml::table{{"every", built.scene.intervals.checkpoint}, {"keep", sc.checkpoint.keep}});
+    if (built.scene.intervals.checkpoint > 0)
+        root.insert("checkpoint", toml::table{{"every", built.scene.intervals.checkpoint}, {"keep", sc.checkpoint.keep}});
     toml::array materials;
     for (const auto& m : sc.materials) {
         toml::table t{{"name", m.name},
@@ -87,19 +86,33 @@ std::string resolved_scenario_toml(const Scenario& sc, const BuiltSimulation& bu
             toml::table t{{"name", f.name}};
             struct Keys {
                 toml::table& t;
-                void operator()(const friction::Constant& c) const { t.insert("law", "constant"); t.insert("mu", c.value); }
+                void operator()(const friction::Constant& c) const {
+                    t.insert("law", "constant");
+                    t.insert("mu", c.value);
+                }
                 void operator()(const friction::Mizoguchi& m) const {
                     t.insert("law", "mizoguchi");
-                    t.insert("mu_p", m.mu_p); t.insert("mu_inf", m.mu_inf);
-                    t.insert("v_c", m.v_c); t.insert("sigma_c", m.sigma_c);  // bare: MPa
-                    t.insert("dc_a", m.dc_a); t.insert("dc_b", m.dc_b); t.insert("dc_c", m.dc_c); t.insert("dc_e", m.dc_e);
+                    t.insert("mu_p", m.mu_p);
+                    t.insert("mu_inf", m.mu_inf);
+                    t.insert("v_c", m.v_c);
+                    t.insert("sigma_c", m.sigma_c);  // bare: MPa
+                    t.insert("dc_a", m.dc_a);
+                    t.insert("dc_b", m.dc_b);
+                    t.insert("dc_c", m.dc_c);
+                    t.insert("dc_e", m.dc_e);
                     t.insert("cap_at_peak", m.cap_at_peak);
                 }
                 void operator()(const friction::VelocityWeakening& v) const {
-                    t.insert("law", "velocity_weakening"); t.insert("mu_s", v.mu_s); t.insert("mu_w", v.mu_w); t.insert("v_w", v.v_w);
+                    t.insert("law", "velocity_weakening");
+                    t.insert("mu_s", v.mu_s);
+                    t.insert("mu_w", v.mu_w);
+                    t.insert("v_w", v.v_w);
                 }
                 void operator()(const friction::SlipWeakening& w) const {
-                    t.insert("law", "slip_weakening"); t.insert("mu_s", w.mu_s); t.insert("mu_d", w.mu_d); t.insert("d_c", w.d_c);
+                    t.insert("law", "slip_weakening");
+                    t.insert("mu_s", w.mu_s);
+                    t.insert("mu_d", w.mu_d);
+                    t.insert("d_c", w.d_c);
                     t.insert("shape", w.exponential ? "exponential" : "linear");
                 }
             };
@@ -133,8 +146,14 @@ std::string resolved_scenario_toml(const Scenario& sc, const BuiltSimulation& bu
         toml::array walls;
         for (const auto& w : sc.walls) {
             toml::table t{{"name", w.name}, {"kind", w.kind}, {"material", w.material}, {"group", w.group}};
-            if (w.kind == "plane") { t.insert("point", vec(w.point)); t.insert("normal", vec(w.normal)); }
-            if (w.kind == "box") { t.insert("min", vec(w.min)); t.insert("max", vec(w.max)); }
+            if (w.kind == "plane") {
+                t.insert("point", vec(w.point));
+                t.insert("normal", vec(w.normal));
+            }
+            if (w.kind == "box") {
+                t.insert("min", vec(w.min));
+                t.insert("max", vec(w.max));
+            }
             if (w.kind == "mesh") t.insert("file", w.file.string());
             if (w.until < never) t.insert("until", w.until);
             walls.push_back(std::move(t));
@@ -177,8 +196,9 @@ std::string resolved_scenario_toml(const Scenario& sc, const BuiltSimulation& bu
                 if (body.fill.rest_speed > 0) fill.insert("rest_speed", body.fill.rest_speed);
                 if (body.fill.max_time > 0) fill.insert("max_time", body.fill.max_time);
             }
-            toml::table t{{"name", body.name}, {"group", body.group}, {"material", body.material}, {"region", region}, {"fill", fill},
-                          {"velocity", vec(body.velocity)}, {"fixed", body.fixed}};
+            toml::table t{{"name", body.name},  {"group", body.group}, {"material", body.material},
+                          {"region", region},   {"fill", fill},        {"velocity", vec(body.velocity)},
+                          {"fixed", body.fixed}};
             bodies.push_back(std::move(t));
         }
         root.insert("body", bodies);
@@ -219,9 +239,17 @@ std::string resolved_scenario_toml(const Scenario& sc, const BuiltSimulation& bu
     if (!sc.anchors.empty()) {
         toml::array anchors;
         for (const AnchorSpec& a : sc.anchors) {
-            toml::table t{{"name", a.name}, {"group", a.group}, {"start", vec(a.start)}, {"end", vec(a.end)}, {"count", a.count},
-                          {"rows", a.rows}, {"row_offset", vec(a.row_offset)}, {"azimuth", fmt::format("{} rad", a.azimuth)},
-                          {"inclination", fmt::format("{} rad", a.inclination)}, {"length", a.length}, {"capacity", a.capacity},
+            toml::table t{{"name", a.name},
+                          {"group", a.group},
+                          {"start", vec(a.start)},
+                          {"end", vec(a.end)},
+                          {"count", a.count},
+                          {"rows", a.rows},
+                          {"row_offset", vec(a.row_offset)},
+                          {"azimuth", fmt::format("{} rad", a.azimuth)},
+                          {"inclination", fmt::format("{} rad", a.inclination)},
+                          {"length", a.length},
+                          {"capacity", a.capacity},
                           {"stiffness", a.stiffness}};
             anchors.push_back(std::move(t));
         }
@@ -234,7 +262,9 @@ std::string resolved_scenario_toml(const Scenario& sc, const BuiltSimulation& bu
             const double dip = std::acos(std::clamp(j.normal.z, -1.0, 1.0)) * 180 / 3.14159265358979323846;
             double dd = std::atan2(j.normal.x, j.normal.y) * 180 / 3.14159265358979323846;
             if (dd < 0) dd += 360;
-            toml::table t{{"name", j.name}, {"dip_direction", fmt::format("{:.6f}/{:.6f}", dd, dip)}, {"origin", vec(j.origin)},
+            toml::table t{{"name", j.name},
+                          {"dip_direction", fmt::format("{:.6f}/{:.6f}", dd, dip)},
+                          {"origin", vec(j.origin)},
                           {"tensile_strength", j.tensile_strength}};
             if (j.spacing) t.insert("spacing", *j.spacing);
             if (!j.groups.empty()) {
@@ -253,8 +283,13 @@ std::string resolved_scenario_toml(const Scenario& sc, const BuiltSimulation& bu
     if (!sc.particles.empty()) {
         toml::array particles;
         for (const auto& p : sc.particles)
-            particles.push_back(toml::table{{"position", vec(p.position)}, {"radius", p.radius}, {"material", p.material}, {"group", p.group},
-                                            {"velocity", vec(p.velocity)}, {"angular_velocity", vec(p.angular_velocity)}, {"fixed", p.fixed}});
+            particles.push_back(toml::table{{"position", vec(p.position)},
+                                            {"radius", p.radius},
+                                            {"material", p.material},
+                                            {"group", p.group},
+                                            {"velocity", vec(p.velocity)},
+                                            {"angular_velocity", vec(p.angular_velocity)},
+                                            {"fixed", p.fixed}});
         root.insert("particle", particles);
     }
     if (!sc.stops.empty()) {
@@ -273,9 +308,14 @@ std::string resolved_scenario_toml(const Scenario& sc, const BuiltSimulation& bu
         toml::array stages;
         for (const auto& st : sc.stages) {
             const auto& k = st.strengths;
-            toml::table t{{"name", st.name}, {"duration", st.duration}, {"min_time", st.min_time}, {"install", st.install},
-                          {"reset_displacement", st.reset_displacement}, {"anchor_capacity", k.anchor_capacity},
-                          {"bond_strength", k.bond_strength}, {"friction", k.friction}};
+            toml::table t{{"name", st.name},
+                          {"duration", st.duration},
+                          {"min_time", st.min_time},
+                          {"install", st.install},
+                          {"reset_displacement", st.reset_displacement},
+                          {"anchor_capacity", k.anchor_capacity},
+                          {"bond_strength", k.bond_strength},
+                          {"friction", k.friction}};
             if (st.ratio_below) t.insert("ratio_below", *st.ratio_below);
             if (!st.remove_walls.empty()) {
                 toml::array walls;
@@ -289,8 +329,10 @@ std::string resolved_scenario_toml(const Scenario& sc, const BuiltSimulation& bu
                 toml::array contacts;
                 for (const auto& c : k.contacts) {
                     toml::table pair{{"groups", toml::array{c.group_a, c.group_b}}};
-                    if (c.friction_law) pair.insert("friction", *c.friction_law);
-                    else pair.insert("friction", c.friction);
+                    if (c.friction_law)
+                        pair.insert("friction", *c.friction_law);
+                    else
+                        pair.insert("friction", c.friction);
                     contacts.push_back(std::move(pair));
                 }
                 t.insert("contacts", contacts);

@@ -22,8 +22,8 @@ namespace fs = std::filesystem;
 using dem::LinearContact;
 
 const std::vector<std::string>& known_frame_fields() {
-    static const std::vector<std::string> f{"velocity", "displacement", "group", "id", "radius", "angular_velocity",
-                                            "force", "speed", "path_length", "material", "friction", "normal_stress"};
+    static const std::vector<std::string> f{"velocity", "displacement", "group",       "id",       "radius",   "angular_velocity",
+                                            "force",    "speed",        "path_length", "material", "friction", "normal_stress"};
     return f;
 }
 const std::vector<std::string>& known_monitor_fields() {
@@ -72,8 +72,8 @@ const MaterialSpec* Scenario::material(const std::string& name) const {
 
 namespace {
 
-const std::vector<std::string> top_level{"simulation", "output", "material", "contact", "friction_law", "terrain", "wall",
-                                         "body", "zone", "particle", "bond", "joint_set", "anchor", "monitor", "stop", "stage", "checkpoint", "deposit"};
+const std::vector<std::string> top_level{"simulation", "output", "material",  "contact", "friction_law", "terrain", "wall",  "body",       "zone",
+                                         "particle",   "bond",   "joint_set", "anchor",  "monitor",      "stop",    "stage", "checkpoint", "deposit"};
 
 /// Runs f(reader, index) for each table of an array of tables [[name]].
 template <class F>
@@ -98,18 +98,25 @@ void for_each_table(const toml::table& root, std::string_view name, Diagnostics&
 
 void parse_simulation(TableReader& r, SimulationSpec& s, bool staged) {
     s.method = r.choice("method", {"dem", "sph"}, false).value_or("dem");
-    if (s.method == "sph") r.diagnostics().error(r.where("method"), r.key_path("method"), "\"sph\" is not available yet in this build; expected \"dem\"");
+    if (s.method == "sph")
+        r.diagnostics().error(r.where("method"), r.key_path("method"), "\"sph\" is not available yet in this build; expected \"dem\"");
     if (auto d = r.integer("dimension", false)) {
-        if (*d != 2 && *d != 3) r.diagnostics().error(r.where("dimension"), r.key_path("dimension"), fmt::format("{} is not a dimension; expected 3, or 2 (disks in the x-z plane)", *d));
-        else s.dimension = static_cast<int>(*d);
+        if (*d != 2 && *d != 3)
+            r.diagnostics().error(r.where("dimension"), r.key_path("dimension"),
+                                  fmt::format("{} is not a dimension; expected 3, or 2 (disks in the x-z plane)", *d));
+        else
+            s.dimension = static_cast<int>(*d);
     }
     if (staged && r.has("duration"))
         r.diagnostics().error(r.where("duration"), r.key_path("duration"),
                               "is given together with [[stage]] tables; a staged run lasts as long as its stages: expected no simulation.duration");
-    else if (!staged) s.duration = r.quantity("duration", Dimension::time, true, positive("a duration > 0")).value_or(0);
+    else if (!staged)
+        s.duration = r.quantity("duration", Dimension::time, true, positive("a duration > 0")).value_or(0);
     if (const toml::node* n = r.node("dt")) {
-        if (n->value<std::string>() == std::optional<std::string>("auto")) s.dt.reset();
-        else s.dt = r.quantity("dt", Dimension::time, false, positive("a time step > 0, or \"auto\""));
+        if (n->value<std::string>() == std::optional<std::string>("auto"))
+            s.dt.reset();
+        else
+            s.dt = r.quantity("dt", Dimension::time, false, positive("a time step > 0, or \"auto\""));
         s.dt_line = static_cast<int>(n->source().begin.line);
         s.dt_column = static_cast<int>(n->source().begin.column);
     }
@@ -132,10 +139,12 @@ void parse_output(TableReader& r, OutputSpec& o) {
         const auto& known = known_frame_fields();
         for (const auto& name : *f) {
             if (name == "stress") {
-                r.diagnostics().error(r.where("fields"), r.key_path("fields"),
-                                      fmt::format("\"stress\" (the stress tensor) is not available yet in this build; {}", known_names_hint(name, known)));
+                r.diagnostics().error(
+                    r.where("fields"), r.key_path("fields"),
+                    fmt::format("\"stress\" (the stress tensor) is not available yet in this build; {}", known_names_hint(name, known)));
             } else if (std::find(known.begin(), known.end(), name) == known.end()) {
-                r.diagnostics().error(r.where("fields"), r.key_path("fields"), fmt::format("unknown field \"{}\"; {}", name, known_names_hint(name, known)));
+                r.diagnostics().error(r.where("fields"), r.key_path("fields"),
+                                      fmt::format("unknown field \"{}\"; {}", name, known_names_hint(name, known)));
             }
         }
         o.fields = *f;
@@ -149,19 +158,24 @@ LinearContact::NormalMode parse_normal_mode(TableReader& r) {
 }
 
 /// Damping from a ratio, a LAMMPS-style rate, or a restitution coefficient (one of the three).
-void parse_damping(TableReader& r, std::string_view ratio_key, std::string_view rate_key, std::string_view e_key,
-                   LinearContact::NormalMode mode, Real& value, bool& is_rate) {
+void parse_damping(TableReader& r, std::string_view ratio_key, std::string_view rate_key, std::string_view e_key, LinearContact::NormalMode mode,
+                   Real& value, bool& is_rate) {
     const auto ratio = r.quantity(ratio_key, Dimension::dimensionless, false, {0.0, 1.0, false, "a damping ratio in [0, 1) (fraction of critical)"});
     const auto rate = r.quantity(rate_key, Dimension::rate, false, non_negative("a damping rate >= 0 [1/s]"));
     const auto e = r.quantity(e_key, Dimension::dimensionless, false, {0.0, 1.0, true, "a restitution coefficient in (0, 1]"});
     const int given = (ratio ? 1 : 0) + (rate ? 1 : 0) + (e ? 1 : 0);
     if (given > 1) {
-        r.diagnostics().error(r.where(ratio_key), r.key_path(ratio_key),
-                              fmt::format("give only one of {}, {} and {}", ratio_key, rate_key, e_key));
+        r.diagnostics().error(r.where(ratio_key), r.key_path(ratio_key), fmt::format("give only one of {}, {} and {}", ratio_key, rate_key, e_key));
         return;
     }
-    if (ratio) { value = *ratio; is_rate = false; }
-    if (rate) { value = *rate; is_rate = true; }
+    if (ratio) {
+        value = *ratio;
+        is_rate = false;
+    }
+    if (rate) {
+        value = *rate;
+        is_rate = true;
+    }
     if (e) {
         const Real beta = dem::damping_from_restitution(*e, mode);
         if (beta < 0) {
@@ -185,13 +199,18 @@ void parse_material(TableReader& r, MaterialSpec& m) {
     const auto ks = r.quantity("shear_stiffness", Dimension::stiffness, false, positive("a stiffness > 0"));
     const auto ckn = r.quantity("contact_normal_stiffness", Dimension::stiffness, false, positive("a stiffness > 0"));
     const auto cks = r.quantity("contact_shear_stiffness", Dimension::stiffness, false, positive("a stiffness > 0"));
-    if (kn && ckn) r.diagnostics().error(r.where("contact_normal_stiffness"), r.key_path("contact_normal_stiffness"), "give normal_stiffness or contact_normal_stiffness, not both");
+    if (kn && ckn)
+        r.diagnostics().error(r.where("contact_normal_stiffness"), r.key_path("contact_normal_stiffness"),
+                              "give normal_stiffness or contact_normal_stiffness, not both");
     if (!kn && !ckn && !r.has("normal_stiffness") && !r.has("contact_normal_stiffness"))
-        r.diagnostics().error(r.where(), r.key_path("normal_stiffness"), "missing; expected a stiffness like \"1e8 N/m\" (per body; the contact takes the two in series)");
+        r.diagnostics().error(r.where(), r.key_path("normal_stiffness"),
+                              "missing; expected a stiffness like \"1e8 N/m\" (per body; the contact takes the two in series)");
     // Equal bodies in series give half the body stiffness; a contact value is stored doubled.
     m.normal_stiffness = kn ? *kn : (ckn ? 2 * *ckn : 0);
-    if (ks || cks) m.shear_stiffness = ks ? *ks : 2 * *cks;
-    else m.shear_stiffness = m.normal_stiffness;
+    if (ks || cks)
+        m.shear_stiffness = ks ? *ks : 2 * *cks;
+    else
+        m.shear_stiffness = m.normal_stiffness;
     m.friction = r.quantity_or("friction", Dimension::dimensionless, 0.5, non_negative("a friction coefficient >= 0"));
     m.normal_mode = parse_normal_mode(r);
     bool is_rate_n = false, is_rate_t = false;
@@ -217,7 +236,8 @@ void parse_region(TableReader& r, RegionSpec& g, const Scenario& sc) {
     auto file = [&](std::string_view key, bool required, std::filesystem::path& out) {
         if (auto f = r.string(key, required)) {
             out = sc.resolve(*f);
-            if (!fs::exists(out)) r.diagnostics().error(r.where(key), r.key_path(key), fmt::format("\"{}\" does not exist (looked for {})", *f, out.string()));
+            if (!fs::exists(out))
+                r.diagnostics().error(r.where(key), r.key_path(key), fmt::format("\"{}\" does not exist (looked for {})", *f, out.string()));
         }
     };
     if (g.kind == "box") {
@@ -243,7 +263,8 @@ void parse_region(TableReader& r, RegionSpec& g, const Scenario& sc) {
         if (g.bottom.empty() == !g.zmin.has_value())
             r.diagnostics().error(r.where(), r.key_path("zmin"), "a polygon region needs its floor as zmin or as a raster `bottom` (one of the two)");
         if (g.zmin && g.zmax && *g.zmax <= *g.zmin)
-            r.diagnostics().error(r.where("zmax"), r.key_path("zmax"), fmt::format("{} is not above zmin {}; expected zmax > zmin", *g.zmax, *g.zmin));
+            r.diagnostics().error(r.where("zmax"), r.key_path("zmax"),
+                                  fmt::format("{} is not above zmin {}; expected zmax > zmin", *g.zmax, *g.zmin));
     }
     for (const char* k : {"min", "max", "center", "radius", "top", "bottom", "polygon", "file", "zmin", "zmax"}) r.node(k);
     r.check_unknown();
@@ -269,12 +290,14 @@ void parse_fill(TableReader& r, FillSpec& f) {
     if (f.kind == "lattice" && f.radius <= 0 && !r.has("radius"))
         r.diagnostics().error(r.where(), r.key_path("radius"), "missing; a lattice fill needs a particle radius");
     if (f.kind == "lattice" && f.spacing && *f.spacing < 2 * f.radius)
-        r.diagnostics().error(r.where("spacing"), r.key_path("spacing"), fmt::format("{} is less than the diameter {}; expected a spacing >= 2 x radius", *f.spacing, 2 * f.radius));
+        r.diagnostics().error(r.where("spacing"), r.key_path("spacing"),
+                              fmt::format("{} is less than the diameter {}; expected a spacing >= 2 x radius", *f.spacing, 2 * f.radius));
     if (f.kind == "random" || f.kind == "deposit") {
         if (f.radius_min <= 0 && f.radius > 0) f.radius_min = f.radius_max = f.radius;
         if (f.radius_max <= 0) f.radius_max = f.radius_min;
         if (f.radius_min <= 0)
-            r.diagnostics().error(r.where(), r.key_path("radius_min"), fmt::format("missing; a {} fill needs radius_min and radius_max (or radius)", f.kind));
+            r.diagnostics().error(r.where(), r.key_path("radius_min"),
+                                  fmt::format("missing; a {} fill needs radius_min and radius_max (or radius)", f.kind));
         else if (f.radius_max < f.radius_min)
             r.diagnostics().error(r.where("radius_max"), r.key_path("radius_max"), "is below radius_min; expected radius_max >= radius_min");
     }
@@ -291,9 +314,14 @@ void parse_bond_strength(TableReader& r, Real& tensile, Real& cohesion, Real& sh
     if (shear && (c || phi))
         r.diagnostics().error(r.where("shear_strength"), r.key_path("shear_strength"),
                               "given together with cohesion / friction_angle; expected a shear strength or a cohesion with a friction angle");
-    else if (shear) cohesion = *shear;
-    else if (c) { cohesion = *c; shear_friction = std::tan(phi.value_or(0)); }
-    else r.diagnostics().error(r.where(), r.key_path("shear_strength"), "missing; expected shear_strength (PFC's bond strength), or cohesion and friction_angle");
+    else if (shear)
+        cohesion = *shear;
+    else if (c) {
+        cohesion = *c;
+        shear_friction = std::tan(phi.value_or(0));
+    } else
+        r.diagnostics().error(r.where(), r.key_path("shear_strength"),
+                              "missing; expected shear_strength (PFC's bond strength), or cohesion and friction_angle");
 }
 
 }  // namespace
@@ -345,7 +373,8 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
         TerrainSpec t;
         if (auto f = r->string("file", true)) {
             t.file = sc.resolve(*f);
-            if (!fs::exists(t.file)) d.error(r->where("file"), r->key_path("file"), fmt::format("\"{}\" does not exist (looked for {})", *f, t.file.string()));
+            if (!fs::exists(t.file))
+                d.error(r->where("file"), r->key_path("file"), fmt::format("\"{}\" does not exist (looked for {})", *f, t.file.string()));
         }
         t.material = r->string("material", true).value_or("");
         t.group = r->string("group", false).value_or("terrain");
@@ -358,13 +387,17 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
         f.line = static_cast<int>(r.where().begin.line);
         f.name = r.string("name", false).value_or(fmt::format("law{}", i));
         for (const auto& other : sc.friction_laws)
-            if (other.name == f.name) d.error(r.where("name"), r.key_path("name"), fmt::format("friction law \"{}\" is defined twice (first on line {})", f.name, other.line));
-        const auto kind = r.choice("law", {"constant", "mizoguchi", "velocity_weakening", "slip_weakening", "yigong", "yigong_full"}, true).value_or("constant");
+            if (other.name == f.name)
+                d.error(r.where("name"), r.key_path("name"),
+                        fmt::format("friction law \"{}\" is defined twice (first on line {})", f.name, other.line));
+        const auto kind =
+            r.choice("law", {"constant", "mizoguchi", "velocity_weakening", "slip_weakening", "yigong", "yigong_full"}, true).value_or("constant");
         auto coefficient = [&](std::string_view key, double fallback) {
             return r.quantity_or(key, Dimension::dimensionless, fallback, non_negative("a friction coefficient >= 0"));
         };
         if (kind == "constant") {
-            f.model.law = friction::Constant{r.quantity("mu", Dimension::dimensionless, true, non_negative("a friction coefficient >= 0")).value_or(0)};
+            f.model.law =
+                friction::Constant{r.quantity("mu", Dimension::dimensionless, true, non_negative("a friction coefficient >= 0")).value_or(0)};
         } else if (kind == "mizoguchi" || kind == "yigong" || kind == "yigong_full") {
             // The presets are starting points: any constant may be overridden.
             friction::FrictionLaw base;
@@ -376,7 +409,9 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
             // sigma_c with a unit is converted; a bare number is in MPa, as the seed fitted it.
             if (const toml::node* n = r.node("sigma_c"); n && n->is_number()) {
                 m.sigma_c = n->value<double>().value_or(m.sigma_c);
-                if (m.sigma_c < 0) d.error(n->source(), r.key_path("sigma_c"), fmt::format("{} is negative; expected a stress >= 0 in MPa (0: no stress term)", m.sigma_c));
+                if (m.sigma_c < 0)
+                    d.error(n->source(), r.key_path("sigma_c"),
+                            fmt::format("{} is negative; expected a stress >= 0 in MPa (0: no stress term)", m.sigma_c));
             } else if (n) {
                 m.sigma_c = r.quantity("sigma_c", Dimension::stress, false, non_negative("a stress >= 0 (0: no stress term)")).value_or(0) * 1e-6;
             }
@@ -405,9 +440,11 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
         const auto monotonic = r.boolean("monotonic", false);
         const auto distance = r.choice("distance", {"displacement", "path"}, false);
         if (f.model.mode == friction::Model::Mode::contact && monotonic)
-            d.error(r.where("monotonic"), r.key_path("monotonic"), "applies to mode = \"particle\" only; expected no monotonic with mode = \"contact\" (a contact's law follows its own slip)");
+            d.error(r.where("monotonic"), r.key_path("monotonic"),
+                    "applies to mode = \"particle\" only; expected no monotonic with mode = \"contact\" (a contact's law follows its own slip)");
         if (f.model.mode == friction::Model::Mode::contact && distance)
-            d.error(r.where("distance"), r.key_path("distance"), "applies to mode = \"particle\" only; expected no distance with mode = \"contact\" (a contact uses its accumulated slip)");
+            d.error(r.where("distance"), r.key_path("distance"),
+                    "applies to mode = \"particle\" only; expected no distance with mode = \"contact\" (a contact uses its accumulated slip)");
         f.model.monotonic = monotonic.value_or(false);
         f.model.path_length = distance.value_or("displacement") == "path";
         r.check_unknown();
@@ -444,8 +481,10 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
         if (w.kind == "plane") {
             w.point = r.vec3("point", Dimension::length, true).value_or(Vec3{});
             w.normal = r.vec3("normal", Dimension::dimensionless, true).value_or(Vec3{0, 0, 1});
-            if (norm(w.normal) == 0) d.error(r.where("normal"), r.key_path("normal"), "is the zero vector; expected a direction pointing to the particles' side");
-            else w.normal = normalized(w.normal);
+            if (norm(w.normal) == 0)
+                d.error(r.where("normal"), r.key_path("normal"), "is the zero vector; expected a direction pointing to the particles' side");
+            else
+                w.normal = normalized(w.normal);
         } else if (w.kind == "box") {
             w.min = r.vec3("min", Dimension::length, true).value_or(Vec3{});
             w.max = r.vec3("max", Dimension::length, true).value_or(Vec3{});
@@ -454,10 +493,15 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
         } else if (w.kind == "mesh") {
             if (auto f = r.string("file", true)) {
                 w.file = sc.resolve(*f);
-                if (!fs::exists(w.file)) d.error(r.where("file"), r.key_path("file"), fmt::format("\"{}\" does not exist (looked for {})", *f, w.file.string()));
+                if (!fs::exists(w.file))
+                    d.error(r.where("file"), r.key_path("file"), fmt::format("\"{}\" does not exist (looked for {})", *f, w.file.string()));
             }
         }
-        r.node("point"); r.node("normal"); r.node("min"); r.node("max"); r.node("file");
+        r.node("point");
+        r.node("normal");
+        r.node("min");
+        r.node("max");
+        r.node("file");
         r.check_unknown();
         sc.walls.push_back(w);
     });
@@ -533,14 +577,16 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
         for (const auto& f : sc.friction_laws) names.push_back(f.name);
         const auto at = std::find(names.begin(), names.end(), name);
         if (at == names.end())
-            d.error(r.where(key), r.key_path(key), fmt::format("\"{}\" is not a number or a [[friction_law]] name; {}", name,
-                                                               names.empty() ? std::string("the scenario defines no [[friction_law]]") : known_names_hint(name, names)));
+            d.error(r.where(key), r.key_path(key),
+                    fmt::format("\"{}\" is not a number or a [[friction_law]] name; {}", name,
+                                names.empty() ? std::string("the scenario defines no [[friction_law]]") : known_names_hint(name, names)));
         return {name, at == names.end() ? -1 : static_cast<std::int32_t>(at - names.begin())};
     };
     for_each_table(root, "contact", d, [&](TableReader& r, std::size_t) {
         ContactSpec c;
         if (auto gs = r.strings("groups", true)) {
-            if (gs->size() != 2) d.error(r.where("groups"), r.key_path("groups"), fmt::format("has {} names; expected two groups [\"a\", \"b\"]", gs->size()));
+            if (gs->size() != 2)
+                d.error(r.where("groups"), r.key_path("groups"), fmt::format("has {} names; expected two groups [\"a\", \"b\"]", gs->size()));
             else {
                 c.group_a = (*gs)[0];
                 c.group_b = (*gs)[1];
@@ -549,8 +595,10 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
             }
         }
         c.line = static_cast<int>(r.where().begin.line);
-        if (is_law_name(r.node("friction"))) std::tie(c.friction_law, c.friction_model) = law_named(r, "friction");
-        else c.friction = r.quantity("friction", Dimension::dimensionless, false, non_negative("a friction coefficient >= 0"));
+        if (is_law_name(r.node("friction")))
+            std::tie(c.friction_law, c.friction_model) = law_named(r, "friction");
+        else
+            c.friction = r.quantity("friction", Dimension::dimensionless, false, non_negative("a friction coefficient >= 0"));
         c.normal_stiffness = r.quantity("normal_stiffness", Dimension::stiffness, false, positive("a contact stiffness > 0"));
         c.shear_stiffness = r.quantity("shear_stiffness", Dimension::stiffness, false, positive("a contact stiffness > 0"));
         c.normal_damping = r.quantity("normal_damping", Dimension::dimensionless, false, {0.0, 1.0, false, "a damping ratio in [0, 1)"});
@@ -564,7 +612,9 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
         BondSpec b;
         b.line = static_cast<int>(r.where().begin.line);
         if (auto gs = r.strings("groups", true)) {
-            if (gs->empty() || gs->size() > 2) d.error(r.where("groups"), r.key_path("groups"), fmt::format("has {} names; expected [\"group\"] (bonds within it) or [\"a\", \"b\"] (between two)", gs->size()));
+            if (gs->empty() || gs->size() > 2)
+                d.error(r.where("groups"), r.key_path("groups"),
+                        fmt::format("has {} names; expected [\"group\"] (bonds within it) or [\"a\", \"b\"] (between two)", gs->size()));
             else {
                 b.group_a = (*gs)[0];
                 b.group_b = gs->size() == 2 ? (*gs)[1] : (*gs)[0];
@@ -580,10 +630,16 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
         const auto modulus = r.quantity("effective_modulus", Dimension::stress, false, positive("a modulus > 0"));
         p.stiffness_ratio = r.quantity_or("stiffness_ratio", Dimension::dimensionless, 1, positive("a ratio k_n / k_s > 0"));
         if (modulus && (kn || ks))
-            d.error(r.where("effective_modulus"), r.key_path("effective_modulus"), "given together with normal_stiffness / shear_stiffness; expected one of the two ways");
-        else if (modulus) p.effective_modulus = *modulus;
-        else if (kn && ks) { p.normal_stiffness = *kn; p.shear_stiffness = *ks; }
-        else d.error(r.where(), r.key_path("normal_stiffness"), "missing; a bond needs normal_stiffness and shear_stiffness (per area, Pa/m), or effective_modulus with stiffness_ratio");
+            d.error(r.where("effective_modulus"), r.key_path("effective_modulus"),
+                    "given together with normal_stiffness / shear_stiffness; expected one of the two ways");
+        else if (modulus)
+            p.effective_modulus = *modulus;
+        else if (kn && ks) {
+            p.normal_stiffness = *kn;
+            p.shear_stiffness = *ks;
+        } else
+            d.error(r.where(), r.key_path("normal_stiffness"),
+                    "missing; a bond needs normal_stiffness and shear_stiffness (per area, Pa/m), or effective_modulus with stiffness_ratio");
         parse_bond_strength(r, p.tensile_strength, p.cohesion, p.shear_friction);
         r.check_unknown();
         sc.bonds.push_back(b);
@@ -595,11 +651,14 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
         j.name = r.string("name", false).value_or(fmt::format("joint{}", i));
         const auto sd = r.string("strike_dip", false), dd = r.string("dip_direction", false);
         if (sd.has_value() == dd.has_value()) {
-            d.error(r.where(), r.key_path("strike_dip"), "expected the attitude as strike_dip = \"N45E/15E\" or dip_direction = \"135/15\" (one of the two)");
+            d.error(r.where(), r.key_path("strike_dip"),
+                    "expected the attitude as strike_dip = \"N45E/15E\" or dip_direction = \"135/15\" (one of the two)");
         } else {
             const auto a = sd ? geometry::parse_strike_dip(*sd) : geometry::parse_dip_direction(*dd);
-            if (!a.value) d.error(r.where(sd ? "strike_dip" : "dip_direction"), r.key_path(sd ? "strike_dip" : "dip_direction"), a.error);
-            else j.normal = geometry::plane_normal(*a.value);
+            if (!a.value)
+                d.error(r.where(sd ? "strike_dip" : "dip_direction"), r.key_path(sd ? "strike_dip" : "dip_direction"), a.error);
+            else
+                j.normal = geometry::plane_normal(*a.value);
         }
         j.origin = r.vec3("origin", Dimension::length, false).value_or(Vec3{});
         j.spacing = r.quantity("spacing", Dimension::length, false, positive("a spacing > 0"));
@@ -613,7 +672,8 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
         sc.joint_sets.push_back(j);
     });
     if (!sc.joint_sets.empty() && sc.bonds.empty())
-        d.error(root.get("joint_set")->source(), "joint_set", "joint sets weaken bonds, and the scenario has no [[bond]]; expected [[bond]] tables too");
+        d.error(root.get("joint_set")->source(), "joint_set",
+                "joint sets weaken bonds, and the scenario has no [[bond]]; expected [[bond]] tables too");
 
     for_each_table(root, "anchor", d, [&](TableReader& r, std::size_t i) {
         AnchorSpec a;
@@ -627,7 +687,9 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
         a.rows = static_cast<int>(r.integer("rows", false, {1.0, 1e6, false, "a count >= 1"}).value_or(1));
         a.row_offset = r.vec3("row_offset", Dimension::length, a.rows > 1).value_or(Vec3{});
         a.azimuth = r.quantity("azimuth", Dimension::angle, true).value_or(0);
-        a.inclination = r.quantity("inclination", Dimension::angle, true, {-1.5707964, 1.5707964, false, "an angle between -90 and 90 deg below horizontal"}).value_or(0);
+        a.inclination =
+            r.quantity("inclination", Dimension::angle, true, {-1.5707964, 1.5707964, false, "an angle between -90 and 90 deg below horizontal"})
+                .value_or(0);
         a.length = r.quantity("length", Dimension::length, true, positive("a length > 0")).value_or(1);
         a.capacity = r.quantity("capacity", Dimension::force, true, positive("a force > 0")).value_or(1);
         a.stiffness = r.quantity("stiffness", Dimension::stiffness, true, positive("a stiffness > 0")).value_or(1);
@@ -640,7 +702,8 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
         m.name = r.string("name", false).value_or(fmt::format("monitor{}", i));
         for (char ch : m.name)
             if (!(std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '-')) {
-                d.error(r.where("name"), r.key_path("name"), fmt::format("\"{}\" is not usable in a file name; expected letters, digits, '_' or '-'", m.name));
+                d.error(r.where("name"), r.key_path("name"),
+                        fmt::format("\"{}\" is not usable in a file name; expected letters, digits, '_' or '-'", m.name));
                 break;
             }
         if (auto t = r.table("target", true)) {
@@ -650,14 +713,14 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
             if (m.group) check_group(*t, "group", *m.group);
             if (!m.id && !m.near && !m.group)
                 d.error(t->where(), t->key_path("id"), "empty target; expected { id = N }, { near = [x, y, z] } or { group = \"name\" }");
-            if (m.id && (m.near || m.group))
-                d.error(t->where("id"), t->key_path("id"), "an id target cannot also have near or group");
+            if (m.id && (m.near || m.group)) d.error(t->where("id"), t->key_path("id"), "an id target cannot also have near or group");
             t->check_unknown();
         }
         m.fields = r.strings("fields", false).value_or(std::vector<std::string>{"position", "velocity", "displacement", "angular_velocity", "force"});
         for (const auto& f : m.fields)
             if (std::find(known_monitor_fields().begin(), known_monitor_fields().end(), f) == known_monitor_fields().end())
-                d.error(r.where("fields"), r.key_path("fields"), fmt::format("unknown or not yet available monitor field \"{}\"; {}", f, known_names_hint(f, known_monitor_fields())));
+                d.error(r.where("fields"), r.key_path("fields"),
+                        fmt::format("unknown or not yet available monitor field \"{}\"; {}", f, known_names_hint(f, known_monitor_fields())));
         m.every = r.quantity_or("every", Dimension::time, 0, positive("an interval > 0"));
         r.check_unknown();
         sc.monitors.push_back(m);
@@ -696,7 +759,8 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
                     std::vector<std::string> names;
                     for (const auto& w : sc.walls) names.push_back(w.name);
                     d.error(r.where("remove_walls"), r.key_path("remove_walls"),
-                            fmt::format("no [[wall]] named \"{}\"; the walls are: {}", name, names.empty() ? std::string("none") : fmt::format("{}", fmt::join(names, ", "))));
+                            fmt::format("no [[wall]] named \"{}\"; the walls are: {}", name,
+                                        names.empty() ? std::string("none") : fmt::format("{}", fmt::join(names, ", "))));
                 }
             }
             st.remove_walls = *walls;
@@ -709,17 +773,26 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
         k.friction = r.quantity_or("friction", Dimension::dimensionless, 1, non_negative("a factor >= 0 on the friction coefficients"));
         k.joint_friction = r.quantity("joint_friction", Dimension::dimensionless, false, non_negative("a friction coefficient >= 0"));
         if (k.joint_friction && sc.joint_sets.empty())
-            d.error(r.where("joint_friction"), r.key_path("joint_friction"), "is given, and the scenario has no [[joint_set]]; expected joint sets to apply it to");
+            d.error(r.where("joint_friction"), r.key_path("joint_friction"),
+                    "is given, and the scenario has no [[joint_set]]; expected joint sets to apply it to");
         if (const toml::node* n = r.node("contacts")) {
             const toml::array* a = n->as_array();
-            if (!a) d.error(n->source(), r.key_path("contacts"), "expected an array of tables, e.g. [{ groups = [\"slab\", \"terrain\"], friction = 0.1 }]");
+            if (!a)
+                d.error(n->source(), r.key_path("contacts"),
+                        "expected an array of tables, e.g. [{ groups = [\"slab\", \"terrain\"], friction = 0.1 }]");
             for (std::size_t c = 0; a && c < a->size(); ++c) {
                 const toml::table* t = a->get(c)->as_table();
-                if (!t) { d.error(a->get(c)->source(), fmt::format("{}[{}]", r.key_path("contacts"), c), "expected a table { groups = [\"a\", \"b\"], friction = ... }"); continue; }
+                if (!t) {
+                    d.error(a->get(c)->source(), fmt::format("{}[{}]", r.key_path("contacts"), c),
+                            "expected a table { groups = [\"a\", \"b\"], friction = ... }");
+                    continue;
+                }
                 TableReader cr(*t, fmt::format("{}[{}]", r.key_path("contacts"), c), d);
                 StrengthScaling::Pair pair;
                 if (auto gs = cr.strings("groups", true)) {
-                    if (gs->size() != 2) d.error(cr.where("groups"), cr.key_path("groups"), fmt::format("has {} names; expected two groups [\"a\", \"b\"]", gs->size()));
+                    if (gs->size() != 2)
+                        d.error(cr.where("groups"), cr.key_path("groups"),
+                                fmt::format("has {} names; expected two groups [\"a\", \"b\"]", gs->size()));
                     else {
                         pair.group_a = (*gs)[0];
                         pair.group_b = (*gs)[1];
@@ -731,7 +804,9 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
                 if (is_law_name(cr.node("friction"))) {
                     std::tie(pair.friction_law, pair.friction_model) = law_named(cr, "friction");
                 } else {
-                    pair.friction = cr.quantity("friction", Dimension::dimensionless, true, non_negative("a friction coefficient >= 0 or a [[friction_law]] name")).value_or(0);
+                    pair.friction = cr.quantity("friction", Dimension::dimensionless, true,
+                                                non_negative("a friction coefficient >= 0 or a [[friction_law]] name"))
+                                        .value_or(0);
                 }
                 cr.check_unknown();
                 k.contacts.push_back(pair);
@@ -744,12 +819,14 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
     if (!sc.stages.empty()) {
         const bool installs = std::any_of(sc.stages.begin(), sc.stages.end(), [](const StageSpec& st) { return st.install; });
         if (installs && sc.bonds.empty() && sc.anchors.empty())
-            d.error(root.get("stage")->source(), "stage", "a stage installs bonds and anchors, and the scenario has no [[bond]] or [[anchor]]; expected some, or no install");
+            d.error(root.get("stage")->source(), "stage",
+                    "a stage installs bonds and anchors, and the scenario has no [[bond]] or [[anchor]]; expected some, or no install");
         if (std::count_if(sc.stages.begin(), sc.stages.end(), [](const StageSpec& st) { return st.install; }) > 1)
             d.error(root.get("stage")->source(), "stage", "more than one stage has install = true; bonds and anchors are installed once");
     }
 
-    if (sc.bodies.empty() && sc.particles.empty() && d.empty()) d.error("body", "the scenario has no particles; expected at least one [[body]] or [[particle]]");
+    if (sc.bodies.empty() && sc.particles.empty() && d.empty())
+        d.error("body", "the scenario has no particles; expected at least one [[body]] or [[particle]]");
     d.throw_if_any();
     sc.positions = d.positions();
     return sc;

@@ -20,20 +20,20 @@ constexpr Real never = std::numeric_limits<Real>::infinity();
 struct SimulationSpec {
     std::string method = "dem";
     int dimension = 3;
-    Real duration = 0;              // [s]; with [[stage]]s, the sum of the stages' durations
-    std::optional<Real> dt;         // [s]; empty = auto
+    Real duration = 0;               // [s]; with [[stage]]s, the sum of the stages' durations
+    std::optional<Real> dt;          // [s]; empty = auto
     int dt_line = 0, dt_column = 0;  // where dt was given, for errors found later
     Real dt_safety = 0.2;
     Vec3 gravity{0, 0, -9.81};
     std::int64_t seed = 1;
-    int threads = 0;                // 0 = all cores
+    int threads = 0;                          // 0 = all cores
     std::int64_t max_particles = 50'000'000;  // a scene estimated larger is refused before it is filled (a typo'd radius)
-    std::optional<Real> skin;       // neighbour skin [m]
+    std::optional<Real> skin;                 // neighbour skin [m]
 };
 
 struct OutputSpec {
     std::string dir = "out";
-    Real every = 0;                 // VTK frame and history interval [s]; 0 = duration / 20
+    Real every = 0;  // VTK frame and history interval [s]; 0 = duration / 20
     std::optional<Real> history_every;
     std::vector<std::string> fields;
     bool overwrite = false;
@@ -44,10 +44,10 @@ struct MaterialSpec {
     std::string name;
     int line = 0;
     Real density = 0;
-    Real normal_stiffness = 0;      // per-body stiffness [N/m]; contact = series of the two
+    Real normal_stiffness = 0;  // per-body stiffness [N/m]; contact = series of the two
     Real shear_stiffness = 0;
     Real friction = 0;
-    Real normal_damping = 0;        // ratio, or rate [1/s] when damping_is_rate
+    Real normal_damping = 0;  // ratio, or rate [1/s] when damping_is_rate
     Real shear_damping = 0;
     bool damping_is_rate = false;
     Real local_damping = 0;
@@ -75,10 +75,10 @@ struct ContactSpec {
 
 struct WallSpec {
     std::string name;
-    std::string kind;               // plane | box | mesh
+    std::string kind;  // plane | box | mesh
     Vec3 point, normal{0, 0, 1};
     Vec3 min, max;
-    std::filesystem::path file;     // mesh: STL
+    std::filesystem::path file;  // mesh: STL
     std::string material, group;
     Real until = never;
 };
@@ -90,7 +90,7 @@ struct TerrainSpec {
 };
 
 struct RegionSpec {
-    std::string kind;               // box | sphere | between_surfaces | polygon
+    std::string kind;  // box | sphere | between_surfaces | polygon
     int line = 0;
     Vec3 min, max, center;
     Real radius = 0;
@@ -100,22 +100,22 @@ struct RegionSpec {
 };
 
 struct FillSpec {
-    std::string kind;               // lattice | random | deposit
+    std::string kind;                   // lattice | random | deposit
     std::string packing = "hexagonal";  // lattice: cubic | hexagonal
     Real radius = 0;
     std::optional<Real> spacing;
-    Real jitter = 0;                // lattice: uniform jitter half-width per coordinate [m]
-    std::string jitter_generator = "xoshiro";  // or "lcg64" (the DEM peer benchmark's generator)
-    std::int64_t jitter_seed = 0;   // 0 = simulation seed
+    Real jitter = 0;                                      // lattice: uniform jitter half-width per coordinate [m]
+    std::string jitter_generator = "xoshiro";             // or "lcg64" (the DEM peer benchmark's generator)
+    std::int64_t jitter_seed = 0;                         // 0 = simulation seed
     Real radius_min = 0, radius_max = 0, porosity = 0.4;  // random (porosity: the target)
     std::optional<std::int64_t> count;
     // deposit (fill-and-remove): the rain settles under `gravity` (default the scenario's, may be
     // tilted) with high local damping until the fastest particle is below rest_speed.
     std::optional<Vec3> gravity;
     Real local_damping = 0.7;
-    std::optional<Real> friction;   // during the fill; default the material's
-    Real rest_speed = 0;            // [m/s]; 0 = 1e-3 sqrt(g x mean diameter)
-    Real max_time = 0;              // [s] of settling; 0 = 20 x the free-fall time of the rain
+    std::optional<Real> friction;  // during the fill; default the material's
+    Real rest_speed = 0;           // [m/s]; 0 = 1e-3 sqrt(g x mean diameter)
+    Real max_time = 0;             // [s] of settling; 0 = 20 x the free-fall time of the rain
 };
 
 struct BodySpec {
@@ -123,7 +123,7 @@ struct BodySpec {
     RegionSpec region;
     FillSpec fill;
     Vec3 velocity;
-    bool fixed = false;             // every particle keeps `velocity` and no spin (a clamp, a moving grip)
+    bool fixed = false;  // every particle keeps `velocity` and no spin (a clamp, a moving grip)
     int line = 0;
 };
 
@@ -131,8 +131,8 @@ struct BodySpec {
 /// group (and material): layers, strips and other parts of one dense fill (PFC's "ball group
 /// ... range"). Zones apply in order, after every body is filled.
 struct ZoneSpec {
-    std::string group, material;   // material empty: unchanged
-    std::vector<std::string> of;   // only particles of these groups (empty: any)
+    std::string group, material;  // material empty: unchanged
+    std::vector<std::string> of;  // only particles of these groups (empty: any)
     RegionSpec region;
     int line = 0;
 };
@@ -142,7 +142,7 @@ struct ZoneSpec {
 struct BondSpec {
     std::string group_a, group_b;  // the same group for bonds within one
     int line = 0;
-    Real gap = 0;                  // bond pairs whose surfaces are at most this far apart [m]
+    Real gap = 0;  // bond pairs whose surfaces are at most this far apart [m]
     dem::ParallelBond::Params params;
 };
 
@@ -151,41 +151,41 @@ struct BondSpec {
 struct JointSetSpec {
     std::string name;
     int line = 0;
-    Vec3 normal{0, 0, 1};              // unit, from the attitude
-    Vec3 origin;                       // a point on one of the planes
-    std::optional<Real> spacing;       // planes every `spacing` along the normal; none = one plane
-    std::vector<std::string> groups;   // bonds of these groups (empty = all bonds)
+    Vec3 normal{0, 0, 1};             // unit, from the attitude
+    Vec3 origin;                      // a point on one of the planes
+    std::optional<Real> spacing;      // planes every `spacing` along the normal; none = one plane
+    std::vector<std::string> groups;  // bonds of these groups (empty = all bonds)
     Real tensile_strength = 0;
-    Real cohesion = 0, shear_friction = 0;  // shear strength = cohesion + compression x tan(friction angle)
+    Real cohesion = 0, shear_friction = 0;                  // shear strength = cohesion + compression x tan(friction angle)
     std::optional<Real> normal_stiffness, shear_stiffness;  // per area; default the bond's
-    std::optional<Real> friction;      // of the contacts between particles across the joint; default the pair table's
+    std::optional<Real> friction;                           // of the contacts between particles across the joint; default the pair table's
 };
 
 /// [[anchor]]: a row (or grid) of ground anchors from particles of a group into fixed ground.
 struct AnchorSpec {
     std::string name, group;
     int line = 0;
-    Vec3 start, end;                // heads evenly from start to end (count of them)
+    Vec3 start, end;  // heads evenly from start to end (count of them)
     int count = 1, rows = 1;
-    Vec3 row_offset;                // each further row is shifted by this
-    Real azimuth = 0;               // horizontal direction of the tendon into the slope [rad from north]
-    Real inclination = 0;           // below horizontal [rad]
-    Real length = 0;                // [m]
-    Real capacity = 0;              // tension at failure [N] ("60 t")
-    Real stiffness = 0;             // axial [N/m]
+    Vec3 row_offset;       // each further row is shifted by this
+    Real azimuth = 0;      // horizontal direction of the tendon into the slope [rad from north]
+    Real inclination = 0;  // below horizontal [rad]
+    Real length = 0;       // [m]
+    Real capacity = 0;     // tension at failure [N] ("60 t")
+    Real stiffness = 0;    // axial [N/m]
 };
 
 /// Strengths of a stage (or a strength-reduction trial), always relative to the scenario's own
 /// values, so stages do not compound.
 struct StrengthScaling {
-    Real anchor_capacity = 1;  // factor on every anchor's capacity
-    Real bond_strength = 1;    // factor on bond and joint tensile strength and cohesion / shear strength
-    Real friction = 1;         // factor on every contact friction coefficient and tan(bond friction angle)
+    Real anchor_capacity = 1;            // factor on every anchor's capacity
+    Real bond_strength = 1;              // factor on bond and joint tensile strength and cohesion / shear strength
+    Real friction = 1;                   // factor on every contact friction coefficient and tan(bond friction angle)
     std::optional<Real> joint_friction;  // contacts across joints: this coefficient
     struct Pair {
         std::string group_a, group_b;
         int line = 0;
-        Real friction = 0;     // this coefficient for the pair (after `friction`) ...
+        Real friction = 0;                        // this coefficient for the pair (after `friction`) ...
         std::optional<std::string> friction_law;  // ... or this [[friction_law]] (friction = "NAME")
         std::int32_t friction_model = -1;         // its index in Scenario::friction_laws
     };
@@ -196,14 +196,14 @@ struct StrengthScaling {
 struct StageSpec {
     std::string name;
     int line = 0;
-    Real duration = 0;                 // the longest the stage runs [s]
-    std::optional<Real> ratio_below;   // ends early (equilibrium) once the unbalanced ratio is below this
-    Real min_time = 0;                 // ... but not before this much of the stage [s]
-    bool install = false;              // make the [[bond]]s and [[anchor]]s at the stage start
-    bool reset_displacement = false;   // displacements count from the stage start (implied by install)
+    Real duration = 0;                      // the longest the stage runs [s]
+    std::optional<Real> ratio_below;        // ends early (equilibrium) once the unbalanced ratio is below this
+    Real min_time = 0;                      // ... but not before this much of the stage [s]
+    bool install = false;                   // make the [[bond]]s and [[anchor]]s at the stage start
+    bool reset_displacement = false;        // displacements count from the stage start (implied by install)
     std::vector<std::string> remove_walls;  // [[wall]] names removed at the stage start (PFC's "delete the constraint wall")
-    std::optional<Real> local_damping;  // every particle's local damping in this stage (else its material's)
-    bool fix_rotation = false;          // no particle turns in this stage: unbonded disks then settle where they would roll
+    std::optional<Real> local_damping;      // every particle's local damping in this stage (else its material's)
+    bool fix_rotation = false;              // no particle turns in this stage: unbonded disks then settle where they would roll
     StrengthScaling strengths;
 };
 
@@ -220,7 +220,7 @@ struct MonitorSpec {
     std::optional<Vec3> near;
     std::optional<std::string> group;
     std::vector<std::string> fields;
-    Real every = 0;                 // 0 = output.every
+    Real every = 0;  // 0 = output.every
 };
 
 struct StopSpec {
@@ -237,14 +237,14 @@ struct DepositSpec {
 };
 
 struct CheckpointSpec {
-    Real every = 0;                 // 0 = no checkpoints [s of simulated time]
+    Real every = 0;  // 0 = no checkpoints [s of simulated time]
     int keep = 2;
 };
 
 struct Scenario {
-    std::filesystem::path file;     // where it was read from ("<embedded>" for the default)
-    std::string display_name;       // the file as the user named it (errors start with it)
-    std::string source_text;        // the TOML as given
+    std::filesystem::path file;                       // where it was read from ("<embedded>" for the default)
+    std::string display_name;                         // the file as the user named it (errors start with it)
+    std::string source_text;                          // the TOML as given
     std::map<std::string, SourcePosition> positions;  // key path (as in errors) -> where it was given
     SimulationSpec simulation;
     OutputSpec output;
@@ -261,7 +261,7 @@ struct Scenario {
     std::vector<AnchorSpec> anchors;
     std::vector<MonitorSpec> monitors;
     std::vector<StopSpec> stops;
-    std::vector<StageSpec> stages;   // empty: one run of simulation.duration
+    std::vector<StageSpec> stages;  // empty: one run of simulation.duration
     CheckpointSpec checkpoint;
     DepositSpec deposit;
 
@@ -276,8 +276,7 @@ struct Scenario {
 
 /// Parses and validates; throws InputError with every problem found.
 Scenario parse_scenario_file(const std::filesystem::path& file);
-Scenario parse_scenario_text(const std::string& text, const std::string& display_name,
-                             const std::filesystem::path& base_dir);
+Scenario parse_scenario_text(const std::string& text, const std::string& display_name, const std::filesystem::path& base_dir);
 
 /// The fields a run can write to VTK frames and monitors (used by validation and docs).
 const std::vector<std::string>& known_frame_fields();

@@ -29,20 +29,27 @@ void check_scene_size(const Scenario& sc, const std::vector<Region>& regions) {
     for (std::size_t bi = 0; bi < regions.size(); ++bi) {
         const double n = estimated_particle_count(sc.bodies[bi].fill, regions[bi]);
         total += n;
-        if (n > largest) { largest = n; worst = bi; }
+        if (n > largest) {
+            largest = n;
+            worst = bi;
+        }
     }
     const double memory = static_cast<double>(available_memory_bytes()), needed = total * bytes_per_particle;
     const bool too_many = total > static_cast<double>(sc.simulation.max_particles), too_large = memory > 0 && needed > memory;
     if (!too_many && !too_large) return;
     std::string key = fmt::format("body[{}].fill", worst);  // at the key that sets the particles' size, as given
     for (const char* k : {"count", "spacing", "radius", "radius_min"})
-        if (sc.positions.count(fmt::format("{}.{}", key, k))) { key += fmt::format(".{}", k); break; }
+        if (sc.positions.count(fmt::format("{}.{}", key, k))) {
+            key += fmt::format(".{}", k);
+            break;
+        }
     const std::string limit = too_large ? fmt::format("more than the {} of memory available", format_bytes(memory))
                                         : fmt::format("more than simulation.max_particles = {}", sc.simulation.max_particles);
-    throw InputError(sc.locate(key,
-                               fmt::format("body \"{}\" would be filled with about {:.3g} particles ({:.3g} in the scene, about {} at {} each), {}; "
-                                           "expected larger particles or a smaller body{}", sc.bodies[worst].name, largest, total, format_bytes(needed),
-                                           format_bytes(bytes_per_particle), limit, too_large ? "" : ", or a larger simulation.max_particles")));
+    throw InputError(
+        sc.locate(key, fmt::format("body \"{}\" would be filled with about {:.3g} particles ({:.3g} in the scene, about {} at {} each), {}; "
+                                   "expected larger particles or a smaller body{}",
+                                   sc.bodies[worst].name, largest, total, format_bytes(needed), format_bytes(bytes_per_particle), limit,
+                                   too_large ? "" : ", or a larger simulation.max_particles")));
 }
 
 OutputIntervals output_intervals(const Scenario& sc, Real dt) {
@@ -72,20 +79,25 @@ std::vector<MonitorTarget> monitor_targets(const Scenario& sc, const BuiltSimula
         } else if (m.near) {
             const int group = m.group ? group_index(*m.group) : -1;
             if (m.group && group < 0)
-                throw InputError(sc.locate(fmt::format("monitor[{}].target.group", k), fmt::format("group \"{}\" has no particle to monitor", *m.group)));
+                throw InputError(
+                    sc.locate(fmt::format("monitor[{}].target.group", k), fmt::format("group \"{}\" has no particle to monitor", *m.group)));
             // The particle nearest the point at the start of the run (by initial position, so a
             // resumed run picks the same one).
             double best = std::numeric_limits<double>::infinity();
             for (std::size_t i = 0; i < p.size(); ++i) {
                 if (group >= 0 && p.group[i] != group) continue;
                 const double d = norm2(p.initial_position[i] - *m.near);
-                if (d < best || (d == best && p.id[i] < t.id)) { best = d; t.id = p.id[i]; }
+                if (d < best || (d == best && p.id[i] < t.id)) {
+                    best = d;
+                    t.id = p.id[i];
+                }
             }
         } else {
             t.group = group_index(*m.group);
             if (t.group < 0)
-                throw InputError(sc.locate(fmt::format("monitor[{}].target.group", k),
-                                           fmt::format("group \"{}\" has no particle to monitor (a wall's or the terrain's group has none)", *m.group)));
+                throw InputError(
+                    sc.locate(fmt::format("monitor[{}].target.group", k),
+                              fmt::format("group \"{}\" has no particle to monitor (a wall's or the terrain's group has none)", *m.group)));
         }
         t.every = m.every > 0 ? at_least(m.every, built.solver.settings.dt, fmt::format("monitor[{}].every", k)) : built.scene.intervals.history;
         out.push_back(t);

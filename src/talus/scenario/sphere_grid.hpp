@@ -44,7 +44,8 @@ public:
         for (int k = std::max(0, c[2] - 1); k <= std::min(m_n[2] - 1, c[2] + 1); ++k)
             for (int j = std::max(0, c[1] - dj); j <= std::min(m_n[1] - 1, c[1] + dj); ++j)
                 for (int i = std::max(0, c[0] - 1); i <= std::min(m_n[0] - 1, c[0] + 1); ++i)
-                    for (std::int32_t q = m_head[(static_cast<std::size_t>(k) * m_n[1] + j) * m_n[0] + i]; q >= 0; q = m_next[static_cast<std::size_t>(q)])
+                    for (std::int32_t q = m_head[(static_cast<std::size_t>(k) * m_n[1] + j) * m_n[0] + i]; q >= 0;
+                         q = m_next[static_cast<std::size_t>(q)])
                         f(static_cast<std::size_t>(q));
     }
 

@@ -23,7 +23,9 @@ namespace {
 template <class Item, class Visit>
 void for_group_pairs(const BuiltSimulation& built, const std::vector<Item>& items, Visit&& visit) {
     const auto nc = static_cast<int>(built.class_group.size());
-    auto group_of = [&](int cls) -> const std::string& { return built.scene.group_names[static_cast<std::size_t>(built.class_group[static_cast<std::size_t>(cls)])]; };
+    auto group_of = [&](int cls) -> const std::string& {
+        return built.scene.group_names[static_cast<std::size_t>(built.class_group[static_cast<std::size_t>(cls)])];
+    };
     for (int a = 0; a < nc; ++a)
         for (int b = 0; b < nc; ++b)
             for (const Item& item : items)
@@ -33,14 +35,20 @@ void for_group_pairs(const BuiltSimulation& built, const std::vector<Item>& item
 
 }  // namespace
 
-std::vector<std::int32_t> friction_models_of_pairs(const BuiltSimulation& built, const Scenario& sc, const std::vector<StrengthScaling::Pair>& stage) {
+std::vector<std::int32_t> friction_models_of_pairs(const BuiltSimulation& built, const Scenario& sc,
+                                                   const std::vector<StrengthScaling::Pair>& stage) {
     const auto nc = static_cast<int>(built.class_group.size());
-    auto group_of = [&](int cls) -> const std::string& { return built.scene.group_names[static_cast<std::size_t>(built.class_group[static_cast<std::size_t>(cls)])]; };
+    auto group_of = [&](int cls) -> const std::string& {
+        return built.scene.group_names[static_cast<std::size_t>(built.class_group[static_cast<std::size_t>(cls)])];
+    };
     std::vector<std::int32_t> out(static_cast<std::size_t>(nc * nc), -1);
     std::vector<int> line(out.size(), 0);  // the table that set the pair's law
     for_group_pairs(built, sc.contacts, [&](std::size_t idx, const ContactSpec& c) {
-        if (c.friction_law) { out[idx] = c.friction_model; line[idx] = c.line; }
-        else if (c.friction) out[idx] = -1;
+        if (c.friction_law) {
+            out[idx] = c.friction_model;
+            line[idx] = c.line;
+        } else if (c.friction)
+            out[idx] = -1;
     });
     for_group_pairs(built, stage, [&](std::size_t idx, const StrengthScaling::Pair& c) {
         out[idx] = c.friction_model;
@@ -55,11 +63,12 @@ std::vector<std::int32_t> friction_models_of_pairs(const BuiltSimulation& built,
             const std::int32_t m = out[idx];
             if (m < 0 || sc.friction_laws[static_cast<std::size_t>(m)].model.mode != friction::Model::Mode::particle) continue;
             if (own >= 0 && own != m)
-                throw InputError(Diagnostic{sc.file.string(), line[idx], 1, "contact.friction",
-                                            fmt::format("group \"{}\" would use two particle-mode friction laws, \"{}\" (line {}) and \"{}\"; a particle carries one mu: "
-                                                        "expected one particle-mode law per group, or mode = \"contact\" for one of them",
-                                                        group_of(a), sc.friction_laws[static_cast<std::size_t>(own)].name, own_line,
-                                                        sc.friction_laws[static_cast<std::size_t>(m)].name)});
+                throw InputError(Diagnostic{
+                    sc.file.string(), line[idx], 1, "contact.friction",
+                    fmt::format("group \"{}\" would use two particle-mode friction laws, \"{}\" (line {}) and \"{}\"; a particle carries one mu: "
+                                "expected one particle-mode law per group, or mode = \"contact\" for one of them",
+                                group_of(a), sc.friction_laws[static_cast<std::size_t>(own)].name, own_line,
+                                sc.friction_laws[static_cast<std::size_t>(m)].name)});
             own = m;
             own_line = line[idx];
         }
@@ -144,17 +153,22 @@ void install_bonds_and_anchors(BuiltSimulation& built, const Scenario& sc, bool 
         const int grp = group_index.count(a.group) ? group_index.at(a.group) : -1;
         for (int row = 0; row < a.rows; ++row)
             for (int k = 0; k < a.count; ++k) {
-                const Vec3 head = a.start + (a.count > 1 ? static_cast<Real>(k) / (a.count - 1) : 0.0) * (a.end - a.start) + static_cast<Real>(row) * a.row_offset;
+                const Vec3 head =
+                    a.start + (a.count > 1 ? static_cast<Real>(k) / (a.count - 1) : 0.0) * (a.end - a.start) + static_cast<Real>(row) * a.row_offset;
                 std::int64_t best = -1;
                 Real best_d = std::numeric_limits<Real>::infinity();
                 for (std::size_t i = 0; i < P.size(); ++i) {
                     if (P.group[i] != grp) continue;
                     const Real d2 = norm2(P.position[i] - head);
-                    if (d2 < best_d) { best_d = d2; best = static_cast<std::int64_t>(i); }
+                    if (d2 < best_d) {
+                        best_d = d2;
+                        best = static_cast<std::int64_t>(i);
+                    }
                 }
                 if (best < 0)
-                    throw InputError(sc.locate(fmt::format("anchor[{}].group", ai),
-                                               fmt::format("group \"{}\" has no particles to anchor; expected a group of a [[body]] or [[particle]]", a.group)));
+                    throw InputError(
+                        sc.locate(fmt::format("anchor[{}].group", ai),
+                                  fmt::format("group \"{}\" has no particles to anchor; expected a group of a [[body]] or [[particle]]", a.group)));
                 dem::Anchor an;
                 an.i = static_cast<std::int32_t>(best);
                 an.ground = head + a.length * dir;
@@ -182,7 +196,8 @@ void apply_strengths(BuiltSimulation& built, const StrengthScaling& k) {
         solver.contact_table[idx] = built.base_contact_table[idx];
         solver.contact_table[idx].friction *= k.friction;
     }
-    for_group_pairs(built, k.contacts, [&](std::size_t idx, const StrengthScaling::Pair& pair) { solver.contact_table[idx].friction = pair.friction; });
+    for_group_pairs(built, k.contacts,
+                    [&](std::size_t idx, const StrengthScaling::Pair& pair) { solver.contact_table[idx].friction = pair.friction; });
     const std::size_t bond_tables = built.base_bond_params.size();
     for (std::size_t q = 0; q < bond_tables; ++q) {
         dem::ParallelBond::Params p = built.base_bond_params[q];

@@ -7,13 +7,11 @@
 namespace talus::scenario {
 
 void Diagnostics::error(const toml::source_region& where, std::string key, std::string message) {
-    m_list.push_back(Diagnostic{m_file, static_cast<int>(where.begin.line), static_cast<int>(where.begin.column),
-                                std::move(key), std::move(message)});
+    m_list.push_back(
+        Diagnostic{m_file, static_cast<int>(where.begin.line), static_cast<int>(where.begin.column), std::move(key), std::move(message)});
 }
 
-void Diagnostics::error(std::string key, std::string message) {
-    m_list.push_back(Diagnostic{m_file, 0, 0, std::move(key), std::move(message)});
-}
+void Diagnostics::error(std::string key, std::string message) { m_list.push_back(Diagnostic{m_file, 0, 0, std::move(key), std::move(message)}); }
 
 void Diagnostics::record(const std::string& key_path, const toml::source_region& where) {
     m_positions.try_emplace(key_path, SourcePosition{static_cast<int>(where.begin.line), static_cast<int>(where.begin.column)});
@@ -29,8 +27,7 @@ std::size_t edit_distance(std::string_view a, std::string_view b) {
     for (std::size_t j = 0; j <= b.size(); ++j) prev[j] = j;
     for (std::size_t i = 1; i <= a.size(); ++i) {
         cur[0] = i;
-        for (std::size_t j = 1; j <= b.size(); ++j)
-            cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
+        for (std::size_t j = 1; j <= b.size(); ++j) cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
         prev.swap(cur);
     }
     return prev[b.size()];
@@ -60,7 +57,10 @@ std::string suggest(std::string_view word, const std::vector<std::string>& known
     for (const auto& k : known) {
         std::size_t d = edit_distance(word, k);
         if (word.size() >= 4 && k.rfind(word, 0) == 0) d = std::min<std::size_t>(d, 1);
-        if (d < best_d) { best_d = d; best = k; }
+        if (d < best_d) {
+            best_d = d;
+            best = k;
+        }
     }
     return best;
 }
@@ -73,14 +73,11 @@ std::string known_names_hint(std::string_view word, const std::vector<std::strin
     return fmt::format("known: {}", list);
 }
 
-TableReader::TableReader(const toml::table& table, std::string path, Diagnostics& diags)
-    : m_table(&table), m_path(std::move(path)), m_diags(&diags) {
+TableReader::TableReader(const toml::table& table, std::string path, Diagnostics& diags) : m_table(&table), m_path(std::move(path)), m_diags(&diags) {
     m_diags->record(m_path, table.source());
 }
 
-std::string TableReader::key_path(std::string_view key) const {
-    return m_path.empty() ? std::string(key) : fmt::format("{}.{}", m_path, key);
-}
+std::string TableReader::key_path(std::string_view key) const { return m_path.empty() ? std::string(key) : fmt::format("{}.{}", m_path, key); }
 
 const toml::node* TableReader::node(std::string_view key) {
     m_used.emplace(key);
@@ -94,8 +91,7 @@ toml::source_region TableReader::where(std::string_view key) const {
     return m_table->source();
 }
 
-std::optional<double> TableReader::number_of(const toml::node& n, std::string_view key, Dimension dim,
-                                             const Bounds& bounds) {
+std::optional<double> TableReader::number_of(const toml::node& n, std::string_view key, Dimension dim, const Bounds& bounds) {
     std::optional<double> value;
     if (n.is_number()) {
         if (!bare_number_allowed(dim)) {
@@ -118,8 +114,7 @@ std::optional<double> TableReader::number_of(const toml::node& n, std::string_vi
     const bool below = bounds.min && (bounds.min_exclusive ? v <= *bounds.min : v < *bounds.min);
     const bool above = bounds.max && v > *bounds.max;
     if (!std::isfinite(v) || below || above) {
-        std::string what = below ? (v < 0 ? "is negative" : (v == 0 ? "is zero" : "is too small"))
-                                 : (above ? "is too large" : "is not finite");
+        std::string what = below ? (v < 0 ? "is negative" : (v == 0 ? "is zero" : "is too small")) : (above ? "is too large" : "is not finite");
         m_diags->error(n.source(), key_path(key),
                        fmt::format("{} {}; expected {}", show(n), what, bounds.expected.empty() ? describe(dim) : bounds.expected));
         return std::nullopt;
@@ -196,7 +191,8 @@ std::optional<Vec3> TableReader::vec3(std::string_view key, Dimension dim, bool 
     }
     const toml::array* a = n->as_array();
     if (!a || a->size() != 3) {
-        m_diags->error(n->source(), key_path(key), fmt::format("got {}; expected an array [x, y, z]", a ? fmt::format("an array of {}", a->size()) : type_name(*n)));
+        m_diags->error(n->source(), key_path(key),
+                       fmt::format("got {}; expected an array [x, y, z]", a ? fmt::format("an array of {}", a->size()) : type_name(*n)));
         return std::nullopt;
     }
     Vec3 out;

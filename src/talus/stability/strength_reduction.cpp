@@ -21,8 +21,8 @@ scenario::StrengthScaling reduction_scaling(double factor, const ReductionOption
 
 namespace {
 
-constexpr long long check_every = 50;   // steps between equilibrium and displacement checks
-constexpr long long min_steps = 200;    // a trial runs at least this long: slip shows within it
+constexpr long long check_every = 50;  // steps between equilibrium and displacement checks
+constexpr long long min_steps = 200;   // a trial runs at least this long: slip shows within it
 
 struct Cycled {
     std::string reason;
@@ -44,9 +44,18 @@ Cycled cycle(dem::Solver& s, double ratio_below, double limit, double max_time) 
             if (!(s.particles.fixed[i] & dem::fixed_translation))
                 c.max_displacement = std::max(c.max_displacement, norm(s.particles.position[i] - s.particles.initial_position[i]));
         c.ratio = s.unbalanced_force_ratio();
-        if (c.max_displacement > limit) { c.reason = "displacement"; return c; }
-        if (done >= min_steps && c.ratio < ratio_below) { c.reason = "equilibrium"; return c; }
-        if (c.time >= max_time) { c.reason = "time"; return c; }
+        if (c.max_displacement > limit) {
+            c.reason = "displacement";
+            return c;
+        }
+        if (done >= min_steps && c.ratio < ratio_below) {
+            c.reason = "equilibrium";
+            return c;
+        }
+        if (c.time >= max_time) {
+            c.reason = "time";
+            return c;
+        }
     }
 }
 
@@ -54,9 +63,11 @@ Cycled cycle(dem::Solver& s, double ratio_below, double limit, double max_time) 
 
 ReductionResult strength_reduction(const scenario::Scenario& sc, const ReductionOptions& o) {
     if (!(o.factor_min > 0 && o.factor_max > o.factor_min))
-        throw InputError(Diagnostic{"", 0, 0, "--min/--max", fmt::format("[{}, {}] is not a search interval; expected 0 < min < max", o.factor_min, o.factor_max)});
+        throw InputError(Diagnostic{"", 0, 0, "--min/--max",
+                                    fmt::format("[{}, {}] is not a search interval; expected 0 < min < max", o.factor_min, o.factor_max)});
     if (!(o.tolerance > 0)) throw InputError(Diagnostic{"", 0, 0, "--tolerance", "expected a tolerance > 0"});
-    if (!o.friction && !o.bonds && !o.anchors) throw InputError(Diagnostic{"", 0, 0, "--reduce", "nothing to reduce; expected friction, bonds and/or anchors"});
+    if (!o.friction && !o.bonds && !o.anchors)
+        throw InputError(Diagnostic{"", 0, 0, "--reduce", "nothing to reduce; expected friction, bonds and/or anchors"});
     auto built = scenario::build_simulation(sc, scenario::resolve_threads(o.threads, sc.simulation.threads));
     dem::Solver& s = built.solver;
     s.initialize();
@@ -81,8 +92,9 @@ ReductionResult strength_reduction(const scenario::Scenario& sc, const Reduction
     const Cycled settle = cycle(s, o.ratio_below, std::numeric_limits<double>::infinity(), max_time);
     res.initial_time = settle.time;
     if (settle.reason != "equilibrium")
-        spdlog::warn("strength reduction: the model did not reach equilibrium (ratio {:.3g} > {:.3g}) in {:.4g} s at F = 1; trials start from its state then",
-                     settle.ratio, o.ratio_below, settle.time);
+        spdlog::warn(
+            "strength reduction: the model did not reach equilibrium (ratio {:.3g} > {:.3g}) in {:.4g} s at F = 1; trials start from its state then",
+            settle.ratio, o.ratio_below, settle.time);
     if (!built.installed) scenario::install_bonds_and_anchors(built, sc);
     std::stringstream initial(std::ios::in | std::ios::out | std::ios::binary);
     s.save_state(initial);
@@ -125,10 +137,17 @@ ReductionResult strength_reduction(const scenario::Scenario& sc, const Reduction
 Json to_json(const ReductionResult& r) {
     Json trials = Json::array();
     for (const auto& t : r.trials)
-        trials.push_back({{"factor", t.factor}, {"stable", t.stable}, {"reason", t.reason}, {"time_s", t.time},
-                          {"max_displacement_m", t.max_displacement}, {"unbalanced_ratio", t.unbalanced_ratio}});
-    return {{"factor_of_safety", r.factor_of_safety}, {"bracketed", r.bracketed}, {"stable_factor", r.stable_factor},
-            {"failed_factor", r.failed_factor}, {"trials", trials}};
+        trials.push_back({{"factor", t.factor},
+                          {"stable", t.stable},
+                          {"reason", t.reason},
+                          {"time_s", t.time},
+                          {"max_displacement_m", t.max_displacement},
+                          {"unbalanced_ratio", t.unbalanced_ratio}});
+    return {{"factor_of_safety", r.factor_of_safety},
+            {"bracketed", r.bracketed},
+            {"stable_factor", r.stable_factor},
+            {"failed_factor", r.failed_factor},
+            {"trials", trials}};
 }
 
 }  // namespace talus::stability

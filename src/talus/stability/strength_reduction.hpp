@@ -23,8 +23,8 @@ struct ReductionOptions {
 struct ReductionTrial {
     double factor = 0;
     bool stable = false;
-    std::string reason;       // "equilibrium", "displacement", "time"
-    double time = 0;          // simulated time the trial took [s]
+    std::string reason;  // "equilibrium", "displacement", "time"
+    double time = 0;     // simulated time the trial took [s]
     double max_displacement = 0;
     double unbalanced_ratio = 0;
 };
@@ -32,8 +32,8 @@ struct ReductionTrial {
 struct ReductionResult {
     double factor_of_safety = 0;  // midpoint of [stable, failed]
     double stable_factor = 0, failed_factor = 0;
-    bool bracketed = false;       // false: the answer is below factor_min or above factor_max
-    double initial_time = 0;      // settling at F = 1 before the trials [s]
+    bool bracketed = false;   // false: the answer is below factor_min or above factor_max
+    double initial_time = 0;  // settling at F = 1 before the trials [s]
     std::vector<ReductionTrial> trials;
 };
 

@@ -34,7 +34,8 @@ TractionInput resolved(TractionInput in) {
     if (in.h == 0) in.h = in.x0 * t;
     if (in.x0 == 0) in.x0 = in.h / t;
     if (std::fabs(in.h - in.x0 * t) > 5e-3 * in.h)
-        fail("--x0", fmt::format("the crest lies on the face, so h = x0 tan(beta - alpha) = {:.4g} m, not {:.4g} m; give one of --h and --x0", in.x0 * t, in.h));
+        fail("--x0", fmt::format("the crest lies on the face, so h = x0 tan(beta - alpha) = {:.4g} m, not {:.4g} m; give one of --h and --x0",
+                                 in.x0 * t, in.h));
     return in;
 }
 
@@ -86,12 +87,8 @@ TractionResult traction_length(const TractionInput& raw) {
     out.h = in.h;
     out.x0 = in.x0;
     // Eq. 9: the margin is x (A11 x^2 + A12 x + A13) within L0 and A21 x^2 + A22 x + A23 beyond.
-    out.A = {0.25 * g * t * ca * kf,
-             0.5 * t * (2 * ks + g * ca * in.fr - g * sa) + 0.5 * kc,
-             t * in.Sr + in.cr,
-             0.5 * g * t * (ca * in.fp - sa),
-             0.25 * t * (4 * in.Sp + g * ca * (in.fr - in.fp) * L0) + in.cp,
-             0.5 * (in.cr - in.cp) * L0};
+    out.A = {0.25 * g * t * ca * kf,          0.5 * t * (2 * ks + g * ca * in.fr - g * sa) + 0.5 * kc,        t * in.Sr + in.cr,
+             0.5 * g * t * (ca * in.fp - sa), 0.25 * t * (4 * in.Sp + g * ca * (in.fr - in.fp) * L0) + in.cp, 0.5 * (in.cr - in.cp) * L0};
     if (in.trapezoid) {
         // Eq. 10: the margin is C11 x^2 + C12 x + C13 within L0 and (C21 x^2 + C22 x + C23) / x
         // beyond. Written out from Eqs. 3-7, C21 also holds c_p (the cohesion x c_mean gives c_p x^2
@@ -126,8 +123,10 @@ TractionResult traction_length(const TractionInput& raw) {
         if (!(hi > lo)) continue;
         const double probe = std::isinf(hi) ? 2 * lo + 1 : 0.5 * (lo + hi);
         if (!(margin_of(in, probe) < 0)) continue;
-        if (!runs.empty() && runs.back().second == lo) runs.back().second = hi;
-        else runs.emplace_back(lo, hi);
+        if (!runs.empty() && runs.back().second == lo)
+            runs.back().second = hi;
+        else
+            runs.emplace_back(lo, hi);
     }
     if (runs.empty()) {
         out.branch = "stable";
@@ -182,8 +181,11 @@ std::vector<TractionSweepRow> traction_sweep(TractionInput in, const std::string
 
 Json to_json(const TractionResult& r, bool trapezoid) {
     auto or_null = [](const std::optional<double>& v) { return v ? Json(*v) : Json(nullptr); };
-    Json j{{"L_H", or_null(r.L_H)}, {"branch", r.branch}, {"unstable_from", or_null(r.unstable_from)},
-           {"whole_slope_beyond", or_null(r.whole_slope_beyond)}, {"A", r.A}};
+    Json j{{"L_H", or_null(r.L_H)},
+           {"branch", r.branch},
+           {"unstable_from", or_null(r.unstable_from)},
+           {"whole_slope_beyond", or_null(r.whole_slope_beyond)},
+           {"A", r.A}};
     if (trapezoid) {
         j["C"] = r.C;
         j["h"] = r.h;

@@ -19,26 +19,26 @@
 namespace talus::stability {
 
 struct TractionInput {
-    double alpha = 0, beta = 0;      // bedding dip, excavation slope angle [deg]; beta > alpha
-    double L0 = 0;                   // width of the weakened zone [m]
-    double unit_weight = 0;          // average unit weight of the overlying strata [kN/m3]
-    double Sp = 0, cp = 0, fp = 0;   // natural: tensile strength [kPa], cohesion [kPa], friction
-    double Sr = 0, cr = 0, fr = 0;   // disturbed (at the face)
+    double alpha = 0, beta = 0;     // bedding dip, excavation slope angle [deg]; beta > alpha
+    double L0 = 0;                  // width of the weakened zone [m]
+    double unit_weight = 0;         // average unit weight of the overlying strata [kN/m3]
+    double Sp = 0, cp = 0, fp = 0;  // natural: tensile strength [kPa], cohesion [kPa], friction
+    double Sr = 0, cr = 0, fr = 0;  // disturbed (at the face)
     // Eq. 10: behind the crest E (x0 along the bedding, h above it) the ground runs parallel to
     // the bedding, so a block longer than x0 is a trapezoid of height h. E lies on the face:
     // h = x0 tan(beta - alpha); give either (0 = from the other) or both, consistent.
     bool trapezoid = false;
-    double h = 0, x0 = 0;            // [m]
+    double h = 0, x0 = 0;  // [m]
 };
 
 struct TractionResult {
-    std::optional<double> L_H;          // [m]; empty: stable, or the whole slope slides
-    std::string branch;                 // "x<=L0", "x>L0", "stable" or "whole-slope"
+    std::optional<double> L_H;                 // [m]; empty: stable, or the whole slope slides
+    std::string branch;                        // "x<=L0", "x>L0", "stable" or "whole-slope"
     std::optional<double> unstable_from;       // the shortest block that slides [m]
     std::optional<double> whole_slope_beyond;  // f_p < tan(alpha): every block longer than this slides [m]
-    std::array<double, 6> A{};          // Eq. 9's A11..A23 (the triangle)
-    std::array<double, 6> C{};          // Eq. 10's C11..C23 (trapezoid only; C21 with the c_p the seed drops)
-    double x0 = 0, h = 0;               // the trapezoid's crest, as used
+    std::array<double, 6> A{};                 // Eq. 9's A11..A23 (the triangle)
+    std::array<double, 6> C{};                 // Eq. 10's C11..C23 (trapezoid only; C21 with the c_p the seed drops)
+    double x0 = 0, h = 0;                      // the trapezoid's crest, as used
 };
 
 /// Throws InputError naming the flag for an impossible geometry or input.

@@ -8,8 +8,7 @@
 
 namespace talus::terrain {
 
-DepositMaps deposit_maps(const Raster& terrain, const std::vector<Vec3>& positions, const std::vector<Real>& radii, double porosity,
-                         int dimension) {
+DepositMaps deposit_maps(const Raster& terrain, const std::vector<Vec3>& positions, const std::vector<Real>& radii, double porosity, int dimension) {
     DepositMaps maps;
     Raster top = terrain;  // highest particle top per cell; starts below everything
     std::fill(top.values.begin(), top.values.end(), -std::numeric_limits<double>::infinity());
@@ -18,7 +17,10 @@ DepositMaps deposit_maps(const Raster& terrain, const std::vector<Vec3>& positio
     const double cell_area = dimension == 2 ? terrain.dx * 1.0 : terrain.dx * std::fabs(terrain.dy);
     const double ady = std::fabs(terrain.dy);
     const int row0 = static_cast<int>(std::floor((terrain.y0 - 0.0) / ady));  // the row through y = 0 (2D)
-    struct Hit { int col, row; double chord; };
+    struct Hit {
+        int col, row;
+        double chord;
+    };
     std::vector<Hit> hits;
     for (std::size_t p = 0; p < positions.size(); ++p) {
         const Vec3& x = positions[p];

@@ -28,8 +28,7 @@ struct DepositFigures {
     double volume = 0;          // sum of thickness x cell area over all cells [m3]
 };
 
-DepositMaps deposit_maps(const Raster& terrain, const std::vector<Vec3>& positions, const std::vector<Real>& radii, double porosity,
-                         int dimension);
+DepositMaps deposit_maps(const Raster& terrain, const std::vector<Vec3>& positions, const std::vector<Real>& radii, double porosity, int dimension);
 
 DepositFigures deposit_figures(const Raster& thickness, double threshold, int dimension);
 

@@ -23,7 +23,9 @@ geometry::TriangleMesh heightfield_mesh(const Raster& dem, const std::string& na
     layout.cols = dem.cols;
     layout.rows = dem.rows;
     layout.first_triangle.assign(static_cast<std::size_t>(std::max(0, dem.cols - 1)) * static_cast<std::size_t>(std::max(0, dem.rows - 1)), -1);
-    auto id = [&](int col, int row) { return index[static_cast<std::size_t>(row) * static_cast<std::size_t>(dem.cols) + static_cast<std::size_t>(col)]; };
+    auto id = [&](int col, int row) {
+        return index[static_cast<std::size_t>(row) * static_cast<std::size_t>(dem.cols) + static_cast<std::size_t>(col)];
+    };
     for (int row = 0; row + 1 < dem.rows; ++row)
         for (int col = 0; col + 1 < dem.cols; ++col) {
             // Rows run north to south (y decreases), so (col, row+1) is south of (col, row).
@@ -34,8 +36,7 @@ geometry::TriangleMesh heightfield_mesh(const Raster& dem, const std::string& na
             mesh.triangles.push_back({sw, se, ne});  // counter-clockwise seen from above: normal up
             mesh.triangles.push_back({sw, ne, nw});
         }
-    if (mesh.triangles.empty())
-        throw InputError(Diagnostic{name, 0, 0, "", "has no 2 x 2 block of valid cells; expected an elevation raster"});
+    if (mesh.triangles.empty()) throw InputError(Diagnostic{name, 0, 0, "", "has no 2 x 2 block of valid cells; expected an elevation raster"});
     mesh.build_edges();
     mesh.grid = std::move(layout);
     return mesh;

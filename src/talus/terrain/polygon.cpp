@@ -73,8 +73,13 @@ Polygon read_polygon(const std::filesystem::path& file) {
     const std::string name = file.string();
     if (!std::filesystem::exists(file)) fail(name, "the polygon file does not exist");
     GDALDataset* ds = static_cast<GDALDataset*>(GDALOpenEx(name.c_str(), GDAL_OF_VECTOR | GDAL_OF_READONLY, nullptr, nullptr, nullptr));
-    if (!ds) fail(name, fmt::format("OGR cannot read this file as vector data ({}); expected GeoJSON, a Shapefile or another OGR format", CPLGetLastErrorMsg()));
-    struct Closer { GDALDataset* d; ~Closer() { GDALClose(d); } } closer{ds};
+    if (!ds)
+        fail(name,
+             fmt::format("OGR cannot read this file as vector data ({}); expected GeoJSON, a Shapefile or another OGR format", CPLGetLastErrorMsg()));
+    struct Closer {
+        GDALDataset* d;
+        ~Closer() { GDALClose(d); }
+    } closer{ds};
     if (ds->GetLayerCount() < 1) fail(name, "has no layer; expected one layer of polygons");
     OGRLayer* layer = ds->GetLayer(0);
     Polygon poly;
@@ -89,7 +94,8 @@ Polygon read_polygon(const std::filesystem::path& file) {
         const OGRGeometry* g = feature->GetGeometryRef();
         if (g) {
             const auto type = wkbFlatten(g->getGeometryType());
-            if (type == wkbPolygon) add_polygon(poly, g->toPolygon());
+            if (type == wkbPolygon)
+                add_polygon(poly, g->toPolygon());
             else if (type == wkbMultiPolygon)
                 for (const OGRPolygon* p : *g->toMultiPolygon()) add_polygon(poly, p);
         }
@@ -100,8 +106,10 @@ Polygon read_polygon(const std::filesystem::path& file) {
     poly.xmax = poly.ymax = -std::numeric_limits<double>::infinity();
     for (const auto& ring : poly.rings)
         for (const auto& p : ring) {
-            poly.xmin = std::min(poly.xmin, p.x); poly.xmax = std::max(poly.xmax, p.x);
-            poly.ymin = std::min(poly.ymin, p.y); poly.ymax = std::max(poly.ymax, p.y);
+            poly.xmin = std::min(poly.xmin, p.x);
+            poly.xmax = std::max(poly.xmax, p.x);
+            poly.ymin = std::min(poly.ymin, p.y);
+            poly.ymax = std::max(poly.ymax, p.y);
         }
     return poly;
 }

@@ -9,7 +9,9 @@
 namespace talus::terrain {
 
 struct Polygon {
-    struct Point { double x, y; };
+    struct Point {
+        double x, y;
+    };
     std::vector<std::vector<Point>> rings;  // outer and inner rings of all features, closed implicitly
     std::string projection;                 // WKT of the layer, may be empty
     double xmin = 0, ymin = 0, xmax = 0, ymax = 0;

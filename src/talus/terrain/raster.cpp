@@ -51,7 +51,10 @@ Raster read_raster(const std::filesystem::path& file, int band, std::optional<do
     if (!std::filesystem::exists(file)) fail(name, "the raster file does not exist");
     GDALDataset* ds = static_cast<GDALDataset*>(GDALOpen(name.c_str(), GA_ReadOnly));
     if (!ds) fail(name, fmt::format("GDAL cannot read this file as a raster ({})", CPLGetLastErrorMsg()));
-    struct Closer { GDALDataset* d; ~Closer() { GDALClose(d); } } closer{ds};
+    struct Closer {
+        GDALDataset* d;
+        ~Closer() { GDALClose(d); }
+    } closer{ds};
     Raster r;
     r.cols = ds->GetRasterXSize();
     r.rows = ds->GetRasterYSize();
@@ -60,9 +63,15 @@ Raster read_raster(const std::filesystem::path& file, int band, std::optional<do
     if (ds->GetGeoTransform(gt) != CE_None) {
         // GDAL's default would be 1 m pixels: a silent guess at the scale of the whole landslide.
         if (!cell_size)
-            fail(name, "has no georeference (no geotransform), so its cell size is unknown; expected a georeferenced raster (a GeoTIFF with "
-                       "its geotransform, an ESRI ASCII grid), or terrain.cell_size to give the cell size (its lower-left corner is then at x = 0, y = 0)");
-        gt[0] = 0; gt[1] = *cell_size; gt[2] = 0; gt[3] = r.rows * *cell_size; gt[4] = 0; gt[5] = -*cell_size;
+            fail(name,
+                 "has no georeference (no geotransform), so its cell size is unknown; expected a georeferenced raster (a GeoTIFF with "
+                 "its geotransform, an ESRI ASCII grid), or terrain.cell_size to give the cell size (its lower-left corner is then at x = 0, y = 0)");
+        gt[0] = 0;
+        gt[1] = *cell_size;
+        gt[2] = 0;
+        gt[3] = r.rows * *cell_size;
+        gt[4] = 0;
+        gt[5] = -*cell_size;
         r.georeferenced = false;
     }
     if (gt[2] != 0 || gt[4] != 0)
@@ -86,7 +95,8 @@ Raster read_raster(const std::filesystem::path& file, int band, std::optional<do
 std::vector<std::filesystem::path> dataset_files(const std::filesystem::path& file) {
     register_drivers();
     std::vector<std::filesystem::path> out{file};
-    GDALDataset* ds = static_cast<GDALDataset*>(GDALOpenEx(file.c_str(), GDAL_OF_RASTER | GDAL_OF_VECTOR | GDAL_OF_READONLY, nullptr, nullptr, nullptr));
+    GDALDataset* ds =
+        static_cast<GDALDataset*>(GDALOpenEx(file.c_str(), GDAL_OF_RASTER | GDAL_OF_VECTOR | GDAL_OF_READONLY, nullptr, nullptr, nullptr));
     if (!ds) return out;
     char** list = ds->GetFileList();
     for (char** f = list; f && *f; ++f)
@@ -115,12 +125,15 @@ void write_geotiff(const std::filesystem::path& file, const Raster& raster) {
     if (!raster.projection.empty()) ds->SetProjection(raster.projection.c_str());
     GDALRasterBand* b = ds->GetRasterBand(1);
     if (raster.nodata) b->SetNoDataValue(*raster.nodata);
-    const CPLErr err = b->RasterIO(GF_Write, 0, 0, raster.cols, raster.rows, const_cast<double*>(raster.values.data()), raster.cols,
-                                   raster.rows, GDT_Float64, 0, 0);
+    const CPLErr err =
+        b->RasterIO(GF_Write, 0, 0, raster.cols, raster.rows, const_cast<double*>(raster.values.data()), raster.cols, raster.rows, GDT_Float64, 0, 0);
     GDALClose(ds);
     vsi_l_offset size = 0;
     GByte* bytes = VSIGetMemFileBuffer(mem.c_str(), &size, FALSE);
-    struct Unlink { const std::string& f; ~Unlink() { VSIUnlink(f.c_str()); } } unlink{mem};
+    struct Unlink {
+        const std::string& f;
+        ~Unlink() { VSIUnlink(f.c_str()); }
+    } unlink{mem};
     if (err != CE_None || CPLGetLastErrorType() >= CE_Failure || !bytes || size == 0)
         throw OutputError(file.string(), fmt::format("encoding the GeoTIFF failed ({})", CPLGetLastErrorMsg()));
     write_file_atomically(file, std::string_view(reinterpret_cast<const char*>(bytes), static_cast<std::size_t>(size)));
@@ -152,12 +165,19 @@ Raster resample(const Raster& in, double cell) {
 Raster crop(const Raster& in, double xmin, double ymin, double xmax, double ymax, const std::string& what) {
     int c0 = in.cols, c1 = -1, r0 = in.rows, r1 = -1;
     for (int c = 0; c < in.cols; ++c)
-        if (in.x_center(c) >= xmin && in.x_center(c) <= xmax) { c0 = std::min(c0, c); c1 = std::max(c1, c); }
+        if (in.x_center(c) >= xmin && in.x_center(c) <= xmax) {
+            c0 = std::min(c0, c);
+            c1 = std::max(c1, c);
+        }
     for (int r = 0; r < in.rows; ++r)
-        if (in.y_center(r) >= ymin && in.y_center(r) <= ymax) { r0 = std::min(r0, r); r1 = std::max(r1, r); }
+        if (in.y_center(r) >= ymin && in.y_center(r) <= ymax) {
+            r0 = std::min(r0, r);
+            r1 = std::max(r1, r);
+        }
     if (c1 < c0 || r1 < r0)
-        throw InputError(Diagnostic{what, 0, 0, "", fmt::format("the box x {}..{}, y {}..{} does not overlap the raster (x {}..{}, y {}..{})",
-                                                                 xmin, xmax, ymin, ymax, in.xmin(), in.xmax(), in.ymin(), in.ymax())});
+        throw InputError(Diagnostic{what, 0, 0, "",
+                                    fmt::format("the box x {}..{}, y {}..{} does not overlap the raster (x {}..{}, y {}..{})", xmin, xmax, ymin, ymax,
+                                                in.xmin(), in.xmax(), in.ymin(), in.ymax())});
     Raster out = in;
     out.cols = c1 - c0 + 1;
     out.rows = r1 - r0 + 1;
@@ -171,12 +191,13 @@ Raster crop(const Raster& in, double xmin, double ymin, double xmax, double ymax
 
 void require_same_grid(const Raster& a, const std::string& name_a, const Raster& b, const std::string& name_b) {
     const double tol = 1e-6 * std::max(std::fabs(a.dx), 1.0);
-    if (a.cols != b.cols || a.rows != b.rows || std::fabs(a.x0 - b.x0) > tol || std::fabs(a.y0 - b.y0) > tol ||
-        std::fabs(a.dx - b.dx) > tol || std::fabs(a.dy - b.dy) > tol) {
-        throw InputError(Diagnostic{name_b, 0, 0, "", fmt::format(
-            "its grid ({} x {} cells of {} x {} m from ({}, {})) differs from {}'s ({} x {} cells of {} x {} m from ({}, {})); "
-            "expected the same grid: resample one onto the other", b.cols, b.rows, b.dx, -b.dy, b.x0, b.y0, name_a, a.cols, a.rows, a.dx,
-            -a.dy, a.x0, a.y0)});
+    if (a.cols != b.cols || a.rows != b.rows || std::fabs(a.x0 - b.x0) > tol || std::fabs(a.y0 - b.y0) > tol || std::fabs(a.dx - b.dx) > tol ||
+        std::fabs(a.dy - b.dy) > tol) {
+        throw InputError(Diagnostic{
+            name_b, 0, 0, "",
+            fmt::format("its grid ({} x {} cells of {} x {} m from ({}, {})) differs from {}'s ({} x {} cells of {} x {} m from ({}, {})); "
+                        "expected the same grid: resample one onto the other",
+                        b.cols, b.rows, b.dx, -b.dy, b.x0, b.y0, name_a, a.cols, a.rows, a.dx, -a.dy, a.x0, a.y0)});
     }
 }
 
@@ -184,9 +205,10 @@ void require_no_nodata(const Raster& r, const std::string& name) {
     for (int row = 0; row < r.rows; ++row)
         for (int col = 0; col < r.cols; ++col)
             if (r.is_nodata(r.at(col, row)))
-                throw InputError(Diagnostic{name, 0, 0, "", fmt::format("nodata at cell (column {}, row {}), x = {}, y = {}, inside the area used; "
-                                                                         "expected elevations everywhere there: crop or fill the raster",
-                                                                         col, row, r.x_center(col), r.y_center(row))});
+                throw InputError(Diagnostic{name, 0, 0, "",
+                                            fmt::format("nodata at cell (column {}, row {}), x = {}, y = {}, inside the area used; "
+                                                        "expected elevations everywhere there: crop or fill the raster",
+                                                        col, row, r.x_center(col), r.y_center(row))});
 }
 
 std::string gdal_version() { return GDALVersionInfo("RELEASE_NAME"); }

@@ -12,15 +12,17 @@ namespace talus::terrain {
 /// [y0 - (row+1) |dy|, y0 - row |dy|] in y: row 0 is the northern (top) row, as in GDAL.
 struct Raster {
     int cols = 0, rows = 0;
-    double x0 = 0, y0 = 0;    // top-left corner of the top-left cell [m]
-    double dx = 1, dy = -1;   // cell size; dy < 0 for north-up
-    std::string projection;   // WKT, may be empty
+    double x0 = 0, y0 = 0;   // top-left corner of the top-left cell [m]
+    double dx = 1, dy = -1;  // cell size; dy < 0 for north-up
+    std::string projection;  // WKT, may be empty
     std::optional<double> nodata;
     bool georeferenced = true;   // false: the file had no geotransform, and the cell size was given
     std::vector<double> values;  // row-major, rows * cols
 
     double& at(int col, int row) { return values[static_cast<std::size_t>(row) * static_cast<std::size_t>(cols) + static_cast<std::size_t>(col)]; }
-    double at(int col, int row) const { return values[static_cast<std::size_t>(row) * static_cast<std::size_t>(cols) + static_cast<std::size_t>(col)]; }
+    double at(int col, int row) const {
+        return values[static_cast<std::size_t>(row) * static_cast<std::size_t>(cols) + static_cast<std::size_t>(col)];
+    }
     double x_center(int col) const { return x0 + (col + 0.5) * dx; }
     double y_center(int row) const { return y0 + (row + 0.5) * dy; }
     bool is_nodata(double v) const;

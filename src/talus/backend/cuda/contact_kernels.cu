@@ -47,8 +47,7 @@ bool evaluate_on_device(const std::vector<ContactCase>& cases, std::vector<Conta
     if (ok) {
         evaluate_contacts<<<(n + 127) / 128, 128>>>(d_cases, d_out, n);
         out.resize(cases.size());
-        ok = cudaGetLastError() == cudaSuccess &&
-             cudaMemcpy(out.data(), d_out, sizeof(ContactOutcome) * n, cudaMemcpyDeviceToHost) == cudaSuccess;
+        ok = cudaGetLastError() == cudaSuccess && cudaMemcpy(out.data(), d_out, sizeof(ContactOutcome) * n, cudaMemcpyDeviceToHost) == cudaSuccess;
     }
     cudaFree(d_cases);
     cudaFree(d_out);

@@ -60,8 +60,12 @@ PrimitiveCheck check_primitives_on_device() {
     if (backend::for_each(backend::Device{}, n, Square{dx, dy}) != cudaSuccess) c.mismatches.push_back("for_each: the kernel failed");
     const auto y = to_host(dy, n);
     for (std::size_t i = 0; i < n; ++i)
-        if (y[i] != x[i] * x[i]) { c.mismatches.push_back("for_each: element " + std::to_string(i)); break; }
-    const double host_max = backend::reduce(backend::Serial{}, n, -1e300, [&](std::size_t i) { return x[i]; }, [](double a, double b) { return a > b ? a : b; });
+        if (y[i] != x[i] * x[i]) {
+            c.mismatches.push_back("for_each: element " + std::to_string(i));
+            break;
+        }
+    const double host_max = backend::reduce(
+        backend::Serial{}, n, -1e300, [&](std::size_t i) { return x[i]; }, [](double a, double b) { return a > b ? a : b; });
     if (backend::reduce(backend::Device{}, n, -1e300, ValueAt{dx}, Max{}) != host_max) c.mismatches.push_back("reduce: max differs from the host's");
     std::vector<int> counts(n);
     for (std::size_t i = 0; i < n; ++i) counts[i] = static_cast<int>(i % 7);
@@ -72,7 +76,10 @@ PrimitiveCheck check_primitives_on_device() {
     if (to_host(dc, n) != host_offsets) c.mismatches.push_back("exclusive_scan differs from the host's");
     std::vector<int> keys(n);
     std::vector<int> values(n);
-    for (std::size_t i = 0; i < n; ++i) { keys[i] = static_cast<int>((i * 7919) % 97); values[i] = static_cast<int>(i); }
+    for (std::size_t i = 0; i < n; ++i) {
+        keys[i] = static_cast<int>((i * 7919) % 97);
+        values[i] = static_cast<int>(i);
+    }
     std::vector<int> hk = keys, hv = values;
     backend::sort_by_key(backend::Serial{}, hk, hv);
     int* dk = to_device(keys);
