@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <sstream>
 
 #include "test_support.hpp"
 
@@ -106,4 +107,28 @@ shear_strength = "30 kPa"
     // Bonds, intact and broken, as lines in a series beside the frames.
     EXPECT_TRUE(fs::exists(full / "bonds.pvd"));
     EXPECT_NE(test::read_file(full / "bonds_00000.vtp").find("NumberOfLines=\"" + std::to_string(made) + "\""), std::string::npos);
+}
+
+TEST(Determinism, StateSavedThenLoadedSavesTheSameBytes) {
+    // The state is written field by field (no struct padding, whose bytes are whatever the memory
+    // held): saving, loading into a fresh solver and saving again gives the same bytes.
+    auto a = test::build(pile, 2);
+    test::run_for(a.solver, 0.05);
+    std::ostringstream first(std::ios::binary);
+    a.solver.save_state(first);
+    auto b = test::build(pile, 2);
+    std::istringstream in(first.str(), std::ios::binary);
+    b.solver.load_state(in);
+    std::ostringstream second(std::ios::binary);
+    b.solver.save_state(second);
+    EXPECT_EQ(first.str().size(), second.str().size());
+    EXPECT_TRUE(first.str() == second.str());
+    // And the loaded solver steps on as the original does.
+    a.solver.step();
+    b.solver.step();
+    ASSERT_EQ(a.solver.particles.size(), b.solver.particles.size());
+    for (std::size_t i = 0; i < a.solver.particles.size(); ++i) {
+        EXPECT_EQ(a.solver.particles.position[i].x, b.solver.particles.position[i].x);
+        EXPECT_EQ(a.solver.particles.velocity[i].z, b.solver.particles.velocity[i].z);
+    }
 }

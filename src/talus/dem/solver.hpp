@@ -143,6 +143,9 @@ public:
     /// Binary state for checkpoints: everything the next step depends on, bit for bit.
     void save_state(std::ostream& out) const;
     void load_state(std::istream& in);
+    /// The state's fields in their one order, for the writer and the reader (state_io.cpp).
+    template <class V>
+    friend void visit_state(Solver& s, V& v, std::vector<std::int32_t>& thread_begin, std::vector<std::uint8_t>& active);
 
 private:
     void prepare();  // derived flags and mesh grids, from the tables and particles; the shear springs' place

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <string>
+#include <type_traits>
 #include <istream>
 #include <ostream>
 
@@ -13,137 +15,219 @@
 
 namespace talus::dem {
 
-// ---- checkpoint state -------------------------------------------------------------------------
-
 namespace {
-template <class T>
-void write_vec(std::ostream& out, const std::vector<T>& v) {
-    const std::uint64_t n = v.size();
-    out.write(reinterpret_cast<const char*>(&n), sizeof n);
-    out.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(n * sizeof(T)));
+
+constexpr std::uint64_t state_magic = 0x74616c7573444539ULL;
+// "talusDE9": format 8's content (bonds and their breaks, the staged property tables and friction
+// laws, contacts' lagged mu with their shear springs), written field by field: no struct padding.
+
+/// Writes the state (StateVisitor's `loading` is false).
+struct StateWriter {
+    static constexpr bool loading = false;
+    std::ostream& out;
+    template <class T>
+    void value(const T& x) {
+        static_assert(std::is_arithmetic_v<T> || std::is_enum_v<T>);
+        out.write(reinterpret_cast<const char*>(&x), sizeof x);
+    }
+    void value(const Vec3& v) {
+        value(v.x);
+        value(v.y);
+        value(v.z);
+    }
+    /// A count, then each element: in one write where the elements are plain numbers.
+    template <class T, class Each>
+    void list(const std::vector<T>& v, Each&& each) {
+        value(static_cast<std::uint64_t>(v.size()));
+        if constexpr (std::is_arithmetic_v<T> || std::is_same_v<T, Vec3>) {
+            static_assert(sizeof(Vec3) == 3 * sizeof(Real), "Vec3 is three packed reals");
+            out.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(v.size() * sizeof(T)));
+        } else {
+            for (const T& x : v) each(*this, const_cast<T&>(x));
+        }
+    }
+};
+
+/// Reads the state; every count is checked against what is left before anything is allocated.
+struct StateReader {
+    static constexpr bool loading = true;
+    std::istream& in;
+    template <class T>
+    void value(T& x) {
+        static_assert(std::is_arithmetic_v<T> || std::is_enum_v<T>);
+        in.read(reinterpret_cast<char*>(&x), sizeof x);
+        if (!in) throw std::runtime_error("the checkpoint's state is truncated");
+    }
+    void value(Vec3& v) {
+        value(v.x);
+        value(v.y);
+        value(v.z);
+    }
+    template <class T, class Each>
+    void list(std::vector<T>& v, Each&& each) {
+        std::uint64_t n = 0;
+        value(n);
+        if (n > (1ULL << 34)) throw std::runtime_error("the checkpoint's state is corrupt (a list of " + std::to_string(n) + " entries)");
+        v.resize(n);
+        if constexpr (std::is_arithmetic_v<T> || std::is_same_v<T, Vec3>) {
+            in.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(n * sizeof(T)));
+            if (!in) throw std::runtime_error("the checkpoint's state is truncated");
+        } else {
+            for (T& x : v) each(*this, x);
+        }
+    }
+};
+
+// Each record field by field, one function for both directions.
+template <class V>
+void visit(V& v, ParallelBond::State& s) {
+    v.value(s.normal_force);
+    v.value(s.shear_force);
+    v.value(s.bending_moment);
+    v.value(s.twisting_moment);
 }
-template <class T>
-void read_vec(std::istream& in, std::vector<T>& v) {
-    std::uint64_t n = 0;
-    in.read(reinterpret_cast<char*>(&n), sizeof n);
-    if (!in || n > (1ULL << 34)) throw std::runtime_error("checkpoint is truncated or corrupt");
-    v.resize(n);
-    in.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(n * sizeof(T)));
+template <class V>
+void visit(V& v, Bond& b) {
+    v.value(b.i);
+    v.value(b.j);
+    v.value(b.params);
+    visit(v, b.state);
+    v.value(b.broken);
+    v.value(b.broken_at);
 }
-template <class T>
-void write_pod(std::ostream& out, const T& x) {
-    out.write(reinterpret_cast<const char*>(&x), sizeof x);
+template <class V>
+void visit(V& v, Anchor& a) {
+    v.value(a.i);
+    v.value(a.ground);
+    v.value(a.rest_length);
+    v.value(a.stiffness);
+    v.value(a.capacity);
+    v.value(a.tension);
+    v.value(a.broken);
+    v.value(a.broken_at);
 }
-template <class T>
-void read_pod(std::istream& in, T& x) {
-    in.read(reinterpret_cast<char*>(&x), sizeof x);
+template <class V>
+void visit(V& v, WallLoad& w) {
+    v.value(w.force);
+    v.value(w.moment);
 }
-constexpr std::uint64_t state_magic =
-    0x74616c7573444538ULL;  // "talusDE8": with bonds and their breaks, the (staged) property tables and friction laws, contacts' lagged mu (with their shear springs), bonds' shear friction as tan(phi)
+template <class V>
+void visit(V& v, LinearContact::Params& p) {
+    v.value(p.normal_stiffness);
+    v.value(p.shear_stiffness);
+    v.value(p.friction);
+    v.value(p.normal_damping);
+    v.value(p.shear_damping);
+    v.value(p.damping_is_rate);
+    v.value(p.normal_mode);
+    v.value(p.slip_rule);
+    v.value(p.rolling_friction);
+}
+template <class V>
+void visit(V& v, ParallelBond::Params& p) {
+    for (Real* x : {&p.normal_stiffness, &p.shear_stiffness, &p.effective_modulus, &p.stiffness_ratio, &p.radius_multiplier, &p.tensile_strength,
+                    &p.cohesion, &p.shear_friction, &p.contact_friction})
+        v.value(*x);
+}
+template <class V>
+void visit(V& v, BondBreak& b) {
+    v.value(b.time);
+    v.value(b.position);
+    v.value(b.id_i);
+    v.value(b.id_j);
+    v.value(b.mode);
+}
+
+/// A list of plain numbers, or of records with a visit().
+template <class V, class T>
+void list(V& v, std::vector<T>& items) {
+    v.list(items, [](V& vv, T& x) {
+        if constexpr (std::is_arithmetic_v<T> || std::is_same_v<T, Vec3>) vv.value(x);
+        else visit(vv, x);
+    });
+}
+
 }  // namespace
 
+/// Everything the next step depends on, in one order for saving and loading (Solver is const
+/// when saving: the writer only reads).
+template <class V>
+void visit_state(Solver& s, V& v, std::vector<std::int32_t>& thread_begin, std::vector<std::uint8_t>& active) {
+    v.value(s.m_time);
+    v.value(s.m_steps);
+    v.value(s.m_rebuilds);
+    v.value(s.m_friction_work);
+    v.value(s.m_damping_work);
+    Particles& p = s.particles;
+    for (std::vector<Vec3>* a : {&p.position, &p.velocity, &p.angular_velocity, &p.force, &p.torque, &p.initial_position}) list(v, *a);
+    for (std::vector<Real>* a : {&p.radius, &p.mass, &p.inertia, &p.inv_mass, &p.inv_inertia, &p.path_length}) list(v, *a);
+    list(v, p.material);
+    list(v, p.group);
+    list(v, p.contact_class);
+    list(v, p.fixed);
+    list(v, p.id);
+    list(v, s.m_offsets);
+    list(v, s.m_partners);
+    list(v, s.m_shear);
+    list(v, s.m_rolling);
+    list(v, s.m_reference_position);
+    list(v, s.m_wall_count);
+    list(v, s.m_wall_key);
+    list(v, s.m_wall_shear);
+    list(v, s.m_wall_overlap);
+    list(v, s.m_wall_rolling);
+    list(v, s.m_mesh_cand_offsets);
+    list(v, s.m_mesh_candidates);
+    list(v, thread_begin);
+    list(v, active);
+    list(v, s.m_plane_loads);
+    list(v, s.m_mesh_loads);
+    list(v, s.bonds);
+    v.value(s.m_broken_tension);
+    v.value(s.m_broken_shear);
+    list(v, s.anchors);
+    v.value(s.m_anchors_broken);
+    list(v, s.contact_table);  // stages scale strengths: the tables in force are state
+    list(v, s.bond_params);
+    list(v, p.friction);
+    list(v, p.normal_stress);
+    v.value(s.m_force_pass);
+    v.list(s.m_contact_law, [](V& vv, Solver::ContactLaw& c) {
+        vv.value(c.shear);
+        vv.value(c.slip);
+        vv.value(c.mu);
+        vv.value(c.pass);
+    });
+    list(v, s.m_wall_slip);
+    list(v, s.m_wall_mu);
+    list(v, s.friction_model_of_pair);
+    list(v, s.m_bond_breaks);
+}
+
 void Solver::save_state(std::ostream& out) const {
-    write_pod(out, state_magic);
-    write_pod(out, m_time);
-    write_pod(out, m_steps);
-    write_pod(out, m_rebuilds);
-    write_pod(out, m_friction_work);
-    write_pod(out, m_damping_work);
-    const Particles& p = particles;
-    write_vec(out, p.position);
-    write_vec(out, p.velocity);
-    write_vec(out, p.angular_velocity);
-    write_vec(out, p.force);
-    write_vec(out, p.torque);
-    write_vec(out, p.initial_position);
-    write_vec(out, p.radius);
-    write_vec(out, p.mass);
-    write_vec(out, p.inertia);
-    write_vec(out, p.inv_mass);
-    write_vec(out, p.inv_inertia);
-    write_vec(out, p.path_length);
-    write_vec(out, p.material);
-    write_vec(out, p.group);
-    write_vec(out, p.contact_class);
-    write_vec(out, p.fixed);
-    write_vec(out, p.id);
-    write_vec(out, m_offsets);
-    write_vec(out, m_partners);
-    write_vec(out, m_shear);
-    write_vec(out, m_rolling);
-    write_vec(out, m_reference_position);
-    write_vec(out, m_wall_count);
-    write_vec(out, m_wall_key);
-    write_vec(out, m_wall_shear);
-    write_vec(out, m_wall_overlap);
-    write_vec(out, m_wall_rolling);
-    write_vec(out, m_mesh_cand_offsets);
-    write_vec(out, m_mesh_candidates);
-    write_vec(out, m_thread_begin);
+    StateWriter w{out};
+    w.value(state_magic);
+    std::vector<std::int32_t> thread_begin = m_thread_begin;
     std::vector<std::uint8_t> active;
-    for (const auto& w : planes) active.push_back(w.active);
-    for (const auto& w : meshes) active.push_back(w.active);
-    write_vec(out, active);
-    write_vec(out, m_plane_loads);
-    write_vec(out, m_mesh_loads);
-    write_vec(out, bonds);
-    write_pod(out, m_broken_tension);
-    write_pod(out, m_broken_shear);
-    write_vec(out, anchors);
-    write_pod(out, m_anchors_broken);
-    write_vec(out, contact_table);  // stages scale strengths: the tables in force are state
-    write_vec(out, bond_params);
-    write_vec(out, p.friction);
-    write_vec(out, p.normal_stress);
-    write_pod(out, m_force_pass);
-    write_vec(out, m_contact_law);
-    write_vec(out, m_wall_slip);
-    write_vec(out, m_wall_mu);
-    write_vec(out, friction_model_of_pair);
-    write_vec(out, m_bond_breaks);
+    for (const auto& wall : planes) active.push_back(wall.active);
+    for (const auto& wall : meshes) active.push_back(wall.active);
+    visit_state(const_cast<Solver&>(*this), w, thread_begin, active);  // the writer reads only
 }
 
 void Solver::load_state(std::istream& in) {
+    StateReader r{in};
     std::uint64_t magic = 0;
-    read_pod(in, magic);
+    r.value(magic);
     if (magic != state_magic && (magic >> 8) == (state_magic >> 8))
         throw std::runtime_error(
             fmt::format("the checkpoint was written by another version of talus (format {}, this one reads {}); rerun from the start",
                         static_cast<char>(magic & 0xff), static_cast<char>(state_magic & 0xff)));
     if (magic != state_magic) throw std::runtime_error("not a talus DEM checkpoint");
-    read_pod(in, m_time);
-    read_pod(in, m_steps);
-    read_pod(in, m_rebuilds);
-    read_pod(in, m_friction_work);
-    read_pod(in, m_damping_work);
+    const std::size_t class_pairs = contact_table.size(), walls = planes.size() + meshes.size();
+    std::vector<std::int32_t> thread_begin;
+    std::vector<std::uint8_t> active;
+    visit_state(*this, r, thread_begin, active);
     Particles& p = particles;
-    read_vec(in, p.position);
-    read_vec(in, p.velocity);
-    read_vec(in, p.angular_velocity);
-    read_vec(in, p.force);
-    read_vec(in, p.torque);
-    read_vec(in, p.initial_position);
-    read_vec(in, p.radius);
-    read_vec(in, p.mass);
-    read_vec(in, p.inertia);
-    read_vec(in, p.inv_mass);
-    read_vec(in, p.inv_inertia);
-    read_vec(in, p.path_length);
-    read_vec(in, p.material);
-    read_vec(in, p.group);
-    read_vec(in, p.contact_class);
-    read_vec(in, p.fixed);
-    read_vec(in, p.id);
-    read_vec(in, m_offsets);
-    read_vec(in, m_partners);
-    read_vec(in, m_shear);
-    read_vec(in, m_rolling);
-    read_vec(in, m_reference_position);
-    read_vec(in, m_wall_count);
-    read_vec(in, m_wall_key);
-    read_vec(in, m_wall_shear);
-    read_vec(in, m_wall_overlap);
-    read_vec(in, m_wall_rolling);
     const std::size_t n_loaded = p.position.size();
     m_wall_slots = n_loaded ? static_cast<int>(m_wall_key.size() / n_loaded) : initial_wall_slots;  // slots may have grown
     for (std::size_t size : {p.velocity.size(), p.radius.size(), p.mass.size(), p.id.size(), m_wall_count.size(), m_reference_position.size()})
@@ -151,41 +235,13 @@ void Solver::load_state(std::istream& in) {
     if (m_offsets.size() != n_loaded + 1 || m_partners.size() != static_cast<std::size_t>(m_offsets.back()) ||
         m_wall_key.size() != n_loaded * static_cast<std::size_t>(m_wall_slots) || m_wall_slots < 1 || m_wall_slots > max_wall_slots)
         throw std::runtime_error("checkpoint contact lists do not match its particles: it is corrupt");
-    read_vec(in, m_mesh_cand_offsets);
-    read_vec(in, m_mesh_candidates);
-    std::vector<std::int32_t> thread_begin;
-    read_vec(in, thread_begin);
-    std::vector<std::uint8_t> active;
-    read_vec(in, active);
-    if (active.size() != planes.size() + meshes.size()) throw std::runtime_error("checkpoint walls do not match the scenario");
+    if (active.size() != walls) throw std::runtime_error("checkpoint walls do not match the scenario");
     for (std::size_t w = 0; w < planes.size(); ++w) planes[w].active = active[w];
     for (std::size_t w = 0; w < meshes.size(); ++w) meshes[w].active = active[planes.size() + w];
-    read_vec(in, m_plane_loads);
-    read_vec(in, m_mesh_loads);
-    read_vec(in, bonds);
-    read_pod(in, m_broken_tension);
-    read_pod(in, m_broken_shear);
-    read_vec(in, anchors);
-    read_pod(in, m_anchors_broken);
-    std::vector<LinearContact::Params> table;
-    read_vec(in, table);
-    if (table.size() != contact_table.size()) throw std::runtime_error("checkpoint contact classes do not match the scenario");
-    contact_table = table;
-    read_vec(in, bond_params);
-    read_vec(in, p.friction);
-    read_vec(in, p.normal_stress);
-    read_pod(in, m_force_pass);
-    read_vec(in, m_contact_law);
-    read_vec(in, m_wall_slip);
-    read_vec(in, m_wall_mu);
-    std::vector<std::int32_t> law_of_pair;
-    read_vec(in, law_of_pair);
-    if (!law_of_pair.empty() && law_of_pair.size() != contact_table.size())
+    if (contact_table.size() != class_pairs) throw std::runtime_error("checkpoint contact classes do not match the scenario");
+    if (!friction_model_of_pair.empty() && friction_model_of_pair.size() != contact_table.size())
         throw std::runtime_error("checkpoint friction laws do not match the scenario");
-    friction_model_of_pair = law_of_pair;
-    read_vec(in, m_bond_breaks);
     m_counted_breaks = m_bond_breaks.size();
-    if (!in) throw std::runtime_error("checkpoint is truncated");
     if (static_cast<int>(thread_begin.size()) != settings.threads + 1) {
         throw std::runtime_error("the checkpoint was written with " + std::to_string(thread_begin.size() - 1) +
                                  " threads; resume with the same thread count for a bit-identical result");
