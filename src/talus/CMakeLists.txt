@@ -14,6 +14,7 @@ add_library(talus
   core/interrupt.cpp
   core/resources.cpp
   core/files.cpp
+  core/toml_reader.cpp
   geometry/mesh.cpp
   geometry/attitude.cpp
   terrain/raster.cpp
@@ -31,7 +32,6 @@ add_library(talus
   dem/diagnostics.cpp
   dem/state_io.cpp
   dem/damping.cpp
-  scenario/toml_reader.cpp
   scenario/scenario.cpp
   scenario/region.cpp
   scenario/fill.cpp

@@ -1,13 +1,30 @@
 #pragma once
 // A constant friction coefficient.
+#include <string>
+#include <string_view>
+
 #include "talus/core/hd.hpp"
 #include "talus/core/vec3.hpp"
 
-namespace talus::friction {
+namespace talus {
 
+class TableReader;
+
+namespace friction {
+
+/// mu = value [-], for any d, V, sigma.
 struct Constant {
+    static constexpr std::string_view name = "constant";
     Real value = 0.5;
     TALUS_HD Real mu(Real, Real, Real) const { return value; }
+    static Constant from_toml(TableReader& r);  // [[friction_law]] law = "constant": mu
+    std::string describe() const;
+    /// Calls put(key, value) for each parameter as a scenario gives it (scenario.resolved.toml).
+    template <class Put>
+    void parameters(Put&& put) const {
+        put("mu", value);
+    }
 };
 
-}  // namespace talus::friction
+}  // namespace friction
+}  // namespace talus

@@ -8,7 +8,9 @@
 #include <cstdint>
 #include <string>
 #include <type_traits>
+#include <optional>
 #include <variant>
+#include <vector>
 
 #include "talus/friction/constant.hpp"
 #include "talus/friction/mizoguchi.hpp"
@@ -17,7 +19,24 @@
 
 namespace talus::friction {
 
-using FrictionLaw = std::variant<Constant, Mizoguchi, VelocityWeakening, SlipWeakening>;
+/// The laws a scenario can name, in one list. A new law is one header (its scenario `name`, a
+/// TALUS_HD mu(d, V, sigma), `parameters(put)` for scenario.resolved.toml, and the declarations
+/// of from_toml and describe, defined in law.cpp) and one entry here: the scenario's choices and
+/// errors, the parser, the resolved file and `talus friction` all read this list, and the hot
+/// loops dispatch on the variant's index (with_law), never on a name.
+template <class... Laws>
+struct LawList {
+    using Variant = std::variant<Laws...>;
+};
+using FrictionLaws = LawList<Constant, Mizoguchi, VelocityWeakening, SlipWeakening>;
+using FrictionLaw = FrictionLaws::Variant;
+
+/// Every name a [[friction_law]]'s `law` may take: the laws' names, then their presets'.
+std::vector<std::string> law_names();
+
+/// The law `name` (a law or a preset) read from a [[friction_law]] table; nullopt for a name
+/// that is neither (the caller reports it with law_names()).
+std::optional<FrictionLaw> law_from_toml(const std::string& name, TableReader& r);
 
 /// A law as contacts use it (docs/friction.md, "How a law is evaluated"):
 ///   particle: after each step every particle that uses the law gets mu = law(d, V, sigma) from
@@ -57,8 +76,8 @@ void with_law(const FrictionLaw& law, F&& f) {
         law);
 }
 
-/// The named presets: "yigong" (seed 001 Eq. 8), "yigong_full" (Eqs. 6 + 7 in Eq. 1).
-/// Returns false if there is no preset of that name.
+/// A preset by name ("yigong": seed 001 Eq. 8; "yigong_full": Eqs. 6 + 7 in Eq. 1). Returns
+/// false if there is no preset of that name.
 bool preset(const std::string& name, FrictionLaw& out);
 
 /// One line: the law and its constants, in the seed's units.

@@ -12,8 +12,12 @@
 // instant weakening: mu = mu_ss for any d > 0. Eq. 4 exceeds mu_p at low V and sigma (up to
 // mu_inf + 2 mu_p): with cap_at_peak (default) mu_ss is capped at mu_p, so the law never
 // strengthens with slip (see docs/friction.md).
+#include <array>
 #include <cmath>
 #include <limits>
+#include <optional>
+#include <string>
+#include <string_view>
 #include <type_traits>
 
 #include "talus/friction/fast_math.hpp"
@@ -21,9 +25,19 @@
 #include "talus/core/hd.hpp"
 #include "talus/core/vec3.hpp"
 
-namespace talus::friction {
+namespace talus {
+
+class TableReader;
+
+namespace friction {
 
 struct Mizoguchi {
+    static constexpr std::string_view name = "mizoguchi";
+    /// Starting points a scenario names instead (law = "yigong"), any constant then overridable:
+    /// "yigong_full" is seed 001's Eqs. 6 and 7 (the defaults below); "yigong" its Eq. 8
+    /// (V_c = sigma_c = 0: mu = 0.1 + 0.54 exp(ln(0.05) d / D_c(V, sigma))).
+    static constexpr std::array<std::string_view, 2> presets{"yigong", "yigong_full"};
+    static std::optional<Mizoguchi> preset(std::string_view preset_name);
     Real mu_p = 0.64;                // peak
     Real mu_inf = 0.10;              // steady state at infinite V and sigma
     Real v_c = 1 / 6.4;              // [m/s]; 0 = no rate term in mu_ss
@@ -83,6 +97,24 @@ struct Mizoguchi {
         out = dc > 0.0f ? out : ss;  // D_c = 0: instant weakening
         return d == 0 ? mu_p : static_cast<Real>(out);
     }
+    /// mu_p, mu_inf, v_c, sigma_c (a bare number in MPa, as the seed fitted it), dc_a, dc_b,
+    /// dc_c, dc_e, cap_at_peak, over `base` (the defaults, or a preset).
+    static Mizoguchi from_toml(TableReader& r, const Mizoguchi& base);
+    static Mizoguchi from_toml(TableReader& r) { return from_toml(r, Mizoguchi{}); }
+    std::string describe() const;
+    template <class Put>
+    void parameters(Put&& put) const {
+        put("mu_p", mu_p);
+        put("mu_inf", mu_inf);
+        put("v_c", v_c);
+        put("sigma_c", sigma_c);  // bare: MPa
+        put("dc_a", dc_a);
+        put("dc_b", dc_b);
+        put("dc_c", dc_c);
+        put("dc_e", dc_e);
+        put("cap_at_peak", cap_at_peak);
+    }
 };
 
-}  // namespace talus::friction
+}  // namespace friction
+}  // namespace talus

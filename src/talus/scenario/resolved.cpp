@@ -84,39 +84,12 @@ std::string resolved_scenario_toml(const Scenario& sc, const BuiltSimulation& bu
         toml::array laws;
         for (const auto& f : sc.friction_laws) {
             toml::table t{{"name", f.name}};
-            struct Keys {
-                toml::table& t;
-                void operator()(const friction::Constant& c) const {
-                    t.insert("law", "constant");
-                    t.insert("mu", c.value);
-                }
-                void operator()(const friction::Mizoguchi& m) const {
-                    t.insert("law", "mizoguchi");
-                    t.insert("mu_p", m.mu_p);
-                    t.insert("mu_inf", m.mu_inf);
-                    t.insert("v_c", m.v_c);
-                    t.insert("sigma_c", m.sigma_c);  // bare: MPa
-                    t.insert("dc_a", m.dc_a);
-                    t.insert("dc_b", m.dc_b);
-                    t.insert("dc_c", m.dc_c);
-                    t.insert("dc_e", m.dc_e);
-                    t.insert("cap_at_peak", m.cap_at_peak);
-                }
-                void operator()(const friction::VelocityWeakening& v) const {
-                    t.insert("law", "velocity_weakening");
-                    t.insert("mu_s", v.mu_s);
-                    t.insert("mu_w", v.mu_w);
-                    t.insert("v_w", v.v_w);
-                }
-                void operator()(const friction::SlipWeakening& w) const {
-                    t.insert("law", "slip_weakening");
-                    t.insert("mu_s", w.mu_s);
-                    t.insert("mu_d", w.mu_d);
-                    t.insert("d_c", w.d_c);
-                    t.insert("shape", w.exponential ? "exponential" : "linear");
-                }
-            };
-            std::visit(Keys{t}, f.model.law);
+            std::visit(
+                [&]<class Law>(const Law& law) {
+                    t.insert("law", Law::name);
+                    law.parameters([&](std::string_view key, const auto& value) { t.insert(key, value); });
+                },
+                f.model.law);
             const bool particle = f.model.mode == friction::Model::Mode::particle;
             t.insert("mode", particle ? "particle" : "contact");
             if (particle) {

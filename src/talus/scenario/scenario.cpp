@@ -14,7 +14,7 @@
 
 #include "talus/dem/damping.hpp"
 #include "talus/geometry/attitude.hpp"
-#include "talus/scenario/toml_reader.hpp"
+#include "talus/core/toml_reader.hpp"
 
 namespace talus::scenario {
 
@@ -390,51 +390,9 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
             if (other.name == f.name)
                 d.error(r.where("name"), r.key_path("name"),
                         fmt::format("friction law \"{}\" is defined twice (first on line {})", f.name, other.line));
-        const auto kind =
-            r.choice("law", {"constant", "mizoguchi", "velocity_weakening", "slip_weakening", "yigong", "yigong_full"}, true).value_or("constant");
-        auto coefficient = [&](std::string_view key, double fallback) {
-            return r.quantity_or(key, Dimension::dimensionless, fallback, non_negative("a friction coefficient >= 0"));
-        };
-        if (kind == "constant") {
-            f.model.law =
-                friction::Constant{r.quantity("mu", Dimension::dimensionless, true, non_negative("a friction coefficient >= 0")).value_or(0)};
-        } else if (kind == "mizoguchi" || kind == "yigong" || kind == "yigong_full") {
-            // The presets are starting points: any constant may be overridden.
-            friction::FrictionLaw base;
-            friction::preset(kind == "mizoguchi" ? "yigong_full" : kind, base);
-            friction::Mizoguchi m = std::get<friction::Mizoguchi>(base);
-            m.mu_p = coefficient("mu_p", m.mu_p);
-            m.mu_inf = coefficient("mu_inf", m.mu_inf);
-            m.v_c = r.quantity_or("v_c", Dimension::velocity, m.v_c, non_negative("a speed >= 0 (0: no rate term)"));
-            // sigma_c with a unit is converted; a bare number is in MPa, as the seed fitted it.
-            if (const toml::node* n = r.node("sigma_c"); n && n->is_number()) {
-                m.sigma_c = n->value<double>().value_or(m.sigma_c);
-                if (m.sigma_c < 0)
-                    d.error(n->source(), r.key_path("sigma_c"),
-                            fmt::format("{} is negative; expected a stress >= 0 in MPa (0: no stress term)", m.sigma_c));
-            } else if (n) {
-                m.sigma_c = r.quantity("sigma_c", Dimension::stress, false, non_negative("a stress >= 0 (0: no stress term)")).value_or(0) * 1e-6;
-            }
-            m.dc_a = r.quantity_or("dc_a", Dimension::dimensionless, m.dc_a, non_negative("a D_c coefficient >= 0 [m per (m/s)^b]"));
-            m.dc_b = r.quantity_or("dc_b", Dimension::dimensionless, m.dc_b, unbounded());
-            m.dc_c = r.quantity_or("dc_c", Dimension::dimensionless, m.dc_c, non_negative("a D_c coefficient >= 0 [m per MPa^e]"));
-            m.dc_e = r.quantity_or("dc_e", Dimension::dimensionless, m.dc_e, unbounded());
-            m.cap_at_peak = r.boolean("cap_at_peak", false).value_or(true);
-            f.model.law = m;
-        } else if (kind == "velocity_weakening") {
-            friction::VelocityWeakening v;
-            v.mu_s = coefficient("mu_s", v.mu_s);
-            v.mu_w = coefficient("mu_w", v.mu_w);
-            v.v_w = r.quantity_or("v_w", Dimension::velocity, v.v_w, positive("a speed > 0"));
-            f.model.law = v;
-        } else {
-            friction::SlipWeakening w;
-            w.mu_s = coefficient("mu_s", w.mu_s);
-            w.mu_d = coefficient("mu_d", w.mu_d);
-            w.d_c = r.quantity_or("d_c", Dimension::length, w.d_c, positive("a slip distance > 0"));
-            w.exponential = r.choice("shape", {"linear", "exponential"}, false).value_or("linear") == "exponential";
-            f.model.law = w;
-        }
+        // The law by name (friction/law.hpp's list): its parameters are read by the law itself.
+        const auto kind = r.choice("law", friction::law_names(), true);
+        if (kind) f.model.law = *friction::law_from_toml(*kind, r);
         const auto mode = r.choice("mode", {"particle", "contact"}, false).value_or("particle");
         f.model.mode = mode == "contact" ? friction::Model::Mode::contact : friction::Model::Mode::particle;
         const auto monotonic = r.boolean("monotonic", false);

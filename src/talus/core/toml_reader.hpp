@@ -14,7 +14,7 @@
 #include "talus/core/units.hpp"
 #include "talus/core/vec3.hpp"
 
-namespace talus::scenario {
+namespace talus {
 
 class Diagnostics {
 public:
@@ -86,4 +86,4 @@ private:
     std::set<std::string, std::less<>> m_used;
 };
 
-}  // namespace talus::scenario
+}  // namespace talus

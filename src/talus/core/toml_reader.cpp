@@ -1,10 +1,10 @@
-#include "talus/scenario/toml_reader.hpp"
+#include "talus/core/toml_reader.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
 
-namespace talus::scenario {
+namespace talus {
 
 void Diagnostics::error(const toml::source_region& where, std::string key, std::string message) {
     m_list.push_back(
@@ -248,4 +248,4 @@ void TableReader::check_unknown(const std::vector<std::string>& known_extra) {
     }
 }
 
-}  // namespace talus::scenario
+}  // namespace talus
