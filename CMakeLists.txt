@@ -17,8 +17,15 @@ endif()
 
 if(TALUS_CUDA)
   set(CMAKE_CUDA_ARCHITECTURES ${TALUS_CUDA_ARCH})
-  set(CMAKE_CUDA_STANDARD 17)  # CMake 3.25 has no C++20 flags for nvcc; the law headers are C++17-clean
+  set(CMAKE_CUDA_STANDARD 20)
+  set(CMAKE_CUDA_STANDARD_REQUIRED ON)
   enable_language(CUDA)
+  # CMake 3.25 predates nvcc 13 and knows no flag for its C++20: without this, nvcc compiles
+  # the kernels at its default (C++17) and the headers' concepts do not parse.
+  if(NOT CMAKE_CUDA20_STANDARD_COMPILE_OPTION)
+    set(CMAKE_CUDA20_STANDARD_COMPILE_OPTION "-std=c++20")
+    set(CMAKE_CUDA20_EXTENSION_COMPILE_OPTION "-std=c++20")
+  endif()
   find_package(CUDAToolkit REQUIRED)
 endif()
 find_package(OpenMP REQUIRED COMPONENTS CXX)

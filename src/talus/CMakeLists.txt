@@ -1,5 +1,5 @@
 if(TALUS_CUDA)
-  add_library(talus_cuda STATIC backend/cuda/contact_kernels.cu backend/cuda/primitives.cu)
+  add_library(talus_cuda STATIC backend/cuda/kernel_checks.cu backend/cuda/primitives.cu)
   target_include_directories(talus_cuda PUBLIC ${PROJECT_SOURCE_DIR}/src)
   set_target_properties(talus_cuda PROPERTIES CUDA_ARCHITECTURES "${TALUS_CUDA_ARCH}" POSITION_INDEPENDENT_CODE ON)
   target_compile_options(talus_cuda PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:--expt-relaxed-constexpr --extended-lambda -Xcompiler=-Wall -Xcompiler=-fopenmp>)

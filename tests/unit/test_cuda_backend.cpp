@@ -3,7 +3,11 @@
 #include <gtest/gtest.h>
 
 #ifdef TALUS_HAVE_CUDA
+#include <cmath>
+#include <cstdint>
+
 #include "talus/backend/cuda.hpp"
+#include "talus/geometry/solid.hpp"
 
 using namespace talus;
 
@@ -36,6 +40,155 @@ TEST(CudaBackend, ContactLawMatchesHost) {
         EXPECT_NEAR(out[k].result.normal_force, host.normal_force, 1e-12 * (1 + std::fabs(host.normal_force)));
         EXPECT_NEAR(out[k].result.tangential_force.x, host.tangential_force.x, 1e-12 * (1 + norm(host.tangential_force)));
         EXPECT_NEAR(out[k].shear.x, shear.x, 1e-15);
+    }
+}
+
+namespace {
+
+/// Deterministic pseudo-random numbers in [lo, hi) for the cases (a 64-bit LCG).
+struct Cases {
+    std::uint64_t state = 0x9e3779b97f4a7c15ull;
+    double uniform(double lo, double hi) {
+        state = state * 6364136223846793005ull + 1442695040888963407ull;
+        return lo + (hi - lo) * static_cast<double>(state >> 11) * 0x1.0p-53;
+    }
+    Vec3 vec(double scale) { return {uniform(-scale, scale), uniform(-scale, scale), uniform(-scale, scale)}; }
+    Vec3 unit() {
+        const Vec3 v = vec(1);
+        return v / norm(v);
+    }
+};
+
+// The device and the host differ only where nvcc and GCC fuse multiply-adds differently: a few
+// ulp of the largest term, so relative 1e-12 in double. The float evaluations (the friction
+// laws' transcendentals) differ by a few float ulp: 1e-6 on a coefficient of order 0.1-1.
+constexpr double tol = 1e-12;
+double near(double a) { return tol * (1 + std::fabs(a)); }
+void expect_near(const Vec3& device, const Vec3& host, const char* what) {
+    const double scale = tol * (1 + norm(host));
+    EXPECT_NEAR(device.x, host.x, scale) << what;
+    EXPECT_NEAR(device.y, host.y, scale) << what;
+    EXPECT_NEAR(device.z, host.z, scale) << what;
+}
+
+}  // namespace
+
+TEST(CudaBackend, RollingResistanceMatchesHost) {
+    if (cuda::device_count() == 0) GTEST_SKIP() << "no CUDA device here; the kernels were compiled";
+    Cases rng;
+    std::vector<cuda::RollingCase> cases;
+    for (int k = 0; k < 256; ++k)
+        cases.push_back({rng.uniform(0, 0.3), rng.uniform(1e4, 1e7), rng.uniform(1e-3, 0.5), rng.uniform(-10, 1e3), 1e-5, rng.unit(), rng.vec(5),
+                         rng.vec(k % 3 == 0 ? 10.0 : 1e-3)});  // a third past the plastic limit
+    std::vector<cuda::RollingOutcome> out;
+    ASSERT_TRUE(cuda::evaluate_on_device(cases, out));
+    int plastic = 0;
+    for (std::size_t k = 0; k < cases.size(); ++k) {
+        const auto& c = cases[k];
+        Vec3 moment = c.moment;
+        const Real dissipated = dem::RollingResistance::evaluate(c.rolling_friction, c.normal_stiffness, c.r_eff, c.f_n, c.n, c.omega_rel, moment, c.dt);
+        expect_near(out[k].moment, moment, "rolling moment");
+        EXPECT_NEAR(out[k].dissipated, dissipated, near(dissipated));
+        plastic += dissipated > 0;
+    }
+    EXPECT_GT(plastic, 10);  // the cases reach both branches
+}
+
+TEST(CudaBackend, ParallelBondMatchesHost) {
+    if (cuda::device_count() == 0) GTEST_SKIP() << "no CUDA device here; the kernels were compiled";
+    Cases rng;
+    std::vector<cuda::BondCase> cases;
+    for (int k = 0; k < 256; ++k) {
+        cuda::BondCase c{};
+        c.params.effective_modulus = k % 2 ? 1e9 : 0;
+        c.params.normal_stiffness = 1e11;
+        c.params.shear_stiffness = 4e10;
+        c.params.stiffness_ratio = 2.5;
+        c.params.radius_multiplier = rng.uniform(0.5, 1);
+        c.params.tensile_strength = rng.uniform(1e5, 1e7);
+        c.params.cohesion = rng.uniform(1e5, 1e7);
+        c.params.shear_friction = k % 3 ? 0.5 : 0;
+        c.state.normal_force = rng.uniform(-1e4, 1e4);
+        c.state.shear_force = rng.vec(1e4);
+        c.state.bending_moment = rng.vec(1e3);
+        c.state.twisting_moment = rng.uniform(-1e3, 1e3);
+        c.r_i = rng.uniform(0.01, 0.5);
+        c.r_j = rng.uniform(0.01, 0.5);
+        c.dt = 1e-5;
+        c.dimension = k % 4 ? 3 : 2;
+        c.n = rng.unit();
+        c.dv = rng.vec(1);
+        c.dw = rng.vec(1);
+        cases.push_back(c);
+    }
+    std::vector<cuda::BondOutcome> out;
+    ASSERT_TRUE(cuda::evaluate_on_device(cases, out));
+    int broken = 0;
+    for (std::size_t k = 0; k < cases.size(); ++k) {
+        using dem::ParallelBond;
+        const auto& c = cases[k];
+        const auto section = ParallelBond::section(c.params, c.r_i, c.r_j, c.dimension);
+        auto state = c.state;
+        const auto broke = ParallelBond::update(c.params, section, state, c.n, c.dv, c.dw, c.dt);
+        EXPECT_NEAR(out[k].section.area, section.area, near(section.area));
+        EXPECT_NEAR(out[k].section.kn, section.kn, near(section.kn));
+        EXPECT_NEAR(out[k].section.r_over_inertia, section.r_over_inertia, near(section.r_over_inertia));
+        EXPECT_NEAR(out[k].state.normal_force, state.normal_force, near(state.normal_force));
+        expect_near(out[k].state.shear_force, state.shear_force, "bond shear force");
+        expect_near(out[k].state.bending_moment, state.bending_moment, "bond bending moment");
+        EXPECT_NEAR(out[k].state.twisting_moment, state.twisting_moment, near(state.twisting_moment));
+        EXPECT_EQ(out[k].broke, broke) << "case " << k;
+        const Real tau = ParallelBond::shear_strength(c.params, state, section), energy = ParallelBond::elastic_energy(section, state);
+        EXPECT_NEAR(out[k].shear_strength, tau, near(tau));
+        EXPECT_NEAR(out[k].elastic_energy, energy, near(energy));
+        EXPECT_NEAR(out[k].volume_i, geometry::ball_volume(c.r_i, c.dimension), near(1));
+        broken += broke != ParallelBond::Break::none;
+    }
+    EXPECT_GT(broken, 10);
+    EXPECT_LT(broken, 246);  // both outcomes are reached
+}
+
+TEST(CudaBackend, ClosestPointOnTriangleMatchesHost) {
+    if (cuda::device_count() == 0) GTEST_SKIP() << "no CUDA device here; the kernels were compiled";
+    Cases rng;
+    std::vector<cuda::TriangleCase> cases;
+    for (int k = 0; k < 512; ++k) cases.push_back({rng.vec(3), rng.vec(1), rng.vec(1), rng.vec(1)});
+    std::vector<geometry::ClosestPoint> out;
+    ASSERT_TRUE(cuda::evaluate_on_device(cases, out));
+    int features[3] = {0, 0, 0};
+    for (std::size_t k = 0; k < cases.size(); ++k) {
+        const auto& c = cases[k];
+        const auto host = geometry::closest_point_on_triangle(c.p, c.a, c.b, c.c);
+        expect_near(out[k].point, host.point, "closest point");
+        EXPECT_EQ(out[k].feature, host.feature) << "case " << k;
+        EXPECT_EQ(out[k].local, host.local) << "case " << k;
+        ++features[static_cast<int>(host.feature)];
+    }
+    for (int f : features) EXPECT_GT(f, 10);  // faces, edges and vertices all reached
+}
+
+TEST(CudaBackend, EveryFrictionLawMatchesHost) {
+    if (cuda::device_count() == 0) GTEST_SKIP() << "no CUDA device here; the kernels were compiled";
+    Cases rng;
+    std::vector<cuda::LawCase> cases{{0, 0, 0}, {0, 1, 1e6}, {1, 0, 0}};  // the limits first
+    for (int k = 0; k < 500; ++k) cases.push_back({rng.uniform(0, 20), rng.uniform(0, 50), rng.uniform(0, 5e7)});
+    friction::FrictionLaw mizoguchi_eq8;
+    ASSERT_TRUE(friction::preset("yigong", mizoguchi_eq8));
+    const std::vector<friction::FrictionLaw> laws{friction::Constant{0.42}, friction::Mizoguchi{}, mizoguchi_eq8,
+                                                  friction::VelocityWeakening{}, friction::SlipWeakening{},
+                                                  friction::SlipWeakening{0.6, 0.1, 2.0, true}};
+    for (const auto& law : laws) {
+        std::vector<cuda::LawOutcome> out;
+        ASSERT_TRUE(cuda::evaluate_on_device(law, cases, out)) << friction::describe(law);
+        friction::with_law(law, [&](const auto& l, auto evaluate) {
+            for (std::size_t k = 0; k < cases.size(); ++k) {
+                const auto& c = cases[k];
+                const Real host = evaluate(l, c.d, c.v, c.sigma);
+                const Real host_float = evaluate(l, static_cast<float>(c.d), static_cast<float>(c.v), static_cast<float>(c.sigma));
+                EXPECT_NEAR(out[k].mu_double, host, 1e-6) << friction::describe(law) << ", case " << k;
+                EXPECT_NEAR(out[k].mu_float, host_float, 1e-6) << friction::describe(law) << ", case " << k;
+            }
+        });
     }
 }
 

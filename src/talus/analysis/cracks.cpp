@@ -10,13 +10,14 @@
 #include <numbers>
 #include <numeric>
 #include <stdexcept>
+#include <limits>
 #include <map>
-#include <unordered_map>
 
 #include <fmt/format.h>
 
 #include "talus/core/error.hpp"
 #include "talus/dem/parallel_bond.hpp"
+#include "talus/geometry/cell_list.hpp"
 
 namespace talus::analysis {
 
@@ -69,16 +70,18 @@ CrackReport find_cracks(const std::vector<dem::BondBreak>& all, const CrackOptio
         return a;
     };
     std::vector<Cluster> cluster(n);
-    // Events by grid cell of the link distance: a neighbour within it is in one of the 27 cells around.
+    // Events by cell, cells at least the link distance wide: a neighbour within it of an event
+    // is in the cells around the event's. Each event links to the earlier ones.
     const Real h = opt.link_distance;
-    auto cell_of = [&](const Vec3& x) {
-        return std::array<std::int64_t, 3>{static_cast<std::int64_t>(std::floor(x.x / h)), static_cast<std::int64_t>(std::floor(x.y / h)),
-                                           static_cast<std::int64_t>(std::floor(x.z / h))};
-    };
-    auto key = [](std::int64_t i, std::int64_t j, std::int64_t k) {
-        return static_cast<std::uint64_t>(i) * 73856093u ^ static_cast<std::uint64_t>(j) * 19349663u ^ static_cast<std::uint64_t>(k) * 83492791u;
-    };
-    std::unordered_map<std::uint64_t, std::vector<std::size_t>> grid;
+    constexpr Real inf = std::numeric_limits<Real>::infinity();
+    Vec3 lo{inf, inf, inf}, hi{-inf, -inf, -inf};
+    for (const auto* b : events)
+        for (int a = 0; a < 3; ++a) {
+            lo[a] = std::min(lo[a], b->position[a]);
+            hi[a] = std::max(hi[a], b->position[a]);
+        }
+    geometry::CellList grid(geometry::grid_for_points(lo, hi, h, n));
+    grid.file_points(n, [&](std::size_t e) { return events[e]->position; });
     for (std::size_t e = 0; e < n; ++e) {
         const Vec3& x = events[e]->position;
         const Real t = events[e]->time;
@@ -96,16 +99,10 @@ CrackReport find_cracks(const std::vector<dem::BondBreak>& all, const CrackOptio
             ca.breaks += cb.breaks;
             parent[b] = a;
         };
-        const auto c = cell_of(x);
-        for (std::int64_t di = -1; di <= 1; ++di)
-            for (std::int64_t dj = -1; dj <= 1; ++dj)
-                for (std::int64_t dk = -1; dk <= 1; ++dk) {
-                    const auto it = grid.find(key(c[0] + di, c[1] + dj, c[2] + dk));
-                    if (it == grid.end()) continue;
-                    for (std::size_t other : it->second)
-                        if (norm2(events[other]->position - x) <= h * h) merge(other);
-                }
-        grid[key(c[0], c[1], c[2])].push_back(e);
+        grid.for_each_near(x, [&](std::int32_t other) {
+            const auto o = static_cast<std::size_t>(other);
+            if (o < e && norm2(events[o]->position - x) <= h * h) merge(o);
+        });
         Cluster& now = cluster[root(e)];
         if (now.formed_at < 0 && diagonal(now) >= opt.min_length) now.formed_at = t;
     }

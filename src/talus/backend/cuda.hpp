@@ -1,10 +1,15 @@
 #pragma once
-// The CUDA backend's host interface. Compiled only with -DTALUS_CUDA=ON; kernels are built
-// from the same TALUS_HD law headers as the CPU code (dem/linear_contact.hpp).
+// The CUDA backend's host interface. Compiled only with -DTALUS_CUDA=ON. The kernels are built
+// from the same TALUS_HD headers as the CPU code (the contact and rolling laws, the parallel
+// bond, the friction laws, the triangle and solid geometry); the checks below evaluate each on
+// the device for cases a test gives, so that the test can compare them with the host's.
 #include <string>
 #include <vector>
 
 #include "talus/dem/linear_contact.hpp"
+#include "talus/dem/parallel_bond.hpp"
+#include "talus/friction/law.hpp"
+#include "talus/geometry/triangle.hpp"
 
 namespace talus::cuda {
 
@@ -25,6 +30,50 @@ struct ContactOutcome {
 
 /// Evaluates every case on device 0. Returns false (and leaves `out` empty) without a device.
 bool evaluate_on_device(const std::vector<ContactCase>& cases, std::vector<ContactOutcome>& out);
+
+/// The rolling resistance (dem::RollingResistance::evaluate) of one contact.
+struct RollingCase {
+    Real rolling_friction, normal_stiffness, r_eff, f_n, dt;
+    Vec3 n, omega_rel, moment;
+};
+struct RollingOutcome {
+    Vec3 moment;
+    Real dissipated;
+};
+bool evaluate_on_device(const std::vector<RollingCase>& cases, std::vector<RollingOutcome>& out);
+
+/// One step of a parallel bond: its section from the radii, the update, the shear strength and
+/// the elastic energy after it; and the volume of particle i (geometry/solid.hpp).
+struct BondCase {
+    dem::ParallelBond::Params params;
+    dem::ParallelBond::State state;
+    Real r_i, r_j, dt;
+    int dimension;
+    Vec3 n, dv, dw;
+};
+struct BondOutcome {
+    dem::ParallelBond::Section section;
+    dem::ParallelBond::State state;
+    dem::ParallelBond::Break broke;
+    Real shear_strength, elastic_energy, volume_i;
+};
+bool evaluate_on_device(const std::vector<BondCase>& cases, std::vector<BondOutcome>& out);
+
+/// The closest point of a triangle to p (geometry/triangle.hpp).
+struct TriangleCase {
+    Vec3 p, a, b, c;
+};
+bool evaluate_on_device(const std::vector<TriangleCase>& cases, std::vector<geometry::ClosestPoint>& out);
+
+/// A friction law's mu at (d, V, sigma) through friction::with_law, as the DEM loops call it:
+/// with double inputs (the particle mode) and with float inputs (the contact-mode batch).
+struct LawCase {
+    Real d, v, sigma;
+};
+struct LawOutcome {
+    Real mu_double, mu_float;
+};
+bool evaluate_on_device(const friction::FrictionLaw& law, const std::vector<LawCase>& cases, std::vector<LawOutcome>& out);
 
 /// The device policy's for_each, reduce, exclusive_scan and sort_by_key (backend/device.cuh) on
 /// known inputs, against the host policies: `ran` is false without a device.

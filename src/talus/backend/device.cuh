@@ -4,6 +4,7 @@
 // Thrust from the CUDA toolkit. The functor is a TALUS_HD one over plain views (pointers and
 // sizes): no std::string, std::vector, std::visit or allocation inside.
 #include <cstdint>
+#include <vector>
 
 #include <cuda_runtime.h>
 #include <thrust/device_ptr.h>
@@ -28,6 +29,13 @@ __global__ void for_each_kernel(Index n, F f) {
     const Index i = static_cast<Index>(blockIdx.x) * blockDim.x + threadIdx.x;
     if (i < n) f(i);
 }
+template <class In, class Out, class F>
+struct Map {
+    const In* in;
+    Out* out;
+    F f;
+    __device__ void operator()(std::size_t k) const { out[k] = f(in[k]); }
+};
 }  // namespace detail
 
 /// f(i) for every i in [0, n) on the device, one thread an index. Synchronizes before it
@@ -58,6 +66,34 @@ void exclusive_scan(const Device&, const T* in, std::size_t n, T* out, T init) {
 template <class Key, class Value>
 void sort_by_key(const Device&, Key* keys, Value* values, std::size_t n) {
     thrust::stable_sort_by_key(thrust::device, keys, keys + n, values);
+}
+
+/// out[k] = f(in[k]) for every element, on the device: copies `in` over, runs f one thread an
+/// element, copies the results back. For checking device code against the host's on known
+/// inputs. False, and `out` empty, on any CUDA error (or no device).
+template <class In, class Out, class F>
+bool map_on_device(const std::vector<In>& in, std::vector<Out>& out, F f) {
+    out.clear();
+    if (in.empty()) return true;
+    const std::size_t n = in.size();
+    In* d_in = nullptr;
+    Out* d_out = nullptr;
+    bool ok = cudaMalloc(&d_in, sizeof(In) * n) == cudaSuccess && cudaMalloc(&d_out, sizeof(Out) * n) == cudaSuccess &&
+              cudaMemcpy(d_in, in.data(), sizeof(In) * n, cudaMemcpyHostToDevice) == cudaSuccess;
+    if (ok) {
+        ok = for_each(Device{}, n, detail::Map<In, Out, F>{d_in, d_out, f}) == cudaSuccess;
+    }
+    if (ok) {
+        out.resize(n);
+        ok = cudaMemcpy(out.data(), d_out, sizeof(Out) * n, cudaMemcpyDeviceToHost) == cudaSuccess;
+    }
+    cudaFree(d_in);
+    cudaFree(d_out);
+    if (!ok) {
+        cudaGetLastError();
+        out.clear();
+    }
+    return ok;
 }
 
 }  // namespace talus::backend

@@ -79,31 +79,12 @@ Specimen make_specimen(const scenario::Scenario& sc, const LabOptions& o, double
     scenario::install_bonds_and_anchors(s.built, sp);
     // Particles without a bond would be shot off the unconfined specimen by the fill's small
     // overlaps: like PFC's floaters, they are taken out.
-    {
-        dem::Particles& p = solver.particles;
-        std::vector<std::int32_t> keep, new_index(p.size(), -1);
-        std::vector<char> bonded(p.size(), 0);
-        for (const auto& bond : solver.bonds) bonded[static_cast<std::size_t>(bond.i)] = bonded[static_cast<std::size_t>(bond.j)] = 1;
-        for (std::size_t i = 0; i < p.size(); ++i)
-            if (bonded[i]) {
-                new_index[i] = static_cast<std::int32_t>(keep.size());
-                keep.push_back(static_cast<std::int32_t>(i));
-            }
-        if (keep.size() < p.size()) {
-            spdlog::info("specimen: {} of {} particles have no bond and are left out", p.size() - keep.size(), p.size());
-            p.permute(keep);
-            p.resize(keep.size());
-            for (std::size_t i = 0; i < p.size(); ++i) p.id[i] = static_cast<std::int64_t>(i);
-            for (auto& bond : solver.bonds) {
-                bond.i = new_index[static_cast<std::size_t>(bond.i)];
-                bond.j = new_index[static_cast<std::size_t>(bond.j)];
-            }
-        }
-    }
-    for (std::size_t i = 0; i < solver.particles.size(); ++i) {
-        solver.particles.initial_position[i] = solver.particles.position[i];
-        solver.particles.velocity[i] = solver.particles.angular_velocity[i] = Vec3{};
-    }
+    std::vector<char> bonded(solver.particles.size(), 0);
+    for (const auto& bond : solver.bonds) bonded[static_cast<std::size_t>(bond.i)] = bonded[static_cast<std::size_t>(bond.j)] = 1;
+    if (const auto loose = static_cast<std::size_t>(std::count(bonded.begin(), bonded.end(), 0)))
+        spdlog::info("specimen: {} of {} particles have no bond and are left out", loose, bonded.size());
+    solver.keep_particles(bonded);
+    solver.rest_here();
     return s;
 }
 
@@ -248,18 +229,9 @@ ShearResult direct_shear(const scenario::Scenario& sc, const LabOptions& o, doub
         if (r > 0) upper_mass += p.mass[i];
     }
     {
-        const int nc = s.class_count();  // the specimen's one class, and one per half
-        const auto base = s.contact_table;
-        const int up = nc, low = nc + 1, n2 = nc + 2;
-        std::vector<dem::LinearContact::Params> table(static_cast<std::size_t>(n2 * n2));
-        for (int a = 0; a < n2; ++a)
-            for (int b = 0; b < n2; ++b) {
-                auto& t = table[static_cast<std::size_t>(a * n2 + b)];
-                t = base[static_cast<std::size_t>(std::min(a, nc - 1) * nc + std::min(b, nc - 1))];
-                if ((a == up && b == low) || (a == low && b == up)) t = dem::LinearContact::Params{};
-            }
-        s.contact_table = table;
-        s.classes.resize(static_cast<std::size_t>(n2), s.classes.back());
+        const int specimen = s.class_count() - 1;  // the specimen's one class, and one per half
+        const int up = s.add_contact_class(specimen), low = s.add_contact_class(specimen);
+        s.set_contact_params(up, low, dem::LinearContact::Params{});
         for (std::size_t i = 0; i < p.size(); ++i) {
             const int r = role[static_cast<std::size_t>(p.id[i])];
             if (r) p.contact_class[i] = r > 0 ? up : low;

@@ -40,44 +40,21 @@ void Solver::rebuild() {
     const Vec3 lo = extent.lo, hi = extent.hi;
     const Real rmax = extent.rmax;
     // Cells at least one interaction range wide; coarser if particles are spread very far apart.
-    Real cell = 2 * rmax + settings.skin;
-    int nx, ny, nz;
-    for (;;) {
-        nx = static_cast<int>((hi.x - lo.x) / cell) + 1;
-        ny = static_cast<int>((hi.y - lo.y) / cell) + 1;
-        nz = static_cast<int>((hi.z - lo.z) / cell) + 1;
-        if (static_cast<double>(nx) * ny * nz <= 2.0 * static_cast<double>(n) + 64) break;
-        cell *= 1.26;
-    }
-    const std::size_t cells = static_cast<std::size_t>(nx) * ny * nz;
+    geometry::CellList& cells = m_cells;
+    cells.set_grid(geometry::CellGrid(lo, hi, 2 * rmax + settings.skin, 2.0 * static_cast<double>(n) + 64, 1.26));
+    const geometry::CellGrid& grid = cells.grid();
     std::vector<std::int32_t> cell_of(n);
-    const Real inv_cell = 1 / cell;
-    backend::for_each(backend::Host{threads}, n, [&](std::size_t i) {
-        const Vec3& x = particles.position[i];
-        const int cx = std::min(nx - 1, static_cast<int>((x.x - lo.x) * inv_cell));
-        const int cy = std::min(ny - 1, static_cast<int>((x.y - lo.y) * inv_cell));
-        const int cz = std::min(nz - 1, static_cast<int>((x.z - lo.z) * inv_cell));
-        cell_of[i] = (cz * ny + cy) * nx + cx;
-    });
+    backend::for_each(backend::Host{threads}, n, [&](std::size_t i) { cell_of[i] = static_cast<std::int32_t>(grid.index_of(particles.position[i])); });
     // Stable counting sort by cell: particles that are near in space become near in memory.
-    std::vector<std::int32_t> cell_start(cells + 1, 0);
-    for (std::size_t i = 0; i < n; ++i) ++cell_start[static_cast<std::size_t>(cell_of[i]) + 1];
-    for (std::size_t c = 0; c < cells; ++c) cell_start[c + 1] += cell_start[c];
-    std::vector<std::int32_t>& order = m_order_scratch;  // order[new] = old
-    order.resize(n);
-    {
-        std::vector<std::int32_t> fill(cell_start.begin(), cell_start.end() - 1);
-        for (std::size_t i = 0; i < n; ++i)
-            order[static_cast<std::size_t>(fill[static_cast<std::size_t>(cell_of[i])]++)] = static_cast<std::int32_t>(i);
-    }
+    cells.file(n, [&](std::size_t i) { return cell_of[i]; });
+    const std::vector<std::int32_t>& order = cells.items();  // order[new] = old
     // The particle arrays are put in cell order only every reorder_interval rebuilds: between
     // rebuilds a particle moves less than half the skin, so locality decays slowly, and the
     // permutation is the costliest part of a rebuild. Otherwise cells index the arrays through
-    // `sorted`. m_rebuilds is checkpointed, so the schedule resumes identically.
+    // the list's items. m_rebuilds is checkpointed, so the schedule resumes identically.
     constexpr std::int64_t reorder_interval = 8;
     const bool reorder = (m_rebuilds - 1) % reorder_interval == 0;
-    std::vector<std::int32_t>& sorted = order;  // particle indices in cell order
-    m_history_map.clear();                      // new index -> index in the old list; empty = same
+    m_history_map.clear();  // new index -> index in the old list; empty = same
     if (reorder) {
         particles.permute(order, threads);
         std::vector<std::int32_t> sorted_cell(n);
@@ -123,9 +100,8 @@ void Solver::rebuild() {
             }
             for (Anchor& a : anchors) a.i = new_index[static_cast<std::size_t>(a.i)];
         }
-        m_history_map.swap(order);
-        order.resize(n);
-        for (std::size_t i = 0; i < n; ++i) order[i] = static_cast<std::int32_t>(i);
+        m_history_map.assign(order.begin(), order.end());
+        cells.number_items_by_slot();  // the arrays are in cell order now
     }
     m_index_of_id.assign(n, -1);
     for (std::size_t i = 0; i < n; ++i) {
@@ -151,27 +127,11 @@ void Solver::rebuild() {
     const Real* rad = particles.radius.data();
     const Real skin = settings.skin;
     auto for_each_neighbour = [&](std::size_t i, auto&& visit) {
-        const int c = cell_of[i];
-        const int cx = c % nx, cy = (c / nx) % ny, cz = c / (nx * ny);
-        for (int dz = -1; dz <= 1; ++dz) {
-            const int z = cz + dz;
-            if (z < 0 || z >= nz) continue;
-            for (int dy = -1; dy <= 1; ++dy) {
-                const int y = cy + dy;
-                if (y < 0 || y >= ny) continue;
-                const int x0 = std::max(cx - 1, 0), x1 = std::min(cx + 1, nx - 1);
-                // Cells x0..x1 in one row are contiguous in the sorted arrays.
-                const auto row = static_cast<std::size_t>((z * ny + y) * nx);
-                const std::int32_t s0 = cell_start[row + static_cast<std::size_t>(x0)];
-                const std::int32_t s1 = cell_start[row + static_cast<std::size_t>(x1) + 1];
-                for (std::int32_t slot = s0; slot < s1; ++slot) {
-                    const std::int32_t j = sorted[static_cast<std::size_t>(slot)];
-                    if (j <= static_cast<std::int32_t>(i)) continue;
-                    const Real cut = rad[i] + rad[j] + skin;
-                    if (norm2(x[i] - x[j]) < cut * cut) visit(j);
-                }
-            }
-        }
+        cells.for_each_around(grid.coordinates(static_cast<std::size_t>(cell_of[i])), [&](std::int32_t j) {
+            if (j <= static_cast<std::int32_t>(i)) return;
+            const Real cut = rad[i] + rad[j] + skin;
+            if (norm2(x[i] - x[j]) < cut * cut) visit(j);
+        });
     };
     backend::for_each(backend::Host{threads}, n, [&](std::size_t i) {
         std::int32_t count = 0;

@@ -93,7 +93,7 @@ void Solver::prepare() {
     Real rmax = 0;
     for (Real r : particles.radius) rmax = std::max(rmax, r);
     for (auto& m : meshes)
-        if (!m.mesh.grid && m.cell_start.empty()) m.build_grid(4 * rmax + settings.skin);  // cells a few particles wide
+        if (!m.mesh.grid && !m.has_cells) m.build_grid(4 * rmax + settings.skin);  // cells a few particles wide
     place_shear_springs();
 }
 
@@ -155,6 +155,51 @@ void Solver::update_walls() {
         if (w.active && m_time >= w.until) w.active = false;
     for (auto& m : meshes)
         if (m.active && m_time >= m.until) m.active = false;
+}
+
+void Solver::keep_particles(const std::vector<char>& keep) {
+    std::vector<std::int32_t> order, new_index(particles.size(), -1);
+    for (std::size_t i = 0; i < particles.size(); ++i)
+        if (keep[i]) {
+            new_index[i] = static_cast<std::int32_t>(order.size());
+            order.push_back(static_cast<std::int32_t>(i));
+        }
+    if (order.size() == particles.size()) return;
+    particles.permute(order);
+    particles.resize(order.size());
+    for (std::size_t i = 0; i < particles.size(); ++i) particles.id[i] = static_cast<std::int64_t>(i);
+    auto renumber = [&](std::int32_t& i) { return (i = new_index[static_cast<std::size_t>(i)]) >= 0; };
+    std::erase_if(bonds, [&](Bond& b) { return !(renumber(b.i) & renumber(b.j)); });
+    std::erase_if(anchors, [&](Anchor& a) { return !renumber(a.i); });
+}
+
+int Solver::add_contact_class(int like) {
+    const auto n = static_cast<std::size_t>(class_count()), from = static_cast<std::size_t>(like);
+    // Each pair table grows by a row and a column, the new class's entries copied from `like`'s.
+    auto grow = [&](auto& table) {
+        if (table.empty()) return;
+        auto old = table;
+        table.resize((n + 1) * (n + 1));
+        for (std::size_t a = 0; a <= n; ++a)
+            for (std::size_t b = 0; b <= n; ++b) table[a * (n + 1) + b] = old[(a == n ? from : a) * n + (b == n ? from : b)];
+    };
+    grow(contact_table);
+    grow(friction_model_of_pair);
+    classes.push_back(classes[from]);
+    return static_cast<int>(n);
+}
+
+void Solver::set_contact_params(int a, int b, const LinearContact::Params& p) {
+    const auto n = static_cast<std::size_t>(class_count());
+    contact_table[static_cast<std::size_t>(a) * n + static_cast<std::size_t>(b)] = p;
+    contact_table[static_cast<std::size_t>(b) * n + static_cast<std::size_t>(a)] = p;
+}
+
+void Solver::rest_here() {
+    for (std::size_t i = 0; i < particles.size(); ++i) {
+        particles.initial_position[i] = particles.position[i];
+        particles.velocity[i] = particles.angular_velocity[i] = Vec3{};
+    }
 }
 
 int Solver::remove_wall(const std::string& name) {

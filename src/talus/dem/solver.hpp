@@ -13,6 +13,7 @@
 #include "talus/dem/particles.hpp"
 #include "talus/dem/walls.hpp"
 #include "talus/friction/law.hpp"
+#include "talus/geometry/cell_list.hpp"
 
 namespace talus::dem {
 
@@ -116,6 +117,19 @@ public:
     /// Every bond break so far, in the order they happened (within a step: pair pass by thread,
     /// then bonds outside the neighbour list).
     const std::vector<BondBreak>& bond_breaks() const { return m_bond_breaks; }
+
+    // Editing the model before initialize (the lab tests' specimens, talus lab).
+    /// Keeps the particles where keep[i] is true, in their order, with ids renumbered 0..n-1 in
+    /// that order; bonds and anchors follow their particles, and those of a removed one go.
+    void keep_particles(const std::vector<char>& keep);
+    /// A new contact class with the properties of class `like`, and its row and column of the
+    /// pair tables (contacts and friction laws); returns its index.
+    int add_contact_class(int like);
+    /// The contact between classes a and b (both orders).
+    void set_contact_params(int a, int b, const LinearContact::Params& p);
+    /// Every particle at rest where it is, which becomes its initial position (displacements
+    /// are measured from here).
+    void rest_here();
 
     /// Removes the wall of this name now (a box's planes are "name.xmin" ...), with its contact
     /// history, as `until` would: a stage releasing a constraint. Returns the planes and meshes removed.
@@ -281,7 +295,8 @@ private:
     std::vector<WallLoad> m_plane_loads, m_mesh_loads;
     std::vector<std::vector<WallLoad>> m_thread_plane_loads, m_thread_mesh_loads;
     std::vector<std::int64_t> m_index_of_id;
-    std::vector<std::int32_t> m_order_scratch, m_history_map;
+    geometry::CellList m_cells;  // the neighbour grid, kept so that its memory is reused
+    std::vector<std::int32_t> m_history_map;
     // Buffers kept between rebuilds so that rebuilding allocates and zero-fills nothing.
     std::vector<std::int32_t> m_old_offsets, m_old_partners;
     std::vector<Vec3> m_old_shear, m_old_rolling;

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "talus/geometry/cell_list.hpp"
 #include "talus/geometry/mesh.hpp"
 
 namespace talus::dem {
@@ -32,11 +33,8 @@ struct MeshWall {
     // Broad phase, so that a query costs the triangles near a particle, not the size of the
     // mesh: heightfields find their quads by arithmetic on the grid layout; other meshes use
     // a uniform grid of triangle bounding boxes.
-    Vec3 grid_origin;
-    Real cell_size = 1;
-    int nx = 1, ny = 1, nz = 1;
-    std::vector<int> cell_start;  // CSR over cells
-    std::vector<int> cell_triangles;
+    geometry::CellList cells;  // triangles by the cells their bounding boxes meet
+    bool has_cells = false;
 
     void build_grid(Real target_cell_size);
     /// Calls f(t) for the triangles that may touch the box [lo, hi] (a heightfield's quads under
@@ -79,20 +77,7 @@ void MeshWall::for_each_candidate(const Vec3& lo, const Vec3& hi, F&& f) const {
             }
         return;
     }
-    auto clampi = [](int v, int n) { return v < 0 ? 0 : (v >= n ? n - 1 : v); };
-    const int i0 = clampi(static_cast<int>((lo.x - grid_origin.x) / cell_size), nx);
-    const int i1 = clampi(static_cast<int>((hi.x - grid_origin.x) / cell_size), nx);
-    const int j0 = clampi(static_cast<int>((lo.y - grid_origin.y) / cell_size), ny);
-    const int j1 = clampi(static_cast<int>((hi.y - grid_origin.y) / cell_size), ny);
-    const int k0 = clampi(static_cast<int>((lo.z - grid_origin.z) / cell_size), nz);
-    const int k1 = clampi(static_cast<int>((hi.z - grid_origin.z) / cell_size), nz);
-    for (int k = k0; k <= k1; ++k)
-        for (int j = j0; j <= j1; ++j)
-            for (int i = i0; i <= i1; ++i) {
-                const int c = (k * ny + j) * nx + i;
-                for (int t = cell_start[static_cast<std::size_t>(c)]; t < cell_start[static_cast<std::size_t>(c) + 1]; ++t)
-                    f(cell_triangles[static_cast<std::size_t>(t)]);
-            }
+    cells.for_each_in_box(lo, hi, f);
 }
 
 }  // namespace talus::dem

@@ -57,11 +57,27 @@ inline Real mu(const FrictionLaw& law, Real d, Real v, Real sigma) {
     return std::visit([&](const auto& l) { return l.mu(d, v, sigma); }, law);
 }
 
+/// A law's mu(d, V, sigma), as a function object that device code can call too.
+struct Evaluate {
+    template <class Law, class T>
+    TALUS_HD Real operator()(const Law& law, T d, T v, T sigma) const {
+        return law.mu(d, v, sigma);
+    }
+};
+/// Seed Eq. 8's form of Mizoguchi (steady_is_constant): mu without the two steady-state
+/// exponentials, which are 0 there: the same values, fewer operations.
+struct EvaluateSteadyConstant {
+    template <class T>
+    TALUS_HD Real operator()(const Mizoguchi& law, T d, T v, T sigma) const {
+        return law.template mu<true>(d, v, sigma);
+    }
+};
+
 /// Calls f(law, evaluate) with a copy of the law, its type known, and evaluate(law, d, v, sigma)
-/// its mu, for loops over many particles or contacts that vectorize (the copy keeps the law's
-/// constants in registers). Seed Eq. 8's form gets an evaluator without the two steady-state
-/// exponentials, which are 0 there: the same values, fewer operations. The inputs may be double
-/// or float: with float, Mizoguchi computes in float throughout (twice the lanes per vector).
+/// its mu (Evaluate, or EvaluateSteadyConstant where it applies), for loops over many particles
+/// or contacts that vectorize (the copy keeps the law's constants in registers). The inputs may
+/// be double or float: with float, Mizoguchi computes in float throughout (twice the lanes per
+/// vector).
 template <class F>
 void with_law(const FrictionLaw& law, F&& f) {
     std::visit(
@@ -69,9 +85,9 @@ void with_law(const FrictionLaw& law, F&& f) {
             const auto local = shared_law;
             using Law = std::decay_t<decltype(local)>;
             if constexpr (std::is_same_v<Law, Mizoguchi>) {
-                if (local.steady_is_constant()) return f(local, [](const auto& l, auto d, auto v, auto s) { return l.template mu<true>(d, v, s); });
+                if (local.steady_is_constant()) return f(local, EvaluateSteadyConstant{});
             }
-            f(local, [](const auto& l, auto d, auto v, auto s) { return l.mu(d, v, s); });
+            f(local, Evaluate{});
         },
         law);
 }

@@ -17,7 +17,6 @@
 #include "talus/geometry/solid.hpp"
 #include "talus/scenario/fill.hpp"
 #include "talus/scenario/region.hpp"
-#include "talus/scenario/sphere_grid.hpp"
 #include "talus/terrain/heightfield.hpp"
 #include "talus/terrain/raster.hpp"
 

@@ -11,7 +11,7 @@
 #include "talus/core/rng.hpp"
 #include "talus/dem/solver.hpp"
 #include "talus/geometry/solid.hpp"
-#include "talus/scenario/sphere_grid.hpp"
+#include "talus/geometry/cell_list.hpp"
 #include "talus/terrain/heightfield.hpp"
 
 namespace talus::scenario {
@@ -19,6 +19,30 @@ namespace talus::scenario {
 namespace {
 
 using Projection = std::function<std::optional<Vec3>(const Vec3&, Real)>;
+
+/// The fills' neighbour grid (geometry/cell_list.hpp) over spheres, each cell's spheres visited
+/// newest first: the order in which the fills have always summed their pushes, so that a fill
+/// gives the same packing bit for bit (another order moves it in the last bits).
+class SphereCells {
+public:
+    SphereCells(const Vec3& lo, const Vec3& hi, Real range, const std::vector<Sphere>& spheres, int dim)
+        : m_cells(geometry::grid_for_points(lo, hi, range, spheres.size(), dim)) {
+        file(spheres);
+    }
+    void file(const std::vector<Sphere>& spheres) {
+        m_count = spheres.size();
+        m_cells.file_points(m_count, [&](std::size_t k) { return spheres[m_count - 1 - k].position; });
+    }
+    /// f(j) for every sphere j in the cells around p.
+    template <class F>
+    void near(const Vec3& p, F&& f) const {
+        m_cells.for_each_near(p, [&](std::int32_t k) { f(m_count - 1 - static_cast<std::size_t>(k)); });
+    }
+
+private:
+    geometry::CellList m_cells;
+    std::size_t m_count = 0;
+};
 
 /// Radii uniform in [rmin, rmax] until their solid volume reaches `volume` (or `count` of them).
 std::vector<Real> draw_radii(const FillSpec& f, Real volume, int dim, Rng& rng) {
@@ -75,7 +99,7 @@ void scatter(std::vector<Sphere>& out, const std::vector<Real>& radii, Vec3 lo, 
 Real relax(std::vector<Sphere>& s, Vec3 lo, Vec3 hi, int dim, Real tolerance, int max_sweeps, const Projection& place) {
     Real rmax = 0;
     for (const auto& p : s) rmax = std::max(rmax, p.radius);
-    SphereGrid grid(lo, hi, 2 * rmax, dim, s.size());
+    SphereCells grid(lo, hi, 2 * rmax, s, dim);
     std::vector<Vec3> push(s.size());
     std::vector<Real> worst_overlap(s.size());
     const int growth_sweeps = std::min(200, max_sweeps / 4);
@@ -83,7 +107,7 @@ Real relax(std::vector<Sphere>& s, Vec3 lo, Vec3 hi, int dim, Real tolerance, in
     for (int sweep = 0;; ++sweep) {
         throw_if_interrupted();
         const Real scale = sweep < growth_sweeps ? 0.8 + 0.2 * sweep / growth_sweeps : 1.0;
-        grid.build(s.size(), [&](std::size_t i) { return s[i].position; });
+        if (sweep > 0) grid.file(s);
         // Each particle's push (Jacobi: from the positions before the sweep) and worst overlap.
         backend::for_each(backend::Host{}, s.size(), [&](std::size_t i) {
             Vec3 d_i;
@@ -208,8 +232,7 @@ FillResult fill_random(const FillSpec& f, const Region& region, std::uint64_t se
         std::vector<char> drop(out.spheres.size(), 0);
         Real rmax = 0;
         for (const auto& p : out.spheres) rmax = std::max(rmax, p.radius);
-        SphereGrid grid(lo, hi, 2 * rmax, dim, out.spheres.size());
-        grid.build(out.spheres.size(), [&](std::size_t i) { return out.spheres[i].position; });
+        const SphereCells grid(lo, hi, 2 * rmax, out.spheres, dim);
         for (std::size_t i = 0; i < out.spheres.size(); ++i) {
             if (drop[i]) continue;
             const Sphere& a = out.spheres[i];
@@ -347,8 +370,7 @@ Real sampled_porosity(const Region& region, const std::vector<Sphere>& spheres, 
     Real rmax = 0;
     for (const auto& p : spheres) rmax = std::max(rmax, p.radius);
     const Vec3 lo = region.lower(), hi = region.upper();
-    SphereGrid grid(lo - Vec3{rmax, rmax, rmax}, hi + Vec3{rmax, rmax, rmax}, 2 * rmax, dim, spheres.size());
-    grid.build(spheres.size(), [&](std::size_t i) { return spheres[i].position; });
+    const SphereCells grid(lo - Vec3{rmax, rmax, rmax}, hi + Vec3{rmax, rmax, rmax}, 2 * rmax, spheres, dim);
     Rng rng(seed);
     long inside = 0, covered = 0;
     for (long tries = 0; inside < samples && tries < 100L * samples; ++tries) {

@@ -12,7 +12,7 @@
 #include <spdlog/spdlog.h>
 
 #include "talus/core/error.hpp"
-#include "talus/scenario/sphere_grid.hpp"
+#include "talus/geometry/cell_list.hpp"
 
 namespace talus::scenario {
 
@@ -97,12 +97,12 @@ void install_bonds_and_anchors(BuiltSimulation& built, const Scenario& sc, bool 
             }
         }
         for (const auto& b : sc.bonds) gap = std::max(gap, b.gap);
-        SphereGrid grid(lo, hi, 2 * rmax + gap, 3, P.size());
-        grid.build(P.size(), [&](std::size_t i) { return P.position[i]; });
+        geometry::CellList grid(geometry::grid_for_points(lo, hi, 2 * rmax + gap, P.size(), 3));
+        grid.file_points(P.size(), [&](std::size_t i) { return P.position[i]; });
         std::vector<std::array<std::int32_t, 3>> pairs;  // i, j, bond set
         for (std::size_t i = 0; i < P.size(); ++i) {
             const std::string& gi = built.scene.group_names[static_cast<std::size_t>(P.group[i])];
-            grid.near(P.position[i], [&](std::size_t jj) {
+            grid.for_each_near(P.position[i], [&](std::size_t jj) {
                 if (jj <= i) return;
                 const Real surface_gap = norm(P.position[jj] - P.position[i]) - P.radius[i] - P.radius[jj];
                 const std::string& gj = built.scene.group_names[static_cast<std::size_t>(P.group[jj])];
