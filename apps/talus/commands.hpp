@@ -15,6 +15,8 @@ namespace talus::cli {
 scenario::Scenario load(const std::string& file);
 
 int info_command();
+/// `talus keys [TABLE]`: the declared keys as Markdown tables (one table, or every one).
+int keys_command(const std::string& table);
 int check_command(const std::string& file, int threads);
 /// `talus run`: a new run of `scenario_file`, or (resume_dir given) the continuation of one.
 int run_command(const std::string& scenario_file, const std::string& resume_dir, const run::RunOptions& options);

@@ -142,6 +142,10 @@ int main(int argc, char** argv) {
     cr_cmd->add_option("--csv", cr.csv, "write the cracks as CSV to this file");
     cr_cmd->add_flag("--json", cr.json, "print the cracks as JSON");
 
+    std::string keys_table;
+    auto* keys_cmd = app.add_subcommand("keys", "the scenario keys talus accepts: name, default, value, meaning (as docs/scenario.md)");
+    keys_cmd->add_option("TABLE", keys_table, "one table (simulation, material, body, fill, ...); default: every table");
+
     app.add_subcommand("info", "print the build: version, backends, threads, dependencies");
 
     try {
@@ -156,6 +160,7 @@ int main(int argc, char** argv) {
     const InterruptHandlers handlers;
     try {
         if (app.got_subcommand("info")) return info_command();
+        if (app.got_subcommand("keys")) return keys_command(keys_table);
         if (app.got_subcommand("cracks")) return cracks_command(cr);
         if (app.got_subcommand("traction-length")) return traction_command(tl);
         if (app.got_subcommand("friction")) return friction_command(fr_law, fr_d, fr_v, fr_sigma, fr_plot);

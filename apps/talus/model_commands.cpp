@@ -4,6 +4,7 @@
 #include <spdlog/version.h>
 #include <toml++/toml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fmt/format.h>
@@ -26,6 +27,7 @@
 #include "talus/run/scene.hpp"
 #include "talus/scenario/build.hpp"
 #include "talus/scenario/default_scenario.hpp"
+#include "talus/scenario/keys.hpp"
 #include "talus/terrain/heightfield.hpp"
 #include "talus/terrain/raster.hpp"
 
@@ -41,6 +43,22 @@ scenario::Scenario load(const std::string& file) {
         return scenario::parse_scenario_text(scenario::embedded_scenario_text(), "<embedded>", fs::current_path());
     }
     return scenario::parse_scenario_file(file);
+}
+
+int keys_command(const std::string& table) {
+    std::vector<std::string> names;
+    for (const auto& t : scenario::key_tables()) names.push_back(t.path);
+    if (!table.empty() && std::find(names.begin(), names.end(), table) == names.end()) {
+        fmt::print(stderr, "error: TABLE: no scenario table \"{}\"; {}\n", table, known_names_hint(table, names));
+        return exit_code::bad_input;
+    }
+    for (const auto& t : scenario::key_tables()) {
+        if (!table.empty() && t.path != table) continue;
+        if (table.empty()) fmt::print("### {}\n", t.path);
+        fmt::print("{}", scenario::key_reference(t.path));
+        if (table.empty()) fmt::print("\n");
+    }
+    return 0;
 }
 
 int info_command() {

@@ -33,6 +33,9 @@ add_library(talus
   dem/state_io.cpp
   dem/damping.cpp
   scenario/scenario.cpp
+  scenario/keys.cpp
+  scenario/parse_model.cpp
+  scenario/parse_mechanics.cpp
   scenario/region.cpp
   scenario/fill.cpp
   scenario/build.cpp

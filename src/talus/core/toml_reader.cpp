@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
+#include <stdexcept>
 
 namespace talus {
 
@@ -73,13 +74,62 @@ std::string known_names_hint(std::string_view word, const std::vector<std::strin
     return fmt::format("known: {}", list);
 }
 
-TableReader::TableReader(const toml::table& table, std::string path, Diagnostics& diags) : m_table(&table), m_path(std::move(path)), m_diags(&diags) {
+TableReader::TableReader(const toml::table& table, std::string path, Diagnostics& diags, const KeyList* keys)
+    : m_table(&table), m_path(std::move(path)), m_diags(&diags), m_keys(keys) {
     m_diags->record(m_path, table.source());
+}
+
+const Key& TableReader::declared(std::string_view key) const {
+    if (m_keys)
+        for (const Key& k : *m_keys)
+            if (k.name == key) return k;
+    throw std::logic_error(fmt::format("[{}] key \"{}\" is read but not declared (scenario/keys.cpp)", m_path, key));
+}
+
+std::optional<double> TableReader::quantity(std::string_view key) {
+    const Key& k = declared(key);
+    return quantity(key, k.dimension, k.required, k.bounds);
+}
+
+double TableReader::number(std::string_view key) {
+    const Key& k = declared(key);
+    if (!k.fallback) throw std::logic_error(fmt::format("[{}] key \"{}\" has no declared default (scenario/keys.cpp)", m_path, key));
+    return quantity_or(key, k.dimension, *k.fallback, k.bounds);
+}
+
+std::optional<std::int64_t> TableReader::integer(std::string_view key) {
+    const Key& k = declared(key);
+    auto v = integer(key, k.required, k.bounds);
+    if (!v && k.fallback && !has(key)) v = static_cast<std::int64_t>(*k.fallback);
+    return v;
+}
+
+std::optional<std::string> TableReader::string(std::string_view key) { return string(key, declared(key).required); }
+
+std::optional<std::string> TableReader::choice(std::string_view key) {
+    const Key& k = declared(key);
+    return choice(key, k.choices, k.required);
+}
+
+std::optional<bool> TableReader::boolean(std::string_view key) { return boolean(key, declared(key).required); }
+
+std::optional<Vec3> TableReader::vec3(std::string_view key) {
+    const Key& k = declared(key);
+    return vec3(key, k.dimension, k.required);
+}
+
+std::optional<std::vector<std::string>> TableReader::strings(std::string_view key) { return strings(key, declared(key).required); }
+
+std::optional<TableReader> TableReader::table(std::string_view key, const KeyList& keys) {
+    auto t = table(key, declared(key).required);
+    if (t) t->m_keys = &keys;
+    return t;
 }
 
 std::string TableReader::key_path(std::string_view key) const { return m_path.empty() ? std::string(key) : fmt::format("{}.{}", m_path, key); }
 
 const toml::node* TableReader::node(std::string_view key) {
+    if (m_keys) declared(key);
     m_used.emplace(key);
     const toml::node* n = m_table->get(key);
     if (n) m_diags->record(key_path(key), n->source());
@@ -240,6 +290,10 @@ std::optional<TableReader> TableReader::table(std::string_view key, bool require
 
 void TableReader::check_unknown(const std::vector<std::string>& known_extra) {
     std::vector<std::string> known(m_used.begin(), m_used.end());
+    if (m_keys) {  // the hint names every key the table may have, not only those read
+        known.clear();
+        for (const Key& k : *m_keys) known.push_back(k.name);
+    }
     known.insert(known.end(), known_extra.begin(), known_extra.end());
     for (auto&& [k, v] : *m_table) {
         const std::string key(k.str());

@@ -51,9 +51,27 @@ inline Bounds non_negative(std::string what) { return {0.0, std::nullopt, false,
 inline Bounds local_damping_bounds() { return {0.0, 1.0, false, "a local damping coefficient in [0, 1)"}; }
 inline Bounds unbounded() { return {}; }
 
+/// A declared key: what a reader checks and what the reference documents (scenario/keys.cpp).
+enum class KeyType { quantity, integer, boolean, string, choice, vec3, strings, table, other };
+struct Key {
+    std::string name;
+    KeyType type = KeyType::quantity;
+    Dimension dimension = Dimension::dimensionless;  // quantity, vec3
+    Bounds bounds;                                   // quantity, integer
+    std::optional<double> fallback;                  // a number's default
+    std::string shown_default;                       // the default as the reference shows it, where it is not `fallback`
+    std::vector<std::string> choices;                // choice
+    std::string meaning;
+    bool required = false;
+};
+using KeyList = std::vector<Key>;
+
 class TableReader {
 public:
-    TableReader(const toml::table& table, std::string path, Diagnostics& diags);
+    /// With `keys`, the table's keys are declared: the one-argument accessors take type, bounds,
+    /// default and whether it is required from the declaration, and reading a key that is not
+    /// declared throws std::logic_error (a programming error, never the user's).
+    TableReader(const toml::table& table, std::string path, Diagnostics& diags, const KeyList* keys = nullptr);
 
     const std::string& path() const { return m_path; }
     std::string key_path(std::string_view key) const;
@@ -75,6 +93,19 @@ public:
     /// A sub-table (inline or not); reports a missing or non-table value.
     std::optional<TableReader> table(std::string_view key, bool required);
 
+    /// The declared accessors (see the constructor).
+    const Key& declared(std::string_view key) const;
+    std::optional<double> quantity(std::string_view key);
+    double number(std::string_view key);  // a quantity or its declared default
+    std::optional<std::int64_t> integer(std::string_view key);
+    std::optional<std::string> string(std::string_view key);
+    std::optional<std::string> choice(std::string_view key);
+    std::optional<bool> boolean(std::string_view key);
+    std::optional<Vec3> vec3(std::string_view key);
+    std::optional<std::vector<std::string>> strings(std::string_view key);
+    /// A declared sub-table, read with its own declared keys.
+    std::optional<TableReader> table(std::string_view key, const KeyList& keys);
+
     /// Reports every key that no accessor asked for.
     void check_unknown(const std::vector<std::string>& known_extra = {});
 
@@ -84,6 +115,7 @@ private:
     std::string m_path;
     Diagnostics* m_diags;
     std::set<std::string, std::less<>> m_used;
+    const KeyList* m_keys = nullptr;
 };
 
 }  // namespace talus

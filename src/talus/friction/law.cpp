@@ -13,12 +13,6 @@ Real coefficient(TableReader& r, std::string_view key, Real fallback) {
     return r.quantity_or(key, Dimension::dimensionless, fallback, non_negative("a friction coefficient >= 0"));
 }
 
-/// Every law of the list and every preset of a law that has them, visited with its type.
-template <class F, class... Laws>
-void for_each_law(LawList<Laws...>, F&& f) {
-    (f(static_cast<const Laws*>(nullptr)), ...);
-}
-
 template <class Law>
 concept HasPresets = requires { Law::presets; };
 
@@ -93,7 +87,7 @@ std::string SlipWeakening::describe() const {
 
 std::vector<std::string> law_names() {
     std::vector<std::string> names, presets;
-    for_each_law(FrictionLaws{}, [&]<class Law>(const Law*) {
+    for_each_law([&]<class Law>(const Law&) {
         names.emplace_back(Law::name);
         if constexpr (HasPresets<Law>)
             for (auto p : Law::presets) presets.emplace_back(p);
@@ -104,7 +98,7 @@ std::vector<std::string> law_names() {
 
 std::optional<FrictionLaw> law_from_toml(const std::string& name, TableReader& r) {
     std::optional<FrictionLaw> out;
-    for_each_law(FrictionLaws{}, [&]<class Law>(const Law*) {
+    for_each_law([&]<class Law>(const Law&) {
         if (out) return;
         if (name == Law::name) out = Law::from_toml(r);
         if constexpr (HasPresets<Law>)
@@ -115,7 +109,7 @@ std::optional<FrictionLaw> law_from_toml(const std::string& name, TableReader& r
 
 bool preset(const std::string& name, FrictionLaw& out) {
     bool found = false;
-    for_each_law(FrictionLaws{}, [&]<class Law>(const Law*) {
+    for_each_law([&]<class Law>(const Law&) {
         if constexpr (HasPresets<Law>)
             if (auto p = Law::preset(name); p && !found) {
                 out = *p;

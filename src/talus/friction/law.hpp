@@ -31,6 +31,12 @@ struct LawList {
 using FrictionLaws = LawList<Constant, Mizoguchi, VelocityWeakening, SlipWeakening>;
 using FrictionLaw = FrictionLaws::Variant;
 
+/// f(law) for a default instance of every law of the list, in order.
+template <class F>
+void for_each_law(F&& f) {
+    [&]<class... Laws>(LawList<Laws...>) { (f(Laws{}), ...); }(FrictionLaws{});
+}
+
 /// Every name a [[friction_law]]'s `law` may take: the laws' names, then their presets'.
 std::vector<std::string> law_names();
 

@@ -1,5 +1,7 @@
 #include "talus/scenario/resolved.hpp"
 
+#include "talus/scenario/keys.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
@@ -314,6 +316,7 @@ std::string resolved_scenario_toml(const Scenario& sc, const BuiltSimulation& bu
         }
         root.insert("stage", stages);
     }
+    check_declared(root);  // every name written is one the parser reads (keys.cpp)
     std::ostringstream out;
     out << "# The scenario as talus ran it: SI units, defaults and derived values filled in.\n"
         << "# dt_critical = " << built.scene.critical_dt << " s; this file can be run as it is.\n\n"

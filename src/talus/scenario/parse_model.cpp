@@ -1,0 +1,419 @@
+// The scene's tables: simulation, outputs, checkpoints, deposit maps, terrain, friction laws,
+// materials, walls, bodies (regions, fills), particles, zones and contacts.
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <filesystem>
+
+#include "talus/dem/damping.hpp"
+#include "talus/scenario/parse.hpp"
+
+namespace talus::scenario::parse {
+
+namespace fs = std::filesystem;
+using dem::LinearContact;
+
+void Context::check_material(const toml::node* n, const std::string& key) const {
+    if (!n || !n->is_string()) return;
+    const std::string name = *n->value<std::string>();
+    if (sc.material(name)) return;
+    std::vector<std::string> names;
+    for (const auto& m : sc.materials) names.push_back(m.name);
+    d.error(n->source(), key, fmt::format("no material named \"{}\"; {}", name, known_names_hint(name, names)));
+}
+
+void Context::check_group(TableReader& r, std::string_view key, const std::string& g) const {
+    if (std::find(groups.begin(), groups.end(), g) == groups.end())
+        d.error(r.where(key), r.key_path(key), fmt::format("no group named \"{}\"; {}", g, known_names_hint(g, groups)));
+}
+
+bool Context::is_law_name(const toml::node* n) { return n && n->is_string() && !parse_quantity(*n->value<std::string>(), Dimension::dimensionless).value; }
+
+std::pair<std::string, std::int32_t> Context::law_named(TableReader& r, std::string_view key) const {
+    const std::string name = *r.node(key)->value<std::string>();
+    std::vector<std::string> names;
+    for (const auto& f : sc.friction_laws) names.push_back(f.name);
+    const auto at = std::find(names.begin(), names.end(), name);
+    if (at == names.end())
+        d.error(r.where(key), r.key_path(key),
+                fmt::format("\"{}\" is not a number or a [[friction_law]] name; {}", name,
+                            names.empty() ? std::string("the scenario defines no [[friction_law]]") : known_names_hint(name, names)));
+    return {name, at == names.end() ? -1 : static_cast<std::int32_t>(at - names.begin())};
+}
+
+bool Context::group_pair(TableReader& r, std::string& a, std::string& b) const {
+    const auto gs = r.strings("groups");
+    if (!gs) return false;
+    if (gs->size() != 2) {
+        d.error(r.where("groups"), r.key_path("groups"), fmt::format("has {} names; expected two groups [\"a\", \"b\"]", gs->size()));
+        return false;
+    }
+    a = (*gs)[0];
+    b = (*gs)[1];
+    check_group(r, "groups", a);
+    check_group(r, "groups", b);
+    return true;
+}
+
+void Context::collect_groups() {
+    groups.clear();
+    for (const auto& b : sc.bodies) groups.push_back(b.group);
+    for (const auto& z : sc.zones) groups.push_back(z.group);
+    for (const auto& p : sc.particles) groups.push_back(p.group);
+    for (const auto& w : sc.walls) groups.push_back(w.group);
+    if (sc.terrain) groups.push_back(sc.terrain->group);
+    std::sort(groups.begin(), groups.end());
+    groups.erase(std::unique(groups.begin(), groups.end()), groups.end());
+}
+
+namespace {
+
+/// A path key: resolved against the scenario's folder; a file that does not exist is reported.
+void input_file(TableReader& r, std::string_view key, const Scenario& sc, fs::path& out) {
+    if (auto f = r.string(key)) {
+        out = sc.resolve(*f);
+        if (!fs::exists(out))
+            r.diagnostics().error(r.where(key), r.key_path(key), fmt::format("\"{}\" does not exist (looked for {})", *f, out.string()));
+    }
+}
+
+/// Damping from a ratio, a LAMMPS-style rate, or a restitution coefficient (one of the three).
+void damping(TableReader& r, std::string_view ratio_key, std::string_view rate_key, std::string_view e_key, LinearContact::NormalMode mode,
+             Real& value, bool& is_rate) {
+    const auto ratio = r.quantity(ratio_key), rate = r.quantity(rate_key), e = r.quantity(e_key);
+    if ((ratio ? 1 : 0) + (rate ? 1 : 0) + (e ? 1 : 0) > 1) {
+        r.diagnostics().error(r.where(ratio_key), r.key_path(ratio_key), fmt::format("give only one of {}, {} and {}", ratio_key, rate_key, e_key));
+        return;
+    }
+    if (ratio) {
+        value = *ratio;
+        is_rate = false;
+    }
+    if (rate) {
+        value = *rate;
+        is_rate = true;
+    }
+    if (e) {
+        const Real beta = dem::damping_from_restitution(*e, mode);
+        if (beta < 0) {
+            r.diagnostics().error(r.where(e_key), r.key_path(e_key),
+                                  fmt::format("{} cannot be reached in this normal_damping_mode; expected a restitution above {:.3f}", *e,
+                                              dem::minimum_restitution(mode)));
+        } else {
+            value = beta;
+            is_rate = false;
+        }
+    }
+}
+
+void region(TableReader& r, RegionSpec& g, const Scenario& sc) {
+    g.line = static_cast<int>(r.where().begin.line);
+    g.kind = r.choice("kind").value_or("");
+    // Which keys are required depends on the kind: those are read with required = true.
+    auto file = [&](std::string_view key, bool required, fs::path& out) {
+        if (required && !r.has(key)) r.string(key, true);  // reports it missing
+        input_file(r, key, sc, out);
+    };
+    if (g.kind == "box") {
+        g.min = r.vec3("min", Dimension::length, true).value_or(Vec3{});
+        g.max = r.vec3("max", Dimension::length, true).value_or(Vec3{});
+        if (r.has("min") && r.has("max") && (g.max.x <= g.min.x || g.max.y < g.min.y || g.max.z <= g.min.z))
+            r.diagnostics().error(r.where("max"), r.key_path("max"), "must exceed min in x and z (and not be below it in y); expected max > min");
+    } else if (g.kind == "sphere") {
+        g.center = r.vec3("center", Dimension::length, true).value_or(Vec3{});
+        g.radius = r.quantity("radius", Dimension::length, true, r.declared("radius").bounds).value_or(0);
+    } else if (g.kind == "between_surfaces") {
+        file("top", true, g.top);
+        file("bottom", true, g.bottom);
+        file("polygon", false, g.polygon);
+    } else if (g.kind == "polygon") {
+        file("file", true, g.polygon);
+        file("top", false, g.top);
+        file("bottom", false, g.bottom);
+        g.zmin = r.quantity("zmin");
+        g.zmax = r.quantity("zmax");
+        if (g.top.empty() == !g.zmax.has_value())
+            r.diagnostics().error(r.where(), r.key_path("zmax"), "a polygon region needs its top as zmax or as a raster `top` (one of the two)");
+        if (g.bottom.empty() == !g.zmin.has_value())
+            r.diagnostics().error(r.where(), r.key_path("zmin"), "a polygon region needs its floor as zmin or as a raster `bottom` (one of the two)");
+        if (g.zmin && g.zmax && *g.zmax <= *g.zmin)
+            r.diagnostics().error(r.where("zmax"), r.key_path("zmax"), fmt::format("{} is not above zmin {}; expected zmax > zmin", *g.zmax, *g.zmin));
+    }
+    for (const Key& k : keys_of("region")) r.node(k.name);  // keys of the other kinds: not unknown
+    r.check_unknown();
+}
+
+void fill(TableReader& r, FillSpec& f) {
+    f.kind = r.choice("kind").value_or("");
+    f.packing = r.choice("packing").value_or("hexagonal");
+    f.radius = r.number("radius");
+    f.spacing = r.quantity("spacing");
+    f.jitter = r.number("jitter");
+    f.jitter_generator = r.choice("jitter_generator").value_or("xoshiro");
+    f.jitter_seed = r.integer("jitter_seed").value_or(0);
+    f.radius_min = r.number("radius_min");
+    f.radius_max = r.number("radius_max");
+    f.porosity = r.number("porosity");
+    f.count = r.integer("count");
+    f.gravity = r.vec3("gravity");
+    f.local_damping = r.number("local_damping");
+    f.friction = r.quantity("friction");
+    f.rest_speed = r.number("rest_speed");
+    f.max_time = r.number("max_time");
+    if (f.kind == "lattice" && f.radius <= 0 && !r.has("radius"))
+        r.diagnostics().error(r.where(), r.key_path("radius"), "missing; a lattice fill needs a particle radius");
+    if (f.kind == "lattice" && f.spacing && *f.spacing < 2 * f.radius)
+        r.diagnostics().error(r.where("spacing"), r.key_path("spacing"),
+                              fmt::format("{} is less than the diameter {}; expected a spacing >= 2 x radius", *f.spacing, 2 * f.radius));
+    if (f.kind == "random" || f.kind == "deposit") {
+        if (f.radius_min <= 0 && f.radius > 0) f.radius_min = f.radius_max = f.radius;
+        if (f.radius_max <= 0) f.radius_max = f.radius_min;
+        if (f.radius_min <= 0)
+            r.diagnostics().error(r.where(), r.key_path("radius_min"),
+                                  fmt::format("missing; a {} fill needs radius_min and radius_max (or radius)", f.kind));
+        else if (f.radius_max < f.radius_min)
+            r.diagnostics().error(r.where("radius_max"), r.key_path("radius_max"), "is below radius_min; expected radius_max >= radius_min");
+    }
+    r.check_unknown();
+}
+
+}  // namespace
+
+void simulation(TableReader& r, SimulationSpec& s, bool staged) {
+    s.method = r.choice("method").value_or("dem");
+    if (s.method == "sph")
+        r.diagnostics().error(r.where("method"), r.key_path("method"), "\"sph\" is not available yet in this build; expected \"dem\"");
+    if (auto d = r.integer("dimension")) {
+        if (*d != 2 && *d != 3)
+            r.diagnostics().error(r.where("dimension"), r.key_path("dimension"),
+                                  fmt::format("{} is not a dimension; expected 3, or 2 (disks in the x-z plane)", *d));
+        else
+            s.dimension = static_cast<int>(*d);
+    }
+    if (staged && r.has("duration"))
+        r.diagnostics().error(r.where("duration"), r.key_path("duration"),
+                              "is given together with [[stage]] tables; a staged run lasts as long as its stages: expected no simulation.duration");
+    else if (!staged)
+        s.duration = r.quantity("duration").value_or(0);
+    if (const toml::node* n = r.node("dt")) {
+        if (n->value<std::string>() == std::optional<std::string>("auto"))
+            s.dt.reset();
+        else
+            s.dt = r.quantity("dt", Dimension::time, false, positive("a time step > 0, or \"auto\""));
+        s.dt_line = static_cast<int>(n->source().begin.line);
+        s.dt_column = static_cast<int>(n->source().begin.column);
+    }
+    s.dt_safety = r.number("dt_safety");
+    s.gravity = r.vec3("gravity").value_or(s.gravity);
+    s.seed = r.integer("seed").value_or(1);
+    s.threads = static_cast<int>(r.integer("threads").value_or(0));
+    s.max_particles = r.integer("max_particles").value_or(s.max_particles);
+    s.skin = r.quantity("skin");
+    r.check_unknown();
+}
+
+void output(TableReader& r, OutputSpec& o) {
+    o.dir = r.string("dir").value_or("out");
+    o.every = r.quantity("every").value_or(0);
+    o.history_every = r.quantity("history_every");
+    o.overwrite = r.boolean("overwrite").value_or(false);
+    o.frames = r.boolean("frames").value_or(true);
+    if (auto f = r.strings("fields")) {
+        const auto& known = known_frame_fields();
+        for (const auto& name : *f) {
+            if (name == "stress") {
+                r.diagnostics().error(
+                    r.where("fields"), r.key_path("fields"),
+                    fmt::format("\"stress\" (the stress tensor) is not available yet in this build; {}", known_names_hint(name, known)));
+            } else if (std::find(known.begin(), known.end(), name) == known.end()) {
+                r.diagnostics().error(r.where("fields"), r.key_path("fields"), fmt::format("unknown field \"{}\"; {}", name, known_names_hint(name, known)));
+            }
+        }
+        o.fields = *f;
+    }
+    r.check_unknown();
+}
+
+void checkpoint(TableReader& r, CheckpointSpec& c) {
+    c.every = r.number("every");
+    c.keep = static_cast<int>(r.integer("keep").value_or(2));
+    r.check_unknown();
+}
+
+void deposit(TableReader& r, DepositSpec& s) {
+    s.threshold = r.quantity("threshold");
+    s.porosity = r.quantity("porosity");
+    s.method = r.choice("method").value_or("volume");
+    r.check_unknown();
+}
+
+void terrain(TableReader& r, Context& c) {
+    TerrainSpec t;
+    input_file(r, "file", c.sc, t.file);
+    t.material = r.string("material").value_or("");  // checked once the materials are read
+    t.group = r.string("group").value_or("terrain");
+    t.cell_size = r.quantity("cell_size");
+    r.check_unknown();
+    c.sc.terrain = t;
+}
+
+void friction_law(TableReader& r, std::size_t i, Context& c) {
+    FrictionLawSpec f;
+    f.line = static_cast<int>(r.where().begin.line);
+    f.name = r.string("name").value_or(fmt::format("law{}", i));
+    for (const auto& other : c.sc.friction_laws)
+        if (other.name == f.name)
+            c.d.error(r.where("name"), r.key_path("name"), fmt::format("friction law \"{}\" is defined twice (first on line {})", f.name, other.line));
+    // The law by name (friction/law.hpp's list): its parameters are read by the law itself.
+    if (const auto kind = r.choice("law")) f.model.law = *friction::law_from_toml(*kind, r);
+    const auto mode = r.choice("mode").value_or("particle");
+    f.model.mode = mode == "contact" ? friction::Model::Mode::contact : friction::Model::Mode::particle;
+    const auto monotonic = r.boolean("monotonic");
+    const auto distance = r.choice("distance");
+    if (f.model.mode == friction::Model::Mode::contact && monotonic)
+        c.d.error(r.where("monotonic"), r.key_path("monotonic"),
+                  "applies to mode = \"particle\" only; expected no monotonic with mode = \"contact\" (a contact's law follows its own slip)");
+    if (f.model.mode == friction::Model::Mode::contact && distance)
+        c.d.error(r.where("distance"), r.key_path("distance"),
+                  "applies to mode = \"particle\" only; expected no distance with mode = \"contact\" (a contact uses its accumulated slip)");
+    f.model.monotonic = monotonic.value_or(false);
+    f.model.path_length = distance.value_or("displacement") == "path";
+    r.check_unknown();
+    c.sc.friction_laws.push_back(f);
+}
+
+void material(TableReader& r, Context& c) {
+    MaterialSpec m;
+    m.name = r.string("name").value_or("");
+    if (r.has("name") && m.name.empty()) c.d.error(r.where("name"), r.key_path("name"), "is empty; expected a material name");
+    m.line = static_cast<int>(r.where().begin.line);
+    m.density = r.quantity("density").value_or(0);
+    // Stiffness per body (PFC: contact = springs in series) or per contact (LAMMPS style).
+    const auto kn = r.quantity("normal_stiffness"), ks = r.quantity("shear_stiffness");
+    const auto ckn = r.quantity("contact_normal_stiffness"), cks = r.quantity("contact_shear_stiffness");
+    if (kn && ckn)
+        c.d.error(r.where("contact_normal_stiffness"), r.key_path("contact_normal_stiffness"), "give normal_stiffness or contact_normal_stiffness, not both");
+    if (!kn && !ckn && !r.has("normal_stiffness") && !r.has("contact_normal_stiffness"))
+        c.d.error(r.where(), r.key_path("normal_stiffness"), "missing; expected a stiffness like \"1e8 N/m\" (per body; the contact takes the two in series)");
+    // Equal bodies in series give half the body stiffness; a contact value is stored doubled.
+    m.normal_stiffness = kn ? *kn : (ckn ? 2 * *ckn : 0);
+    if (ks || cks)
+        m.shear_stiffness = ks ? *ks : 2 * *cks;
+    else
+        m.shear_stiffness = m.normal_stiffness;
+    m.friction = r.number("friction");
+    m.normal_mode = r.choice("normal_damping_mode").value_or("full") == "no_tension" ? LinearContact::NormalMode::no_tension : LinearContact::NormalMode::full;
+    bool is_rate_n = false, is_rate_t = false;
+    damping(r, "normal_damping", "normal_damping_rate", "restitution", m.normal_mode, m.normal_damping, is_rate_n);
+    damping(r, "shear_damping", "shear_damping_rate", "shear_restitution", LinearContact::NormalMode::full, m.shear_damping, is_rate_t);
+    if ((r.has("normal_damping_rate") || r.has("shear_damping_rate")) &&
+        (r.has("normal_damping") || r.has("restitution") || r.has("shear_damping") || r.has("shear_restitution"))) {
+        c.d.error(r.where("normal_damping_rate"), r.key_path("normal_damping_rate"),
+                  "damping rates (LAMMPS style) and damping ratios (PFC style) cannot be mixed in one material");
+    }
+    m.damping_is_rate = is_rate_n || is_rate_t;
+    m.local_damping = r.number("local_damping");
+    m.rolling_friction = r.number("rolling_friction");
+    const auto slip = r.choice("slip_rule");
+    m.slip_rule = slip ? (*slip == "lammps" ? LinearContact::SlipRule::lammps : LinearContact::SlipRule::pfc)
+                       : (m.damping_is_rate ? LinearContact::SlipRule::lammps : LinearContact::SlipRule::pfc);
+    r.check_unknown();
+    for (const auto& other : c.sc.materials)
+        if (other.name == m.name && !m.name.empty())
+            c.d.error(r.where("name"), r.key_path("name"), fmt::format("material \"{}\" is defined twice (first on line {})", m.name, other.line));
+    c.sc.materials.push_back(m);
+}
+
+void wall(TableReader& r, std::size_t i, Context& c) {
+    WallSpec w;
+    w.kind = r.choice("kind").value_or("");
+    w.name = r.string("name").value_or(fmt::format("wall{}", i));
+    w.material = r.string("material").value_or("");
+    c.check_material(r);
+    w.group = r.string("group").value_or(w.name);
+    w.until = r.quantity("until").value_or(never);
+    // Which keys are required depends on the kind: those are read with required = true.
+    if (w.kind == "plane") {
+        w.point = r.vec3("point", Dimension::length, true).value_or(Vec3{});
+        w.normal = r.vec3("normal", Dimension::dimensionless, true).value_or(Vec3{0, 0, 1});
+        if (norm(w.normal) == 0)
+            c.d.error(r.where("normal"), r.key_path("normal"), "is the zero vector; expected a direction pointing to the particles' side");
+        else
+            w.normal = normalized(w.normal);
+    } else if (w.kind == "box") {
+        w.min = r.vec3("min", Dimension::length, true).value_or(Vec3{});
+        w.max = r.vec3("max", Dimension::length, true).value_or(Vec3{});
+        if (w.max.x <= w.min.x || w.max.y <= w.min.y || w.max.z <= w.min.z) c.d.error(r.where("max"), r.key_path("max"), "must exceed min on every axis");
+    } else if (w.kind == "mesh") {
+        if (!r.has("file")) r.string("file", true);  // reports it missing
+        input_file(r, "file", c.sc, w.file);
+    }
+    for (const char* k : {"point", "normal", "min", "max", "file"}) r.node(k);  // keys of the other kinds: not unknown
+    r.check_unknown();
+    c.sc.walls.push_back(w);
+}
+
+void body(TableReader& r, std::size_t i, Context& c) {
+    BodySpec b;
+    b.line = static_cast<int>(r.where().begin.line);
+    b.name = r.string("name").value_or(fmt::format("body{}", i));
+    b.group = r.string("group").value_or(b.name);
+    b.material = r.string("material").value_or("");
+    c.check_material(r);
+    if (auto g = r.table("region", keys_of("region"))) region(*g, b.region, c.sc);
+    if (auto f = r.table("fill", keys_of("fill"))) fill(*f, b.fill);
+    b.velocity = r.vec3("velocity").value_or(Vec3{});
+    b.fixed = r.boolean("fixed").value_or(false);
+    r.check_unknown();
+    c.body_groups.push_back(b.group);
+    c.sc.bodies.push_back(b);
+}
+
+void particle(TableReader& r, Context& c) {
+    ParticleSpec p;
+    p.position = r.vec3("position").value_or(Vec3{});
+    p.radius = r.quantity("radius").value_or(1);
+    p.material = r.string("material").value_or("");
+    c.check_material(r);
+    p.group = r.string("group").value_or("particles");
+    p.velocity = r.vec3("velocity").value_or(Vec3{});
+    p.angular_velocity = r.vec3("angular_velocity").value_or(Vec3{});
+    p.fixed = r.boolean("fixed").value_or(false);
+    r.check_unknown();
+    c.sc.particles.push_back(p);
+}
+
+void zone(TableReader& r, Context& c) {
+    ZoneSpec z;
+    z.line = static_cast<int>(r.where().begin.line);
+    z.group = r.string("group").value_or("");
+    z.material = r.string("material").value_or("");
+    c.check_material(r);
+    z.of = r.strings("of").value_or(std::vector<std::string>{});
+    for (const auto& g : z.of)
+        if (std::find(c.body_groups.begin(), c.body_groups.end(), g) == c.body_groups.end())
+            c.d.error(r.where("of"), r.key_path("of"), fmt::format("no body or zone group named \"{}\"; {}", g, known_names_hint(g, c.body_groups)));
+    if (auto g = r.table("region", keys_of("region"))) region(*g, z.region, c.sc);
+    r.check_unknown();
+    c.body_groups.push_back(z.group);
+    c.sc.zones.push_back(z);
+}
+
+void contact(TableReader& r, Context& c) {
+    ContactSpec s;
+    c.group_pair(r, s.group_a, s.group_b);
+    s.line = static_cast<int>(r.where().begin.line);
+    if (Context::is_law_name(r.node("friction")))
+        std::tie(s.friction_law, s.friction_model) = c.law_named(r, "friction");
+    else
+        s.friction = r.quantity("friction", Dimension::dimensionless, false, non_negative("a friction coefficient >= 0"));
+    s.normal_stiffness = r.quantity("normal_stiffness");
+    s.shear_stiffness = r.quantity("shear_stiffness");
+    s.normal_damping = r.quantity("normal_damping");
+    s.shear_damping = r.quantity("shear_damping");
+    s.rolling_friction = r.quantity("rolling_friction");
+    r.check_unknown();
+    c.sc.contacts.push_back(s);
+}
+
+}  // namespace talus::scenario::parse
