@@ -86,7 +86,8 @@ TEST(CudaBackend, RollingResistanceMatchesHost) {
     for (std::size_t k = 0; k < cases.size(); ++k) {
         const auto& c = cases[k];
         Vec3 moment = c.moment;
-        const Real dissipated = dem::RollingResistance::evaluate(c.rolling_friction, c.normal_stiffness, c.r_eff, c.f_n, c.n, c.omega_rel, moment, c.dt);
+        const Real dissipated =
+            dem::RollingResistance::evaluate(c.rolling_friction, c.normal_stiffness, c.r_eff, c.f_n, c.n, c.omega_rel, moment, c.dt);
         expect_near(out[k].moment, moment, "rolling moment");
         EXPECT_NEAR(out[k].dissipated, dissipated, near(dissipated));
         plastic += dissipated > 0;
@@ -174,9 +175,9 @@ TEST(CudaBackend, EveryFrictionLawMatchesHost) {
     for (int k = 0; k < 500; ++k) cases.push_back({rng.uniform(0, 20), rng.uniform(0, 50), rng.uniform(0, 5e7)});
     friction::FrictionLaw mizoguchi_eq8;
     ASSERT_TRUE(friction::preset("yigong", mizoguchi_eq8));
-    const std::vector<friction::FrictionLaw> laws{friction::Constant{0.42}, friction::Mizoguchi{}, mizoguchi_eq8,
-                                                  friction::VelocityWeakening{}, friction::SlipWeakening{},
-                                                  friction::SlipWeakening{0.6, 0.1, 2.0, true}};
+    const std::vector<friction::FrictionLaw> laws{
+        friction::Constant{0.42},      friction::Mizoguchi{},     mizoguchi_eq8,
+        friction::VelocityWeakening{}, friction::SlipWeakening{}, friction::SlipWeakening{0.6, 0.1, 2.0, true}};
     for (const auto& law : laws) {
         std::vector<cuda::LawOutcome> out;
         ASSERT_TRUE(cuda::evaluate_on_device(law, cases, out)) << friction::describe(law);

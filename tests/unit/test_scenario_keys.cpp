@@ -30,9 +30,7 @@ std::string read(const std::string& path) {
 std::string first_error(const std::string& text) {
     try {
         scenario::parse_scenario_text(text, "t.toml", ".");
-    } catch (const InputError& e) {
-        return e.diagnostics().front().format();
-    }
+    } catch (const InputError& e) { return e.diagnostics().front().format(); }
     return "";
 }
 

@@ -80,9 +80,7 @@ bool map_on_device(const std::vector<In>& in, std::vector<Out>& out, F f) {
     Out* d_out = nullptr;
     bool ok = cudaMalloc(&d_in, sizeof(In) * n) == cudaSuccess && cudaMalloc(&d_out, sizeof(Out) * n) == cudaSuccess &&
               cudaMemcpy(d_in, in.data(), sizeof(In) * n, cudaMemcpyHostToDevice) == cudaSuccess;
-    if (ok) {
-        ok = for_each(Device{}, n, detail::Map<In, Out, F>{d_in, d_out, f}) == cudaSuccess;
-    }
+    if (ok) { ok = for_each(Device{}, n, detail::Map<In, Out, F>{d_in, d_out, f}) == cudaSuccess; }
     if (ok) {
         out.resize(n);
         ok = cudaMemcpy(out.data(), d_out, sizeof(Out) * n, cudaMemcpyDeviceToHost) == cudaSuccess;

@@ -75,7 +75,7 @@ std::string known_names_hint(std::string_view word, const std::vector<std::strin
 }
 
 TableReader::TableReader(const toml::table& table, std::string path, Diagnostics& diags, const KeyList* keys)
-    : m_table(&table), m_path(std::move(path)), m_diags(&diags), m_keys(keys) {
+        : m_table(&table), m_path(std::move(path)), m_diags(&diags), m_keys(keys) {
     m_diags->record(m_path, table.source());
 }
 

@@ -44,7 +44,8 @@ void Solver::rebuild() {
     cells.set_grid(geometry::CellGrid(lo, hi, 2 * rmax + settings.skin, 2.0 * static_cast<double>(n) + 64, 1.26));
     const geometry::CellGrid& grid = cells.grid();
     std::vector<std::int32_t> cell_of(n);
-    backend::for_each(backend::Host{threads}, n, [&](std::size_t i) { cell_of[i] = static_cast<std::int32_t>(grid.index_of(particles.position[i])); });
+    backend::for_each(backend::Host{threads}, n,
+                      [&](std::size_t i) { cell_of[i] = static_cast<std::int32_t>(grid.index_of(particles.position[i])); });
     // Stable counting sort by cell: particles that are near in space become near in memory.
     cells.file(n, [&](std::size_t i) { return cell_of[i]; });
     const std::vector<std::int32_t>& order = cells.items();  // order[new] = old

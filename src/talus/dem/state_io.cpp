@@ -142,8 +142,10 @@ void visit(V& v, BondBreak& b) {
 template <class V, class T>
 void list(V& v, std::vector<T>& items) {
     v.list(items, [](V& vv, T& x) {
-        if constexpr (std::is_arithmetic_v<T> || std::is_same_v<T, Vec3>) vv.value(x);
-        else visit(vv, x);
+        if constexpr (std::is_arithmetic_v<T> || std::is_same_v<T, Vec3>)
+            vv.value(x);
+        else
+            visit(vv, x);
     });
 }
 

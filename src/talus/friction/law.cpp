@@ -14,7 +14,9 @@ Real coefficient(TableReader& r, std::string_view key, Real fallback) {
 }
 
 template <class Law>
-concept HasPresets = requires { Law::presets; };
+concept HasPresets = requires {
+    Law::presets;
+};
 
 }  // namespace
 
@@ -26,7 +28,7 @@ std::string Constant::describe() const { return fmt::format("constant: mu = {}",
 
 std::optional<Mizoguchi> Mizoguchi::preset(std::string_view preset_name) {
     if (preset_name == "yigong_full") return Mizoguchi{};  // seed 001 Eqs. 6 and 7 in Eq. 1
-    if (preset_name == "yigong") {                          // seed 001 Eq. 8: mu = 0.1 + 0.54 exp(ln(0.05) d / D_c(V, sigma))
+    if (preset_name == "yigong") {                         // seed 001 Eq. 8: mu = 0.1 + 0.54 exp(ln(0.05) d / D_c(V, sigma))
         Mizoguchi m;
         m.v_c = 0;
         m.sigma_c = 0;

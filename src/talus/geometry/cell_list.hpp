@@ -77,7 +77,8 @@ public:
         for (std::size_t c = 0; c < cells; ++c) m_start[c + 1] += m_start[c];
         m_fill.assign(m_start.begin(), m_start.end() - 1);
         m_items.resize(n);
-        for (std::size_t i = 0; i < n; ++i) m_items[static_cast<std::size_t>(m_fill[static_cast<std::size_t>(cell_of(i))]++)] = static_cast<std::int32_t>(i);
+        for (std::size_t i = 0; i < n; ++i)
+            m_items[static_cast<std::size_t>(m_fill[static_cast<std::size_t>(cell_of(i))]++)] = static_cast<std::int32_t>(i);
     }
     /// Files points 0..n-1, point i at position(i).
     template <class Position>

@@ -26,7 +26,7 @@ using Projection = std::function<std::optional<Vec3>(const Vec3&, Real)>;
 class SphereCells {
 public:
     SphereCells(const Vec3& lo, const Vec3& hi, Real range, const std::vector<Sphere>& spheres, int dim)
-        : m_cells(geometry::grid_for_points(lo, hi, range, spheres.size(), dim)) {
+            : m_cells(geometry::grid_for_points(lo, hi, range, spheres.size(), dim)) {
         file(spheres);
     }
     void file(const std::vector<Sphere>& spheres) {

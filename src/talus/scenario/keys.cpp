@@ -99,7 +99,8 @@ void law_parameters(KeyList& keys) {
                 if constexpr (std::is_same_v<V, bool>)
                     keys.push_back(flag(std::string(name), value ? "true" : "false", "a parameter of law = "));
                 else if constexpr (std::is_arithmetic_v<V>)
-                    keys.push_back(quantity(std::string(name), Dimension::dimensionless, {}, std::nullopt, "a parameter of law = ", fmt::format("{}", value)));
+                    keys.push_back(
+                        quantity(std::string(name), Dimension::dimensionless, {}, std::nullopt, "a parameter of law = ", fmt::format("{}", value)));
                 else
                     keys.push_back(text(std::string(name), fmt::format("\"{}\"", value), "a parameter of law = "));
                 at = keys.end() - 1;
@@ -115,98 +116,148 @@ void law_parameters(KeyList& keys) {
 std::vector<KeyTable> declare() {
     using D = Dimension;
     std::vector<KeyTable> t;
-    t.push_back({"simulation",
-                 {
-                     pick("method", {"dem", "sph"}, "\"dem\"", "the engine: `\"dem\"` (`\"sph\"` arrives with the SPH engine)"),
-                     integer("dimension", {}, 3, "3, or 2: disks of unit thickness in the x-z plane (mass rho pi r^2, inertia m r^2 / 2; y, and rotation about x and z, are frozen)"),
-                     required_quantity("duration", D::time, positive("a duration > 0"), "simulated time; not with [[stage]] tables (a staged run lasts as long as its stages)"),
-                     any("dt", "\"auto\"", "a time step > 0 [s], or `\"auto\"` = `dt_safety` x critical step. A given dt above the critical step is an error"),
-                     quantity("dt_safety", D::dimensionless, {0.0, 1.0, true, "a safety factor in (0, 1]"}, 0.2, "the auto step's fraction of the critical step"),
-                     vector("gravity", D::acceleration, "[0, 0, -9.81]", "m/s2"),
-                     integer("seed", {}, 1, "random fills"),
-                     integer("threads", {0.0, 4096.0, false, "a thread count >= 0 (0 = all cores)"}, 0, "OpenMP threads, 0 = all cores; `--threads` overrides. Results are bit-identical for the same thread count"),
-                     integer("max_particles", {1.0, 1e12, false, "a particle count >= 1"}, 5e7, "a scene estimated larger is refused before it is filled (a radius typed 100 times too small asks for a million times the particles); raise it for a larger model"),
-                     quantity("skin", D::length, positive("a neighbour skin > 0"), std::nullopt, "neighbour-list skin; the list is rebuilt when a particle moved more than skin / 2", "0.8 x mean radius"),
-                 }});
-    t.push_back({"output",
-                 {
-                     text("dir", "\"out\"", "output directory; an existing non-empty one is an error unless `overwrite = true` (or `--overwrite`), and even then only a directory talus wrote is replaced (see \"The output directory\")"),
-                     quantity("every", D::time, positive("an output interval > 0"), std::nullopt, "VTK frame interval; an interval below the time step is raised to it (a frame every step) with a warning", "duration / 20"),
-                     quantity("history_every", D::time, positive("a history interval > 0"), std::nullopt, "history.csv interval (stop rules are checked at the same times); raised to the time step as `every`", "`every`"),
-                     names("fields", "[]", "extra frame fields besides id, radius, velocity, displacement, group: `angular_velocity`, `force`, `speed`, `path_length`, `material`, `friction`, `normal_stress` (these two are always written when the scenario has a `[[friction_law]]`)"),
-                     flag("frames", "true", "write VTK frames"),
-                     flag("overwrite", "false", "replace an existing directory that talus wrote"),
-                 }});
-    t.push_back({"checkpoint",
-                 {
-                     quantity("every", D::time, positive("a checkpoint interval > 0"), 0, "simulated time between checkpoints; 0: none but the last", "0"),
-                     integer("keep", {1.0, 1000.0, false, "a count >= 1"}, 2, "how many are kept"),
-                 }});
+    t.push_back(
+        {"simulation",
+         {
+             pick("method", {"dem", "sph"}, "\"dem\"", "the engine: `\"dem\"` (`\"sph\"` arrives with the SPH engine)"),
+             integer(
+                 "dimension", {}, 3,
+                 "3, or 2: disks of unit thickness in the x-z plane (mass rho pi r^2, inertia m r^2 / 2; y, and rotation about x and z, are frozen)"),
+             required_quantity("duration", D::time, positive("a duration > 0"),
+                               "simulated time; not with [[stage]] tables (a staged run lasts as long as its stages)"),
+             any("dt", "\"auto\"",
+                 "a time step > 0 [s], or `\"auto\"` = `dt_safety` x critical step. A given dt above the critical step is an error"),
+             quantity("dt_safety", D::dimensionless, {0.0, 1.0, true, "a safety factor in (0, 1]"}, 0.2,
+                      "the auto step's fraction of the critical step"),
+             vector("gravity", D::acceleration, "[0, 0, -9.81]", "m/s2"),
+             integer("seed", {}, 1, "random fills"),
+             integer("threads", {0.0, 4096.0, false, "a thread count >= 0 (0 = all cores)"}, 0,
+                     "OpenMP threads, 0 = all cores; `--threads` overrides. Results are bit-identical for the same thread count"),
+             integer("max_particles", {1.0, 1e12, false, "a particle count >= 1"}, 5e7,
+                     "a scene estimated larger is refused before it is filled (a radius typed 100 times too small asks for a million times the "
+                     "particles); raise it for a larger model"),
+             quantity("skin", D::length, positive("a neighbour skin > 0"), std::nullopt,
+                      "neighbour-list skin; the list is rebuilt when a particle moved more than skin / 2", "0.8 x mean radius"),
+         }});
+    t.push_back(
+        {"output",
+         {
+             text("dir", "\"out\"",
+                  "output directory; an existing non-empty one is an error unless `overwrite = true` (or `--overwrite`), and even then only a "
+                  "directory talus wrote is replaced (see \"The output directory\")"),
+             quantity("every", D::time, positive("an output interval > 0"), std::nullopt,
+                      "VTK frame interval; an interval below the time step is raised to it (a frame every step) with a warning", "duration / 20"),
+             quantity("history_every", D::time, positive("a history interval > 0"), std::nullopt,
+                      "history.csv interval (stop rules are checked at the same times); raised to the time step as `every`", "`every`"),
+             names("fields", "[]",
+                   "extra frame fields besides id, radius, velocity, displacement, group: `angular_velocity`, `force`, `speed`, `path_length`, "
+                   "`material`, `friction`, `normal_stress` (these two are always written when the scenario has a `[[friction_law]]`)"),
+             flag("frames", "true", "write VTK frames"),
+             flag("overwrite", "false", "replace an existing directory that talus wrote"),
+         }});
+    t.push_back(
+        {"checkpoint",
+         {
+             quantity("every", D::time, positive("a checkpoint interval > 0"), 0, "simulated time between checkpoints; 0: none but the last", "0"),
+             integer("keep", {1.0, 1000.0, false, "a count >= 1"}, 2, "how many are kept"),
+         }});
     t.push_back({"deposit",
                  {
-                     pick("method", {"volume", "surface"}, "\"volume\"", "which map is `deposit_thickness.tif`; the other is `deposit_thickness_surface.tif` / `deposit_thickness_volume.tif`"),
-                     quantity("threshold", D::length, non_negative("a thickness >= 0"), std::nullopt, "thickness above which a cell counts as deposit", "mean particle radius"),
-                     quantity("porosity", D::dimensionless, {0.0, 1.0, false, "a porosity in [0, 1)"}, std::nullopt, "for the volume method", "the bodies' sampled porosity, by volume"),
+                     pick("method", {"volume", "surface"}, "\"volume\"",
+                          "which map is `deposit_thickness.tif`; the other is `deposit_thickness_surface.tif` / `deposit_thickness_volume.tif`"),
+                     quantity("threshold", D::length, non_negative("a thickness >= 0"), std::nullopt,
+                              "thickness above which a cell counts as deposit", "mean particle radius"),
+                     quantity("porosity", D::dimensionless, {0.0, 1.0, false, "a porosity in [0, 1)"}, std::nullopt, "for the volume method",
+                              "the bodies' sampled porosity, by volume"),
                  }});
     t.push_back({"terrain",
                  {
                      text("file", "", "any raster GDAL reads (GeoTIFF, ESRI ASCII grid, ...), north-up; a rotated geotransform is an error", true),
                      text("material", "", "the terrain's material (`[[contact]]` can override pairs with `group`)", true),
                      text("group", "\"terrain\"", "the terrain's group"),
-                     quantity("cell_size", D::length, positive("a cell size > 0"), std::nullopt, "resample bilinearly to this cell size first. For a raster without georeference (a TIFF or PNG with no geotransform) it is the raster's own cell size, with the grid's lower-left corner at x = 0, y = 0; without it such a raster is an error (GDAL would report 1 m pixels)", "the raster's"),
+                     quantity("cell_size", D::length, positive("a cell size > 0"), std::nullopt,
+                              "resample bilinearly to this cell size first. For a raster without georeference (a TIFF or PNG with no geotransform) "
+                              "it is the raster's own cell size, with the grid's lower-left corner at x = 0, y = 0; without it such a raster is an "
+                              "error (GDAL would report 1 m pixels)",
+                              "the raster's"),
                  }});
-    t.push_back({"material",
-                 {
-                     text("name", "", "the material's name", true),
-                     required_quantity("density", D::density, positive("a density > 0"), "kg/m3"),
-                     quantity("normal_stiffness", D::stiffness, positive("a stiffness > 0"), std::nullopt, "per-body stiffness, PFC style; the contact takes the two bodies in series, k = kA kB / (kA + kB) (seed 000 Eq. 1); this or `contact_normal_stiffness` is required"),
-                     quantity("shear_stiffness", D::stiffness, positive("a stiffness > 0"), std::nullopt, "per-body shear stiffness", "`normal_stiffness`"),
-                     quantity("contact_normal_stiffness", D::stiffness, positive("a stiffness > 0"), std::nullopt, "LAMMPS style: the stiffness of a contact between two bodies of this material (stored as twice the body stiffness, so the series rule gives it back)"),
-                     quantity("contact_shear_stiffness", D::stiffness, positive("a stiffness > 0"), std::nullopt, "LAMMPS style, as `contact_normal_stiffness`"),
-                     quantity("friction", D::dimensionless, friction_bounds, 0.5, "Coulomb coefficient; a contact takes the smaller of its two materials'"),
-                     quantity("normal_damping", D::dimensionless, ratio_bounds, std::nullopt, "viscous dashpot as a fraction of critical damping (PFC)", "0"),
-                     quantity("shear_damping", D::dimensionless, ratio_bounds, std::nullopt, "as `normal_damping`, tangential", "0"),
-                     quantity("restitution", D::dimensionless, restitution_bounds, std::nullopt, "instead of `normal_damping`: converted with the relation of `normal_damping_mode` (docs/contact-model.md)"),
-                     quantity("shear_restitution", D::dimensionless, restitution_bounds, std::nullopt, "instead of `shear_damping`"),
-                     quantity("normal_damping_rate", D::rate, non_negative("a damping rate >= 0 [1/s]"), std::nullopt, "LAMMPS style: gamma [1/s], dashpot = gamma m_eff; cannot be mixed with ratios in one material"),
-                     quantity("shear_damping_rate", D::rate, non_negative("a damping rate >= 0 [1/s]"), std::nullopt, "as `normal_damping_rate`, tangential"),
-                     pick("normal_damping_mode", {"full", "no_tension"}, "\"full\"", "`\"full\"`: the total normal force may become attractive; `\"no_tension\"`: it may not"),
-                     pick("slip_rule", {"pfc", "lammps"}, "`\"pfc\"`; `\"lammps\"` with damping rates", "`\"pfc\"` (spring capped at mu k_n delta, shear dashpot off while sliding) or `\"lammps\"` (spring + dashpot capped at mu F_n, history reset)"),
-                     quantity("local_damping", D::dimensionless, local_damping_bounds(), 0, "PFC local damping alpha"),
-                     quantity("rolling_friction", D::dimensionless, non_negative("a rolling friction coefficient >= 0"), 0, "rolling resistance coefficient (elastic-plastic spring, Ai et al. 2011); 0 = off"),
-                 }});
+    t.push_back(
+        {"material",
+         {
+             text("name", "", "the material's name", true),
+             required_quantity("density", D::density, positive("a density > 0"), "kg/m3"),
+             quantity("normal_stiffness", D::stiffness, positive("a stiffness > 0"), std::nullopt,
+                      "per-body stiffness, PFC style; the contact takes the two bodies in series, k = kA kB / (kA + kB) (seed 000 Eq. 1); this or "
+                      "`contact_normal_stiffness` is required"),
+             quantity("shear_stiffness", D::stiffness, positive("a stiffness > 0"), std::nullopt, "per-body shear stiffness", "`normal_stiffness`"),
+             quantity("contact_normal_stiffness", D::stiffness, positive("a stiffness > 0"), std::nullopt,
+                      "LAMMPS style: the stiffness of a contact between two bodies of this material (stored as twice the body stiffness, so the "
+                      "series rule gives it back)"),
+             quantity("contact_shear_stiffness", D::stiffness, positive("a stiffness > 0"), std::nullopt,
+                      "LAMMPS style, as `contact_normal_stiffness`"),
+             quantity("friction", D::dimensionless, friction_bounds, 0.5, "Coulomb coefficient; a contact takes the smaller of its two materials'"),
+             quantity("normal_damping", D::dimensionless, ratio_bounds, std::nullopt, "viscous dashpot as a fraction of critical damping (PFC)", "0"),
+             quantity("shear_damping", D::dimensionless, ratio_bounds, std::nullopt, "as `normal_damping`, tangential", "0"),
+             quantity("restitution", D::dimensionless, restitution_bounds, std::nullopt,
+                      "instead of `normal_damping`: converted with the relation of `normal_damping_mode` (docs/contact-model.md)"),
+             quantity("shear_restitution", D::dimensionless, restitution_bounds, std::nullopt, "instead of `shear_damping`"),
+             quantity("normal_damping_rate", D::rate, non_negative("a damping rate >= 0 [1/s]"), std::nullopt,
+                      "LAMMPS style: gamma [1/s], dashpot = gamma m_eff; cannot be mixed with ratios in one material"),
+             quantity("shear_damping_rate", D::rate, non_negative("a damping rate >= 0 [1/s]"), std::nullopt, "as `normal_damping_rate`, tangential"),
+             pick("normal_damping_mode", {"full", "no_tension"}, "\"full\"",
+                  "`\"full\"`: the total normal force may become attractive; `\"no_tension\"`: it may not"),
+             pick("slip_rule", {"pfc", "lammps"}, "`\"pfc\"`; `\"lammps\"` with damping rates",
+                  "`\"pfc\"` (spring capped at mu k_n delta, shear dashpot off while sliding) or `\"lammps\"` (spring + dashpot capped at mu F_n, "
+                  "history reset)"),
+             quantity("local_damping", D::dimensionless, local_damping_bounds(), 0, "PFC local damping alpha"),
+             quantity("rolling_friction", D::dimensionless, non_negative("a rolling friction coefficient >= 0"), 0,
+                      "rolling resistance coefficient (elastic-plastic spring, Ai et al. 2011); 0 = off"),
+         }});
     t.push_back({"contact",
                  {
                      names("groups", "", "two groups `[\"a\", \"b\"]` (a group with itself: `[\"a\", \"a\"]`)", true),
                      any("friction", "mixed", "a coefficient >= 0, or the name of a `[[friction_law]]`"),
-                     quantity("normal_stiffness", D::stiffness, positive("a contact stiffness > 0"), std::nullopt, "the contact's own value, not in series", "mixed"),
-                     quantity("shear_stiffness", D::stiffness, positive("a contact stiffness > 0"), std::nullopt, "the contact's own value, not in series", "mixed"),
+                     quantity("normal_stiffness", D::stiffness, positive("a contact stiffness > 0"), std::nullopt,
+                              "the contact's own value, not in series", "mixed"),
+                     quantity("shear_stiffness", D::stiffness, positive("a contact stiffness > 0"), std::nullopt,
+                              "the contact's own value, not in series", "mixed"),
                      quantity("normal_damping", D::dimensionless, ratio_bounds, std::nullopt, "a damping ratio", "mixed"),
                      quantity("shear_damping", D::dimensionless, ratio_bounds, std::nullopt, "a damping ratio", "mixed"),
-                     quantity("rolling_friction", D::dimensionless, non_negative("a rolling friction >= 0"), std::nullopt, "rolling resistance coefficient", "mixed"),
+                     quantity("rolling_friction", D::dimensionless, non_negative("a rolling friction >= 0"), std::nullopt,
+                              "rolling resistance coefficient", "mixed"),
                  }});
-    t.push_back({"friction_law",
-                 {
-                     text("name", "law<N>", "what `[[contact]]` and stage `contacts` tables name as their `friction`"),
-                     pick("law", friction::law_names(), "", "the law (docs/friction.md); its parameters are keys of this table, as listed there", true),
-                     pick("mode", {"particle", "contact"}, "\"particle\"", "`\"particle\"`: each particle's mu from its displacement, speed and mean normal stress after every step, a contact taking the smaller of its two; `\"contact\"`: per contact, from its slip, slip rate and normal stress"),
-                     flag("monotonic", "false", "particle mode only: mu only falls (the seed's rule)"),
-                     pick("distance", {"displacement", "path"}, "\"displacement\"", "particle mode only: d is the displacement from the start, or the path length travelled"),
-                 }});
+    t.push_back(
+        {"friction_law",
+         {
+             text("name", "law<N>", "what `[[contact]]` and stage `contacts` tables name as their `friction`"),
+             pick("law", friction::law_names(), "", "the law (docs/friction.md); its parameters are keys of this table, as listed there", true),
+             pick("mode", {"particle", "contact"}, "\"particle\"",
+                  "`\"particle\"`: each particle's mu from its displacement, speed and mean normal stress after every step, a contact taking the "
+                  "smaller of its two; `\"contact\"`: per contact, from its slip, slip rate and normal stress"),
+             flag("monotonic", "false", "particle mode only: mu only falls (the seed's rule)"),
+             pick("distance", {"displacement", "path"}, "\"displacement\"",
+                  "particle mode only: d is the displacement from the start, or the path length travelled"),
+         }});
     law_parameters(t.back().keys);
-    t.push_back({"wall",
-                 {
-                     pick("kind", {"plane", "box", "mesh"}, "", "`\"plane\"` (`point`, `normal`), `\"box\"` (`min`, `max`: six inward planes; four in 2D), `\"mesh\"` (`file`: ASCII or binary STL)", true),
-                     text("name", "wall<N>", "for summary.json, `remove_walls` and `[[contact]]`"),
-                     text("material", "", "walls have their own material (stiffness in series with the particle's)", true),
-                     text("group", "the name", "for `[[contact]]`"),
-                     quantity("until", D::time, non_negative("a time >= 0"), std::nullopt, "the wall is removed (with its contact history) at this time, e.g. a gate", "never"),
-                     vector("point", D::length, "", "plane: a point of the plane"),
-                     vector("normal", D::dimensionless, "", "plane: its normal, pointing to the particles' side"),
-                     vector("min", D::length, "", "box: its lower corner"),
-                     vector("max", D::length, "", "box: its upper corner"),
-                     text("file", "", "mesh: the STL file; an ASCII file cut short, without `endsolid` or inside a facet, or with no facet, is an error naming the line"),
-                 }});
+    t.push_back(
+        {"wall",
+         {
+             pick(
+                 "kind", {"plane", "box", "mesh"}, "",
+                 "`\"plane\"` (`point`, `normal`), `\"box\"` (`min`, `max`: six inward planes; four in 2D), `\"mesh\"` (`file`: ASCII or binary STL)",
+                 true),
+             text("name", "wall<N>", "for summary.json, `remove_walls` and `[[contact]]`"),
+             text("material", "", "walls have their own material (stiffness in series with the particle's)", true),
+             text("group", "the name", "for `[[contact]]`"),
+             quantity("until", D::time, non_negative("a time >= 0"), std::nullopt,
+                      "the wall is removed (with its contact history) at this time, e.g. a gate", "never"),
+             vector("point", D::length, "", "plane: a point of the plane"),
+             vector("normal", D::dimensionless, "", "plane: its normal, pointing to the particles' side"),
+             vector("min", D::length, "", "box: its lower corner"),
+             vector("max", D::length, "", "box: its upper corner"),
+             text("file", "",
+                  "mesh: the STL file; an ASCII file cut short, without `endsolid` or inside a facet, or with no facet, is an error naming the line"),
+         }});
     t.push_back({"body",
                  {
                      text("name", "body<N>", "the body's name"),
@@ -231,25 +282,31 @@ std::vector<KeyTable> declare() {
                      quantity("zmin", D::length, {}, std::nullopt, "polygon: its floor"),
                      quantity("zmax", D::length, {}, std::nullopt, "polygon: its top"),
                  }});
-    t.push_back({"fill",
-                 {
-                     pick("kind", {"lattice", "random", "deposit"}, "", "the packing (below)", true),
-                     pick("packing", {"cubic", "hexagonal"}, "\"hexagonal\"", "lattice: the sites"),
-                     quantity("radius", D::length, positive("a radius > 0"), 0, "lattice: the particles' radius (required); random, deposit: radius_min = radius_max", "none"),
-                     quantity("spacing", D::length, positive("a spacing > 0"), std::nullopt, "lattice, cubic: site spacing, at least the diameter", "2 x radius"),
-                     quantity("jitter", D::length, non_negative("a jitter >= 0"), 0, "lattice: each coordinate moves by a uniform (2u - 1) jitter"),
-                     pick("jitter_generator", {"xoshiro", "lcg64"}, "\"xoshiro\"", "lattice: `lcg64` is the benchmark's generator, so talus builds the peer benchmark's exact initial state"),
-                     integer("jitter_seed", {}, 0, "lattice: the jitter's seed"),
-                     quantity("radius_min", D::length, positive("a radius > 0"), 0, "random, deposit: radii uniform in [radius_min, radius_max]", "none"),
-                     quantity("radius_max", D::length, positive("a radius > 0"), 0, "random, deposit", "radius_min"),
-                     quantity("porosity", D::dimensionless, {0.0, 1.0, true, "a porosity in (0, 1)"}, 0.4, "random: the target porosity"),
-                     integer("count", {0.0, 1e10, true, "a particle count > 0"}, std::nullopt, "random: this many particles instead of a porosity"),
-                     vector("gravity", D::acceleration, "the scenario's", "deposit: the rain's gravity (tilt it normal to a slope so the rain stays in the source)"),
-                     quantity("local_damping", D::dimensionless, local_damping_bounds(), 0.7, "deposit: PFC local damping while it settles"),
-                     quantity("friction", D::dimensionless, friction_bounds, std::nullopt, "deposit: friction during the fill only", "the material's"),
-                     quantity("rest_speed", D::velocity, positive("a speed > 0"), 0, "deposit: settled when the fastest particle is below it", "1e-3 sqrt(g d)"),
-                     quantity("max_time", D::time, positive("a time > 0"), 0, "deposit: the longest the rain settles", "20 free-fall times"),
-                 }});
+    t.push_back(
+        {"fill",
+         {
+             pick("kind", {"lattice", "random", "deposit"}, "", "the packing (below)", true),
+             pick("packing", {"cubic", "hexagonal"}, "\"hexagonal\"", "lattice: the sites"),
+             quantity("radius", D::length, positive("a radius > 0"), 0,
+                      "lattice: the particles' radius (required); random, deposit: radius_min = radius_max", "none"),
+             quantity("spacing", D::length, positive("a spacing > 0"), std::nullopt, "lattice, cubic: site spacing, at least the diameter",
+                      "2 x radius"),
+             quantity("jitter", D::length, non_negative("a jitter >= 0"), 0, "lattice: each coordinate moves by a uniform (2u - 1) jitter"),
+             pick("jitter_generator", {"xoshiro", "lcg64"}, "\"xoshiro\"",
+                  "lattice: `lcg64` is the benchmark's generator, so talus builds the peer benchmark's exact initial state"),
+             integer("jitter_seed", {}, 0, "lattice: the jitter's seed"),
+             quantity("radius_min", D::length, positive("a radius > 0"), 0, "random, deposit: radii uniform in [radius_min, radius_max]", "none"),
+             quantity("radius_max", D::length, positive("a radius > 0"), 0, "random, deposit", "radius_min"),
+             quantity("porosity", D::dimensionless, {0.0, 1.0, true, "a porosity in (0, 1)"}, 0.4, "random: the target porosity"),
+             integer("count", {0.0, 1e10, true, "a particle count > 0"}, std::nullopt, "random: this many particles instead of a porosity"),
+             vector("gravity", D::acceleration, "the scenario's",
+                    "deposit: the rain's gravity (tilt it normal to a slope so the rain stays in the source)"),
+             quantity("local_damping", D::dimensionless, local_damping_bounds(), 0.7, "deposit: PFC local damping while it settles"),
+             quantity("friction", D::dimensionless, friction_bounds, std::nullopt, "deposit: friction during the fill only", "the material's"),
+             quantity("rest_speed", D::velocity, positive("a speed > 0"), 0, "deposit: settled when the fastest particle is below it",
+                      "1e-3 sqrt(g d)"),
+             quantity("max_time", D::time, positive("a time > 0"), 0, "deposit: the longest the rain settles", "20 free-fall times"),
+         }});
     t.push_back({"particle",
                  {
                      vector("position", D::length, "", "its centre", true),
@@ -267,36 +324,49 @@ std::vector<KeyTable> declare() {
                      names("of", "any", "only particles of these groups (bodies' or earlier zones')"),
                      table("region", "any body region (box, sphere, between_surfaces with a polygon, polygon)", true),
                  }});
-    t.push_back({"bond",
-                 {
-                     names("groups", "", "`[\"g\"]`: bonds within group g; `[\"a\", \"b\"]`: bonds between a and b", true),
-                     quantity("gap", D::length, non_negative("a gap >= 0"), 0, "pairs whose surfaces are at most this far apart are bonded (0: touching, to 1e-9 of their radii)"),
-                     quantity("radius_multiplier", D::dimensionless, positive("a radius multiplier > 0"), 1, "bond radius R = multiplier x min(r_i, r_j)"),
-                     quantity("normal_stiffness", D::stiffness_per_area, positive("a stiffness per area > 0"), std::nullopt, "per area, Pa/m (N/m3), e.g. \"2e9 Pa/m\"; with `shear_stiffness`, or `effective_modulus` instead"),
-                     quantity("shear_stiffness", D::stiffness_per_area, positive("a stiffness per area > 0"), std::nullopt, "per area, Pa/m"),
-                     quantity("effective_modulus", D::stress, positive("a modulus > 0"), std::nullopt, "instead: k_n = E / (r_i + r_j), k_s = k_n / stiffness_ratio"),
-                     quantity("stiffness_ratio", D::dimensionless, positive("a ratio k_n / k_s > 0"), 1, "with `effective_modulus`"),
-                     required_quantity("tensile_strength", D::stress, positive("a strength > 0"), "e.g. \"26 MPa\""),
-                     quantity("shear_strength", D::stress, positive("a strength > 0"), std::nullopt, "e.g. \"13 MPa\" (PFC 3's bond strength); or `cohesion` with `friction_angle`"),
-                     quantity("cohesion", D::stress, positive("a cohesion > 0"), std::nullopt, "shear strength = cohesion + compression x tan(friction_angle) (seed 001: 5 kPa, 38 deg)"),
-                     quantity("friction_angle", D::angle, {0.0, 1.5707963, false, "an angle in [0, 90) deg"}, std::nullopt, "with `cohesion`", "0"),
-                 }});
-    t.push_back({"joint_set",
-                 {
-                     text("name", "joint<N>", "summary.json reports `cut_by_<name>`"),
-                     text("strike_dip", "", "quadrant `\"N45E/15E\"`, `\"N55W/55N\"` (the dip's side by compass letters), azimuth `\"045/15SE\"`, or `\"045/15\"` (right-hand rule: dips 90 deg clockwise of the strike); degree signs allowed"),
-                     text("dip_direction", "", "instead: dip direction/dip in degrees, `\"135/15\"`"),
-                     vector("origin", D::length, "[0, 0, 0]", "a point on one plane (x east, y north, z up)"),
-                     quantity("spacing", D::length, positive("a spacing > 0"), std::nullopt, "planes every `spacing` along the normal", "one plane"),
-                     names("groups", "all", "only bonds between particles of these groups"),
-                     required_quantity("tensile_strength", D::stress, positive("a strength > 0"), "the joint's bond tensile strength (Cidu: 0.3 MPa)"),
-                     quantity("shear_strength", D::stress, positive("a strength > 0"), std::nullopt, "the joint's bond shear strength (Cidu: 0.1 MPa); or `cohesion` with `friction_angle`"),
-                     quantity("cohesion", D::stress, positive("a cohesion > 0"), std::nullopt, "as for [[bond]]"),
-                     quantity("friction_angle", D::angle, {0.0, 1.5707963, false, "an angle in [0, 90) deg"}, std::nullopt, "as for [[bond]]", "0"),
-                     quantity("normal_stiffness", D::stiffness_per_area, positive("a stiffness per area > 0"), std::nullopt, "per area", "the bond's"),
-                     quantity("shear_stiffness", D::stiffness_per_area, positive("a stiffness per area > 0"), std::nullopt, "per area", "the bond's"),
-                     quantity("friction", D::dimensionless, friction_bounds, std::nullopt, "the friction coefficient of the contact between two particles across the joint (Cidu: 0.01-0.3), before and after the joint's bond breaks", "the pair table's"),
-                 }});
+    t.push_back(
+        {"bond",
+         {
+             names("groups", "", "`[\"g\"]`: bonds within group g; `[\"a\", \"b\"]`: bonds between a and b", true),
+             quantity("gap", D::length, non_negative("a gap >= 0"), 0,
+                      "pairs whose surfaces are at most this far apart are bonded (0: touching, to 1e-9 of their radii)"),
+             quantity("radius_multiplier", D::dimensionless, positive("a radius multiplier > 0"), 1, "bond radius R = multiplier x min(r_i, r_j)"),
+             quantity("normal_stiffness", D::stiffness_per_area, positive("a stiffness per area > 0"), std::nullopt,
+                      "per area, Pa/m (N/m3), e.g. \"2e9 Pa/m\"; with `shear_stiffness`, or `effective_modulus` instead"),
+             quantity("shear_stiffness", D::stiffness_per_area, positive("a stiffness per area > 0"), std::nullopt, "per area, Pa/m"),
+             quantity("effective_modulus", D::stress, positive("a modulus > 0"), std::nullopt,
+                      "instead: k_n = E / (r_i + r_j), k_s = k_n / stiffness_ratio"),
+             quantity("stiffness_ratio", D::dimensionless, positive("a ratio k_n / k_s > 0"), 1, "with `effective_modulus`"),
+             required_quantity("tensile_strength", D::stress, positive("a strength > 0"), "e.g. \"26 MPa\""),
+             quantity("shear_strength", D::stress, positive("a strength > 0"), std::nullopt,
+                      "e.g. \"13 MPa\" (PFC 3's bond strength); or `cohesion` with `friction_angle`"),
+             quantity("cohesion", D::stress, positive("a cohesion > 0"), std::nullopt,
+                      "shear strength = cohesion + compression x tan(friction_angle) (seed 001: 5 kPa, 38 deg)"),
+             quantity("friction_angle", D::angle, {0.0, 1.5707963, false, "an angle in [0, 90) deg"}, std::nullopt, "with `cohesion`", "0"),
+         }});
+    t.push_back(
+        {"joint_set",
+         {
+             text("name", "joint<N>", "summary.json reports `cut_by_<name>`"),
+             text("strike_dip", "",
+                  "quadrant `\"N45E/15E\"`, `\"N55W/55N\"` (the dip's side by compass letters), azimuth `\"045/15SE\"`, or `\"045/15\"` (right-hand "
+                  "rule: dips 90 deg clockwise of the strike); degree signs allowed"),
+             text("dip_direction", "", "instead: dip direction/dip in degrees, `\"135/15\"`"),
+             vector("origin", D::length, "[0, 0, 0]", "a point on one plane (x east, y north, z up)"),
+             quantity("spacing", D::length, positive("a spacing > 0"), std::nullopt, "planes every `spacing` along the normal", "one plane"),
+             names("groups", "all", "only bonds between particles of these groups"),
+             required_quantity("tensile_strength", D::stress, positive("a strength > 0"), "the joint's bond tensile strength (Cidu: 0.3 MPa)"),
+             quantity("shear_strength", D::stress, positive("a strength > 0"), std::nullopt,
+                      "the joint's bond shear strength (Cidu: 0.1 MPa); or `cohesion` with `friction_angle`"),
+             quantity("cohesion", D::stress, positive("a cohesion > 0"), std::nullopt, "as for [[bond]]"),
+             quantity("friction_angle", D::angle, {0.0, 1.5707963, false, "an angle in [0, 90) deg"}, std::nullopt, "as for [[bond]]", "0"),
+             quantity("normal_stiffness", D::stiffness_per_area, positive("a stiffness per area > 0"), std::nullopt, "per area", "the bond's"),
+             quantity("shear_stiffness", D::stiffness_per_area, positive("a stiffness per area > 0"), std::nullopt, "per area", "the bond's"),
+             quantity("friction", D::dimensionless, friction_bounds, std::nullopt,
+                      "the friction coefficient of the contact between two particles across the joint (Cidu: 0.01-0.3), before and after the joint's "
+                      "bond breaks",
+                      "the pair table's"),
+         }});
     t.push_back({"anchor",
                  {
                      text("name", "anchor<N>", "the anchor row's name"),
@@ -307,7 +377,8 @@ std::vector<KeyTable> declare() {
                      integer("rows", {1.0, 1e6, false, "a count >= 1"}, 1, "further rows"),
                      vector("row_offset", D::length, "", "each row's shift (required when rows > 1)"),
                      required_quantity("azimuth", D::angle, {}, "horizontal direction of the tendon, clockwise from north (\"135 deg\")"),
-                     required_quantity("inclination", D::angle, {-1.5707964, 1.5707964, false, "an angle between -90 and 90 deg below horizontal"}, "below horizontal (\"20 deg\"; negative points up)"),
+                     required_quantity("inclination", D::angle, {-1.5707964, 1.5707964, false, "an angle between -90 and 90 deg below horizontal"},
+                                       "below horizontal (\"20 deg\"; negative points up)"),
                      required_quantity("length", D::length, positive("a length > 0"), "the tendon's free length"),
                      required_quantity("capacity", D::force, positive("a force > 0"), "it breaks at this tension (\"60 t\" is tonne-force)"),
                      required_quantity("stiffness", D::stiffness, positive("a stiffness > 0"), "axial, N/m"),
@@ -317,7 +388,8 @@ std::vector<KeyTable> declare() {
                      text("name", "monitor<N>", "the file is `monitor_<name>.csv` (letters, digits, '_' or '-')"),
                      table("target", "`{ id = N }`, `{ near = [x, y, z], group = \"g\" }` or `{ group = \"g\" }`", true),
                      names("fields", "all", "of `position`, `velocity`, `displacement`, `angular_velocity`, `force`"),
-                     quantity("every", D::time, positive("an interval > 0"), 0, "the monitor's interval (raised to the time step when below it)", "`output.history_every`"),
+                     quantity("every", D::time, positive("an interval > 0"), 0, "the monitor's interval (raised to the time step when below it)",
+                              "`output.history_every`"),
                  }});
     t.push_back({"target",
                  {
@@ -327,28 +399,47 @@ std::vector<KeyTable> declare() {
                  }});
     t.push_back({"stop",
                  {
-                     quantity("max_speed_below", D::velocity, positive("a speed > 0"), std::nullopt, "the fastest particle is slower than this, after `after`"),
-                     quantity("ratio_below", D::dimensionless, positive("a ratio > 0, e.g. 1e-3"), std::nullopt, "PFC's equilibrium measure is below this, after `after` (1e-3 to 1e-5 is usual)"),
+                     quantity("max_speed_below", D::velocity, positive("a speed > 0"), std::nullopt,
+                              "the fastest particle is slower than this, after `after`"),
+                     quantity("ratio_below", D::dimensionless, positive("a ratio > 0, e.g. 1e-3"), std::nullopt,
+                              "PFC's equilibrium measure is below this, after `after` (1e-3 to 1e-5 is usual)"),
                      quantity("after", D::time, non_negative("a time >= 0"), 0, "the rules above hold only after this time"),
                      quantity("time", D::time, positive("a time > 0"), std::nullopt, "the run ends at this time"),
                  }});
-    t.push_back({"stage",
-                 {
-                     text("name", "stage<N>", "the stage's name"),
-                     required_quantity("duration", D::time, positive("the longest the stage runs, > 0"), "the longest the stage runs"),
-                     quantity("ratio_below", D::dimensionless, positive("an unbalanced force ratio > 0, e.g. 1e-4"), std::nullopt, "equilibrium: the stage ends early below this ratio, checked every 50 steps after `min_time`"),
-                     quantity("min_time", D::time, non_negative("a time >= 0"), 0, "with `ratio_below`"),
-                     flag("install", "false", "make the [[bond]]s and [[anchor]]s at the start of this stage, on the packing as it is then (settled), instead of at build; one stage at most. The time step is checked for the new bonds (an auto dt is lowered, a given one that is too large is an error)"),
-                     flag("reset_displacement", "`install`", "displacements (and path lengths) count from the stage start"),
-                     names("remove_walls", "[]", "these [[wall]]s (by name) are removed at the stage start, with their contact history, as `until` would: the constraint a settled model is released from"),
-                     quantity("local_damping", D::dimensionless, local_damping_bounds(), std::nullopt, "every particle's local damping in this stage, e.g. 0.7 to cycle to equilibrium and less for a dynamic runout", "each material's"),
-                     flag("fix_rotation", "false", "no particle turns in this stage (PFC's `ball fix spin`), so an unbonded packing settles on slopes its disks would roll down. Whatever the frozen rotations held is released when a later stage frees them: bonds made meanwhile carry those moments then (examples/retrogressive/README.md measures it)"),
-                     quantity("anchor_capacity", D::dimensionless, non_negative("a factor >= 0 on the anchors' capacity"), 1, "factor on every anchor's capacity"),
-                     quantity("bond_strength", D::dimensionless, non_negative("a factor >= 0 on the bond strengths"), 1, "factor on every bond's and joint's tensile strength and cohesion / shear strength"),
-                     quantity("friction", D::dimensionless, non_negative("a factor >= 0 on the friction coefficients"), 1, "factor on every contact friction coefficient (walls too) and on tan(bond friction angle)"),
-                     quantity("joint_friction", D::dimensionless, friction_bounds, std::nullopt, "the friction coefficient of contacts across joints", "the joints'"),
-                     any("contacts", "[]", "`[{ groups = [\"slab\", \"terrain\"], friction = 0.1 }, ...]`: that friction for the pair (after `friction`); `friction = \"NAME\"` switches the pair to that `[[friction_law]]` (a number switches it back)"),
-                 }});
+    t.push_back(
+        {"stage",
+         {
+             text("name", "stage<N>", "the stage's name"),
+             required_quantity("duration", D::time, positive("the longest the stage runs, > 0"), "the longest the stage runs"),
+             quantity("ratio_below", D::dimensionless, positive("an unbalanced force ratio > 0, e.g. 1e-4"), std::nullopt,
+                      "equilibrium: the stage ends early below this ratio, checked every 50 steps after `min_time`"),
+             quantity("min_time", D::time, non_negative("a time >= 0"), 0, "with `ratio_below`"),
+             flag("install", "false",
+                  "make the [[bond]]s and [[anchor]]s at the start of this stage, on the packing as it is then (settled), instead of at build; one "
+                  "stage at most. The time step is checked for the new bonds (an auto dt is lowered, a given one that is too large is an error)"),
+             flag("reset_displacement", "`install`", "displacements (and path lengths) count from the stage start"),
+             names("remove_walls", "[]",
+                   "these [[wall]]s (by name) are removed at the stage start, with their contact history, as `until` would: the constraint a settled "
+                   "model is released from"),
+             quantity("local_damping", D::dimensionless, local_damping_bounds(), std::nullopt,
+                      "every particle's local damping in this stage, e.g. 0.7 to cycle to equilibrium and less for a dynamic runout",
+                      "each material's"),
+             flag("fix_rotation", "false",
+                  "no particle turns in this stage (PFC's `ball fix spin`), so an unbonded packing settles on slopes its disks would roll down. "
+                  "Whatever the frozen rotations held is released when a later stage frees them: bonds made meanwhile carry those moments then "
+                  "(examples/retrogressive/README.md measures it)"),
+             quantity("anchor_capacity", D::dimensionless, non_negative("a factor >= 0 on the anchors' capacity"), 1,
+                      "factor on every anchor's capacity"),
+             quantity("bond_strength", D::dimensionless, non_negative("a factor >= 0 on the bond strengths"), 1,
+                      "factor on every bond's and joint's tensile strength and cohesion / shear strength"),
+             quantity("friction", D::dimensionless, non_negative("a factor >= 0 on the friction coefficients"), 1,
+                      "factor on every contact friction coefficient (walls too) and on tan(bond friction angle)"),
+             quantity("joint_friction", D::dimensionless, friction_bounds, std::nullopt, "the friction coefficient of contacts across joints",
+                      "the joints'"),
+             any("contacts", "[]",
+                 "`[{ groups = [\"slab\", \"terrain\"], friction = 0.1 }, ...]`: that friction for the pair (after `friction`); `friction = "
+                 "\"NAME\"` switches the pair to that `[[friction_law]]` (a number switches it back)"),
+         }});
     t.push_back({"stage.contacts",
                  {
                      names("groups", "", "two groups `[\"a\", \"b\"]`", true),
@@ -359,20 +450,34 @@ std::vector<KeyTable> declare() {
 
 std::string unit_of(Dimension d) {
     switch (d) {
-        case Dimension::dimensionless: return "";
-        case Dimension::length: return "m";
-        case Dimension::time: return "s";
-        case Dimension::mass: return "kg";
-        case Dimension::density: return "kg/m3";
-        case Dimension::force: return "N";
-        case Dimension::stiffness: return "N/m";
-        case Dimension::stress: return "Pa";
-        case Dimension::velocity: return "m/s";
-        case Dimension::acceleration: return "m/s2";
-        case Dimension::angle: return "angle, with its unit";
-        case Dimension::rate: return "1/s";
-        case Dimension::energy: return "J";
-        case Dimension::stiffness_per_area: return "Pa/m";
+        case Dimension::dimensionless:
+            return "";
+        case Dimension::length:
+            return "m";
+        case Dimension::time:
+            return "s";
+        case Dimension::mass:
+            return "kg";
+        case Dimension::density:
+            return "kg/m3";
+        case Dimension::force:
+            return "N";
+        case Dimension::stiffness:
+            return "N/m";
+        case Dimension::stress:
+            return "Pa";
+        case Dimension::velocity:
+            return "m/s";
+        case Dimension::acceleration:
+            return "m/s2";
+        case Dimension::angle:
+            return "angle, with its unit";
+        case Dimension::rate:
+            return "1/s";
+        case Dimension::energy:
+            return "J";
+        case Dimension::stiffness_per_area:
+            return "Pa/m";
     }
     return "";
 }
@@ -385,9 +490,12 @@ std::string value_text(const Key& k) {
             if (!k.bounds.expected.empty()) return unit.empty() ? k.bounds.expected : fmt::format("{} [{}]", k.bounds.expected, unit);
             return unit.empty() ? "a number" : fmt::format("[{}]", unit);
         }
-        case KeyType::integer: return k.bounds.expected.empty() ? "an integer" : k.bounds.expected;
-        case KeyType::boolean: return "true or false";
-        case KeyType::string: return "a string";
+        case KeyType::integer:
+            return k.bounds.expected.empty() ? "an integer" : k.bounds.expected;
+        case KeyType::boolean:
+            return "true or false";
+        case KeyType::string:
+            return "a string";
         case KeyType::choice: {
             std::string s;
             for (const auto& c : k.choices) s += (s.empty() ? "" : ", ") + fmt::format("`\"{}\"`", c);
@@ -397,9 +505,12 @@ std::string value_text(const Key& k) {
             const std::string unit = unit_of(k.dimension);
             return unit.empty() ? "[x, y, z]" : fmt::format("[x, y, z] [{}]", unit);
         }
-        case KeyType::strings: return "a list of names";
-        case KeyType::table: return "a table";
-        case KeyType::other: return "see meaning";
+        case KeyType::strings:
+            return "a list of names";
+        case KeyType::table:
+            return "a table";
+        case KeyType::other:
+            return "see meaning";
     }
     return "";
 }
@@ -466,10 +577,10 @@ std::string key_reference(std::string_view table_path) {
         for (std::size_t at = 0; (at = meaning.find('|', at)) != std::string::npos; at += 2) meaning.replace(at, 1, "\\|");
         // Literal defaults (numbers, strings, lists, booleans) in code type; descriptions as text.
         std::string shown = shown_default(k);
-        const bool literal = shown.find('`') == std::string::npos && shown != "required" && shown != "none" &&
-                             (shown[0] == '"' || shown[0] == '[' ||
-                              ((std::isdigit(static_cast<unsigned char>(shown[0])) || shown == "true" || shown == "false") &&
-                               shown.find(' ') == std::string::npos));
+        const bool literal =
+            shown.find('`') == std::string::npos && shown != "required" && shown != "none" &&
+            (shown[0] == '"' || shown[0] == '[' ||
+             ((std::isdigit(static_cast<unsigned char>(shown[0])) || shown == "true" || shown == "false") && shown.find(' ') == std::string::npos));
         if (literal) shown = "`" + shown + "`";
         out += fmt::format("| `{}` | {} | {} | {} |\n", k.name, shown, value_text(k), meaning);
     }

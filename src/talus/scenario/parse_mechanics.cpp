@@ -27,7 +27,8 @@ void bond_strength(TableReader& r, Real& tensile, Real& cohesion, Real& shear_fr
         cohesion = *c;
         shear_friction = std::tan(phi.value_or(0));
     } else
-        r.diagnostics().error(r.where(), r.key_path("shear_strength"), "missing; expected shear_strength (PFC's bond strength), or cohesion and friction_angle");
+        r.diagnostics().error(r.where(), r.key_path("shear_strength"),
+                              "missing; expected shear_strength (PFC's bond strength), or cohesion and friction_angle");
 }
 
 }  // namespace
@@ -73,7 +74,8 @@ void joint_set(TableReader& r, std::size_t i, Context& c) {
     j.name = r.string("name").value_or(fmt::format("joint{}", i));
     const auto sd = r.string("strike_dip"), dd = r.string("dip_direction");
     if (sd.has_value() == dd.has_value()) {
-        c.d.error(r.where(), r.key_path("strike_dip"), "expected the attitude as strike_dip = \"N45E/15E\" or dip_direction = \"135/15\" (one of the two)");
+        c.d.error(r.where(), r.key_path("strike_dip"),
+                  "expected the attitude as strike_dip = \"N45E/15E\" or dip_direction = \"135/15\" (one of the two)");
     } else {
         const auto a = sd ? geometry::parse_strike_dip(*sd) : geometry::parse_dip_direction(*dd);
         const char* key = sd ? "strike_dip" : "dip_direction";
@@ -119,7 +121,8 @@ void monitor(TableReader& r, std::size_t i, Context& c) {
     m.name = r.string("name").value_or(fmt::format("monitor{}", i));
     for (char ch : m.name)
         if (!(std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '-')) {
-            c.d.error(r.where("name"), r.key_path("name"), fmt::format("\"{}\" is not usable in a file name; expected letters, digits, '_' or '-'", m.name));
+            c.d.error(r.where("name"), r.key_path("name"),
+                      fmt::format("\"{}\" is not usable in a file name; expected letters, digits, '_' or '-'", m.name));
             break;
         }
     if (auto t = r.table("target", keys_of("target"))) {
@@ -127,7 +130,8 @@ void monitor(TableReader& r, std::size_t i, Context& c) {
         m.near = t->vec3("near");
         m.group = t->string("group");
         if (m.group) c.check_group(*t, "group", *m.group);
-        if (!m.id && !m.near && !m.group) c.d.error(t->where(), t->key_path("id"), "empty target; expected { id = N }, { near = [x, y, z] } or { group = \"name\" }");
+        if (!m.id && !m.near && !m.group)
+            c.d.error(t->where(), t->key_path("id"), "empty target; expected { id = N }, { near = [x, y, z] } or { group = \"name\" }");
         if (m.id && (m.near || m.group)) c.d.error(t->where("id"), t->key_path("id"), "an id target cannot also have near or group");
         t->check_unknown();
     }
@@ -147,7 +151,8 @@ void stop(TableReader& r, Context& c) {
     s.ratio_below = r.quantity("ratio_below");
     s.after = r.number("after");
     s.time = r.quantity("time");
-    if (!s.max_speed_below && !s.ratio_below && !s.time) c.d.error(r.where(), r.path(), "a stop rule needs max_speed_below or ratio_below (with after), or time");
+    if (!s.max_speed_below && !s.ratio_below && !s.time)
+        c.d.error(r.where(), r.path(), "a stop rule needs max_speed_below or ratio_below (with after), or time");
     r.check_unknown();
     c.sc.stops.push_back(s);
 }
@@ -178,7 +183,8 @@ void stage_contacts(TableReader& r, StrengthScaling& k, Context& c) {
             std::tie(pair.friction_law, pair.friction_model) = c.law_named(cr, "friction");
         else
             pair.friction =
-                cr.quantity("friction", Dimension::dimensionless, true, non_negative("a friction coefficient >= 0 or a [[friction_law]] name")).value_or(0);
+                cr.quantity("friction", Dimension::dimensionless, true, non_negative("a friction coefficient >= 0 or a [[friction_law]] name"))
+                    .value_or(0);
         cr.check_unknown();
         k.contacts.push_back(pair);
     }

@@ -27,7 +27,9 @@ void Context::check_group(TableReader& r, std::string_view key, const std::strin
         d.error(r.where(key), r.key_path(key), fmt::format("no group named \"{}\"; {}", g, known_names_hint(g, groups)));
 }
 
-bool Context::is_law_name(const toml::node* n) { return n && n->is_string() && !parse_quantity(*n->value<std::string>(), Dimension::dimensionless).value; }
+bool Context::is_law_name(const toml::node* n) {
+    return n && n->is_string() && !parse_quantity(*n->value<std::string>(), Dimension::dimensionless).value;
+}
 
 std::pair<std::string, std::int32_t> Context::law_named(TableReader& r, std::string_view key) const {
     const std::string name = *r.node(key)->value<std::string>();
@@ -137,7 +139,8 @@ void region(TableReader& r, RegionSpec& g, const Scenario& sc) {
         if (g.bottom.empty() == !g.zmin.has_value())
             r.diagnostics().error(r.where(), r.key_path("zmin"), "a polygon region needs its floor as zmin or as a raster `bottom` (one of the two)");
         if (g.zmin && g.zmax && *g.zmax <= *g.zmin)
-            r.diagnostics().error(r.where("zmax"), r.key_path("zmax"), fmt::format("{} is not above zmin {}; expected zmax > zmin", *g.zmax, *g.zmin));
+            r.diagnostics().error(r.where("zmax"), r.key_path("zmax"),
+                                  fmt::format("{} is not above zmin {}; expected zmax > zmin", *g.zmax, *g.zmin));
     }
     for (const Key& k : keys_of("region")) r.node(k.name);  // keys of the other kinds: not unknown
     r.check_unknown();
@@ -226,7 +229,8 @@ void output(TableReader& r, OutputSpec& o) {
                     r.where("fields"), r.key_path("fields"),
                     fmt::format("\"stress\" (the stress tensor) is not available yet in this build; {}", known_names_hint(name, known)));
             } else if (std::find(known.begin(), known.end(), name) == known.end()) {
-                r.diagnostics().error(r.where("fields"), r.key_path("fields"), fmt::format("unknown field \"{}\"; {}", name, known_names_hint(name, known)));
+                r.diagnostics().error(r.where("fields"), r.key_path("fields"),
+                                      fmt::format("unknown field \"{}\"; {}", name, known_names_hint(name, known)));
             }
         }
         o.fields = *f;
@@ -263,7 +267,8 @@ void friction_law(TableReader& r, std::size_t i, Context& c) {
     f.name = r.string("name").value_or(fmt::format("law{}", i));
     for (const auto& other : c.sc.friction_laws)
         if (other.name == f.name)
-            c.d.error(r.where("name"), r.key_path("name"), fmt::format("friction law \"{}\" is defined twice (first on line {})", f.name, other.line));
+            c.d.error(r.where("name"), r.key_path("name"),
+                      fmt::format("friction law \"{}\" is defined twice (first on line {})", f.name, other.line));
     // The law by name (friction/law.hpp's list): its parameters are read by the law itself.
     if (const auto kind = r.choice("law")) f.model.law = *friction::law_from_toml(*kind, r);
     const auto mode = r.choice("mode").value_or("particle");
@@ -292,9 +297,11 @@ void material(TableReader& r, Context& c) {
     const auto kn = r.quantity("normal_stiffness"), ks = r.quantity("shear_stiffness");
     const auto ckn = r.quantity("contact_normal_stiffness"), cks = r.quantity("contact_shear_stiffness");
     if (kn && ckn)
-        c.d.error(r.where("contact_normal_stiffness"), r.key_path("contact_normal_stiffness"), "give normal_stiffness or contact_normal_stiffness, not both");
+        c.d.error(r.where("contact_normal_stiffness"), r.key_path("contact_normal_stiffness"),
+                  "give normal_stiffness or contact_normal_stiffness, not both");
     if (!kn && !ckn && !r.has("normal_stiffness") && !r.has("contact_normal_stiffness"))
-        c.d.error(r.where(), r.key_path("normal_stiffness"), "missing; expected a stiffness like \"1e8 N/m\" (per body; the contact takes the two in series)");
+        c.d.error(r.where(), r.key_path("normal_stiffness"),
+                  "missing; expected a stiffness like \"1e8 N/m\" (per body; the contact takes the two in series)");
     // Equal bodies in series give half the body stiffness; a contact value is stored doubled.
     m.normal_stiffness = kn ? *kn : (ckn ? 2 * *ckn : 0);
     if (ks || cks)
@@ -302,7 +309,8 @@ void material(TableReader& r, Context& c) {
     else
         m.shear_stiffness = m.normal_stiffness;
     m.friction = r.number("friction");
-    m.normal_mode = r.choice("normal_damping_mode").value_or("full") == "no_tension" ? LinearContact::NormalMode::no_tension : LinearContact::NormalMode::full;
+    m.normal_mode =
+        r.choice("normal_damping_mode").value_or("full") == "no_tension" ? LinearContact::NormalMode::no_tension : LinearContact::NormalMode::full;
     bool is_rate_n = false, is_rate_t = false;
     damping(r, "normal_damping", "normal_damping_rate", "restitution", m.normal_mode, m.normal_damping, is_rate_n);
     damping(r, "shear_damping", "shear_damping_rate", "shear_restitution", LinearContact::NormalMode::full, m.shear_damping, is_rate_t);
@@ -343,7 +351,8 @@ void wall(TableReader& r, std::size_t i, Context& c) {
     } else if (w.kind == "box") {
         w.min = r.vec3("min", Dimension::length, true).value_or(Vec3{});
         w.max = r.vec3("max", Dimension::length, true).value_or(Vec3{});
-        if (w.max.x <= w.min.x || w.max.y <= w.min.y || w.max.z <= w.min.z) c.d.error(r.where("max"), r.key_path("max"), "must exceed min on every axis");
+        if (w.max.x <= w.min.x || w.max.y <= w.min.y || w.max.z <= w.min.z)
+            c.d.error(r.where("max"), r.key_path("max"), "must exceed min on every axis");
     } else if (w.kind == "mesh") {
         if (!r.has("file")) r.string("file", true);  // reports it missing
         input_file(r, "file", c.sc, w.file);

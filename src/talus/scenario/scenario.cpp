@@ -122,7 +122,8 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
     for_each_table(root, "bond", d, [&](TableReader& r, std::size_t) { parse::bond(r, c); });
     for_each_table(root, "joint_set", d, [&](TableReader& r, std::size_t i) { parse::joint_set(r, i, c); });
     if (!sc.joint_sets.empty() && sc.bonds.empty())
-        d.error(root.get("joint_set")->source(), "joint_set", "joint sets weaken bonds, and the scenario has no [[bond]]; expected [[bond]] tables too");
+        d.error(root.get("joint_set")->source(), "joint_set",
+                "joint sets weaken bonds, and the scenario has no [[bond]]; expected [[bond]] tables too");
     for_each_table(root, "anchor", d, [&](TableReader& r, std::size_t i) { parse::anchor(r, i, c); });
     for_each_table(root, "monitor", d, [&](TableReader& r, std::size_t i) { parse::monitor(r, i, c); });
     for_each_table(root, "stop", d, [&](TableReader& r, std::size_t) { parse::stop(r, c); });
@@ -132,9 +133,11 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
         if (installs && sc.bonds.empty() && sc.anchors.empty())
             d.error(root.get("stage")->source(), "stage",
                     "a stage installs bonds and anchors, and the scenario has no [[bond]] or [[anchor]]; expected some, or no install");
-        if (installs > 1) d.error(root.get("stage")->source(), "stage", "more than one stage has install = true; bonds and anchors are installed once");
+        if (installs > 1)
+            d.error(root.get("stage")->source(), "stage", "more than one stage has install = true; bonds and anchors are installed once");
     }
-    if (sc.bodies.empty() && sc.particles.empty() && d.empty()) d.error("body", "the scenario has no particles; expected at least one [[body]] or [[particle]]");
+    if (sc.bodies.empty() && sc.particles.empty() && d.empty())
+        d.error("body", "the scenario has no particles; expected at least one [[body]] or [[particle]]");
     d.throw_if_any();
     sc.positions = d.positions();
     return sc;

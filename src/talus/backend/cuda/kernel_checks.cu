@@ -54,8 +54,7 @@ struct LawKernel {
     Law law;
     Evaluate evaluate;
     TALUS_HD LawOutcome operator()(const LawCase& c) const {
-        return {evaluate(law, c.d, c.v, c.sigma),
-                evaluate(law, static_cast<float>(c.d), static_cast<float>(c.v), static_cast<float>(c.sigma))};
+        return {evaluate(law, c.d, c.v, c.sigma), evaluate(law, static_cast<float>(c.d), static_cast<float>(c.v), static_cast<float>(c.sigma))};
     }
 };
 
