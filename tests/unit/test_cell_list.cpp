@@ -29,7 +29,7 @@ void expect_complete(const std::vector<Vec3>& points, const geometry::CellList& 
         cells.for_each_near(q, [&](std::int32_t j) { seen.insert(j); });
         for (std::size_t j = 0; j < points.size(); ++j) {
             const auto id = static_cast<std::int32_t>(j);
-            if (norm(points[j] - q) <= range) EXPECT_EQ(seen.count(id), 1u) << "point " << j << " near " << q.x << " " << q.y << " " << q.z;
+            if (norm(points[j] - q) <= range) { EXPECT_EQ(seen.count(id), 1u) << "point " << j << " near " << q.x << " " << q.y << " " << q.z; }
         }
         EXPECT_EQ(seen.size(), std::set<std::int32_t>(seen.begin(), seen.end()).size()) << "a point visited twice";
     }
@@ -104,9 +104,17 @@ TEST(SolverEditing, KeepParticlesRenumbersIdsBondsAndAnchors) {
         s.particles.id[i] = static_cast<std::int64_t>(10 + i);
         s.particles.position[i] = Vec3{static_cast<Real>(i), 0, 0};
     }
-    s.bonds.push_back(dem::Bond{0, 2});
-    s.bonds.push_back(dem::Bond{1, 3});  // 1 goes: this bond goes with it
-    s.anchors.push_back(dem::Anchor{3});
+    auto bond = [](std::int32_t i, std::int32_t j) {
+        dem::Bond b;
+        b.i = i;
+        b.j = j;
+        return b;
+    };
+    s.bonds.push_back(bond(0, 2));
+    s.bonds.push_back(bond(1, 3));  // 1 goes: this bond goes with it
+    dem::Anchor a;
+    a.i = 3;
+    s.anchors.push_back(a);
     s.keep_particles({1, 0, 1, 1});
     ASSERT_EQ(s.particles.size(), 3u);
     EXPECT_EQ(s.particles.position[2].x, 3);

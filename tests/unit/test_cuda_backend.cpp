@@ -193,6 +193,48 @@ TEST(CudaBackend, EveryFrictionLawMatchesHost) {
     }
 }
 
+TEST(CudaBackend, IntegratorMatchesHost) {
+    if (cuda::device_count() == 0) GTEST_SKIP() << "no CUDA device here; the kernels were compiled";
+    Cases rng;
+    cuda::IntegratorArrays a;
+    const std::size_t n = 1000;
+    for (std::size_t i = 0; i < n; ++i) {
+        a.position.push_back(rng.vec(10));
+        a.reference_position.push_back(a.position.back() + rng.vec(1e-3));
+        a.velocity.push_back(rng.vec(2));
+        a.angular_velocity.push_back(i % 5 ? rng.vec(3) : Vec3{});  // some at rest: no damping there
+        a.force.push_back(rng.vec(1e3));
+        a.torque.push_back(rng.vec(10));
+        a.path_length.push_back(rng.uniform(0, 1));
+        a.mass.push_back(rng.uniform(0.1, 10));
+        a.inv_mass.push_back(i % 7 ? 1 / a.mass.back() : 0);  // some fixed
+        a.inv_inertia.push_back(i % 7 ? rng.uniform(1, 100) : 0);
+        a.contact_class.push_back(static_cast<std::int32_t>(i % 3));
+        a.fixed.push_back(i % 7 ? dem::fixed_none : static_cast<std::uint8_t>(dem::fixed_translation | dem::fixed_rotation));
+    }
+    a.class_local_damping = {0, 0.7, 0.3};
+    for (bool planar : {false, true}) {
+        cuda::IntegratorArrays host = a, device = a;
+        host.planar = device.planar = planar;
+        cuda::integrate_on_host(host);
+        ASSERT_TRUE(cuda::integrate_on_device(device));
+        int moved = 0;
+        for (std::size_t i = 0; i < n; ++i) {
+            expect_near(device.position[i], host.position[i], "position");
+            expect_near(device.velocity[i], host.velocity[i], "velocity");
+            expect_near(device.angular_velocity[i], host.angular_velocity[i], "angular velocity");
+            expect_near(device.force[i], host.force[i], "force");
+            expect_near(device.torque[i], host.torque[i], "torque");
+            EXPECT_NEAR(device.path_length[i], host.path_length[i], near(host.path_length[i]));
+            EXPECT_NEAR(device.damping_work[i], host.damping_work[i], near(host.damping_work[i]));
+            EXPECT_EQ(device.moved[i], host.moved[i]) << "particle " << i;
+            moved += host.moved[i];
+        }
+        EXPECT_GT(moved, 0);
+        EXPECT_LT(moved, static_cast<int>(n));  // both answers reached
+    }
+}
+
 TEST(CudaBackend, PrimitivesMatchTheHost) {
     const auto check = cuda::check_primitives_on_device();
     if (!check.ran) GTEST_SKIP() << "no CUDA device here; the device primitives were compiled";

@@ -69,7 +69,7 @@ TEST(ScenarioKeys, EveryKeyHasAMeaningAndOneDeclaration) {
         for (const auto& k : t.keys) {
             EXPECT_FALSE(k.meaning.empty()) << t.path << "." << k.name;
             EXPECT_TRUE(names.insert(k.name).second) << t.path << "." << k.name << " is declared twice";
-            if (k.type == KeyType::choice) EXPECT_FALSE(k.choices.empty()) << t.path << "." << k.name;
+            if (k.type == KeyType::choice) { EXPECT_FALSE(k.choices.empty()) << t.path << "." << k.name; }
         }
     }
 }

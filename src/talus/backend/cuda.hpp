@@ -3,9 +3,11 @@
 // from the same TALUS_HD headers as the CPU code (the contact and rolling laws, the parallel
 // bond, the friction laws, the triangle and solid geometry); the checks below evaluate each on
 // the device for cases a test gives, so that the test can compare them with the host's.
+#include <cstdint>
 #include <string>
 #include <vector>
 
+#include "talus/dem/integrator.hpp"
 #include "talus/dem/linear_contact.hpp"
 #include "talus/dem/parallel_bond.hpp"
 #include "talus/friction/law.hpp"
@@ -74,6 +76,24 @@ struct LawOutcome {
     Real mu_double, mu_float;
 };
 bool evaluate_on_device(const friction::FrictionLaw& law, const std::vector<LawCase>& cases, std::vector<LawOutcome>& out);
+
+/// The integrator's functors (dem/integrator.hpp) over a set of particles on the device: the
+/// arrays go over, KickDrift and then FinishForces run on every particle, and the arrays come
+/// back with each particle's rebuild flag and local-damping work.
+struct IntegratorArrays {
+    std::vector<Vec3> position, velocity, angular_velocity, force, torque, reference_position;
+    std::vector<Real> path_length, mass, inv_mass, inv_inertia, class_local_damping;
+    std::vector<std::int32_t> contact_class;
+    std::vector<std::uint8_t> fixed;
+    std::vector<char> moved;         // out: KickDrift's result
+    std::vector<Real> damping_work;  // out: FinishForces' work, particle by particle
+    Vec3 gravity{0, 0, -9.81};
+    Real dt = 1e-4, trigger = 1e-6;
+    bool planar = false, rotation_frozen = false;
+};
+/// The same sequence on the host, for comparison.
+void integrate_on_host(IntegratorArrays& a);
+bool integrate_on_device(IntegratorArrays& a);
 
 /// The device policy's for_each, reduce, exclusive_scan and sort_by_key (backend/device.cuh) on
 /// known inputs, against the host policies: `ran` is false without a device.

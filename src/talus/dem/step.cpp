@@ -8,6 +8,7 @@
 #include "talus/core/error.hpp"
 #include <fmt/format.h>
 #include "talus/backend/backend.hpp"
+#include "talus/dem/integrator.hpp"
 #include "talus/dem/solver_internal.hpp"
 
 namespace talus::dem {
@@ -62,6 +63,24 @@ void Solver::compute_forces(bool kick) {
         (m_bond_breaks[e].mode == static_cast<int>(ParallelBond::Break::tension) ? m_broken_tension : m_broken_shear) += 1;
     m_counted_breaks = m_bond_breaks.size();
     if (!anchors.empty()) anchor_forces();
+    static_assert(sizeof(ClassProperties) % sizeof(Real) == 0);
+    const FinishForces finish{particles.force.data(),
+                              particles.torque.data(),
+                              particles.velocity.data(),
+                              particles.angular_velocity.data(),
+                              particles.mass.data(),
+                              particles.inv_mass.data(),
+                              particles.inv_inertia.data(),
+                              particles.contact_class.data(),
+                              particles.fixed.data(),
+                              classes.empty() ? nullptr : &classes[0].local_damping,
+                              sizeof(ClassProperties) / sizeof(Real),
+                              g,
+                              dt,
+                              half_dt,
+                              planar,
+                              kick,
+                              settings.rotation_frozen};
     backend::for_each(backend::Host{threads}, threads, [&](int t) {
         const std::int32_t lo = m_thread_begin[static_cast<std::size_t>(t)];
         const std::int32_t hi = m_thread_begin[static_cast<std::size_t>(t) + 1];
@@ -80,41 +99,7 @@ void Solver::compute_forces(bool kick) {
                 for (std::int32_t i = lo; i < end; ++i) m_normal_sum[static_cast<std::size_t>(i)] += nb[static_cast<std::size_t>(i)];
             }
         }
-        for (std::int32_t ii = lo; ii < hi; ++ii) {
-            const auto i = static_cast<std::size_t>(ii);
-            Vec3& f = particles.force[i];
-            f += particles.mass[i] * g;
-            const Real alpha = classes[static_cast<std::size_t>(particles.contact_class[i])].local_damping;
-            if (alpha > 0) {
-                // PFC local damping: a force -alpha |F| sign(v) per component, also on moments.
-                // Not on prescribed motion: there the force is the reaction a platen measures.
-                const Vec3& v = particles.velocity[i];
-                const Vec3& w = particles.angular_velocity[i];
-                Vec3& m = particles.torque[i];
-                const bool free_translation = !(particles.fixed[i] & fixed_translation);
-                const bool free_rotation = !(particles.fixed[i] & fixed_rotation);
-                for (int k = 0; k < 3; ++k) {
-                    if (v[k] != 0 && free_translation) {
-                        const Real fd = alpha * std::fabs(f[k]);
-                        f[k] -= std::copysign(fd, v[k]);
-                        dw += fd * std::fabs(v[k]) * dt;
-                    }
-                    if (w[k] != 0 && free_rotation) {
-                        const Real md = alpha * std::fabs(m[k]);
-                        m[k] -= std::copysign(md, w[k]);
-                        dw += md * std::fabs(w[k]) * dt;
-                    }
-                }
-            }
-            if (planar) {
-                f.y = 0;
-                particles.torque[i].x = particles.torque[i].z = 0;
-            }
-            if (kick) {  // the second half kick of velocity Verlet, while the particle is in cache
-                particles.velocity[i] += (half_dt * particles.inv_mass[i]) * f;
-                if (!settings.rotation_frozen) particles.angular_velocity[i] += (half_dt * particles.inv_inertia[i]) * particles.torque[i];
-            }
-        }
+        for (std::int32_t i = lo; i < hi; ++i) finish(static_cast<std::size_t>(i), dw);
         // The seed's rule: the law is evaluated after the step, and its mu is used by the next.
         if (kick && m_particle_laws) update_particle_friction(static_cast<std::size_t>(lo), static_cast<std::size_t>(hi), false);
     });
@@ -190,19 +175,21 @@ void Solver::step() {
     const bool planar = settings.dimension == 2;
     Particles& p = particles;
     // Half kick and drift; the reduction says whether any particle moved past half the skin.
-    const bool need_rebuild = backend::for_each_any(backend::Host{settings.threads}, n, [&](std::size_t i) {
-        Vec3& v = p.velocity[i];
-        Vec3& w = p.angular_velocity[i];
-        v += (half * p.inv_mass[i]) * p.force[i];
-        if (!settings.rotation_frozen) w += (half * p.inv_inertia[i]) * p.torque[i];
-        if (planar) {
-            v.y = 0;
-            w.x = w.z = 0;
-        }
-        p.position[i] += dt * v;
-        p.path_length[i] += dt * norm(v);
-        return norm2(p.position[i] - m_reference_position[i]) > trigger;
-    });
+    const KickDrift kick_drift{p.velocity.data(),
+                               p.angular_velocity.data(),
+                               p.position.data(),
+                               p.path_length.data(),
+                               p.force.data(),
+                               p.torque.data(),
+                               p.inv_mass.data(),
+                               p.inv_inertia.data(),
+                               m_reference_position.data(),
+                               dt,
+                               half,
+                               trigger,
+                               planar,
+                               settings.rotation_frozen};
+    const bool need_rebuild = backend::for_each_any(backend::Host{settings.threads}, n, kick_drift);
     m_time += dt;
     ++m_steps;
     update_walls();

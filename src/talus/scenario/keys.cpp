@@ -21,7 +21,10 @@ namespace talus::scenario {
 namespace {
 
 Key quantity(std::string name, Dimension dim, Bounds bounds, std::optional<double> fallback, std::string meaning, std::string shown = "") {
-    Key k{std::move(name), KeyType::quantity, dim};
+    Key k;
+    k.name = std::move(name);
+    k.type = KeyType::quantity;
+    k.dimension = dim;
     k.bounds = std::move(bounds);
     k.fallback = fallback;
     k.shown_default = std::move(shown);
@@ -39,13 +42,17 @@ Key integer(std::string name, Bounds bounds, std::optional<double> fallback, std
     return k;
 }
 Key flag(std::string name, std::string shown, std::string meaning) {
-    Key k{std::move(name), KeyType::boolean};
+    Key k;
+    k.name = std::move(name);
+    k.type = KeyType::boolean;
     k.shown_default = std::move(shown);
     k.meaning = std::move(meaning);
     return k;
 }
 Key text(std::string name, std::string shown, std::string meaning, bool required = false) {
-    Key k{std::move(name), KeyType::string};
+    Key k;
+    k.name = std::move(name);
+    k.type = KeyType::string;
     k.shown_default = std::move(shown);
     k.meaning = std::move(meaning);
     k.required = required;

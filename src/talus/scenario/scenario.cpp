@@ -102,7 +102,7 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
         }
         return TableReader(*n->as_table(), std::string(name), d, &keys_of(name));
     };
-    parse::Context c{sc, d};
+    parse::Context c{sc, d, {}, {}};
     using parse::for_each_table;
     // In this order: a table's checks need the names of those before it (materials, groups, laws).
     if (auto r = single("simulation", true)) parse::simulation(*r, sc.simulation, root.contains("stage"));

@@ -58,7 +58,106 @@ struct LawKernel {
     }
 };
 
+/// KickDrift over `a`'s arrays, through host or device pointers alike.
+dem::KickDrift kick_drift_of(IntegratorArrays& a, Vec3* x, Vec3* v, Vec3* w, Real* path, const Vec3* f, const Vec3* t, const Real* im, const Real* ii,
+                             const Vec3* ref) {
+    return {v, w, x, path, f, t, im, ii, ref, a.dt, 0.5 * a.dt, a.trigger, a.planar, a.rotation_frozen};
+}
+
+struct MovedFlag {  // KickDrift's result stored, for the device's for_each
+    dem::KickDrift step;
+    char* moved;
+    TALUS_HD void operator()(std::size_t i) const { moved[i] = step(i) ? 1 : 0; }
+};
+struct FinishWork {  // FinishForces' work stored particle by particle
+    dem::FinishForces finish;
+    Real* work;
+    TALUS_HD void operator()(std::size_t i) const {
+        Real w = 0;
+        finish(i, w);
+        work[i] = w;
+    }
+};
+
+template <class T>
+T* upload(const std::vector<T>& v, bool& ok) {
+    T* d = nullptr;
+    if (!ok || v.empty()) return d;
+    ok = cudaMalloc(&d, sizeof(T) * v.size()) == cudaSuccess && cudaMemcpy(d, v.data(), sizeof(T) * v.size(), cudaMemcpyHostToDevice) == cudaSuccess;
+    return d;
+}
+template <class T>
+void download(T* d, std::vector<T>& v, bool& ok) {
+    if (ok && d && !v.empty()) ok = cudaMemcpy(v.data(), d, sizeof(T) * v.size(), cudaMemcpyDeviceToHost) == cudaSuccess;
+    cudaFree(d);
+}
+
 }  // namespace
+
+void integrate_on_host(IntegratorArrays& a) {
+    const std::size_t n = a.position.size();
+    a.moved.assign(n, 0);
+    a.damping_work.assign(n, 0);
+    const auto step = kick_drift_of(a, a.position.data(), a.velocity.data(), a.angular_velocity.data(), a.path_length.data(), a.force.data(),
+                                    a.torque.data(), a.inv_mass.data(), a.inv_inertia.data(), a.reference_position.data());
+    const dem::FinishForces finish{a.force.data(),
+                                   a.torque.data(),
+                                   a.velocity.data(),
+                                   a.angular_velocity.data(),
+                                   a.mass.data(),
+                                   a.inv_mass.data(),
+                                   a.inv_inertia.data(),
+                                   a.contact_class.data(),
+                                   a.fixed.data(),
+                                   a.class_local_damping.data(),
+                                   1,
+                                   a.gravity,
+                                   a.dt,
+                                   0.5 * a.dt,
+                                   a.planar,
+                                   true,
+                                   a.rotation_frozen};
+    for (std::size_t i = 0; i < n; ++i) a.moved[i] = step(i) ? 1 : 0;
+    for (std::size_t i = 0; i < n; ++i) finish(i, a.damping_work[i]);
+}
+
+bool integrate_on_device(IntegratorArrays& a) {
+    if (device_count() == 0 || a.position.empty()) return false;
+    const std::size_t n = a.position.size();
+    a.moved.assign(n, 0);
+    a.damping_work.assign(n, 0);
+    bool ok = true;
+    Vec3 *x = upload(a.position, ok), *v = upload(a.velocity, ok), *w = upload(a.angular_velocity, ok), *f = upload(a.force, ok),
+         *t = upload(a.torque, ok), *ref = upload(a.reference_position, ok);
+    Real *path = upload(a.path_length, ok), *m = upload(a.mass, ok), *im = upload(a.inv_mass, ok), *ii = upload(a.inv_inertia, ok),
+         *alpha = upload(a.class_local_damping, ok), *work = upload(a.damping_work, ok);
+    std::int32_t* cls = upload(a.contact_class, ok);
+    std::uint8_t* fixed = upload(a.fixed, ok);
+    char* moved = upload(a.moved, ok);
+    if (ok) {
+        const backend::Device exec;
+        ok = backend::for_each(exec, n, MovedFlag{kick_drift_of(a, x, v, w, path, f, t, im, ii, ref), moved}) == cudaSuccess;
+        const dem::FinishForces finish{f, t, v, w, m, im, ii, cls, fixed, alpha, 1, a.gravity, a.dt, 0.5 * a.dt, a.planar, true, a.rotation_frozen};
+        ok = ok && backend::for_each(exec, n, FinishWork{finish, work}) == cudaSuccess;
+    }
+    download(x, a.position, ok);
+    download(v, a.velocity, ok);
+    download(w, a.angular_velocity, ok);
+    download(f, a.force, ok);
+    download(t, a.torque, ok);
+    download(ref, a.reference_position, ok);
+    download(path, a.path_length, ok);
+    download(m, a.mass, ok);
+    download(im, a.inv_mass, ok);
+    download(ii, a.inv_inertia, ok);
+    download(alpha, a.class_local_damping, ok);
+    download(work, a.damping_work, ok);
+    download(cls, a.contact_class, ok);
+    download(fixed, a.fixed, ok);
+    download(moved, a.moved, ok);
+    if (!ok) cudaGetLastError();
+    return ok;
+}
 
 int device_count() {
     int n = 0;
