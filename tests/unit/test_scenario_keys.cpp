@@ -120,3 +120,15 @@ TEST(ScenarioKeys, TheKeysCommandPrintsATableOrRefusesAnUnknownOne) {
     const std::string bad = test::read_file(dir / "bad.txt");
     EXPECT_NE(bad.find("did you mean \"fill\""), std::string::npos) << bad;
 }
+
+TEST(ScenarioKeys, ADurationBesideStagesIsReportedOnceNotAlsoAsUnknown) {
+    std::string staged = minimal;
+    staged += "[[stage]]\nduration = 1.0\n";
+    try {
+        scenario::parse_scenario_text(staged, "t.toml", ".");
+        FAIL() << "a simulation.duration beside [[stage]] tables is an error";
+    } catch (const InputError& e) {
+        ASSERT_EQ(e.diagnostics().size(), 1u) << e.diagnostics().back().format();
+        EXPECT_NE(e.diagnostics()[0].format().find("is given together with [[stage]] tables"), std::string::npos);
+    }
+}

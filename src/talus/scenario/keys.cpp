@@ -136,7 +136,7 @@ std::vector<KeyTable> declare() {
                  "a time step > 0 [s], or `\"auto\"` = `dt_safety` x critical step. A given dt above the critical step is an error"),
              quantity("dt_safety", D::dimensionless, {0.0, 1.0, true, "a safety factor in (0, 1]"}, 0.2,
                       "the auto step's fraction of the critical step"),
-             vector("gravity", D::acceleration, "[0, 0, -9.81]", "m/s2"),
+             vector("gravity", D::acceleration, "[0, 0, -9.81]", "the acceleration of gravity (z up)"),
              integer("seed", {}, 1, "random fills"),
              integer("threads", {0.0, 4096.0, false, "a thread count >= 0 (0 = all cores)"}, 0,
                      "OpenMP threads, 0 = all cores; `--threads` overrides. Results are bit-identical for the same thread count"),
@@ -494,7 +494,9 @@ std::string value_text(const Key& k) {
     switch (k.type) {
         case KeyType::quantity: {
             const std::string unit = unit_of(k.dimension);
-            if (!k.bounds.expected.empty()) return unit.empty() ? k.bounds.expected : fmt::format("{} [{}]", k.bounds.expected, unit);
+            if (!k.bounds.expected.empty())  // with the unit, unless the words already give it
+                return unit.empty() || k.bounds.expected.find('[') != std::string::npos ? k.bounds.expected
+                                                                                        : fmt::format("{} [{}]", k.bounds.expected, unit);
             return unit.empty() ? "a number" : fmt::format("[{}]", unit);
         }
         case KeyType::integer:
@@ -584,10 +586,10 @@ std::string key_reference(std::string_view table_path) {
         for (std::size_t at = 0; (at = meaning.find('|', at)) != std::string::npos; at += 2) meaning.replace(at, 1, "\\|");
         // Literal defaults (numbers, strings, lists, booleans) in code type; descriptions as text.
         std::string shown = shown_default(k);
-        const bool literal =
-            shown.find('`') == std::string::npos && shown != "required" && shown != "none" &&
-            (shown[0] == '"' || shown[0] == '[' ||
-             ((std::isdigit(static_cast<unsigned char>(shown[0])) || shown == "true" || shown == "false") && shown.find(' ') == std::string::npos));
+        const bool literal = shown.find('`') == std::string::npos && shown != "required" && shown != "none" &&
+                             (shown[0] == '"' || shown[0] == '[' ||
+                              ((std::isdigit(static_cast<unsigned char>(shown[0])) || shown[0] == '-' || shown == "true" || shown == "false") &&
+                               shown.find(' ') == std::string::npos));
         if (literal) shown = "`" + shown + "`";
         out += fmt::format("| `{}` | {} | {} | {} |\n", k.name, shown, value_text(k), meaning);
     }

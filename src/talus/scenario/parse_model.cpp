@@ -193,7 +193,7 @@ void simulation(TableReader& r, SimulationSpec& s, bool staged) {
         else
             s.dimension = static_cast<int>(*d);
     }
-    if (staged && r.has("duration"))
+    if (staged && r.node("duration"))  // read, so that it is not also reported as unknown
         r.diagnostics().error(r.where("duration"), r.key_path("duration"),
                               "is given together with [[stage]] tables; a staged run lasts as long as its stages: expected no simulation.duration");
     else if (!staged)
