@@ -132,3 +132,12 @@ TEST(ScenarioKeys, ADurationBesideStagesIsReportedOnceNotAlsoAsUnknown) {
         EXPECT_NE(e.diagnostics()[0].format().find("is given together with [[stage]] tables"), std::string::npos);
     }
 }
+
+TEST(ScenarioKeys, AKeyOfAnotherLawSaysSoInsteadOfSuggestingItself) {
+    std::string text = minimal;
+    text += "[[friction_law]]\nname = \"c\"\nlaw = \"constant\"\nmu = 0.3\nmu_s = 0.6\n";
+    const std::string e = first_error(text);
+    EXPECT_NE(e.find("friction_law[0].mu_s: does not apply here"), std::string::npos) << e;
+    EXPECT_EQ(e.find("did you mean \"mu_s\""), std::string::npos) << e;
+    EXPECT_NE(e.find("mu"), std::string::npos) << e;
+}

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <stdexcept>
 
 namespace talus {
@@ -298,7 +299,15 @@ void TableReader::check_unknown(const std::vector<std::string>& known_extra) {
     for (auto&& [k, v] : *m_table) {
         const std::string key(k.str());
         if (m_used.count(key)) continue;
-        m_diags->error(k.source(), key_path(key), fmt::format("unknown key; {}", known_names_hint(key, known)));
+        const bool declared_elsewhere = m_keys && std::any_of(m_keys->begin(), m_keys->end(), [&](const Key& d) { return d.name == key; });
+        if (declared_elsewhere) {  // a key of the table that this table's kind or law does not take
+            const std::vector<std::string> used(m_used.begin(), m_used.end());
+            m_diags->error(
+                k.source(), key_path(key),
+                fmt::format("does not apply here (another kind or law of this table takes it); the keys that apply here: {}", fmt::join(used, ", ")));
+        } else {
+            m_diags->error(k.source(), key_path(key), fmt::format("unknown key; {}", known_names_hint(key, known)));
+        }
     }
 }
 
