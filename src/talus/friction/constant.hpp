@@ -19,7 +19,8 @@ struct Constant {
     TALUS_HD Real mu(Real, Real, Real) const { return value; }
     static Constant from_toml(TableReader& r);  // [[friction_law]] law = "constant": mu
     std::string describe() const;
-    /// Calls put(key, value) for each parameter as a scenario gives it (scenario.resolved.toml).
+    /// Calls put(key, value[, unit]) for each parameter as a scenario gives it (scenario.resolved.toml,
+    /// and the key reference, which shows the unit of a parameter that has one).
     template <class Put>
     void parameters(Put&& put) const {
         put("mu", value);

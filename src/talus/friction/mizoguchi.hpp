@@ -106,11 +106,11 @@ struct Mizoguchi {
     void parameters(Put&& put) const {
         put("mu_p", mu_p);
         put("mu_inf", mu_inf);
-        put("v_c", v_c);
-        put("sigma_c", sigma_c);  // bare: MPa
-        put("dc_a", dc_a);
+        put("v_c", v_c, "m/s");
+        put("sigma_c", sigma_c, "MPa as a bare number, or a stress with its unit");  // written bare: MPa
+        put("dc_a", dc_a, "m per (m/s)^dc_b");
         put("dc_b", dc_b);
-        put("dc_c", dc_c);
+        put("dc_c", dc_c, "m per MPa^dc_e");
         put("dc_e", dc_e);
         put("cap_at_peak", cap_at_peak);
     }

@@ -34,7 +34,7 @@ struct SlipWeakening {
     void parameters(Put&& put) const {
         put("mu_s", mu_s);
         put("mu_d", mu_d);
-        put("d_c", d_c);
+        put("d_c", d_c, "m");
         put("shape", exponential ? "exponential" : "linear");
     }
 };

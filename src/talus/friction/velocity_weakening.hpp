@@ -26,7 +26,7 @@ struct VelocityWeakening {
     void parameters(Put&& put) const {
         put("mu_s", mu_s);
         put("mu_w", mu_w);
-        put("v_w", v_w);
+        put("v_w", v_w, "m/s");
     }
 };
 

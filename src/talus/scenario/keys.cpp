@@ -98,7 +98,7 @@ void law_parameters(KeyList& keys) {
         std::string laws(Law::name);
         if constexpr (requires { Law::presets; })
             for (auto p : Law::presets) laws += fmt::format(", {}", p);
-        law.parameters([&](std::string_view name, const auto& value) {
+        law.parameters([&](std::string_view name, const auto& value, auto&&... unit) {
             auto at = std::find_if(keys.begin() + static_cast<std::ptrdiff_t>(first), keys.end(), [&](const Key& k) { return k.name == name; });
             if (at == keys.end()) {
                 // Typed by the default law's value, which is the default shown (presets have their own).
@@ -115,6 +115,7 @@ void law_parameters(KeyList& keys) {
                 at->meaning += ", ";
             }
             at->meaning += laws;
+            if constexpr (sizeof...(unit) > 0) at->meaning += fmt::format(" [{}]", unit...);
         });
     });
     for (auto k = keys.begin() + static_cast<std::ptrdiff_t>(first); k != keys.end(); ++k) k->meaning += " (docs/friction.md)";

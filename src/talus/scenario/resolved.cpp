@@ -89,7 +89,7 @@ std::string resolved_scenario_toml(const Scenario& sc, const BuiltSimulation& bu
             std::visit(
                 [&]<class Law>(const Law& law) {
                     t.insert("law", Law::name);
-                    law.parameters([&](std::string_view key, const auto& value) { t.insert(key, value); });
+                    law.parameters([&](std::string_view key, const auto& value, auto&&...) { t.insert(key, value); });
                 },
                 f.model.law);
             const bool particle = f.model.mode == friction::Model::Mode::particle;
