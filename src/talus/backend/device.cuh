@@ -68,6 +68,27 @@ void sort_by_key(const Device&, Key* keys, Value* values, std::size_t n) {
     thrust::stable_sort_by_key(thrust::device, keys, keys + n, values);
 }
 
+/// A copy of `v` in device memory, for the caller to cudaFree; nullptr when `v` is empty or the
+/// copy could not be made.
+template <class T>
+T* to_device(const std::vector<T>& v) {
+    T* d = nullptr;
+    if (v.empty() || cudaMalloc(&d, sizeof(T) * v.size()) != cudaSuccess) return nullptr;
+    if (cudaMemcpy(d, v.data(), sizeof(T) * v.size(), cudaMemcpyHostToDevice) != cudaSuccess) {
+        cudaFree(d);
+        return nullptr;
+    }
+    return d;
+}
+
+/// n elements of device memory copied back; empty on a CUDA error.
+template <class T>
+std::vector<T> to_host(const T* d, std::size_t n) {
+    std::vector<T> v(n);
+    if (n > 0 && (!d || cudaMemcpy(v.data(), d, sizeof(T) * n, cudaMemcpyDeviceToHost) != cudaSuccess)) v.clear();
+    return v;
+}
+
 /// out[k] = f(in[k]) for every element, on the device: copies `in` over, runs f one thread an
 /// element, copies the results back. For checking device code against the host's on known
 /// inputs. False, and `out` empty, on any CUDA error (or no device).
@@ -76,15 +97,11 @@ bool map_on_device(const std::vector<In>& in, std::vector<Out>& out, F f) {
     out.clear();
     if (in.empty()) return true;
     const std::size_t n = in.size();
-    In* d_in = nullptr;
-    Out* d_out = nullptr;
-    bool ok = cudaMalloc(&d_in, sizeof(In) * n) == cudaSuccess && cudaMalloc(&d_out, sizeof(Out) * n) == cudaSuccess &&
-              cudaMemcpy(d_in, in.data(), sizeof(In) * n, cudaMemcpyHostToDevice) == cudaSuccess;
-    if (ok) { ok = for_each(Device{}, n, detail::Map<In, Out, F>{d_in, d_out, f}) == cudaSuccess; }
-    if (ok) {
-        out.resize(n);
-        ok = cudaMemcpy(out.data(), d_out, sizeof(Out) * n, cudaMemcpyDeviceToHost) == cudaSuccess;
-    }
+    In* d_in = to_device(in);
+    Out* d_out = to_device(std::vector<Out>(n));
+    bool ok = d_in && d_out && for_each(Device{}, n, detail::Map<In, Out, F>{d_in, d_out, f}) == cudaSuccess;
+    if (ok) out = to_host(d_out, n);
+    ok = ok && out.size() == n;
     cudaFree(d_in);
     cudaFree(d_out);
     if (!ok) {

@@ -79,16 +79,20 @@ struct FinishWork {  // FinishForces' work stored particle by particle
     }
 };
 
+/// upload: `v` in device memory (ok false if it could not be); download: back into `v`, then freed.
 template <class T>
 T* upload(const std::vector<T>& v, bool& ok) {
-    T* d = nullptr;
-    if (!ok || v.empty()) return d;
-    ok = cudaMalloc(&d, sizeof(T) * v.size()) == cudaSuccess && cudaMemcpy(d, v.data(), sizeof(T) * v.size(), cudaMemcpyHostToDevice) == cudaSuccess;
+    T* d = backend::to_device(v);
+    ok = ok && (v.empty() || d);
     return d;
 }
 template <class T>
 void download(T* d, std::vector<T>& v, bool& ok) {
-    if (ok && d && !v.empty()) ok = cudaMemcpy(v.data(), d, sizeof(T) * v.size(), cudaMemcpyDeviceToHost) == cudaSuccess;
+    if (ok && !v.empty()) {
+        auto back = backend::to_host(d, v.size());
+        ok = back.size() == v.size();
+        if (ok) v.swap(back);
+    }
     cudaFree(d);
 }
 

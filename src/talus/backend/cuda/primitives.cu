@@ -27,21 +27,6 @@ struct Max {
     TALUS_HD double operator()(double a, double b) const { return a > b ? a : b; }
 };
 
-template <class T>
-T* to_device(const std::vector<T>& v) {
-    T* d = nullptr;
-    if (cudaMalloc(&d, sizeof(T) * v.size()) != cudaSuccess) return nullptr;
-    cudaMemcpy(d, v.data(), sizeof(T) * v.size(), cudaMemcpyHostToDevice);
-    return d;
-}
-
-template <class T>
-std::vector<T> to_host(const T* d, std::size_t n) {
-    std::vector<T> v(n);
-    cudaMemcpy(v.data(), d, sizeof(T) * n, cudaMemcpyDeviceToHost);
-    return v;
-}
-
 }  // namespace
 
 PrimitiveCheck check_primitives_on_device() {
@@ -51,14 +36,14 @@ PrimitiveCheck check_primitives_on_device() {
     const std::size_t n = 10007;
     std::vector<double> x(n);
     for (std::size_t i = 0; i < n; ++i) x[i] = std::sin(0.37 * static_cast<double>(i)) * 100;
-    double* dx = to_device(x);
-    double* dy = to_device(std::vector<double>(n, 0.0));
+    double* dx = backend::to_device(x);
+    double* dy = backend::to_device(std::vector<double>(n, 0.0));
     if (!dx || !dy) {
         c.mismatches.push_back("cudaMalloc failed");
         return c;
     }
     if (backend::for_each(backend::Device{}, n, Square{dx, dy}) != cudaSuccess) c.mismatches.push_back("for_each: the kernel failed");
-    const auto y = to_host(dy, n);
+    const auto y = backend::to_host(dy, n);
     for (std::size_t i = 0; i < n; ++i)
         if (y[i] != x[i] * x[i]) {
             c.mismatches.push_back("for_each: element " + std::to_string(i));
@@ -71,9 +56,9 @@ PrimitiveCheck check_primitives_on_device() {
     for (std::size_t i = 0; i < n; ++i) counts[i] = static_cast<int>(i % 7);
     std::vector<int> host_offsets(n);
     backend::exclusive_scan(backend::Serial{}, counts.data(), n, host_offsets.data(), 5);
-    int* dc = to_device(counts);
+    int* dc = backend::to_device(counts);
     backend::exclusive_scan(backend::Device{}, dc, n, dc, 5);
-    if (to_host(dc, n) != host_offsets) c.mismatches.push_back("exclusive_scan differs from the host's");
+    if (backend::to_host(dc, n) != host_offsets) c.mismatches.push_back("exclusive_scan differs from the host's");
     std::vector<int> keys(n);
     std::vector<int> values(n);
     for (std::size_t i = 0; i < n; ++i) {
@@ -82,10 +67,10 @@ PrimitiveCheck check_primitives_on_device() {
     }
     std::vector<int> hk = keys, hv = values;
     backend::sort_by_key(backend::Serial{}, hk, hv);
-    int* dk = to_device(keys);
-    int* dv = to_device(values);
+    int* dk = backend::to_device(keys);
+    int* dv = backend::to_device(values);
     backend::sort_by_key(backend::Device{}, dk, dv, n);
-    if (to_host(dk, n) != hk || to_host(dv, n) != hv) c.mismatches.push_back("sort_by_key differs from the host's (stable order)");
+    if (backend::to_host(dk, n) != hk || backend::to_host(dv, n) != hv) c.mismatches.push_back("sort_by_key differs from the host's (stable order)");
     cudaFree(dx);
     cudaFree(dy);
     cudaFree(dc);
