@@ -212,7 +212,7 @@ TEST(CudaBackend, IntegratorMatchesHost) {
         a.contact_class.push_back(static_cast<std::int32_t>(i % 3));
         a.fixed.push_back(i % 7 ? dem::fixed_none : static_cast<std::uint8_t>(dem::fixed_translation | dem::fixed_rotation));
     }
-    a.class_local_damping = {0, 0.7, 0.3};
+    a.classes = {{0}, {0.7}, {0.3}};
     for (bool planar : {false, true}) {
         cuda::IntegratorArrays host = a, device = a;
         host.planar = device.planar = planar;

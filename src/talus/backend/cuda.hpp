@@ -82,7 +82,8 @@ bool evaluate_on_device(const friction::FrictionLaw& law, const std::vector<LawC
 /// back with each particle's rebuild flag and local-damping work.
 struct IntegratorArrays {
     std::vector<Vec3> position, velocity, angular_velocity, force, torque, reference_position;
-    std::vector<Real> path_length, mass, inv_mass, inv_inertia, class_local_damping;
+    std::vector<Real> path_length, mass, inv_mass, inv_inertia;
+    std::vector<dem::ClassProperties> classes;
     std::vector<std::int32_t> contact_class;
     std::vector<std::uint8_t> fixed;
     std::vector<char> moved;         // out: KickDrift's result

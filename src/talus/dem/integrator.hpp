@@ -12,6 +12,11 @@
 
 namespace talus::dem {
 
+/// Per-class properties that are not pairwise.
+struct ClassProperties {
+    Real local_damping = 0;  // PFC local damping alpha [-]
+};
+
 /// The first half kick and the drift of particle i. Returns whether it has moved more than
 /// half the neighbour skin since the last rebuild (`trigger` = (skin / 2)^2).
 struct KickDrift {
@@ -55,9 +60,8 @@ struct FinishForces {
     const Real* inv_mass;
     const Real* inv_inertia;
     const std::int32_t* contact_class;
-    const std::uint8_t* fixed;        // FixedFlags
-    const Real* class_local_damping;  // alpha by contact class
-    std::size_t class_stride;         // between two classes' alpha, in Reals
+    const std::uint8_t* fixed;       // FixedFlags
+    const ClassProperties* classes;  // by contact class
     Vec3 gravity;
     Real dt, half_dt;
     bool planar, kick, rotation_frozen;
@@ -65,7 +69,7 @@ struct FinishForces {
     TALUS_HD void operator()(std::size_t i, Real& damping_work) const {
         Vec3& f = force[i];
         f += mass[i] * gravity;
-        const Real alpha = class_local_damping[static_cast<std::size_t>(contact_class[i]) * class_stride];
+        const Real alpha = classes[contact_class[i]].local_damping;
         if (alpha > 0) {
             const Vec3& v = velocity[i];
             const Vec3& w = angular_velocity[i];

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "talus/dem/integrator.hpp"
 #include "talus/dem/linear_contact.hpp"
 #include "talus/dem/parallel_bond.hpp"
 #include "talus/dem/particles.hpp"
@@ -63,11 +64,6 @@ struct Anchor {
     Real tension = 0;         // last step's [N]
     std::int32_t broken = 0;  // 1 once broken
     Real broken_at = 0;       // [s]
-};
-
-/// Per-class properties that are not pairwise.
-struct ClassProperties {
-    Real local_damping = 0;  // PFC local damping alpha [-]
 };
 
 class Solver {

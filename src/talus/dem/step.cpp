@@ -63,7 +63,6 @@ void Solver::compute_forces(bool kick) {
         (m_bond_breaks[e].mode == static_cast<int>(ParallelBond::Break::tension) ? m_broken_tension : m_broken_shear) += 1;
     m_counted_breaks = m_bond_breaks.size();
     if (!anchors.empty()) anchor_forces();
-    static_assert(sizeof(ClassProperties) % sizeof(Real) == 0);
     const FinishForces finish{particles.force.data(),
                               particles.torque.data(),
                               particles.velocity.data(),
@@ -73,8 +72,7 @@ void Solver::compute_forces(bool kick) {
                               particles.inv_inertia.data(),
                               particles.contact_class.data(),
                               particles.fixed.data(),
-                              classes.empty() ? nullptr : &classes[0].local_damping,
-                              sizeof(ClassProperties) / sizeof(Real),
+                              classes.data(),
                               g,
                               dt,
                               half_dt,

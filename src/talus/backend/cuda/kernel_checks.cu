@@ -113,8 +113,7 @@ void integrate_on_host(IntegratorArrays& a) {
                                    a.inv_inertia.data(),
                                    a.contact_class.data(),
                                    a.fixed.data(),
-                                   a.class_local_damping.data(),
-                                   1,
+                                   a.classes.data(),
                                    a.gravity,
                                    a.dt,
                                    0.5 * a.dt,
@@ -134,14 +133,15 @@ bool integrate_on_device(IntegratorArrays& a) {
     Vec3 *x = upload(a.position, ok), *v = upload(a.velocity, ok), *w = upload(a.angular_velocity, ok), *f = upload(a.force, ok),
          *t = upload(a.torque, ok), *ref = upload(a.reference_position, ok);
     Real *path = upload(a.path_length, ok), *m = upload(a.mass, ok), *im = upload(a.inv_mass, ok), *ii = upload(a.inv_inertia, ok),
-         *alpha = upload(a.class_local_damping, ok), *work = upload(a.damping_work, ok);
+         *work = upload(a.damping_work, ok);
     std::int32_t* cls = upload(a.contact_class, ok);
     std::uint8_t* fixed = upload(a.fixed, ok);
+    dem::ClassProperties* classes = upload(a.classes, ok);
     char* moved = upload(a.moved, ok);
     if (ok) {
         const backend::Device exec;
         ok = backend::for_each(exec, n, MovedFlag{kick_drift_of(a, x, v, w, path, f, t, im, ii, ref), moved}) == cudaSuccess;
-        const dem::FinishForces finish{f, t, v, w, m, im, ii, cls, fixed, alpha, 1, a.gravity, a.dt, 0.5 * a.dt, a.planar, true, a.rotation_frozen};
+        const dem::FinishForces finish{f, t, v, w, m, im, ii, cls, fixed, classes, a.gravity, a.dt, 0.5 * a.dt, a.planar, true, a.rotation_frozen};
         ok = ok && backend::for_each(exec, n, FinishWork{finish, work}) == cudaSuccess;
     }
     download(x, a.position, ok);
@@ -154,7 +154,7 @@ bool integrate_on_device(IntegratorArrays& a) {
     download(m, a.mass, ok);
     download(im, a.inv_mass, ok);
     download(ii, a.inv_inertia, ok);
-    download(alpha, a.class_local_damping, ok);
+    download(classes, a.classes, ok);
     download(work, a.damping_work, ok);
     download(cls, a.contact_class, ok);
     download(fixed, a.fixed, ok);
