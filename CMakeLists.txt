@@ -17,15 +17,17 @@ endif()
 
 if(TALUS_CUDA)
   set(CMAKE_CUDA_ARCHITECTURES ${TALUS_CUDA_ARCH})
-  set(CMAKE_CUDA_STANDARD 20)
-  set(CMAKE_CUDA_STANDARD_REQUIRED ON)
   enable_language(CUDA)
   # CMake 3.25 predates nvcc 13 and knows no flag for its C++20: without this, nvcc compiles
-  # the kernels at its default (C++17) and the headers' concepts do not parse.
+  # the kernels at its default (C++17) and the headers' concepts do not parse. The standard is
+  # set only after enable_language: the compiler probe inside it would otherwise ask for a
+  # CUDA20 dialect that CMake cannot name yet, and fail on a clean build directory.
   if(NOT CMAKE_CUDA20_STANDARD_COMPILE_OPTION)
     set(CMAKE_CUDA20_STANDARD_COMPILE_OPTION "-std=c++20")
     set(CMAKE_CUDA20_EXTENSION_COMPILE_OPTION "-std=c++20")
   endif()
+  set(CMAKE_CUDA_STANDARD 20)
+  set(CMAKE_CUDA_STANDARD_REQUIRED ON)
   find_package(CUDAToolkit REQUIRED)
 endif()
 find_package(OpenMP REQUIRED COMPONENTS CXX)

@@ -166,8 +166,13 @@ TEST(OutputSafety, OverwriteNeverReplacesHomeRootOrAnAncestorOfTheCurrentDirecto
     const char* saved = std::getenv("HOME");
     const std::string saved_home = saved ? saved : "";
     setenv("HOME", home.c_str(), 1);
+    // From "/": a build directory under the temporary folder (as /tmp/build) would otherwise be
+    // refused first as containing the current directory.
+    const auto saved_cwd = fs::current_path();
+    fs::current_path("/");
     EXPECT_TRUE(contains(refusal(home), "is the home directory")) << refusal(home);
     EXPECT_TRUE(contains(refusal(home.parent_path()), "contains the home directory")) << refusal(home.parent_path());
+    fs::current_path(saved_cwd);
     if (saved)
         setenv("HOME", saved_home.c_str(), 1);
     else
