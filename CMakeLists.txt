@@ -43,6 +43,12 @@ find_package(nlohmann_json 3 REQUIRED)
 set(TALUS_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor)
 # sqrt without errno: no branch after every square root in the contact loop (results unchanged).
 add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-fno-math-errno>)
+# No implicit contraction of a * b + c into a fused multiply-add: which products GCC fuses
+# depends on how the code is shaped and inlined, so moving a loop into a functor changed the
+# results in the last bits (and chaotic runs after that). With contraction off, the results
+# depend only on the source's expressions, restructurings keep them bit for bit, and host and
+# device (nvcc --fmad=false) agree; where a fused multiply-add pays, write std::fma.
+add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-ffp-contract=off> $<$<COMPILE_LANGUAGE:CUDA>:--fmad=false>)
 # Floating-point exceptions are never trapped: selects may compute both sides, so loops with
 # conditions (the friction laws) vectorize. The generated code changes, so results may differ
 # from a build without it in the last bits (as between compilers); each build is deterministic.

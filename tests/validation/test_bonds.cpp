@@ -190,6 +190,9 @@ tensile_strength = "10 kPa"
 shear_strength = "5 kPa"
 )");
     auto& s = sim.solver;
+    // Every face-neighbour pair of the 7 x 3 x 3 lattice is bonded (6 x 9 along x, 7 x 6 along y
+    // and along z), though the spheres touch exactly: rounding must not lose a pair.
+    EXPECT_EQ(s.bonds.size(), 138u);
     EXPECT_EQ(std::count_if(s.bonds.begin(), s.bonds.end(), [&](const dem::Bond& b) { return b.params == 1; }), 9);  // the (bond, J1) set
     for (int k = 0; k < 20000 && s.bonds_broken_tension() + s.bonds_broken_shear() < 9; ++k) s.step();
     test::run_for(s, 0.05);  // and a little more: nothing else follows

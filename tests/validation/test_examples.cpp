@@ -143,11 +143,14 @@ TEST(Examples, RetrogressiveSlopeBuildsItsLayersStripsAndJoints) {
 }
 
 TEST(Examples, RetrogressiveSlopeCracksBehindTheFace) {
-    // The coarse scenario (about 40 s on 2 cores): after the face wall goes, a crack crosses the
-    // upper layer within the first second and reaches the sliding surface a few metres behind
-    // the face. The calculator gives L_H = 3.6 m for the same properties and the seed's PFC
-    // model cracked at 4.54 m; the band 2-8 m allows for the coarse disks (0.6-0.9 m across,
-    // joints every 1 m) and the 6 m weakened zone.
+    // The coarse scenario (about 40 s on 2 cores): once the face wall goes, the upper layer
+    // cracks at the face first, within a fraction of a second, the crack reaching down to the
+    // sliding surface less than 8 m behind the face (the calculator gives L_H = 3.6 m for the
+    // same properties, the seed's PFC model cracked at 4.54 m). Where exactly is not resolved by
+    // these disks (0.6-0.9 m across, joints every 1 m): round-off alone moves the first crack's
+    // foot between 0.9 and 6.7 m (measured with one and two threads, and with and without fused
+    // multiply-adds, 2026-12-18), and its orientation between 23 and 49 degrees. The distance
+    // itself is the full-resolution model's to match (examples/retrogressive/README.md).
     const auto dir = test::temp_dir("example_retrogressive");
     ASSERT_EQ(test::run_cli(fmt::format("-q run {} --out {} --overwrite --no-progress --threads 2",
                                         (examples / "retrogressive" / "scenario.toml").string(), (dir / "out").string()),
@@ -165,14 +168,13 @@ TEST(Examples, RetrogressiveSlopeCracksBehindTheFace) {
     const double tan_dip = std::tan(25 * M_PI / 180), crest_x = 100 - 20 / std::tan(88 * M_PI / 180);
     auto natural = [&](double x) { return 25 + (crest_x - x) * tan_dip; };
     const double face_x = 99.59;  // where the sliding surface (8 m below the natural ground) daylights
-    std::vector<double> distances;
-    for (const auto& c : report.cracks) {
-        const bool across = c.dip_deg >= 35 && c.centroid.z > natural(c.centroid.x) - 8.5 && c.centroid.x < 100;
-        if (!across || c.formed_at > release + 1.0) continue;
-        const Vec3& low = c.end_a.z < c.end_b.z ? c.end_a : c.end_b;
-        distances.push_back((face_x - low.x) / std::cos(25 * M_PI / 180));
-    }
-    ASSERT_FALSE(distances.empty()) << report.cracks.size() << " cracks, none across the upper layer within 1 s";
-    EXPECT_TRUE(std::any_of(distances.begin(), distances.end(), [](double d) { return d > 2 && d < 8; }))
-        << fmt::format("distances from the face: {}", fmt::join(distances, ", "));
+    const analysis::Crack* first = nullptr;  // the first crack in the upper layer, in the slope
+    for (const auto& c : report.cracks)
+        if (c.centroid.z > natural(c.centroid.x) - 8.5 && c.centroid.x < 100 && (!first || c.formed_at < first->formed_at)) first = &c;
+    ASSERT_TRUE(first) << report.cracks.size() << " cracks, none in the upper layer";
+    EXPECT_LT(first->formed_at, release + 1.0);
+    const Vec3& foot = first->end_a.z < first->end_b.z ? first->end_a : first->end_b;
+    const double distance = (face_x - foot.x) / std::cos(25 * M_PI / 180);
+    EXPECT_GT(distance, 0);
+    EXPECT_LT(distance, 8) << fmt::format("the first crack's foot, {:.2f} m from the face", distance);
 }
