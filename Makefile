@@ -27,11 +27,12 @@ sanitize: deps
 	@cmake --build $(ASAN_BUILD) -j $(JOBS) --target talus_unit_tests talus_app
 	ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest --test-dir $(ASAN_BUILD) -L unit --output-on-failure
 
-# The CUDA configuration must compile even without a GPU (kernels for sm_90).
+# The CUDA configuration must compile even without a GPU (kernels for sm_90): the library, the
+# program and the unit tests, where the CUDA checks are.
 cuda: deps
 	@if [ -x "$(NVCC)" ]; then \
 	  cmake -S . -B $(CUDA_BUILD) $(CMAKE_GEN) -DCMAKE_BUILD_TYPE=Release -DTALUS_CUDA=ON -DCMAKE_CUDA_COMPILER=$(NVCC) -DTALUS_BENCH=OFF > /dev/null && \
-	  cmake --build $(CUDA_BUILD) -j $(JOBS) && \
+	  cmake --build $(CUDA_BUILD) -j $(JOBS) --target talus_unit_tests talus_app && \
 	  ctest --test-dir $(CUDA_BUILD) -L unit --output-on-failure; \
 	else echo "cuda: nvcc not found; the CUDA build needs CUDA 13 (nvcc)"; exit 1; fi
 

@@ -1,8 +1,10 @@
 if(TALUS_CUDA)
-  add_library(talus_cuda STATIC backend/cuda/kernel_checks.cu backend/cuda/primitives.cu)
+  add_library(talus_cuda STATIC backend/cuda/kernel_checks.cu backend/cuda/pass_checks.cu backend/cuda/primitives.cu)
   target_include_directories(talus_cuda PUBLIC ${PROJECT_SOURCE_DIR}/src)
   set_target_properties(talus_cuda PROPERTIES CUDA_ARCHITECTURES "${TALUS_CUDA_ARCH}" POSITION_INDEPENDENT_CODE ON)
-  target_compile_options(talus_cuda PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:--expt-relaxed-constexpr --extended-lambda -Xcompiler=-Wall -Xcompiler=-fopenmp>)
+  # A host function called from device code is an error here, not a warning (20011, 20014): the
+  # kernel would only fail when it runs, on a GPU, which the CI machine does not have.
+  target_compile_options(talus_cuda PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:--expt-relaxed-constexpr --extended-lambda --diag-error=20011,20014 -Xcompiler=-Wall -Xcompiler=-fopenmp>)
   target_link_libraries(talus_cuda PUBLIC CUDA::cudart)
 endif()
 

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #ifdef TALUS_HAVE_CUDA
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 
@@ -59,9 +60,11 @@ struct Cases {
     }
 };
 
-// The device and the host differ only where nvcc and GCC fuse multiply-adds differently: a few
-// ulp of the largest term, so relative 1e-12 in double. The float evaluations (the friction
-// laws' transcendentals) differ by a few float ulp: 1e-6 on a coefficient of order 0.1-1.
+// Host and device both compile without implicit fused multiply-adds (-ffp-contract=off,
+// --fmad=false): they differ only where the device's math library does (exp, log, pow within an
+// ulp or two) and where atomics sum in another order: relative 1e-12 in double. The float
+// evaluations (the friction laws' transcendentals) differ by a few float ulp: 1e-6 on a
+// coefficient of order 0.1-1.
 constexpr double tol = 1e-12;
 double near(double a) { return tol * (1 + std::fabs(a)); }
 void expect_near(const Vec3& device, const Vec3& host, const char* what) {
@@ -210,7 +213,7 @@ TEST(CudaBackend, IntegratorMatchesHost) {
         a.inv_mass.push_back(i % 7 ? 1 / a.mass.back() : 0);  // some fixed
         a.inv_inertia.push_back(i % 7 ? rng.uniform(1, 100) : 0);
         a.contact_class.push_back(static_cast<std::int32_t>(i % 3));
-        a.fixed.push_back(i % 7 ? dem::fixed_none : static_cast<std::uint8_t>(dem::fixed_translation | dem::fixed_rotation));
+        a.fixed.push_back(i % 7 ? static_cast<std::uint8_t>(dem::fixed_none) : static_cast<std::uint8_t>(dem::fixed_translation | dem::fixed_rotation));
     }
     a.classes = {{0}, {0.7}, {0.3}};
     for (bool planar : {false, true}) {
@@ -233,6 +236,118 @@ TEST(CudaBackend, IntegratorMatchesHost) {
         EXPECT_GT(moved, 0);
         EXPECT_LT(moved, static_cast<int>(n));  // both answers reached
     }
+}
+
+TEST(CudaBackend, ContactPassesMatchHost) {
+    if (cuda::device_count() == 0) GTEST_SKIP() << "no CUDA device here; the kernels were compiled";
+    // A loose heap of 400 spheres on a floor, against a side plane and a tilted mesh of two
+    // triangles, a tenth of the touching pairs bonded: the pair pass and the wall pass on the
+    // device, one particle a thread, against the same functors particle by particle on the host.
+    Cases rng;
+    cuda::ContactPassArrays a;
+    const std::size_t n = 400;
+    for (std::size_t i = 0; i < n; ++i) {
+        a.position.push_back({rng.uniform(0, 1), rng.uniform(0, 1), rng.uniform(0.02, 1)});
+        a.velocity.push_back(rng.vec(0.5));
+        a.angular_velocity.push_back(rng.vec(5));
+        a.radius.push_back(rng.uniform(0.03, 0.05));
+        a.mass.push_back(rng.uniform(0.1, 0.5));
+        a.particle_mu.push_back(0.5);
+        a.contact_class.push_back(static_cast<std::int32_t>(i % 2));
+    }
+    a.classes = 3;  // two particle classes and the walls'
+    for (int c = 0; c < 9; ++c) {
+        dem::LinearContact::Params p;
+        p.normal_stiffness = 1e5 * (1 + c % 3);
+        p.shear_stiffness = 4e4;
+        p.friction = 0.2 + 0.1 * (c % 4);
+        p.normal_damping = 0.2;
+        p.shear_damping = 0.1;
+        p.rolling_friction = 0.05;
+        a.contact_table.push_back(p);
+    }
+    a.bond_params.push_back({});
+    a.bond_params[0].effective_modulus = 1e8;
+    a.bond_params[0].stiffness_ratio = 2;
+    a.bond_params[0].tensile_strength = 1e5;
+    a.bond_params[0].cohesion = 1e5;
+    a.offsets.push_back(0);
+    for (std::size_t i = 0; i < n; ++i) {
+        for (std::size_t j = i + 1; j < n; ++j) {
+            if (norm(a.position[i] - a.position[j]) > 1.1 * (a.radius[i] + a.radius[j])) continue;
+            a.partners.push_back(static_cast<std::int32_t>(j));
+            a.shear.push_back(rng.vec(1e-4));
+            a.rolling.push_back(rng.vec(1e-3));
+            std::int32_t b = -1;
+            if (a.partners.size() % 10 == 0) {
+                b = static_cast<std::int32_t>(a.bonds.size());
+                dem::Bond bond{static_cast<std::int32_t>(i), static_cast<std::int32_t>(j), 0, {}, 0, 0};
+                bond.state.normal_force = rng.uniform(-10, 10);
+                bond.state.shear_force = rng.vec(5);
+                a.bonds.push_back(bond);
+            }
+            a.entry_bond.push_back(b);
+        }
+        a.offsets.push_back(static_cast<std::int32_t>(a.partners.size()));
+    }
+    a.planes.push_back({{0, 0, 0}, {0, 0, 1}, 2, true});
+    a.planes.push_back({{0, 0, 0}, {1, 0, 0}, 2, true});
+    a.planes.push_back({{1, 0, 0}, {-1, 0, 0}, 2, false});  // removed: no contacts
+    a.vertices = {{0, 1, 0}, {1, 1, 0}, {1, 0.8, 1}, {0, 0.8, 1}};
+    a.triangles = {{0, 1, 2}, {0, 2, 3}};
+    a.triangle_edges = {{0, 1, 2}, {2, 3, 4}};
+    a.mesh_class = 2;
+    a.cand_offsets.push_back(0);
+    for (std::size_t i = 0; i < n; ++i) {
+        a.candidates.push_back(0);
+        a.candidates.push_back(1);
+        a.cand_offsets.push_back(static_cast<std::int32_t>(a.candidates.size()));
+    }
+    a.slot_key.assign(n * static_cast<std::size_t>(a.slots), -1);
+    a.slot_shear.assign(a.slot_key.size(), Vec3{});
+    a.slot_rolling.assign(a.slot_key.size(), Vec3{});
+    a.slot_overlap.assign(a.slot_key.size(), 0);
+    a.slot_count.assign(n, 0);
+    a.rolling_enabled = true;
+    cuda::ContactPassArrays host = a, device = a;
+    cuda::contact_passes_on_host(host);
+    ASSERT_TRUE(cuda::contact_passes_on_device(device));
+    double scale = 0;
+    for (const Vec3& f : host.force) scale = std::max(scale, norm(f));
+    ASSERT_GT(scale, 0);
+    int wall_contacts = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+        EXPECT_NEAR(norm(device.force[i] - host.force[i]), 0, tol * scale) << "force on particle " << i;
+        EXPECT_NEAR(norm(device.torque[i] - host.torque[i]), 0, tol * scale) << "torque on particle " << i;
+        EXPECT_EQ(device.slot_count[i], host.slot_count[i]) << "wall contacts of particle " << i;
+        wall_contacts += host.slot_count[i];
+    }
+    for (std::size_t k = 0; k < host.slot_key.size(); ++k) {
+        EXPECT_EQ(device.slot_key[k], host.slot_key[k]) << "wall slot " << k;
+        expect_near(device.slot_shear[k], host.slot_shear[k], "wall spring");
+    }
+    for (std::size_t k = 0; k < host.shear.size(); ++k) {
+        expect_near(device.shear[k], host.shear[k], "pair spring");
+        expect_near(device.rolling[k], host.rolling[k], "rolling moment");
+    }
+    for (std::size_t b = 0; b < host.bonds.size(); ++b) {
+        EXPECT_EQ(device.bonds[b].broken, host.bonds[b].broken) << "bond " << b;
+        EXPECT_NEAR(device.bonds[b].state.normal_force, host.bonds[b].state.normal_force, near(host.bonds[b].state.normal_force));
+    }
+    for (std::size_t w = 0; w < host.wall_loads.size(); ++w)
+        EXPECT_NEAR(norm(device.wall_loads[w].force - host.wall_loads[w].force), 0, tol * (1 + norm(host.wall_loads[w].force)));
+    EXPECT_NEAR(device.damping_work, host.damping_work, near(host.damping_work));
+    EXPECT_NEAR(device.friction_work, host.friction_work, near(host.friction_work));
+    EXPECT_EQ(device.breaks, host.breaks);
+    EXPECT_EQ(host.queued, 0);
+    EXPECT_EQ(device.queued, 0);
+    EXPECT_EQ(device.parked, host.parked);
+    // The case reaches what it checks: wall contacts on the floor and the mesh, bonds, loads.
+    EXPECT_GT(wall_contacts, 20);
+    EXPECT_GT(host.bonds.size(), 10u);
+    EXPECT_GT(norm(host.wall_loads[0].force), 0);
+    EXPECT_GT(norm(host.wall_loads[3].force), 0);
+    EXPECT_EQ(norm(host.wall_loads[2].force), 0);
 }
 
 TEST(CudaBackend, PrimitivesMatchTheHost) {

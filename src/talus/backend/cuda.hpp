@@ -3,11 +3,15 @@
 // from the same TALUS_HD headers as the CPU code (the contact and rolling laws, the parallel
 // bond, the friction laws, the triangle and solid geometry); the checks below evaluate each on
 // the device for cases a test gives, so that the test can compare them with the host's.
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
 
 #include "talus/dem/integrator.hpp"
+#include "talus/dem/pair_pass.hpp"
+#include "talus/dem/wall_pass.hpp"
+#include "talus/dem/walls.hpp"
 #include "talus/dem/linear_contact.hpp"
 #include "talus/dem/parallel_bond.hpp"
 #include "talus/friction/law.hpp"
@@ -95,6 +99,44 @@ struct IntegratorArrays {
 /// The same sequence on the host, for comparison.
 void integrate_on_host(IntegratorArrays& a);
 bool integrate_on_device(IntegratorArrays& a);
+
+/// The contact passes (dem/pair_pass.hpp, dem/wall_pass.hpp) over given particles: on the host
+/// particle by particle, on the device one particle a thread, the forces on a pair's partner and
+/// the walls' loads added with atomics (so in another order: equal to round-off). Friction laws
+/// are left out (their device check is above: the laws queue nothing here, and `queued` says so).
+struct ContactPassArrays {
+    std::vector<Vec3> position, velocity, angular_velocity;
+    std::vector<Real> radius, mass, particle_mu;
+    std::vector<std::int32_t> contact_class;
+    std::vector<dem::LinearContact::Params> contact_table;  // classes x classes
+    std::int32_t classes = 1;
+    // The half neighbour list with its springs, and the bonds of listed pairs.
+    std::vector<std::int32_t> offsets, partners, entry_bond;
+    std::vector<Vec3> shear, rolling;
+    std::vector<dem::Bond> bonds;
+    std::vector<dem::ParallelBond::Params> bond_params;
+    // Walls: planes, and one mesh with candidate triangles per particle.
+    std::vector<dem::PlaneView> planes;
+    std::vector<Vec3> vertices;
+    std::vector<std::array<int, 3>> triangles, triangle_edges;
+    int mesh_class = 0;
+    std::vector<std::int32_t> cand_offsets, candidates;
+    int slots = 8;
+    std::vector<std::int64_t> slot_key;  // particles x slots, -1 = free
+    std::vector<Vec3> slot_shear, slot_rolling;
+    std::vector<Real> slot_overlap;
+    std::vector<std::uint8_t> slot_count;
+    Real dt = 1e-5, time = 0;
+    int dimension = 3;
+    bool rolling_enabled = false;
+    // Out:
+    std::vector<Vec3> force, torque;
+    std::vector<dem::WallLoad> wall_loads;  // planes, then the mesh
+    Real damping_work = 0, friction_work = 0;
+    int breaks = 0, queued = 0, parked = 0;
+};
+void contact_passes_on_host(ContactPassArrays& a);
+bool contact_passes_on_device(ContactPassArrays& a);
 
 /// The device policy's for_each, reduce, exclusive_scan and sort_by_key (backend/device.cuh) on
 /// known inputs, against the host policies: `ran` is false without a device.

@@ -89,6 +89,24 @@ std::vector<T> to_host(const T* d, std::size_t n) {
     return v;
 }
 
+/// upload: `v` in device memory, `ok` false if it could not be (an empty `v` gives nullptr and
+/// stays ok); download: back into `v` while `ok`, then the device copy is freed either way.
+template <class T>
+T* upload(const std::vector<T>& v, bool& ok) {
+    T* d = to_device(v);
+    ok = ok && (v.empty() || d);
+    return d;
+}
+template <class T>
+void download(T* d, std::vector<T>& v, bool& ok) {
+    if (ok && !v.empty()) {
+        auto back = to_host(d, v.size());
+        ok = back.size() == v.size();
+        if (ok) v.swap(back);
+    }
+    cudaFree(d);
+}
+
 /// out[k] = f(in[k]) for every element, on the device: copies `in` over, runs f one thread an
 /// element, copies the results back. For checking device code against the host's on known
 /// inputs. False, and `out` empty, on any CUDA error (or no device).

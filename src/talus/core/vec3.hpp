@@ -41,7 +41,7 @@ TALUS_HD inline Real dot(const Vec3& a, const Vec3& b) { return a.x * b.x + a.y 
 TALUS_HD inline Vec3 cross(const Vec3& a, const Vec3& b) { return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x}; }
 TALUS_HD inline Real norm2(const Vec3& a) { return dot(a, a); }
 TALUS_HD inline Real norm(const Vec3& a) { return std::sqrt(dot(a, a)); }
-inline Vec3 normalized(const Vec3& a) {
+TALUS_HD inline Vec3 normalized(const Vec3& a) {
     const Real n = norm(a);
     return n > 0 ? a / n : Vec3{};
 }

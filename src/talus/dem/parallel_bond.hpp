@@ -6,6 +6,7 @@
 // stiffnesses per unit area, and breaks for good when the largest tensile or shear stress on
 // its section reaches the strength.
 #include <cmath>
+#include <cstdint>
 #include <numbers>
 
 #include "talus/core/hd.hpp"
@@ -104,6 +105,16 @@ struct ParallelBond {
         }
         return e;
     }
+};
+
+/// A parallel bond between particles i and j (current indices; the solver renumbers them when
+/// it reorders its arrays). Broken bonds stay in the list, with how and when they broke.
+struct Bond {
+    std::int32_t i = 0, j = 0;
+    std::int32_t params = 0;  // index into Solver::bond_params
+    ParallelBond::State state;
+    std::int32_t broken = 0;  // ParallelBond::Break
+    Real broken_at = 0;       // simulated time [s]
 };
 
 }  // namespace talus::dem

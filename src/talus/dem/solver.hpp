@@ -10,8 +10,10 @@
 
 #include "talus/dem/integrator.hpp"
 #include "talus/dem/linear_contact.hpp"
+#include "talus/dem/pair_pass.hpp"
 #include "talus/dem/parallel_bond.hpp"
 #include "talus/dem/particles.hpp"
+#include "talus/dem/wall_pass.hpp"
 #include "talus/dem/walls.hpp"
 #include "talus/friction/law.hpp"
 #include "talus/geometry/cell_list.hpp"
@@ -31,16 +33,6 @@ struct Settings {
 struct Energy {
     Real kinetic = 0, potential = 0, elastic = 0, friction_dissipated = 0, damping_dissipated = 0;
     Real total() const { return kinetic + potential + elastic + friction_dissipated + damping_dissipated; }
-};
-
-/// A parallel bond between particles i and j (current indices; the solver renumbers them when
-/// it reorders its arrays). Broken bonds stay in the list, with how and when they broke.
-struct Bond {
-    std::int32_t i = 0, j = 0;
-    std::int32_t params = 0;  // index into Solver::bond_params
-    ParallelBond::State state;
-    std::int32_t broken = 0;  // ParallelBond::Break
-    Real broken_at = 0;       // simulated time [s]
 };
 
 /// A bond that broke, where and when: the crack events that analysis/cracks.hpp clusters into
@@ -166,19 +158,9 @@ private:
     void pair_forces(int thread, std::int32_t lo, std::int32_t hi, bool advance_bonds, Real& damping_work, Real& friction_work);
     void wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& damping_work, Real& friction_work);
     void update_walls();
+    void refresh_wall_views();  // m_plane_views and m_mesh_views from the walls (whose active flags change in time)
     void update_thread_reach();
     void bond_forces(bool advance);  // bonds whose pair is not in the neighbour list (serial, in bond order)
-    /// One bond's update and forces; pair quantities from the caller. n: unit vector i -> j.
-    /// Returns the forces and torques on i and j to add, and the break (if any).
-    struct BondLoad {
-        Vec3 fi, ti, tj;  // force on i (-fi on j), torques
-        int broke = 0;
-    };
-    struct Kinematics {
-        Vec3 vi, wi, vj, wj;
-        Real ri, rj;
-    };
-    BondLoad bond_load(Bond& b, const Kinematics& k, const Vec3& n, Real dist, bool advance) const;
     void anchor_forces();
     void map_bond_contacts();  // m_entry_bond and m_unlisted_bonds from the bonds and the neighbour list
     /// The contact class of the wall in wall-contact slot `slot`.
@@ -215,28 +197,10 @@ private:
     void record_break(std::vector<BondBreak>& to, const Bond& b, const Vec3& where, int mode) const;
     // Friction laws (prepare() derives these from friction_models and friction_model_of_pair).
     std::vector<std::int32_t> m_particle_model_of_class;  // per class: its particle-mode model, or -1
-    struct PairLaw {                                      // what the contact passes need of a class pair's law, in one load
-        Real rest_mu = 0;                                 // the law at d = V = sigma = 0
-        std::int32_t model = -1;                          // in friction_models, or -1: the pair's constant friction
-        bool contact = false;                             // contact mode
-    };
-    std::vector<PairLaw> m_pair_law;  // per class pair, as contact_table; empty when no pair has a law
-    bool m_contact_laws = false;      // some pair uses a contact-mode law: m_contact_law and the wall slips are kept
-    bool m_particle_laws = false;     // some model is particle-mode: normal force sums are kept
-    // Contact-mode laws: each contact uses the mu of its slip, rate and stress at the previous
-    // pass (a one-step lag, as particle mode has; a new contact the law at rest), so that the
-    // law is evaluated in vectorized batches after the contacts, not one contact at a time
-    // inside them, where it cost as much as the contact itself. The state shares a record with
-    // the contact's shear spring, which the pass reads anyway, in entry order: in a separate
-    // array, read only for touching entries, its load missed the cache (2 % of a step).
-    struct ContactLaw {                                    // per list entry
-        Vec3 shear{};                                      // the tangential history spring [m], as m_shear
-        Real slip = 0;                                     // accumulated slip [m]
-        Real mu = std::numeric_limits<Real>::quiet_NaN();  // the law after pass `pass` (NaN: the law changed since)
-        std::uint64_t pass = ~std::uint64_t{0};            // the last force pass in which it touched (~0: none)
-    };
-    // Entries that do not touch are never visited (reading them cost 7 % of a step): `pass` says
-    // whether a touching contact goes on from the previous pass or starts anew.
+    std::vector<PairLaw> m_pair_law;                      // per class pair, as contact_table; empty when no pair has a law
+    bool m_contact_laws = false;                          // some pair uses a contact-mode law: m_contact_law and the wall slips are kept
+    bool m_particle_laws = false;                         // some model is particle-mode: normal force sums are kept
+    // Contact-mode laws (pair_pass.hpp, ContactLaw): per list entry, with the shear spring.
     std::vector<ContactLaw> m_contact_law, m_old_contact_law;
     std::uint64_t m_force_pass = 0;  // force passes so far
     struct LawBatch {
@@ -250,7 +214,7 @@ private:
     std::vector<LawBatch> m_thread_law_batch;  // per thread: [2t] pair contacts, [2t + 1] wall contacts
     /// Queues a contact (its entry in the contact-law arrays) with its slip so far, its normal
     /// force and the smaller radius of its two bodies.
-    void queue_law(LawBatch& batch, std::size_t entry, std::int32_t model, Real slip, const Vec3& vt, Real normal_force, Real r_min);
+    static void queue_law(LawBatch& batch, std::size_t entry, std::int32_t model, Real slip, const Vec3& vt, Real normal_force, Real r_min);
     /// Advances the queued contacts' slip and evaluates their laws (batch.slip, batch.mu).
     void evaluate_law_batch(LawBatch& batch) const;
     std::vector<Real> m_normal_sum;                  // per particle: the sum of its contacts' normal forces this pass [N]
@@ -260,13 +224,8 @@ private:
     // feature kind, feature index); m_wall_count[i] slots are in use. A particle that touches
     // more features than there are slots keeps them all: the pass parks the extra contacts in
     // m_thread_wall_overflow and grow_wall_slots() widens every particle's slots after it.
-    static constexpr int initial_wall_slots = 8, max_wall_slots = 255;  // m_wall_count is 8-bit
+    static constexpr int initial_wall_slots = 8;  // up to max_wall_slots (wall_pass.hpp)
     int m_wall_slots = initial_wall_slots;
-    struct WallSlot {  // one wall contact's history, as the slot arrays hold it
-        std::int64_t key = -1;
-        Vec3 shear, rolling;
-        Real overlap = 0, slip = 0, mu = std::numeric_limits<Real>::quiet_NaN();
-    };
     struct WallOverflow {
         std::int32_t particle = 0, slot = 0;  // slot >= m_wall_slots
         WallSlot contact;
@@ -278,6 +237,8 @@ private:
     std::vector<Vec3> m_wall_shear, m_wall_rolling;
     std::vector<Real> m_wall_overlap, m_wall_slip, m_wall_mu;
     std::vector<std::int32_t> m_mesh_cand_offsets, m_mesh_candidates;  // (wall << 24 | triangle)
+    std::vector<PlaneView> m_plane_views;                              // the walls as the wall pass sees them, refreshed every pass
+    std::vector<MeshView> m_mesh_views;
 
     // Threads: static partition of particles balanced on list entries; buffers for forces on j
     // particles owned by later threads (deterministic reduction, no atomics).

@@ -194,7 +194,7 @@ void visit_state(Solver& s, V& v, std::vector<std::int32_t>& thread_begin, std::
     list(v, p.friction);
     list(v, p.normal_stress);
     v.value(s.m_force_pass);
-    v.list(s.m_contact_law, [](V& vv, Solver::ContactLaw& c) {
+    v.list(s.m_contact_law, [](V& vv, ContactLaw& c) {
         vv.value(c.shear);
         vv.value(c.slip);
         vv.value(c.mu);

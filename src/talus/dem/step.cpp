@@ -21,6 +21,7 @@ void Solver::compute_forces(bool kick) {
     m_thread_plane_loads.assign(nt, std::vector<WallLoad>(planes.size()));
     m_thread_mesh_loads.assign(nt, std::vector<WallLoad>(meshes.size()));
     std::vector<Real> dwork(nt * 8, 0), fwork(nt * 8, 0);  // padded against false sharing
+    refresh_wall_views();
     const Vec3 g = settings.gravity;
     const Real dt = settings.dt;
     const bool planar = settings.dimension == 2;
@@ -136,8 +137,9 @@ void Solver::bond_forces(bool advance) {
         const Vec3 d = p.position[j] - p.position[i];
         const Real dist = norm(d);
         if (dist <= 0) continue;
-        const Kinematics kin{p.velocity[i], p.angular_velocity[i], p.velocity[j], p.angular_velocity[j], p.radius[i], p.radius[j]};
-        const BondLoad bl = bond_load(b, kin, (1 / dist) * d, dist, advance);
+        const BondKinematics kin{p.velocity[i], p.angular_velocity[i], p.velocity[j], p.angular_velocity[j], p.radius[i], p.radius[j]};
+        const BondLoad bl = bond_load(bond_params[static_cast<std::size_t>(b.params)], b, kin, (1 / dist) * d, dist, advance, settings.dt, m_time,
+                                      settings.dimension);
         if (bl.broke) {
             record_break(m_bond_breaks, b, p.position[i] + (p.radius[i] + 0.5 * (dist - p.radius[i] - p.radius[j])) / dist * d, bl.broke);
             continue;

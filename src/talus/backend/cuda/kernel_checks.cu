@@ -79,24 +79,10 @@ struct FinishWork {  // FinishForces' work stored particle by particle
     }
 };
 
-/// upload: `v` in device memory (ok false if it could not be); download: back into `v`, then freed.
-template <class T>
-T* upload(const std::vector<T>& v, bool& ok) {
-    T* d = backend::to_device(v);
-    ok = ok && (v.empty() || d);
-    return d;
-}
-template <class T>
-void download(T* d, std::vector<T>& v, bool& ok) {
-    if (ok && !v.empty()) {
-        auto back = backend::to_host(d, v.size());
-        ok = back.size() == v.size();
-        if (ok) v.swap(back);
-    }
-    cudaFree(d);
-}
-
 }  // namespace
+
+using backend::download;
+using backend::upload;
 
 void integrate_on_host(IntegratorArrays& a) {
     const std::size_t n = a.position.size();
