@@ -80,9 +80,7 @@ CrackReport find_cracks(const std::vector<dem::BondBreak>& all, const CrackOptio
             lo[a] = std::min(lo[a], b->position[a]);
             hi[a] = std::max(hi[a], b->position[a]);
         }
-    // Cells a little wider than h: two breaks exactly h apart (on a lattice) may otherwise fall
-    // two cells apart by rounding and never be compared.
-    geometry::CellList grid(geometry::grid_for_points(lo, hi, h * (1 + 1e-6), n));
+    geometry::CellList grid(geometry::grid_for_points(lo, hi, h, n));
     grid.file_points(n, [&](std::size_t e) { return events[e]->position; });
     for (std::size_t e = 0; e < n; ++e) {
         const Vec3& x = events[e]->position;

@@ -244,6 +244,7 @@ void Solver::rebuild() {
     m_thread_trouble.assign(static_cast<std::size_t>(threads), Trouble{});
     m_thread_breaks.assign(static_cast<std::size_t>(threads), {});
     m_thread_wall_overflow.assign(static_cast<std::size_t>(threads), {});
+    m_thread_wall_scratch.resize(static_cast<std::size_t>(threads));
     m_thread_law_batch.resize(2 * static_cast<std::size_t>(threads));  // per thread: pairs, walls
     for (int t = 0; t < threads; ++t) {
         if (threads > 1) {

@@ -1,11 +1,9 @@
 // The particle-particle pass (pair_pass.hpp) over one thread's rows, and the contact-mode friction laws' batches.
 #include "talus/dem/solver.hpp"
 
-#include <algorithm>
 #include <cmath>
-#include <limits>
 
-#include "talus/backend/backend.hpp"
+#include "talus/backend/backend.hpp"  // TALUS_SIMD
 #include "talus/dem/pair_pass.hpp"
 #include "talus/dem/solver_internal.hpp"
 
@@ -88,31 +86,11 @@ void Solver::pair_forces(int thread, std::int32_t lo, std::int32_t hi, bool adva
             if (overlap > worst.overlap) worst = {overlap, i, j};
         }
     };
-    const PairPass<HostPairOut> pass{PairArrays{particles.position.data(),
-                                                particles.velocity.data(),
-                                                particles.angular_velocity.data(),
-                                                particles.radius.data(),
-                                                particles.mass.data(),
-                                                particles.contact_class.data(),
-                                                m_offsets.data(),
-                                                m_partners.data(),
-                                                m_shear.data(),
-                                                m_contact_laws ? m_contact_law.data() : nullptr,
-                                                m_rolling.data(),
-                                                contact_table.data(),
-                                                class_count(),
-                                                m_entry_bond.empty() ? nullptr : m_entry_bond.data(),
-                                                bonds.data(),
-                                                bond_params.data(),
-                                                m_pair_law.empty() ? nullptr : m_pair_law.data(),
-                                                particles.friction.data(),
-                                                settings.dt,
-                                                m_time,
-                                                settings.dimension,
-                                                m_force_pass,
-                                                m_rolling_enabled,
-                                                advance_bonds,
-                                                m_particle_laws}};
+    const PairPass<HostPairOut> pass{PairArrays{contact_bodies(), m_offsets.data(), m_partners.data(), m_shear.data(),
+                                                m_contact_laws ? m_contact_law.data() : nullptr, m_rolling.data(), contact_table.data(),
+                                                class_count(), m_entry_bond.empty() ? nullptr : m_entry_bond.data(), bonds.data(), bond_params.data(),
+                                                m_pair_law.empty() ? nullptr : m_pair_law.data(), settings.dt, m_time, settings.dimension,
+                                                m_force_pass, m_rolling_enabled, advance_bonds, m_particle_laws}};
     const auto t = static_cast<std::size_t>(thread);
     HostPairOut out{*this,
                     particles.force.data(),

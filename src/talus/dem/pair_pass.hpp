@@ -86,15 +86,21 @@ TALUS_HD TALUS_INLINE BondLoad bond_load(const ParallelBond::Params& bp, Bond& b
     return out;
 }
 
-/// What the pair pass reads and writes: the particles, the half neighbour list (CSR over
-/// particle indices, partners j > i) with its per-entry history, and the pair tables.
-struct PairArrays {
+/// The particles as both contact passes read them.
+struct ContactBodies {
     const Vec3* position;
     const Vec3* velocity;
     const Vec3* angular_velocity;
     const Real* radius;
     const Real* mass;
     const std::int32_t* contact_class;
+    const Real* particle_mu;  // per particle: its particle-mode law's mu
+};
+
+/// What the pair pass reads and writes: the particles, the half neighbour list (CSR over
+/// particle indices, partners j > i) with its per-entry history, and the pair tables.
+struct PairArrays {
+    ContactBodies body;
     const std::int32_t* offsets;                 // row i is entries offsets[i] .. offsets[i + 1] - 1
     const std::int32_t* partners;                // j of each entry
     Vec3* shear;                                 // per entry: the tangential spring [m] (when contact_law is null)
@@ -106,7 +112,6 @@ struct PairArrays {
     Bond* bonds;
     const ParallelBond::Params* bond_params;
     const PairLaw* pair_law;  // per class pair, as contact_table; null when no pair uses a law
-    const Real* particle_mu;  // per particle: its particle-mode law's mu
     Real dt, time;
     int dimension;
     std::uint64_t pass;  // this force pass's number (contact-mode laws: does a contact go on?)
@@ -118,9 +123,9 @@ struct PairPass {
     PairArrays a;
 
     TALUS_HD TALUS_INLINE void operator()(std::int32_t i, Out& out) const {
-        const Vec3 xi = a.position[i], vi = a.velocity[i], wi = a.angular_velocity[i];
-        const Real ri = a.radius[i], mi = a.mass[i];
-        const std::int32_t row = a.contact_class[i] * a.classes;  // of i's class pairs in the tables
+        const Vec3 xi = a.body.position[i], vi = a.body.velocity[i], wi = a.body.angular_velocity[i];
+        const Real ri = a.body.radius[i], mi = a.body.mass[i];
+        const std::int32_t row = a.body.contact_class[i] * a.classes;  // of i's class pairs in the tables
         // Entry k's shear spring. One expression for both layouts, not one instantiation each:
         // the compiler may fuse multiply-adds differently in two copies, and a constant law must
         // give the constant-friction result bit for bit.
@@ -131,9 +136,9 @@ struct PairPass {
         Real ni = 0;  // sum of normal forces on i (particle-mode laws)
         for (std::int32_t k = a.offsets[i]; k < a.offsets[i + 1]; ++k) {
             const std::int32_t j = a.partners[k];
-            const Vec3 d = xi - a.position[j];
+            const Vec3 d = xi - a.body.position[j];
             const Real rsq = norm2(d);
-            const Real rj = a.radius[j];
+            const Real rj = a.body.radius[j];
             const Real radsum = ri + rj;
             const std::int32_t b = a.entry_bond ? a.entry_bond[k] : -1;
             const bool bonded = b >= 0 && !a.bonds[b].broken;
@@ -148,11 +153,11 @@ struct PairPass {
             Vec3 fj{}, tj{};  // on j
             Real nj = 0;
             if (touching) {
-                const Vec3 vr = vi - a.velocity[j];
+                const Vec3 vr = vi - a.body.velocity[j];
                 const Real vn = dot(vr, nrm);
-                const Vec3 vt = vr - vn * nrm - cross(ri * wi + rj * a.angular_velocity[j], nrm);
+                const Vec3 vt = vr - vn * nrm - cross(ri * wi + rj * a.body.angular_velocity[j], nrm);
                 const Real overlap = radsum - r;
-                const std::int32_t pair = row + a.contact_class[j];
+                const std::int32_t pair = row + a.body.contact_class[j];
                 const LinearContact::Params& p = a.contact_table[pair];
                 Real mu = p.friction;
                 const Real joint_mu = b >= 0 ? a.bond_params[a.bonds[b].params].contact_friction : -1;
@@ -166,11 +171,11 @@ struct PairPass {
                         mu = goes_on && c.mu == c.mu ? c.mu : law.rest_mu;
                         out.queue_law(k, law.model, goes_on ? c.slip : 0, vt, p.normal_stiffness * overlap, ri < rj ? ri : rj);
                     } else {
-                        const Real mu_i = a.particle_mu[i], mu_j = a.particle_mu[j];
+                        const Real mu_i = a.body.particle_mu[i], mu_j = a.body.particle_mu[j];
                         mu = mu_j < mu_i ? mu_j : mu_i;
                     }
                 }
-                const Real mj = a.mass[j];
+                const Real mj = a.body.mass[j];
                 const Real m_eff = mi * mj / (mi + mj);
                 // Blow-up guard: an overlap beyond the smaller radius means the step is unstable.
                 // (Pairs without stiffness, e.g. the two halves of a shear box, may pass through.)
@@ -184,7 +189,7 @@ struct PairPass {
                 if (a.rolling_enabled && p.rolling_friction > 0) {
                     Vec3& mr = a.rolling[k];
                     out.friction_work += RollingResistance::evaluate(p.rolling_friction, p.normal_stiffness, ri * rj / radsum, res.normal_force, nrm,
-                                                                     wi - a.angular_velocity[j], mr, a.dt);
+                                                                     wi - a.body.angular_velocity[j], mr, a.dt);
                     ti_c += mr;
                     tj_c -= mr;
                 }
@@ -199,8 +204,9 @@ struct PairPass {
             }
             if (bonded) {
                 Bond& bond = a.bonds[b];
-                const BondLoad bl = bond_load(a.bond_params[bond.params], bond, BondKinematics{vi, wi, a.velocity[j], a.angular_velocity[j], ri, rj},
-                                              -nrm, r, a.advance_bonds, a.dt, a.time, a.dimension);
+                const BondLoad bl =
+                    bond_load(a.bond_params[bond.params], bond, BondKinematics{vi, wi, a.body.velocity[j], a.body.angular_velocity[j], ri, rj}, -nrm,
+                              r, a.advance_bonds, a.dt, a.time, a.dimension);
                 if (bl.broke) out.bond_broke(bond, xi - (ri + 0.5 * (r - radsum)) * nrm, bl.broke);  // rare
                 fi += bl.fi;
                 ti += bl.ti;

@@ -155,6 +155,10 @@ private:
     void place_shear_springs();
     void rebuild();
     void compute_forces(bool kick);  // kick: also apply the second half kick
+    ContactBodies contact_bodies() const {
+        return {particles.position.data(), particles.velocity.data(),      particles.angular_velocity.data(), particles.radius.data(),
+                particles.mass.data(),     particles.contact_class.data(), particles.friction.data()};
+    }
     void pair_forces(int thread, std::int32_t lo, std::int32_t hi, bool advance_bonds, Real& damping_work, Real& friction_work);
     void wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& damping_work, Real& friction_work);
     void update_walls();
@@ -231,7 +235,8 @@ private:
         WallSlot contact;
     };
     std::vector<std::vector<WallOverflow>> m_thread_wall_overflow;
-    void grow_wall_slots();  // after a pass that overflowed: wider slots, the parked contacts in them
+    std::vector<WallScratch> m_thread_wall_scratch;  // per thread: a particle's new wall contacts (53 KB, made once)
+    void grow_wall_slots();                          // after a pass that overflowed: wider slots, the parked contacts in them
     std::vector<std::uint8_t> m_wall_count;
     std::vector<std::int64_t> m_wall_key;
     std::vector<Vec3> m_wall_shear, m_wall_rolling;

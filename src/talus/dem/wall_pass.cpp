@@ -2,25 +2,17 @@
 #include "talus/dem/solver.hpp"
 
 #include <algorithm>
-#include <cmath>
 #include <limits>
 
 #include "talus/core/error.hpp"
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 #include "talus/dem/solver_internal.hpp"
-#include "talus/geometry/triangle.hpp"
 
 namespace talus::dem {
 
 void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& damping_work, Real& friction_work) {
-    WallArrays arrays{particles.position.data(),
-                      particles.velocity.data(),
-                      particles.angular_velocity.data(),
-                      particles.radius.data(),
-                      particles.mass.data(),
-                      particles.contact_class.data(),
-                      particles.friction.data(),
+    WallArrays arrays{contact_bodies(),
                       particles.force.data(),
                       particles.torque.data(),
                       m_particle_laws ? m_normal_sum.data() : nullptr,
@@ -100,7 +92,7 @@ void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& dam
                     damping_work,
                     friction_work};
     const WallPass<HostWallOut> pass{arrays};
-    WallScratch scratch;
+    WallScratch& scratch = m_thread_wall_scratch[t];
     const auto slots = static_cast<std::size_t>(m_wall_slots);
     for (std::int32_t i = lo; i < hi; ++i) {
         pass(i, out, scratch);

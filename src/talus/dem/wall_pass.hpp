@@ -53,13 +53,7 @@ constexpr int max_wall_touches = 2 * max_wall_slots;  // mesh features a particl
 constexpr int fast_planes = 16;                       // the first planes, as plain arrays of their active members
 
 struct WallArrays {
-    const Vec3* position;
-    const Vec3* velocity;
-    const Vec3* angular_velocity;
-    const Real* radius;
-    const Real* mass;
-    const std::int32_t* contact_class;
-    const Real* particle_mu;  // per particle: its particle-mode law's mu
+    ContactBodies body;
     Vec3* force;
     Vec3* torque;
     Real* normal_sum;  // per particle: sum of normal forces (particle-mode laws), else null
@@ -104,7 +98,7 @@ inline void set_fast_planes(WallArrays& a) {
     }
 }
 
-/// A particle's new contacts while the pass sorts them out: declared once by the caller, not per
+/// A particle's new contacts while the pass sorts them out: the caller's, made once, not per
 /// particle (zero-filling it per particle cost more than the contacts).
 struct WallScratch {
     struct Touch {  // a touching mesh feature
@@ -128,12 +122,12 @@ struct WallPass {
     TALUS_HD TALUS_INLINE void operator()(std::int32_t ii, Out& out, WallScratch& s) const {
         const WallArrays& w = a;
         const auto i = static_cast<std::size_t>(ii);
-        const Vec3 xi = w.position[i];
-        const Real ri = w.radius[i];
+        const Vec3 xi = w.body.position[i];
+        const Real ri = w.body.radius[i];
         const std::size_t base = i * static_cast<std::size_t>(w.slots);
         const int old_count = w.slot_count[i];
         int nn = 0;
-        const int ci = w.contact_class[i];
+        const int ci = w.body.contact_class[i];
         // One contact with a body of infinite mass at rest: history looked up by key.
         auto wall_contact = [&](std::int64_t key, int wall, int wall_class, Real overlap, const Vec3& nrm) {
             if (nn >= max_wall_slots) {  // more than a particle can hold: the host stops the run
@@ -153,7 +147,7 @@ struct WallPass {
                     }
                     break;
                 }
-            const Vec3 vi = w.velocity[i], wi = w.angular_velocity[i];
+            const Vec3 vi = w.body.velocity[i], wi = w.body.angular_velocity[i];
             const Real vn = dot(vi, nrm);
             const Vec3 vt = vi - vn * nrm - cross(ri * wi, nrm);
             const auto pair = static_cast<std::size_t>(ci * w.classes + wall_class);
@@ -166,10 +160,10 @@ struct WallPass {
                     // A parked contact's law waits for its slot: slip and mu stay as they were for this step.
                     if (in_slot) out.queue_law(base + static_cast<std::size_t>(nn), law.model, slip, vt, p.normal_stiffness * overlap, ri);
                 } else {
-                    mu = w.particle_mu[i];
+                    mu = w.body.particle_mu[i];
                 }
             }
-            const auto res = LinearContact::evaluate(p, mu, overlap, nrm, vn, vt, w.mass[i], shear, w.dt);
+            const auto res = LinearContact::evaluate(p, mu, overlap, nrm, vn, vt, w.body.mass[i], shear, w.dt);
             out.damping_work += res.damping_work;
             out.friction_work += res.friction_work;
             const Vec3 fc = res.normal_force * nrm + res.tangential_force;
@@ -241,8 +235,8 @@ struct WallPass {
         using geometry::Feature;
         const WallArrays& w = a;
         const auto i = static_cast<std::size_t>(ii);
-        const Vec3 xi = w.position[i];
-        const Real ri = w.radius[i];
+        const Vec3 xi = w.body.position[i];
+        const Real ri = w.body.radius[i];
         int nt = 0;
         for (std::int32_t c = w.mesh_cand_offsets[i]; c < w.mesh_cand_offsets[i + 1]; ++c) {
             const std::int32_t code = w.mesh_candidates[c];

@@ -52,10 +52,12 @@ private:
     int m_n[3] = {1, 1, 1};
 };
 
-/// A grid for searches among `count` points within `range` of each other: cells `range` wide,
-/// widened until there are at most 8 a point (or a million, so that small sets keep fine cells).
+/// A grid for searches among `count` points within `range` of each other, the range included:
+/// cells a little wider than `range` (two points exactly `range` apart, as touching spheres of a
+/// lattice, may otherwise fall two cells apart by rounding), widened until there are at most 8 a
+/// point (or a million, so that small sets keep fine cells).
 inline CellGrid grid_for_points(const Vec3& lo, const Vec3& hi, Real range, std::size_t count, int dimension = 3) {
-    return CellGrid(lo, hi, range, 8.0 * static_cast<double>(count) + 1e6, 1.25, dimension);
+    return CellGrid(lo, hi, range * (1 + 1e-6), 8.0 * static_cast<double>(count) + 1e6, 1.25, dimension);
 }
 
 /// Items filed by cell in compressed rows: cell c holds items()[starts()[c], starts()[c + 1]),

@@ -97,10 +97,7 @@ void install_bonds_and_anchors(BuiltSimulation& built, const Scenario& sc, bool 
             }
         }
         for (const auto& b : sc.bonds) gap = std::max(gap, b.gap);
-        // A pair exactly the range apart (touching spheres of a lattice, gap 0) may fall two
-        // cells apart by rounding: the cells are a little wider than the widest pair bonded
-        // (with the tolerance of the test below, 1e-9 of the radii).
-        geometry::CellList grid(geometry::grid_for_points(lo, hi, (2 * rmax + gap) * (1 + 1e-6), P.size(), 3));
+        geometry::CellList grid(geometry::grid_for_points(lo, hi, 2 * rmax + gap, P.size(), 3));
         grid.file_points(P.size(), [&](std::size_t i) { return P.position[i]; });
         std::vector<std::array<std::int32_t, 3>> pairs;  // i, j, bond set
         for (std::size_t i = 0; i < P.size(); ++i) {
