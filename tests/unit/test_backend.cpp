@@ -81,7 +81,11 @@ TEST(Backend, ExclusiveScanAndStableSortByKey) {
     EXPECT_EQ(in_place, (std::vector<int>{0, 3, 3, 5, 10}));
     std::vector<int> keys{3, 1, 3, 0, 1};
     std::vector<char> values{'a', 'b', 'c', 'd', 'e'};
-    backend::sort_by_key(backend::Host{2}, keys, values);
-    EXPECT_EQ(keys, (std::vector<int>{0, 1, 1, 3, 3}));
-    EXPECT_EQ(values, (std::vector<char>{'d', 'b', 'e', 'a', 'c'}));  // equal keys keep their order
+    for (const int key_count : {0, 4}) {  // a comparison sort, and a counting sort of keys in [0, 4)
+        std::vector<int> k = keys;
+        std::vector<char> v = values;
+        backend::sort_by_key(backend::Host{2}, k.data(), v.data(), k.size(), key_count);
+        EXPECT_EQ(k, (std::vector<int>{0, 1, 1, 3, 3}));
+        EXPECT_EQ(v, (std::vector<char>{'d', 'b', 'e', 'a', 'c'}));  // equal keys keep their order
+    }
 }

@@ -8,6 +8,7 @@
 #include <cstdint>
 
 #include "talus/backend/cuda.hpp"
+#include "talus/dem/contact_models.hpp"
 #include "talus/geometry/solid.hpp"
 
 using namespace talus;
@@ -264,6 +265,11 @@ TEST(CudaBackend, ContactPassesMatchHost) {
         p.normal_damping = 0.2;
         p.shear_damping = 0.1;
         p.rolling_friction = 0.05;
+        if (c % 4 == 1) {  // some pairs Hertz-Mindlin: the model's dispatch on the device too
+            p.model = *dem::contact_model_tag("hertz");
+            p.modulus = 2e7;
+            p.shear_modulus = 8e6;
+        }
         a.contact_table.push_back(p);
     }
     a.bond_params.push_back({});
@@ -348,6 +354,25 @@ TEST(CudaBackend, ContactPassesMatchHost) {
     EXPECT_GT(norm(host.wall_loads[0].force), 0);
     EXPECT_GT(norm(host.wall_loads[3].force), 0);
     EXPECT_EQ(norm(host.wall_loads[2].force), 0);
+}
+
+TEST(CudaBackend, NeighbourBuildMatchesHost) {
+    if (cuda::device_count() == 0) GTEST_SKIP() << "no CUDA device here; the kernels were compiled";
+    // 3000 spheres of three sizes in a slab: the device's list is the host's, entry for entry
+    // (the cell sort is stable on both, so rows come in the same order).
+    Cases rng;
+    cuda::NeighbourListArrays a;
+    for (int i = 0; i < 3000; ++i) {
+        a.position.push_back({rng.uniform(0, 2), rng.uniform(0, 1), rng.uniform(0, 0.3)});
+        a.radius.push_back(0.01 * (1 + i % 3));
+    }
+    a.skin = 0.005;
+    cuda::NeighbourListArrays host = a, device = a;
+    cuda::neighbour_list_on_host(host);
+    ASSERT_TRUE(cuda::neighbour_list_on_device(device));
+    EXPECT_GT(host.partners.size(), 3000u);
+    EXPECT_EQ(device.offsets, host.offsets);
+    EXPECT_EQ(device.partners, host.partners);
 }
 
 TEST(CudaBackend, PrimitivesMatchTheHost) {

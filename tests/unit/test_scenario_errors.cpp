@@ -317,3 +317,44 @@ remove_walls = ["flor"]
     EXPECT_NEAR(z, 1.0 - 0.5 * 9.81 * 0.3 * 0.3, 0.02);
     EXPECT_LT(z, 0.9);  // and the floor is gone
 }
+
+TEST(ScenarioErrors, ContactModelsTakeTheirOwnConstants) {
+    std::string hertz = base;
+    hertz.replace(hertz.find("normal_stiffness = 1e6"), 22, "contact_model = \"hertz\"\nyoungs_modulus = \"70 GPa\"\npoisson_ratio = 0.25");
+    EXPECT_EQ(errors_of(hertz), "");
+    // A linear key on a hertz material, a hertz key on a linear one, a missing modulus, a typo'd model.
+    std::string both = hertz;
+    both.replace(both.find("poisson_ratio = 0.25"), 20, "poisson_ratio = 0.25\nnormal_stiffness = 1e6");
+    EXPECT_NE(errors_of(both).find("material[0].normal_stiffness: is for the linear contact model"), std::string::npos) << errors_of(both);
+    std::string with_modulus = base;
+    with_modulus.replace(with_modulus.find("normal_stiffness = 1e6"), 22, "normal_stiffness = 1e6\nyoungs_modulus = \"70 GPa\"");
+    EXPECT_NE(errors_of(with_modulus).find("material[0].youngs_modulus: is for contact_model = \"hertz\""), std::string::npos)
+        << errors_of(with_modulus);
+    std::string missing = hertz;
+    missing.replace(missing.find("\npoisson_ratio = 0.25"), 21, "");
+    EXPECT_NE(errors_of(missing).find("material[0].poisson_ratio: missing"), std::string::npos) << errors_of(missing);
+    std::string typo = hertz;
+    typo.replace(typo.find("\"hertz\""), 7, "\"herz\"");
+    EXPECT_NE(errors_of(typo).find("material[0].contact_model"), std::string::npos) << errors_of(typo);
+    EXPECT_NE(errors_of(typo).find("hertz"), std::string::npos) << errors_of(typo);  // the choices, or a did-you-mean
+    std::string poisson = hertz;
+    poisson.replace(poisson.find("0.25"), 4, "0.7");
+    EXPECT_NE(errors_of(poisson).find("material[0].poisson_ratio"), std::string::npos) << errors_of(poisson);
+}
+
+TEST(ScenarioErrors, MaterialsThatTouchShareAContactModel) {
+    const std::string two = base + R"(
+[[material]]
+name = "glass"
+density = 2500
+contact_model = "hertz"
+youngs_modulus = "60 GPa"
+poisson_ratio = 0.23
+[[particle]]
+position = [0, 0, 2]
+radius = 0.1
+material = "glass"
+)";
+    const std::string e = errors_of(two);
+    EXPECT_NE(e.find("uses the linear contact model and \"glass\" the hertz one"), std::string::npos) << e;
+}

@@ -3,6 +3,8 @@
 // uses their names. These tests hold the three together.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <fstream>
 #include <regex>
 #include <set>
@@ -70,6 +72,10 @@ TEST(ScenarioKeys, EveryKeyHasAMeaningAndOneDeclaration) {
             EXPECT_FALSE(k.meaning.empty()) << t.path << "." << k.name;
             EXPECT_TRUE(names.insert(k.name).second) << t.path << "." << k.name << " is declared twice";
             if (k.type == KeyType::choice) { EXPECT_FALSE(k.choices.empty()) << t.path << "." << k.name; }
+            // A default text is one the key may take (the parser returns it for a missing key).
+            if (k.type == KeyType::choice && k.text_fallback) {
+                EXPECT_NE(std::find(k.choices.begin(), k.choices.end(), *k.text_fallback), k.choices.end()) << t.path << "." << k.name;
+            }
         }
     }
 }
@@ -89,6 +95,17 @@ TEST(ScenarioKeys, DeclaredDefaultsAreTheParsersDefaults) {
     EXPECT_EQ(sc.bodies[0].fill.porosity, fallback("fill", "porosity"));
     EXPECT_EQ(sc.bodies[0].fill.local_damping, fallback("fill", "local_damping"));
     EXPECT_EQ(sc.checkpoint.keep, fallback("checkpoint", "keep"));
+    // Texts: declared once, as the shown default, and read from there.
+    auto text = [](const char* table, const char* key) {
+        for (const auto& k : scenario::keys_of(table))
+            if (k.name == key && k.text_fallback) return *k.text_fallback;
+        ADD_FAILURE() << table << "." << key << " has no declared default text";
+        return std::string();
+    };
+    EXPECT_EQ(text("material", "contact_model"), "linear");
+    EXPECT_EQ(sc.materials[0].contact_model, 0);
+    EXPECT_EQ(sc.simulation.method, text("simulation", "method"));
+    EXPECT_EQ(sc.output.dir, text("output", "dir"));
 }
 
 TEST(ScenarioKeys, BoundsAndHintsComeFromTheDeclaration) {

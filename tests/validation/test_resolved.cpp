@@ -53,3 +53,31 @@ TEST(Resolved, TheYigongProfileRebuildsTheSameModel) {
     const auto dir = test::temp_dir("resolved_yigong");
     expect_round_trip(scenario::parse_scenario_file(fs::path(TALUS_SOURCE_DIR) / "examples" / "yigong_profile" / "scenario.toml"), dir, 200);
 }
+
+TEST(Resolved, AHertzModelRebuildsTheSameModel) {
+    // The hertz contact model's moduli and a restitution converted for its springs.
+    const auto dir = test::temp_dir("resolved_hertz");
+    const std::string text = R"(
+[simulation]
+duration = "1 s"
+[[material]]
+name = "glass"
+density = 2500
+contact_model = "hertz"
+youngs_modulus = "60 GPa"
+poisson_ratio = 0.23
+restitution = 0.7
+friction = 0.3
+[[wall]]
+kind = "plane"
+point = [0, 0, 0]
+normal = [0, 0, 1]
+material = "glass"
+[[body]]
+name = "heap"
+material = "glass"
+region = { kind = "box", min = [0, 0, 0.01], max = [0.2, 0.2, 0.2] }
+fill = { kind = "lattice", radius = 0.01 }
+)";
+    expect_round_trip(scenario::parse_scenario_text(text, "hertz.toml", dir), dir, 300);
+}

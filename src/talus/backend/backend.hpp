@@ -98,6 +98,14 @@ T reduce(const Host& exec, Index n, T init, Map&& map, Combine&& combine) {
     return out;
 }
 
+/// fold(acc, i) for every i in [0, n), serially in order, from acc: a reduction whose terms go
+/// straight into one accumulator, so that it is the serial loop's sum bit for bit.
+template <class T, class Index, class Fold>
+T accumulate(Serial, Index n, T acc, Fold&& fold) {
+    for (Index i = 0; i < n; ++i) fold(acc, i);
+    return acc;
+}
+
 /// out[i] = init + in[0] + ... + in[i-1] for i in [0, n), in index order (exact for integers,
 /// and the same bits for every policy). `out` may be `in`.
 template <class Policy, class T>
@@ -110,20 +118,38 @@ void exclusive_scan(const Policy&, const T* in, std::size_t n, T* out, T init) {
     }
 }
 
-/// Sorts keys ascending, and values with them; equal keys keep their order (stable).
+/// Sorts keys[0, n) ascending, and values with them; equal keys keep their order (stable).
+/// With key_count > 0 the keys are integers in [0, key_count) (cells, list entries): a counting
+/// sort, O(n + key_count), as the device's radix sort; otherwise a comparison sort.
 template <class Policy, class Key, class Value>
-void sort_by_key(const Policy&, std::vector<Key>& keys, std::vector<Value>& values) {
-    std::vector<std::size_t> order(keys.size());
-    std::iota(order.begin(), order.end(), std::size_t{0});
-    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return keys[a] < keys[b]; });
-    std::vector<Key> k(keys.size());
-    std::vector<Value> v(values.size());
-    for (std::size_t i = 0; i < order.size(); ++i) {
+void sort_by_key(const Policy&, Key* keys, Value* values, std::size_t n, Key key_count = 0) {
+    std::vector<std::size_t> order(n);  // order[k]: the element that goes to k
+    if (std::is_integral_v<Key> && key_count > 0) {
+        std::vector<std::size_t> start(static_cast<std::size_t>(key_count) + 1, 0);
+        for (std::size_t i = 0; i < n; ++i) ++start[static_cast<std::size_t>(keys[i]) + 1];
+        for (std::size_t c = 0; c + 1 < start.size(); ++c) start[c + 1] += start[c];
+        for (std::size_t i = 0; i < n; ++i) order[start[static_cast<std::size_t>(keys[i])]++] = i;
+    } else {
+        std::iota(order.begin(), order.end(), std::size_t{0});
+        std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return keys[a] < keys[b]; });
+    }
+    std::vector<Key> k(n);
+    std::vector<Value> v(n);
+    for (std::size_t i = 0; i < n; ++i) {
         k[i] = keys[order[i]];
         v[i] = values[order[i]];
     }
-    keys.swap(k);
-    values.swap(v);
+    std::copy(k.begin(), k.end(), keys);
+    std::copy(v.begin(), v.end(), values);
 }
+
+/// out[i] = in[order[i]]: a permutation's gather, as a kernel.
+template <class T>
+struct Gather {
+    const T* in;
+    const std::int32_t* order;
+    T* out;
+    TALUS_HD void operator()(std::size_t i) const { out[i] = in[order[i]]; }
+};
 
 }  // namespace talus::backend

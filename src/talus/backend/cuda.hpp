@@ -138,6 +138,19 @@ struct ContactPassArrays {
 void contact_passes_on_host(ContactPassArrays& a);
 bool contact_passes_on_device(ContactPassArrays& a);
 
+/// The neighbour build's kernels (dem/neighbour_pass.hpp) in Solver::rebuild's sequence: the
+/// extent, the cells, the cell list by a stable sort, the half list counted, scanned and
+/// filled; on the host with the Host policy, on the device with the Device policy. Integer
+/// results: equal, entry for entry.
+struct NeighbourListArrays {
+    std::vector<Vec3> position;
+    std::vector<Real> radius;
+    Real skin = 0;
+    std::vector<std::int32_t> offsets, partners;  // out
+};
+void neighbour_list_on_host(NeighbourListArrays& a);
+bool neighbour_list_on_device(NeighbourListArrays& a);
+
 /// The device policy's for_each, reduce, exclusive_scan and sort_by_key (backend/device.cuh) on
 /// known inputs, against the host policies: `ran` is false without a device.
 struct PrimitiveCheck {

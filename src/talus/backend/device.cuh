@@ -62,9 +62,10 @@ void exclusive_scan(const Device&, const T* in, std::size_t n, T* out, T init) {
     thrust::exclusive_scan(thrust::device, in, in + n, out, init);
 }
 
-/// Sorts device keys ascending, and values with them; equal keys keep their order.
+/// Sorts device keys ascending, and values with them; equal keys keep their order (key_count:
+/// as the host's, a bound Thrust does not need).
 template <class Key, class Value>
-void sort_by_key(const Device&, Key* keys, Value* values, std::size_t n) {
+void sort_by_key(const Device&, Key* keys, Value* values, std::size_t n, Key /*key_count*/ = 0) {
     thrust::stable_sort_by_key(thrust::device, keys, keys + n, values);
 }
 

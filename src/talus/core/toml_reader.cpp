@@ -112,6 +112,13 @@ std::optional<std::string> TableReader::choice(std::string_view key) {
     return choice(key, k.choices, k.required);
 }
 
+std::string TableReader::text(std::string_view key) {
+    const Key& k = declared(key);
+    if (!k.text_fallback) throw std::logic_error(fmt::format("key {} has no declared default text", key_path(key)));
+    const auto s = k.type == KeyType::choice ? choice(key) : string(key);
+    return s ? *s : *k.text_fallback;
+}
+
 std::optional<bool> TableReader::boolean(std::string_view key) { return boolean(key, declared(key).required); }
 
 std::optional<Vec3> TableReader::vec3(std::string_view key) {

@@ -60,6 +60,7 @@ struct Key {
     Bounds bounds;                                   // quantity, integer
     std::optional<double> fallback;                  // a number's default
     std::string shown_default;                       // the default as the reference shows it, where it is not `fallback`
+    std::optional<std::string> text_fallback;        // a string's or choice's default, where it is a fixed text
     std::vector<std::string> choices;                // choice
     std::string meaning;
     bool required = false;
@@ -100,6 +101,8 @@ public:
     std::optional<std::int64_t> integer(std::string_view key);
     std::optional<std::string> string(std::string_view key);
     std::optional<std::string> choice(std::string_view key);
+    /// A string or choice, or its declared default (text_fallback, which it must have).
+    std::string text(std::string_view key);
     std::optional<bool> boolean(std::string_view key);
     std::optional<Vec3> vec3(std::string_view key);
     std::optional<std::vector<std::string>> strings(std::string_view key);

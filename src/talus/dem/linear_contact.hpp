@@ -5,6 +5,7 @@
 #include <string_view>
 
 #include "talus/core/vec3.hpp"
+#include "talus/dem/contact_params.hpp"
 
 namespace talus::dem {
 
@@ -29,20 +30,9 @@ namespace talus::dem {
 struct LinearContact {
     static constexpr std::string_view name = "linear";
 
-    enum class NormalMode : std::uint8_t { full, no_tension };
-    enum class SlipRule : std::uint8_t { pfc, lammps };
-
-    struct Params {
-        Real normal_stiffness = 0;  // k_n [N/m]
-        Real shear_stiffness = 0;   // k_t [N/m]
-        Real friction = 0;          // mu [-]
-        Real normal_damping = 0;    // beta_n [-] or gamma_n [1/s] (damping_is_rate)
-        Real shear_damping = 0;     // beta_t [-] or gamma_t [1/s]
-        bool damping_is_rate = false;
-        NormalMode normal_mode = NormalMode::full;
-        SlipRule slip_rule = SlipRule::pfc;
-        Real rolling_friction = 0;  // mu_r [-]; 0 disables rolling resistance
-    };
+    using NormalMode = dem::NormalMode;
+    using SlipRule = dem::SlipRule;
+    using Params = ContactParams;
 
     struct Result {
         Real normal_force;      // F_n [N], along n (positive = repulsive)
@@ -52,25 +42,45 @@ struct LinearContact {
         bool sliding;
     };
 
+    /// The model's springs: constant.
+    TALUS_HD static Springs springs(const ContactParams& p, Real /*overlap*/, Real /*r_eff*/) {
+        return {p.normal_stiffness, p.normal_stiffness, p.shear_stiffness, 0.5};
+    }
+    /// The restitution of a normal impact with damping ratio beta (damping.hpp).
+    static Real restitution(Real beta, NormalMode mode);
+    /// The contact of two materials: the bodies' springs in series (seed 000 Eq. 1).
+    static void mix(const ElasticConstants& a, const ElasticConstants& b, ContactParams& p) {
+        p.normal_stiffness = a.normal_stiffness * b.normal_stiffness / (a.normal_stiffness + b.normal_stiffness);
+        p.shear_stiffness = a.shear_stiffness * b.shear_stiffness / (a.shear_stiffness + b.shear_stiffness);
+    }
+
     TALUS_HD static Real dashpot(Real damping, bool is_rate, Real m_eff, Real k) {
         return is_rate ? damping * m_eff : 2.0 * damping * std::sqrt(m_eff * k);
     }
 
-    /// One contact update. n points from body j to body i; v_n = (v_i - v_j).n;
-    /// v_t = tangential relative velocity at the contact point (i relative to j);
-    /// shear = history spring xi [m], updated in place.
+    /// One contact update with the linear springs of p. n points from body j to body i;
+    /// v_n = (v_i - v_j).n; v_t = tangential relative velocity at the contact point (i relative
+    /// to j); shear = history spring xi [m], updated in place.
     TALUS_HD TALUS_INLINE static Result evaluate(const Params& p, Real overlap, const Vec3& n, Real v_n, const Vec3& v_t, Real m_eff, Vec3& shear,
                                                  Real dt) {
-        return evaluate(p, p.friction, overlap, n, v_n, v_t, m_eff, shear, dt);
+        return evaluate(p, springs(p, overlap, 0), p.friction, overlap, n, v_n, v_t, m_eff, shear, dt);
     }
 
     /// The same update with the friction coefficient mu in place of p.friction (a joint's, or a
     /// friction law's).
     TALUS_HD TALUS_INLINE static Result evaluate(const Params& p, Real mu, Real overlap, const Vec3& n, Real v_n, const Vec3& v_t, Real m_eff,
                                                  Vec3& shear, Real dt) {
-        const Real c_n = dashpot(p.normal_damping, p.damping_is_rate, m_eff, p.normal_stiffness);
-        const Real c_t = dashpot(p.shear_damping, p.damping_is_rate, m_eff, p.shear_stiffness);
-        const Real f_spring = p.normal_stiffness * overlap;
+        return evaluate(p, springs(p, overlap, 0), mu, overlap, n, v_n, v_t, m_eff, shear, dt);
+    }
+
+    /// The update with any model's springs k at this overlap (contact_models.hpp): the spring
+    /// force is k.normal x overlap, the dashpots are fractions of critical for k.tangent and
+    /// k.shear, the history spring's stiffness is k.shear.
+    TALUS_HD TALUS_INLINE static Result evaluate(const Params& p, const Springs& k, Real mu, Real overlap, const Vec3& n, Real v_n, const Vec3& v_t,
+                                                 Real m_eff, Vec3& shear, Real dt) {
+        const Real c_n = dashpot(p.normal_damping, p.damping_is_rate, m_eff, k.tangent);
+        const Real c_t = dashpot(p.shear_damping, p.damping_is_rate, m_eff, k.shear);
+        const Real f_spring = k.normal * overlap;
         Real f_n = f_spring - c_n * v_n;
         if (p.normal_mode == NormalMode::no_tension && f_n < 0) f_n = 0;
         Real damping_work = -(f_n - f_spring) * v_n * dt;
@@ -84,7 +94,7 @@ struct LinearContact {
             const Real len2 = norm2(shear);
             if (len2 > 0) shear *= std::sqrt(shear_len2_before / len2);
         }
-        const Real k_t = p.shear_stiffness;
+        const Real k_t = k.shear;
         Vec3 f_t;
         bool sliding = false;
         Real friction_work = 0;
@@ -131,10 +141,11 @@ struct LinearContact {
         return {f_n, f_t, damping_work, friction_work, sliding};
     }
 
-    /// Elastic energy stored in a contact's springs [J].
-    TALUS_HD static Real elastic_energy(const Params& p, Real overlap, const Vec3& shear) {
-        return 0.5 * p.normal_stiffness * overlap * overlap + 0.5 * p.shear_stiffness * norm2(shear);
+    /// Elastic energy stored in a contact's springs [J], for any model's springs.
+    TALUS_HD static Real elastic_energy(const Springs& s, Real overlap, const Vec3& shear) {
+        return s.energy * s.normal * overlap * overlap + 0.5 * s.shear * norm2(shear);
     }
+    TALUS_HD static Real elastic_energy(const Params& p, Real overlap, const Vec3& shear) { return elastic_energy(springs(p, overlap, 0), overlap, shear); }
 };
 
 /// Rolling resistance, elastic-plastic spring (Ai et al. 2011, type C without viscous part).

@@ -86,11 +86,25 @@ void Solver::pair_forces(int thread, std::int32_t lo, std::int32_t hi, bool adva
             if (overlap > worst.overlap) worst = {overlap, i, j};
         }
     };
-    const PairPass<HostPairOut> pass{PairArrays{contact_bodies(), m_offsets.data(), m_partners.data(), m_shear.data(),
-                                                m_contact_laws ? m_contact_law.data() : nullptr, m_rolling.data(), contact_table.data(),
-                                                class_count(), m_entry_bond.empty() ? nullptr : m_entry_bond.data(), bonds.data(), bond_params.data(),
-                                                m_pair_law.empty() ? nullptr : m_pair_law.data(), settings.dt, m_time, settings.dimension,
-                                                m_force_pass, m_rolling_enabled, advance_bonds, m_particle_laws}};
+    const PairPass<HostPairOut> pass{PairArrays{.body = contact_bodies(),
+                                                .offsets = m_offsets.data(),
+                                                .partners = m_partners.data(),
+                                                .shear = m_shear.data(),
+                                                .contact_law = m_contact_laws ? m_contact_law.data() : nullptr,
+                                                .rolling = m_rolling.data(),
+                                                .contact_table = contact_table.data(),
+                                                .classes = class_count(),
+                                                .entry_bond = m_entry_bond.empty() ? nullptr : m_entry_bond.data(),
+                                                .bonds = bonds.data(),
+                                                .bond_params = bond_params.data(),
+                                                .pair_law = m_pair_law.empty() ? nullptr : m_pair_law.data(),
+                                                .dt = settings.dt,
+                                                .time = m_time,
+                                                .dimension = settings.dimension,
+                                                .pass = m_force_pass,
+                                                .rolling_enabled = m_rolling_enabled,
+                                                .advance_bonds = advance_bonds,
+                                                .normal_sums = m_particle_laws}};
     const auto t = static_cast<std::size_t>(thread);
     HostPairOut out{*this,
                     particles.force.data(),

@@ -20,6 +20,7 @@
 
 #include "talus/core/hd.hpp"
 #include "talus/core/vec3.hpp"
+#include "talus/dem/contact_models.hpp"
 #include "talus/dem/linear_contact.hpp"
 #include "talus/dem/parallel_bond.hpp"
 
@@ -106,7 +107,7 @@ struct PairArrays {
     Vec3* shear;                                 // per entry: the tangential spring [m] (when contact_law is null)
     ContactLaw* contact_law;                     // per entry while a contact-mode law is in use (the spring is in it), else null
     Vec3* rolling;                               // per entry: the rolling moment [N m] (with rolling resistance)
-    const LinearContact::Params* contact_table;  // per class pair, row-major
+    const ContactParams* contact_table;          // per class pair, row-major
     std::int32_t classes;                        // contact classes (the table's row length)
     const std::int32_t* entry_bond;              // per entry: the index of the pair's bond, or -1; null without bonds
     Bond* bonds;
@@ -158,7 +159,9 @@ struct PairPass {
                 const Vec3 vt = vr - vn * nrm - cross(ri * wi + rj * a.body.angular_velocity[j], nrm);
                 const Real overlap = radsum - r;
                 const std::int32_t pair = row + a.body.contact_class[j];
-                const LinearContact::Params& p = a.contact_table[pair];
+                const ContactParams& p = a.contact_table[pair];
+                const Real r_eff = ri * rj / radsum;
+                const Springs springs = contact_springs(p, overlap, r_eff);
                 Real mu = p.friction;
                 const Real joint_mu = b >= 0 ? a.bond_params[a.bonds[b].params].contact_friction : -1;
                 const PairLaw law = a.pair_law ? a.pair_law[pair] : PairLaw{};
@@ -169,7 +172,7 @@ struct PairPass {
                         const ContactLaw& c = contact_law[k];       // read before the batch overwrites it
                         const bool goes_on = c.pass + 1 == a.pass;  // it touched in the previous pass
                         mu = goes_on && c.mu == c.mu ? c.mu : law.rest_mu;
-                        out.queue_law(k, law.model, goes_on ? c.slip : 0, vt, p.normal_stiffness * overlap, ri < rj ? ri : rj);
+                        out.queue_law(k, law.model, goes_on ? c.slip : 0, vt, springs.normal * overlap, ri < rj ? ri : rj);
                     } else {
                         const Real mu_i = a.body.particle_mu[i], mu_j = a.body.particle_mu[j];
                         mu = mu_j < mu_i ? mu_j : mu_i;
@@ -179,8 +182,8 @@ struct PairPass {
                 const Real m_eff = mi * mj / (mi + mj);
                 // Blow-up guard: an overlap beyond the smaller radius means the step is unstable.
                 // (Pairs without stiffness, e.g. the two halves of a shear box, may pass through.)
-                if (overlap > (ri < rj ? ri : rj) && p.normal_stiffness > 0) out.excess_overlap(overlap, i, j);
-                const auto res = LinearContact::evaluate(p, mu, overlap, nrm, vn, vt, m_eff, spring(k), a.dt);
+                if (overlap > (ri < rj ? ri : rj) && springs.normal > 0) out.excess_overlap(overlap, i, j);
+                const auto res = LinearContact::evaluate(p, springs, mu, overlap, nrm, vn, vt, m_eff, spring(k), a.dt);
                 out.damping_work += res.damping_work;
                 out.friction_work += res.friction_work;
                 const Vec3 fc = res.normal_force * nrm + res.tangential_force;
@@ -188,7 +191,7 @@ struct PairPass {
                 Vec3 ti_c = -ri * tor, tj_c = -rj * tor;
                 if (a.rolling_enabled && p.rolling_friction > 0) {
                     Vec3& mr = a.rolling[k];
-                    out.friction_work += RollingResistance::evaluate(p.rolling_friction, p.normal_stiffness, ri * rj / radsum, res.normal_force, nrm,
+                    out.friction_work += RollingResistance::evaluate(p.rolling_friction, springs.tangent, r_eff, res.normal_force, nrm,
                                                                      wi - a.body.angular_velocity[j], mr, a.dt);
                     ti_c += mr;
                     tj_c -= mr;
@@ -216,6 +219,37 @@ struct PairPass {
             out.add(j, fj, tj, nj);
         }
         out.add(i, fi, ti, ni);
+    }
+};
+
+/// The bonds whose pair is not in the neighbour list (stretched beyond the skin): bond
+/// list[k]'s load, to Out::add(p, force, torque, 0), or Out::bond_broke. Run in list order.
+template <class Out>
+struct UnlistedBondPass {
+    ContactBodies body;
+    Bond* bonds;
+    const ParallelBond::Params* bond_params;
+    const std::int32_t* list;
+    Real dt, time;
+    int dimension;
+    bool advance;
+
+    TALUS_HD void operator()(std::size_t k, Out& out) const {
+        Bond& b = bonds[list[k]];
+        if (b.broken) return;
+        const std::int32_t i = b.i, j = b.j;
+        const Vec3 d = body.position[j] - body.position[i];
+        const Real dist = norm(d);
+        if (dist <= 0) return;
+        const Real ri = body.radius[i], rj = body.radius[j];
+        const BondKinematics kin{body.velocity[i], body.angular_velocity[i], body.velocity[j], body.angular_velocity[j], ri, rj};
+        const BondLoad bl = bond_load(bond_params[b.params], b, kin, (1 / dist) * d, dist, advance, dt, time, dimension);
+        if (bl.broke) {
+            out.bond_broke(b, body.position[i] + (ri + 0.5 * (dist - ri - rj)) / dist * d, bl.broke);
+            return;
+        }
+        out.add(i, bl.fi, bl.ti, 0);
+        out.add(j, -bl.fi, bl.tj, 0);
     }
 };
 

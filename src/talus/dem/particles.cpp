@@ -9,7 +9,7 @@ namespace {
 template <class T>
 void permute_one(std::vector<T>& v, const std::vector<std::int32_t>& order, std::vector<T>& scratch, int threads) {
     scratch.resize(v.size());
-    backend::for_each(backend::Host{threads}, order.size(), [&](std::size_t i) { scratch[i] = v[static_cast<std::size_t>(order[i])]; });
+    backend::for_each(backend::Host{threads}, order.size(), backend::Gather<T>{v.data(), order.data(), scratch.data()});
     v.swap(scratch);
 }
 

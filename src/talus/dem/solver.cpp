@@ -89,7 +89,7 @@ void Solver::prepare() {
             }
     }
     m_rolling_enabled =
-        std::any_of(contact_table.begin(), contact_table.end(), [](const LinearContact::Params& p) { return p.rolling_friction > 0; });
+        std::any_of(contact_table.begin(), contact_table.end(), [](const ContactParams& p) { return p.rolling_friction > 0; });
     Real rmax = 0;
     for (Real r : particles.radius) rmax = std::max(rmax, r);
     for (auto& m : meshes)
@@ -114,23 +114,39 @@ void Solver::place_shear_springs() {
 
 Real Solver::critical_time_step() const {
     const int nc = class_count();
+    // Per class, its stiffest pair: a linear pair's springs, a Hertz pair's moduli (its springs
+    // grow with the overlap: taken at HertzMindlinContact::reference_overlap of the radius).
     std::vector<Real> kn_max(static_cast<std::size_t>(nc), 0), kt_max(static_cast<std::size_t>(nc), 0);
+    std::vector<Real> modulus_max(static_cast<std::size_t>(nc), 0), shear_modulus_max(static_cast<std::size_t>(nc), 0);
     for (int a = 0; a < nc; ++a)
         for (int b = 0; b < nc; ++b) {
-            kn_max[static_cast<std::size_t>(a)] = std::max(kn_max[static_cast<std::size_t>(a)], contact_params(a, b).normal_stiffness);
-            kt_max[static_cast<std::size_t>(a)] = std::max(kt_max[static_cast<std::size_t>(a)], contact_params(a, b).shear_stiffness);
+            const ContactParams& p = contact_params(a, b);
+            const auto c = static_cast<std::size_t>(a);
+            kn_max[c] = std::max(kn_max[c], p.normal_stiffness);
+            kt_max[c] = std::max(kt_max[c], p.shear_stiffness);
+            modulus_max[c] = std::max(modulus_max[c], p.modulus);
+            shear_modulus_max[c] = std::max(shear_modulus_max[c], p.shear_modulus);
         }
+    // The stiffest a contact of particle i is, normal and shear (R* <= r, a wall's).
+    auto contact_radius = [&](std::size_t i) { return particles.radius[i] * std::sqrt(HertzMindlinContact::reference_overlap); };
+    auto normal_stiffness = [&](std::size_t i) {
+        const auto c = static_cast<std::size_t>(particles.contact_class[i]);
+        return std::max(kn_max[c], 2 * modulus_max[c] * contact_radius(i));
+    };
+    auto shear_stiffness = [&](std::size_t i) {
+        const auto c = static_cast<std::size_t>(particles.contact_class[i]);
+        return std::max(kt_max[c], 8 * shear_modulus_max[c] * contact_radius(i));
+    };
     Real dt = infinity;
     for (std::size_t i = 0; i < particles.size(); ++i) {
-        const auto c = static_cast<std::size_t>(particles.contact_class[i]);
         const Real m = particles.mass[i], r = particles.radius[i];
-        if (kn_max[c] > 0) dt = std::min(dt, std::sqrt(m / kn_max[c]));
-        if (kt_max[c] > 0) dt = std::min(dt, std::sqrt(particles.inertia[i] / (r * r * kt_max[c])));
+        const Real kn = normal_stiffness(i), kt = shear_stiffness(i);
+        if (kn > 0) dt = std::min(dt, std::sqrt(m / kn));
+        if (kt > 0) dt = std::min(dt, std::sqrt(particles.inertia[i] / (r * r * kt)));
     }
     for (const Anchor& a : anchors) {
         const auto q = static_cast<std::size_t>(a.i);
-        const auto c = static_cast<std::size_t>(particles.contact_class[q]);
-        dt = std::min(dt, std::sqrt(particles.mass[q] / (kn_max[c] + a.stiffness)));
+        dt = std::min(dt, std::sqrt(particles.mass[q] / (normal_stiffness(q) + a.stiffness)));
     }
     // Bonds act in parallel with the contact: their stiffness adds to the stiffest contact's.
     for (const Bond& b : bonds) {
@@ -138,12 +154,11 @@ Real Solver::critical_time_step() const {
         const ParallelBond::Params& bp = bond_params[static_cast<std::size_t>(b.params)];
         for (const std::int32_t k : {b.i, b.j}) {
             const auto q = static_cast<std::size_t>(k);
-            const auto c = static_cast<std::size_t>(particles.contact_class[q]);
             const auto sec = ParallelBond::section(bp, particles.radius[static_cast<std::size_t>(b.i)],
                                                    particles.radius[static_cast<std::size_t>(b.j)], settings.dimension);
             const Real r = particles.radius[q];
-            dt = std::min(dt, std::sqrt(particles.mass[q] / (kn_max[c] + sec.kn * sec.area)));
-            dt = std::min(dt, std::sqrt(particles.inertia[q] / (r * r * kt_max[c] + r * r * sec.ks * sec.area + sec.kn * sec.inertia)));
+            dt = std::min(dt, std::sqrt(particles.mass[q] / (normal_stiffness(q) + sec.kn * sec.area)));
+            dt = std::min(dt, std::sqrt(particles.inertia[q] / (r * r * shear_stiffness(q) + r * r * sec.ks * sec.area + sec.kn * sec.inertia)));
         }
     }
     return dt;
@@ -189,7 +204,7 @@ int Solver::add_contact_class(int like) {
     return static_cast<int>(n);
 }
 
-void Solver::set_contact_params(int a, int b, const LinearContact::Params& p) {
+void Solver::set_contact_params(int a, int b, const ContactParams& p) {
     const auto n = static_cast<std::size_t>(class_count());
     contact_table[static_cast<std::size_t>(a) * n + static_cast<std::size_t>(b)] = p;
     contact_table[static_cast<std::size_t>(b) * n + static_cast<std::size_t>(a)] = p;

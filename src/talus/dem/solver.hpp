@@ -8,6 +8,9 @@
 #include <string>
 #include <vector>
 
+#include "talus/dem/anchor.hpp"
+#include "talus/dem/contact_models.hpp"
+#include "talus/dem/diagnostics_pass.hpp"
 #include "talus/dem/integrator.hpp"
 #include "talus/dem/linear_contact.hpp"
 #include "talus/dem/pair_pass.hpp"
@@ -44,27 +47,13 @@ struct BondBreak {
     std::int32_t mode = 0;            // ParallelBond::Break: tension or shear
 };
 
-/// A ground anchor: a tendon from particle i (its head, on the sliding mass) to a point fixed
-/// in stable ground. It pulls only in tension, k x (length - rest length), and breaks for good
-/// when the tension reaches its capacity.
-struct Anchor {
-    std::int32_t i = 0;       // current particle index (renumbered with the arrays)
-    Vec3 ground;              // the fixed end [m]
-    Real rest_length = 0;     // [m]
-    Real stiffness = 0;       // axial [N/m]
-    Real capacity = 0;        // [N]
-    Real tension = 0;         // last step's [N]
-    std::int32_t broken = 0;  // 1 once broken
-    Real broken_at = 0;       // [s]
-};
-
 class Solver {
 public:
     Particles particles;
     std::vector<PlaneWall> planes;
     std::vector<MeshWall> meshes;
     /// Contact properties for every pair of contact classes, row-major [a * classes + b].
-    std::vector<LinearContact::Params> contact_table;
+    std::vector<ContactParams> contact_table;
     std::vector<ClassProperties> classes;
     std::vector<ParallelBond::Params> bond_params;
     std::vector<Bond> bonds;
@@ -84,9 +73,10 @@ public:
     std::int64_t steps() const { return m_steps; }
     std::int64_t rebuilds() const { return m_rebuilds; }
     int class_count() const { return static_cast<int>(classes.size()); }
-    const LinearContact::Params& contact_params(int a, int b) const { return contact_table[static_cast<std::size_t>(a * class_count() + b)]; }
+    const ContactParams& contact_params(int a, int b) const { return contact_table[static_cast<std::size_t>(a * class_count() + b)]; }
 
-    /// Largest stable step: min over contact pairs of sqrt(m / k) (translation and rotation).
+    /// Largest stable step: min over contact pairs of sqrt(m / k) (translation and rotation); a
+    /// Hertz pair's k at an overlap of HertzMindlinContact::reference_overlap of the radius.
     Real critical_time_step() const;
     Energy energy() const;
     const std::vector<WallLoad>& plane_loads() const { return m_plane_loads; }
@@ -114,7 +104,7 @@ public:
     /// pair tables (contacts and friction laws); returns its index.
     int add_contact_class(int like);
     /// The contact between classes a and b (both orders).
-    void set_contact_params(int a, int b, const LinearContact::Params& p);
+    void set_contact_params(int a, int b, const ContactParams& p);
     /// Every particle at rest where it is, which becomes its initial position (displacements
     /// are measured from here).
     void rest_here();
@@ -164,15 +154,14 @@ private:
     void update_walls();
     void refresh_wall_views();  // m_plane_views and m_mesh_views from the walls (whose active flags change in time)
     void update_thread_reach();
+    struct SerialForceOut;           // the Out of the serial passes below (step.cpp)
     void bond_forces(bool advance);  // bonds whose pair is not in the neighbour list (serial, in bond order)
     void anchor_forces();
-    void map_bond_contacts();  // m_entry_bond and m_unlisted_bonds from the bonds and the neighbour list
-    /// The contact class of the wall in wall-contact slot `slot`.
-    int wall_slot_class(std::size_t slot) const;
-    /// For each particle i in order: pair(i, j, k, overlap) for its touching list entries k (by
-    /// the positions now), then wall(i, slot, wall class) for its wall contacts.
-    template <class Pair, class Wall>
-    void for_each_contact(Pair&& pair, Wall&& wall) const;
+    void map_bond_contacts();     // m_entry_bond and m_unlisted_bonds from the bonds and the neighbour list
+    void find_mesh_candidates();  // m_mesh_cand_offsets and m_mesh_candidates: the triangles within reach of each particle
+    /// The contacts as the diagnostics read them (diagnostics_pass.hpp); wall_class: the walls'
+    /// classes, planes first, which the view points into.
+    ContactState contact_state(std::vector<std::int32_t>& wall_class) const;
     /// refresh_friction without forgetting the contacts' last mu (a checkpoint's laws are the
     /// ones that made it): flags, array sizes, the first mu of particles new to a law.
     void fit_friction_state();
@@ -257,7 +246,8 @@ private:
     std::vector<WallLoad> m_plane_loads, m_mesh_loads;
     std::vector<std::vector<WallLoad>> m_thread_plane_loads, m_thread_mesh_loads;
     std::vector<std::int64_t> m_index_of_id;
-    geometry::CellList m_cells;  // the neighbour grid, kept so that its memory is reused
+    geometry::CellList m_cells;          // the neighbour grid, kept so that its memory is reused
+    std::vector<std::int32_t> m_cell_of;  // per particle: its cell at the last rebuild
     std::vector<std::int32_t> m_history_map;
     // Buffers kept between rebuilds so that rebuilding allocates and zero-fills nothing.
     std::vector<std::int32_t> m_old_offsets, m_old_partners;

@@ -112,7 +112,10 @@ void visit(V& v, WallLoad& w) {
     v.value(w.moment);
 }
 template <class V>
-void visit(V& v, LinearContact::Params& p) {
+void visit(V& v, ContactParams& p) {
+    v.value(p.model);
+    v.value(p.modulus);
+    v.value(p.shear_modulus);
     v.value(p.normal_stiffness);
     v.value(p.shear_stiffness);
     v.value(p.friction);

@@ -128,44 +128,33 @@ void Solver::record_break(std::vector<BondBreak>& to, const Bond& b, const Vec3&
     to.push_back({m_time, where, particles.id[static_cast<std::size_t>(b.i)], particles.id[static_cast<std::size_t>(b.j)], mode});
 }
 
-void Solver::bond_forces(bool advance) {
-    Particles& p = particles;
-    for (const std::int32_t q : m_unlisted_bonds) {
-        Bond& b = bonds[static_cast<std::size_t>(q)];
-        if (b.broken) continue;
-        const auto i = static_cast<std::size_t>(b.i), j = static_cast<std::size_t>(b.j);
-        const Vec3 d = p.position[j] - p.position[i];
-        const Real dist = norm(d);
-        if (dist <= 0) continue;
-        const BondKinematics kin{p.velocity[i], p.angular_velocity[i], p.velocity[j], p.angular_velocity[j], p.radius[i], p.radius[j]};
-        const BondLoad bl = bond_load(bond_params[static_cast<std::size_t>(b.params)], b, kin, (1 / dist) * d, dist, advance, settings.dt, m_time,
-                                      settings.dimension);
-        if (bl.broke) {
-            record_break(m_bond_breaks, b, p.position[i] + (p.radius[i] + 0.5 * (dist - p.radius[i] - p.radius[j])) / dist * d, bl.broke);
-            continue;
-        }
-        p.force[i] += bl.fi;
-        p.force[j] -= bl.fi;
-        p.torque[i] += bl.ti;
-        p.torque[j] += bl.tj;
+/// The serial passes' Out: forces straight onto the particles, breaks into the solver's lists.
+struct Solver::SerialForceOut {
+    const Solver& solver;
+    Vec3* force;
+    Vec3* torque;
+    std::vector<BondBreak>& breaks;
+    std::int64_t& anchors_broken;
+    void add(std::int32_t p, const Vec3& f, const Vec3& t, Real) {
+        force[p] += f;
+        torque[p] += t;
     }
+    void add(std::int32_t p, const Vec3& f) { force[p] += f; }
+    void bond_broke(const Bond& b, const Vec3& where, int mode) { solver.record_break(breaks, b, where, mode); }
+    void anchor_broke() { ++anchors_broken; }
+};
+
+void Solver::bond_forces(bool advance) {
+    SerialForceOut out{*this, particles.force.data(), particles.torque.data(), m_bond_breaks, m_anchors_broken};
+    const UnlistedBondPass<SerialForceOut> pass{contact_bodies(), bonds.data(),           bond_params.data(), m_unlisted_bonds.data(),
+                                                settings.dt,      m_time,                 settings.dimension, advance};
+    backend::for_each(backend::Serial{}, m_unlisted_bonds.size(), [&](std::size_t k) { pass(k, out); });
 }
 
 void Solver::anchor_forces() {
-    for (Anchor& a : anchors) {
-        if (a.broken) continue;
-        const auto i = static_cast<std::size_t>(a.i);
-        const Vec3 d = a.ground - particles.position[i];
-        const Real len = norm(d);
-        a.tension = len > a.rest_length ? a.stiffness * (len - a.rest_length) : 0;
-        if (a.tension >= a.capacity) {
-            a.broken = 1;
-            a.broken_at = m_time;
-            ++m_anchors_broken;
-            continue;
-        }
-        if (a.tension > 0) particles.force[i] += (a.tension / len) * d;
-    }
+    SerialForceOut out{*this, particles.force.data(), particles.torque.data(), m_bond_breaks, m_anchors_broken};
+    const AnchorPass<SerialForceOut> pass{anchors.data(), particles.position.data(), m_time};
+    backend::for_each(backend::Serial{}, anchors.size(), [&](std::size_t q) { pass(q, out); });
 }
 
 void Solver::step() {

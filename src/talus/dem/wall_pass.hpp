@@ -15,6 +15,7 @@
 
 #include "talus/core/hd.hpp"
 #include "talus/core/vec3.hpp"
+#include "talus/dem/contact_models.hpp"
 #include "talus/dem/linear_contact.hpp"
 #include "talus/dem/pair_pass.hpp"
 #include "talus/geometry/triangle.hpp"
@@ -60,9 +61,10 @@ struct WallArrays {
     const PlaneView* planes;
     int plane_count;
     // The active planes among the first fast_planes: distances to them in one tight loop.
-    Real plane_nx[fast_planes], plane_ny[fast_planes], plane_nz[fast_planes], plane_d[fast_planes];
-    int plane_index[fast_planes];
-    int fast_count;
+    // (set_fast_planes fills them: a view's initializer leaves them out.)
+    Real plane_nx[fast_planes]{}, plane_ny[fast_planes]{}, plane_nz[fast_planes]{}, plane_d[fast_planes]{};
+    int plane_index[fast_planes]{};
+    int fast_count = 0;
     const MeshView* meshes;
     int mesh_count;
     const std::int32_t* mesh_cand_offsets;  // per particle: its candidate triangles (wall << 24 | triangle)
@@ -76,7 +78,7 @@ struct WallArrays {
     Real* slot_mu;    // with contact-mode laws
     std::uint8_t* slot_count;
     int slots;
-    const LinearContact::Params* contact_table;
+    const ContactParams* contact_table;
     std::int32_t classes;
     const PairLaw* pair_law;  // null when no pair uses a law
     Real dt;
@@ -151,19 +153,20 @@ struct WallPass {
             const Real vn = dot(vi, nrm);
             const Vec3 vt = vi - vn * nrm - cross(ri * wi, nrm);
             const auto pair = static_cast<std::size_t>(ci * w.classes + wall_class);
-            const LinearContact::Params& p = w.contact_table[pair];
+            const ContactParams& p = w.contact_table[pair];
+            const Springs springs = contact_springs(p, overlap, ri);  // a wall's radius is infinite
             Real mu = p.friction;
             const PairLaw law = w.pair_law ? w.pair_law[pair] : PairLaw{};
             if (law.model >= 0) {
                 if (law.contact) {  // as in the pair pass; the slot is this contact's after the copy below
                     mu = prior_mu == prior_mu ? prior_mu : law.rest_mu;
                     // A parked contact's law waits for its slot: slip and mu stay as they were for this step.
-                    if (in_slot) out.queue_law(base + static_cast<std::size_t>(nn), law.model, slip, vt, p.normal_stiffness * overlap, ri);
+                    if (in_slot) out.queue_law(base + static_cast<std::size_t>(nn), law.model, slip, vt, springs.normal * overlap, ri);
                 } else {
                     mu = w.body.particle_mu[i];
                 }
             }
-            const auto res = LinearContact::evaluate(p, mu, overlap, nrm, vn, vt, w.body.mass[i], shear, w.dt);
+            const auto res = LinearContact::evaluate(p, springs, mu, overlap, nrm, vn, vt, w.body.mass[i], shear, w.dt);
             out.damping_work += res.damping_work;
             out.friction_work += res.friction_work;
             const Vec3 fc = res.normal_force * nrm + res.tangential_force;
@@ -172,7 +175,7 @@ struct WallPass {
             if (w.particle_laws && res.normal_force > 0) w.normal_sum[i] += res.normal_force;
             if (w.rolling_enabled && p.rolling_friction > 0) {
                 out.friction_work +=
-                    RollingResistance::evaluate(p.rolling_friction, p.normal_stiffness, ri, res.normal_force, nrm, wi, rolling, w.dt);
+                    RollingResistance::evaluate(p.rolling_friction, springs.tangent, ri, res.normal_force, nrm, wi, rolling, w.dt);
                 w.torque[i] += rolling;
             }
             out.wall_load(wall, fc, xi - (ri - overlap) * nrm);

@@ -20,8 +20,9 @@ namespace {
 
 // Format 3: the engine writes its own time step; stage reports field by field, with the
 // engine's figures by name (format 2 wrote the report struct, padding included).
-constexpr std::uint64_t checkpoint_magic = 0x74616c7573434b33ULL;        // "talusCK3"
-constexpr std::uint64_t checkpoint_magic_older = 0x74616c7573434b30ULL;  // "talusCK" and a digit below 3
+// Format 4: a class pair's contact carries its model and the Hertz moduli.
+constexpr std::uint64_t checkpoint_magic = 0x74616c7573434b34ULL;        // "talusCK4"
+constexpr std::uint64_t checkpoint_magic_older = 0x74616c7573434b30ULL;  // "talusCK" and a digit below 4
 
 std::uint64_t fnv1a(const void* data, std::size_t n, std::uint64_t h = 1469598103934665603ULL) {
     const auto* p = static_cast<const unsigned char*>(data);
@@ -179,7 +180,7 @@ Checkpoint read_latest_checkpoint(const fs::path& dir) {
     std::uint64_t magic = 0, checksum = 0;
     if (c.bytes.size() >= 8) std::memcpy(&magic, c.bytes.data(), 8);
     if (magic >= checkpoint_magic_older && magic < checkpoint_magic)
-        corrupt(c.file, fmt::format("the checkpoint was written by an older talus (checkpoint format {}; this one reads format 3)",
+        corrupt(c.file, fmt::format("the checkpoint was written by an older talus (checkpoint format {}; this one reads format 4)",
                                     static_cast<char>(magic & 0xff)));
     if (magic != checkpoint_magic) corrupt(c.file, c.bytes.empty() ? "the checkpoint is empty" : "not a talus checkpoint");
     if (c.bytes.size() < 16) corrupt(c.file, "the checkpoint is truncated");

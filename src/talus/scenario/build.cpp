@@ -39,7 +39,6 @@ struct NewParticle {
     bool fixed;
 };
 
-Real series(Real a, Real b) { return a * b / (a + b); }
 
 /// Mesh contacts pack (wall, triangle) into 32 bits: 24 bits for the triangle.
 void require_indexable(const geometry::TriangleMesh& mesh, const std::string& file, const std::string& remedy) {
@@ -52,10 +51,11 @@ void require_indexable(const geometry::TriangleMesh& mesh, const std::string& fi
 
 }  // namespace
 
-LinearContact::Params mixed_contact(const MaterialSpec& ma, const MaterialSpec& mb) {
-    LinearContact::Params p;
-    p.normal_stiffness = series(ma.normal_stiffness, mb.normal_stiffness);
-    p.shear_stiffness = series(ma.shear_stiffness, mb.shear_stiffness);
+dem::ContactParams mixed_contact(const MaterialSpec& ma, const MaterialSpec& mb) {
+    dem::ContactParams p;
+    p.model = ma.contact_model;
+    auto elastic = [](const MaterialSpec& m) { return dem::ElasticConstants{m.normal_stiffness, m.shear_stiffness, m.youngs_modulus, m.poisson_ratio}; };
+    dem::mix_elastic(elastic(ma), elastic(mb), p);
     p.friction = std::min(ma.friction, mb.friction);
     p.normal_damping = 0.5 * (ma.normal_damping + mb.normal_damping);
     p.shear_damping = 0.5 * (ma.shear_damping + mb.shear_damping);
@@ -291,12 +291,26 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
                                                        "expected the same style for materials that touch",
                                                        ma.name, mb.name)));
             }
-            LinearContact::Params p = mixed_contact(ma, mb);
+            if (ma.contact_model != mb.contact_model) {
+                const auto names = dem::contact_model_names();
+                throw InputError(sc.locate(fmt::format("material[{}]", class_key[static_cast<std::size_t>(b)].first),
+                                           fmt::format("\"{}\" uses the {} contact model and \"{}\" the {} one; expected the same "
+                                                       "contact_model for materials that touch",
+                                                       ma.name, names[ma.contact_model], mb.name, names[mb.contact_model])));
+            }
+            dem::ContactParams p = mixed_contact(ma, mb);
+            const bool linear = p.model == 0;  // the constant springs that [[contact]] may set
             const std::string& ga = built.scene.group_names[static_cast<std::size_t>(class_key[static_cast<std::size_t>(a)].second)];
             const std::string& gb = built.scene.group_names[static_cast<std::size_t>(class_key[static_cast<std::size_t>(b)].second)];
             for (const auto& c : sc.contacts) {
                 if (!((c.group_a == ga && c.group_b == gb) || (c.group_a == gb && c.group_b == ga))) continue;
                 if (c.friction) p.friction = *c.friction;
+                if ((c.normal_stiffness || c.shear_stiffness) && !linear)
+                    throw InputError(sc.locate(fmt::format("contact[{}].{}", &c - sc.contacts.data(), c.normal_stiffness ? "normal_stiffness" : "shear_stiffness"),
+                                               fmt::format("sets a stiffness for the contact of \"{}\" and \"{}\", whose materials use the hertz "
+                                                           "contact model; expected no stiffness there (hertz springs follow from youngs_modulus "
+                                                           "and poisson_ratio)",
+                                                           ma.name, mb.name)));
                 if (c.normal_stiffness) p.normal_stiffness = *c.normal_stiffness;
                 if (c.shear_stiffness) p.shear_stiffness = *c.shear_stiffness;
                 if (c.normal_damping) {
@@ -309,7 +323,7 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
                 }
                 if (c.rolling_friction) p.rolling_friction = *c.rolling_friction;
             }
-            if (!(std::isfinite(p.normal_stiffness) && p.normal_stiffness > 0 && std::isfinite(p.shear_stiffness)))
+            if (linear && !(std::isfinite(p.normal_stiffness) && p.normal_stiffness > 0 && std::isfinite(p.shear_stiffness)))
                 throw InputError(
                     sc.locate(fmt::format("material[{}].normal_stiffness", class_key[static_cast<std::size_t>(a)].first),
                               fmt::format("the contact of \"{}\" and \"{}\" gets a normal stiffness of {:g} N/m and a shear stiffness of {:g} N/m "

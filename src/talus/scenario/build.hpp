@@ -33,7 +33,9 @@ struct BuiltSimulation {
 
 /// The contact of two materials: stiffness in series (seed 000 Eq. 1), the smaller friction
 /// and rolling friction, the mean damping ratios.
-dem::LinearContact::Params mixed_contact(const MaterialSpec& a, const MaterialSpec& b);
+/// The contact of two materials of the same contact model: its constants mixed by the model's
+/// rule, friction the smaller, damping the mean.
+dem::ContactParams mixed_contact(const MaterialSpec& a, const MaterialSpec& b);
 
 /// Per class pair: the index of its [[friction_law]], or -1 (constant friction), from the
 /// [[contact]] tables and then a stage's `contacts` (later tables win). Throws InputError when

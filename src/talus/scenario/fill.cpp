@@ -285,7 +285,7 @@ FillResult fill_deposit(const FillSpec& f, const Region& region, std::uint64_t s
     relax(rain, box_lo, box_hi, dim, 1e-2, 2000, in_column);  // the settling removes what is left
 
     // Settle: one contact class for particles and walls; the box's sides and the floor.
-    dem::LinearContact::Params p = contact;
+    dem::ContactParams p = contact;
     if (f.friction) p.friction = *f.friction;
     auto make_solver = [&](const std::vector<Sphere>& spheres) {
         dem::Solver solver;

@@ -5,6 +5,7 @@
 // (tests/unit/test_scenario_keys.cpp checks that the two agree).
 #include "talus/scenario/keys.hpp"
 
+#include "talus/dem/contact_models.hpp"
 #include "talus/friction/law.hpp"
 
 #include <fmt/format.h>
@@ -53,6 +54,9 @@ Key text(std::string name, std::string shown, std::string meaning, bool required
     Key k;
     k.name = std::move(name);
     k.type = KeyType::string;
+    // A default shown as one quoted text is the default: the parser's TableReader::text reads it.
+    if (shown.size() >= 2 && shown.front() == '"' && shown.back() == '"' && shown.find('"', 1) == shown.size() - 1)
+        k.text_fallback = shown.substr(1, shown.size() - 2);
     k.shown_default = std::move(shown);
     k.meaning = std::move(meaning);
     k.required = required;
@@ -194,15 +198,22 @@ std::vector<KeyTable> declare() {
          {
              text("name", "", "the material's name", true),
              required_quantity("density", D::density, positive("a density > 0"), "kg/m3"),
+             pick("contact_model", dem::contact_model_names(), "\"linear\"",
+                  "`\"linear\"`: constant springs (`normal_stiffness`, PFC's linear model); `\"hertz\"`: Hertz-Mindlin springs that stiffen "
+                  "with the overlap, from `youngs_modulus` and `poisson_ratio` (docs/contact-model.md). Materials that touch use the same model"),
              quantity("normal_stiffness", D::stiffness, positive("a stiffness > 0"), std::nullopt,
-                      "per-body stiffness, PFC style; the contact takes the two bodies in series, k = kA kB / (kA + kB) (seed 000 Eq. 1); this or "
-                      "`contact_normal_stiffness` is required"),
+                      "linear: per-body stiffness, PFC style; the contact takes the two bodies in series, k = kA kB / (kA + kB) (seed 000 Eq. 1); "
+                      "this or `contact_normal_stiffness` is required"),
              quantity("shear_stiffness", D::stiffness, positive("a stiffness > 0"), std::nullopt, "per-body shear stiffness", "`normal_stiffness`"),
              quantity("contact_normal_stiffness", D::stiffness, positive("a stiffness > 0"), std::nullopt,
                       "LAMMPS style: the stiffness of a contact between two bodies of this material (stored as twice the body stiffness, so the "
                       "series rule gives it back)"),
              quantity("contact_shear_stiffness", D::stiffness, positive("a stiffness > 0"), std::nullopt,
                       "LAMMPS style, as `contact_normal_stiffness`"),
+             quantity("youngs_modulus", D::stress, positive("a modulus > 0"), std::nullopt,
+                      "hertz: the grains' Young's modulus E, e.g. \"70 GPa\" (required with `contact_model = \"hertz\"`)"),
+             quantity("poisson_ratio", D::dimensionless, Bounds{-1.0, 0.5, true, "a Poisson's ratio in (-1, 0.5]"}, std::nullopt,
+                      "hertz: the grains' Poisson's ratio nu (required with `contact_model = \"hertz\"`)"),
              quantity("friction", D::dimensionless, friction_bounds, 0.5, "Coulomb coefficient; a contact takes the smaller of its two materials'"),
              quantity("normal_damping", D::dimensionless, ratio_bounds, std::nullopt, "viscous dashpot as a fraction of critical damping (PFC)", "0"),
              quantity("shear_damping", D::dimensionless, ratio_bounds, std::nullopt, "as `normal_damping`, tangential", "0"),

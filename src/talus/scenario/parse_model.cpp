@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <filesystem>
 
+#include "talus/dem/contact_models.hpp"
 #include "talus/dem/damping.hpp"
 #include "talus/scenario/parse.hpp"
 
@@ -81,7 +82,7 @@ void input_file(TableReader& r, std::string_view key, const Scenario& sc, fs::pa
 
 /// Damping from a ratio, a LAMMPS-style rate, or a restitution coefficient (one of the three).
 void damping(TableReader& r, std::string_view ratio_key, std::string_view rate_key, std::string_view e_key, LinearContact::NormalMode mode,
-             Real& value, bool& is_rate) {
+             std::uint8_t model, Real& value, bool& is_rate) {
     const auto ratio = r.quantity(ratio_key), rate = r.quantity(rate_key), e = r.quantity(e_key);
     if ((ratio ? 1 : 0) + (rate ? 1 : 0) + (e ? 1 : 0) > 1) {
         r.diagnostics().error(r.where(ratio_key), r.key_path(ratio_key), fmt::format("give only one of {}, {} and {}", ratio_key, rate_key, e_key));
@@ -96,11 +97,11 @@ void damping(TableReader& r, std::string_view ratio_key, std::string_view rate_k
         is_rate = true;
     }
     if (e) {
-        const Real beta = dem::damping_from_restitution(*e, mode);
+        const Real beta = dem::damping_from_restitution(*e, mode, model);
         if (beta < 0) {
             r.diagnostics().error(r.where(e_key), r.key_path(e_key),
                                   fmt::format("{} cannot be reached in this normal_damping_mode; expected a restitution above {:.3f}", *e,
-                                              dem::minimum_restitution(mode)));
+                                              dem::minimum_restitution(mode, model)));
         } else {
             value = beta;
             is_rate = false;
@@ -148,11 +149,11 @@ void region(TableReader& r, RegionSpec& g, const Scenario& sc) {
 
 void fill(TableReader& r, FillSpec& f) {
     f.kind = r.choice("kind").value_or("");
-    f.packing = r.choice("packing").value_or("hexagonal");
+    f.packing = r.text("packing");
     f.radius = r.number("radius");
     f.spacing = r.quantity("spacing");
     f.jitter = r.number("jitter");
-    f.jitter_generator = r.choice("jitter_generator").value_or("xoshiro");
+    f.jitter_generator = r.text("jitter_generator");
     f.jitter_seed = r.integer("jitter_seed").value_or(0);
     f.radius_min = r.number("radius_min");
     f.radius_max = r.number("radius_max");
@@ -183,7 +184,7 @@ void fill(TableReader& r, FillSpec& f) {
 }  // namespace
 
 void simulation(TableReader& r, SimulationSpec& s, bool staged) {
-    s.method = r.choice("method").value_or("dem");
+    s.method = r.text("method");
     if (s.method == "sph")
         r.diagnostics().error(r.where("method"), r.key_path("method"), "\"sph\" is not available yet in this build; expected \"dem\"");
     if (auto d = r.integer("dimension")) {
@@ -216,7 +217,7 @@ void simulation(TableReader& r, SimulationSpec& s, bool staged) {
 }
 
 void output(TableReader& r, OutputSpec& o) {
-    o.dir = r.string("dir").value_or("out");
+    o.dir = r.text("dir");
     o.every = r.quantity("every").value_or(0);
     o.history_every = r.quantity("history_every");
     o.overwrite = r.boolean("overwrite").value_or(false);
@@ -247,7 +248,7 @@ void checkpoint(TableReader& r, CheckpointSpec& c) {
 void deposit(TableReader& r, DepositSpec& s) {
     s.threshold = r.quantity("threshold");
     s.porosity = r.quantity("porosity");
-    s.method = r.choice("method").value_or("volume");
+    s.method = r.text("method");
     r.check_unknown();
 }
 
@@ -255,7 +256,7 @@ void terrain(TableReader& r, Context& c) {
     TerrainSpec t;
     input_file(r, "file", c.sc, t.file);
     t.material = r.string("material").value_or("");  // checked once the materials are read
-    t.group = r.string("group").value_or("terrain");
+    t.group = r.text("group");
     t.cell_size = r.quantity("cell_size");
     r.check_unknown();
     c.sc.terrain = t;
@@ -271,7 +272,7 @@ void friction_law(TableReader& r, std::size_t i, Context& c) {
                       fmt::format("friction law \"{}\" is defined twice (first on line {})", f.name, other.line));
     // The law by name (friction/law.hpp's list): its parameters are read by the law itself.
     if (const auto kind = r.choice("law")) f.model.law = *friction::law_from_toml(*kind, r);
-    const auto mode = r.choice("mode").value_or("particle");
+    const auto mode = r.text("mode");
     f.model.mode = mode == "contact" ? friction::Model::Mode::contact : friction::Model::Mode::particle;
     const auto monotonic = r.boolean("monotonic");
     const auto distance = r.choice("distance");
@@ -293,15 +294,37 @@ void material(TableReader& r, Context& c) {
     if (r.has("name") && m.name.empty()) c.d.error(r.where("name"), r.key_path("name"), "is empty; expected a material name");
     m.line = static_cast<int>(r.where().begin.line);
     m.density = r.quantity("density").value_or(0);
-    // Stiffness per body (PFC: contact = springs in series) or per contact (LAMMPS style).
+    const std::string model = r.text("contact_model");
+    m.contact_model = dem::contact_model_tag(model).value_or(0);
+    const bool hertz = model == dem::HertzMindlinContact::name;
+    // Each model's elastic constants, and none of the other's.
     const auto kn = r.quantity("normal_stiffness"), ks = r.quantity("shear_stiffness");
     const auto ckn = r.quantity("contact_normal_stiffness"), cks = r.quantity("contact_shear_stiffness");
+    const auto youngs = r.quantity("youngs_modulus"), poisson = r.quantity("poisson_ratio");
+    if (hertz) {
+        for (const char* key : {"normal_stiffness", "shear_stiffness", "contact_normal_stiffness", "contact_shear_stiffness"})
+            if (r.has(key))
+                c.d.error(r.where(key), r.key_path(key),
+                          "is for the linear contact model; a material with contact_model = \"hertz\" takes youngs_modulus and poisson_ratio");
+        for (const char* key : {"youngs_modulus", "poisson_ratio"})
+            if (!r.has(key))
+                c.d.error(r.where(), r.key_path(key),
+                          fmt::format("missing; contact_model = \"hertz\" needs youngs_modulus (e.g. \"70 GPa\") and poisson_ratio (e.g. 0.25)"));
+        m.youngs_modulus = youngs.value_or(0);
+        m.poisson_ratio = poisson.value_or(0);
+    } else {
+        for (const char* key : {"youngs_modulus", "poisson_ratio"})
+            if (r.has(key))
+                c.d.error(r.where(key), r.key_path(key),
+                          "is for contact_model = \"hertz\"; a linear material takes normal_stiffness and shear_stiffness (or set contact_model)");
+    }
+    // Linear: stiffness per body (PFC: contact = springs in series) or per contact (LAMMPS style).
     if (kn && ckn)
         c.d.error(r.where("contact_normal_stiffness"), r.key_path("contact_normal_stiffness"),
                   "give normal_stiffness or contact_normal_stiffness, not both");
-    if (!kn && !ckn && !r.has("normal_stiffness") && !r.has("contact_normal_stiffness"))
+    if (!hertz && !kn && !ckn && !r.has("normal_stiffness") && !r.has("contact_normal_stiffness"))
         c.d.error(r.where(), r.key_path("normal_stiffness"),
-                  "missing; expected a stiffness like \"1e8 N/m\" (per body; the contact takes the two in series)");
+                  "missing; expected a stiffness like \"1e8 N/m\" (per body; the contact takes the two in series), or contact_model = \"hertz\"");
     // Equal bodies in series give half the body stiffness; a contact value is stored doubled.
     m.normal_stiffness = kn ? *kn : (ckn ? 2 * *ckn : 0);
     if (ks || cks)
@@ -310,10 +333,11 @@ void material(TableReader& r, Context& c) {
         m.shear_stiffness = m.normal_stiffness;
     m.friction = r.number("friction");
     m.normal_mode =
-        r.choice("normal_damping_mode").value_or("full") == "no_tension" ? LinearContact::NormalMode::no_tension : LinearContact::NormalMode::full;
+        r.text("normal_damping_mode") == "no_tension" ? LinearContact::NormalMode::no_tension : LinearContact::NormalMode::full;
     bool is_rate_n = false, is_rate_t = false;
-    damping(r, "normal_damping", "normal_damping_rate", "restitution", m.normal_mode, m.normal_damping, is_rate_n);
-    damping(r, "shear_damping", "shear_damping_rate", "shear_restitution", LinearContact::NormalMode::full, m.shear_damping, is_rate_t);
+    damping(r, "normal_damping", "normal_damping_rate", "restitution", m.normal_mode, m.contact_model, m.normal_damping, is_rate_n);
+    damping(r, "shear_damping", "shear_damping_rate", "shear_restitution", LinearContact::NormalMode::full, m.contact_model, m.shear_damping,
+            is_rate_t);
     if ((r.has("normal_damping_rate") || r.has("shear_damping_rate")) &&
         (r.has("normal_damping") || r.has("restitution") || r.has("shear_damping") || r.has("shear_restitution"))) {
         c.d.error(r.where("normal_damping_rate"), r.key_path("normal_damping_rate"),
@@ -384,7 +408,7 @@ void particle(TableReader& r, Context& c) {
     p.radius = r.quantity("radius").value_or(1);
     p.material = r.string("material").value_or("");
     c.check_material(r);
-    p.group = r.string("group").value_or("particles");
+    p.group = r.text("group");
     p.velocity = r.vec3("velocity").value_or(Vec3{});
     p.angular_velocity = r.vec3("angular_velocity").value_or(Vec3{});
     p.fixed = r.boolean("fixed").value_or(false);

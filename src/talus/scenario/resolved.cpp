@@ -1,5 +1,7 @@
 #include "talus/scenario/resolved.hpp"
 
+#include "talus/dem/contact_models.hpp"
+
 #include "talus/scenario/keys.hpp"
 
 #include <algorithm>
@@ -65,13 +67,19 @@ std::string resolved_scenario_toml(const Scenario& sc, const BuiltSimulation& bu
     for (const auto& m : sc.materials) {
         toml::table t{{"name", m.name},
                       {"density", m.density},
-                      {"normal_stiffness", m.normal_stiffness},
-                      {"shear_stiffness", m.shear_stiffness},
+                      {"contact_model", dem::contact_model_names()[m.contact_model]},
                       {"friction", m.friction},
                       {"normal_damping_mode", mode_name(m.normal_mode)},
                       {"slip_rule", slip_name(m.slip_rule)},
                       {"local_damping", m.local_damping},
                       {"rolling_friction", m.rolling_friction}};
+        if (m.contact_model == 0) {  // linear: its springs; hertz: its moduli
+            t.insert("normal_stiffness", m.normal_stiffness);
+            t.insert("shear_stiffness", m.shear_stiffness);
+        } else {
+            t.insert("youngs_modulus", m.youngs_modulus);
+            t.insert("poisson_ratio", m.poisson_ratio);
+        }
         if (m.damping_is_rate) {
             t.insert("normal_damping_rate", m.normal_damping);
             t.insert("shear_damping_rate", m.shear_damping);

@@ -85,7 +85,7 @@ struct Views {
     Vec3 *x, *v, *w, *shear, *rolling, *vertices, *force, *torque, *slot_shear, *slot_rolling;
     Real *radius, *mass, *mu, *slot_overlap, *slot_slip, *slot_mu;
     std::int32_t *cls, *offsets, *partners, *entry_bond, *cand_offsets, *candidates;
-    dem::LinearContact::Params* table;
+    dem::ContactParams* table;
     dem::Bond* bonds;
     dem::ParallelBond::Params* bond_params;
     dem::PlaneView* planes;
@@ -99,41 +99,50 @@ struct Views {
 
 ContactRow row_of(const ContactPassArrays& a, const Views& d, dem::WallScratch* scratch) {
     const dem::ContactBodies body{d.x, d.v, d.w, d.radius, d.mass, d.cls, d.mu};
-    const dem::PairArrays pair{
-        body,    d.offsets,     d.partners, d.shear, nullptr, d.rolling,   d.table, a.classes,         a.entry_bond.empty() ? nullptr : d.entry_bond,
-        d.bonds, d.bond_params, nullptr,    a.dt,    a.time,  a.dimension, 1,       a.rolling_enabled, true,
-        false};
-    dem::WallArrays wall{body,
-                         d.force,
-                         d.torque,
-                         nullptr,
-                         d.planes,
-                         static_cast<int>(a.planes.size()),
-                         {},
-                         {},
-                         {},
-                         {},
-                         {},
-                         0,
-                         d.mesh,
-                         a.triangles.empty() ? 0 : 1,
-                         d.cand_offsets,
-                         d.candidates,
-                         d.slot_key,
-                         d.slot_shear,
-                         d.slot_rolling,
-                         d.slot_overlap,
-                         d.slot_slip,
-                         d.slot_mu,
-                         d.slot_count,
-                         a.slots,
-                         d.table,
-                         a.classes,
-                         nullptr,
-                         a.dt,
-                         a.rolling_enabled,
-                         false,
-                         false};
+    const dem::PairArrays pair{.body = body,
+                               .offsets = d.offsets,
+                               .partners = d.partners,
+                               .shear = d.shear,
+                               .contact_law = nullptr,
+                               .rolling = d.rolling,
+                               .contact_table = d.table,
+                               .classes = a.classes,
+                               .entry_bond = a.entry_bond.empty() ? nullptr : d.entry_bond,
+                               .bonds = d.bonds,
+                               .bond_params = d.bond_params,
+                               .pair_law = nullptr,
+                               .dt = a.dt,
+                               .time = a.time,
+                               .dimension = a.dimension,
+                               .pass = 1,
+                               .rolling_enabled = a.rolling_enabled,
+                               .advance_bonds = true,
+                               .normal_sums = false};
+    dem::WallArrays wall{.body = body,
+                         .force = d.force,
+                         .torque = d.torque,
+                         .normal_sum = nullptr,
+                         .planes = d.planes,
+                         .plane_count = static_cast<int>(a.planes.size()),
+                         .meshes = d.mesh,
+                         .mesh_count = a.triangles.empty() ? 0 : 1,
+                         .mesh_cand_offsets = d.cand_offsets,
+                         .mesh_candidates = d.candidates,
+                         .slot_key = d.slot_key,
+                         .slot_shear = d.slot_shear,
+                         .slot_rolling = d.slot_rolling,
+                         .slot_overlap = d.slot_overlap,
+                         .slot_slip = d.slot_slip,
+                         .slot_mu = d.slot_mu,
+                         .slot_count = d.slot_count,
+                         .slots = a.slots,
+                         .contact_table = d.table,
+                         .classes = a.classes,
+                         .pair_law = nullptr,
+                         .dt = a.dt,
+                         .rolling_enabled = a.rolling_enabled,
+                         .contact_laws = false,
+                         .particle_laws = false};
     dem::set_fast_planes(wall);
     return {{pair}, {wall}, {d.force, d.torque, d.wall_loads, d.totals}, scratch, !a.slot_key.empty()};
 }

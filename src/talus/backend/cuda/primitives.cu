@@ -66,7 +66,7 @@ PrimitiveCheck check_primitives_on_device() {
         values[i] = static_cast<int>(i);
     }
     std::vector<int> hk = keys, hv = values;
-    backend::sort_by_key(backend::Serial{}, hk, hv);
+    backend::sort_by_key(backend::Serial{}, hk.data(), hv.data(), n, 97);
     int* dk = backend::to_device(keys);
     int* dv = backend::to_device(values);
     backend::sort_by_key(backend::Device{}, dk, dv, n);
