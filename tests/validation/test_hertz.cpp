@@ -140,7 +140,7 @@ TEST(Hertz, MindlinTangentialOverNormalStiffness) {
     const double r_eff = radius / 2, delta = 1e-5, h = 1e-9, xi = 1e-8;
     auto force = [&](double d, const Vec3& slip) {
         Vec3 shear{};
-        const auto k = dem::contact_springs(p, d, r_eff);
+        const auto k = dem::contact_springs(p, d, radius, radius);  // R* = radius / 2 = r_eff
         return dem::LinearContact::evaluate(p, k, p.friction, d, Vec3{0, 0, 1}, 0.0, slip, 1.0, shear, 1.0);
     };
     const double k_n = (force(delta + h, Vec3{}).normal_force - force(delta - h, Vec3{}).normal_force) / (2 * h);

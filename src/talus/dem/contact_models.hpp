@@ -1,6 +1,6 @@
 #pragma once
 // The contact models a scenario can name, in one list. A model is one header: its scenario
-// `name`, TALUS_HD springs(params, overlap, r_eff) (the springs of a contact at this overlap,
+// `name`, TALUS_HD springs(params, overlap, ri, rj) (the springs of a contact at this overlap,
 // which the one spring-dashpot-slider evaluator uses), and mix(a, b, params) (a class pair's
 // constants from its two materials). Its tag is its index here: ContactParams::model. The
 // passes dispatch on the tag (contact_springs), never on a name; the scenario's choices, the
@@ -24,20 +24,21 @@ using ContactModels = ContactModelList<LinearContact, HertzMindlinContact>;
 
 namespace detail {
 template <class First, class... Rest>
-TALUS_HD TALUS_INLINE Springs springs_of(int tag, const ContactParams& p, Real overlap, Real r_eff, ContactModelList<First, Rest...>) {
+TALUS_HD TALUS_INLINE Springs springs_of(int tag, const ContactParams& p, Real overlap, Real ri, Real rj, ContactModelList<First, Rest...>) {
     if constexpr (sizeof...(Rest) == 0) {
-        return First::springs(p, overlap, r_eff);
+        return First::springs(p, overlap, ri, rj);
     } else {
-        if (tag == 0) return First::springs(p, overlap, r_eff);
-        return springs_of(tag - 1, p, overlap, r_eff, ContactModelList<Rest...>{});
+        if (tag == 0) return First::springs(p, overlap, ri, rj);
+        return springs_of(tag - 1, p, overlap, ri, rj, ContactModelList<Rest...>{});
     }
 }
 }  // namespace detail
 
-/// The springs of a contact between two bodies of effective radius r_eff [m] at this overlap,
-/// by its pair's model.
-TALUS_HD TALUS_INLINE Springs contact_springs(const ContactParams& p, Real overlap, Real r_eff) {
-    return detail::springs_of(p.model, p, overlap, r_eff, ContactModels{});
+/// The springs of a contact at this overlap between bodies of radii ri and rj [m] (rj = 0: a
+/// wall, of infinite radius), by its pair's model. A model that needs the effective radius
+/// computes it (a linear pair pays no division for it).
+TALUS_HD TALUS_INLINE Springs contact_springs(const ContactParams& p, Real overlap, Real ri, Real rj) {
+    return detail::springs_of(p.model, p, overlap, ri, rj, ContactModels{});
 }
 
 /// f(Model{}, tag) for every model of the list, in order.

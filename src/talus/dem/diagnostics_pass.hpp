@@ -38,11 +38,10 @@ struct ContactState {
     TALUS_HD const ContactParams& params(std::int32_t a, std::int32_t b) const { return contact_table[a * classes + b]; }
     /// The springs of i's contact with j at this overlap, or with a wall of this class.
     TALUS_HD Springs pair_springs(std::int32_t i, std::int32_t j, Real overlap) const {
-        const Real ri = body.radius[i], rj = body.radius[j];
-        return contact_springs(params(body.contact_class[i], body.contact_class[j]), overlap, ri * rj / (ri + rj));
+        return contact_springs(params(body.contact_class[i], body.contact_class[j]), overlap, body.radius[i], body.radius[j]);
     }
     TALUS_HD Springs wall_springs(std::int32_t i, std::int32_t wall_class, Real overlap) const {
-        return contact_springs(params(body.contact_class[i], wall_class), overlap, body.radius[i]);
+        return contact_springs(params(body.contact_class[i], wall_class), overlap, body.radius[i], 0);
     }
     TALUS_HD const Vec3& spring(std::int32_t k) const { return contact_law ? contact_law[k].shear : shear[k]; }
     /// pair(j, k, overlap) for i's touching list entries k (by the positions now), then

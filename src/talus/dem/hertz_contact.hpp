@@ -30,7 +30,9 @@ struct HertzMindlinContact {
     static constexpr std::string_view name = "hertz";
     static constexpr Real reference_overlap = 0.01;  // of the radius, for the automatic time step
 
-    TALUS_HD static Springs springs(const ContactParams& p, Real overlap, Real r_eff) {
+    /// rj = 0: a wall (R* = ri).
+    TALUS_HD static Springs springs(const ContactParams& p, Real overlap, Real ri, Real rj) {
+        const Real r_eff = rj > 0 ? ri * rj / (ri + rj) : ri;
         const Real a = std::sqrt(r_eff * (overlap > 0 ? overlap : 0));  // the contact radius [m]
         const Real tangent = 2 * p.modulus * a;
         return {tangent * (2.0 / 3.0), tangent, 8 * p.shear_modulus * a, 0.4};

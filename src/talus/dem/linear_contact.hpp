@@ -43,7 +43,7 @@ struct LinearContact {
     };
 
     /// The model's springs: constant.
-    TALUS_HD static Springs springs(const ContactParams& p, Real /*overlap*/, Real /*r_eff*/) {
+    TALUS_HD static Springs springs(const ContactParams& p, Real /*overlap*/, Real /*ri*/, Real /*rj*/) {
         return {p.normal_stiffness, p.normal_stiffness, p.shear_stiffness, 0.5};
     }
     /// The restitution of a normal impact with damping ratio beta (damping.hpp).
@@ -63,14 +63,14 @@ struct LinearContact {
     /// to j); shear = history spring xi [m], updated in place.
     TALUS_HD TALUS_INLINE static Result evaluate(const Params& p, Real overlap, const Vec3& n, Real v_n, const Vec3& v_t, Real m_eff, Vec3& shear,
                                                  Real dt) {
-        return evaluate(p, springs(p, overlap, 0), p.friction, overlap, n, v_n, v_t, m_eff, shear, dt);
+        return evaluate(p, springs(p, overlap, 0, 0), p.friction, overlap, n, v_n, v_t, m_eff, shear, dt);
     }
 
     /// The same update with the friction coefficient mu in place of p.friction (a joint's, or a
     /// friction law's).
     TALUS_HD TALUS_INLINE static Result evaluate(const Params& p, Real mu, Real overlap, const Vec3& n, Real v_n, const Vec3& v_t, Real m_eff,
                                                  Vec3& shear, Real dt) {
-        return evaluate(p, springs(p, overlap, 0), mu, overlap, n, v_n, v_t, m_eff, shear, dt);
+        return evaluate(p, springs(p, overlap, 0, 0), mu, overlap, n, v_n, v_t, m_eff, shear, dt);
     }
 
     /// The update with any model's springs k at this overlap (contact_models.hpp): the spring
@@ -145,7 +145,7 @@ struct LinearContact {
     TALUS_HD static Real elastic_energy(const Springs& s, Real overlap, const Vec3& shear) {
         return s.energy * s.normal * overlap * overlap + 0.5 * s.shear * norm2(shear);
     }
-    TALUS_HD static Real elastic_energy(const Params& p, Real overlap, const Vec3& shear) { return elastic_energy(springs(p, overlap, 0), overlap, shear); }
+    TALUS_HD static Real elastic_energy(const Params& p, Real overlap, const Vec3& shear) { return elastic_energy(springs(p, overlap, 0, 0), overlap, shear); }
 };
 
 /// Rolling resistance, elastic-plastic spring (Ai et al. 2011, type C without viscous part).

@@ -160,8 +160,7 @@ struct PairPass {
                 const Real overlap = radsum - r;
                 const std::int32_t pair = row + a.body.contact_class[j];
                 const ContactParams& p = a.contact_table[pair];
-                const Real r_eff = ri * rj / radsum;
-                const Springs springs = contact_springs(p, overlap, r_eff);
+                const Springs springs = contact_springs(p, overlap, ri, rj);
                 Real mu = p.friction;
                 const Real joint_mu = b >= 0 ? a.bond_params[a.bonds[b].params].contact_friction : -1;
                 const PairLaw law = a.pair_law ? a.pair_law[pair] : PairLaw{};
@@ -191,7 +190,7 @@ struct PairPass {
                 Vec3 ti_c = -ri * tor, tj_c = -rj * tor;
                 if (a.rolling_enabled && p.rolling_friction > 0) {
                     Vec3& mr = a.rolling[k];
-                    out.friction_work += RollingResistance::evaluate(p.rolling_friction, springs.tangent, r_eff, res.normal_force, nrm,
+                    out.friction_work += RollingResistance::evaluate(p.rolling_friction, springs.tangent, ri * rj / radsum, res.normal_force, nrm,
                                                                      wi - a.body.angular_velocity[j], mr, a.dt);
                     ti_c += mr;
                     tj_c -= mr;

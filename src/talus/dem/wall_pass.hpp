@@ -154,7 +154,7 @@ struct WallPass {
             const Vec3 vt = vi - vn * nrm - cross(ri * wi, nrm);
             const auto pair = static_cast<std::size_t>(ci * w.classes + wall_class);
             const ContactParams& p = w.contact_table[pair];
-            const Springs springs = contact_springs(p, overlap, ri);  // a wall's radius is infinite
+            const Springs springs = contact_springs(p, overlap, ri, 0);  // a wall's radius is infinite
             Real mu = p.friction;
             const PairLaw law = w.pair_law ? w.pair_law[pair] : PairLaw{};
             if (law.model >= 0) {
