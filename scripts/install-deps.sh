@@ -10,7 +10,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libgdal-dev
   libomp-dev
-  python3 python3-numpy python3-matplotlib
+  python3 python3-numpy python3-matplotlib python3-scipy  # scipy: test-only reference for the band-pass
   time
 )
 if [[ "${1:-}" == "--bench" ]]; then

@@ -40,4 +40,24 @@ struct CrackCommand {
 };
 int cracks_command(const CrackCommand& o);
 
+struct CompareDepositOptions {
+    std::string simulated, observed, over = "union", difference;
+    double min_thickness = 0;
+    bool json = false, overwrite = false;
+};
+int compare_deposit_command(const CompareDepositOptions& o);
+
+struct CompareForceOptions {
+    std::string simulated, observed, band;
+    bool json = false;
+};
+int compare_force_command(const CompareForceOptions& o);
+
+struct InvertOptions {
+    std::vector<std::string> records, greens;
+    std::string alpha = "auto", out;
+    bool overwrite = false;
+};
+int invert_command(const InvertOptions& o);
+
 }  // namespace talus::cli

@@ -142,6 +142,40 @@ int main(int argc, char** argv) {
     cr_cmd->add_option("--csv", cr.csv, "write the cracks as CSV to this file");
     cr_cmd->add_flag("--json", cr.json, "print the cracks as JSON");
 
+    auto* cmp_cmd = app.add_subcommand("compare", "a run against what happened: its deposit map or its force history against the observed one");
+    cmp_cmd->require_subcommand(1);
+    CompareDepositOptions cd;
+    auto* cd_cmd = cmp_cmd->add_subcommand("deposit", "two thickness rasters: eta (area error), rmse, nse, true and false positive areas (seed 004 Eqs. 9-11)");
+    cd_cmd->add_option("SIMULATED", cd.simulated, "the run's deposit thickness raster (any GDAL format)")->required()->check(CLI::ExistingFile);
+    cd_cmd->add_option("OBSERVED", cd.observed, "the observed thickness raster; the simulated one is resampled onto its grid where they differ")
+        ->required()
+        ->check(CLI::ExistingFile);
+    cd_cmd->add_option("--min-thickness", cd.min_thickness, "a cell is deposit where it is thicker than this [m]")->capture_default_str()->check(CLI::NonNegativeNumber);
+    cd_cmd->add_option("--over", cd.over, "rmse and nse over the union of both deposits, or every cell of the grid")
+        ->check(CLI::IsMember({"union", "grid"}))
+        ->capture_default_str();
+    cd_cmd->add_option("--difference", cd.difference, "write simulated - observed thickness as a GeoTIFF on the observed grid");
+    cd_cmd->add_flag("--overwrite", cd.overwrite, "replace an existing --difference file");
+    cd_cmd->add_flag("--json", cd.json, "print the metrics as JSON");
+    CompareForceOptions cf;
+    auto* cf_cmd = cmp_cmd->add_subcommand("force", "two force histories (time,fx,fy,fz): cc and nr per component (seed 004 Eqs. 12-13)");
+    cf_cmd->add_option("SIMULATED", cf.simulated, "the run's forces.csv")->required()->check(CLI::ExistingFile);
+    cf_cmd->add_option("OBSERVED", cf.observed, "the observed (e.g. seismically inverted) force history, interpolated onto the simulated times")
+        ->required()
+        ->check(CLI::ExistingFile);
+    cf_cmd->add_option("--band", cf.band, "TMIN:TMAX: band-pass both to these periods [s] first (zero-phase 4th-order Butterworth), e.g. 30:140");
+    cf_cmd->add_flag("--json", cf.json, "print {\"x\": {\"cc\", \"nr\"}, \"y\": ..., \"z\": ...} as JSON");
+
+    InvertOptions inv;
+    auto* inv_cmd = app.add_subcommand("invert", "the force history of a single-force source from seismic records (seed 004 Eq. 1, Tikhonov damping)");
+    inv_cmd->add_option("--record", inv.records, "a station's displacement, time,e,n,z [s, m] (repeat for more stations)")->required()->check(CLI::ExistingFile);
+    inv_cmd->add_option("--green", inv.greens, "that station's Green's functions, time,g_ex,...,g_zz, from t = 0 on the same step (one a --record)")
+        ->required()
+        ->check(CLI::ExistingFile);
+    inv_cmd->add_option("--alpha", inv.alpha, "the damping alpha, or auto: the L-curve's corner")->capture_default_str();
+    inv_cmd->add_option("--out", inv.out, "the force history to write, time,fx,fy,fz [s, N]")->required();
+    inv_cmd->add_flag("--overwrite", inv.overwrite, "replace an existing --out file");
+
     std::string keys_table;
     auto* keys_cmd = app.add_subcommand("keys", "the scenario keys talus accepts: name, default, value, meaning (as docs/scenario.md)");
     keys_cmd->add_option("TABLE", keys_table, "one table (simulation, material, body, fill, ...); default: every table");
@@ -162,6 +196,9 @@ int main(int argc, char** argv) {
         if (app.got_subcommand("info")) return info_command();
         if (app.got_subcommand("keys")) return keys_command(keys_table);
         if (app.got_subcommand("cracks")) return cracks_command(cr);
+        if (cmp_cmd->got_subcommand("deposit")) return compare_deposit_command(cd);
+        if (cmp_cmd->got_subcommand("force")) return compare_force_command(cf);
+        if (app.got_subcommand("invert")) return invert_command(inv);
         if (app.got_subcommand("traction-length")) return traction_command(tl);
         if (app.got_subcommand("friction")) return friction_command(fr_law, fr_d, fr_v, fr_sigma, fr_plot);
         if (app.got_subcommand("lab")) return lab_command(lab_file, lab, lab_tests, lab_normal, lab_csv, lab_json);

@@ -45,11 +45,13 @@ add_library(talus
   scenario/stages.cpp
   scenario/default_scenario.cpp
   scenario/resolved.cpp
+  scenario/contact_model_keys.cpp
   io/run_directory.cpp
   io/vtk.cpp
   io/series.cpp
   io/frames.cpp
   io/results.cpp
+  io/table.cpp
   run/engine.cpp
   run/checkpoint.cpp
   run/runner.cpp
@@ -59,7 +61,10 @@ add_library(talus
   stability/traction_length.cpp
   calibrate/lab_tests.cpp
   friction/law.cpp
+  analysis/compare.cpp
   analysis/cracks.cpp
+  analysis/inversion.cpp
+  analysis/signal.cpp
 )
 target_include_directories(talus PUBLIC ${PROJECT_SOURCE_DIR}/src ${PROJECT_BINARY_DIR}/generated)
 target_compile_options(talus PRIVATE ${TALUS_WARNINGS})

@@ -325,7 +325,11 @@ TEST(ScenarioErrors, ContactModelsTakeTheirOwnConstants) {
     // A linear key on a hertz material, a hertz key on a linear one, a missing modulus, a typo'd model.
     std::string both = hertz;
     both.replace(both.find("poisson_ratio = 0.25"), 20, "poisson_ratio = 0.25\nnormal_stiffness = 1e6");
-    EXPECT_NE(errors_of(both).find("material[0].normal_stiffness: is for the linear contact model"), std::string::npos) << errors_of(both);
+    EXPECT_NE(errors_of(both).find("material[0].normal_stiffness: is for contact_model = \"linear\"; a \"hertz\" material takes youngs_modulus, "
+                                   "poisson_ratio"),
+              std::string::npos)
+        << errors_of(both);
+    EXPECT_EQ(errors_of(both).find("unknown"), std::string::npos) << errors_of(both);  // said once, not also as an unknown key
     std::string with_modulus = base;
     with_modulus.replace(with_modulus.find("normal_stiffness = 1e6"), 22, "normal_stiffness = 1e6\nyoungs_modulus = \"70 GPa\"");
     EXPECT_NE(errors_of(with_modulus).find("material[0].youngs_modulus: is for contact_model = \"hertz\""), std::string::npos)

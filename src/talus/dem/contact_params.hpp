@@ -3,9 +3,17 @@
 // the springs a model gives a contact at its overlap, which the one spring-dashpot-slider
 // evaluator (LinearContact::evaluate) then uses.
 #include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "talus/core/hd.hpp"
 #include "talus/core/vec3.hpp"
+
+namespace talus {
+struct Key;  // core/toml_reader.hpp: a model declares its scenario keys
+class TableReader;
+}  // namespace talus
 
 namespace talus::dem {
 
@@ -38,6 +46,12 @@ struct Springs {
 };
 
 /// A material's elastic constants, of which each model reads its own (the mixing rules).
+/// Each model also declares the material keys that give them, defined with the scenario code
+/// (scenario/contact_model_keys.cpp, as friction laws' from_toml are in friction/law.cpp):
+///   static std::vector<Key> material_keys();           the keys, for the parser and the reference
+///   static void read_material(TableReader&, ElasticConstants&);   read them, reporting what is missing
+///   static std::vector<std::pair<std::string, double>> material_values(const ElasticConstants&);
+///                                                      what scenario.resolved.toml writes
 struct ElasticConstants {
     Real normal_stiffness = 0, shear_stiffness = 0;  // linear: per body [N/m]
     Real youngs_modulus = 0, poisson_ratio = 0;      // hertz: E [Pa], nu [-]

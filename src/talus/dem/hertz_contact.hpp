@@ -39,6 +39,10 @@ struct HertzMindlinContact {
     }
     /// The restitution of a normal impact with damping ratio beta (damping.hpp: the same at every speed).
     static Real restitution(Real beta, NormalMode mode);
+    // Scenario keys (contact_params.hpp; defined in scenario/contact_model_keys.cpp).
+    static std::vector<Key> material_keys();
+    static void read_material(TableReader& r, ElasticConstants& e);
+    static std::vector<std::pair<std::string, double>> material_values(const ElasticConstants& e);
     static void mix(const ElasticConstants& a, const ElasticConstants& b, ContactParams& p) {
         auto shear = [](const ElasticConstants& m) { return m.youngs_modulus / (2 * (1 + m.poisson_ratio)); };
         p.modulus = 1 / ((1 - a.poisson_ratio * a.poisson_ratio) / a.youngs_modulus + (1 - b.poisson_ratio * b.poisson_ratio) / b.youngs_modulus);

@@ -48,6 +48,10 @@ struct LinearContact {
     }
     /// The restitution of a normal impact with damping ratio beta (damping.hpp).
     static Real restitution(Real beta, NormalMode mode);
+    // Scenario keys (contact_params.hpp; defined in scenario/contact_model_keys.cpp).
+    static std::vector<Key> material_keys();
+    static void read_material(TableReader& r, ElasticConstants& e);
+    static std::vector<std::pair<std::string, double>> material_values(const ElasticConstants& e);
     /// The contact of two materials: the bodies' springs in series (seed 000 Eq. 1).
     static void mix(const ElasticConstants& a, const ElasticConstants& b, ContactParams& p) {
         p.normal_stiffness = a.normal_stiffness * b.normal_stiffness / (a.normal_stiffness + b.normal_stiffness);

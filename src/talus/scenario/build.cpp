@@ -54,8 +54,7 @@ void require_indexable(const geometry::TriangleMesh& mesh, const std::string& fi
 dem::ContactParams mixed_contact(const MaterialSpec& ma, const MaterialSpec& mb) {
     dem::ContactParams p;
     p.model = ma.contact_model;
-    auto elastic = [](const MaterialSpec& m) { return dem::ElasticConstants{m.normal_stiffness, m.shear_stiffness, m.youngs_modulus, m.poisson_ratio}; };
-    dem::mix_elastic(elastic(ma), elastic(mb), p);
+    dem::mix_elastic(ma.elastic, mb.elastic, p);
     p.friction = std::min(ma.friction, mb.friction);
     p.normal_damping = 0.5 * (ma.normal_damping + mb.normal_damping);
     p.shear_damping = 0.5 * (ma.shear_damping + mb.shear_damping);

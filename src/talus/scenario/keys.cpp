@@ -201,19 +201,6 @@ std::vector<KeyTable> declare() {
              pick("contact_model", dem::contact_model_names(), "\"linear\"",
                   "`\"linear\"`: constant springs (`normal_stiffness`, PFC's linear model); `\"hertz\"`: Hertz-Mindlin springs that stiffen "
                   "with the overlap, from `youngs_modulus` and `poisson_ratio` (docs/contact-model.md). Materials that touch use the same model"),
-             quantity("normal_stiffness", D::stiffness, positive("a stiffness > 0"), std::nullopt,
-                      "linear: per-body stiffness, PFC style; the contact takes the two bodies in series, k = kA kB / (kA + kB) (seed 000 Eq. 1); "
-                      "this or `contact_normal_stiffness` is required"),
-             quantity("shear_stiffness", D::stiffness, positive("a stiffness > 0"), std::nullopt, "per-body shear stiffness", "`normal_stiffness`"),
-             quantity("contact_normal_stiffness", D::stiffness, positive("a stiffness > 0"), std::nullopt,
-                      "LAMMPS style: the stiffness of a contact between two bodies of this material (stored as twice the body stiffness, so the "
-                      "series rule gives it back)"),
-             quantity("contact_shear_stiffness", D::stiffness, positive("a stiffness > 0"), std::nullopt,
-                      "LAMMPS style, as `contact_normal_stiffness`"),
-             quantity("youngs_modulus", D::stress, positive("a modulus > 0"), std::nullopt,
-                      "hertz: the grains' Young's modulus E, e.g. \"70 GPa\" (required with `contact_model = \"hertz\"`)"),
-             quantity("poisson_ratio", D::dimensionless, Bounds{-1.0, 0.5, true, "a Poisson's ratio in (-1, 0.5]"}, std::nullopt,
-                      "hertz: the grains' Poisson's ratio nu (required with `contact_model = \"hertz\"`)"),
              quantity("friction", D::dimensionless, friction_bounds, 0.5, "Coulomb coefficient; a contact takes the smaller of its two materials'"),
              quantity("normal_damping", D::dimensionless, ratio_bounds, std::nullopt, "viscous dashpot as a fraction of critical damping (PFC)", "0"),
              quantity("shear_damping", D::dimensionless, ratio_bounds, std::nullopt, "as `normal_damping`, tangential", "0"),
@@ -232,6 +219,14 @@ std::vector<KeyTable> declare() {
              quantity("rolling_friction", D::dimensionless, non_negative("a rolling friction coefficient >= 0"), 0,
                       "rolling resistance coefficient (elastic-plastic spring, Ai et al. 2011); 0 = off"),
          }});
+    // Each contact model's elastic constants, after `contact_model` (dem/contact_models.hpp's list).
+    {
+        KeyList& material = t.back().keys;
+        auto at = std::find_if(material.begin(), material.end(), [](const Key& k) { return k.name == "contact_model"; }) + 1;
+        dem::for_each_contact_model([&](auto model, std::uint8_t) {
+            for (Key& k : decltype(model)::material_keys()) at = material.insert(at, std::move(k)) + 1;
+        });
+    }
     t.push_back({"contact",
                  {
                      names("groups", "", "two groups `[\"a\", \"b\"]` (a group with itself: `[\"a\", \"a\"]`)", true),

@@ -1,6 +1,7 @@
 // The scene's tables: simulation, outputs, checkpoints, deposit maps, terrain, friction laws,
 // materials, walls, bodies (regions, fills), particles, zones and contacts.
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <algorithm>
 #include <filesystem>
@@ -296,41 +297,22 @@ void material(TableReader& r, Context& c) {
     m.density = r.quantity("density").value_or(0);
     const std::string model = r.text("contact_model");
     m.contact_model = dem::contact_model_tag(model).value_or(0);
-    const bool hertz = model == dem::HertzMindlinContact::name;
-    // Each model's elastic constants, and none of the other's.
-    const auto kn = r.quantity("normal_stiffness"), ks = r.quantity("shear_stiffness");
-    const auto ckn = r.quantity("contact_normal_stiffness"), cks = r.quantity("contact_shear_stiffness");
-    const auto youngs = r.quantity("youngs_modulus"), poisson = r.quantity("poisson_ratio");
-    if (hertz) {
-        for (const char* key : {"normal_stiffness", "shear_stiffness", "contact_normal_stiffness", "contact_shear_stiffness"})
-            if (r.has(key))
-                c.d.error(r.where(key), r.key_path(key),
-                          "is for the linear contact model; a material with contact_model = \"hertz\" takes youngs_modulus and poisson_ratio");
-        for (const char* key : {"youngs_modulus", "poisson_ratio"})
-            if (!r.has(key))
-                c.d.error(r.where(), r.key_path(key),
-                          fmt::format("missing; contact_model = \"hertz\" needs youngs_modulus (e.g. \"70 GPa\") and poisson_ratio (e.g. 0.25)"));
-        m.youngs_modulus = youngs.value_or(0);
-        m.poisson_ratio = poisson.value_or(0);
-    } else {
-        for (const char* key : {"youngs_modulus", "poisson_ratio"})
-            if (r.has(key))
-                c.d.error(r.where(key), r.key_path(key),
-                          "is for contact_model = \"hertz\"; a linear material takes normal_stiffness and shear_stiffness (or set contact_model)");
-    }
-    // Linear: stiffness per body (PFC: contact = springs in series) or per contact (LAMMPS style).
-    if (kn && ckn)
-        c.d.error(r.where("contact_normal_stiffness"), r.key_path("contact_normal_stiffness"),
-                  "give normal_stiffness or contact_normal_stiffness, not both");
-    if (!hertz && !kn && !ckn && !r.has("normal_stiffness") && !r.has("contact_normal_stiffness"))
-        c.d.error(r.where(), r.key_path("normal_stiffness"),
-                  "missing; expected a stiffness like \"1e8 N/m\" (per body; the contact takes the two in series), or contact_model = \"hertz\"");
-    // Equal bodies in series give half the body stiffness; a contact value is stored doubled.
-    m.normal_stiffness = kn ? *kn : (ckn ? 2 * *ckn : 0);
-    if (ks || cks)
-        m.shear_stiffness = ks ? *ks : 2 * *cks;
-    else
-        m.shear_stiffness = m.normal_stiffness;
+    // The model's elastic constants (its own keys), and none of another model's.
+    std::vector<std::string> own;
+    dem::for_each_contact_model([&](auto each, std::uint8_t tag) {
+        if (tag != m.contact_model) return;
+        decltype(each)::read_material(r, m.elastic);
+        for (const Key& k : decltype(each)::material_keys()) own.push_back(k.name);
+    });
+    dem::for_each_contact_model([&](auto each, std::uint8_t tag) {
+        if (tag == m.contact_model) return;
+        for (const Key& k : decltype(each)::material_keys())
+            if (r.has(k.name) && std::find(own.begin(), own.end(), k.name) == own.end()) {
+                r.node(k.name);  // reported here, not again as unknown
+                c.d.error(r.where(k.name), r.key_path(k.name),
+                          fmt::format("is for contact_model = \"{}\"; a \"{}\" material takes {}", decltype(each)::name, model, fmt::join(own, ", ")));
+            }
+    });
     m.friction = r.number("friction");
     m.normal_mode =
         r.text("normal_damping_mode") == "no_tension" ? LinearContact::NormalMode::no_tension : LinearContact::NormalMode::full;

@@ -73,13 +73,10 @@ std::string resolved_scenario_toml(const Scenario& sc, const BuiltSimulation& bu
                       {"slip_rule", slip_name(m.slip_rule)},
                       {"local_damping", m.local_damping},
                       {"rolling_friction", m.rolling_friction}};
-        if (m.contact_model == 0) {  // linear: its springs; hertz: its moduli
-            t.insert("normal_stiffness", m.normal_stiffness);
-            t.insert("shear_stiffness", m.shear_stiffness);
-        } else {
-            t.insert("youngs_modulus", m.youngs_modulus);
-            t.insert("poisson_ratio", m.poisson_ratio);
-        }
+        dem::for_each_contact_model([&](auto model, std::uint8_t tag) {  // the model's own constants
+            if (tag == m.contact_model)
+                for (const auto& [key, value] : decltype(model)::material_values(m.elastic)) t.insert(key, value);
+        });
         if (m.damping_is_rate) {
             t.insert("normal_damping_rate", m.normal_damping);
             t.insert("shear_damping_rate", m.shear_damping);

@@ -45,10 +45,7 @@ struct MaterialSpec {
     int line = 0;
     Real density = 0;
     std::uint8_t contact_model = 0;  // dem::ContactModels tag ("linear", "hertz")
-    Real normal_stiffness = 0;       // linear: per-body stiffness [N/m]; contact = series of the two
-    Real shear_stiffness = 0;
-    Real youngs_modulus = 0;  // hertz: E [Pa]
-    Real poisson_ratio = 0;   // hertz: nu [-]
+    dem::ElasticConstants elastic;   // the model's constants (linear: per-body stiffnesses; hertz: E, nu)
     Real friction = 0;
     Real normal_damping = 0;  // ratio, or rate [1/s] when damping_is_rate
     Real shear_damping = 0;
