@@ -149,7 +149,6 @@ struct LinearContact {
     TALUS_HD static Real elastic_energy(const Springs& s, Real overlap, const Vec3& shear) {
         return s.energy * s.normal * overlap * overlap + 0.5 * s.shear * norm2(shear);
     }
-    TALUS_HD static Real elastic_energy(const Params& p, Real overlap, const Vec3& shear) { return elastic_energy(springs(p, overlap, 0, 0), overlap, shear); }
 };
 
 /// Rolling resistance, elastic-plastic spring (Ai et al. 2011, type C without viscous part).
