@@ -362,3 +362,13 @@ material = "glass"
     const std::string e = errors_of(two);
     EXPECT_NE(e.find("uses the linear contact model and \"glass\" the hertz one"), std::string::npos) << e;
 }
+
+TEST(ScenarioErrors, SlopeNeedsAngleAndAzimuth) {
+    // forces.csv's apparent friction needs both: an angle alone has no direction to project on.
+    const std::string e = errors_of(base + "\n[output]\nslope_angle = \"24 deg\"\n");
+    EXPECT_NE(e.find("test.toml:17:15: output.slope_angle: is given without `slope_azimuth`; expected both"), std::string::npos) << e;
+    const std::string e2 = errors_of(base + "\n[output]\nslope_azimuth = \"95 deg\"\nslope_angle = \"24 m\"\n");
+    EXPECT_NE(e2.find("output.slope_angle"), std::string::npos) << e2;
+    EXPECT_NE(e2.find("expected an angle"), std::string::npos) << e2;
+    EXPECT_EQ(errors_of(base + "\n[output]\nslope_azimuth = \"95 deg\"\nslope_angle = \"24 deg\"\nforces_every = \"0.1 s\"\n"), "");
+}

@@ -160,6 +160,8 @@ std::vector<run::Boundary> Engine::boundaries() const {
     return out;
 }
 
+run::GroundLoad Engine::ground_load() const { return {solver().ground_force(), solver().ground_impulse()}; }
+
 std::vector<run::LineSeries> Engine::line_series() const {
     const Solver& s = solver();
     const Particles& p = s.particles;

@@ -38,6 +38,7 @@ public:
     std::optional<double> equilibrium() const override;
 
     std::vector<run::Boundary> boundaries() const override;
+    run::GroundLoad ground_load() const override;
     std::vector<run::LineSeries> line_series() const override;
     std::vector<run::Table> tables() const override;
     std::vector<run::Scalar> stage_figures() const override;

@@ -31,6 +31,8 @@ void Solver::initialize() {
     particles.normal_stress.assign(n, 0);
     m_contact_law.clear();
     m_force_pass = 0;
+    m_fixed_count = -1;
+    m_ground_impulse = Vec3{};
     m_wall_slots = initial_wall_slots;
     const std::size_t slots = n * static_cast<std::size_t>(m_wall_slots);
     m_wall_count.assign(n, 0);

@@ -81,6 +81,11 @@ public:
     Energy energy() const;
     const std::vector<WallLoad>& plane_loads() const { return m_plane_loads; }
     const std::vector<WallLoad>& mesh_loads() const { return m_mesh_loads; }
+    /// The force of the free particles on the ground (walls, fixed particles, anchors' ground
+    /// ends) at the last force pass [N], and its integral over the run by the trapezoid rule of
+    /// velocity Verlet [N s]: the free particles' momentum changes by (m g - this) dt to round-off.
+    const Vec3& ground_force() const { return m_ground_force; }
+    const Vec3& ground_impulse() const { return m_ground_impulse; }
     /// Index of the particle with this id, or -1.
     std::int64_t index_of_id(std::int64_t id) const;
     std::size_t contact_count() const;  // particle-particle contacts with overlap
@@ -244,6 +249,9 @@ private:
     std::vector<Trouble> m_thread_trouble;
     std::vector<std::vector<Vec3>> m_thread_force, m_thread_torque;
     std::vector<WallLoad> m_plane_loads, m_mesh_loads;
+    Vec3 m_ground_force, m_ground_impulse;
+    int m_fixed_count = -1;  // particles with fixed translation; -1: not counted yet (derived, not state)
+    Vec3 ground_reaction();  // ground_force() from this pass's loads and forces
     std::vector<std::vector<WallLoad>> m_thread_plane_loads, m_thread_mesh_loads;
     std::vector<std::int64_t> m_index_of_id;
     geometry::CellList m_cells;          // the neighbour grid, kept so that its memory is reused

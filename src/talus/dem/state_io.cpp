@@ -17,9 +17,10 @@ namespace talus::dem {
 
 namespace {
 
-constexpr std::uint64_t state_magic = 0x74616c7573444539ULL;
-// "talusDE9": format 8's content (bonds and their breaks, the staged property tables and friction
-// laws, contacts' lagged mu with their shear springs), written field by field: no struct padding.
+constexpr std::uint64_t state_magic = 0x74616c7573444541ULL;
+// "talusDEA": format 9's content (bonds and their breaks, the staged property tables and friction
+// laws, contacts' lagged mu with their shear springs, written field by field: no struct padding)
+// and the force on the ground with its impulse.
 
 /// Writes the state (StateVisitor's `loading` is false).
 struct StateWriter {
@@ -187,6 +188,8 @@ void visit_state(Solver& s, V& v, std::vector<std::int32_t>& thread_begin, std::
     list(v, active);
     list(v, s.m_plane_loads);
     list(v, s.m_mesh_loads);
+    v.value(s.m_ground_force);
+    v.value(s.m_ground_impulse);
     list(v, s.bonds);
     v.value(s.m_broken_tension);
     v.value(s.m_broken_shear);

@@ -122,6 +122,33 @@ void Solver::compute_forces(bool kick) {
         }
         m_mesh_loads[w] = sum;
     }
+    const Vec3 before = m_ground_force;
+    m_ground_force = ground_reaction();
+    if (kick) m_ground_impulse += half_dt * (before + m_ground_force);
+}
+
+Vec3 Solver::ground_reaction() {
+    Vec3 f;
+    for (const WallLoad& w : m_plane_loads) f += w.force;
+    for (const WallLoad& w : m_mesh_loads) f += w.force;
+    // A fixed particle's force less its weight is what the others (and the walls) put on it;
+    // between two fixed particles, or a fixed one and a wall, the terms cancel.
+    if (m_fixed_count < 0) m_fixed_count = static_cast<int>(std::count_if(particles.fixed.begin(), particles.fixed.end(), [](std::uint8_t x) { return (x & fixed_translation) != 0; }));
+    if (m_fixed_count > 0) {
+        const Particles& p = particles;
+        const Vec3 g = settings.gravity;
+        f += backend::reduce(
+            backend::Host{settings.threads}, p.size(), Vec3{},
+            [&](std::size_t i) { return (p.fixed[i] & fixed_translation) ? p.force[i] - p.mass[i] * g : Vec3{}; },
+            [](const Vec3& a, const Vec3& b) { return a + b; });
+    }
+    // An anchor pulls its particle toward the ground point, and the ground toward the particle.
+    for (const Anchor& a : anchors) {
+        if (a.broken || a.tension <= 0) continue;
+        const Vec3 d = a.ground - particles.position[static_cast<std::size_t>(a.i)];
+        f -= (a.tension / norm(d)) * d;
+    }
+    return f;
 }
 
 void Solver::record_break(std::vector<BondBreak>& to, const Bond& b, const Vec3& where, int mode) const {

@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 #include <fstream>
+#include <limits>
 
 #include "talus/scenario/scenario.hpp"
 
@@ -154,6 +155,56 @@ void MonitorWriter::write(const run::Engine& engine, bool force, std::vector<dou
         row.insert(row.end(), extra.begin(), extra.end());
         m.out.append(csv_row(row));
     }
+}
+
+void ForceWriter::open(const fs::path& dir, const scenario::OutputSpec& spec, const run::Scene& scene, const run::Engine& engine, bool resuming) {
+    m_gravity = scene.gravity;
+    m_slope = spec.slope_angle && spec.slope_azimuth;
+    if (m_slope) {
+        m_sin = std::sin(*spec.slope_angle);
+        m_cos = std::cos(*spec.slope_angle);
+        // Azimuth clockwise from north (+y): east (+x) is 90 deg.
+        m_downslope = Vec3{std::sin(*spec.slope_azimuth) * m_cos, std::cos(*spec.slope_azimuth) * m_cos, -m_sin};
+    }
+    const fs::path file = dir / "forces.csv";
+    if (resuming) truncate_series(file, engine.time());
+    m_file.open(file, !resuming);
+    if (!resuming)
+        m_file.append(fmt::format("time,fx,fy,fz,fx_momentum,fy_momentum,fz_momentum{}\n", m_slope ? ",apparent_friction" : ""));
+}
+
+void ForceWriter::write(const run::Engine& engine, ForceSample& last) {
+    const double t = engine.time();
+    if (last.time >= 0 && t <= last.time) return;
+    const run::ParticleView p = engine.particles();
+    double mass = 0;
+    Vec3 momentum, net;  // of the free particles; net: the force on them now
+    for (std::size_t i = 0; i < p.count; ++i) {
+        if (p.translation_fixed(i)) continue;
+        mass += p.mass[i];
+        momentum += p.mass[i] * p.velocity[i];
+        if (p.force) net += p.force[i];
+    }
+    const run::GroundLoad ground = engine.ground_load();
+    Vec3 f, balance;
+    if (last.time < 0) {
+        f = ground.force;
+        balance = mass * m_gravity - net;
+    } else {
+        const double span = t - last.time;
+        f = (1 / span) * (ground.impulse - last.impulse);
+        balance = mass * m_gravity - (1 / span) * (momentum - last.momentum);
+    }
+    std::vector<double> row{t, f.x, f.y, f.z, balance.x, balance.y, balance.z};
+    if (m_slope) {
+        // Eq. 2, mu = (sin theta - f / (m g)) / cos theta, with f the slope-parallel force on the
+        // moving mass: its weight less what the ground takes, (m g - F) . s.
+        const double g = norm(m_gravity);
+        const double along = dot(mass * m_gravity - f, m_downslope);
+        row.push_back(mass > 0 && g > 0 ? (m_sin - along / (mass * g)) / m_cos : std::numeric_limits<double>::quiet_NaN());
+    }
+    m_file.append(csv_row(row));
+    last = {t, ground.impulse, momentum};
 }
 
 }  // namespace talus::io

@@ -12,6 +12,7 @@
 
 namespace talus::scenario {
 struct MonitorSpec;
+struct OutputSpec;
 }
 
 namespace talus::io {
@@ -53,6 +54,31 @@ private:
     };
     std::vector<Monitor> m_monitors;
     std::vector<std::string> m_fields;  // the engine's extra columns
+};
+
+/// forces.csv's last row: where the next row's means begin (kept in checkpoints).
+struct ForceSample {
+    double time = -1;  // < 0: no row yet
+    Vec3 impulse;      // the engine's ground impulse then [N s]
+    Vec3 momentum;     // the free particles' momentum then [kg m/s]
+};
+
+/// forces.csv (docs/output.md): the force of the moving material on the ground, as the mean
+/// over each interval (the first row: at that instant), beside the same from the free particles'
+/// momentum balance, m g - dP/dt, and where the scenario gives a slope, the apparent basal
+/// friction of seed 004 Eq. 2.
+class ForceWriter {
+public:
+    void open(const std::filesystem::path& dir, const scenario::OutputSpec& spec, const run::Scene& scene, const run::Engine& engine, bool resuming);
+    /// A row for the engine's time, unless `last` is already there; `last` moves to it.
+    void write(const run::Engine& engine, ForceSample& last);
+
+private:
+    AppendFile m_file;
+    Vec3 m_gravity;
+    bool m_slope = false;
+    Vec3 m_downslope;  // unit vector down the slope
+    double m_sin = 0, m_cos = 1;
 };
 
 }  // namespace talus::io

@@ -21,8 +21,9 @@ namespace {
 // Format 3: the engine writes its own time step; stage reports field by field, with the
 // engine's figures by name (format 2 wrote the report struct, padding included).
 // Format 4: a class pair's contact carries its model and the Hertz moduli.
-constexpr std::uint64_t checkpoint_magic = 0x74616c7573434b34ULL;        // "talusCK4"
-constexpr std::uint64_t checkpoint_magic_older = 0x74616c7573434b30ULL;  // "talusCK" and a digit below 4
+// Format 5: forces.csv's schedule and last sample.
+constexpr std::uint64_t checkpoint_magic = 0x74616c7573434b35ULL;        // "talusCK5"
+constexpr std::uint64_t checkpoint_magic_older = 0x74616c7573434b30ULL;  // "talusCK" and a digit below 5
 
 std::uint64_t fnv1a(const void* data, std::size_t n, std::uint64_t h = 1469598103934665603ULL) {
     const auto* p = static_cast<const unsigned char*>(data);
@@ -133,6 +134,10 @@ std::string write_checkpoint(const fs::path& dir, const scenario::Scenario& sc, 
     }
     w.pod(static_cast<std::uint64_t>(schedule.monitor_next.size()));
     for (double t : schedule.monitor_next) w.pod(t);
+    w.pod(schedule.next_forces);
+    w.pod(schedule.forces_last.time);
+    for (const Vec3* v : {&schedule.forces_last.impulse, &schedule.forces_last.momentum})
+        for (double x : {v->x, v->y, v->z}) w.pod(x);
     w.pod(stages.current);
     w.pod(stages.start);
     w.pod(stages.start_steps);
@@ -245,6 +250,10 @@ void load_checkpoint(const Checkpoint& c, const scenario::Scenario& sc, Engine& 
     if (n != sc.monitors.size()) corrupt(c.file, "the checkpoint's monitors do not match the scenario's");
     schedule.monitor_next.assign(n, 0);
     for (auto& t : schedule.monitor_next) in.pod(t);
+    in.pod(schedule.next_forces);
+    in.pod(schedule.forces_last.time);
+    for (Vec3* v : {&schedule.forces_last.impulse, &schedule.forces_last.momentum})
+        for (double* x : {&v->x, &v->y, &v->z}) in.pod(*x);
     in.pod(stages.current);
     in.pod(stages.start);
     in.pod(stages.start_steps);

@@ -9,6 +9,7 @@
 #include <utility>
 #include <vector>
 
+#include "talus/io/series.hpp"
 #include "talus/io/vtk.hpp"
 #include "talus/run/engine.hpp"
 
@@ -24,6 +25,8 @@ struct Schedule {
     std::int64_t frame = 0;
     std::vector<io::PvdEntry> pvd;
     std::vector<double> monitor_next;
+    double next_forces = 0;
+    io::ForceSample forces_last;
 };
 
 /// What a finished [[stage]] left: the figures of seed 000's anchor-reduction stages.

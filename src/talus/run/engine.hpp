@@ -66,6 +66,13 @@ struct Boundary {
     Vec3 force, moment;  // on the boundary from the particles [N], [N m] about the origin
 };
 
+/// The force the moving material puts on the ground: every wall and the terrain, the particles
+/// held fixed, and the ground ends of anchors (forces among these cancel).
+struct GroundLoad {
+    Vec3 force;    // at the last force evaluation [N]
+    Vec3 impulse;  // its integral over the run so far, by the engine's own time rule [N s]
+};
+
 /// A set of lines drawn in each frame (bonds, anchors): a series of its own, NAME_NNNNN.vtp and
 /// NAME.pvd, with per-line data.
 struct LineSeries {
@@ -120,6 +127,9 @@ public:
     virtual std::optional<double> equilibrium() const = 0;
 
     virtual std::vector<Boundary> boundaries() const = 0;
+    /// forces.csv takes differences of the impulse: the mean force over each interval, which
+    /// (for a constant mass) the momentum balance m g - dP/dt reproduces to round-off.
+    virtual GroundLoad ground_load() const = 0;
     virtual std::vector<LineSeries> line_series() const = 0;
     virtual std::vector<Table> tables() const = 0;
     /// What a finished stage reports besides the particles' motion (bonds and anchors broken).

@@ -60,6 +60,7 @@ private:
     StageProgress m_stages;
     io::HistoryWriter m_history;
     io::MonitorWriter m_monitors;
+    io::ForceWriter m_forces;
     std::string m_last_checkpoint;  // the newest whole checkpoint's file name, for messages
     double m_resumed_from = -1;
     std::optional<Json> m_deposit;  // deposit figures, once the maps are written
@@ -243,15 +244,18 @@ RunResult Runner::run() {
     const bool staged = !m_sc.stages.empty();
     m_history.open(m_dir, e, staged, resuming);
     m_monitors.open(m_dir, m_sc.monitors, m_scene, e, resuming);
+    m_forces.open(m_dir, m_sc.output, m_scene, e, resuming);
     if (m_sched.monitor_next.size() != m_sc.monitors.size()) m_sched.monitor_next.assign(m_sc.monitors.size(), 0);
     const OutputIntervals& every = m_scene.intervals;
     if (staged && !resuming) begin_stage(0);
     if (!resuming) {
         m_history.write(e, m_stages.current);
         m_monitors.write(e, true, m_sched.monitor_next);
+        m_forces.write(e, m_sched.forces_last);
         write_frame();
         m_sched.next_frame = every.frame;
         m_sched.next_history = every.history;
+        m_sched.next_forces = every.forces;
         m_sched.next_checkpoint = every.checkpoint;
     }
 
@@ -306,6 +310,10 @@ RunResult Runner::run() {
                 }
             }
             m_monitors.write(e, false, m_sched.monitor_next);
+            if (t + eps >= m_sched.next_forces) {
+                m_forces.write(e, m_sched.forces_last);
+                m_sched.next_forces = io::next_after(m_sched.next_forces, every.forces, t + eps);
+            }
             if (t + eps >= m_sched.next_frame) {
                 write_frame();
                 m_sched.next_frame = io::next_after(m_sched.next_frame, every.frame, t + eps);
@@ -331,6 +339,7 @@ RunResult Runner::run() {
         } else {
             if (m_sched.pvd.empty() || m_sched.pvd.back().time < e.time() - eps) write_frame();
             m_history.write(e, m_stages.current);
+            m_forces.write(e, m_sched.forces_last);
         }
         io::write_final_particles(m_dir, e, m_scene);
         io::write_tables(m_dir, e);

@@ -38,6 +38,7 @@ struct MonitorTarget {
 /// rounding stopped the run before its first step).
 struct OutputIntervals {
     Real frame = 0, history = 0, checkpoint = 0;  // checkpoint 0: none
+    Real forces = 0;                              // forces.csv
 };
 
 struct Scene {
@@ -48,6 +49,7 @@ struct Scene {
     OutputIntervals intervals;
     std::optional<terrain::Raster> terrain;  // the terrain grid as used (resampled), for deposit maps
     Real critical_dt = 0;                    // the engine's stability bound on the step [s]
+    Vec3 gravity;                            // [m/s2]
     bool dt_auto = true;
 };
 

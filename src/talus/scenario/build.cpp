@@ -389,6 +389,7 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
         solver.settings.dt = sc.simulation.dt_safety * built.scene.critical_dt;
     }
     built.scene.intervals = output_intervals(sc, solver.settings.dt);
+    built.scene.gravity = solver.settings.gravity;
     built.scene.monitors = monitor_targets(sc, built);
     if (deferred) {
         solver.bonds.clear();

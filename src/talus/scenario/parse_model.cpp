@@ -221,6 +221,15 @@ void output(TableReader& r, OutputSpec& o) {
     o.dir = r.text("dir");
     o.every = r.quantity("every").value_or(0);
     o.history_every = r.quantity("history_every");
+    o.forces_every = r.quantity("forces_every");
+    o.slope_angle = r.quantity("slope_angle");
+    o.slope_azimuth = r.quantity("slope_azimuth");
+    for (const auto& [given, missing] : {std::pair{"slope_angle", "slope_azimuth"}, std::pair{"slope_azimuth", "slope_angle"}})
+        if (r.has(given) && !r.has(missing))
+            r.diagnostics().error(r.where(given), r.key_path(given),
+                                  fmt::format("is given without `{}`; expected both: the apparent basal friction needs the slope's angle "
+                                              "and the direction it falls toward",
+                                              missing));
     o.overwrite = r.boolean("overwrite").value_or(false);
     o.frames = r.boolean("frames").value_or(true);
     if (auto f = r.strings("fields")) {

@@ -55,12 +55,16 @@ std::string resolved_scenario_toml(const Scenario& sc, const BuiltSimulation& bu
     root.insert("simulation", simulation);
     toml::array fields;
     for (const auto& f : sc.output.fields) fields.push_back(f);
-    root.insert("output", toml::table{{"dir", sc.output.dir},
-                                      {"every", built.scene.intervals.frame},
-                                      {"history_every", built.scene.intervals.history},
-                                      {"fields", fields},
-                                      {"frames", sc.output.frames},
-                                      {"overwrite", sc.output.overwrite}});
+    toml::table output{{"dir", sc.output.dir},
+                       {"every", built.scene.intervals.frame},
+                       {"history_every", built.scene.intervals.history},
+                       {"forces_every", built.scene.intervals.forces},
+                       {"fields", fields},
+                       {"frames", sc.output.frames},
+                       {"overwrite", sc.output.overwrite}};
+    if (sc.output.slope_angle) output.insert("slope_angle", fmt::format("{} rad", *sc.output.slope_angle));
+    if (sc.output.slope_azimuth) output.insert("slope_azimuth", fmt::format("{} rad", *sc.output.slope_azimuth));
+    root.insert("output", output);
     if (built.scene.intervals.checkpoint > 0)
         root.insert("checkpoint", toml::table{{"every", built.scene.intervals.checkpoint}, {"keep", sc.checkpoint.keep}});
     toml::array materials;

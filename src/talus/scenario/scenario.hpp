@@ -35,6 +35,8 @@ struct OutputSpec {
     std::string dir = "out";
     Real every = 0;  // VTK frame and history interval [s]; 0 = duration / 20
     std::optional<Real> history_every;
+    std::optional<Real> forces_every;
+    std::optional<Real> slope_angle, slope_azimuth;  // forces.csv's apparent basal friction (seed 004 Eq. 2)
     std::vector<std::string> fields;
     bool overwrite = false;
     bool frames = true;

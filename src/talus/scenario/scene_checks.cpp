@@ -56,6 +56,7 @@ OutputIntervals output_intervals(const Scenario& sc, Real dt) {
     OutputIntervals o;
     o.frame = at_least(sc.output.every > 0 ? sc.output.every : sc.simulation.duration / 20, dt, "output.every");
     o.history = sc.output.history_every ? at_least(*sc.output.history_every, dt, "output.history_every") : o.frame;
+    o.forces = sc.output.forces_every ? at_least(*sc.output.forces_every, dt, "output.forces_every") : o.history;
     o.checkpoint = sc.checkpoint.every > 0 ? at_least(sc.checkpoint.every, dt, "checkpoint.every") : 0;
     return o;
 }
