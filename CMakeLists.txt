@@ -39,6 +39,9 @@ find_package(CLI11 REQUIRED)
 find_package(GDAL REQUIRED)
 find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3 REQUIRED)
+# Open MPI (libopenmpi-dev): talus calibrate spreads its points over mpirun's ranks. Without it
+# the build still works, and calibrate runs its points in local worker processes only.
+find_package(MPI COMPONENTS CXX)
 
 set(TALUS_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor)
 # sqrt without errno: no branch after every square root in the contact loop (results unchanged).

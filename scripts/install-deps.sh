@@ -10,11 +10,12 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libgdal-dev
   libomp-dev
+  libopenmpi-dev openmpi-bin  # talus calibrate across ranks (mpirun)
   python3 python3-numpy python3-matplotlib python3-scipy  # scipy: test-only reference for the band-pass
   time
 )
 if [[ "${1:-}" == "--bench" ]]; then
-  packages+=(lammps liggghts openmpi-bin)
+  packages+=(lammps liggghts)
 fi
 
 missing=()

@@ -1,5 +1,5 @@
 // The commands that compute from a scenario or a run without running it: srm, lab, friction,
-// traction-length, cracks.
+// traction-length, cracks, analyze.
 #include <cmath>
 #include <filesystem>
 #include <fmt/format.h>
@@ -13,6 +13,7 @@
 #include "talus/core/error.hpp"
 #include "talus/core/files.hpp"
 #include "talus/analysis/cracks.hpp"
+#include "talus/analysis/runout.hpp"
 #include "talus/calibrate/lab_tests.hpp"
 #include "talus/core/json.hpp"
 #include "talus/core/units.hpp"
@@ -291,6 +292,57 @@ int cracks_command(const CrackCommand& o) {
     fmt::print("{} {} breaks: {} cracks, {} microcracks (link {:.3g} m, cracks from {:.3g} m long)\n", report.events, o.mode, report.cracks.size(),
                report.isolated, opt.link_distance, opt.min_length);
     if (o.csv.empty()) fmt::print("{}", table);
+    return 0;
+}
+
+int analyze_command(const AnalyzeOptions& o) {
+    const fs::path dir(o.dir);
+    const analysis::RunRecord run = analysis::read_run(dir);
+    analysis::RunoutOptions opt;
+    opt.groups = o.groups;
+    opt.bed = o.bed;
+    opt.stop_fraction = o.stop_fraction;
+    if (!o.min_travel.empty()) {
+        opt.min_travel = values_of(o.min_travel, Dimension::length, 1, "--min-travel").at(0);
+        if (!(*opt.min_travel >= 0)) throw InputError(Diagnostic{"", 0, 0, "--min-travel", "expected a length >= 0 m"});
+    }
+    if (!o.zones.empty()) opt.zones = terrain::read_zones(o.zones, o.zone_field);
+    analysis::RunoutReport r;
+    try {
+        r = analysis::analyze_runout(run, opt);
+    } catch (const std::invalid_argument& e) {
+        throw InputError(Diagnostic{(dir / "final_particles.csv").string(), 0, 0, "--groups, --bed", e.what()});
+    }
+    Json j = analysis::to_json(r);
+    j["run"] = dir.string();
+    write_file_atomically(dir / "analysis.json", j.dump(2) + "\n");
+    for (const auto& note : r.notes) spdlog::warn("{}", note);
+    if (o.json) {
+        fmt::print("{}\n", j.dump(2));
+        return 0;
+    }
+    auto shown = [](const std::optional<double>& v) { return v ? fmt::format("{:.3f}", *v) : std::string("undefined"); };
+    auto point = [](const Vec3& p) { return fmt::format("({:.1f}, {:.1f}, {:.1f})", p.x, p.y, p.z); };
+    fmt::print("{}: {} particles in the moving mass ({:.4g} t), {} moved farther than {:.3g} m\n", dir.string(), r.source_particles, r.source_mass / 1000,
+               r.moved_particles, r.min_travel);
+    if (r.direction) {
+        const double az = std::atan2(r.direction->x, r.direction->y) * 180 / std::numbers::pi;
+        fmt::print("  travel toward azimuth {:.1f} deg: runout {:.2f} m (rear of the source to the deposit's distal edge), front {:.2f} m, "
+                   "largest horizontal travel {:.2f} m\n",
+                   az < 0 ? az + 360 : az, r.runout, r.front_travel, r.max_horizontal_travel);
+        fmt::print("  deposit {:.2f} m long, {:.2f} m wide; run-up {:.2f} m\n", r.deposit_length, r.deposit_width, r.runup);
+    }
+    fmt::print("  P_h {} P_d {}: apparent friction H/L = {}\n", point(r.highest_source_point), point(r.distal_deposit_point), shown(r.apparent_friction));
+    fmt::print("  C_s {} C_d {}: equivalent friction = {}\n", point(r.source_centre), point(r.deposit_centre), shown(r.equivalent_friction));
+    if (r.volume_amplification)
+        fmt::print("  entrained {} bed particles ({:.4g} t): volume amplification {:.3f}\n", r.entrained_particles, r.entrained_mass / 1000,
+                   *r.volume_amplification);
+    for (const auto& g : r.groups)
+        fmt::print("  group {}: mean speed peaks at {:.3g} m/s (t = {:.3g} s), max speed {:.3g} m/s (t = {:.3g} s), {}\n", g.group, g.peak_mean_speed,
+                   g.time_of_peak_mean_speed, g.peak_max_speed, g.time_of_peak_max_speed,
+                   g.stop_time ? fmt::format("stopped at {:.3g} s", *g.stop_time) : std::string("still moving at the end"));
+    for (const auto& [name, f] : r.zone_fractions) fmt::print("  zone {}: {:.1f} % of the deposit's mass\n", name, 100 * f);
+    fmt::print("  wrote {}\n", (dir / "analysis.json").string());
     return 0;
 }
 

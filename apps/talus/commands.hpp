@@ -40,6 +40,21 @@ struct CrackCommand {
 };
 int cracks_command(const CrackCommand& o);
 
+struct AnalyzeOptions {
+    std::string dir, zones, zone_field = "name", min_travel;
+    std::vector<std::string> groups, bed;
+    double stop_fraction = 0.05;
+    bool json = false;
+};
+int analyze_command(const AnalyzeOptions& o);
+
+struct CalibrateCommandOptions {
+    std::string scenario, grid, out;
+    int jobs = 1, threads = 0;
+    bool no_plots = false;
+};
+int calibrate_command(const CalibrateCommandOptions& o);
+
 struct CompareDepositOptions {
     std::string simulated, observed, over = "union", difference;
     double min_thickness = 0;

@@ -142,6 +142,31 @@ int main(int argc, char** argv) {
     cr_cmd->add_option("--csv", cr.csv, "write the cracks as CSV to this file");
     cr_cmd->add_flag("--json", cr.json, "print the cracks as JSON");
 
+    CalibrateCommandOptions cal;
+    auto* cal_cmd = app.add_subcommand("calibrate", "a grid search over scenario keys: every point a run, scored against observations (results.csv, best.toml, plots)");
+    cal_cmd->add_option("SCENARIO", cal.scenario, "the scenario to vary")->required()->check(CLI::ExistingFile);
+    cal_cmd->add_option("--grid", cal.grid, "the grid: [[parameter]] key and values or range, [[objective]] metric, observed or target, weight")
+        ->required()
+        ->check(CLI::ExistingFile);
+    cal_cmd->add_option("--out", cal.out, "the calibration's directory: point_NNNN/ runs, results.csv, best.toml; run again to continue it")->required();
+    cal_cmd->add_option("--jobs", cal.jobs, "points run at once, in worker processes (under mpirun: one a rank)")->capture_default_str()->check(CLI::PositiveNumber);
+    cal_cmd->add_option("--threads", cal.threads, "threads a run (default: the scenario's simulation.threads, or 1); results depend on it, not on --jobs")
+        ->check(CLI::NonNegativeNumber);
+    cal_cmd->add_flag("--no-plots", cal.no_plots, "skip the PNGs");
+
+    AnalyzeOptions an;
+    auto* an_cmd = app.add_subcommand("analyze", "what a run did: runout, deposit extent, run-up, apparent and equivalent friction, kinematics (analysis.json)");
+    an_cmd->add_option("RUN_DIR", an.dir, "output directory of a finished run")->required()->check(CLI::ExistingDirectory);
+    an_cmd->add_option("--groups", an.groups, "the groups that form the moving mass (default: every free particle not in --bed)")->delimiter(',');
+    an_cmd->add_option("--bed", an.bed, "groups of erodible bed: particles of them that moved count as entrained")->delimiter(',');
+    an_cmd->add_option("--min-travel", an.min_travel, "a particle is in the deposit once displaced farther than this (default 2 mean radii), e.g. \"1 m\"");
+    an_cmd->add_option("--stop-fraction", an.stop_fraction, "a group has stopped once its mean speed stays below this fraction of its peak")
+        ->capture_default_str()
+        ->check(CLI::Range(0.0, 1.0));
+    an_cmd->add_option("--zones", an.zones, "polygons (GeoJSON or any OGR format): the deposit's mass fraction inside each")->check(CLI::ExistingFile);
+    an_cmd->add_option("--zone-field", an.zone_field, "the property that names a zone")->capture_default_str();
+    an_cmd->add_flag("--json", an.json, "print analysis.json");
+
     auto* cmp_cmd = app.add_subcommand("compare", "a run against what happened: its deposit map or its force history against the observed one");
     cmp_cmd->require_subcommand(1);
     CompareDepositOptions cd;
@@ -196,6 +221,8 @@ int main(int argc, char** argv) {
         if (app.got_subcommand("info")) return info_command();
         if (app.got_subcommand("keys")) return keys_command(keys_table);
         if (app.got_subcommand("cracks")) return cracks_command(cr);
+        if (app.got_subcommand("analyze")) return analyze_command(an);
+        if (app.got_subcommand("calibrate")) return calibrate_command(cal);
         if (cmp_cmd->got_subcommand("deposit")) return compare_deposit_command(cd);
         if (cmp_cmd->got_subcommand("force")) return compare_force_command(cf);
         if (app.got_subcommand("invert")) return invert_command(inv);

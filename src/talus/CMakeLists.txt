@@ -60,8 +60,11 @@ add_library(talus
   stability/strength_reduction.cpp
   stability/traction_length.cpp
   calibrate/lab_tests.cpp
+  calibrate/grid.cpp
+  calibrate/calibration.cpp
   friction/law.cpp
   analysis/compare.cpp
+  analysis/runout.cpp
   analysis/cracks.cpp
   analysis/inversion.cpp
   analysis/signal.cpp
@@ -70,6 +73,10 @@ target_include_directories(talus PUBLIC ${PROJECT_SOURCE_DIR}/src ${PROJECT_BINA
 target_compile_options(talus PRIVATE ${TALUS_WARNINGS})
 target_link_libraries(talus PUBLIC OpenMP::OpenMP_CXX fmt::fmt spdlog::spdlog PkgConfig::TOMLPP GDAL::GDAL Eigen3::Eigen nlohmann_json::nlohmann_json)
 target_compile_definitions(talus PUBLIC TALUS_VERSION="${PROJECT_VERSION}")
+if(MPI_CXX_FOUND)
+  target_compile_definitions(talus PUBLIC TALUS_MPI=1)
+  target_link_libraries(talus PUBLIC MPI::MPI_CXX)
+endif()
 if(TALUS_CUDA)
   target_compile_definitions(talus PUBLIC TALUS_HAVE_CUDA=1)
   target_link_libraries(talus PUBLIC talus_cuda)

@@ -6,7 +6,7 @@
 namespace talus {
 
 std::string Diagnostic::format() const {
-    const std::string where = line > 0 ? fmt::format("{}:{}:{}", file, line, column) : file;
+    const std::string where = line > 0 ? (column > 0 ? fmt::format("{}:{}:{}", file, line, column) : fmt::format("{}:{}", file, line)) : file;
     if (where.empty()) return key.empty() ? message : fmt::format("{}: {}", key, message);  // a command-line flag
     if (!key.empty()) return fmt::format("{}: {}: {}", where, key, message);
     return fmt::format("{}: {}", where, message);

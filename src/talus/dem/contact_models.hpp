@@ -28,7 +28,8 @@ TALUS_HD TALUS_INLINE Springs springs_of(int tag, const ContactParams& p, Real o
     if constexpr (sizeof...(Rest) == 0) {
         return First::springs(p, overlap, ri, rj);
     } else {
-        if (tag == 0) return First::springs(p, overlap, ri, rj);
+        if (tag == 0) [[likely]]
+            return First::springs(p, overlap, ri, rj);
         return springs_of(tag - 1, p, overlap, ri, rj, ContactModelList<Rest...>{});
     }
 }

@@ -18,12 +18,12 @@ void write_final_particles(const fs::path& dir, const run::Engine& engine, const
     std::iota(order.begin(), order.end(), 0);
     std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return p.id[a] < p.id[b]; });
     fmt::memory_buffer out;
-    fmt::format_to(std::back_inserter(out), "id,x,y,z,vx,vy,vz,radius,group,x0,y0,z0\n");
+    fmt::format_to(std::back_inserter(out), "id,x,y,z,vx,vy,vz,radius,group,x0,y0,z0,mass,fixed\n");
     for (std::size_t i : order)
-        fmt::format_to(std::back_inserter(out), "{},{:.9g},{:.9g},{:.9g},{:.6g},{:.6g},{:.6g},{:.6g},{},{:.9g},{:.9g},{:.9g}\n", p.id[i],
+        fmt::format_to(std::back_inserter(out), "{},{:.9g},{:.9g},{:.9g},{:.6g},{:.6g},{:.6g},{:.6g},{},{:.9g},{:.9g},{:.9g},{:.9g},{}\n", p.id[i],
                        p.position[i].x, p.position[i].y, p.position[i].z, p.velocity[i].x, p.velocity[i].y, p.velocity[i].z, p.radius[i],
                        scene.group_names[static_cast<std::size_t>(p.group[i])], p.initial_position[i].x, p.initial_position[i].y,
-                       p.initial_position[i].z);
+                       p.initial_position[i].z, p.mass[i], p.translation_fixed(i) ? 1 : 0);
     write_file_atomically(dir / "final_particles.csv", fmt::to_string(out));
 }
 

@@ -157,6 +157,50 @@ void MonitorWriter::write(const run::Engine& engine, bool force, std::vector<dou
     }
 }
 
+void KinematicsWriter::open(const fs::path& dir, const run::Scene& scene, const run::Engine& engine, bool resuming) {
+    m_groups = scene.group_names;
+    const fs::path file = dir / "kinematics.csv";
+    if (resuming) {
+        truncate_series(file, engine.time());
+        m_last_time = engine.time();  // its rows are there (history rows are written at the same times)
+    }
+    m_file.open(file, !resuming);
+    if (!resuming) m_file.append("time,group,particles,mean_speed,max_speed,x,y,z,mean_displacement,max_displacement\n");
+}
+
+void KinematicsWriter::write(const run::Engine& engine) {
+    const double t = engine.time();
+    if (t <= m_last_time) return;
+    m_last_time = t;
+    const run::ParticleView p = engine.particles();
+    struct Sums {
+        double count = 0, mass = 0, speed = 0, max_speed = 0, displacement = 0, max_displacement = 0;
+        Vec3 moment;  // sum m x
+    };
+    std::vector<Sums> g(m_groups.size());
+    for (std::size_t i = 0; i < p.count; ++i) {
+        if (p.translation_fixed(i)) continue;
+        Sums& s = g[static_cast<std::size_t>(p.group[i])];
+        const double v = norm(p.velocity[i]), d = norm(p.position[i] - p.initial_position[i]);
+        s.count += 1;
+        s.mass += p.mass[i];
+        s.moment += p.mass[i] * p.position[i];
+        s.speed += v;
+        s.max_speed = std::max(s.max_speed, v);
+        s.displacement += d;
+        s.max_displacement = std::max(s.max_displacement, d);
+    }
+    fmt::memory_buffer out;
+    for (std::size_t k = 0; k < g.size(); ++k) {
+        const Sums& s = g[k];
+        if (s.count == 0) continue;  // a wall's group, or one of fixed particles
+        const Vec3 c = (s.mass > 0 ? 1 / s.mass : 0.0) * s.moment;
+        fmt::format_to(std::back_inserter(out), "{:.10g},{},{},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g}\n", t, m_groups[k],
+                       static_cast<long long>(s.count), s.speed / s.count, s.max_speed, c.x, c.y, c.z, s.displacement / s.count, s.max_displacement);
+    }
+    m_file.append(fmt::to_string(out));
+}
+
 void ForceWriter::open(const fs::path& dir, const scenario::OutputSpec& spec, const run::Scene& scene, const run::Engine& engine, bool resuming) {
     m_gravity = scene.gravity;
     m_slope = spec.slope_angle && spec.slope_azimuth;

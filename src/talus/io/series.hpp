@@ -56,6 +56,21 @@ private:
     std::vector<std::string> m_fields;  // the engine's extra columns
 };
 
+/// kinematics.csv: per group of free particles, at each history time, its particle count,
+/// mean and largest speed, centre of mass and mean and largest displacement (long format: one
+/// row per group and time), for `talus analyze`.
+class KinematicsWriter {
+public:
+    void open(const std::filesystem::path& dir, const run::Scene& scene, const run::Engine& engine, bool resuming);
+    /// Rows for the engine's time (once per time).
+    void write(const run::Engine& engine);
+
+private:
+    AppendFile m_file;
+    std::vector<std::string> m_groups;
+    double m_last_time = -1;
+};
+
 /// forces.csv's last row: where the next row's means begin (kept in checkpoints).
 struct ForceSample {
     double time = -1;  // < 0: no row yet

@@ -43,6 +43,7 @@ public:
 
 private:
     void write_frame();
+    void write_history();  // history.csv and kinematics.csv
     void write_checkpoint();
     void write_summary(const std::string& stopped_by, double wall);
     void write_stages_csv() const;
@@ -61,6 +62,7 @@ private:
     io::HistoryWriter m_history;
     io::MonitorWriter m_monitors;
     io::ForceWriter m_forces;
+    io::KinematicsWriter m_kinematics;
     std::string m_last_checkpoint;  // the newest whole checkpoint's file name, for messages
     double m_resumed_from = -1;
     std::optional<Json> m_deposit;  // deposit figures, once the maps are written
@@ -70,6 +72,11 @@ void Runner::write_frame() {
     if (!m_sc.output.frames) return;
     io::write_frame(m_dir, *m_engine, m_sc.output.fields, m_sched.frame, m_sched.pvd);
     ++m_sched.frame;
+}
+
+void Runner::write_history() {
+    m_history.write(*m_engine, m_stages.current);
+    m_kinematics.write(*m_engine);
 }
 
 void Runner::write_checkpoint() { m_last_checkpoint = run::write_checkpoint(m_dir, m_sc, *m_engine, m_sched, m_stages, m_sc.checkpoint.keep); }
@@ -108,7 +115,7 @@ void Runner::finish_stage(std::int32_t ended_by) {
     }
     r.figures = m_engine->stage_figures();
     m_stages.done.push_back(r);
-    m_history.write(*m_engine, m_stages.current);
+    write_history();
     write_stages_csv();
     std::string figures;
     for (const Scalar& f : r.figures) figures += fmt::format(", {} {:.4g}", f.name, f.value);
@@ -245,11 +252,12 @@ RunResult Runner::run() {
     m_history.open(m_dir, e, staged, resuming);
     m_monitors.open(m_dir, m_sc.monitors, m_scene, e, resuming);
     m_forces.open(m_dir, m_sc.output, m_scene, e, resuming);
+    m_kinematics.open(m_dir, m_scene, e, resuming);
     if (m_sched.monitor_next.size() != m_sc.monitors.size()) m_sched.monitor_next.assign(m_sc.monitors.size(), 0);
     const OutputIntervals& every = m_scene.intervals;
     if (staged && !resuming) begin_stage(0);
     if (!resuming) {
-        m_history.write(e, m_stages.current);
+        write_history();
         m_monitors.write(e, true, m_sched.monitor_next);
         m_forces.write(e, m_sched.forces_last);
         write_frame();
@@ -295,7 +303,7 @@ RunResult Runner::run() {
             e.step();
             const double t = e.time();
             if (t + eps >= m_sched.next_history) {
-                m_history.write(e, m_stages.current);
+                write_history();
                 m_sched.next_history = io::next_after(m_sched.next_history, every.history, t + eps);
                 // Stop rules are checked at history intervals.
                 const ParticleView p = e.particles();
@@ -338,7 +346,7 @@ RunResult Runner::run() {
             spdlog::info("stopped at t = {:.6g} s; continue with: talus run --resume {}", e.time(), m_dir.string());
         } else {
             if (m_sched.pvd.empty() || m_sched.pvd.back().time < e.time() - eps) write_frame();
-            m_history.write(e, m_stages.current);
+            write_history();
             m_forces.write(e, m_sched.forces_last);
         }
         io::write_final_particles(m_dir, e, m_scene);

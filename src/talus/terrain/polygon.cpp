@@ -68,7 +68,23 @@ double Polygon::area() const {
     return total;
 }
 
-Polygon read_polygon(const std::filesystem::path& file) {
+namespace {
+
+void set_bounds(Polygon& poly) {
+    poly.xmin = poly.ymin = std::numeric_limits<double>::infinity();
+    poly.xmax = poly.ymax = -std::numeric_limits<double>::infinity();
+    for (const auto& ring : poly.rings)
+        for (const auto& p : ring) {
+            poly.xmin = std::min(poly.xmin, p.x);
+            poly.xmax = std::max(poly.xmax, p.x);
+            poly.ymin = std::min(poly.ymin, p.y);
+            poly.ymax = std::max(poly.ymax, p.y);
+        }
+}
+
+/// Each polygon feature of the file's first layer, with its `name_field` (empty when the
+/// layer has no such field or the feature leaves it unset), in the layer's order.
+std::vector<NamedPolygon> read_features(const std::filesystem::path& file, const std::string& name_field) {
     GDALAllRegister();
     const std::string name = file.string();
     if (!std::filesystem::exists(file)) fail(name, "the polygon file does not exist");
@@ -82,36 +98,57 @@ Polygon read_polygon(const std::filesystem::path& file) {
     } closer{ds};
     if (ds->GetLayerCount() < 1) fail(name, "has no layer; expected one layer of polygons");
     OGRLayer* layer = ds->GetLayer(0);
-    Polygon poly;
+    std::string projection;
     if (const OGRSpatialReference* srs = layer->GetSpatialRef()) {
         char* wkt = nullptr;
         srs->exportToWkt(&wkt);
-        if (wkt) poly.projection = wkt;
+        if (wkt) projection = wkt;
         CPLFree(wkt);
     }
+    std::vector<NamedPolygon> out;
     layer->ResetReading();
     while (OGRFeature* feature = layer->GetNextFeature()) {
-        const OGRGeometry* g = feature->GetGeometryRef();
-        if (g) {
+        NamedPolygon f;
+        f.polygon.projection = projection;
+        const int field = name_field.empty() ? -1 : feature->GetFieldIndex(name_field.c_str());
+        if (field >= 0 && feature->IsFieldSetAndNotNull(field)) f.name = feature->GetFieldAsString(field);
+        if (const OGRGeometry* g = feature->GetGeometryRef()) {
             const auto type = wkbFlatten(g->getGeometryType());
             if (type == wkbPolygon)
-                add_polygon(poly, g->toPolygon());
+                add_polygon(f.polygon, g->toPolygon());
             else if (type == wkbMultiPolygon)
-                for (const OGRPolygon* p : *g->toMultiPolygon()) add_polygon(poly, p);
+                for (const OGRPolygon* p : *g->toMultiPolygon()) add_polygon(f.polygon, p);
         }
         OGRFeature::DestroyFeature(feature);
+        if (f.polygon.rings.empty()) continue;
+        set_bounds(f.polygon);
+        out.push_back(std::move(f));
     }
-    if (poly.rings.empty()) fail(name, "holds no polygon feature; expected Polygon or MultiPolygon geometries");
-    poly.xmin = poly.ymin = std::numeric_limits<double>::infinity();
-    poly.xmax = poly.ymax = -std::numeric_limits<double>::infinity();
-    for (const auto& ring : poly.rings)
-        for (const auto& p : ring) {
-            poly.xmin = std::min(poly.xmin, p.x);
-            poly.xmax = std::max(poly.xmax, p.x);
-            poly.ymin = std::min(poly.ymin, p.y);
-            poly.ymax = std::max(poly.ymax, p.y);
-        }
+    if (out.empty()) fail(name, "holds no polygon feature; expected Polygon or MultiPolygon geometries");
+    return out;
+}
+
+}  // namespace
+
+Polygon read_polygon(const std::filesystem::path& file) {
+    Polygon poly;
+    for (NamedPolygon& f : read_features(file, "")) {
+        poly.projection = f.polygon.projection;
+        for (auto& ring : f.polygon.rings) poly.rings.push_back(std::move(ring));
+    }
+    set_bounds(poly);
     return poly;
+}
+
+std::vector<NamedPolygon> read_zones(const std::filesystem::path& file, const std::string& name_field) {
+    std::vector<NamedPolygon> zones = read_features(file, name_field);
+    for (std::size_t k = 0; k < zones.size(); ++k) {
+        if (zones[k].name.empty()) zones[k].name = fmt::format("zone{}", k + 1);
+        for (std::size_t j = 0; j < k; ++j)
+            if (zones[j].name == zones[k].name)
+                fail(file.string(), fmt::format("has two features named \"{}\" (property \"{}\"); expected one name per zone", zones[k].name, name_field));
+    }
+    return zones;
 }
 
 }  // namespace talus::terrain

@@ -22,7 +22,16 @@ struct Polygon {
     double area() const;
 };
 
-/// Throws InputError naming the file when it cannot be read or holds no polygon.
+/// All polygon features of the file as one (their rings together). Throws InputError naming
+/// the file when it cannot be read or holds no polygon.
 Polygon read_polygon(const std::filesystem::path& file);
+
+struct NamedPolygon {
+    std::string name;
+    Polygon polygon;
+};
+/// Each polygon feature on its own, named by its `name_field` property ("zone1", "zone2", ...
+/// in the layer's order where a feature has none); two features of one name are an error.
+std::vector<NamedPolygon> read_zones(const std::filesystem::path& file, const std::string& name_field = "name");
 
 }  // namespace talus::terrain
