@@ -194,3 +194,17 @@ TEST(Calibrate, SetKeyAddressesEntriesByNameOrIndex) {
     EXPECT_NE(calibrate::set_key(t, "simulation.duration.x", toml::value<double>(1.0)).find("is a value, not a table"), std::string::npos);
     EXPECT_NE(calibrate::set_key(t, "material[5].density", toml::value<double>(1.0)).find("has 2 entries"), std::string::npos);
 }
+
+TEST(Calibrate, TiedKeysTakeOneValue) {
+    // Seed 000's ball friction: the material's and the bedding contact's together, one column.
+    const auto dir = test::temp_dir("calibrate_tied");
+    std::ofstream(dir / "grid.toml") << "[[parameter]]\nname = \"friction\"\nkey = [\"material.a.friction\", \"contact[0].friction\"]\nvalues = [0.1, 0.2]\n";
+    const auto grid = calibrate::read_grid(dir / "grid.toml");
+    ASSERT_EQ(grid.parameters.size(), 1u);
+    EXPECT_EQ(grid.parameters[0].key, "friction");
+    EXPECT_EQ(grid.parameters[0].keys.size(), 2u);
+    const std::string text = calibrate::point_scenario("[[material]]\nname = \"a\"\nfriction = 0.5\n[[contact]]\ngroups = [\"x\", \"y\"]\nfriction = 0.5\n", grid, 1);
+    const toml::table t = toml::parse(text);
+    EXPECT_EQ(t["material"][0]["friction"].value<double>(), 0.2);
+    EXPECT_EQ(t["contact"][0]["friction"].value<double>(), 0.2);
+}

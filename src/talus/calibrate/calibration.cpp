@@ -82,7 +82,8 @@ Plan make_plan(const CalibrateOptions& o) {
             for (const Diagnostic& d : e.diagnostics()) {
                 const Parameter* culprit = &plan.grid.parameters.front();
                 for (const Parameter& p : plan.grid.parameters)
-                    if (!d.key.empty() && (d.key == p.key || d.key.find(p.key.substr(p.key.rfind('.') + 1)) != std::string::npos)) culprit = &p;
+                    for (const std::string& key : p.keys)
+                        if (!d.key.empty() && d.key.find(key.substr(key.rfind('.') + 1)) != std::string::npos) culprit = &p;
                 errors.push_back(Diagnostic{o.grid.string(), culprit->line, 0, "", fmt::format("point {} ({}): the scenario refuses it: {}{}", k, fmt::join(values, ", "),
                                                                                                 d.key.empty() ? "" : d.key + ": ", d.message)});
             }
@@ -140,7 +141,7 @@ std::unique_ptr<DirectoryLock> prepare_directory(const CalibrateOptions& o, cons
     j["signature"] = plan.signature;
     j["threads_per_point"] = plan.threads;
     Json params = Json::array();
-    for (const auto& p : plan.grid.parameters) params.push_back({{"key", p.key}, {"values", p.shown}});
+    for (const auto& p : plan.grid.parameters) params.push_back({{"name", p.key}, {"keys", p.keys}, {"values", p.shown}});
     j["parameters"] = params;
     j["points"] = plan.grid.points();
     write_file_atomically(marker, j.dump(2) + "\n");

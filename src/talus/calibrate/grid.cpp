@@ -116,14 +116,24 @@ Grid read_grid(const fs::path& file) {
             errors.push_back(at(file, &(*params)[i], where, "expected a table"));
             continue;
         }
-        check_keys(*t, file, where, {"key", "values", "range"}, errors);
+        check_keys(*t, file, where, {"key", "name", "values", "range"}, errors);
         Parameter p;
         p.line = line_of(t);
-        if (auto k = (*t)["key"].value<std::string>())
-            p.key = *k;
-        else
+        if (auto k = (*t)["key"].value<std::string>()) {
+            p.keys = {*k};
+        } else if (const toml::array* ks = (*t)["key"].as_array()) {
+            for (const auto& each : *ks)  // keys that take the same value (a friction in two tables)
+                if (auto name = each.value<std::string>()) p.keys.push_back(*name);
+            if (p.keys.size() != ks->size() || p.keys.empty()) {
+                errors.push_back(at(file, ks, where + ".key", "expected a key, or a list of keys that take the same value"));
+                p.keys.clear();
+            }
+        } else {
             errors.push_back(at(file, t, where + ".key", "missing; expected the scenario key to vary, e.g. \"material.rock.friction\""));
-        if (!p.key.empty() && !seen.insert(p.key).second) errors.push_back(at(file, (*t)["key"].node(), where + ".key", fmt::format("\"{}\" is varied twice", p.key)));
+        }
+        p.key = (*t)["name"].value<std::string>().value_or(fmt::format("{}", fmt::join(p.keys, "+")));
+        for (const std::string& k : p.keys)
+            if (!seen.insert(k).second) errors.push_back(at(file, (*t)["key"].node(), where + ".key", fmt::format("\"{}\" is varied twice", k)));
         const toml::array* values = (*t)["values"].as_array();
         const toml::array* range = (*t)["range"].as_array();
         if (values || range) p.line = line_of(values ? static_cast<const toml::node*>(values) : range);
@@ -317,8 +327,10 @@ std::string point_scenario(const std::string& scenario_text, const Grid& grid, s
     const auto idx = grid.indices(k);
     for (std::size_t q = 0; q < grid.parameters.size(); ++q) {
         const Parameter& p = grid.parameters[q];
-        const std::string why = set_key(root, p.key, p.values[idx[q]]);
-        if (!why.empty()) throw InputError(Diagnostic{grid.file.string(), p.line, 0, fmt::format("parameter[{}].key", q), fmt::format("\"{}\": {}", p.key, why)});
+        for (const std::string& key : p.keys) {
+            const std::string why = set_key(root, key, p.values[idx[q]]);
+            if (!why.empty()) throw InputError(Diagnostic{grid.file.string(), p.line, 0, fmt::format("parameter[{}].key", q), fmt::format("\"{}\": {}", key, why)});
+        }
     }
     std::ostringstream out;
     out << root << "\n";

@@ -13,7 +13,8 @@
 namespace talus::calibrate {
 
 struct Parameter {
-    std::string key;                 // "material.rock.friction": an array-of-tables entry by its name
+    std::string key;                 // its column in results.csv: `name`, or the keys joined by "+"
+    std::vector<std::string> keys;   // "material.rock.friction": an array-of-tables entry by its name; several: set together
     toml::array values;              // as the grid gives them: numbers, strings with units, booleans
     std::vector<std::string> shown;  // each value as results.csv writes it
     std::vector<double> numeric;     // each value as a number (a string's quantity in SI); empty if any is not one
