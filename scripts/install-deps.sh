@@ -11,6 +11,7 @@ packages=(
   libgdal-dev
   libomp-dev
   libopenmpi-dev openmpi-bin  # talus calibrate across ranks (mpirun)
+  chromium                    # test-only: opens talus report's HTML headless
   python3 python3-numpy python3-matplotlib python3-scipy  # scipy: test-only reference for the band-pass
   time
 )

@@ -1,5 +1,5 @@
 // The commands that compute from a scenario or a run without running it: srm, lab, friction,
-// traction-length, cracks, analyze.
+// traction-length, cracks, analyze, report.
 #include <cmath>
 #include <filesystem>
 #include <fmt/format.h>
@@ -19,6 +19,7 @@
 #include "talus/core/units.hpp"
 #include "talus/friction/law.hpp"
 #include "talus/io/plot.hpp"
+#include "talus/io/report.hpp"
 #include "talus/scenario/build.hpp"
 #include "talus/stability/strength_reduction.hpp"
 #include "talus/stability/traction_length.hpp"
@@ -343,6 +344,23 @@ int analyze_command(const AnalyzeOptions& o) {
                    g.stop_time ? fmt::format("stopped at {:.3g} s", *g.stop_time) : std::string("still moving at the end"));
     for (const auto& [name, f] : r.zone_fractions) fmt::print("  zone {}: {:.1f} % of the deposit's mass\n", name, 100 * f);
     fmt::print("  wrote {}\n", (dir / "analysis.json").string());
+    return 0;
+}
+
+int report_command(const ReportCommandOptions& o) {
+    io::ReportOptions opt;
+    if (!o.observed.empty()) opt.observed = o.observed;
+    opt.min_thickness = o.min_thickness;
+    opt.html = o.out;
+    io::ReportResult r;
+    try {
+        r = io::write_report(o.dir, opt);
+    } catch (const std::runtime_error& e) {
+        if (dynamic_cast<const InputError*>(&e) || dynamic_cast<const OutputError*>(&e)) throw;
+        throw InputError(Diagnostic{o.dir, 0, 0, "", e.what()});  // no python3 with matplotlib, or a plot that failed
+    }
+    for (const auto& s : r.skipped) spdlog::info("not shown: {}", s);
+    fmt::print("wrote {} ({} figures inlined)\n", r.html.string(), r.images.size());
     return 0;
 }
 

@@ -48,6 +48,12 @@ struct AnalyzeOptions {
 };
 int analyze_command(const AnalyzeOptions& o);
 
+struct ReportCommandOptions {
+    std::string dir, observed, out;
+    double min_thickness = 0;
+};
+int report_command(const ReportCommandOptions& o);
+
 struct CalibrateCommandOptions {
     std::string scenario, grid, out;
     int jobs = 1, threads = 0;

@@ -142,6 +142,13 @@ int main(int argc, char** argv) {
     cr_cmd->add_option("--csv", cr.csv, "write the cracks as CSV to this file");
     cr_cmd->add_flag("--json", cr.json, "print the cracks as JSON");
 
+    ReportCommandOptions rep;
+    auto* rep_cmd = app.add_subcommand("report", "a run's figures as PNGs and one self-contained report.html (speeds, energy, forces, friction, deposit map)");
+    rep_cmd->add_option("RUN_DIR", rep.dir, "output directory of a run")->required()->check(CLI::ExistingDirectory);
+    rep_cmd->add_option("--observed", rep.observed, "an observed thickness raster: its outline on the deposit map")->check(CLI::ExistingFile);
+    rep_cmd->add_option("--min-thickness", rep.min_thickness, "the outline's thickness [m]")->capture_default_str()->check(CLI::NonNegativeNumber);
+    rep_cmd->add_option("--out", rep.out, "the HTML file (default RUN_DIR/report.html)");
+
     CalibrateCommandOptions cal;
     auto* cal_cmd = app.add_subcommand("calibrate", "a grid search over scenario keys: every point a run, scored against observations (results.csv, best.toml, plots)");
     cal_cmd->add_option("SCENARIO", cal.scenario, "the scenario to vary")->required()->check(CLI::ExistingFile);
@@ -223,6 +230,7 @@ int main(int argc, char** argv) {
         if (app.got_subcommand("cracks")) return cracks_command(cr);
         if (app.got_subcommand("analyze")) return analyze_command(an);
         if (app.got_subcommand("calibrate")) return calibrate_command(cal);
+        if (app.got_subcommand("report")) return report_command(rep);
         if (cmp_cmd->got_subcommand("deposit")) return compare_deposit_command(cd);
         if (cmp_cmd->got_subcommand("force")) return compare_force_command(cf);
         if (app.got_subcommand("invert")) return invert_command(inv);

@@ -52,6 +52,7 @@ add_library(talus
   io/frames.cpp
   io/results.cpp
   io/table.cpp
+  io/report.cpp
   run/engine.cpp
   run/checkpoint.cpp
   run/runner.cpp
