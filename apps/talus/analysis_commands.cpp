@@ -312,7 +312,7 @@ int analyze_command(const AnalyzeOptions& o) {
     try {
         r = analysis::analyze_runout(run, opt);
     } catch (const std::invalid_argument& e) {
-        throw InputError(Diagnostic{(dir / "final_particles.csv").string(), 0, 0, "--groups, --bed", e.what()});
+        throw InputError(Diagnostic{(dir / "final_particles.csv").string(), 0, 0, o.groups.empty() && o.bed.empty() ? "" : "--groups, --bed", e.what()});
     }
     Json j = analysis::to_json(r);
     j["run"] = dir.string();
@@ -341,7 +341,8 @@ int analyze_command(const AnalyzeOptions& o) {
     for (const auto& g : r.groups)
         fmt::print("  group {}: mean speed peaks at {:.3g} m/s (t = {:.3g} s), max speed {:.3g} m/s (t = {:.3g} s), {}\n", g.group, g.peak_mean_speed,
                    g.time_of_peak_mean_speed, g.peak_max_speed, g.time_of_peak_max_speed,
-                   g.stop_time ? fmt::format("stopped at {:.3g} s", *g.stop_time) : std::string("still moving at the end"));
+                   g.stop_time ? fmt::format("stopped at {:.3g} s", *g.stop_time)
+                               : std::string(g.peak_mean_speed > 0 ? "still moving at the end" : "never moved"));
     for (const auto& [name, f] : r.zone_fractions) fmt::print("  zone {}: {:.1f} % of the deposit's mass\n", name, 100 * f);
     fmt::print("  wrote {}\n", (dir / "analysis.json").string());
     return 0;

@@ -24,7 +24,8 @@ bool launched_by_mpirun() {
 }
 
 #if defined(TALUS_MPI)
-/// MPI for the command's lifetime: the ranks' exit is collective even when one throws.
+/// MPI for the command's lifetime (calibrate() reaches every collective on every rank, even
+/// on one whose runs threw).
 struct MpiSession {
     int rank = 0, size = 1;
     MpiSession() {
@@ -64,7 +65,8 @@ int calibrate_command(const CalibrateCommandOptions& c) {
             throw;
         }
         if (mpi.rank == 0) print_summary(s, c.out);
-        return s.interrupted ? exit_code::interrupted : 0;
+        if (s.interrupted) return exit_code::interrupted;
+        return mpi.rank == 0 && s.done + s.failed < s.points ? exit_code::write_failed : 0;
 #else
         throw InputError(Diagnostic{"", 0, 0, "mpirun", "this talus was built without MPI (libopenmpi-dev); run `talus calibrate` without mpirun, with --jobs"});
 #endif
@@ -74,6 +76,10 @@ int calibrate_command(const CalibrateCommandOptions& c) {
     if (s.interrupted) {
         fmt::print(stderr, "interrupted: the unfinished points run again when the same command is repeated\n");
         return exit_code::interrupted;
+    }
+    if (s.done + s.failed < s.points) {  // a worker died (out of memory, a crash): its points wait
+        fmt::print(stderr, "error: {} points are left pending (see above); repeat the same command to run them\n", s.points - s.done - s.failed);
+        return exit_code::write_failed;
     }
     return 0;
 }

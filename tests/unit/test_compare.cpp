@@ -97,6 +97,28 @@ TEST(CompareForce, ObservedIsInterpolatedOntoTheSimulatedTimesOverTheOverlap) {
     EXPECT_THROW(analysis::compare_forces(later, f), std::invalid_argument);  // no overlap
 }
 
+TEST(CompareForce, BandPassTakesARunsJitteredRows) {
+    // forces.csv's rows fall on the first step past each interval: 1 s apart to within a time
+    // step (here 1e-4 s). Band-passed, the series agrees with the same sinusoid sampled evenly.
+    analysis::ForceSeries s, even;
+    for (int k = 0; k <= 600; ++k) {
+        const double t = k + 1e-4 * ((k * 7) % 10) / 10.0, te = k;
+        s.time.push_back(t);
+        even.time.push_back(te);
+        for (int c = 0; c < 3; ++c) {
+            s.force[static_cast<std::size_t>(c)].push_back(std::sin(2 * M_PI * t / 60));
+            even.force[static_cast<std::size_t>(c)].push_back(std::sin(2 * M_PI * te / 60));
+        }
+    }
+    const std::array<double, 2> band{30, 140};
+    const auto c = analysis::compare_forces(s, even, band);
+    EXPECT_GT(c.component[0].cc, 0.999999);
+    EXPECT_LT(c.component[0].nr, 1e-6);
+    // A gap of a whole interval is not jitter: refused.
+    s.time[300] += 0.6;
+    EXPECT_THROW(analysis::compare_forces(s, even, band), std::invalid_argument);
+}
+
 TEST(Bandpass, CornersAtHalfPowerAndUnitGainAtTheCentre) {
     // Seed 004's band, 30-140 s, at a 1 s step: a Butterworth band-pass is -3 dB at its corners.
     const auto sec = analysis::butterworth_bandpass(4, 30, 140, 1.0);

@@ -112,11 +112,34 @@ ForceComparison compare_forces(const ForceSeries& simulated, const ForceSeries& 
                                                 out.t_end, out.samples));
     if (band) {
         const double dt = (t.back() - t.front()) / static_cast<double>(t.size() - 1);
-        for (std::size_t k = 1; k < t.size(); ++k)
-            if (std::fabs(t[k] - t[k - 1] - dt) > 1e-6 * dt)
+        bool even = true;
+        for (std::size_t k = 1; k < t.size(); ++k) {
+            const double step = t[k] - t[k - 1];
+            if (std::fabs(step - dt) > 0.5 * dt)
                 throw std::invalid_argument(fmt::format("the simulated times are not evenly spaced (step {} s at t = {} s, mean {} s); a band-pass needs "
                                                         "a constant step",
-                                                        t[k] - t[k - 1], t[k], dt));
+                                                        step, t[k], dt));
+            even = even && std::fabs(step - dt) <= 1e-6 * dt;
+        }
+        // A run's rows fall on the first step at or past each interval, so their spacing jitters
+        // by up to a time step: both series are interpolated onto even times first.
+        if (!even) {
+            std::vector<double> even_t(t.size());
+            for (std::size_t k = 0; k < t.size(); ++k) even_t[k] = t.front() + static_cast<double>(k) * dt;
+            even_t.back() = t.back();
+            for (auto* series : {&s, &f})
+                for (int c = 0; c < 3; ++c) {
+                    std::vector<double> v(t.size());
+                    std::size_t m = 0;  // the interval of t that holds even_t[k]
+                    for (std::size_t k = 0; k < t.size(); ++k) {
+                        while (m + 2 < t.size() && t[m + 1] < even_t[k]) ++m;
+                        const double w = std::clamp((even_t[k] - t[m]) / (t[m + 1] - t[m]), 0.0, 1.0);
+                        v[k] = (1 - w) * (*series)[c][m] + w * (*series)[c][m + 1];
+                    }
+                    (*series)[c] = std::move(v);
+                }
+            t = std::move(even_t);
+        }
         const auto sections = butterworth_bandpass(4, (*band)[0], (*band)[1], dt);
         for (int c = 0; c < 3; ++c) {
             s[c] = filtfilt(sections, s[c]);

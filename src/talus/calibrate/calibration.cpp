@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cerrno>
+#include <cstring>
 #include <fcntl.h>
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -10,7 +12,9 @@
 #include <limits>
 #include <map>
 #include <memory>
+#include <sstream>
 #include <spdlog/spdlog.h>
+#include <csignal>
 #include <sys/file.h>
 #include <sys/wait.h>
 #include <thread>
@@ -91,7 +95,12 @@ Plan make_plan(const CalibrateOptions& o) {
         }
     }
     if (!errors.empty()) throw InputError(errors);
-    for (const Objective& obj : plan.grid.objectives) h = fnv1a(fmt::format("{}|{}|{}|{}", obj.metric, obj.observed.string(), obj.target.value_or(0), obj.weight), h);
+    for (const Objective& obj : plan.grid.objectives) {
+        h = fnv1a(fmt::format("{}|{}|{}|{}|{}|{}|{}", obj.metric, obj.observed.string(), obj.target.value_or(0), obj.weight, obj.min_thickness,
+                              obj.band ? (*obj.band)[0] : 0, obj.band ? (*obj.band)[1] : 0),
+                  h);
+        if (!obj.observed.empty()) h = fnv1a(read_file(obj.observed), h);  // an observation that changed is another calibration
+    }
     plan.signature = fmt::format("{:016x}", h);
     return plan;
 }
@@ -151,9 +160,15 @@ std::unique_ptr<DirectoryLock> prepare_directory(const CalibrateOptions& o, cons
     return lock;
 }
 
+/// Takes point k for this worker; false when another has it. Throws OutputError when the
+/// directory refuses the claim file (a full disk, no permission): the worker would skip every point.
 bool claim(const fs::path& out, std::size_t k) {
-    const int fd = ::open((out / (point_name(k) + ".claim")).c_str(), O_CREAT | O_EXCL | O_WRONLY, 0644);
-    if (fd < 0) return false;
+    const fs::path file = out / (point_name(k) + ".claim");
+    const int fd = ::open(file.c_str(), O_CREAT | O_EXCL | O_WRONLY, 0644);
+    if (fd < 0) {
+        if (errno == EEXIST) return false;
+        throw OutputError(file.string(), std::strerror(errno));
+    }
     const std::string who = fmt::format("{}\n", ::getpid());
     [[maybe_unused]] const auto w = ::write(fd, who.data(), who.size());
     ::close(fd);
@@ -215,6 +230,10 @@ bool work(const CalibrateOptions& o, const Plan& plan, std::size_t& ran) {
     for (std::size_t k = 0; k < plan.grid.points(); ++k) {
         if (interrupt_requested()) return false;
         if (fs::exists(o.out / point_name(k) / "metrics.json") || !claim(o.out, k)) continue;
+        if (fs::exists(o.out / point_name(k) / "metrics.json")) {  // finished by another worker between the check and the claim
+            fs::remove(o.out / (point_name(k) + ".claim"));
+            continue;
+        }
         if (!run_point(o, plan, k)) return false;
         ++ran;
     }
@@ -225,6 +244,27 @@ std::size_t finished(const CalibrateOptions& o, const Plan& plan) {
     std::size_t n = 0;
     for (std::size_t k = 0; k < plan.grid.points(); ++k) n += fs::exists(o.out / point_name(k) / "metrics.json");
     return n;
+}
+
+/// The scenario text with each relative path that names a file beside the scenario made
+/// absolute, so that best.toml runs from DIR (or anywhere) as the point did.
+std::string with_absolute_inputs(const std::string& text, const fs::path& base) {
+    toml::table root = toml::parse(text);
+    auto fix = [&](auto&& self, toml::node& n) -> void {
+        if (auto* t = n.as_table()) {
+            for (auto&& [k, v] : *t) self(self, v);
+        } else if (auto* a = n.as_array()) {
+            for (auto& v : *a) self(self, v);
+        } else if (auto* str = n.as_string()) {
+            const fs::path p(str->get());
+            std::error_code ec;
+            if (!str->get().empty() && p.is_relative() && fs::is_regular_file(base / p, ec)) *str = fs::absolute(base / p).lexically_normal().string();
+        }
+    };
+    fix(fix, root);
+    std::ostringstream out;
+    out << root << "\n";
+    return out.str();
 }
 
 std::string csv_field(const std::string& s) {
@@ -287,7 +327,10 @@ CalibrationSummary assemble(const CalibrateOptions& o, const Plan& plan) {
         }
     }
     write_file_atomically(o.out / "results.csv", csv);
-    if (s.best) write_file_atomically(o.out / "best.toml", fmt::format("# talus calibrate: point {} of {}, score {:.6g}\n", *s.best, s.points, s.best_score) + plan.texts[*s.best]);
+    if (s.best)
+        write_file_atomically(o.out / "best.toml", fmt::format("# talus calibrate: point {} of {}, score {:.6g}; input paths made absolute\n", *s.best, s.points,
+                                                               s.best_score) +
+                                                       with_absolute_inputs(plan.texts[*s.best], plan.scenario_dir));
     if (!o.plots || s.done == 0) return s;
     // A curve per metric over each numeric parameter, a map over each pair of them; the
     // parameters not plotted held at the best point's values (or the first point's).
@@ -362,7 +405,7 @@ Json point_metrics(const fs::path& dir, const Grid& grid) {
         notes.push_back(fmt::format("analyze: {}", e.what()));
     }
     double score = 0;
-    Json losses = Json::object();
+    Json losses = Json::array();  // one per objective, in the grid's order (a metric may be scored twice)
     for (const Objective& obj : grid.objectives) {
         double v = nan;
         try {
@@ -388,8 +431,8 @@ Json point_metrics(const fs::path& dir, const Grid& grid) {
         }
         values[obj.metric] = std::isfinite(v) ? Json(v) : Json(nullptr);
         const double loss = objective_loss(obj, v);
-        losses[obj.metric] = std::isfinite(loss) ? Json(loss) : Json(nullptr);
-        score += obj.weight * loss;
+        losses.push_back({{"metric", obj.metric}, {"loss", std::isfinite(loss) ? Json(loss) : Json(nullptr)}, {"weight", obj.weight}});
+        if (obj.weight > 0) score += obj.weight * loss;
     }
     Json out;
     out["metrics"] = values;
@@ -418,14 +461,23 @@ CalibrationSummary calibrate(const CalibrateOptions& o, int rank, int ranks) {
         MPI_Bcast(&ok, 1, MPI_INT, 0, MPI_COMM_WORLD);
         if (!ok) throw InputError(Diagnostic{o.out.string(), 0, 0, "--out", "refused by rank 0 (see its message)"});
         std::size_t ran = 0;
-        int interrupted = work(o, plan, ran) ? 0 : 1, any = 0;
-        MPI_Allreduce(&interrupted, &any, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+        int state = 0, any = 0;  // 1: interrupted, 2: failed
+        std::exception_ptr failure;
+        try {
+            state = work(o, plan, ran) ? 0 : 1;
+        } catch (...) {  // every rank must still reach the collectives below, or the others wait for ever
+            failure = std::current_exception();
+            state = 2;
+        }
+        MPI_Allreduce(&state, &any, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
         unsigned long long mine = ran, total = 0;
         MPI_Reduce(&mine, &total, 1, MPI_UNSIGNED_LONG_LONG, MPI_SUM, 0, MPI_COMM_WORLD);
+        if (failure) std::rethrow_exception(failure);
         CalibrationSummary s;
         if (rank == 0) s = assemble(o, plan);
         s.ran_now = total;
-        s.interrupted = any != 0;
+        s.interrupted = any == 1;
+        if (any == 2 && rank == 0) spdlog::error("a rank failed (see its message): its point is left pending");
         return s;
     }
 #else
@@ -444,7 +496,11 @@ CalibrationSummary calibrate(const CalibrateOptions& o, int rank, int ranks) {
         std::vector<pid_t> children;
         for (int w = 0; w < jobs; ++w) {
             const pid_t pid = ::fork();
-            if (pid < 0) throw OutputError(o.out.string(), "cannot start a worker process (fork failed)");
+            if (pid < 0) {
+                for (pid_t c : children) ::kill(c, SIGINT);  // they stop with their checkpoints
+                for (pid_t c : children) ::waitpid(c, nullptr, 0);
+                throw OutputError(o.out.string(), "cannot start a worker process (fork failed)");
+            }
             if (pid == 0) {
                 spdlog::set_level(spdlog::level::warn);
                 int code = 0;
@@ -462,12 +518,21 @@ CalibrationSummary calibrate(const CalibrateOptions& o, int rank, int ranks) {
         }
         const auto start = std::chrono::steady_clock::now();
         std::size_t reported = before;
+        bool forwarded = false;
         while (!children.empty()) {
-            std::this_thread::sleep_for(std::chrono::milliseconds(200));
+            std::this_thread::sleep_for(std::chrono::milliseconds(500));
+            if (interrupt_requested() && !forwarded) {  // a SIGTERM to the parent alone stops the workers too
+                for (pid_t c : children) ::kill(c, SIGINT);
+                forwarded = true;
+            }
             for (auto it = children.begin(); it != children.end();) {
                 int status = 0;
                 if (::waitpid(*it, &status, WNOHANG) == *it) {
-                    if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) interrupted = interrupted || interrupt_requested() || (WIFEXITED(status) && WEXITSTATUS(status) == 130);
+                    const bool stopped = WIFEXITED(status) && WEXITSTATUS(status) == 130;
+                    interrupted = interrupted || stopped || interrupt_requested();
+                    if (!stopped && !(WIFEXITED(status) && WEXITSTATUS(status) == 0) && !interrupt_requested())
+                        spdlog::error("a worker process {}: the point it was running is left pending",
+                                      WIFSIGNALED(status) ? fmt::format("was killed by signal {}", WTERMSIG(status)) : fmt::format("failed (exit code {})", WEXITSTATUS(status)));
                     it = children.erase(it);
                 } else {
                     ++it;
