@@ -140,7 +140,8 @@ TEST(Calibrate, MpiRanksGiveTheLocalResults) {
     if (std::system("command -v mpirun > /dev/null 2>&1") != 0) GTEST_SKIP() << "no mpirun (openmpi-bin)";
     const auto dir = setup("calibrate_mpi");
     ASSERT_EQ(test::run_cli(calibrate_args(dir, "local"), dir / "local.txt"), 0) << test::read_file(dir / "local.txt");
-    const std::string cmd = fmt::format("mpirun --allow-run-as-root --oversubscribe -np 2 {} {} > {} 2>&1", TALUS_EXE, calibrate_args(dir, "mpi"),
+    // As CI runs it: as root, in a container (no cross-memory attach between ranks there).
+    const std::string cmd = fmt::format("OMPI_MCA_btl_vader_single_copy_mechanism=none mpirun --allow-run-as-root --oversubscribe -np 2 {} {} > {} 2>&1", TALUS_EXE, calibrate_args(dir, "mpi"),
                                         (dir / "mpi.txt").string());
     ASSERT_EQ(std::system(cmd.c_str()), 0) << test::read_file(dir / "mpi.txt");
     EXPECT_EQ(test::read_file(dir / "mpi" / "results.csv"), test::read_file(dir / "local" / "results.csv"));
