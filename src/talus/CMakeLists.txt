@@ -57,6 +57,7 @@ add_library(talus
   run/checkpoint.cpp
   run/runner.cpp
   dem/engine.cpp
+  sph/solver.cpp
   io/plot.cpp
   stability/strength_reduction.cpp
   stability/traction_length.cpp
