@@ -209,3 +209,30 @@ TEST(Calibrate, TiedKeysTakeOneValue) {
     EXPECT_EQ(t["material"][0]["friction"].value<double>(), 0.2);
     EXPECT_EQ(t["contact"][0]["friction"].value<double>(), 0.2);
 }
+
+TEST(Calibrate, SigtermStopsTheWorkersAndTheRepeatContinues) {
+    // Runs of about a second each; SIGTERM to the calibrate process alone (not its workers):
+    // it stops them, exits 130, and the same command then finishes what was left, with the
+    // results of a calibration never stopped.
+    std::string scenario = scenario_text;
+    scenario.replace(scenario.find("duration = \"0.5 s\""), 18, "duration = \"60 s\"");
+    scenario.replace(scenario.find("history_every = \"0.05 s\""), 24, "history_every = \"1 s\"");
+    const char* grid = "[[parameter]]\nkey = \"material.rock.friction\"\nvalues = [0.05, 0.1, 0.15]\n"
+                       "[[objective]]\nmetric = \"max_horizontal_travel\"\ntarget = \"100 m\"\n";
+    const auto dir = setup("calibrate_sigterm", grid);
+    std::ofstream(dir / "scenario.toml") << scenario;
+    {
+        test::Process p({"calibrate", (dir / "scenario.toml").string(), "--grid", (dir / "grid.toml").string(), "--out", (dir / "out").string(), "--jobs", "2",
+                         "--no-plots"},
+                        dir / "stopped.txt");
+        for (int k = 0; k < 500 && !fs::exists(dir / "out" / "point_0000" / "history.csv"); ++k) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        p.signal(SIGTERM);
+        ASSERT_TRUE(p.wait_for(60)) << test::read_file(dir / "stopped.txt");
+        EXPECT_EQ(p.exit_code(), 130) << test::read_file(dir / "stopped.txt");
+    }
+    EXPECT_FALSE(fs::exists(dir / "out" / "point_0002" / "metrics.json"));  // stopped before the last point
+    ASSERT_EQ(test::run_cli(calibrate_args(dir, "out"), dir / "again.txt"), 0) << test::read_file(dir / "again.txt");
+    EXPECT_NE(test::read_file(dir / "again.txt").find("3 points, 3 done"), std::string::npos) << test::read_file(dir / "again.txt");
+    ASSERT_EQ(test::run_cli(calibrate_args(dir, "whole"), dir / "whole.txt"), 0) << test::read_file(dir / "whole.txt");
+    EXPECT_EQ(test::read_file(dir / "out" / "results.csv"), test::read_file(dir / "whole" / "results.csv"));
+}
