@@ -212,8 +212,9 @@ TEST(Calibrate, TiedKeysTakeOneValue) {
 
 TEST(Calibrate, SigtermStopsTheWorkersAndTheRepeatContinues) {
     // Runs of about a second each; SIGTERM to the calibrate process alone (not its workers):
-    // it stops them, exits 130, and the same command then finishes what was left, with the
-    // results of a calibration never stopped.
+    // it stops them, each with a checkpoint, and exits 130; the same command then continues
+    // those points from their checkpoints and finishes with the results of a calibration never
+    // stopped, bit for bit.
     std::string scenario = scenario_text;
     scenario.replace(scenario.find("duration = \"0.5 s\""), 18, "duration = \"60 s\"");
     scenario.replace(scenario.find("history_every = \"0.05 s\""), 24, "history_every = \"1 s\"");
@@ -231,6 +232,7 @@ TEST(Calibrate, SigtermStopsTheWorkersAndTheRepeatContinues) {
         EXPECT_EQ(p.exit_code(), 130) << test::read_file(dir / "stopped.txt");
     }
     EXPECT_FALSE(fs::exists(dir / "out" / "point_0002" / "metrics.json"));  // stopped before the last point
+    EXPECT_TRUE(fs::exists(dir / "out" / "point_0000" / "checkpoints" / "latest"));
     ASSERT_EQ(test::run_cli(calibrate_args(dir, "out"), dir / "again.txt"), 0) << test::read_file(dir / "again.txt");
     EXPECT_NE(test::read_file(dir / "again.txt").find("3 points, 3 done"), std::string::npos) << test::read_file(dir / "again.txt");
     ASSERT_EQ(test::run_cli(calibrate_args(dir, "whole"), dir / "whole.txt"), 0) << test::read_file(dir / "whole.txt");

@@ -55,11 +55,32 @@ Json read_json_file(const fs::path& file) {
     return j.is_discarded() ? Json() : j;
 }
 
+/// The scenario text with each relative path that names a file beside the scenario made
+/// absolute, so that a point's scenario file in DIR (and best.toml) reads the same inputs.
+std::string with_absolute_inputs(const std::string& text, const fs::path& base) {
+    toml::table root = toml::parse(text);
+    auto fix = [&](auto&& self, toml::node& n) -> void {
+        if (auto* t = n.as_table()) {
+            for (auto&& [k, v] : *t) self(self, v);
+        } else if (auto* a = n.as_array()) {
+            for (auto& v : *a) self(self, v);
+        } else if (auto* str = n.as_string()) {
+            const fs::path p(str->get());
+            std::error_code ec;
+            if (!str->get().empty() && p.is_relative() && fs::is_regular_file(base / p, ec)) *str = fs::absolute(base / p).lexically_normal().string();
+        }
+    };
+    fix(fix, root);
+    std::ostringstream out;
+    out << root << "\n";
+    return out.str();
+}
+
 /// The calibration as every worker sees it: the points' scenarios, checked.
 struct Plan {
     Grid grid;
     fs::path scenario_dir;
-    std::vector<std::string> texts;  // per point
+    std::vector<std::string> texts;  // per point, input paths absolute (DIR/point_NNNN.toml)
     std::string signature;
     int threads = 1;
 };
@@ -75,7 +96,7 @@ Plan make_plan(const CalibrateOptions& o) {
     // calibration before its first run (at the grid's line, with the scenario's reason).
     std::vector<Diagnostic> errors;
     for (std::size_t k = 0; k < plan.grid.points(); ++k) {
-        plan.texts.push_back(point_scenario(base.source_text, plan.grid, k));
+        plan.texts.push_back(with_absolute_inputs(point_scenario(base.source_text, plan.grid, k), plan.scenario_dir));
         h = fnv1a(plan.texts.back(), h);
         try {
             scenario::parse_scenario_text(plan.texts.back(), (o.out / (point_name(k) + ".toml")).string(), plan.scenario_dir);
@@ -186,17 +207,32 @@ bool run_point(const CalibrateOptions& o, const Plan& plan, std::size_t k) {
     m["parameters"] = params;
     const auto start = std::chrono::steady_clock::now();
     try {
-        const scenario::Scenario sc = scenario::parse_scenario_text(plan.texts[k], (o.out / (point_name(k) + ".toml")).string(), plan.scenario_dir);
+        // The point's scenario as a file, so that its run's checkpoints name it and an
+        // interrupted point continues from its last checkpoint, bit for bit.
+        const fs::path file = o.out / (point_name(k) + ".toml");
+        if (!fs::exists(file) || read_file(file) != plan.texts[k]) write_file_atomically(file, plan.texts[k]);
+        const scenario::Scenario sc = scenario::parse_scenario_file(file);
         run::RunOptions ro;
         ro.threads = plan.threads;
         ro.output_dir = dir;
-        ro.overwrite = true;  // a point left half-run by an earlier session starts again
+        ro.overwrite = true;  // a point left half-run without a checkpoint starts again
         ro.progress = false;
         const auto level = spdlog::get_level();
         spdlog::set_level(std::max(level, spdlog::level::warn));  // the points' own run logs are not the calibration's
         run::RunResult r;
         try {
-            r = run::run_scenario(sc, ro);
+            bool resumed = false;
+            if (fs::exists(dir / "checkpoints" / "latest")) {
+                try {
+                    r = run::resume_run(dir, ro);
+                    resumed = true;
+                } catch (const InputError& e) {  // a checkpoint it cannot continue (damaged, of an older talus): start again
+                    spdlog::set_level(level);
+                    spdlog::warn("point {}: {}; running it from the start", k, e.what());
+                    spdlog::set_level(std::max(level, spdlog::level::warn));
+                }
+            }
+            if (!resumed) r = run::run_scenario(sc, ro);
         } catch (...) {
             spdlog::set_level(level);
             throw;
@@ -244,27 +280,6 @@ std::size_t finished(const CalibrateOptions& o, const Plan& plan) {
     std::size_t n = 0;
     for (std::size_t k = 0; k < plan.grid.points(); ++k) n += fs::exists(o.out / point_name(k) / "metrics.json");
     return n;
-}
-
-/// The scenario text with each relative path that names a file beside the scenario made
-/// absolute, so that best.toml runs from DIR (or anywhere) as the point did.
-std::string with_absolute_inputs(const std::string& text, const fs::path& base) {
-    toml::table root = toml::parse(text);
-    auto fix = [&](auto&& self, toml::node& n) -> void {
-        if (auto* t = n.as_table()) {
-            for (auto&& [k, v] : *t) self(self, v);
-        } else if (auto* a = n.as_array()) {
-            for (auto& v : *a) self(self, v);
-        } else if (auto* str = n.as_string()) {
-            const fs::path p(str->get());
-            std::error_code ec;
-            if (!str->get().empty() && p.is_relative() && fs::is_regular_file(base / p, ec)) *str = fs::absolute(base / p).lexically_normal().string();
-        }
-    };
-    fix(fix, root);
-    std::ostringstream out;
-    out << root << "\n";
-    return out.str();
 }
 
 std::string csv_field(const std::string& s) {
@@ -330,7 +345,7 @@ CalibrationSummary assemble(const CalibrateOptions& o, const Plan& plan) {
     if (s.best)
         write_file_atomically(o.out / "best.toml", fmt::format("# talus calibrate: point {} of {}, score {:.6g}; input paths made absolute\n", *s.best, s.points,
                                                                s.best_score) +
-                                                       with_absolute_inputs(plan.texts[*s.best], plan.scenario_dir));
+                                                       plan.texts[*s.best]);
     if (!o.plots || s.done == 0) return s;
     // A curve per metric over each numeric parameter, a map over each pair of them; the
     // parameters not plotted held at the best point's values (or the first point's).
