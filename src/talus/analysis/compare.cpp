@@ -83,6 +83,26 @@ ForceSeries read_force_series(const std::filesystem::path& file) {
     return s;
 }
 
+namespace {
+
+/// values (at times `from`, ascending) linearly interpolated at the ascending times `to`, held at
+/// the end values outside [from.front(), from.back()].
+std::vector<double> interpolated(const std::vector<double>& from, const std::vector<double>& values, const std::vector<double>& to) {
+    std::vector<double> out;
+    out.reserve(to.size());
+    std::size_t j = 0;
+    for (const double tk : to) {
+        while (j + 1 < from.size() && from[j + 1] < tk) ++j;
+        const std::size_t j1 = std::min(j + 1, from.size() - 1);
+        const double span = from[j1] - from[j];
+        const double w = span > 0 ? std::clamp((tk - from[j]) / span, 0.0, 1.0) : 0.0;
+        out.push_back((1 - w) * values[j] + w * values[j1]);
+    }
+    return out;
+}
+
+}  // namespace
+
 ForceComparison compare_forces(const ForceSeries& simulated, const ForceSeries& observed, std::optional<std::array<double, 2>> band) {
     if (simulated.time.empty() || observed.time.empty()) throw std::invalid_argument("a force series is empty");
     ForceComparison out;
@@ -92,20 +112,13 @@ ForceComparison compare_forces(const ForceSeries& simulated, const ForceSeries& 
     // The simulated samples inside the overlap, the observed interpolated onto their times.
     std::vector<double> t;
     std::array<std::vector<double>, 3> s, f;
-    std::size_t j = 0;
     for (std::size_t k = 0; k < simulated.time.size(); ++k) {
         const double tk = simulated.time[k];
         if (tk < out.t_begin || tk > out.t_end) continue;
-        while (j + 1 < observed.time.size() && observed.time[j + 1] < tk) ++j;
-        const std::size_t j1 = std::min(j + 1, observed.time.size() - 1);
-        const double span = observed.time[j1] - observed.time[j];
-        const double w = span > 0 ? std::clamp((tk - observed.time[j]) / span, 0.0, 1.0) : 0.0;
         t.push_back(tk);
-        for (int c = 0; c < 3; ++c) {
-            s[c].push_back(simulated.force[c][k]);
-            f[c].push_back((1 - w) * observed.force[c][j] + w * observed.force[c][j1]);
-        }
+        for (int c = 0; c < 3; ++c) s[c].push_back(simulated.force[c][k]);
     }
+    for (int c = 0; c < 3; ++c) f[c] = interpolated(observed.time, observed.force[c], t);
     out.samples = t.size();
     if (out.samples < 3)
         throw std::invalid_argument(fmt::format("the series overlap over {} to {} s, with {} simulated samples; expected at least 3", out.t_begin,
@@ -128,16 +141,7 @@ ForceComparison compare_forces(const ForceSeries& simulated, const ForceSeries& 
             for (std::size_t k = 0; k < t.size(); ++k) even_t[k] = t.front() + static_cast<double>(k) * dt;
             even_t.back() = t.back();
             for (auto* series : {&s, &f})
-                for (int c = 0; c < 3; ++c) {
-                    std::vector<double> v(t.size());
-                    std::size_t m = 0;  // the interval of t that holds even_t[k]
-                    for (std::size_t k = 0; k < t.size(); ++k) {
-                        while (m + 2 < t.size() && t[m + 1] < even_t[k]) ++m;
-                        const double w = std::clamp((even_t[k] - t[m]) / (t[m + 1] - t[m]), 0.0, 1.0);
-                        v[k] = (1 - w) * (*series)[c][m] + w * (*series)[c][m + 1];
-                    }
-                    (*series)[c] = std::move(v);
-                }
+                for (int c = 0; c < 3; ++c) (*series)[c] = interpolated(t, (*series)[c], even_t);
             t = std::move(even_t);
         }
         const auto sections = butterworth_bandpass(4, (*band)[0], (*band)[1], dt);

@@ -28,6 +28,7 @@
 #include "talus/analysis/runout.hpp"
 #include "talus/core/error.hpp"
 #include "talus/core/files.hpp"
+#include "talus/core/hash.hpp"
 #include "talus/core/interrupt.hpp"
 #include "talus/io/plot.hpp"
 #include "talus/run/run.hpp"
@@ -41,11 +42,6 @@ namespace talus::calibrate {
 namespace {
 
 constexpr double nan = std::numeric_limits<double>::quiet_NaN();
-
-std::uint64_t fnv1a(const std::string& s, std::uint64_t h = 1469598103934665603ULL) {
-    for (unsigned char c : s) h = (h ^ c) * 1099511628211ULL;
-    return h;
-}
 
 std::string point_name(std::size_t k) { return fmt::format("point_{:04}", k); }
 
@@ -196,6 +192,15 @@ bool claim(const fs::path& out, std::size_t k) {
     return true;
 }
 
+/// The points' own run logs are not the calibration's: warnings and errors only, while it lives.
+struct QuietRun {
+    spdlog::level::level_enum level = spdlog::get_level();
+    QuietRun() { spdlog::set_level(std::max(level, spdlog::level::warn)); }
+    ~QuietRun() { spdlog::set_level(level); }
+    QuietRun(const QuietRun&) = delete;
+    QuietRun& operator=(const QuietRun&) = delete;
+};
+
 /// Runs point k and writes its metrics.json; false when interrupted (metrics not written).
 bool run_point(const CalibrateOptions& o, const Plan& plan, std::size_t k) {
     const fs::path dir = o.out / point_name(k);
@@ -217,27 +222,21 @@ bool run_point(const CalibrateOptions& o, const Plan& plan, std::size_t k) {
         ro.output_dir = dir;
         ro.overwrite = true;  // a point left half-run without a checkpoint starts again
         ro.progress = false;
-        const auto level = spdlog::get_level();
-        spdlog::set_level(std::max(level, spdlog::level::warn));  // the points' own run logs are not the calibration's
         run::RunResult r;
-        try {
-            bool resumed = false;
-            if (fs::exists(dir / "checkpoints" / "latest")) {
-                try {
-                    r = run::resume_run(dir, ro);
-                    resumed = true;
-                } catch (const InputError& e) {  // a checkpoint it cannot continue (damaged, of an older talus): start again
-                    spdlog::set_level(level);
-                    spdlog::warn("point {}: {}; running it from the start", k, e.what());
-                    spdlog::set_level(std::max(level, spdlog::level::warn));
-                }
+        bool resumed = false;
+        if (fs::exists(dir / "checkpoints" / "latest")) {
+            try {
+                const QuietRun quiet;
+                r = run::resume_run(dir, ro);
+                resumed = true;
+            } catch (const InputError& e) {  // a checkpoint it cannot continue (damaged, of an older talus): start again
+                spdlog::warn("point {}: {}; running it from the start", k, e.what());
             }
-            if (!resumed) r = run::run_scenario(sc, ro);
-        } catch (...) {
-            spdlog::set_level(level);
-            throw;
         }
-        spdlog::set_level(level);
+        if (!resumed) {
+            const QuietRun quiet;
+            r = run::run_scenario(sc, ro);
+        }
         if (r.interrupted) return false;
         m["status"] = "done";
         m["stopped_by"] = r.stopped_by;

@@ -98,10 +98,18 @@ ReportResult write_report(const fs::path& dir, const ReportOptions& o) {
     analysis::RunRecord run;
     bool have_run = fs::exists(dir / "final_particles.csv");
     if (have_run) run = analysis::read_run(dir);
-    std::vector<fs::path> monitors;
+    std::vector<fs::path> monitor_files;
     for (const auto& e : fs::directory_iterator(dir))
-        if (e.path().filename().string().rfind("monitor_", 0) == 0 && e.path().extension() == ".csv") monitors.push_back(e.path());
-    std::sort(monitors.begin(), monitors.end());
+        if (e.path().filename().string().rfind("monitor_", 0) == 0 && e.path().extension() == ".csv") monitor_files.push_back(e.path());
+    std::sort(monitor_files.begin(), monitor_files.end());
+    std::vector<std::pair<std::string, NumericTable>> monitors;  // read once, for the speed and the friction figures
+    for (const auto& m : monitor_files) {
+        try {
+            monitors.emplace_back(m.stem().string(), read_numeric_table(m, {"time", "speed"}));
+        } catch (const InputError& e) {  // a monitor with undefined values (a law's mu before the first contact)
+            res.skipped.push_back(fmt::format("{}: {}", m.filename().string(), e.what()));
+        }
+    }
     {
         Curves c;
         if (have_run && !run.kinematics.empty()) {
@@ -122,14 +130,7 @@ ReportResult write_report(const fs::path& dir, const ReportOptions& o) {
             c.add("mean", history.column("time"), history.column("mean_speed"));
             c.add("fastest", history.column("time"), history.column("max_speed"));
         }
-        for (const auto& m : monitors) {
-            try {
-                const NumericTable t = read_numeric_table(m, {"time", "speed"});
-                c.add(m.stem().string(), t.column("time"), t.column("speed"));
-            } catch (const InputError& e) {  // a monitor with undefined values (a law's mu before the first contact)
-                res.skipped.push_back(fmt::format("{}: {}", m.filename().string(), e.what()));
-            }
-        }
+        for (const auto& [name, t] : monitors) c.add(name, t.column("time"), t.column("speed"));
         plot("report_series", "speed", c.csv, {"speed", "time [s]", "speed [m/s]"},
              "Speed over time: each group's mean and its fastest particle (kinematics.csv), and each monitor.");
     }
@@ -170,13 +171,8 @@ ReportResult write_report(const fs::path& dir, const ReportOptions& o) {
     // Friction: the monitors' friction law values, and the apparent basal friction.
     {
         Curves c;
-        for (const auto& m : monitors) {
-            try {
-                const NumericTable t = read_numeric_table(m, {"time"});
-                if (t.has("friction")) c.add(m.stem().string(), t.column("time"), t.column("friction"));
-            } catch (const InputError&) {  // said above
-            }
-        }
+        for (const auto& [name, t] : monitors)
+            if (t.has("friction")) c.add(name, t.column("time"), t.column("friction"));
         if (fs::exists(dir / "forces.csv")) {
             const NumericTable f = read_numeric_table(dir / "forces.csv", {"time"});
             if (f.has("apparent_friction")) c.add("apparent basal friction (Eq. 2)", f.column("time"), f.column("apparent_friction"));

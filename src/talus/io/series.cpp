@@ -29,7 +29,7 @@ double next_after(double next, double every, double t) {
     return next + every * std::floor((t - next) / every + 1);
 }
 
-void truncate_series(const fs::path& file, double t) {
+void truncate_series(const fs::path& file, double t, double dt) {
     std::ifstream in(file);
     if (!in) return;
     std::string line, out;
@@ -40,7 +40,7 @@ void truncate_series(const fs::path& file, double t) {
             header = false;
             continue;
         }
-        if (std::strtod(line.c_str(), nullptr) <= t * (1 + 1e-12) + 1e-15) out += line + "\n";
+        if (std::strtod(line.c_str(), nullptr) <= t + 0.5 * dt) out += line + "\n";  // rows are a step apart at least
     }
     in.close();
     write_file_atomically(file, out);
@@ -49,7 +49,7 @@ void truncate_series(const fs::path& file, double t) {
 void HistoryWriter::open(const fs::path& dir, const run::Engine& engine, bool staged, bool resuming) {
     m_staged = staged;
     const fs::path file = dir / "history.csv";
-    if (resuming) truncate_series(file, engine.time() + 0.5 * engine.dt());
+    if (resuming) truncate_series(file, engine.time(), engine.dt());
     m_file.open(file, !resuming);
     if (resuming) return;
     std::vector<std::string> columns{"time"};
@@ -92,7 +92,7 @@ void MonitorWriter::open(const fs::path& dir, const std::vector<scenario::Monito
         m.name = specs[k].name;
         m.target = scene.monitors[k];  // resolved and checked by the build
         const fs::path file = dir / fmt::format("monitor_{}.csv", m.name);
-        if (resuming) truncate_series(file, engine.time() + 0.5 * engine.dt());
+        if (resuming) truncate_series(file, engine.time(), engine.dt());
         m.out.open(file, !resuming);
         if (!resuming) {
             std::vector<std::string> c{"time", "x", "y", "z", "vx", "vy", "vz", "speed", "dx", "dy", "dz", "wx", "wy", "wz", "fx", "fy", "fz"};
@@ -161,7 +161,7 @@ void KinematicsWriter::open(const fs::path& dir, const run::Scene& scene, const 
     m_groups = scene.group_names;
     const fs::path file = dir / "kinematics.csv";
     if (resuming) {
-        truncate_series(file, engine.time() + 0.5 * engine.dt());
+        truncate_series(file, engine.time(), engine.dt());
         m_last_time = engine.time();  // its rows are there (history rows are written at the same times)
     }
     m_file.open(file, !resuming);
@@ -211,7 +211,7 @@ void ForceWriter::open(const fs::path& dir, const scenario::OutputSpec& spec, co
         m_downslope = Vec3{std::sin(*spec.slope_azimuth) * m_cos, std::cos(*spec.slope_azimuth) * m_cos, -m_sin};
     }
     const fs::path file = dir / "forces.csv";
-    if (resuming) truncate_series(file, engine.time() + 0.5 * engine.dt());
+    if (resuming) truncate_series(file, engine.time(), engine.dt());
     m_file.open(file, !resuming);
     if (!resuming)
         m_file.append(fmt::format("time,fx,fy,fz,fx_momentum,fy_momentum,fz_momentum{}\n", m_slope ? ",apparent_friction" : ""));

@@ -22,10 +22,10 @@ namespace talus::io {
 /// rounding cannot loop forever).
 double next_after(double next, double every, double t);
 
-/// Keeps the header and the rows up to time t (the first column) of a CSV series. Rows are at
-/// step times: a resume passes its time plus half a step, so that a row written at the
-/// checkpoint's time in 10 digits (0.05 for 0.0499999999997) is kept.
-void truncate_series(const std::filesystem::path& file, double t);
+/// Keeps the header and the rows up to time t (the first column) of a CSV series whose rows
+/// are at step times dt apart or more: those up to t + dt / 2, so that the row of the step at t,
+/// written in 10 digits (0.05 for 0.0499999999997), is kept.
+void truncate_series(const std::filesystem::path& file, double t, double dt);
 
 class HistoryWriter {
 public:

@@ -8,6 +8,7 @@
 #include <spdlog/spdlog.h>
 
 #include "talus/core/error.hpp"
+#include "talus/core/hash.hpp"
 #include "talus/core/files.hpp"
 #include "talus/scenario/scenario.hpp"
 #include "talus/terrain/raster.hpp"
@@ -24,12 +25,6 @@ namespace {
 // Format 5: forces.csv's schedule and last sample.
 constexpr std::uint64_t checkpoint_magic = 0x74616c7573434b35ULL;        // "talusCK5"
 constexpr std::uint64_t checkpoint_magic_older = 0x74616c7573434b30ULL;  // "talusCK" and a digit below 5
-
-std::uint64_t fnv1a(const void* data, std::size_t n, std::uint64_t h = 1469598103934665603ULL) {
-    const auto* p = static_cast<const unsigned char*>(data);
-    for (std::size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ULL;
-    return h;
-}
 
 [[noreturn]] void corrupt(const fs::path& file, const std::string& why) {
     throw InputError(Diagnostic{file.string(), 0, 0, "",

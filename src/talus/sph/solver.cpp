@@ -174,7 +174,7 @@ void Solver::step() {
     // Symplectic position Verlet: half drift (and half density), rates there, kick, half drift.
     const Real dt = m_dt, half = 0.5 * dt;
     const bool planar = settings.dimension == 2;
-    std::vector<Real> rho0(density.begin(), density.begin() + static_cast<std::ptrdiff_t>(m_fluid));
+    m_start_density.assign(density.begin(), density.begin() + static_cast<std::ptrdiff_t>(m_fluid));  // kept: no allocation a step
     backend::for_each(backend::Host{settings.threads}, m_fluid, [&](std::size_t i) {
         position[i] += half * velocity[i];
         density[i] += half * m_drho[i];
@@ -187,7 +187,7 @@ void Solver::step() {
         velocity[i] += dt * m_accel[i];
         if (planar) velocity[i].y = 0;
         position[i] += half * velocity[i];
-        density[i] = rho0[i] + dt * m_drho[i];
+        density[i] = m_start_density[i] + dt * m_drho[i];
         pressure[i] = m_eos.pressure(density[i]);
     });
     m_time += dt;

@@ -64,7 +64,7 @@ private:
     TaitEquation m_eos;
     WendlandC2 m_kernel;
     geometry::CellList m_cells;
-    std::vector<Real> m_drho;
+    std::vector<Real> m_drho, m_start_density;
     std::vector<Vec3> m_accel;
     std::vector<std::array<Real, 9>> m_correction;  // row-major L_i
 };
