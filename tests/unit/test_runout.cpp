@@ -165,7 +165,7 @@ TEST(Runout, AnalyzeCommandWritesAnalysisJson) {
     EXPECT_NE(test::read_file(dir / "bad2.txt").find("final_particles.csv: does not exist"), std::string::npos) << test::read_file(dir / "bad2.txt");
     { std::ofstream(run / "final_particles.csv", std::ios::app) << "5,abc,0,0,0,0,0,1,slide,0,0,0,1,0\n"; }
     EXPECT_EQ(test::run_cli(fmt::format("analyze {}", run.string()), dir / "bad3.txt"), 2);
-    EXPECT_NE(test::read_file(dir / "bad3.txt").find("final_particles.csv:7:2: column \"x\" holds \"abc\"; expected a finite number"), std::string::npos)
+    EXPECT_NE(test::read_file(dir / "bad3.txt").find("final_particles.csv:7:2: x: \"abc\" is not a finite number"), std::string::npos)
         << test::read_file(dir / "bad3.txt");
     EXPECT_EQ(test::run_cli(fmt::format("analyze {} --min-travel \"2 kg\"", run.string()), dir / "bad4.txt"), 2);
 }

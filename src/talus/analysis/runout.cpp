@@ -9,10 +9,10 @@
 #include <map>
 #include <numbers>
 #include <set>
-#include <sstream>
 #include <stdexcept>
 
 #include "talus/core/error.hpp"
+#include "talus/io/table.hpp"
 
 namespace fs = std::filesystem;
 
@@ -20,66 +20,7 @@ namespace talus::analysis {
 
 namespace {
 
-[[noreturn]] void bad(const fs::path& file, int line, const std::string& what, int column = 0) {
-    throw InputError(Diagnostic{file.string(), line, column, "", what});
-}
-
-/// A CSV file of named columns, some of them text (group names): each row's fields by column.
-struct TextTable {
-    fs::path file;
-    std::vector<std::string> names;
-    std::vector<std::vector<std::string>> rows;
-    std::vector<int> lines;
-
-    int column(const std::string& name, bool required) const {
-        const auto it = std::find(names.begin(), names.end(), name);
-        if (it != names.end()) return static_cast<int>(it - names.begin());
-        if (required) bad(file, 1, fmt::format("has no column \"{}\"; expected a talus run's file (its columns: {})", name, fmt::join(names, ",")));
-        return -1;
-    }
-    double number(std::size_t row, int col) const {
-        const std::string& s = rows[row][static_cast<std::size_t>(col)];
-        char* end = nullptr;
-        const double v = std::strtod(s.c_str(), &end);
-        if (s.empty() || end != s.c_str() + s.size() || !std::isfinite(v))
-            bad(file, lines[row], fmt::format("column \"{}\" holds \"{}\"; expected a finite number", names[static_cast<std::size_t>(col)], s), col + 1);
-        return v;
-    }
-};
-
-std::vector<std::string> split(const std::string& line) {
-    std::vector<std::string> out;
-    std::string field;
-    std::istringstream in(line);
-    while (std::getline(in, field, ',')) out.push_back(field);
-    if (!line.empty() && line.back() == ',') out.emplace_back();
-    return out;
-}
-
-TextTable read_text_table(const fs::path& file) {
-    std::ifstream in(file);
-    if (!in) bad(file, 0, "cannot be read; expected a file of the run directory");
-    TextTable t;
-    t.file = file;
-    std::string line;
-    int n = 0;
-    while (std::getline(in, line)) {
-        ++n;
-        if (!line.empty() && line.back() == '\r') line.pop_back();
-        if (line.empty() || line[0] == '#') continue;
-        auto fields = split(line);
-        if (t.names.empty()) {
-            t.names = std::move(fields);
-            continue;
-        }
-        if (fields.size() != t.names.size())
-            bad(file, n, fmt::format("has {} fields; expected {} (as the header)", fields.size(), t.names.size()));
-        t.rows.push_back(std::move(fields));
-        t.lines.push_back(n);
-    }
-    if (t.names.empty()) bad(file, 0, "is empty; expected a header line and rows");
-    return t;
-}
+[[noreturn]] void bad(const fs::path& file, int line, const std::string& what) { throw InputError(Diagnostic{file.string(), line, 0, "", what}); }
 
 double horizontal_distance(const Vec3& a, const Vec3& b) { return std::hypot(a.x - b.x, a.y - b.y); }
 
@@ -92,7 +33,7 @@ RunRecord read_run(const fs::path& dir) {
     run.dir = dir;
     const fs::path final_file = dir / "final_particles.csv";
     if (!fs::exists(final_file)) bad(final_file, 0, "does not exist; expected the output directory of a talus run that has ended");
-    const TextTable t = read_text_table(final_file);
+    const io::TextTable t = io::read_text_table(final_file);
     const int id = t.column("id", true), x = t.column("x", true), y = t.column("y", true), z = t.column("z", true);
     const int vx = t.column("vx", true), vy = t.column("vy", true), vz = t.column("vz", true), r = t.column("radius", true);
     const int group = t.column("group", true), x0 = t.column("x0", true), y0 = t.column("y0", true), z0 = t.column("z0", true);
@@ -113,7 +54,7 @@ RunRecord read_run(const fs::path& dir) {
     if (run.particles.empty()) bad(final_file, 0, "has no particles");
     const fs::path kin_file = dir / "kinematics.csv";
     if (fs::exists(kin_file)) {
-        const TextTable k = read_text_table(kin_file);
+        const io::TextTable k = io::read_text_table(kin_file);
         const int time = k.column("time", true), g = k.column("group", true), n = k.column("particles", true);
         const int mean = k.column("mean_speed", true), max = k.column("max_speed", true);
         const int cx = k.column("x", true), cy = k.column("y", true), cz = k.column("z", true);

@@ -39,11 +39,27 @@ const std::vector<double>& NumericTable::column(const std::string& name) const {
     return columns[static_cast<std::size_t>(it - names.begin())];
 }
 
-NumericTable read_numeric_table(const std::filesystem::path& file, const std::vector<std::string>& required) {
-    auto fail = [&](int line, int column, const std::string& message) { throw InputError(Diagnostic{file.string(), line, column, "", message}); };
+int TextTable::column(const std::string& name, bool required) const {
+    const auto it = std::find(names.begin(), names.end(), name);
+    if (it != names.end()) return static_cast<int>(it - names.begin());
+    if (required) throw InputError(Diagnostic{file.string(), 0, 0, "", fmt::format("has no column \"{}\"; its columns are {}", name, fmt::join(names, ","))});
+    return -1;
+}
+
+double TextTable::number(std::size_t row, int col) const {
+    const std::string& f = rows[row][static_cast<std::size_t>(col)];
+    double v = 0;
+    const auto [end, ec] = std::from_chars(f.data(), f.data() + f.size(), v);
+    if (ec != std::errc() || end != f.data() + f.size() || !std::isfinite(v))
+        throw InputError(Diagnostic{file.string(), lines[row], col + 1, "", fmt::format("{}: \"{}\" is not a finite number", names[static_cast<std::size_t>(col)], f)});
+    return v;
+}
+
+TextTable read_text_table(const std::filesystem::path& file) {
+    auto fail = [&](int line, const std::string& message) { throw InputError(Diagnostic{file.string(), line, 0, "", message}); };
     std::ifstream in(file);
-    if (!in) fail(0, 0, "cannot read it; expected a CSV table with a header line");
-    NumericTable t;
+    if (!in) fail(0, "cannot read it; expected a CSV table with a header line");
+    TextTable t;
     t.file = file;
     std::string line;
     int number = 0;
@@ -54,26 +70,32 @@ NumericTable read_numeric_table(const std::filesystem::path& file, const std::ve
         if (t.names.empty()) {
             t.names = fields(s);
             for (std::size_t c = 0; c < t.names.size(); ++c)
-                if (t.names[c].empty()) fail(number, 0, fmt::format("column {} of the header has no name", c + 1));
-            t.columns.assign(t.names.size(), {});
+                if (t.names[c].empty()) fail(number, fmt::format("column {} of the header has no name", c + 1));
             continue;
         }
-        const auto row = fields(s);
+        auto row = fields(s);
         if (row.size() != t.names.size())
-            fail(number, 0, fmt::format("has {} fields; expected {}, as the header ({})", row.size(), t.names.size(), fmt::join(t.names, ",")));
-        for (std::size_t c = 0; c < row.size(); ++c) {
-            double v = 0;
-            const auto [end, ec] = std::from_chars(row[c].data(), row[c].data() + row[c].size(), v);
-            if (ec != std::errc() || end != row[c].data() + row[c].size() || !std::isfinite(v))
-                fail(number, static_cast<int>(c + 1), fmt::format("{}: \"{}\" is not a finite number", t.names[c], row[c]));
-            t.columns[c].push_back(v);
-        }
+            fail(number, fmt::format("has {} fields; expected {}, as the header ({})", row.size(), t.names.size(), fmt::join(t.names, ",")));
+        t.rows.push_back(std::move(row));
         t.lines.push_back(number);
     }
-    if (t.names.empty()) fail(0, 0, "is empty; expected a header line and rows of numbers");
+    if (t.names.empty()) fail(0, "is empty; expected a header line and rows");
+    return t;
+}
+
+NumericTable read_numeric_table(const std::filesystem::path& file, const std::vector<std::string>& required) {
+    const TextTable text = read_text_table(file);
+    NumericTable t;
+    t.file = file;
+    t.names = text.names;
+    t.lines = text.lines;
+    t.columns.assign(t.names.size(), {});
+    for (std::size_t r = 0; r < text.rows.size(); ++r)
+        for (std::size_t c = 0; c < t.names.size(); ++c) t.columns[c].push_back(text.number(r, static_cast<int>(c)));
+    auto fail = [&](const std::string& message) { throw InputError(Diagnostic{file.string(), 0, 0, "", message}); };
     for (const std::string& name : required)
-        if (!t.has(name)) fail(0, 0, fmt::format("has no column \"{}\"; its columns are {}; expected {}", name, fmt::join(t.names, ","), fmt::join(required, ",")));
-    if (t.rows() == 0) fail(0, 0, "has a header but no rows");
+        if (!t.has(name)) fail(fmt::format("has no column \"{}\"; its columns are {}; expected {}", name, fmt::join(t.names, ","), fmt::join(required, ",")));
+    if (t.rows() == 0) fail("has a header but no rows");
     return t;
 }
 
