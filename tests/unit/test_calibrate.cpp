@@ -140,8 +140,10 @@ TEST(Calibrate, MpiRanksGiveTheLocalResults) {
     if (std::system("command -v mpirun > /dev/null 2>&1") != 0) GTEST_SKIP() << "no mpirun (openmpi-bin)";
     const auto dir = setup("calibrate_mpi");
     ASSERT_EQ(test::run_cli(calibrate_args(dir, "local"), dir / "local.txt"), 0) << test::read_file(dir / "local.txt");
-    // As CI runs it: as root, in a container (no cross-memory attach between ranks there).
-    const std::string cmd = fmt::format("OMPI_MCA_btl_vader_single_copy_mechanism=none mpirun --allow-run-as-root --oversubscribe -np 2 {} {} > {} 2>&1", TALUS_EXE, calibrate_args(dir, "mpi"),
+    // As CI runs it: as root, in a container (no cross-memory attach between ranks there). Open MPI
+    // never frees what MPI_Init allocates in its plug-ins, so the sanitizer build's leak check is off
+    // for the ranks; the local calibration above runs the same code with it on.
+    const std::string cmd = fmt::format("ASAN_OPTIONS=\"$ASAN_OPTIONS:detect_leaks=0\" OMPI_MCA_btl_vader_single_copy_mechanism=none mpirun --allow-run-as-root --oversubscribe -np 2 {} {} > {} 2>&1", TALUS_EXE, calibrate_args(dir, "mpi"),
                                         (dir / "mpi.txt").string());
     ASSERT_EQ(std::system(cmd.c_str()), 0) << test::read_file(dir / "mpi.txt");
     EXPECT_EQ(test::read_file(dir / "mpi" / "results.csv"), test::read_file(dir / "local" / "results.csv"));
