@@ -10,6 +10,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "talus/sph/artificial_stress.hpp"
 #include "talus/sph/rheology.hpp"
 
 using namespace talus;
@@ -101,4 +102,33 @@ TEST(RheologicalDP, YieldStressAtHighRatesAndFiniteViscosityAtLowOnes) {
     EXPECT_DOUBLE_EQ(rdp.yield_stress(-1e5), 15e3);  // tension adds no friction
     const sph::RheologicalDP capped{15e3, 0.15, 1e6, 1e5};
     EXPECT_DOUBLE_EQ(capped.viscosity(p, 1e-6), 1e5);
+}
+
+TEST(ArtificialStress, TensilePrincipalStressesOnlyRotatedBack) {
+    // Principal stresses (3, -2, 1) kPa in axes rotated by R (about z by 0.4 rad, then about x by
+    // 0.3 rad): R = -epsilon diag(3, 0, 1) kPa in the same axes.
+    const double a = 0.4, b = 0.3, eps = 0.3;
+    const double rz[3][3] = {{std::cos(a), -std::sin(a), 0}, {std::sin(a), std::cos(a), 0}, {0, 0, 1}};
+    const double rx[3][3] = {{1, 0, 0}, {0, std::cos(b), -std::sin(b)}, {0, std::sin(b), std::cos(b)}};
+    double q[3][3] = {};
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j)
+            for (int k = 0; k < 3; ++k) q[i][j] += rx[i][k] * rz[k][j];
+    auto rotated = [&](const double (&d)[3]) {
+        auto e = [&](int i, int j) { return q[i][0] * d[0] * q[j][0] + q[i][1] * d[1] * q[j][1] + q[i][2] * d[2] * q[j][2]; };
+        return Sym3{e(0, 0), e(1, 1), e(2, 2), e(0, 1), e(0, 2), e(1, 2)};
+    };
+    const Sym3 s = rotated({3e3, -2e3, 1e3});
+    const Sym3 want = rotated({-eps * 3e3, 0, -eps * 1e3});
+    const Sym3 r = sph::artificial_stress(s, eps, false);
+    for (auto [got, expected] : {std::pair{r.xx, want.xx}, {r.yy, want.yy}, {r.zz, want.zz}, {r.xy, want.xy}, {r.xz, want.xz}, {r.yz, want.yz}})
+        EXPECT_NEAR(got, expected, 1e-9 * 3e3);
+    // Plane strain: the x-z block's principal axes, yy on its own; all compressive: none.
+    const Sym3 planar{1e3, 500, -3e3, 0, 2e3, 0};
+    const Sym3 rp = sph::artificial_stress(planar, eps, true), r3 = sph::artificial_stress(planar, eps, false);
+    for (auto [got, expected] : {std::pair{rp.xx, r3.xx}, {rp.yy, r3.yy}, {rp.zz, r3.zz}, {rp.xz, r3.xz}}) EXPECT_NEAR(got, expected, 1e-9 * 3e3);
+    EXPECT_DOUBLE_EQ(rp.yy, -eps * 500);
+    const Sym3 none = sph::artificial_stress(Sym3{-1e3, -2e3, -3e3, 100, 200, 300}, eps, false);
+    EXPECT_EQ(none.trace(), 0.0);
+    EXPECT_EQ(none.xy, 0.0);
 }

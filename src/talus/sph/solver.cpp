@@ -6,43 +6,102 @@
 #include <stdexcept>
 
 #include "talus/backend/backend.hpp"
+#include "talus/sph/artificial_stress.hpp"
 
 namespace talus::sph {
 
-void Solver::add_fluid(const Vec3& x, Real p) {
-    if (m_adding_boundary) throw std::logic_error("sph::Solver: add the fluid particles before the boundary ones");
-    const TaitEquation eos{settings.rho0, settings.c0, 7};
-    const Real rho = eos.density(p);
+namespace {
+
+Sym3 isotropic(Real s) { return {s, s, s, 0, 0, 0}; }
+
+TALUS_HD inline Vec3 times(const Sym3& s, const Vec3& g) {
+    return {s.xx * g.x + s.xy * g.y + s.xz * g.z, s.xy * g.x + s.yy * g.y + s.yz * g.z, s.xz * g.x + s.yz * g.y + s.zz * g.z};
+}
+
+TALUS_HD inline Sym3 plus(const Sym3& a, const Sym3& b) { return {a.xx + b.xx, a.yy + b.yy, a.zz + b.zz, a.xy + b.xy, a.xz + b.xz, a.yz + b.yz}; }
+
+TALUS_HD inline Sym3 scaled(const Sym3& a, Real k) { return {k * a.xx, k * a.yy, k * a.zz, k * a.xy, k * a.xz, k * a.yz}; }
+
+// Artificial stress exponent n in f_ij^n (Gray et al. 2001).
+constexpr Real artificial_stress_exponent = 4;
+
+}  // namespace
+
+void Solver::add_fluid(const Vec3& x, Real p) { add_particle(x, 0, isotropic(-p)); }
+
+void Solver::add_particle(const Vec3& x, std::uint8_t mat, const Sym3& sigma) {
+    if (m_adding_boundary) throw std::logic_error("sph::Solver: add the material particles before the boundary ones");
+    if (mat >= settings.materials.size()) throw std::logic_error("sph::Solver: no such material");
+    const Material& m = settings.materials[mat];
     const Real volume = settings.dimension == 2 ? settings.dx * settings.dx : settings.dx * settings.dx * settings.dx;
+    const Real p = -sigma.trace() / 3;
+    // A fluid gets the density its pressure needs and the mass that density has in a lattice
+    // cell: a compressed column on the lattice is then already at its own density and does not
+    // settle (rho0 x volume would sink by p / (rho c0^2)). A DP particle's stress does not come
+    // from its density: rho0.
+    const Real rho = m.has_eos() ? eos(mat).density(p) : m.density;
     position.push_back(x);
     velocity.push_back({});
     density.push_back(rho);
-    // The mass that density has in a lattice cell: a compressed column on the lattice is then
-    // already at its own density and does not settle (rho0 x volume would sink by p / (rho c0^2)).
     mass.push_back(rho * volume);
     pressure.push_back(p);
+    stress.push_back(m.has_eos() ? isotropic(-p) : sigma);
+    plastic_strain.push_back(0);
+    material.push_back(mat);
     ++m_fluid;
 }
 
-void Solver::add_boundary(const Vec3& x) {
+void Solver::add_boundary(const Vec3& x, const Vec3& normal) {
+    if (!settings.no_slip && !(norm2(normal) > 0)) throw std::logic_error("sph::Solver: a free-slip boundary particle needs its wall's normal");
     m_adding_boundary = true;
+    m_wall_normal.push_back(norm2(normal) > 0 ? (1 / norm(normal)) * normal : normal);
     const Real volume = settings.dimension == 2 ? settings.dx * settings.dx : settings.dx * settings.dx * settings.dx;
     position.push_back(x);
     velocity.push_back({});
     density.push_back(settings.rho0);
     mass.push_back(settings.rho0 * volume);
     pressure.push_back(0);
+    stress.push_back({});
+    plastic_strain.push_back(0);
+    material.push_back(0);
 }
 
 void Solver::initialize() {
-    m_eos = TaitEquation{settings.rho0, settings.c0, 7};
-    m_kernel = WendlandC2{settings.h(), settings.dimension};
-    m_dt = settings.cfl * settings.h() / settings.c0;
-    m_drho.assign(position.size(), 0);
-    m_accel.assign(position.size(), Vec3{});
+    const Real h = settings.h();
+    m_support = 2 * h;
+    m_wave = 0;
+    for (const Material& m : settings.materials) {
+        if (m.has_eos())
+            m_wave = std::max(m_wave, settings.c0);
+        else
+            m_wave = std::max(m_wave, std::sqrt((m.dp.bulk_modulus + Real(4) / 3 * m.dp.shear_modulus) / m.density));
+    }
+    m_dt = settings.cfl * h / m_wave;
+    // The viscous bound dt <= h^2 / (8 nu) (Morris et al. 1997). A rheological DP fluid's
+    // viscosity is capped at the largest the acoustic step resolves unless given: near rest its
+    // apparent viscosity tends to (c + p tan phi) m, which would otherwise set the step.
+    for (Material& m : settings.materials) {
+        if (m.model == Model::newtonian && m.viscosity > 0) m_dt = std::min(m_dt, Real(0.125) * h * h * m.density / m.viscosity);
+        if (m.model == Model::rheological_dp) {
+            if (m.rdp.max_viscosity <= 0) m.rdp.max_viscosity = Real(0.125) * h * h * m.density / m_dt;
+            m_dt = std::min(m_dt, Real(0.125) * h * h * m.density / m.rdp.max_viscosity);
+        }
+    }
+    const std::size_t n = position.size();
+    m_drho.assign(n, 0);
+    m_accel.assign(m_fluid, Vec3{});
+    m_mid_velocity.assign(velocity.begin(), velocity.begin() + static_cast<std::ptrdiff_t>(m_fluid));
+    m_wall_force.assign(m_fluid, Vec3{});
+    m_wall_velocity.assign(n - m_fluid, Vec3{});
+    m_strain_rate.assign(m_fluid, Sym3{});
+    m_stress_rate.assign(m_fluid, Sym3{});
+    m_spin.assign(m_fluid, Spin{});
+    m_artificial.assign(n, Sym3{});
     neighbours();
-    boundary_pressure();
-    rates();
+    if (settings.cubic_spline)
+        evaluate(CubicSpline{h, settings.dimension});
+    else
+        evaluate(WendlandC2{h, settings.dimension});
 }
 
 void Solver::neighbours() {
@@ -52,143 +111,241 @@ void Solver::neighbours() {
             lo[a] = std::min(lo[a], x[a]);
             hi[a] = std::max(hi[a], x[a]);
         }
-    m_cells.set_grid(geometry::grid_for_points(lo, hi, m_kernel.support(), position.size(), settings.dimension));
+    m_cells.set_grid(geometry::grid_for_points(lo, hi, m_support, position.size(), settings.dimension));
     const geometry::CellGrid grid = m_cells.grid();
     m_cells.file(backend::Host{settings.threads}, position.size(), [&](std::size_t i) { return grid.index_of(position[i]); });
 }
 
-void Solver::boundary_pressure() {
-    // Adami et al. (2012) Eq. 27 for a wall at rest: p_w = (sum_f p_f W + g . sum_f rho_f (x_w - x_f) W) / sum_f W,
-    // and the density that pressure needs, so that the wall pushes back as the fluid beside it would.
+template <class K>
+void Solver::evaluate(const K& kernel) {
     const geometry::CellView cells = m_cells.view();
     const std::size_t n = position.size();
-    backend::for_each(backend::Host{settings.threads}, n - m_fluid, [&](std::size_t k) {
+    const Real support2 = m_support * m_support;
+    const bool planar = settings.dimension == 2;
+    const backend::Host host{settings.threads};
+    bool deviatoric = false, artificial = false;
+    for (const Material& m : settings.materials) {
+        deviatoric = deviatoric || m.model != Model::inviscid;
+        artificial = artificial || (m.model == Model::drucker_prager && settings.artificial_stress > 0);
+    }
+
+    if (settings.gradient_correction) {
+        // Bonet and Lok (1999): L_i = M_i^-1, M_i = sum_j V_j grad W_ij (x_j - x_i)^T, which makes the
+        // gradient exact for linear fields. At h = 1.35 dx the plain lattice sum is 1.6-1.7 % short
+        // (tests/unit/test_sph_kernels.cpp), and a column at rest would carry that much extra
+        // pressure; where the support is truncated (det M < 0.8: the rows at a free surface), L_i = I,
+        // which keeps the surface rows as the plain sums have them (a correction there, through a
+        // near-singular M, made their pressure jump by up to 70 % of the bottom pressure in the tank).
+        m_correction.resize(m_fluid);
+        backend::for_each(host, m_fluid, [&](std::size_t i) {
+            std::array<Real, 9> m{};
+            const Vec3 xi = position[i];
+            cells.for_each_around(cells.grid.coordinates(xi), [&](std::int32_t jj) {
+                const auto j = static_cast<std::size_t>(jj);
+                if (j == i) return;
+                const Vec3 xji = position[j] - xi;
+                const Real r2 = norm2(xji);
+                if (r2 >= support2) return;
+                const Vec3 g = kernel.gradient_over_r(std::sqrt(r2)) * (-1.0 * xji);
+                const Real v = mass[j] / density[j];
+                for (int a = 0; a < 3; ++a)
+                    for (int b = 0; b < 3; ++b) m[static_cast<std::size_t>(3 * a + b)] += v * g[a] * xji[b];
+            });
+            std::array<Real, 9> l{1, 0, 0, 0, 1, 0, 0, 0, 1};
+            if (planar) {  // the x-z block
+                const Real a = m[0], b = m[2], c = m[6], d = m[8], det = a * d - b * c;
+                if (det > 0.8) l = {d / det, 0, -b / det, 0, 1, 0, -c / det, 0, a / det};
+            } else {
+                const Real det = m[0] * (m[4] * m[8] - m[5] * m[7]) - m[1] * (m[3] * m[8] - m[5] * m[6]) + m[2] * (m[3] * m[7] - m[4] * m[6]);
+                if (det > 0.8)
+                    l = {(m[4] * m[8] - m[5] * m[7]) / det, (m[2] * m[7] - m[1] * m[8]) / det, (m[1] * m[5] - m[2] * m[4]) / det,
+                         (m[5] * m[6] - m[3] * m[8]) / det, (m[0] * m[8] - m[2] * m[6]) / det, (m[2] * m[3] - m[0] * m[5]) / det,
+                         (m[3] * m[7] - m[4] * m[6]) / det, (m[1] * m[6] - m[0] * m[7]) / det, (m[0] * m[4] - m[1] * m[3]) / det};
+            }
+            m_correction[i] = l;
+        });
+    }
+
+    // The boundary particles' stress (Adami et al. 2012 Eq. 27 for a wall at rest, with the full
+    // stress): sigma_w = sum_f sigma_f W / sum_f W - I g . sum_f rho_f (x_w - x_f) W / sum_f W, so
+    // that the wall pushes back as the material beside it would; a wall in tension pulls nothing
+    // (zero stress). Their density is the one that pressure needs. The velocity the velocity
+    // gradient sees there: the material's kernel average, mirrored (no-slip) or with its normal
+    // part mirrored (free slip: no shear across the wall, no flow into it).
+    const EquationOfState wall_eos{settings.rho0, m_wave, settings.linear_eos};
+    backend::for_each(host, n - m_fluid, [&](std::size_t k) {
         const std::size_t w = m_fluid + k;
-        Real sum_w = 0, sum_p = 0;
-        Real sum_g = 0;
+        Real sum_w = 0, sum_g = 0;
+        Sym3 sum_s;
+        Vec3 sum_v;
         cells.for_each_around(cells.grid.coordinates(position[w]), [&](std::int32_t jj) {
             const auto f = static_cast<std::size_t>(jj);
             if (f >= m_fluid) return;
             const Vec3 d = position[w] - position[f];
-            const Real r = norm(d);
-            if (r >= m_kernel.support()) return;
-            const Real wk = m_kernel.value(r);
+            const Real r2 = norm2(d);
+            if (r2 >= support2) return;
+            const Real wk = kernel.value(std::sqrt(r2));
             sum_w += wk;
-            sum_p += pressure[f] * wk;
+            sum_s = plus(sum_s, scaled(stress[f], wk));
             sum_g += density[f] * dot(settings.gravity, d) * wk;
+            sum_v += wk * m_mid_velocity[f];
         });
-        const Real p = sum_w > 0 ? (sum_p + sum_g) / sum_w : 0;
-        pressure[w] = std::max<Real>(p, 0);  // a wall does not pull the fluid
-        density[w] = m_eos.density(pressure[w]);
-    });
-}
-
-void Solver::corrections() {
-    // Bonet and Lok (1999): L_i = M_i^-1, M_i = sum_j V_j grad W_ij (x_j - x_i)^T, which makes the
-    // gradient exact for linear fields. At h = 1.35 dx the plain lattice sum is 1.6-1.7 % short
-    // (tests/unit/test_sph_kernels.cpp), and a column at rest would carry that much extra
-    // pressure; where the support is truncated (det M < 0.8: the rows at a free surface), L_i = I, which
-    // keeps the surface rows as the plain sums have them (a correction there, through a near-
-    // singular M, made their pressure jump by up to 70 % of the bottom pressure in the tank).
-    const geometry::CellView cells = m_cells.view();
-    const bool planar = settings.dimension == 2;
-    m_correction.resize(m_fluid);
-    backend::for_each(backend::Host{settings.threads}, m_fluid, [&](std::size_t i) {
-        std::array<Real, 9> m{};
-        const Vec3 xi = position[i];
-        cells.for_each_around(cells.grid.coordinates(xi), [&](std::int32_t jj) {
-            const auto j = static_cast<std::size_t>(jj);
-            if (j == i) return;
-            const Vec3 xji = position[j] - xi;
-            const Real r = norm(xji);
-            if (r >= m_kernel.support()) return;
-            const Vec3 g = m_kernel.gradient_over_r(r) * (-1.0 * xji);
-            const Real v = mass[j] / density[j];
-            for (int a = 0; a < 3; ++a)
-                for (int b = 0; b < 3; ++b) m[static_cast<std::size_t>(3 * a + b)] += v * g[a] * xji[b];
-        });
-        std::array<Real, 9> l{1, 0, 0, 0, 1, 0, 0, 0, 1};
-        if (planar) {  // the x-z block
-            const Real a = m[0], b = m[2], c = m[6], d = m[8], det = a * d - b * c;
-            if (det > 0.8) l = {d / det, 0, -b / det, 0, 1, 0, -c / det, 0, a / det};
-        } else {
-            const Real det = m[0] * (m[4] * m[8] - m[5] * m[7]) - m[1] * (m[3] * m[8] - m[5] * m[6]) + m[2] * (m[3] * m[7] - m[4] * m[6]);
-            if (det > 0.8)
-                l = {(m[4] * m[8] - m[5] * m[7]) / det, (m[2] * m[7] - m[1] * m[8]) / det, (m[1] * m[5] - m[2] * m[4]) / det,
-                     (m[5] * m[6] - m[3] * m[8]) / det, (m[0] * m[8] - m[2] * m[6]) / det, (m[2] * m[3] - m[0] * m[5]) / det,
-                     (m[3] * m[7] - m[4] * m[6]) / det, (m[1] * m[6] - m[0] * m[7]) / det, (m[0] * m[4] - m[1] * m[3]) / det};
+        Sym3 s;
+        if (sum_w > 0) {
+            s = scaled(sum_s, 1 / sum_w);
+            const Real extra = sum_g / sum_w;
+            s.xx -= extra;
+            s.yy -= extra;
+            s.zz -= extra;
         }
-        m_correction[i] = l;
+        Real p = -s.trace() / 3;
+        if (!(p > 0)) {
+            s = Sym3{};
+            p = 0;
+        }
+        stress[w] = s;
+        pressure[w] = p;
+        density[w] = wall_eos.density(p);
+        const Vec3 v = sum_w > 0 ? (1 / sum_w) * sum_v : Vec3{}, nw = m_wall_normal[k];
+        m_wall_velocity[k] = settings.no_slip ? -1.0 * v : v - (2 * dot(v, nw)) * nw;
     });
-}
 
-void Solver::rates() {
-    if (settings.gradient_correction) corrections();
-    const geometry::CellView cells = m_cells.view();
-    const Real h = settings.h(), c0 = settings.c0, delta = settings.delta, alpha = settings.alpha;
+    const Real dx_kernel = kernel.value(settings.dx);
+    if (artificial)
+        backend::for_each(host, n, [&](std::size_t i) {
+            const bool dp = i >= m_fluid || settings.materials[material[i]].model == Model::drucker_prager;
+            m_artificial[i] = dp ? scaled(artificial_stress(stress[i], settings.artificial_stress, planar), 1 / (density[i] * density[i])) : Sym3{};
+        });
+
+    const Real h = settings.h(), c = m_wave, delta = settings.delta, alpha = settings.alpha;
     const Real eta2 = 0.01 * h * h;
-    backend::for_each(backend::Host{settings.threads}, m_fluid, [&](std::size_t i) {
+    const bool correct = settings.gradient_correction;
+    backend::for_each(host, m_fluid, [&](std::size_t i) {
         Real drho = 0;
-        Vec3 acc = settings.gravity;
-        const Vec3 xi = position[i], vi = velocity[i];
+        Vec3 acc = settings.gravity, wall;
+        Real grad_v[3][3] = {};
+        const Vec3 xi = position[i], vi = m_mid_velocity[i];
         const Real rhoi = density[i], pi = pressure[i];
+        const Sym3 si = stress[i], ri = m_artificial[i];
+        const std::uint8_t mi = material[i];
+        const Real rho0i = settings.materials[mi].density;
+        const std::array<Real, 9> l = correct ? m_correction[i] : std::array<Real, 9>{1, 0, 0, 0, 1, 0, 0, 0, 1};
         cells.for_each_around(cells.grid.coordinates(xi), [&](std::int32_t jj) {
             const auto j = static_cast<std::size_t>(jj);
             if (j == i) return;
             const Vec3 xij = xi - position[j];
             const Real r2 = norm2(xij);
-            if (r2 >= m_kernel.support() * m_kernel.support()) return;
-            const Vec3 grad = m_kernel.gradient_over_r(std::sqrt(r2)) * xij;
-            const Vec3 vij = vi - velocity[j];
+            if (r2 >= support2) return;
+            const Real r = std::sqrt(r2);
+            const Vec3 grad = kernel.gradient_over_r(r) * xij;
+            const bool boundary = j >= m_fluid;
+            const Vec3 vij = boundary ? vi : vi - m_mid_velocity[j];  // boundary particles are at rest
             const Real mj = mass[j], rhoj = density[j];
             drho += mj * dot(vij, grad);
             // delta-SPH with Fourtakas et al.'s (2019) psi_ij = 2 (rho_ji - rho_ji^H) x_ji / r^2: the
-            // density difference less its hydrostatic part rho0 g . x_ji / c0^2, so that a column
+            // density difference less its hydrostatic part rho0 g . x_ji / c^2, so that a column
             // at rest diffuses nothing (Molteni and Colagrossi's psi, without it, moves density up
-            // the column: -3 % at the floor, +2 % mid-depth in the tank test).
-            if (j < m_fluid) {
+            // the column: -3 % at the floor, +2 % mid-depth in the tank test). Within one material.
+            if (!boundary && material[j] == mi) {
                 const Vec3 xji = -1.0 * xij;
-                const Real hydrostatic = settings.rho0 * dot(settings.gravity, xji) / (c0 * c0);
-                drho += delta * h * c0 * (mj / rhoj) * 2 * ((rhoj - rhoi) - hydrostatic) * dot(xji, grad) / r2;
+                const Real hydrostatic = rho0i * dot(settings.gravity, xji) / (c * c);
+                drho += delta * h * c * (mj / rhoj) * 2 * ((rhoj - rhoi) - hydrostatic) * dot(xji, grad) / r2;
             }
             Real pi_visc = 0;
             const Real vx = dot(vij, xij);
             if (vx < 0) {  // Monaghan (1992): approaching pairs only
                 const Real mu = h * vx / (r2 + eta2);
-                pi_visc = -alpha * c0 * mu / (0.5 * (rhoi + rhoj));
+                pi_visc = -alpha * c * mu / (0.5 * (rhoi + rhoj));
             }
-            Vec3 pgrad = grad;
-            if (settings.gradient_correction) {
-                const auto& l = m_correction[i];
-                pgrad = Vec3{l[0] * grad.x + l[1] * grad.y + l[2] * grad.z, l[3] * grad.x + l[4] * grad.y + l[5] * grad.z,
+            const Vec3 cgrad{l[0] * grad.x + l[1] * grad.y + l[2] * grad.z, l[3] * grad.x + l[4] * grad.y + l[5] * grad.z,
                              l[6] * grad.x + l[7] * grad.y + l[8] * grad.z};
+            Vec3 a = deviatoric ? (mj / (rhoi * rhoj)) * times(plus(si, stress[j]), cgrad) : (-mj * (pi + pressure[j]) / (rhoi * rhoj)) * cgrad;
+            a -= (mj * pi_visc) * grad;
+            if (artificial) {
+                const Real f = kernel.value(r) / dx_kernel, fn = f * f * f * f;
+                static_assert(artificial_stress_exponent == 4);
+                a += (mj * fn) * times(plus(ri, m_artificial[j]), grad);
             }
-            acc -= (mj * (pi + pressure[j]) / (rhoi * rhoj)) * pgrad + (mj * pi_visc) * grad;
+            acc += a;
+            if (boundary) wall += a;
+            if (deviatoric) {
+                const Vec3 vj = boundary ? m_wall_velocity[j - m_fluid] : m_mid_velocity[j];
+                const Vec3 dv = vj - vi;
+                const Real vol = mj / rhoj;
+                for (int p = 0; p < 3; ++p)
+                    for (int q = 0; q < 3; ++q) grad_v[p][q] += vol * dv[p] * grad[q];
+            }
         });
         m_drho[i] = drho;
         m_accel[i] = acc;
+        m_wall_force[i] = mass[i] * wall;
+        if (deviatoric) {
+            Real g[3][3];  // grad v L^T (the corrected gradient)
+            for (int p = 0; p < 3; ++p)
+                for (int q = 0; q < 3; ++q)
+                    g[p][q] = grad_v[p][0] * l[static_cast<std::size_t>(3 * q)] + grad_v[p][1] * l[static_cast<std::size_t>(3 * q + 1)] +
+                              grad_v[p][2] * l[static_cast<std::size_t>(3 * q + 2)];
+            m_strain_rate[i] = {g[0][0], g[1][1], g[2][2], Real(0.5) * (g[0][1] + g[1][0]), Real(0.5) * (g[0][2] + g[2][0]), Real(0.5) * (g[1][2] + g[2][1])};
+            m_spin[i] = {Real(0.5) * (g[0][1] - g[1][0]), Real(0.5) * (g[0][2] - g[2][0]), Real(0.5) * (g[1][2] - g[2][1])};
+        }
     });
 }
 
+void Solver::update_stress(std::size_t i, Real dt) {
+    const Material& m = settings.materials[material[i]];
+    if (m.model == Model::drucker_prager) {
+        const Sym3 next = m.dp.update(m_start_stress[i], m_strain_rate[i], m_spin[i], dt, plastic_strain[i]);
+        const Sym3& start = m_start_stress[i];
+        m_stress_rate[i] = {(next.xx - start.xx) / dt, (next.yy - start.yy) / dt, (next.zz - start.zz) / dt,
+                            (next.xy - start.xy) / dt, (next.xz - start.xz) / dt, (next.yz - start.yz) / dt};
+        stress[i] = next;
+        pressure[i] = -next.trace() / 3;
+        return;
+    }
+    const Real p = eos(material[i]).pressure(density[i]);
+    pressure[i] = p;
+    Sym3 s = isotropic(-p);
+    if (m.model == Model::newtonian) s = plus(s, scaled(m_strain_rate[i].deviator(), 2 * m.viscosity));
+    if (m.model == Model::rheological_dp) s = plus(s, m.rdp.deviatoric_stress(m_strain_rate[i], p));
+    stress[i] = s;
+}
+
 void Solver::step() {
-    // Symplectic position Verlet: half drift (and half density), rates there, kick, half drift.
+    // Midpoint predictor-corrector with one evaluation a step: half drift of the positions, and
+    // half steps of velocity, density and DP stress by the last rates; the rates there (the
+    // velocity gradient from the mid-step velocity: from v_n, the stress-velocity coupling of an
+    // elastic solid is forward Euler, which amplifies its waves); kick, half drift; then each
+    // material's stress for the step's end.
     const Real dt = m_dt, half = 0.5 * dt;
     const bool planar = settings.dimension == 2;
+    const backend::Host host{settings.threads};
     m_start_density.assign(density.begin(), density.begin() + static_cast<std::ptrdiff_t>(m_fluid));  // kept: no allocation a step
-    backend::for_each(backend::Host{settings.threads}, m_fluid, [&](std::size_t i) {
+    m_start_stress.assign(stress.begin(), stress.begin() + static_cast<std::ptrdiff_t>(m_fluid));
+    backend::for_each(host, m_fluid, [&](std::size_t i) {
         position[i] += half * velocity[i];
+        m_mid_velocity[i] = velocity[i] + half * m_accel[i];
+        if (planar) m_mid_velocity[i].y = 0;
         density[i] += half * m_drho[i];
-        pressure[i] = m_eos.pressure(density[i]);
+        const Material& m = settings.materials[material[i]];
+        if (m.model == Model::drucker_prager) {
+            stress[i] = m.dp.return_to_cone(plus(stress[i], scaled(m_stress_rate[i], half)));
+            pressure[i] = -stress[i].trace() / 3;
+        } else {
+            pressure[i] = eos(material[i]).pressure(density[i]);
+            stress[i] = plus(stress[i].deviator(), isotropic(-pressure[i]));
+        }
     });
     neighbours();
-    boundary_pressure();
-    rates();
-    backend::for_each(backend::Host{settings.threads}, m_fluid, [&](std::size_t i) {
+    if (settings.cubic_spline)
+        evaluate(CubicSpline{settings.h(), settings.dimension});
+    else
+        evaluate(WendlandC2{settings.h(), settings.dimension});
+    backend::for_each(host, m_fluid, [&](std::size_t i) {
         velocity[i] += dt * m_accel[i];
         if (planar) velocity[i].y = 0;
         position[i] += half * velocity[i];
         density[i] = m_start_density[i] + dt * m_drho[i];
-        pressure[i] = m_eos.pressure(density[i]);
+        update_stress(i, dt);
     });
     m_time += dt;
 }

@@ -1,11 +1,12 @@
 #pragma once
-// The weakly compressible SPH step (docs/sph.md), for the engine of issue 20 to drive: fluid
-// particles and fixed dummy boundary particles, the continuity equation with delta-SPH density
-// diffusion (Molteni and Colagrossi 2009), the momentum equation with pressure and Monaghan's
-// artificial viscosity, the boundary particles' pressure extrapolated from the fluid (Adami et
-// al. 2012), Tait's equation of state and a symplectic (position Verlet) step: the inviscid
-// core that the hydrostatic tank validates. The rheologies' stresses (rheology.hpp) join the
-// momentum equation next, and sph::Engine puts it behind the engine seam.
+// The weakly compressible SPH step (docs/sph.md): material particles and fixed dummy boundary
+// particles; continuity with delta-SPH density diffusion (seed 004 Eq. 3, Fourtakas et al.'s
+// psi); momentum with the full Cauchy stress (Eq. 4), Monaghan's artificial viscosity and, for
+// Drucker-Prager, Gray et al.'s artificial stress; each material's stress from its rheology
+// (rheology.hpp): the equation of state's pressure for the fluids (inviscid, Newtonian,
+// rheological DP with a deviator 2 eta e'), Bui et al.'s (2008) elastoplastic update for DP. The
+// boundary particles' stress and velocity are extrapolated from the material (Adami et al.
+// 2012); a symplectic (position Verlet) step. sph::Engine puts it behind the engine seam.
 #include <array>
 #include <cstdint>
 #include <vector>
@@ -14,22 +15,47 @@
 #include "talus/geometry/cell_list.hpp"
 #include "talus/sph/equation_of_state.hpp"
 #include "talus/sph/kernel.hpp"
+#include "talus/sph/rheology.hpp"
 
 namespace talus::sph {
+
+enum class Model : std::uint8_t { inviscid, newtonian, drucker_prager, rheological_dp };
+
+struct Material {
+    Model model = Model::inviscid;
+    Real density = 1000;   // reference density rho0 [kg/m3]
+    Real viscosity = 0;    // newtonian [Pa s]
+    DruckerPrager dp;      // drucker_prager
+    RheologicalDP rdp;     // rheological_dp (max_viscosity 0: the largest the step resolves)
+    bool has_eos() const { return model != Model::drucker_prager; }
+};
 
 struct Settings {
     int dimension = 3;
     Real dx = 0.1;                // particle spacing [m]
     Real h_over_dx = 1.35;        // the seed's
-    Real rho0 = 1000;             // reference density [kg/m3]
-    Real c0 = 20;                 // reference sound speed [m/s]
+    bool cubic_spline = false;    // else Wendland C2
+    Real rho0 = 1000;             // the boundary particles' reference density [kg/m3]
+    Real c0 = 20;                 // the equation of state's sound speed [m/s]
+    bool linear_eos = false;      // else Tait's (gamma = 7)
     Real delta = 0.1;             // delta-SPH coefficient
     Real alpha = 0.1;             // Monaghan's artificial viscosity
-    Real cfl = 0.2;               // dt = cfl h / (c0 + max speed)
-    bool gradient_correction = true;  // the pressure gradient through L_i = (sum_j V_j grad W_ij x_ji^T)^-1
+    Real artificial_stress = 0.3; // epsilon of Gray et al. (2001), for drucker_prager (0: none)
+    Real cfl = 0.2;               // dt = cfl h / c, c the fastest wave of any material
+    bool no_slip = true;          // boundary particles mirror the material's velocity (free slip: its normal part only)
+    bool gradient_correction = true;  // stress divergence and velocity gradient through L_i = (sum_j V_j grad W_ij x_ji^T)^-1
+    std::vector<Material> materials{Material{}};
     Vec3 gravity{0, 0, -9.81};
     int threads = 1;
     Real h() const { return h_over_dx * dx; }
+};
+
+/// A material's equation of state: p(rho) and rho(p) with the shared sound speed.
+struct EquationOfState {
+    Real rho0 = 1000, c0 = 10;
+    bool linear = false;
+    TALUS_HD Real pressure(Real rho) const { return linear ? LinearEquation{rho0, c0}.pressure(rho) : TaitEquation{rho0, c0, 7}.pressure(rho); }
+    TALUS_HD Real density(Real p) const { return linear ? LinearEquation{rho0, c0}.density(p) : TaitEquation{rho0, c0, 7}.density(p); }
 };
 
 class Solver {
@@ -37,35 +63,51 @@ public:
     explicit Solver(const Settings& s) : settings(s) {}
 
     Settings settings;
-    // Particles: fluid first, then boundary (fixed), in the order added.
+    // Particles: material first, then boundary (fixed), in the order added.
     std::vector<Vec3> position, velocity;
     std::vector<Real> density, mass, pressure;
+    std::vector<Sym3> stress;          // Cauchy stress, positive in tension [Pa]
+    std::vector<Real> plastic_strain;  // DP: accumulated plastic multiplier
+    std::vector<std::uint8_t> material;
     std::size_t fluid_count() const { return m_fluid; }
 
-    /// A fluid particle at rest whose density holds pressure p (a hydrostatic start).
+    /// A fluid particle at rest whose density holds pressure p (a hydrostatic start), material 0.
     void add_fluid(const Vec3& x, Real p = 0);
-    /// A fixed dummy boundary particle (its pressure follows the fluid's each step).
-    void add_boundary(const Vec3& x);
+    /// A material particle at rest with initial stress sigma (geostatic starts): for a fluid its
+    /// density is the equation of state's at p = -tr(sigma) / 3, and its deviator is dropped.
+    void add_particle(const Vec3& x, std::uint8_t mat, const Sym3& sigma);
+    /// A fixed dummy boundary particle (its stress follows the material's each step); `normal`,
+    /// the wall's outward unit normal there, is needed for free slip.
+    void add_boundary(const Vec3& x, const Vec3& normal = {});
 
     void initialize();
     void step();
     Real time() const { return m_time; }
     Real dt() const { return m_dt; }
+    /// The fastest wave the step resolves [m/s]: c0 for fluids, sqrt((K + 4G/3) / rho0) for DP.
+    Real wave_speed() const { return m_wave; }
+    /// The force the boundary particles put on the material in the last rate evaluation [N].
+    const std::vector<Vec3>& wall_force() const { return m_wall_force; }
 
 private:
+    template <class K>
+    void evaluate(const K& kernel);  // boundary state and rates at the current state
     void neighbours();
-    void boundary_pressure();
-    void rates();  // drho/dt and dv/dt of the fluid at the current state
-    void corrections();  // each fluid particle's L_i
+    EquationOfState eos(std::uint8_t mat) const { return {settings.materials[mat].density, settings.c0, settings.linear_eos}; }
+    void update_stress(std::size_t i, Real dt);  // from the step's strain rate and spin
 
     std::size_t m_fluid = 0;
     bool m_adding_boundary = false;
-    Real m_time = 0, m_dt = 0;
-    TaitEquation m_eos;
-    WendlandC2 m_kernel;
+    Real m_time = 0, m_dt = 0, m_wave = 0;
+    Real m_support = 0;
     geometry::CellList m_cells;
     std::vector<Real> m_drho, m_start_density;
-    std::vector<Vec3> m_accel;
+    std::vector<Vec3> m_accel, m_wall_force;
+    std::vector<Vec3> m_mid_velocity;   // the velocity the rates see: v + dt/2 a of the last rates
+    std::vector<Vec3> m_wall_velocity;  // boundary particles: the velocity the velocity gradient sees
+    std::vector<Vec3> m_wall_normal;
+    std::vector<Sym3> m_strain_rate, m_start_stress, m_stress_rate, m_artificial;
+    std::vector<Spin> m_spin;
     std::vector<std::array<Real, 9>> m_correction;  // row-major L_i
 };
 
