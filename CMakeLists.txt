@@ -79,7 +79,8 @@ if(NOT TALUS_ARCH STREQUAL "generic")
 endif()
 message(STATUS "talus: -march=${TALUS_ARCH}")
 if(TALUS_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  # -O1, as the sanitizers' authors advise: the unit tests ran 525 s at -O0 on CI's 2 cores.
+  add_compile_options(-O1 -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
