@@ -38,6 +38,7 @@ add_library(talus
   scenario/keys.cpp
   scenario/parse_model.cpp
   scenario/parse_mechanics.cpp
+  scenario/parse_sph.cpp
   scenario/region.cpp
   scenario/fill.cpp
   scenario/build.cpp
@@ -58,6 +59,7 @@ add_library(talus
   run/runner.cpp
   dem/engine.cpp
   sph/solver.cpp
+  sph/engine.cpp
   io/plot.cpp
   stability/strength_reduction.cpp
   stability/traction_length.cpp

@@ -66,6 +66,10 @@ constexpr std::array units{
     Unit{"kPa/m", Dimension::stiffness_per_area, 1e3},
     Unit{"MPa/m", Dimension::stiffness_per_area, 1e6},
     Unit{"GPa/m", Dimension::stiffness_per_area, 1e9},
+    Unit{"Pa s", Dimension::viscosity, 1.0},
+    Unit{"Pa.s", Dimension::viscosity, 1.0},
+    Unit{"mPa s", Dimension::viscosity, 1e-3},
+    Unit{"kPa s", Dimension::viscosity, 1e3},
 };
 
 std::string_view trim(std::string_view s) {
@@ -116,6 +120,8 @@ std::string describe(Dimension dim) {
             return "an energy like \"5 kJ\" or a number in J";
         case Dimension::stiffness_per_area:
             return "a stiffness per area like \"2e9 Pa/m\" or a number in Pa/m (N/m3)";
+        case Dimension::viscosity:
+            return "a viscosity like \"1 mPa s\" or a number in Pa s";
     }
     return "a quantity";
 }

@@ -20,7 +20,8 @@ enum class Dimension {
     angle,
     rate,
     energy,
-    stiffness_per_area  // bond stiffness [Pa/m = N/m3]
+    stiffness_per_area,  // bond stiffness [Pa/m = N/m3]
+    viscosity            // dynamic viscosity [Pa s]
 };
 
 /// Human name of a dimension with an example, for error messages ("a length like \"2.5 km\"").

@@ -17,13 +17,31 @@ void write_final_particles(const fs::path& dir, const run::Engine& engine, const
     std::vector<std::size_t> order(p.count);
     std::iota(order.begin(), order.end(), 0);
     std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return p.id[a] < p.id[b]; });
+    // A continuum's state after the motion (SPH): the fields the engine has of these.
+    std::vector<run::Field> extra;
+    for (const char* name : {"pressure", "density", "stress", "plastic_strain"}) {
+        const auto fields = engine.frame_fields({});
+        if (std::find(fields.begin(), fields.end(), name) != fields.end()) extra.push_back(engine.field(name));
+    }
     fmt::memory_buffer out;
-    fmt::format_to(std::back_inserter(out), "id,x,y,z,vx,vy,vz,radius,group,x0,y0,z0,mass,fixed\n");
-    for (std::size_t i : order)
-        fmt::format_to(std::back_inserter(out), "{},{:.9g},{:.9g},{:.9g},{:.6g},{:.6g},{:.6g},{:.6g},{},{:.9g},{:.9g},{:.9g},{:.9g},{}\n", p.id[i],
+    fmt::format_to(std::back_inserter(out), "id,x,y,z,vx,vy,vz,radius,group,x0,y0,z0,mass,fixed");
+    for (const run::Field& f : extra) {
+        if (f.components == 6)
+            for (const char* c : {"xx", "yy", "zz", "xy", "yz", "xz"}) fmt::format_to(std::back_inserter(out), ",{}_{}", f.name, c);
+        else
+            fmt::format_to(std::back_inserter(out), ",{}", f.name);
+    }
+    out.push_back('\n');
+    for (std::size_t i : order) {
+        fmt::format_to(std::back_inserter(out), "{},{:.9g},{:.9g},{:.9g},{:.6g},{:.6g},{:.6g},{:.6g},{},{:.9g},{:.9g},{:.9g},{:.9g},{}", p.id[i],
                        p.position[i].x, p.position[i].y, p.position[i].z, p.velocity[i].x, p.velocity[i].y, p.velocity[i].z, p.radius[i],
                        scene.group_names[static_cast<std::size_t>(p.group[i])], p.initial_position[i].x, p.initial_position[i].y,
                        p.initial_position[i].z, p.mass[i], p.translation_fixed(i) ? 1 : 0);
+        for (const run::Field& f : extra)
+            for (int c = 0; c < f.components; ++c)
+                fmt::format_to(std::back_inserter(out), ",{:.9g}", f.real[i * static_cast<std::size_t>(f.components) + static_cast<std::size_t>(c)]);
+        out.push_back('\n');
+    }
     write_file_atomically(dir / "final_particles.csv", fmt::to_string(out));
 }
 

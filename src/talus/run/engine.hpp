@@ -23,7 +23,8 @@ namespace talus::run {
 using talus::Json;
 
 /// The particles as the observers see them: read-only arrays of `count` entries, valid until
-/// the engine next steps. Size is the radius (DEM spheres and disks; SPH: half the spacing).
+/// the engine next steps. Size is the radius (DEM spheres and disks; SPH: the sphere's, or in 2D
+/// the disk's, of the particle's volume dx^3 or dx^2, so that volumes from radii are right).
 struct ParticleView {
     std::size_t count = 0;
     const Vec3* position = nullptr;

@@ -11,6 +11,7 @@
 #include "talus/core/interrupt.hpp"
 #include "talus/core/progress.hpp"
 #include "talus/dem/engine.hpp"
+#include "talus/sph/engine.hpp"
 #include "talus/io/frames.hpp"
 #include "talus/io/results.hpp"
 #include "talus/io/run_directory.hpp"
@@ -398,9 +399,7 @@ fs::path output_dir_for(const scenario::Scenario& sc, const RunOptions& opt) {
 }  // namespace
 
 std::unique_ptr<Engine> build_engine(const scenario::Scenario& sc, int threads) {
-    if (sc.simulation.method != "dem")
-        throw InputError(
-            sc.locate("simulation.method", fmt::format("\"{}\" is not available in this build; expected \"dem\"", sc.simulation.method)));
+    if (sc.simulation.method == "sph") return std::make_unique<sph::Engine>(sc, threads);
     return std::make_unique<dem::Engine>(sc, scenario::build_simulation(sc, threads));
 }
 

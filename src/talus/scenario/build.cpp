@@ -390,7 +390,15 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
     }
     built.scene.intervals = output_intervals(sc, solver.settings.dt);
     built.scene.gravity = solver.settings.gravity;
-    built.scene.monitors = monitor_targets(sc, built);
+    {
+        const dem::Particles& p = solver.particles;
+        run::ParticleView view;
+        view.count = p.size();
+        view.initial_position = p.initial_position.data();
+        view.id = p.id.data();
+        view.group = p.group.data();
+        built.scene.monitors = monitor_targets(sc, built.scene, view, solver.settings.dt);
+    }
     if (deferred) {
         solver.bonds.clear();
         solver.anchors.clear();

@@ -57,11 +57,13 @@ std::vector<Key> HertzMindlinContact::material_keys() {
     youngs.name = "youngs_modulus";
     youngs.dimension = Dimension::stress;
     youngs.bounds = positive("a modulus > 0");
-    youngs.meaning = "hertz: the grains' Young's modulus E, e.g. \"70 GPa\" (required with `contact_model = \"hertz\"`)";
+    youngs.meaning =
+        "hertz: the grains' Young's modulus E, e.g. \"70 GPa\" (required with `contact_model = \"hertz\"`); SPH `drucker_prager`: the soil's "
+        "(required)";
     Key poisson;
     poisson.name = "poisson_ratio";
     poisson.bounds = Bounds{-1.0, 0.5, true, "a Poisson's ratio in (-1, 0.5]"};
-    poisson.meaning = "hertz: the grains' Poisson's ratio nu (required with `contact_model = \"hertz\"`)";
+    poisson.meaning = "hertz: the grains' Poisson's ratio nu (required with `contact_model = \"hertz\"`); SPH `drucker_prager`: the soil's (default 0.3)";
     return {youngs, poisson};
 }
 

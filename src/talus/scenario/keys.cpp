@@ -131,7 +131,8 @@ std::vector<KeyTable> declare() {
     t.push_back(
         {"simulation",
          {
-             pick("method", {"dem", "sph"}, "\"dem\"", "the engine: `\"dem\"` (`\"sph\"` arrives with the SPH engine)"),
+             pick("method", {"dem", "sph"}, "\"dem\"",
+                  "the engine: `\"dem\"` (discrete elements) or `\"sph\"` (a continuum of SPH particles, `[sph]`; docs/sph.md)"),
              integer(
                  "dimension", {}, 3,
                  "3, or 2: disks of unit thickness in the x-z plane (mass rho pi r^2, inertia m r^2 / 2; y, and rotation about x and z, are frozen)"),
@@ -150,6 +151,33 @@ std::vector<KeyTable> declare() {
                      "particles); raise it for a larger model"),
              quantity("skin", D::length, positive("a neighbour skin > 0"), std::nullopt,
                       "neighbour-list skin; the list is rebuilt when a particle moved more than skin / 2", "0.8 x mean radius"),
+         }});
+    t.push_back(
+        {"sph",
+         {
+             required_quantity("dx", D::length, positive("a particle spacing > 0"),
+                               "the particles' spacing: bodies are filled on a lattice of it, boundaries are made of layers of it"),
+             pick("kernel", {"wendland_c2", "cubic_spline"}, "\"wendland_c2\"", "the smoothing kernel (the seed's: Wendland C2)"),
+             quantity("h_over_dx", D::dimensionless, {1.0, 3.0, false, "a ratio in [1, 3]"}, 1.35, "smoothing length h / dx (the seed's: 1.35)"),
+             quantity("delta", D::dimensionless, {0.0, 1.0, false, "a coefficient in [0, 1]"}, 0.1,
+                      "delta-SPH density diffusion (seed 004 Eq. 3, Fourtakas et al.'s psi); 0: none"),
+             any("sound_speed", "\"auto\"",
+                 "the equation of state's reference sound speed [m/s], or `\"auto\"`: 10 x sqrt(2 g H), the free-fall speed over the scene's "
+                 "height H (the largest expected speed); drucker_prager materials' elastic wave speed counts too"),
+             quantity("cfl", D::dimensionless, {0.0, 1.0, true, "a Courant number in (0, 1]"}, 0.2, "dt = cfl h / c, c the fastest wave"),
+             quantity("artificial_viscosity", D::dimensionless, non_negative("a coefficient >= 0"), 0.1,
+                      "Monaghan's alpha (approaching pairs), against oscillations at the scale of the particles"),
+             quantity("artificial_stress", D::dimensionless, {0.0, 1.0, false, "a coefficient in [0, 1]"}, 0.3,
+                      "Gray et al.'s (2001) epsilon against the tensile instability, drucker_prager materials only; 0: none"),
+             pick("boundary", {"no_slip", "free_slip"}, "\"no_slip\"",
+                  "boundary particles mirror the material's velocity (`no_slip`, the seed's) or only its normal part (`free_slip`)"),
+             pick("equation_of_state", {"tait", "linear"}, "\"tait\"",
+                  "the fluids' pressure: Tait's (gamma = 7) or linear, p = c^2 (rho - rho0); drucker_prager has its own stress"),
+             integer("boundary_layers", {1.0, 20.0, false, "a layer count >= 1"}, std::nullopt,
+                     "layers of boundary particles behind walls and below the terrain", "ceil(2 h / dx): the kernel's support"),
+             vector("domain_min", D::length, "the scene's box, widened",
+                    "particles leaving the box [domain_min, domain_max] are removed (and counted in summary.json)"),
+             vector("domain_max", D::length, "the scene's box, widened", "with `domain_min`"),
          }});
     t.push_back(
         {"output",
@@ -226,6 +254,20 @@ std::vector<KeyTable> declare() {
              quantity("local_damping", D::dimensionless, local_damping_bounds(), 0, "PFC local damping alpha"),
              quantity("rolling_friction", D::dimensionless, non_negative("a rolling friction coefficient >= 0"), 0,
                       "rolling resistance coefficient (elastic-plastic spring, Ai et al. 2011); 0 = off"),
+             pick("model", {"newtonian", "drucker_prager", "rheological_dp"}, "",
+                  "SPH only (required there): `newtonian` (`viscosity`; 0: inviscid), `drucker_prager` (elastoplastic soil, seed 004 Eqs. 6-7: "
+                  "`cohesion`, `friction_angle`, `dilatancy_angle`, `youngs_modulus`, `poisson_ratio`), `rheological_dp` (viscoplastic, Eq. 8: "
+                  "`cohesion`, `friction_angle`, `regularization`)"),
+             quantity("viscosity", D::viscosity, non_negative("a viscosity >= 0"), 0, "SPH newtonian: dynamic viscosity [Pa s]"),
+             quantity("cohesion", D::stress, non_negative("a cohesion >= 0"), 0, "SPH drucker_prager, rheological_dp: c"),
+             quantity("friction_angle", D::angle, {0.0, 1.5707963, false, "an angle in [0, 90) deg"}, std::nullopt,
+                      "SPH drucker_prager, rheological_dp: phi (required)"),
+             quantity("dilatancy_angle", D::angle, {0.0, 1.5707963, false, "an angle in [0, 90) deg"}, 0,
+                      "SPH drucker_prager: psi (non-associated flow; at most `friction_angle`)"),
+             quantity("regularization", D::rate, positive("a rate > 0 [1/s]"), 100,
+                      "SPH rheological_dp: m of Eq. 8 [1/s]; the apparent viscosity is capped at the largest the time step resolves"),
+             quantity("k0", D::dimensionless, {0.0, 10.0, false, "a ratio in [0, 10]"}, std::nullopt,
+                      "SPH drucker_prager: the initial horizontal / vertical stress of the geostatic start", "1 - sin(phi) (Jaky)"),
          }});
     // Each contact model's elastic constants, after `contact_model` (dem/contact_models.hpp's list).
     {
@@ -500,6 +542,8 @@ std::string unit_of(Dimension d) {
             return "J";
         case Dimension::stiffness_per_area:
             return "Pa/m";
+        case Dimension::viscosity:
+            return "Pa s";
     }
     return "";
 }

@@ -76,5 +76,11 @@ void anchor(TableReader& r, std::size_t i, Context& c);
 void monitor(TableReader& r, std::size_t i, Context& c);
 void stop(TableReader& r, Context& c);
 void stage(TableReader& r, std::size_t i, Context& c);
+// parse_sph.cpp
+void sph(TableReader& r, SphSpec& s);
+void sph_material(TableReader& r, MaterialSpec& m, Diagnostics& d);
+void report_sph_keys_in_dem(TableReader& r, Diagnostics& d);
+/// The tables only the DEM engine reads ([[bond]], [[stage]], ...): an error in an SPH scenario.
+const std::vector<std::string>& dem_only_tables();
 
 }  // namespace talus::scenario::parse

@@ -148,8 +148,21 @@ void region(TableReader& r, RegionSpec& g, const Scenario& sc) {
     r.check_unknown();
 }
 
-void fill(TableReader& r, FillSpec& f) {
+void fill(TableReader& r, FillSpec& f, bool sph) {
     f.kind = r.choice("kind").value_or("");
+    if (sph) {  // the lattice at [sph] dx; nothing else to say
+        if (!f.kind.empty() && f.kind != "lattice")
+            r.diagnostics().error(r.where("kind"), r.key_path("kind"),
+                                  fmt::format("\"{}\" is a DEM fill; an SPH body is filled on the lattice: expected kind = \"lattice\"", f.kind));
+        for (const Key& k : keys_of("fill"))
+            if (k.name != "kind" && r.has(k.name)) {
+                r.node(k.name);
+                r.diagnostics().error(r.where(k.name), r.key_path(k.name),
+                                      "is a DEM key; an SPH body's particles are on the lattice at [sph] dx: expected fill = { kind = \"lattice\" }");
+            }
+        r.check_unknown();
+        return;
+    }
     f.packing = r.text("packing");
     f.radius = r.number("radius");
     f.spacing = r.quantity("spacing");
@@ -186,8 +199,6 @@ void fill(TableReader& r, FillSpec& f) {
 
 void simulation(TableReader& r, SimulationSpec& s, bool staged) {
     s.method = r.text("method");
-    if (s.method == "sph")
-        r.diagnostics().error(r.where("method"), r.key_path("method"), "\"sph\" is not available yet in this build; expected \"dem\"");
     if (auto d = r.integer("dimension")) {
         if (*d != 2 && *d != 3)
             r.diagnostics().error(r.where("dimension"), r.key_path("dimension"),
@@ -214,6 +225,8 @@ void simulation(TableReader& r, SimulationSpec& s, bool staged) {
     s.threads = static_cast<int>(r.integer("threads").value_or(0));
     s.max_particles = r.integer("max_particles").value_or(s.max_particles);
     s.skin = r.quantity("skin");
+    if (s.method == "sph" && s.skin)
+        r.diagnostics().error(r.where("skin"), r.key_path("skin"), "is a DEM key (the neighbour list's skin), and this scenario's method is \"sph\"");
     r.check_unknown();
 }
 
@@ -265,7 +278,8 @@ void deposit(TableReader& r, DepositSpec& s) {
 void terrain(TableReader& r, Context& c) {
     TerrainSpec t;
     input_file(r, "file", c.sc, t.file);
-    t.material = r.string("material").value_or("");  // checked once the materials are read
+    // Checked once the materials are read; SPH boundaries take the material's stress, not their own.
+    t.material = r.string("material", c.sc.simulation.method != "sph").value_or("");
     t.group = r.text("group");
     t.cell_size = r.quantity("cell_size");
     r.check_unknown();
@@ -304,6 +318,15 @@ void material(TableReader& r, Context& c) {
     if (r.has("name") && m.name.empty()) c.d.error(r.where("name"), r.key_path("name"), "is empty; expected a material name");
     m.line = static_cast<int>(r.where().begin.line);
     m.density = r.quantity("density").value_or(0);
+    for (const auto& other : c.sc.materials)
+        if (other.name == m.name && !m.name.empty())
+            c.d.error(r.where("name"), r.key_path("name"), fmt::format("material \"{}\" is defined twice (first on line {})", m.name, other.line));
+    if (c.sc.simulation.method == "sph") {
+        sph_material(r, m, c.d);
+        c.sc.materials.push_back(m);
+        return;
+    }
+    report_sph_keys_in_dem(r, c.d);
     const std::string model = r.text("contact_model");
     m.contact_model = dem::contact_model_tag(model).value_or(0);
     // The model's elastic constants (its own keys), and none of another model's.
@@ -341,9 +364,6 @@ void material(TableReader& r, Context& c) {
     m.slip_rule = slip ? (*slip == "lammps" ? LinearContact::SlipRule::lammps : LinearContact::SlipRule::pfc)
                        : (m.damping_is_rate ? LinearContact::SlipRule::lammps : LinearContact::SlipRule::pfc);
     r.check_unknown();
-    for (const auto& other : c.sc.materials)
-        if (other.name == m.name && !m.name.empty())
-            c.d.error(r.where("name"), r.key_path("name"), fmt::format("material \"{}\" is defined twice (first on line {})", m.name, other.line));
     c.sc.materials.push_back(m);
 }
 
@@ -351,10 +371,15 @@ void wall(TableReader& r, std::size_t i, Context& c) {
     WallSpec w;
     w.kind = r.choice("kind").value_or("");
     w.name = r.string("name").value_or(fmt::format("wall{}", i));
-    w.material = r.string("material").value_or("");
+    const bool sph = c.sc.simulation.method == "sph";
+    w.material = r.string("material", !sph).value_or("");
     c.check_material(r);
     w.group = r.string("group").value_or(w.name);
     w.until = r.quantity("until").value_or(never);
+    if (sph && w.kind == "mesh")
+        c.d.error(r.where("kind"), r.key_path("kind"), "\"mesh\" walls are not available to the SPH engine yet; expected \"plane\" or \"box\" (or a [terrain])");
+    if (sph && r.has("until"))
+        c.d.error(r.where("until"), r.key_path("until"), "SPH walls stay for the whole run in this build; expected no `until` with method = \"sph\"");
     // Which keys are required depends on the kind: those are read with required = true.
     if (w.kind == "plane") {
         w.point = r.vec3("point", Dimension::length, true).value_or(Vec3{});
@@ -385,9 +410,11 @@ void body(TableReader& r, std::size_t i, Context& c) {
     b.material = r.string("material").value_or("");
     c.check_material(r);
     if (auto g = r.table("region", keys_of("region"))) region(*g, b.region, c.sc);
-    if (auto f = r.table("fill", keys_of("fill"))) fill(*f, b.fill);
+    if (auto f = r.table("fill", keys_of("fill"))) fill(*f, b.fill, c.sc.simulation.method == "sph");
     b.velocity = r.vec3("velocity").value_or(Vec3{});
     b.fixed = r.boolean("fixed").value_or(false);
+    if (b.fixed && c.sc.simulation.method == "sph")
+        c.d.error(r.where("fixed"), r.key_path("fixed"), "is a DEM key; an SPH scenario's fixed ground is a [[wall]] or the [terrain]");
     r.check_unknown();
     c.body_groups.push_back(b.group);
     c.sc.bodies.push_back(b);

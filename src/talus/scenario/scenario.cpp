@@ -66,8 +66,9 @@ const MaterialSpec* Scenario::material(const std::string& name) const {
 
 namespace {
 
-const std::vector<std::string> top_level{"simulation", "output", "material",  "contact", "friction_law", "terrain", "wall",  "body",       "zone",
-                                         "particle",   "bond",   "joint_set", "anchor",  "monitor",      "stop",    "stage", "checkpoint", "deposit"};
+const std::vector<std::string> top_level{"simulation", "sph",       "output", "material", "contact", "friction_law", "terrain",    "wall",
+                                         "body",       "zone",      "particle", "bond",    "joint_set", "anchor",      "monitor",    "stop",
+                                         "stage",      "checkpoint", "deposit"};
 
 }  // namespace
 
@@ -106,28 +107,42 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
     using parse::for_each_table;
     // In this order: a table's checks need the names of those before it (materials, groups, laws).
     if (auto r = single("simulation", true)) parse::simulation(*r, sc.simulation, root.contains("stage"));
+    const bool sph = sc.simulation.method == "sph";
+    if (sph) {
+        if (auto r = single("sph", true)) parse::sph(*r, sc.sph);
+        for (const std::string& name : parse::dem_only_tables())
+            if (const toml::node* n = root.get(name))
+                d.error(n->source(), name,
+                        fmt::format("[[{}]] is for the DEM engine, and this scenario's method is \"sph\"; expected none with method = \"sph\"", name));
+    } else if (const toml::node* n = root.get("sph")) {
+        d.error(n->source(), "sph", "[sph] is for method = \"sph\", and this scenario's method is \"dem\"; expected simulation.method = \"sph\" with it");
+    }
     if (auto r = single("output", false)) parse::output(*r, sc.output);
     if (auto r = single("checkpoint", false)) parse::checkpoint(*r, sc.checkpoint);
     if (auto r = single("deposit", false)) parse::deposit(*r, sc.deposit);
     if (auto r = single("terrain", false)) parse::terrain(*r, c);
-    for_each_table(root, "friction_law", d, [&](TableReader& r, std::size_t i) { parse::friction_law(r, i, c); });
+    if (!sph) for_each_table(root, "friction_law", d, [&](TableReader& r, std::size_t i) { parse::friction_law(r, i, c); });
     for_each_table(root, "material", d, [&](TableReader& r, std::size_t) { parse::material(r, c); });
     if (sc.terrain) c.check_material(root["terrain"]["material"].node(), "terrain.material");
     for_each_table(root, "wall", d, [&](TableReader& r, std::size_t i) { parse::wall(r, i, c); });
     for_each_table(root, "body", d, [&](TableReader& r, std::size_t i) { parse::body(r, i, c); });
-    for_each_table(root, "particle", d, [&](TableReader& r, std::size_t) { parse::particle(r, c); });
-    for_each_table(root, "zone", d, [&](TableReader& r, std::size_t) { parse::zone(r, c); });
+    if (!sph) {
+        for_each_table(root, "particle", d, [&](TableReader& r, std::size_t) { parse::particle(r, c); });
+        for_each_table(root, "zone", d, [&](TableReader& r, std::size_t) { parse::zone(r, c); });
+    }
     c.collect_groups();
-    for_each_table(root, "contact", d, [&](TableReader& r, std::size_t) { parse::contact(r, c); });
-    for_each_table(root, "bond", d, [&](TableReader& r, std::size_t) { parse::bond(r, c); });
-    for_each_table(root, "joint_set", d, [&](TableReader& r, std::size_t i) { parse::joint_set(r, i, c); });
+    if (!sph) {
+        for_each_table(root, "contact", d, [&](TableReader& r, std::size_t) { parse::contact(r, c); });
+        for_each_table(root, "bond", d, [&](TableReader& r, std::size_t) { parse::bond(r, c); });
+        for_each_table(root, "joint_set", d, [&](TableReader& r, std::size_t i) { parse::joint_set(r, i, c); });
+    }
     if (!sc.joint_sets.empty() && sc.bonds.empty())
         d.error(root.get("joint_set")->source(), "joint_set",
                 "joint sets weaken bonds, and the scenario has no [[bond]]; expected [[bond]] tables too");
-    for_each_table(root, "anchor", d, [&](TableReader& r, std::size_t i) { parse::anchor(r, i, c); });
+    if (!sph) for_each_table(root, "anchor", d, [&](TableReader& r, std::size_t i) { parse::anchor(r, i, c); });
     for_each_table(root, "monitor", d, [&](TableReader& r, std::size_t i) { parse::monitor(r, i, c); });
     for_each_table(root, "stop", d, [&](TableReader& r, std::size_t) { parse::stop(r, c); });
-    for_each_table(root, "stage", d, [&](TableReader& r, std::size_t i) { parse::stage(r, i, c); });
+    if (!sph) for_each_table(root, "stage", d, [&](TableReader& r, std::size_t i) { parse::stage(r, i, c); });
     if (!sc.stages.empty()) {
         const auto installs = std::count_if(sc.stages.begin(), sc.stages.end(), [](const StageSpec& st) { return st.install; });
         if (installs && sc.bonds.empty() && sc.anchors.empty())

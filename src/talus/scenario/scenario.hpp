@@ -31,6 +31,22 @@ struct SimulationSpec {
     std::optional<Real> skin;                 // neighbour skin [m]
 };
 
+/// [sph]: the SPH engine's discretisation (docs/sph.md); with method = "sph" only.
+struct SphSpec {
+    Real dx = 0;                        // particle spacing [m]
+    bool cubic_spline = false;          // kernel = "cubic_spline"; else "wendland_c2"
+    Real h_over_dx = 1.35;
+    Real delta = 0.1;                   // delta-SPH
+    std::optional<Real> sound_speed;    // [m/s]; empty: "auto"
+    Real cfl = 0.2;
+    Real artificial_viscosity = 0.1;    // Monaghan's alpha
+    Real artificial_stress = 0.3;       // Gray et al.'s epsilon (drucker_prager)
+    bool no_slip = true;                // boundary = "no_slip" | "free_slip"
+    bool linear_eos = false;            // equation_of_state = "linear" | "tait"
+    int boundary_layers = 0;            // 0: enough for the kernel's support
+    std::optional<Vec3> domain_min, domain_max;  // particles leaving it are removed; default: the scene's box, widened
+};
+
 struct OutputSpec {
     std::string dir = "out";
     Real every = 0;  // VTK frame and history interval [s]; 0 = duration / 20
@@ -56,6 +72,13 @@ struct MaterialSpec {
     Real rolling_friction = 0;
     dem::LinearContact::NormalMode normal_mode = dem::LinearContact::NormalMode::full;
     dem::LinearContact::SlipRule slip_rule = dem::LinearContact::SlipRule::pfc;
+    // SPH (method = "sph"): the rheology and its constants (docs/sph.md).
+    std::string model;  // newtonian | drucker_prager | rheological_dp
+    Real viscosity = 0;  // newtonian [Pa s]
+    Real cohesion = 0, friction_angle = 0, dilatancy_angle = 0;  // [Pa], [rad], [rad]
+    Real youngs_modulus = 0, poisson_ratio = 0.3;                 // drucker_prager [Pa]
+    Real regularization = 100;                                    // rheological_dp: m [1/s]
+    std::optional<Real> k0;                                       // the initial horizontal / vertical stress; default 1 - sin(phi)
 };
 
 /// [[friction_law]]: a named friction law (docs/friction.md) and how contacts evaluate it.
@@ -249,6 +272,7 @@ struct Scenario {
     std::string source_text;                          // the TOML as given
     std::map<std::string, SourcePosition> positions;  // key path (as in errors) -> where it was given
     SimulationSpec simulation;
+    SphSpec sph;
     OutputSpec output;
     std::vector<MaterialSpec> materials;
     std::vector<ContactSpec> contacts;

@@ -61,12 +61,11 @@ OutputIntervals output_intervals(const Scenario& sc, Real dt) {
     return o;
 }
 
-std::vector<MonitorTarget> monitor_targets(const Scenario& sc, const BuiltSimulation& built) {
-    const dem::Particles& p = built.solver.particles;
+std::vector<MonitorTarget> monitor_targets(const Scenario& sc, const run::Scene& scene, const run::ParticleView& p, Real dt) {
     auto group_index = [&](const std::string& name) {
-        const auto it = std::find(built.scene.group_names.begin(), built.scene.group_names.end(), name);
-        const int g = it == built.scene.group_names.end() ? -1 : static_cast<int>(it - built.scene.group_names.begin());
-        return std::find(p.group.begin(), p.group.end(), g) == p.group.end() ? -1 : g;  // -1: no particle in it (a wall's group)
+        const auto it = std::find(scene.group_names.begin(), scene.group_names.end(), name);
+        const int g = it == scene.group_names.end() ? -1 : static_cast<int>(it - scene.group_names.begin());
+        return std::find(p.group, p.group + p.count, g) == p.group + p.count ? -1 : g;  // -1: no particle in it (a wall's group)
     };
     std::vector<MonitorTarget> out;
     for (std::size_t k = 0; k < sc.monitors.size(); ++k) {
@@ -74,9 +73,9 @@ std::vector<MonitorTarget> monitor_targets(const Scenario& sc, const BuiltSimula
         MonitorTarget t;
         if (m.id) {
             t.id = *m.id;
-            if (t.id >= static_cast<std::int64_t>(p.size()))
+            if (t.id >= static_cast<std::int64_t>(p.count))
                 throw InputError(sc.locate(fmt::format("monitor[{}].target.id", k),
-                                           fmt::format("{} is not a particle id; the scene has particles 0..{}", t.id, p.size() - 1)));
+                                           fmt::format("{} is not a particle id; the scene has particles 0..{}", t.id, p.count - 1)));
         } else if (m.near) {
             const int group = m.group ? group_index(*m.group) : -1;
             if (m.group && group < 0)
@@ -85,7 +84,7 @@ std::vector<MonitorTarget> monitor_targets(const Scenario& sc, const BuiltSimula
             // The particle nearest the point at the start of the run (by initial position, so a
             // resumed run picks the same one).
             double best = std::numeric_limits<double>::infinity();
-            for (std::size_t i = 0; i < p.size(); ++i) {
+            for (std::size_t i = 0; i < p.count; ++i) {
                 if (group >= 0 && p.group[i] != group) continue;
                 const double d = norm2(p.initial_position[i] - *m.near);
                 if (d < best || (d == best && p.id[i] < t.id)) {
@@ -100,7 +99,7 @@ std::vector<MonitorTarget> monitor_targets(const Scenario& sc, const BuiltSimula
                     sc.locate(fmt::format("monitor[{}].target.group", k),
                               fmt::format("group \"{}\" has no particle to monitor (a wall's or the terrain's group has none)", *m.group)));
         }
-        t.every = m.every > 0 ? at_least(m.every, built.solver.settings.dt, fmt::format("monitor[{}].every", k)) : built.scene.intervals.history;
+        t.every = m.every > 0 ? at_least(m.every, dt, fmt::format("monitor[{}].every", k)) : scene.intervals.history;
         out.push_back(t);
     }
     return out;

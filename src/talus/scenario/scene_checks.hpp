@@ -2,6 +2,7 @@
 // Checks and derived values of the build (scene_checks.cpp), for build_simulation.
 #include <vector>
 
+#include "talus/run/engine.hpp"
 #include "talus/scenario/build.hpp"
 #include "talus/scenario/region.hpp"
 
@@ -14,7 +15,8 @@ void check_scene_size(const Scenario& sc, const std::vector<Region>& regions);
 /// The output intervals in force for the time step `dt` (shorter ones raised to it, with a warning).
 OutputIntervals output_intervals(const Scenario& sc, Real dt);
 
-/// Each [[monitor]]'s particle or group, checked against the built model (located errors).
-std::vector<MonitorTarget> monitor_targets(const Scenario& sc, const BuiltSimulation& built);
+/// Each [[monitor]]'s particle or group, checked against the built model (located errors):
+/// the scene's groups and intervals, the particles as built, the time step.
+std::vector<MonitorTarget> monitor_targets(const Scenario& sc, const run::Scene& scene, const run::ParticleView& p, Real dt);
 
 }  // namespace talus::scenario

@@ -3,7 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <istream>
+#include <ostream>
 #include <stdexcept>
+#include <string>
 
 #include "talus/backend/backend.hpp"
 #include "talus/sph/artificial_stress.hpp"
@@ -51,7 +54,10 @@ void Solver::add_particle(const Vec3& x, std::uint8_t mat, const Sym3& sigma) {
     ++m_fluid;
 }
 
-void Solver::add_boundary(const Vec3& x, const Vec3& normal) {
+void Solver::add_boundary(const Vec3& x, const Vec3& normal, std::uint8_t tag) {
+    if (tag >= max_boundary_tags) throw std::logic_error("sph::Solver: too many boundaries");
+    boundary_tag.push_back(tag);
+    m_tags = std::max(m_tags, tag + 1);
     if (!settings.no_slip && !(norm2(normal) > 0)) throw std::logic_error("sph::Solver: a free-slip boundary particle needs its wall's normal");
     m_adding_boundary = true;
     m_wall_normal.push_back(norm2(normal) > 0 ? (1 / norm(normal)) * normal : normal);
@@ -91,7 +97,7 @@ void Solver::initialize() {
     m_drho.assign(n, 0);
     m_accel.assign(m_fluid, Vec3{});
     m_mid_velocity.assign(velocity.begin(), velocity.begin() + static_cast<std::ptrdiff_t>(m_fluid));
-    m_wall_force.assign(m_fluid, Vec3{});
+    m_wall_force.assign(m_fluid * static_cast<std::size_t>(m_tags), Vec3{});
     m_wall_velocity.assign(n - m_fluid, Vec3{});
     m_strain_rate.assign(m_fluid, Sym3{});
     m_stress_rate.assign(m_fluid, Sym3{});
@@ -222,7 +228,8 @@ void Solver::evaluate(const K& kernel) {
     const bool correct = settings.gradient_correction;
     backend::for_each(host, m_fluid, [&](std::size_t i) {
         Real drho = 0;
-        Vec3 acc = settings.gravity, wall;
+        Vec3 acc = settings.gravity;
+        Vec3 wall[max_boundary_tags];
         Real grad_v[3][3] = {};
         const Vec3 xi = position[i], vi = m_mid_velocity[i];
         const Real rhoi = density[i], pi = pressure[i];
@@ -267,7 +274,7 @@ void Solver::evaluate(const K& kernel) {
                 a += (mj * fn) * times(plus(ri, m_artificial[j]), grad);
             }
             acc += a;
-            if (boundary) wall += a;
+            if (boundary) wall[boundary_tag[j - m_fluid]] += a;
             if (deviatoric) {
                 const Vec3 vj = boundary ? m_wall_velocity[j - m_fluid] : m_mid_velocity[j];
                 const Vec3 dv = vj - vi;
@@ -278,7 +285,7 @@ void Solver::evaluate(const K& kernel) {
         });
         m_drho[i] = drho;
         m_accel[i] = acc;
-        m_wall_force[i] = mass[i] * wall;
+        for (int t = 0; t < m_tags; ++t) m_wall_force[i * static_cast<std::size_t>(m_tags) + static_cast<std::size_t>(t)] = mass[i] * wall[t];
         if (deviatoric) {
             Real g[3][3];  // grad v L^T (the corrected gradient)
             for (int p = 0; p < 3; ++p)
@@ -348,6 +355,132 @@ void Solver::step() {
         update_stress(i, dt);
     });
     m_time += dt;
+    ++m_steps;
+}
+
+Vec3 Solver::wall_force(int tag) const {
+    const std::size_t tags = static_cast<std::size_t>(m_tags);
+    if (tag >= m_tags) return {};
+    return backend::reduce(
+        backend::Host{settings.threads}, m_fluid, Vec3{}, [&](std::size_t i) { return m_wall_force[i * tags + static_cast<std::size_t>(tag)]; },
+        [](const Vec3& a, const Vec3& b) { return a + b; });
+}
+
+namespace {
+
+template <class T>
+void keep_where(std::vector<T>& v, const std::vector<std::uint8_t>& keep, std::size_t per = 1) {
+    std::size_t out = 0;
+    for (std::size_t i = 0; i < keep.size(); ++i)
+        if (keep[i]) {
+            for (std::size_t k = 0; k < per; ++k) v[out * per + k] = v[i * per + k];
+            ++out;
+        }
+    v.erase(v.begin() + static_cast<std::ptrdiff_t>(out * per), v.begin() + static_cast<std::ptrdiff_t>(keep.size() * per));
+}
+
+template <class T>
+void write_vector(std::ostream& out, const std::vector<T>& v) {
+    const std::uint64_t n = v.size();
+    out.write(reinterpret_cast<const char*>(&n), sizeof n);
+    out.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(n * sizeof(T)));
+}
+
+template <class T>
+void read_vector(std::istream& in, std::vector<T>& v, const char* what) {
+    std::uint64_t n = 0;
+    in.read(reinterpret_cast<char*>(&n), sizeof n);
+    if (!in || n > (1ULL << 40) / sizeof(T)) throw std::runtime_error(std::string("the SPH state's ") + what + " is cut short or damaged");
+    v.resize(n);
+    in.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(n * sizeof(T)));
+    if (!in) throw std::runtime_error(std::string("the SPH state's ") + what + " is cut short");
+}
+
+constexpr char state_magic[8] = {'t', 'a', 'l', 'u', 's', 'S', 'P', 'A'};
+
+}  // namespace
+
+void Solver::remove(const std::vector<std::uint8_t>& keep) {
+    if (keep.size() != m_fluid) throw std::logic_error("sph::Solver::remove: one flag per material particle");
+    const std::size_t before = m_fluid;
+    // The arrays of every particle hold the boundary ones after the material: those stay.
+    std::vector<std::uint8_t> all(keep);
+    all.resize(position.size(), 1);
+    keep_where(position, all);
+    keep_where(velocity, all);
+    keep_where(density, all);
+    keep_where(mass, all);
+    keep_where(pressure, all);
+    keep_where(stress, all);
+    keep_where(plastic_strain, all);
+    keep_where(material, all);
+    keep_where(m_drho, all);
+    keep_where(m_artificial, all);
+    keep_where(m_accel, keep);
+    keep_where(m_mid_velocity, keep);
+    keep_where(m_strain_rate, keep);
+    keep_where(m_stress_rate, keep);
+    keep_where(m_spin, keep);
+    keep_where(m_wall_force, keep, static_cast<std::size_t>(m_tags));
+    if (m_correction.size() == before) keep_where(m_correction, keep);
+    m_fluid = static_cast<std::size_t>(std::count(keep.begin(), keep.end(), std::uint8_t{1}));
+}
+
+void Solver::save(std::ostream& out) const {
+    out.write(state_magic, sizeof state_magic);
+    const std::uint64_t fluid = m_fluid;
+    out.write(reinterpret_cast<const char*>(&fluid), sizeof fluid);
+    out.write(reinterpret_cast<const char*>(&m_time), sizeof m_time);
+    out.write(reinterpret_cast<const char*>(&m_dt), sizeof m_dt);
+    out.write(reinterpret_cast<const char*>(&m_steps), sizeof m_steps);
+    write_vector(out, position);
+    write_vector(out, velocity);
+    write_vector(out, density);
+    write_vector(out, mass);
+    write_vector(out, pressure);
+    write_vector(out, stress);
+    write_vector(out, plastic_strain);
+    write_vector(out, material);
+    write_vector(out, m_drho);
+    write_vector(out, m_accel);
+    write_vector(out, m_stress_rate);
+    write_vector(out, m_wall_force);
+}
+
+void Solver::load(std::istream& in) {
+    char magic[sizeof state_magic] = {};
+    in.read(magic, sizeof magic);
+    if (!in || !std::equal(magic, magic + sizeof magic, state_magic)) throw std::runtime_error("not an SPH state (talusSPA)");
+    std::uint64_t fluid = 0;
+    in.read(reinterpret_cast<char*>(&fluid), sizeof fluid);
+    in.read(reinterpret_cast<char*>(&m_time), sizeof m_time);
+    in.read(reinterpret_cast<char*>(&m_dt), sizeof m_dt);
+    in.read(reinterpret_cast<char*>(&m_steps), sizeof m_steps);
+    if (!in || !(m_dt > 0)) throw std::runtime_error("the SPH state's header is cut short or damaged");
+    const std::size_t boundary = position.size() - m_fluid;
+    read_vector(in, position, "positions");
+    read_vector(in, velocity, "velocities");
+    read_vector(in, density, "densities");
+    read_vector(in, mass, "masses");
+    read_vector(in, pressure, "pressures");
+    read_vector(in, stress, "stresses");
+    read_vector(in, plastic_strain, "plastic strains");
+    read_vector(in, material, "materials");
+    read_vector(in, m_drho, "density rates");
+    read_vector(in, m_accel, "accelerations");
+    read_vector(in, m_stress_rate, "stress rates");
+    read_vector(in, m_wall_force, "boundary forces");
+    m_fluid = fluid;
+    const std::size_t n = m_fluid + boundary;
+    if (position.size() != n || velocity.size() != n || density.size() != n || mass.size() != n || pressure.size() != n || stress.size() != n ||
+        plastic_strain.size() != n || material.size() != n || m_drho.size() != n || m_accel.size() != m_fluid || m_stress_rate.size() != m_fluid ||
+        m_wall_force.size() != m_fluid * static_cast<std::size_t>(m_tags))
+        throw std::runtime_error("the SPH state does not match the scenario's boundaries");
+    m_mid_velocity.assign(m_fluid, Vec3{});
+    m_strain_rate.assign(m_fluid, Sym3{});
+    m_spin.assign(m_fluid, Spin{});
+    m_artificial.assign(n, Sym3{});
+    m_correction.clear();
 }
 
 }  // namespace talus::sph

@@ -9,6 +9,7 @@
 // 2012); a symplectic (position Verlet) step. sph::Engine puts it behind the engine seam.
 #include <array>
 #include <cstdint>
+#include <iosfwd>
 #include <vector>
 
 #include "talus/core/vec3.hpp"
@@ -69,7 +70,9 @@ public:
     std::vector<Sym3> stress;          // Cauchy stress, positive in tension [Pa]
     std::vector<Real> plastic_strain;  // DP: accumulated plastic multiplier
     std::vector<std::uint8_t> material;
+    std::vector<std::uint8_t> boundary_tag;  // per boundary particle: which wall or terrain it makes
     std::size_t fluid_count() const { return m_fluid; }
+    static constexpr int max_boundary_tags = 16;
 
     /// A fluid particle at rest whose density holds pressure p (a hydrostatic start), material 0.
     void add_fluid(const Vec3& x, Real p = 0);
@@ -77,17 +80,27 @@ public:
     /// density is the equation of state's at p = -tr(sigma) / 3, and its deviator is dropped.
     void add_particle(const Vec3& x, std::uint8_t mat, const Sym3& sigma);
     /// A fixed dummy boundary particle (its stress follows the material's each step); `normal`,
-    /// the wall's outward unit normal there, is needed for free slip.
-    void add_boundary(const Vec3& x, const Vec3& normal = {});
+    /// the wall's unit normal there (toward the material), is needed for free slip; `tag` says
+    /// which boundary it makes (for the force on each).
+    void add_boundary(const Vec3& x, const Vec3& normal = {}, std::uint8_t tag = 0);
 
     void initialize();
     void step();
     Real time() const { return m_time; }
     Real dt() const { return m_dt; }
+    std::int64_t steps() const { return m_steps; }
     /// The fastest wave the step resolves [m/s]: c0 for fluids, sqrt((K + 4G/3) / rho0) for DP.
     Real wave_speed() const { return m_wave; }
-    /// The force the boundary particles put on the material in the last rate evaluation [N].
-    const std::vector<Vec3>& wall_force() const { return m_wall_force; }
+    /// The force the boundary particles of `tag` put on the material in the last rate
+    /// evaluation (the step's midpoint) [N], summed in a fixed order.
+    Vec3 wall_force(int tag) const;
+    /// Each material particle's acceleration in the last rate evaluation [m/s2].
+    const std::vector<Vec3>& acceleration() const { return m_accel; }
+    /// Removes the material particles with keep[i] == 0, from every per-particle array.
+    void remove(const std::vector<std::uint8_t>& keep);
+    /// Everything the next step depends on, bit for bit; load() after initialize().
+    void save(std::ostream& out) const;
+    void load(std::istream& in);
 
 private:
     template <class K>
@@ -99,10 +112,13 @@ private:
     std::size_t m_fluid = 0;
     bool m_adding_boundary = false;
     Real m_time = 0, m_dt = 0, m_wave = 0;
+    std::int64_t m_steps = 0;
+    int m_tags = 1;
     Real m_support = 0;
     geometry::CellList m_cells;
     std::vector<Real> m_drho, m_start_density;
-    std::vector<Vec3> m_accel, m_wall_force;
+    std::vector<Vec3> m_accel;
+    std::vector<Vec3> m_wall_force;  // per material particle and boundary tag
     std::vector<Vec3> m_mid_velocity;   // the velocity the rates see: v + dt/2 a of the last rates
     std::vector<Vec3> m_wall_velocity;  // boundary particles: the velocity the velocity gradient sees
     std::vector<Vec3> m_wall_normal;

@@ -1,0 +1,600 @@
+#include "talus/sph/engine.hpp"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+#include <toml++/toml.h>
+
+#include <algorithm>
+#include <cmath>
+#include <istream>
+#include <map>
+#include <numbers>
+#include <ostream>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+#include <tuple>
+
+#include "talus/core/error.hpp"
+#include "talus/geometry/cell_list.hpp"
+#include "talus/scenario/region.hpp"
+#include "talus/scenario/scene_checks.hpp"
+#include "talus/terrain/heightfield.hpp"
+#include "talus/terrain/raster.hpp"
+
+namespace talus::sph {
+
+namespace {
+
+using scenario::Scenario;
+
+Settings settings_of(const Scenario& sc, int threads) {
+    const scenario::SphSpec& k = sc.sph;
+    Settings s;
+    s.dimension = sc.simulation.dimension;
+    s.dx = k.dx;
+    s.h_over_dx = k.h_over_dx;
+    s.cubic_spline = k.cubic_spline;
+    s.linear_eos = k.linear_eos;
+    s.delta = k.delta;
+    s.alpha = k.artificial_viscosity;
+    s.artificial_stress = k.artificial_stress;
+    s.cfl = k.cfl;
+    s.no_slip = k.no_slip;
+    s.gravity = sc.simulation.gravity;
+    s.threads = threads;
+    s.materials.clear();
+    for (const scenario::MaterialSpec& m : sc.materials) {
+        Material mat;
+        mat.density = m.density;
+        if (m.model == "newtonian") {
+            mat.model = m.viscosity > 0 ? Model::newtonian : Model::inviscid;
+            mat.viscosity = m.viscosity;
+        } else if (m.model == "drucker_prager") {
+            mat.model = Model::drucker_prager;
+            mat.dp = DruckerPrager::from(m.youngs_modulus, m.poisson_ratio, m.cohesion, m.friction_angle, m.dilatancy_angle);
+        } else if (m.model == "rheological_dp") {
+            mat.model = Model::rheological_dp;
+            mat.rdp = RheologicalDP{m.cohesion, std::tan(m.friction_angle), m.regularization, 0};
+        }
+        s.materials.push_back(mat);
+    }
+    // The boundary particles' reference density: the first material's (only their volume counts).
+    if (!sc.materials.empty()) s.rho0 = sc.materials.front().density;
+    return s;
+}
+
+struct Site {
+    Vec3 x, normal;
+    std::uint8_t tag = 0;
+};
+
+// The radius of the sphere (3D) or disk (2D) of a particle's volume dx^3 (dx^2 x 1 m): what
+// the observers take as its size, so that deposit volumes come out as the particles' volume.
+Real equivalent_radius(Real dx, int dimension) {
+    return dimension == 2 ? dx / std::sqrt(std::numbers::pi) : dx * std::cbrt(3 / (4 * std::numbers::pi));
+}
+
+}  // namespace
+
+Engine::Engine(const Scenario& sc, int threads) : m_sc(sc), m_solver(settings_of(sc, threads)) {
+    Settings& s = m_solver.settings;
+    if (sc.simulation.dt)
+        throw InputError(sc.locate("simulation.dt", "the SPH engine sets its step from [sph] cfl and the fastest wave; expected no dt with method = \"sph\""));
+    for (const std::string& f : sc.output.fields)
+        if (f != "material" && f != "force" && f != "speed")
+            throw InputError(sc.locate("output.fields", fmt::format("\"{}\" is a DEM field; an SPH run's frames carry pressure, density and (for the "
+                                                                    "rheologies) stress and plastic_strain, and can add material, force, speed",
+                                                                    f)));
+    for (std::size_t k = 0; k < sc.walls.size(); ++k)
+        if (sc.walls[k].kind == "plane" && !sc.sph.domain_min)
+            throw InputError(sc.locate(fmt::format("wall[{}].kind", k),
+                                       "a plane wall is infinite, and SPH makes it of particles: expected [sph] domain_min and domain_max, the box it fills"));
+    if (sc.materials.size() > 255) throw InputError(sc.locate("material", "more than 255 materials; the SPH engine indexes them in a byte"));
+    m_layers = sc.sph.boundary_layers > 0 ? sc.sph.boundary_layers : static_cast<int>(std::ceil(2 * s.h() / s.dx - 1e-9));
+    build_bodies();
+    build_boundaries();
+    m_solver.initialize();
+    m_scene.critical_dt = m_solver.dt() / s.cfl;
+    m_scene.dt_auto = true;
+    m_scene.gravity = s.gravity;
+    m_scene.intervals = scenario::output_intervals(sc, m_solver.dt());
+    m_scene.monitors = scenario::monitor_targets(sc, m_scene, particles(), m_solver.dt());
+    m_force.assign(m_solver.fluid_count(), Vec3{});
+    for (std::size_t i = 0; i < m_force.size(); ++i) m_force[i] = m_solver.mass[i] * m_solver.acceleration()[i];
+    m_ground_force = ground_force();
+}
+
+void Engine::build_bodies() {
+    const Scenario& sc = m_sc;
+    Settings& s = m_solver.settings;
+    const int dim = s.dimension;
+    const Real dx = s.dx, g = norm(s.gravity);
+    std::vector<scenario::Region> regions;
+    for (std::size_t bi = 0; bi < sc.bodies.size(); ++bi)
+        regions.emplace_back(sc.bodies[bi].region, dim, [&](const std::string& key, std::string message) {
+            return sc.locate(fmt::format("body[{}].region.{}", bi, key), std::move(message));
+        });
+    // The scene's size before anything is filled: a dx typed 100 times too small asks for a million times the particles.
+    double sites = 0;
+    for (const auto& r : regions) {
+        const Vec3 e = r.upper() - r.lower();
+        sites += (e.x / dx + 1) * (e.z / dx + 1) * (dim == 2 ? 1 : e.y / dx + 1);
+    }
+    if (sites > static_cast<double>(sc.simulation.max_particles))
+        throw InputError(sc.locate("sph.dx", fmt::format("{:g} m fills the bodies' boxes with about {:.3g} particles, more than simulation.max_particles "
+                                                         "({}); expected a larger dx, or a larger max_particles",
+                                                         dx, sites, sc.simulation.max_particles)));
+    // The sound speed: given, or 10 x the free-fall speed over the scene's height.
+    Real top = -1e300, bottom = 1e300;
+    for (const auto& r : regions) {
+        top = std::max(top, r.upper().z);
+        bottom = std::min(bottom, r.lower().z);
+    }
+    for (const auto& w : sc.walls)
+        if (w.kind == "box") bottom = std::min(bottom, w.min.z);
+    std::optional<terrain::Raster> dem;
+    if (sc.terrain) {
+        dem = terrain::read_raster(sc.terrain->file, 1, sc.terrain->cell_size);
+        if (sc.terrain->cell_size && dem->georeferenced) dem = terrain::resample(*dem, *sc.terrain->cell_size);
+        for (double v : dem->values)
+            if (!dem->is_nodata(v)) bottom = std::min(bottom, v);
+        m_scene.terrain = dem;
+    }
+    const Real height = std::max<Real>(top - bottom, dx);
+    m_sound_speed = sc.sph.sound_speed ? *sc.sph.sound_speed : 10 * std::sqrt(2 * g * height);
+    s.c0 = m_sound_speed;
+
+    // Each body's lattice sites (cell centres of the grid of spacing dx anchored at the origin),
+    // the first body that claims a site keeping it.
+    std::set<std::tuple<long long, long long, long long>> taken;
+    struct BodySites {
+        std::vector<Vec3> x;
+    };
+    std::vector<BodySites> bodies(sc.bodies.size());
+    for (std::size_t bi = 0; bi < sc.bodies.size(); ++bi) {
+        const auto& r = regions[bi];
+        auto range = [&](int a) {
+            return std::pair{static_cast<long long>(std::floor(r.lower()[a] / dx)) - 1, static_cast<long long>(std::ceil(r.upper()[a] / dx)) + 1};
+        };
+        const auto [i0, i1] = range(0);
+        const auto [k0, k1] = range(2);
+        const auto [j0, j1] = dim == 2 ? std::pair{0LL, 0LL} : range(1);
+        for (long long k = k0; k <= k1; ++k)
+            for (long long j = j0; j <= j1; ++j)
+                for (long long i = i0; i <= i1; ++i) {
+                    const Vec3 x{(static_cast<Real>(i) + 0.5) * dx, dim == 2 ? 0 : (static_cast<Real>(j) + 0.5) * dx, (static_cast<Real>(k) + 0.5) * dx};
+                    if (!r.contains(x) || !taken.insert({i, j, k}).second) continue;
+                    bodies[bi].x.push_back(x);
+                }
+    }
+    // Geostatic stress: the weight of the body's own column above each site; horizontally K0
+    // times it for Drucker-Prager (Jaky's 1 - sin phi unless k0 is given), isotropic for fluids.
+    m_solver.position.reserve(static_cast<std::size_t>(sites));
+    for (std::size_t bi = 0; bi < sc.bodies.size(); ++bi) {
+        const scenario::BodySpec& b = sc.bodies[bi];
+        const auto mat_it = std::find_if(sc.materials.begin(), sc.materials.end(), [&](const auto& m) { return m.name == b.material; });
+        const auto mat = static_cast<std::uint8_t>(mat_it - sc.materials.begin());
+        const scenario::MaterialSpec& ms = *mat_it;
+        auto column = [&](const Vec3& x) { return std::pair{std::llround(x.x / dx - 0.5), std::llround(x.y / dx - 0.5)}; };
+        std::map<std::pair<long long, long long>, Real> column_top;
+        for (const Vec3& x : bodies[bi].x) {
+            Real& t = column_top.try_emplace(column(x), x.z).first->second;
+            t = std::max(t, x.z);
+        }
+        auto group = std::find(m_scene.group_names.begin(), m_scene.group_names.end(), b.group);
+        if (group == m_scene.group_names.end()) group = m_scene.group_names.insert(m_scene.group_names.end(), b.group);
+        const auto grp = static_cast<std::int32_t>(group - m_scene.group_names.begin());
+        const Real k0 = ms.model == "drucker_prager" ? ms.k0.value_or(1 - std::sin(ms.friction_angle)) : 1;
+        run::BodyReport report;
+        report.name = b.name;
+        report.fill = "lattice";
+        report.region_volume = regions[bi].volume();
+        for (const Vec3& x : bodies[bi].x) {
+            const Real depth = column_top[column(x)] + 0.5 * dx - x.z;
+            const Real vertical = -ms.density * g * depth;
+            const std::size_t index = m_solver.fluid_count();
+            m_solver.add_particle(x, mat, Sym3{k0 * vertical, k0 * vertical, vertical, 0, 0, 0});
+            m_solver.velocity[index] = b.velocity;
+            if (dim == 2) m_solver.velocity[index].y = 0;
+            m_id.push_back(static_cast<std::int64_t>(index));
+            m_group.push_back(grp);
+            m_initial.push_back(x);
+        }
+        report.particles = bodies[bi].x.size();
+        report.particle_volume = static_cast<Real>(report.particles) * (dim == 2 ? dx * dx : dx * dx * dx);
+        report.volume_from_particles = report.particle_volume;
+        m_scene.bodies.push_back(report);
+    }
+    for (const auto& m : sc.materials) m_scene.material_names.push_back(m.name);
+    m_radius.assign(m_solver.fluid_count(), equivalent_radius(dx, dim));
+    if (m_solver.fluid_count() == 0) throw InputError(sc.locate("body", fmt::format("no lattice site at dx = {:g} m lies inside any body; expected a smaller dx", dx)));
+}
+
+void Engine::build_boundaries() {
+    const Scenario& sc = m_sc;
+    const Settings& s = m_solver.settings;
+    const int dim = s.dimension, layers = m_layers;
+    const Real dx = s.dx, depth = layers * dx;
+    std::vector<Site> sites;
+    auto lattice = [&](Real v) { return (std::floor(v / dx) + 0.5) * dx; };  // the lattice coordinate at or below v
+    // Walls: the lattice sites behind them, `layers` deep.
+    for (std::size_t k = 0; k < sc.walls.size(); ++k) {
+        const scenario::WallSpec& w = sc.walls[k];
+        const auto tag = static_cast<std::uint8_t>(m_boundaries.size());
+        BoundaryInfo info;
+        info.name = w.name;
+        Vec3 lo, hi;
+        if (w.kind == "box") {
+            lo = w.min - Vec3{depth, depth, depth};
+            hi = w.max + Vec3{depth, depth, depth};
+        } else {
+            lo = *sc.sph.domain_min - Vec3{depth, depth, depth};
+            hi = *sc.sph.domain_max + Vec3{depth, depth, depth};
+            info.plane_point = w.point;
+            info.plane_normal = w.normal;
+        }
+        for (Real z = lattice(lo.z); z < hi.z; z += dx)
+            for (Real y = dim == 2 ? 0 : lattice(lo.y); dim == 2 ? y == 0 : y < hi.y; y += dx) {
+                for (Real x = lattice(lo.x); x < hi.x; x += dx) {
+                    const Vec3 p{x, y, z};
+                    Vec3 n;
+                    if (w.kind == "box") {
+                        for (int a = 0; a < 3; ++a) {
+                            if (dim == 2 && a == 1) continue;
+                            if (p[a] < w.min[a]) n[a] = 1;
+                            if (p[a] > w.max[a]) n[a] = -1;
+                        }
+                        if (norm2(n) == 0) continue;  // inside the box
+                        n = (1 / norm(n)) * n;
+                    } else {
+                        const Real d = dot(p - w.point, w.normal);
+                        if (!(d < 0 && d >= -depth)) continue;
+                        n = w.normal;
+                    }
+                    sites.push_back({p, n, tag});
+                }
+                if (dim == 2) break;
+            }
+        m_boundaries.push_back(info);
+    }
+    // The terrain: at each lattice column, the surface's particles and the layers below it (more
+    // on steep slopes, so that the layer is `layers` deep normal to the surface), as the seed's
+    // grid points of the DEM with two layers added below. The top one is half a spacing under
+    // the surface, so that material on it is one spacing away.
+    if (m_scene.terrain) {
+        const terrain::Raster& dem = *m_scene.terrain;
+        const auto tag = static_cast<std::uint8_t>(m_boundaries.size());
+        BoundaryInfo info;
+        info.name = "terrain";
+        info.terrain = true;
+        m_boundaries.push_back(info);
+        m_terrain_mesh = terrain::heightfield_mesh(dem, sc.terrain->file.string());
+        const Real ylo = dim == 2 ? 0 : lattice(dem.ymin()), yhi = dim == 2 ? 0 : dem.ymax();
+        for (Real y = ylo; y <= yhi; y += dx)
+            for (Real x = lattice(dem.xmin()); x < dem.xmax(); x += dx) {
+                const Real z = dem.sample(x, y);
+                if (!std::isfinite(z)) continue;
+                auto slope = [&](Real ax, Real ay) {
+                    const Real a = dem.sample(x + ax * 0.5 * dx, y + ay * 0.5 * dx), b = dem.sample(x - ax * 0.5 * dx, y - ay * 0.5 * dx);
+                    return std::isfinite(a) && std::isfinite(b) ? (a - b) / dx : Real(0);
+                };
+                const Vec3 n = normalized(Vec3{-slope(1, 0), dim == 2 ? Real(0) : -slope(0, 1), 1});
+                const int column = std::min(3 * layers, static_cast<int>(std::ceil(layers / n.z - 1e-9)));
+                for (int l = 0; l < column; ++l) sites.push_back({{x, y, z - (l + 0.5) * dx}, n, tag});
+            }
+    }
+    if (m_boundaries.size() > static_cast<std::size_t>(Solver::max_boundary_tags))
+        throw InputError(sc.locate("wall", fmt::format("{} walls and terrain; the SPH engine takes at most {}", m_boundaries.size(), Solver::max_boundary_tags)));
+
+    // Material sites closer than half a spacing to a boundary particle are dropped (a body cut
+    // along the terrain would otherwise overlap its top layer).
+    const std::size_t n = m_solver.fluid_count();
+    std::vector<std::uint8_t> keep(n, 1);
+    if (!sites.empty()) {
+        Vec3 lo = sites.front().x, hi = lo;
+        for (const Site& b : sites)
+            for (int a = 0; a < 3; ++a) {
+                lo[a] = std::min(lo[a], b.x[a]);
+                hi[a] = std::max(hi[a], b.x[a]);
+            }
+        geometry::CellList cells(geometry::grid_for_points(lo, hi, dx, sites.size(), dim));
+        const geometry::CellGrid grid = cells.grid();
+        cells.file(backend::Host{s.threads}, sites.size(), [&](std::size_t i) { return grid.index_of(sites[i].x); });
+        const geometry::CellView view = cells.view();
+        const Real close2 = 0.25 * dx * dx * (1 - 1e-9);
+        for (std::size_t i = 0; i < n; ++i) {
+            const Vec3 x = m_solver.position[i];
+            bool near = false;
+            view.for_each_around(grid.coordinates(x), [&](std::int32_t b) { near = near || norm2(sites[static_cast<std::size_t>(b)].x - x) < close2; });
+            if (near) keep[i] = 0;
+        }
+    }
+    const auto dropped = static_cast<std::size_t>(std::count(keep.begin(), keep.end(), std::uint8_t{0}));
+    if (dropped > 0) {
+        // Before any boundary particle is added: only the material's arrays exist yet.
+        std::vector<Vec3> pos, vel;
+        std::vector<std::uint8_t> mat;
+        std::vector<Sym3> stress;
+        for (std::size_t i = 0; i < n; ++i)
+            if (keep[i]) {
+                pos.push_back(m_solver.position[i]);
+                vel.push_back(m_solver.velocity[i]);
+                mat.push_back(m_solver.material[i]);
+                stress.push_back(m_solver.stress[i]);
+            }
+        std::vector<std::int32_t> group;
+        std::vector<Vec3> initial;
+        for (std::size_t i = 0; i < n; ++i)
+            if (keep[i]) {
+                group.push_back(m_group[i]);
+                initial.push_back(m_initial[i]);
+            }
+        // Per body: the particles it lost.
+        std::size_t at = 0;
+        for (auto& b : m_scene.bodies) {
+            std::size_t lost = 0;
+            for (std::size_t i = at; i < at + b.particles; ++i) lost += keep[i] ? 0 : 1;
+            at += b.particles;
+            b.removed = lost;
+            b.particles -= lost;
+            b.particle_volume = static_cast<Real>(b.particles) * (dim == 2 ? dx * dx : dx * dx * dx);
+            b.volume_from_particles = b.particle_volume;
+        }
+        Solver fresh(s);
+        for (std::size_t i = 0; i < pos.size(); ++i) {
+            // The fluid's pressure is in its stress (isotropic): re-adding gives the same density and mass.
+            fresh.add_particle(pos[i], mat[i], stress[i]);
+            fresh.velocity[i] = vel[i];
+        }
+        m_solver = std::move(fresh);
+        m_group = std::move(group);
+        m_initial = std::move(initial);
+        m_id.resize(pos.size());
+        for (std::size_t i = 0; i < m_id.size(); ++i) m_id[i] = static_cast<std::int64_t>(i);
+        m_radius.resize(pos.size());
+    }
+    for (const Site& b : sites) m_solver.add_boundary(b.x, b.normal, b.tag);
+
+    // The domain: given, or every particle's box widened by the boundary's depth and a tenth of
+    // its size (and its full height upward, for run-up and splashes).
+    if (sc.sph.domain_min) {
+        m_domain_lo = *sc.sph.domain_min;
+        m_domain_hi = *sc.sph.domain_max;
+    } else {
+        Vec3 lo = m_solver.position.front(), hi = lo;
+        for (const Vec3& x : m_solver.position)
+            for (int a = 0; a < 3; ++a) {
+                lo[a] = std::min(lo[a], x[a]);
+                hi[a] = std::max(hi[a], x[a]);
+            }
+        const Vec3 size = hi - lo;
+        const Real margin = depth + 0.1 * std::max({size.x, size.y, size.z});
+        m_domain_lo = lo - Vec3{margin, margin, margin};
+        m_domain_hi = hi + Vec3{margin, margin, margin + size.z};
+        if (dim == 2) m_domain_lo.y = m_domain_hi.y = 0;
+    }
+    spdlog::info("SPH: {} material particles, {} boundary particles ({} layers), dx = {:g} m, h = {:g} m, c0 = {:.4g} m/s", m_solver.fluid_count(),
+                 m_solver.position.size() - m_solver.fluid_count(), layers, dx, s.h(), m_sound_speed);
+}
+
+void Engine::initialize() {}  // built and evaluated in the constructor; a resumed run loads over it
+
+void Engine::step() {
+    m_solver.step();
+    m_ground_force = ground_force();
+    m_impulse += m_solver.dt() * m_ground_force;  // the kick's own rule: the force is the step's midpoint
+    remove_escaped();
+    const std::size_t n = m_solver.fluid_count();
+    m_force.resize(n);
+    for (std::size_t i = 0; i < n; ++i) m_force[i] = m_solver.mass[i] * m_solver.acceleration()[i];
+}
+
+Vec3 Engine::ground_force() const {
+    Vec3 f;
+    for (std::size_t t = 0; t < m_boundaries.size(); ++t) f -= m_solver.wall_force(static_cast<int>(t));
+    return f;
+}
+
+void Engine::remove_escaped() {
+    const std::size_t n = m_solver.fluid_count();
+    const bool planar = m_solver.settings.dimension == 2;
+    std::vector<std::uint8_t> keep(n, 1);
+    std::size_t gone = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+        const Vec3 x = m_solver.position[i];
+        const Real rho = m_solver.density[i], rho0 = m_solver.settings.materials[m_solver.material[i]].density;
+        if (!std::isfinite(x.x + x.y + x.z + rho)) continue;  // a NaN stops the run (the run loop's check), it is not removed
+        const bool out = x.x < m_domain_lo.x || x.x > m_domain_hi.x || x.z < m_domain_lo.z || x.z > m_domain_hi.z ||
+                         (!planar && (x.y < m_domain_lo.y || x.y > m_domain_hi.y));
+        const bool unphysical = rho < 0.1 * rho0 || rho > 10 * rho0;
+        if (out || unphysical) {
+            keep[i] = 0;
+            ++gone;
+            if (out)
+                ++m_removed_domain;
+            else
+                ++m_removed_density;
+        }
+    }
+    if (gone == 0) return;
+    m_solver.remove(keep);
+    auto compact = [&](auto& v) {
+        std::size_t o = 0;
+        for (std::size_t i = 0; i < n; ++i)
+            if (keep[i]) v[o++] = v[i];
+        v.resize(o);
+    };
+    compact(m_id);
+    compact(m_group);
+    compact(m_initial);
+    compact(m_radius);
+}
+
+run::ParticleView Engine::particles() const {
+    run::ParticleView v;
+    v.count = m_solver.fluid_count();
+    v.position = m_solver.position.data();
+    v.velocity = m_solver.velocity.data();
+    v.initial_position = m_initial.data();
+    v.force = m_force.data();
+    v.mass = m_solver.mass.data();
+    v.radius = m_radius.data();
+    v.id = m_id.data();
+    v.group = m_group.data();
+    return v;
+}
+
+std::vector<std::string> Engine::frame_fields(const std::vector<std::string>& asked) const {
+    std::vector<std::string> out{"pressure", "density"};
+    bool rheology = false, plastic = false;
+    for (const Material& m : m_solver.settings.materials) {
+        rheology = rheology || m.model != Model::inviscid;
+        plastic = plastic || m.model == Model::drucker_prager;
+    }
+    if (rheology) out.emplace_back("stress");
+    if (plastic) out.emplace_back("plastic_strain");
+    for (const char* f : {"material", "force", "speed"})
+        if (std::find(asked.begin(), asked.end(), f) != asked.end()) out.emplace_back(f);
+    return out;
+}
+
+run::Field Engine::field(const std::string& name) const {
+    const std::size_t n = m_solver.fluid_count();
+    run::Field f;
+    f.name = name;
+    if (name == "pressure") {
+        f.real.assign(m_solver.pressure.begin(), m_solver.pressure.begin() + static_cast<std::ptrdiff_t>(n));
+    } else if (name == "density") {
+        f.real.assign(m_solver.density.begin(), m_solver.density.begin() + static_cast<std::ptrdiff_t>(n));
+    } else if (name == "plastic_strain") {
+        f.real.assign(m_solver.plastic_strain.begin(), m_solver.plastic_strain.begin() + static_cast<std::ptrdiff_t>(n));
+    } else if (name == "stress") {  // ParaView's symmetric tensor order: xx, yy, zz, xy, yz, xz
+        f.components = 6;
+        f.real.reserve(6 * n);
+        for (std::size_t i = 0; i < n; ++i) {
+            const Sym3& s = m_solver.stress[i];
+            f.real.insert(f.real.end(), {s.xx, s.yy, s.zz, s.xy, s.yz, s.xz});
+        }
+    } else if (name == "speed") {
+        for (std::size_t i = 0; i < n; ++i) f.real.push_back(norm(m_solver.velocity[i]));
+    } else if (name == "force") {
+        f.components = 3;
+        for (std::size_t i = 0; i < n; ++i) f.real.insert(f.real.end(), {m_force[i].x, m_force[i].y, m_force[i].z});
+    } else if (name == "material") {
+        f.integral = true;
+        for (std::size_t i = 0; i < n; ++i) f.integer.push_back(m_solver.material[i]);
+    } else {
+        throw std::out_of_range("the SPH engine has no particle field \"" + name + "\"");
+    }
+    return f;
+}
+
+std::int64_t Engine::index_of(std::int64_t id) const {
+    const auto it = std::lower_bound(m_id.begin(), m_id.end(), id);  // ids stay sorted: removal keeps the order
+    return it != m_id.end() && *it == id ? static_cast<std::int64_t>(it - m_id.begin()) : -1;
+}
+
+std::vector<run::Scalar> Engine::energy() const {
+    double kinetic = 0, potential = 0;
+    for (std::size_t i = 0; i < m_solver.fluid_count(); ++i) {
+        kinetic += 0.5 * m_solver.mass[i] * norm2(m_solver.velocity[i]);
+        potential -= m_solver.mass[i] * dot(m_solver.settings.gravity, m_solver.position[i]);
+    }
+    return {{"kinetic_energy", kinetic}, {"potential_energy", potential}};
+}
+
+std::vector<double> Engine::counters() const {
+    return {static_cast<double>(m_solver.fluid_count()), static_cast<double>(m_removed_domain + m_removed_density)};
+}
+
+std::vector<run::Boundary> Engine::boundaries() const {
+    std::vector<run::Boundary> out;
+    for (std::size_t t = 0; t < m_boundaries.size(); ++t) {
+        const BoundaryInfo& info = m_boundaries[t];
+        run::Boundary b;
+        b.name = info.name;
+        b.plane_point = info.plane_point;
+        b.plane_normal = info.plane_normal;
+        if (info.terrain && m_terrain_mesh) b.mesh = &*m_terrain_mesh;
+        b.force = -1.0 * m_solver.wall_force(static_cast<int>(t));
+        out.push_back(b);
+    }
+    return out;
+}
+
+void Engine::describe(run::Json& j) const {
+    const Settings& s = m_solver.settings;
+    j["sph"] = {{"dx", s.dx},
+                {"h", s.h()},
+                {"kernel", s.cubic_spline ? "cubic_spline" : "wendland_c2"},
+                {"sound_speed", m_sound_speed},
+                {"wave_speed", m_solver.wave_speed()},
+                {"cfl", s.cfl},
+                {"boundary", s.no_slip ? "no_slip" : "free_slip"},
+                {"boundary_particles", m_solver.position.size() - m_solver.fluid_count()},
+                {"boundary_layers", m_layers},
+                {"domain_min", {m_domain_lo.x, m_domain_lo.y, m_domain_lo.z}},
+                {"domain_max", {m_domain_hi.x, m_domain_hi.y, m_domain_hi.z}},
+                {"removed_out_of_domain", m_removed_domain},
+                {"removed_nonphysical_density", m_removed_density}};
+}
+
+std::string Engine::resolved_scenario() const {
+    toml::table root = toml::parse(m_sc.source_text, m_sc.display_name);
+    toml::table* sph = root["sph"].as_table();
+    if (!sph) sph = root.insert("sph", toml::table{}).first->second.as_table();
+    sph->insert_or_assign("sound_speed", m_sound_speed);
+    sph->insert_or_assign("boundary_layers", m_layers);
+    sph->insert_or_assign("domain_min", toml::array{m_domain_lo.x, m_domain_lo.y, m_domain_lo.z});
+    sph->insert_or_assign("domain_max", toml::array{m_domain_hi.x, m_domain_hi.y, m_domain_hi.z});
+    std::ostringstream out;
+    out << "# The scenario as talus ran it, with the SPH engine's derived values filled in.\n"
+        << "# dt = " << m_solver.dt() << " s (cfl " << m_solver.settings.cfl << ", fastest wave " << m_solver.wave_speed() << " m/s).\n\n"
+        << root << "\n";
+    return out.str();
+}
+
+void Engine::save(std::ostream& out) const {
+    auto write = [&](const auto& v) {
+        const std::uint64_t n = v.size();
+        out.write(reinterpret_cast<const char*>(&n), sizeof n);
+        out.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(n * sizeof(v[0])));
+    };
+    out.write(reinterpret_cast<const char*>(&m_impulse), sizeof m_impulse);
+    out.write(reinterpret_cast<const char*>(&m_ground_force), sizeof m_ground_force);
+    out.write(reinterpret_cast<const char*>(&m_removed_domain), sizeof m_removed_domain);
+    out.write(reinterpret_cast<const char*>(&m_removed_density), sizeof m_removed_density);
+    write(m_id);
+    write(m_group);
+    write(m_initial);
+    write(m_force);
+    m_solver.save(out);
+}
+
+void Engine::load(std::istream& in) {
+    auto read = [&](auto& v, const char* what) {
+        std::uint64_t n = 0;
+        in.read(reinterpret_cast<char*>(&n), sizeof n);
+        if (!in || n > (1ULL << 40)) throw std::runtime_error(std::string("the SPH checkpoint's ") + what + " is cut short or damaged");
+        v.resize(n);
+        in.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(n * sizeof(v[0])));
+        if (!in) throw std::runtime_error(std::string("the SPH checkpoint's ") + what + " is cut short");
+    };
+    in.read(reinterpret_cast<char*>(&m_impulse), sizeof m_impulse);
+    in.read(reinterpret_cast<char*>(&m_ground_force), sizeof m_ground_force);
+    in.read(reinterpret_cast<char*>(&m_removed_domain), sizeof m_removed_domain);
+    in.read(reinterpret_cast<char*>(&m_removed_density), sizeof m_removed_density);
+    if (!in) throw std::runtime_error("the SPH checkpoint's header is cut short");
+    read(m_id, "ids");
+    read(m_group, "groups");
+    read(m_initial, "initial positions");
+    read(m_force, "forces");
+    m_solver.load(in);
+    const std::size_t n = m_solver.fluid_count();
+    if (m_id.size() != n || m_group.size() != n || m_initial.size() != n || m_force.size() != n)
+        throw std::runtime_error("the SPH checkpoint's particle arrays disagree in length");
+    m_radius.assign(n, equivalent_radius(m_solver.settings.dx, m_solver.settings.dimension));
+}
+
+}  // namespace talus::sph
