@@ -53,6 +53,7 @@ Settings settings_of(const Scenario& sc, int threads) {
         } else if (m.model == "drucker_prager") {
             mat.model = Model::drucker_prager;
             mat.dp = DruckerPrager::from(m.youngs_modulus, m.poisson_ratio, m.cohesion, m.friction_angle, m.dilatancy_angle);
+            mat.wall_friction = std::tan(m.friction_angle);
         } else if (m.model == "rheological_dp") {
             mat.model = Model::rheological_dp;
             mat.rdp = RheologicalDP{m.cohesion, std::tan(m.friction_angle), m.regularization, 0};

@@ -54,11 +54,13 @@ void Solver::add_particle(const Vec3& x, std::uint8_t mat, const Sym3& sigma) {
     ++m_fluid;
 }
 
-void Solver::add_boundary(const Vec3& x, const Vec3& normal, std::uint8_t tag) {
+void Solver::add_boundary(const Vec3& x, const Vec3& normal, std::uint8_t tag, int slip) {
     if (tag >= max_boundary_tags) throw std::logic_error("sph::Solver: too many boundaries");
+    const bool no_slip = slip < 0 ? settings.no_slip : slip == 1;
+    m_wall_no_slip.push_back(no_slip ? 1 : 0);
     boundary_tag.push_back(tag);
     m_tags = std::max(m_tags, tag + 1);
-    if (!settings.no_slip && !(norm2(normal) > 0)) throw std::logic_error("sph::Solver: a free-slip boundary particle needs its wall's normal");
+    if (!no_slip && !(norm2(normal) > 0)) throw std::logic_error("sph::Solver: a free-slip boundary particle needs its wall's normal");
     m_adding_boundary = true;
     m_wall_normal.push_back(norm2(normal) > 0 ? (1 / norm(normal)) * normal : normal);
     const Real volume = settings.dimension == 2 ? settings.dx * settings.dx : settings.dx * settings.dx * settings.dx;
@@ -75,6 +77,8 @@ void Solver::add_boundary(const Vec3& x, const Vec3& normal, std::uint8_t tag) {
 void Solver::initialize() {
     const Real h = settings.h();
     m_support = 2 * h;
+    if (settings.periodic_length > 0 && settings.periodic_length < 3 * m_support)
+        throw std::logic_error("sph::Solver: the periodic length must be at least three kernel supports");
     m_wave = 0;
     for (const Material& m : settings.materials) {
         if (m.has_eos())
@@ -146,10 +150,10 @@ void Solver::evaluate(const K& kernel) {
         backend::for_each(host, m_fluid, [&](std::size_t i) {
             std::array<Real, 9> m{};
             const Vec3 xi = position[i];
-            cells.for_each_around(cells.grid.coordinates(xi), [&](std::int32_t jj) {
+            for_each_near(cells, xi, [&](std::int32_t jj, const Vec3& image) {
                 const auto j = static_cast<std::size_t>(jj);
                 if (j == i) return;
-                const Vec3 xji = position[j] - xi;
+                const Vec3 xji = position[j] - (xi + image);
                 const Real r2 = norm2(xji);
                 if (r2 >= support2) return;
                 const Vec3 g = kernel.gradient_over_r(std::sqrt(r2)) * (-1.0 * xji);
@@ -184,10 +188,10 @@ void Solver::evaluate(const K& kernel) {
         Real sum_w = 0, sum_g = 0;
         Sym3 sum_s;
         Vec3 sum_v;
-        cells.for_each_around(cells.grid.coordinates(position[w]), [&](std::int32_t jj) {
+        for_each_near(cells, position[w], [&](std::int32_t jj, const Vec3& image) {
             const auto f = static_cast<std::size_t>(jj);
             if (f >= m_fluid) return;
-            const Vec3 d = position[w] - position[f];
+            const Vec3 d = position[w] + image - position[f];
             const Real r2 = norm2(d);
             if (r2 >= support2) return;
             const Real wk = kernel.value(std::sqrt(r2));
@@ -213,7 +217,7 @@ void Solver::evaluate(const K& kernel) {
         pressure[w] = p;
         density[w] = wall_eos.density(p);
         const Vec3 v = sum_w > 0 ? (1 / sum_w) * sum_v : Vec3{}, nw = m_wall_normal[k];
-        m_wall_velocity[k] = settings.no_slip ? -1.0 * v : v - (2 * dot(v, nw)) * nw;
+        m_wall_velocity[k] = m_wall_no_slip[k] ? -1.0 * v : v - (2 * dot(v, nw)) * nw;
     });
 
     const Real dx_kernel = kernel.value(settings.dx);
@@ -230,6 +234,10 @@ void Solver::evaluate(const K& kernel) {
         Real drho = 0;
         Vec3 acc = settings.gravity;
         Vec3 wall[max_boundary_tags];
+        Real wall_push = 0;  // the boundary's push along its normals, for the basal friction
+        Vec3 wall_normal, wall_total;
+        int wall_tag = -1;
+        const Real mu_wall = settings.materials[material[i]].wall_friction;
         Real grad_v[3][3] = {};
         const Vec3 xi = position[i], vi = m_mid_velocity[i];
         const Real rhoi = density[i], pi = pressure[i];
@@ -237,10 +245,10 @@ void Solver::evaluate(const K& kernel) {
         const std::uint8_t mi = material[i];
         const Real rho0i = settings.materials[mi].density;
         const std::array<Real, 9> l = correct ? m_correction[i] : std::array<Real, 9>{1, 0, 0, 0, 1, 0, 0, 0, 1};
-        cells.for_each_around(cells.grid.coordinates(xi), [&](std::int32_t jj) {
+        for_each_near(cells, xi, [&](std::int32_t jj, const Vec3& image) {
             const auto j = static_cast<std::size_t>(jj);
             if (j == i) return;
-            const Vec3 xij = xi - position[j];
+            const Vec3 xij = xi + image - position[j];
             const Real r2 = norm2(xij);
             if (r2 >= support2) return;
             const Real r = std::sqrt(r2);
@@ -274,7 +282,16 @@ void Solver::evaluate(const K& kernel) {
                 a += (mj * fn) * times(plus(ri, m_artificial[j]), grad);
             }
             acc += a;
-            if (boundary) wall[boundary_tag[j - m_fluid]] += a;
+            if (boundary) {
+                const std::size_t w = j - m_fluid;
+                wall[boundary_tag[w]] += a;
+                if (mu_wall > 0 && m_wall_no_slip[w]) {
+                    wall_push += dot(a, m_wall_normal[w]);
+                    wall_normal += m_wall_normal[w];
+                    wall_total += a;
+                    wall_tag = boundary_tag[w];
+                }
+            }
             if (deviatoric) {
                 const Vec3 vj = boundary ? m_wall_velocity[j - m_fluid] : m_mid_velocity[j];
                 const Vec3 dv = vj - vi;
@@ -283,6 +300,25 @@ void Solver::evaluate(const K& kernel) {
                     for (int q = 0; q < 3; ++q) grad_v[p][q] += vol * dv[p] * grad[q];
             }
         });
+        // A rough (no-slip) boundary holds a frictional material by Coulomb friction at the
+        // material's own angle: it pushes along its normals through the stress, and resists
+        // sliding with mu times that push (against the sliding velocity, at most what stops the
+        // particle in this step) in place of the stress's tangential share. The stress alone
+        // lets a sheet one or two particles thick, which rides above the boundary at about
+        // 1.6 dx where the mirrored velocity's shear is weak, slide on (docs/sph.md).
+        if (wall_tag >= 0 && norm2(wall_normal) > 0) {
+            const Vec3 n = (1 / norm(wall_normal)) * wall_normal;
+            const Vec3 tangential = wall_total - dot(wall_total, n) * n;
+            acc -= tangential;
+            wall[wall_tag] -= tangential;
+            const Vec3 vt = vi - dot(vi, n) * n;
+            const Real speed = norm(vt);
+            if (speed > 0 && wall_push > 0) {
+                const Vec3 f = (-std::min(mu_wall * wall_push, speed / m_dt) / speed) * vt;
+                acc += f;
+                wall[wall_tag] += f;
+            }
+        }
         m_drho[i] = drho;
         m_accel[i] = acc;
         for (int t = 0; t < m_tags; ++t) m_wall_force[i * static_cast<std::size_t>(m_tags) + static_cast<std::size_t>(t)] = mass[i] * wall[t];
@@ -330,6 +366,7 @@ void Solver::step() {
     m_start_stress.assign(stress.begin(), stress.begin() + static_cast<std::ptrdiff_t>(m_fluid));
     backend::for_each(host, m_fluid, [&](std::size_t i) {
         position[i] += half * velocity[i];
+        wrap(position[i]);
         m_mid_velocity[i] = velocity[i] + half * m_accel[i];
         if (planar) m_mid_velocity[i].y = 0;
         density[i] += half * m_drho[i];
@@ -351,6 +388,7 @@ void Solver::step() {
         velocity[i] += dt * m_accel[i];
         if (planar) velocity[i].y = 0;
         position[i] += half * velocity[i];
+        wrap(position[i]);
         density[i] = m_start_density[i] + dt * m_drho[i];
         update_stress(i, dt);
     });

@@ -8,6 +8,7 @@
 // boundary particles' stress and velocity are extrapolated from the material (Adami et al.
 // 2012); a symplectic (position Verlet) step. sph::Engine puts it behind the engine seam.
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <iosfwd>
 #include <vector>
@@ -28,6 +29,7 @@ struct Material {
     Real viscosity = 0;    // newtonian [Pa s]
     DruckerPrager dp;      // drucker_prager
     RheologicalDP rdp;     // rheological_dp (max_viscosity 0: the largest the step resolves)
+    Real wall_friction = 0;  // Coulomb coefficient against no-slip boundaries (the engine: tan phi for DP)
     bool has_eos() const { return model != Model::drucker_prager; }
 };
 
@@ -46,6 +48,8 @@ struct Settings {
     bool no_slip = true;          // boundary particles mirror the material's velocity (free slip: its normal part only)
     bool gradient_correction = true;  // stress divergence and velocity gradient through L_i = (sum_j V_j grad W_ij x_ji^T)^-1
     std::vector<Material> materials{Material{}};
+    Real periodic_length = 0;  // > 0: x is periodic over [periodic_origin, periodic_origin + periodic_length)
+    Real periodic_origin = 0;
     Vec3 gravity{0, 0, -9.81};
     int threads = 1;
     Real h() const { return h_over_dx * dx; }
@@ -81,8 +85,9 @@ public:
     void add_particle(const Vec3& x, std::uint8_t mat, const Sym3& sigma);
     /// A fixed dummy boundary particle (its stress follows the material's each step); `normal`,
     /// the wall's unit normal there (toward the material), is needed for free slip; `tag` says
-    /// which boundary it makes (for the force on each).
-    void add_boundary(const Vec3& x, const Vec3& normal = {}, std::uint8_t tag = 0);
+    /// which boundary it makes (for the force on each); `slip` overrides settings.no_slip for it
+    /// (1: no-slip, 0: free slip, -1: the setting).
+    void add_boundary(const Vec3& x, const Vec3& normal = {}, std::uint8_t tag = 0, int slip = -1);
 
     void initialize();
     void step();
@@ -105,6 +110,28 @@ public:
 private:
     template <class K>
     void evaluate(const K& kernel);  // boundary state and rates at the current state
+    /// f(j, image) for every particle j in the cells around x, and with a periodic x also
+    /// around x's images within a support of the ends: j is then at position[j] - image from x.
+    template <class F>
+    void for_each_near(const geometry::CellView& cells, const Vec3& x, F&& f) const {
+        cells.for_each_around(cells.grid.coordinates(x), [&](std::int32_t j) { f(j, Vec3{}); });
+        const Real length = settings.periodic_length;
+        if (length <= 0) return;
+        const Real from_start = x.x - settings.periodic_origin;
+        if (from_start < m_support) {
+            const Vec3 image{length, 0, 0};
+            cells.for_each_around(cells.grid.coordinates(x + image), [&](std::int32_t j) { f(j, image); });
+        }
+        if (length - from_start < m_support) {
+            const Vec3 image{-length, 0, 0};
+            cells.for_each_around(cells.grid.coordinates(x + image), [&](std::int32_t j) { f(j, image); });
+        }
+    }
+    void wrap(Vec3& x) const {
+        const Real length = settings.periodic_length;
+        if (length <= 0) return;
+        x.x -= length * std::floor((x.x - settings.periodic_origin) / length);
+    }
     void neighbours();
     EquationOfState eos(std::uint8_t mat) const { return {settings.materials[mat].density, settings.c0, settings.linear_eos}; }
     void update_stress(std::size_t i, Real dt);  // from the step's strain rate and spin
@@ -122,6 +149,7 @@ private:
     std::vector<Vec3> m_mid_velocity;   // the velocity the rates see: v + dt/2 a of the last rates
     std::vector<Vec3> m_wall_velocity;  // boundary particles: the velocity the velocity gradient sees
     std::vector<Vec3> m_wall_normal;
+    std::vector<std::uint8_t> m_wall_no_slip;
     std::vector<Sym3> m_strain_rate, m_start_stress, m_stress_rate, m_artificial;
     std::vector<Spin> m_spin;
     std::vector<std::array<Real, 9>> m_correction;  // row-major L_i
