@@ -89,6 +89,7 @@ TEST(SphScenario, KeysOfTheOtherEngineAreLocatedErrors) {
         {std::string(tank()).replace(tank().find("fill = { kind = \"lattice\" }"), 27, "fill = { kind = \"lattice\", radius = \"5 mm\" }"),
          "body[0].fill.radius: is a DEM key; an SPH body's particles are on the lattice at [sph] dx"},
         {std::string(tank()).replace(tank().find("dx = \"0.01 m\""), 13, "dx = \"1 cm/s\""), "sph.dx: \"1 cm/s\": unknown unit"},
+        {tank("\n[[stop]]\nratio_below = 1e-3\n"), "stop[0].ratio_below: the unbalanced force ratio is the DEM's measure of equilibrium"},
     };
     for (const Case& c : cases) {
         const std::string e = error_of(c.toml);

@@ -153,6 +153,10 @@ void stop(TableReader& r, Context& c) {
     s.time = r.quantity("time");
     if (!s.max_speed_below && !s.ratio_below && !s.time)
         c.d.error(r.where(), r.path(), "a stop rule needs max_speed_below or ratio_below (with after), or time");
+    if (s.ratio_below && c.sc.simulation.method == "sph")
+        c.d.error(r.where("ratio_below"), r.key_path("ratio_below"),
+                  "the unbalanced force ratio is the DEM's measure of equilibrium, and this scenario's method is \"sph\"; expected "
+                  "max_speed_below (with after) or time");
     r.check_unknown();
     c.sc.stops.push_back(s);
 }
