@@ -307,11 +307,11 @@ void Solver::evaluate(const K& kernel) {
         // lets a sheet one or two particles thick, which rides above the boundary at about
         // 1.6 dx where the mirrored velocity's shear is weak, slide on (docs/sph.md).
         if (wall_tag >= 0 && norm2(wall_normal) > 0) {
-            const Vec3 n = (1 / norm(wall_normal)) * wall_normal;
-            const Vec3 tangential = wall_total - dot(wall_total, n) * n;
+            const Vec3 wn = (1 / norm(wall_normal)) * wall_normal;
+            const Vec3 tangential = wall_total - dot(wall_total, wn) * wn;
             acc -= tangential;
             wall[wall_tag] -= tangential;
-            const Vec3 vt = vi - dot(vi, n) * n;
+            const Vec3 vt = vi - dot(vi, wn) * wn;
             const Real speed = norm(vt);
             if (speed > 0 && wall_push > 0) {
                 const Vec3 f = (-std::min(mu_wall * wall_push, speed / m_dt) / speed) * vt;
