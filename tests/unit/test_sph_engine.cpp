@@ -229,3 +229,19 @@ velocity = [2, 0, 0]
     EXPECT_GT(removed, 0);
     EXPECT_EQ(s["particles"].get<long long>() + removed, 100);
 }
+
+TEST(SphRun, SitesOnABoundaryAreDroppedAndCountedPerBody) {
+    const auto dir = test::temp_dir("sph_dropped");
+    // The body's box runs two spacings past the tank's right wall: those 2 x 10 sites are the
+    // wall's own first layers, and are dropped; the run goes on with the 200 inside.
+    std::string toml = tank();
+    toml.replace(toml.find("max = [0.2, 0, 0.1]"), 19, "max = [0.22, 0, 0.1]");
+    std::ofstream(dir / "tank.toml") << toml;
+    ASSERT_EQ(test::run_cli(fmt::format("run {} --out {}", (dir / "tank.toml").string(), (dir / "out").string()), dir / "log.txt"), 0)
+        << test::read_file(dir / "log.txt");
+    const Json s = test::read_json(dir / "out" / "summary.json");
+    EXPECT_EQ(s["bodies"][0]["removed"], 20);
+    EXPECT_EQ(s["bodies"][0]["particles"], 200);
+    EXPECT_EQ(s["particles"], 200);
+    EXPECT_LT(s["energy_J"]["kinetic"].get<double>(), 1e-3);
+}

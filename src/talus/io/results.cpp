@@ -19,10 +19,9 @@ void write_final_particles(const fs::path& dir, const run::Engine& engine, const
     std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return p.id[a] < p.id[b]; });
     // A continuum's state after the motion (SPH): the fields the engine has of these.
     std::vector<run::Field> extra;
-    for (const char* name : {"pressure", "density", "stress", "plastic_strain"}) {
-        const auto fields = engine.frame_fields({});
+    const auto fields = engine.frame_fields({});
+    for (const char* name : {"pressure", "density", "stress", "plastic_strain"})
         if (std::find(fields.begin(), fields.end(), name) != fields.end()) extra.push_back(engine.field(name));
-    }
     fmt::memory_buffer out;
     fmt::format_to(std::back_inserter(out), "id,x,y,z,vx,vy,vz,radius,group,x0,y0,z0,mass,fixed");
     for (const run::Field& f : extra) {

@@ -193,7 +193,7 @@ void Runner::write_summary(const std::string& stopped_by, double wall) {
                 {"volume_difference", (b.volume_from_particles - b.region_volume) / b.region_volume},
                 {"max_overlap_ratio", b.max_overlap}};
         if (b.porosity_target) bj["porosity_target"] = *b.porosity_target;
-        if (b.fill != "lattice") bj["removed"] = b.removed;
+        if (b.fill != "lattice" || b.removed > 0) bj["removed"] = b.removed;  // SPH lattices drop sites at boundaries
         if (b.fill == "deposit") {
             bj["settle_time_s"] = b.settle_time;
             bj["settled"] = b.settled;

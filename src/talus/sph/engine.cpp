@@ -15,6 +15,7 @@
 #include <stdexcept>
 #include <tuple>
 
+#include "talus/core/binary_io.hpp"
 #include "talus/core/error.hpp"
 #include "talus/geometry/cell_list.hpp"
 #include "talus/scenario/region.hpp"
@@ -313,47 +314,18 @@ void Engine::build_boundaries() {
     }
     const auto dropped = static_cast<std::size_t>(std::count(keep.begin(), keep.end(), std::uint8_t{0}));
     if (dropped > 0) {
-        // Before any boundary particle is added: only the material's arrays exist yet.
-        std::vector<Vec3> pos, vel;
-        std::vector<std::uint8_t> mat;
-        std::vector<Sym3> stress;
-        for (std::size_t i = 0; i < n; ++i)
-            if (keep[i]) {
-                pos.push_back(m_solver.position[i]);
-                vel.push_back(m_solver.velocity[i]);
-                mat.push_back(m_solver.material[i]);
-                stress.push_back(m_solver.stress[i]);
-            }
-        std::vector<std::int32_t> group;
-        std::vector<Vec3> initial;
-        for (std::size_t i = 0; i < n; ++i)
-            if (keep[i]) {
-                group.push_back(m_group[i]);
-                initial.push_back(m_initial[i]);
-            }
-        // Per body: the particles it lost.
-        std::size_t at = 0;
+        std::size_t at = 0;  // bodies' particles are consecutive, in body order
         for (auto& b : m_scene.bodies) {
-            std::size_t lost = 0;
-            for (std::size_t i = at; i < at + b.particles; ++i) lost += keep[i] ? 0 : 1;
+            const auto lost = static_cast<std::size_t>(std::count(keep.begin() + static_cast<std::ptrdiff_t>(at),
+                                                                  keep.begin() + static_cast<std::ptrdiff_t>(at + b.particles), std::uint8_t{0}));
             at += b.particles;
             b.removed = lost;
             b.particles -= lost;
             b.particle_volume = static_cast<Real>(b.particles) * (dim == 2 ? dx * dx : dx * dx * dx);
             b.volume_from_particles = b.particle_volume;
         }
-        Solver fresh(s);
-        for (std::size_t i = 0; i < pos.size(); ++i) {
-            // The fluid's pressure is in its stress (isotropic): re-adding gives the same density and mass.
-            fresh.add_particle(pos[i], mat[i], stress[i]);
-            fresh.velocity[i] = vel[i];
-        }
-        m_solver = std::move(fresh);
-        m_group = std::move(group);
-        m_initial = std::move(initial);
-        m_id.resize(pos.size());
-        for (std::size_t i = 0; i < m_id.size(); ++i) m_id[i] = static_cast<std::int64_t>(i);
-        m_radius.resize(pos.size());
+        remove_particles(keep);
+        for (std::size_t i = 0; i < m_id.size(); ++i) m_id[i] = static_cast<std::int64_t>(i);  // ids count the particles that are made
     }
     for (const Site& b : sites) m_solver.add_boundary(b.x, b.normal, b.tag);
 
@@ -400,8 +372,7 @@ Vec3 Engine::ground_force() const {
 void Engine::remove_escaped() {
     const std::size_t n = m_solver.fluid_count();
     const bool planar = m_solver.settings.dimension == 2;
-    std::vector<std::uint8_t> keep(n, 1);
-    std::size_t gone = 0;
+    std::vector<std::uint8_t> keep;  // made at the first removal: most steps remove nothing
     for (std::size_t i = 0; i < n; ++i) {
         const Vec3 x = m_solver.position[i];
         const Real rho = m_solver.density[i], rho0 = m_solver.settings.materials[m_solver.material[i]].density;
@@ -410,26 +381,24 @@ void Engine::remove_escaped() {
                          (!planar && (x.y < m_domain_lo.y || x.y > m_domain_hi.y));
         const bool unphysical = rho < 0.1 * rho0 || rho > 10 * rho0;
         if (out || unphysical) {
+            if (keep.empty()) keep.assign(n, 1);
             keep[i] = 0;
-            ++gone;
             if (out)
                 ++m_removed_domain;
             else
                 ++m_removed_density;
         }
     }
-    if (gone == 0) return;
+    if (!keep.empty()) remove_particles(keep);
+}
+
+void Engine::remove_particles(const std::vector<std::uint8_t>& keep) {
     m_solver.remove(keep);
-    auto compact = [&](auto& v) {
-        std::size_t o = 0;
-        for (std::size_t i = 0; i < n; ++i)
-            if (keep[i]) v[o++] = v[i];
-        v.resize(o);
-    };
-    compact(m_id);
-    compact(m_group);
-    compact(m_initial);
-    compact(m_radius);
+    keep_where(m_id, keep);
+    keep_where(m_group, keep);
+    keep_where(m_initial, keep);
+    keep_where(m_radius, keep);
+    keep_where(m_force, keep);
 }
 
 run::ParticleView Engine::particles() const {
@@ -557,40 +526,27 @@ std::string Engine::resolved_scenario() const {
 }
 
 void Engine::save(std::ostream& out) const {
-    auto write = [&](const auto& v) {
-        const std::uint64_t n = v.size();
-        out.write(reinterpret_cast<const char*>(&n), sizeof n);
-        out.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(n * sizeof(v[0])));
-    };
-    out.write(reinterpret_cast<const char*>(&m_impulse), sizeof m_impulse);
-    out.write(reinterpret_cast<const char*>(&m_ground_force), sizeof m_ground_force);
-    out.write(reinterpret_cast<const char*>(&m_removed_domain), sizeof m_removed_domain);
-    out.write(reinterpret_cast<const char*>(&m_removed_density), sizeof m_removed_density);
-    write(m_id);
-    write(m_group);
-    write(m_initial);
-    write(m_force);
+    write_value(out, m_impulse);
+    write_value(out, m_ground_force);
+    write_value(out, m_removed_domain);
+    write_value(out, m_removed_density);
+    write_vector(out, m_id);
+    write_vector(out, m_group);
+    write_vector(out, m_initial);
+    write_vector(out, m_force);
     m_solver.save(out);
 }
 
 void Engine::load(std::istream& in) {
-    auto read = [&](auto& v, const char* what) {
-        std::uint64_t n = 0;
-        in.read(reinterpret_cast<char*>(&n), sizeof n);
-        if (!in || n > (1ULL << 40)) throw std::runtime_error(std::string("the SPH checkpoint's ") + what + " is cut short or damaged");
-        v.resize(n);
-        in.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(n * sizeof(v[0])));
-        if (!in) throw std::runtime_error(std::string("the SPH checkpoint's ") + what + " is cut short");
-    };
-    in.read(reinterpret_cast<char*>(&m_impulse), sizeof m_impulse);
-    in.read(reinterpret_cast<char*>(&m_ground_force), sizeof m_ground_force);
-    in.read(reinterpret_cast<char*>(&m_removed_domain), sizeof m_removed_domain);
-    in.read(reinterpret_cast<char*>(&m_removed_density), sizeof m_removed_density);
-    if (!in) throw std::runtime_error("the SPH checkpoint's header is cut short");
-    read(m_id, "ids");
-    read(m_group, "groups");
-    read(m_initial, "initial positions");
-    read(m_force, "forces");
+    const std::string header = "the SPH checkpoint's header";
+    read_value(in, m_impulse, header);
+    read_value(in, m_ground_force, header);
+    read_value(in, m_removed_domain, header);
+    read_value(in, m_removed_density, header);
+    read_vector(in, m_id, "the SPH checkpoint's ids");
+    read_vector(in, m_group, "the SPH checkpoint's groups");
+    read_vector(in, m_initial, "the SPH checkpoint's initial positions");
+    read_vector(in, m_force, "the SPH checkpoint's forces");
     m_solver.load(in);
     const std::size_t n = m_solver.fluid_count();
     if (m_id.size() != n || m_group.size() != n || m_initial.size() != n || m_force.size() != n)

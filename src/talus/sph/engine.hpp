@@ -58,6 +58,7 @@ private:
     void build_bodies();
     void build_boundaries();
     void remove_escaped();  // particles out of the domain or at a non-physical density
+    void remove_particles(const std::vector<std::uint8_t>& keep);  // from the solver and the engine's arrays
     Vec3 ground_force() const;
 
     const scenario::Scenario& m_sc;

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "talus/backend/backend.hpp"
+#include "talus/core/binary_io.hpp"
 #include "talus/sph/artificial_stress.hpp"
 
 namespace talus::sph {
@@ -406,41 +407,12 @@ Vec3 Solver::wall_force(int tag) const {
 
 namespace {
 
-template <class T>
-void keep_where(std::vector<T>& v, const std::vector<std::uint8_t>& keep, std::size_t per = 1) {
-    std::size_t out = 0;
-    for (std::size_t i = 0; i < keep.size(); ++i)
-        if (keep[i]) {
-            for (std::size_t k = 0; k < per; ++k) v[out * per + k] = v[i * per + k];
-            ++out;
-        }
-    v.erase(v.begin() + static_cast<std::ptrdiff_t>(out * per), v.begin() + static_cast<std::ptrdiff_t>(keep.size() * per));
-}
-
-template <class T>
-void write_vector(std::ostream& out, const std::vector<T>& v) {
-    const std::uint64_t n = v.size();
-    out.write(reinterpret_cast<const char*>(&n), sizeof n);
-    out.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(n * sizeof(T)));
-}
-
-template <class T>
-void read_vector(std::istream& in, std::vector<T>& v, const char* what) {
-    std::uint64_t n = 0;
-    in.read(reinterpret_cast<char*>(&n), sizeof n);
-    if (!in || n > (1ULL << 40) / sizeof(T)) throw std::runtime_error(std::string("the SPH state's ") + what + " is cut short or damaged");
-    v.resize(n);
-    in.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(n * sizeof(T)));
-    if (!in) throw std::runtime_error(std::string("the SPH state's ") + what + " is cut short");
-}
-
 constexpr char state_magic[8] = {'t', 'a', 'l', 'u', 's', 'S', 'P', 'A'};
 
 }  // namespace
 
 void Solver::remove(const std::vector<std::uint8_t>& keep) {
     if (keep.size() != m_fluid) throw std::logic_error("sph::Solver::remove: one flag per material particle");
-    const std::size_t before = m_fluid;
     // The arrays of every particle hold the boundary ones after the material: those stay.
     std::vector<std::uint8_t> all(keep);
     all.resize(position.size(), 1);
@@ -460,17 +432,16 @@ void Solver::remove(const std::vector<std::uint8_t>& keep) {
     keep_where(m_stress_rate, keep);
     keep_where(m_spin, keep);
     keep_where(m_wall_force, keep, static_cast<std::size_t>(m_tags));
-    if (m_correction.size() == before) keep_where(m_correction, keep);
+    keep_where(m_correction, keep);
     m_fluid = static_cast<std::size_t>(std::count(keep.begin(), keep.end(), std::uint8_t{1}));
 }
 
 void Solver::save(std::ostream& out) const {
     out.write(state_magic, sizeof state_magic);
-    const std::uint64_t fluid = m_fluid;
-    out.write(reinterpret_cast<const char*>(&fluid), sizeof fluid);
-    out.write(reinterpret_cast<const char*>(&m_time), sizeof m_time);
-    out.write(reinterpret_cast<const char*>(&m_dt), sizeof m_dt);
-    out.write(reinterpret_cast<const char*>(&m_steps), sizeof m_steps);
+    write_value(out, static_cast<std::uint64_t>(m_fluid));
+    write_value(out, m_time);
+    write_value(out, m_dt);
+    write_value(out, m_steps);
     write_vector(out, position);
     write_vector(out, velocity);
     write_vector(out, density);
@@ -490,24 +461,25 @@ void Solver::load(std::istream& in) {
     in.read(magic, sizeof magic);
     if (!in || !std::equal(magic, magic + sizeof magic, state_magic)) throw std::runtime_error("not an SPH state (talusSPA)");
     std::uint64_t fluid = 0;
-    in.read(reinterpret_cast<char*>(&fluid), sizeof fluid);
-    in.read(reinterpret_cast<char*>(&m_time), sizeof m_time);
-    in.read(reinterpret_cast<char*>(&m_dt), sizeof m_dt);
-    in.read(reinterpret_cast<char*>(&m_steps), sizeof m_steps);
-    if (!in || !(m_dt > 0)) throw std::runtime_error("the SPH state's header is cut short or damaged");
+    const std::string header = "the SPH state's header";
+    read_value(in, fluid, header);
+    read_value(in, m_time, header);
+    read_value(in, m_dt, header);
+    read_value(in, m_steps, header);
+    if (!(m_dt > 0)) throw std::runtime_error("the SPH state's time step is not positive");
     const std::size_t boundary = position.size() - m_fluid;
-    read_vector(in, position, "positions");
-    read_vector(in, velocity, "velocities");
-    read_vector(in, density, "densities");
-    read_vector(in, mass, "masses");
-    read_vector(in, pressure, "pressures");
-    read_vector(in, stress, "stresses");
-    read_vector(in, plastic_strain, "plastic strains");
-    read_vector(in, material, "materials");
-    read_vector(in, m_drho, "density rates");
-    read_vector(in, m_accel, "accelerations");
-    read_vector(in, m_stress_rate, "stress rates");
-    read_vector(in, m_wall_force, "boundary forces");
+    read_vector(in, position, "the SPH state\'s positions");
+    read_vector(in, velocity, "the SPH state\'s velocities");
+    read_vector(in, density, "the SPH state\'s densities");
+    read_vector(in, mass, "the SPH state\'s masses");
+    read_vector(in, pressure, "the SPH state\'s pressures");
+    read_vector(in, stress, "the SPH state\'s stresses");
+    read_vector(in, plastic_strain, "the SPH state\'s plastic strains");
+    read_vector(in, material, "the SPH state\'s materials");
+    read_vector(in, m_drho, "the SPH state\'s density rates");
+    read_vector(in, m_accel, "the SPH state\'s accelerations");
+    read_vector(in, m_stress_rate, "the SPH state\'s stress rates");
+    read_vector(in, m_wall_force, "the SPH state\'s boundary forces");
     m_fluid = fluid;
     const std::size_t n = m_fluid + boundary;
     if (position.size() != n || velocity.size() != n || density.size() != n || mass.size() != n || pressure.size() != n || stress.size() != n ||

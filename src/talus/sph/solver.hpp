@@ -63,6 +63,20 @@ struct EquationOfState {
     TALUS_HD Real density(Real p) const { return linear ? LinearEquation{rho0, c0}.density(p) : TaitEquation{rho0, c0, 7}.density(p); }
 };
 
+/// Keeps the entries of v (`per` values each) whose flag in `keep` is set, in order. A vector not
+/// yet sized for keep (a rate array before initialize()) is left alone.
+template <class T>
+void keep_where(std::vector<T>& v, const std::vector<std::uint8_t>& keep, std::size_t per = 1) {
+    if (v.size() != keep.size() * per) return;
+    std::size_t out = 0;
+    for (std::size_t i = 0; i < keep.size(); ++i)
+        if (keep[i]) {
+            for (std::size_t k = 0; k < per; ++k) v[out * per + k] = v[i * per + k];
+            ++out;
+        }
+    v.resize(out * per);
+}
+
 class Solver {
 public:
     explicit Solver(const Settings& s) : settings(s) {}
@@ -101,7 +115,8 @@ public:
     Vec3 wall_force(int tag) const;
     /// Each material particle's acceleration in the last rate evaluation [m/s2].
     const std::vector<Vec3>& acceleration() const { return m_accel; }
-    /// Removes the material particles with keep[i] == 0, from every per-particle array.
+    /// Removes the material particles with keep[i] == 0, from every per-particle array (before
+    /// initialize() too, while the scene is built).
     void remove(const std::vector<std::uint8_t>& keep);
     /// Everything the next step depends on, bit for bit; load() after initialize().
     void save(std::ostream& out) const;
