@@ -246,10 +246,7 @@ RunResult Runner::run() {
         write_file_atomically(m_dir / "scenario.resolved.toml", e.resolved_scenario());
     }
     spdlog::info("{} particles, {} walls, dt = {:.4g} s ({}; critical {:.4g} s), {} thread{}", e.particles().count, e.boundaries().size(), e.dt(),
-                 m_sc.simulation.method == "sph" ? fmt::format("cfl {}", m_sc.sph.cfl)
-                 : m_scene.dt_auto              ? fmt::format("auto, safety {}", m_sc.simulation.dt_safety)
-                                                : "given",
-                 m_scene.critical_dt, e.threads(),
+                 m_scene.dt_rule, m_scene.critical_dt, e.threads(),
                  e.threads() > 1 ? "s" : "");
     if (!resuming) io::write_boundaries(m_dir, e);
     const bool staged = !m_sc.stages.empty();

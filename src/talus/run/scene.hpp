@@ -51,6 +51,7 @@ struct Scene {
     Real critical_dt = 0;                    // the engine's stability bound on the step [s]
     Vec3 gravity;                            // [m/s2]
     bool dt_auto = true;
+    std::string dt_rule;  // how the engine chose dt, for the log ("auto, safety 0.2", "given", "cfl 0.2")
 };
 
 }  // namespace talus::run

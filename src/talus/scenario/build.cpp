@@ -372,6 +372,7 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
 
     built.scene.critical_dt = solver.critical_time_step();
     built.scene.dt_auto = !sc.simulation.dt.has_value();
+    built.scene.dt_rule = built.scene.dt_auto ? fmt::format("auto, safety {}", sc.simulation.dt_safety) : "given";
     if (!(std::isfinite(built.scene.critical_dt) && built.scene.critical_dt > 0))
         throw InputError(
             sc.locate("simulation", fmt::format("the critical time step sqrt(m/k) of the stiffest contact is {:g} s; expected a finite, positive "

@@ -99,6 +99,7 @@ Engine::Engine(const Scenario& sc, int threads) : m_sc(sc), m_solver(settings_of
     m_solver.initialize();
     m_scene.critical_dt = m_solver.dt() / s.cfl;
     m_scene.dt_auto = true;
+    m_scene.dt_rule = fmt::format("cfl {}", s.cfl);
     m_scene.gravity = s.gravity;
     m_scene.intervals = scenario::output_intervals(sc, m_solver.dt());
     m_scene.monitors = scenario::monitor_targets(sc, m_scene, particles(), m_solver.dt());
