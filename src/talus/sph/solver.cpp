@@ -81,7 +81,9 @@ void Solver::initialize() {
     if (settings.periodic_length > 0 && settings.periodic_length < 3 * m_support)
         throw std::logic_error("sph::Solver: the periodic length must be at least three kernel supports");
     m_wave = 0;
+    m_plastic = false;
     for (const Material& m : settings.materials) {
+        m_plastic = m_plastic || m.model == Model::drucker_prager;
         if (m.has_eos())
             m_wave = std::max(m_wave, settings.c0);
         else
@@ -364,7 +366,8 @@ void Solver::step() {
     const bool planar = settings.dimension == 2;
     const backend::Host host{settings.threads};
     m_start_density.assign(density.begin(), density.begin() + static_cast<std::ptrdiff_t>(m_fluid));  // kept: no allocation a step
-    m_start_stress.assign(stress.begin(), stress.begin() + static_cast<std::ptrdiff_t>(m_fluid));
+    if (m_plastic)  // only Drucker-Prager integrates its stress from the step's start
+        m_start_stress.assign(stress.begin(), stress.begin() + static_cast<std::ptrdiff_t>(m_fluid));
     backend::for_each(host, m_fluid, [&](std::size_t i) {
         position[i] += half * velocity[i];
         wrap(position[i]);

@@ -155,6 +155,7 @@ private:
     bool m_adding_boundary = false;
     Real m_time = 0, m_dt = 0, m_wave = 0;
     std::int64_t m_steps = 0;
+    bool m_plastic = false;  // a drucker_prager material is present
     int m_tags = 1;
     Real m_support = 0;
     geometry::CellList m_cells;
