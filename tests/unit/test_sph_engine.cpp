@@ -8,6 +8,8 @@
 #include <sstream>
 
 #include "talus/core/error.hpp"
+#include "talus/geometry/mesh.hpp"
+#include "talus/sph/engine.hpp"
 #include "talus/run/run.hpp"
 #include "talus/scenario/scenario.hpp"
 #include "test_support.hpp"
@@ -244,4 +246,122 @@ TEST(SphRun, SitesOnABoundaryAreDroppedAndCountedPerBody) {
     EXPECT_EQ(s["bodies"][0]["particles"], 200);
     EXPECT_EQ(s["particles"], 200);
     EXPECT_LT(s["energy_J"]["kinetic"].get<double>(), 1e-3);
+}
+
+namespace {
+
+// Two triangles of the quad a b c d (counter-clockwise seen from the side its normal points to).
+void quad(geometry::TriangleMesh& m, const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) {
+    const int k = static_cast<int>(m.vertices.size());
+    for (const Vec3& v : {a, b, c, d}) m.vertices.push_back(v);
+    m.triangles.push_back({k, k + 1, k + 2});
+    m.triangles.push_back({k, k + 2, k + 3});
+}
+
+// The faces of the box [lo, hi], their normals outward (inward = false) or into it.
+geometry::TriangleMesh box_mesh(const Vec3& lo, const Vec3& hi, bool inward, bool top = true) {
+    geometry::TriangleMesh m;
+    const Vec3 p[8] = {{lo.x, lo.y, lo.z}, {hi.x, lo.y, lo.z}, {hi.x, hi.y, lo.z}, {lo.x, hi.y, lo.z},
+                       {lo.x, lo.y, hi.z}, {hi.x, lo.y, hi.z}, {hi.x, hi.y, hi.z}, {lo.x, hi.y, hi.z}};
+    // Outward-facing quads; reversed for inward.
+    const int faces[6][4] = {{0, 3, 2, 1}, {4, 5, 6, 7}, {0, 1, 5, 4}, {2, 3, 7, 6}, {1, 2, 6, 5}, {3, 0, 4, 7}};
+    for (int f = 0; f < 6; ++f) {
+        if (!top && f == 1) continue;
+        const auto& q = faces[f];
+        if (inward)
+            quad(m, p[q[3]], p[q[2]], p[q[1]], p[q[0]]);
+        else
+            quad(m, p[q[0]], p[q[1]], p[q[2]], p[q[3]]);
+    }
+    return m;
+}
+
+}  // namespace
+
+TEST(SphRun, MeshWallsAreTheSitesBehindTheirFaces) {
+    const auto dir = test::temp_dir("sph_mesh_sites");
+    // A closed cube, normals outward: its particles fill it to three spacings (936 of the 1000
+    // sites of a 10 cm cube at 1 cm; the 4 x 4 x 4 core is deeper than that).
+    geometry::write_stl(dir / "cube.stl", box_mesh({0.3, 0.3, 0}, {0.4, 0.4, 0.1}, false));
+    std::string toml = R"([simulation]
+method = "sph"
+duration = "0.01 s"
+[sph]
+dx = "0.01 m"
+[output]
+every = "0.01 s"
+[[material]]
+name = "water"
+density = "1000 kg/m3"
+model = "newtonian"
+[[wall]]
+kind = "mesh"
+file = "cube.stl"
+[[body]]
+material = "water"
+region = { kind = "box", min = [0, 0, 0], max = [0.1, 0.1, 0.1] }
+fill = { kind = "lattice" }
+)";
+    std::ofstream(dir / "cube.toml") << toml;
+    const auto sc = scenario::parse_scenario_file(dir / "cube.toml");
+    auto engine = run::build_engine(sc, 1);
+    const auto& solver = dynamic_cast<const sph::Engine&>(*engine).solver();
+    ASSERT_EQ(solver.fluid_count(), 1000u);
+    ASSERT_EQ(solver.position.size(), 2000u - 64u);
+    for (std::size_t i = solver.fluid_count(); i < solver.position.size(); ++i) {
+        const Vec3 x = solver.position[i];
+        EXPECT_TRUE(x.x > 0.3 && x.x < 0.4 && x.y > 0.3 && x.y < 0.4 && x.z > 0 && x.z < 0.1) << x.x << " " << x.y << " " << x.z;
+    }
+}
+
+TEST(SphRun, WaterInAnOpenMeshTankRestsOnItsFloor) {
+    const auto dir = test::temp_dir("sph_mesh_tank");
+    // tank()'s water in an STL tank without a lid (normals inward), in 2D; the floor carries the
+    // weight as the box wall's does (same tolerance).
+    geometry::write_stl(dir / "tank.stl", box_mesh({0, -1, 0}, {0.2, 1, 0.3}, true, false));
+    std::string toml = tank();
+    toml.replace(toml.find("kind = \"box\""), 12, "kind = \"mesh\"\nfile = \"tank.stl\"");
+    std::ofstream(dir / "tank.toml") << toml;
+    ASSERT_EQ(test::run_cli(fmt::format("run {} --out {}", (dir / "tank.toml").string(), (dir / "out").string()), dir / "log.txt"), 0)
+        << test::read_file(dir / "log.txt");
+    const double weight = 200 * 0.1 * 9.81;
+    const auto rows = csv(dir / "out" / "forces.csv");
+    ASSERT_GE(rows.size(), 6u);
+    for (std::size_t r = 1; r < rows.size(); ++r) EXPECT_NEAR(rows[r][3], -weight, 0.01 * weight) << "row " << r;
+    const Json s = test::read_json(dir / "out" / "summary.json");
+    EXPECT_EQ(s["particles"], 200);
+    EXPECT_LT(s["energy_J"]["kinetic"].get<double>(), 1e-4);
+    // Three layers under the floor (20 columns) and beside each wall (30 rows, to its top at
+    // 0.3 m), none over the open top; the two bottom corners round at radius 3 dx (8 sites in
+    // each quarter-disk), and so do the walls' open top edges, on their outer side.
+    EXPECT_EQ(s["sph"]["boundary_particles"].get<int>(), 3 * 20 + 2 * 3 * 30 + 2 * 8 + 2 * 8);
+    EXPECT_EQ(test::read_file(dir / "out" / "walls.vtp").find("NumberOfPolys=\"0\""), std::string::npos);  // the mesh is drawn
+}
+
+TEST(SphRun, DynamicBoundaryParticlesHoldAColumnAndRefuseDruckerPrager) {
+    const auto dir = test::temp_dir("sph_dbc");
+    std::string toml = tank();
+    toml.replace(toml.find("dx = \"0.01 m\""), 13, "dx = \"0.01 m\"\nboundary_model = \"dynamic\"\nboundary_layers = 1\ngradient_correction = false");
+    std::ofstream(dir / "tank.toml") << toml;
+    ASSERT_EQ(test::run_cli(fmt::format("run {} --out {}", (dir / "tank.toml").string(), (dir / "out").string()), dir / "log.txt"), 0)
+        << test::read_file(dir / "log.txt");
+    // One layer of DBC particles keeps the water in (none lost) and carries its weight; the
+    // dynamic wall pushes by compression, so the force oscillates about the weight (5 %).
+    const Json s = test::read_json(dir / "out" / "summary.json");
+    EXPECT_EQ(s["particles"], 200);
+    EXPECT_EQ(s["sph"]["boundary_model"], "dynamic");
+    EXPECT_EQ(s["sph"]["gradient_correction"], false);
+    const double weight = 200 * 0.1 * 9.81;
+    const auto rows = csv(dir / "out" / "forces.csv");
+    ASSERT_GE(rows.size(), 6u);
+    EXPECT_NEAR(rows.back()[3], -weight, 0.05 * weight);
+    std::string soil = tank("", "model = \"drucker_prager\"\nfriction_angle = \"30 deg\"\nyoungs_modulus = \"1 MPa\"");
+    soil.replace(soil.find("dx = \"0.01 m\""), 13, "dx = \"0.01 m\"\nboundary_model = \"dynamic\"");
+    std::ofstream(dir / "soil.toml") << soil;
+    try {
+        run::build_engine(scenario::parse_scenario_file(dir / "soil.toml"), 1);
+        ADD_FAILURE() << "a DP material on dynamic boundaries was accepted";
+    } catch (const InputError& e) {
+        EXPECT_NE(std::string(e.what()).find("sph.boundary_model: dynamic boundary particles carry a pressure only"), std::string::npos) << e.what();
+    }
 }

@@ -171,6 +171,12 @@ std::vector<KeyTable> declare() {
                       "Gray et al.'s (2001) epsilon against the tensile instability, drucker_prager materials only; 0: none"),
              pick("boundary", {"no_slip", "free_slip"}, "\"no_slip\"",
                   "boundary particles mirror the material's velocity (`no_slip`, the seed's) or only its normal part (`free_slip`)"),
+             pick("boundary_model", {"extrapolated", "dynamic"}, "\"extrapolated\"",
+                  "the boundary particles' pressure and stress: extrapolated from the material each step (Adami et al. 2012), or "
+                  "`dynamic`, their density by continuity and pressure by the equation of state (Crespo et al. 2007; DualSPHysics' DBC; "
+                  "fluids only)"),
+             flag("gradient_correction", "true",
+                  "correct the kernel gradient so that it is exact for linear fields (Bonet and Lok 1999); `false` as DualSPHysics"),
              pick("equation_of_state", {"tait", "linear"}, "\"tait\"",
                   "the fluids' pressure: Tait's (gamma = 7) or linear, p = c^2 (rho - rho0); drucker_prager has its own stress"),
              integer("boundary_layers", {1.0, 20.0, false, "a layer count >= 1"}, std::nullopt,

@@ -376,8 +376,6 @@ void wall(TableReader& r, std::size_t i, Context& c) {
     c.check_material(r);
     w.group = r.string("group").value_or(w.name);
     w.until = r.quantity("until").value_or(never);
-    if (sph && w.kind == "mesh")
-        c.d.error(r.where("kind"), r.key_path("kind"), "\"mesh\" walls are not available to the SPH engine yet; expected \"plane\" or \"box\" (or a [terrain])");
     if (sph && r.has("until"))
         c.d.error(r.where("until"), r.key_path("until"), "SPH walls stay for the whole run in this build; expected no `until` with method = \"sph\"");
     // Which keys are required depends on the kind: those are read with required = true.

@@ -47,6 +47,8 @@ void sph(TableReader& r, SphSpec& s) {
     s.artificial_stress = r.number("artificial_stress");
     s.no_slip = r.text("boundary") != "free_slip";
     s.linear_eos = r.text("equation_of_state") == "linear";
+    s.dynamic_boundary = r.text("boundary_model") == "dynamic";
+    s.gradient_correction = r.boolean("gradient_correction").value_or(true);
     s.boundary_layers = static_cast<int>(r.integer("boundary_layers").value_or(0));
     s.domain_min = r.vec3("domain_min");
     s.domain_max = r.vec3("domain_max");

@@ -43,6 +43,8 @@ struct SphSpec {
     Real artificial_stress = 0.3;       // Gray et al.'s epsilon (drucker_prager)
     bool no_slip = true;                // boundary = "no_slip" | "free_slip"
     bool linear_eos = false;            // equation_of_state = "linear" | "tait"
+    bool dynamic_boundary = false;      // boundary_model = "dynamic" (DBC) | "extrapolated"
+    bool gradient_correction = true;
     int boundary_layers = 0;            // 0: enough for the kernel's support
     std::optional<Vec3> domain_min, domain_max;  // particles leaving it are removed; default: the scene's box, widened
 };

@@ -7,6 +7,8 @@
 #include <algorithm>
 #include <cmath>
 #include <istream>
+#include <limits>
+#include <memory>
 #include <map>
 #include <numbers>
 #include <ostream>
@@ -18,6 +20,8 @@
 #include "talus/core/binary_io.hpp"
 #include "talus/core/error.hpp"
 #include "talus/geometry/cell_list.hpp"
+#include "talus/geometry/mesh.hpp"
+#include "talus/geometry/triangle.hpp"
 #include "talus/scenario/region.hpp"
 #include "talus/scenario/scene_checks.hpp"
 #include "talus/terrain/heightfield.hpp"
@@ -42,6 +46,8 @@ Settings settings_of(const Scenario& sc, int threads) {
     s.artificial_stress = k.artificial_stress;
     s.cfl = k.cfl;
     s.no_slip = k.no_slip;
+    s.dynamic_boundary = k.dynamic_boundary;
+    s.gradient_correction = k.gradient_correction;
     s.gravity = sc.simulation.gravity;
     s.threads = threads;
     s.materials.clear();
@@ -77,6 +83,58 @@ Real equivalent_radius(Real dx, int dimension) {
     return dimension == 2 ? dx / std::sqrt(std::numbers::pi) : dx * std::cbrt(3 / (4 * std::numbers::pi));
 }
 
+// The lattice sites behind a triangle mesh, up to `depth` from it: behind is the side its
+// faces' normals (counter-clockwise winding, as STL's right-hand rule) point away from, so that
+// the normals point to the material. A site's nearest triangle decides; where several are
+// nearest (an edge or a corner), the one the site lies most squarely in front of or behind. The
+// site's normal points from it to its nearest point on the mesh.
+void mesh_sites(const geometry::TriangleMesh& mesh, std::uint8_t tag, int dim, Real dx, Real depth, std::vector<Site>& sites) {
+    struct Nearest {
+        Real distance2 = std::numeric_limits<Real>::max();
+        Real side = 0;  // (x - q) . n over |x - q| of the deciding triangle: < 0 behind
+        Vec3 toward;    // from the site to its nearest point
+    };
+    std::map<std::tuple<long long, long long, long long>, Nearest> nearest;
+    auto index = [&](Real v) { return static_cast<long long>(std::floor(v / dx)); };  // lattice site (i + 1/2) dx
+    for (const auto& t : mesh.triangles) {
+        const Vec3 a = mesh.vertices[static_cast<std::size_t>(t[0])], b = mesh.vertices[static_cast<std::size_t>(t[1])],
+                   c = mesh.vertices[static_cast<std::size_t>(t[2])];
+        const Vec3 normal = cross(b - a, c - a);
+        if (!(norm2(normal) > 0)) continue;  // a degenerate face hides nothing
+        const Vec3 n = (1 / norm(normal)) * normal;
+        Vec3 lo = a, hi = a;
+        for (const Vec3& v : {b, c})
+            for (int k = 0; k < 3; ++k) {
+                lo[k] = std::min(lo[k], v[k]);
+                hi[k] = std::max(hi[k], v[k]);
+            }
+        const long long j0 = dim == 2 ? 0 : index(lo.y - depth), j1 = dim == 2 ? 0 : index(hi.y + depth);
+        if (dim == 2 && (lo.y > depth || hi.y < -depth)) continue;  // the plane y = 0 misses it
+        for (long long k = index(lo.z - depth); k <= index(hi.z + depth); ++k)
+            for (long long j = j0; j <= j1; ++j)
+                for (long long i = index(lo.x - depth); i <= index(hi.x + depth); ++i) {
+                    const Vec3 x{(static_cast<Real>(i) + 0.5) * dx, dim == 2 ? 0 : (static_cast<Real>(j) + 0.5) * dx, (static_cast<Real>(k) + 0.5) * dx};
+                    const Vec3 q = geometry::closest_point_on_triangle(x, a, b, c).point;
+                    const Real d2 = norm2(x - q);
+                    if (d2 > depth * depth) continue;
+                    const Real side = d2 > 0 ? dot(x - q, n) / std::sqrt(d2) : -1;
+                    Nearest& e = nearest[{i, j, k}];
+                    const Real tie = 1e-9 * dx * dx;
+                    if (d2 < e.distance2 - tie || (d2 <= e.distance2 + tie && std::fabs(side) > std::fabs(e.side))) {
+                        e.distance2 = std::min(e.distance2, d2);
+                        e.side = side;
+                        e.toward = d2 > 0 ? q - x : n;
+                    }
+                }
+    }
+    for (const auto& [key, e] : nearest)
+        if (e.side < 0) {
+            const auto& [i, j, k] = key;
+            const Vec3 x{(static_cast<Real>(i) + 0.5) * dx, dim == 2 ? 0 : (static_cast<Real>(j) + 0.5) * dx, (static_cast<Real>(k) + 0.5) * dx};
+            sites.push_back({x, normalized(e.toward), tag});
+        }
+}
+
 }  // namespace
 
 Engine::Engine(const Scenario& sc, int threads) : m_sc(sc), m_solver(settings_of(sc, threads)) {
@@ -92,6 +150,12 @@ Engine::Engine(const Scenario& sc, int threads) : m_sc(sc), m_solver(settings_of
         if (sc.walls[k].kind == "plane" && !sc.sph.domain_min)
             throw InputError(sc.locate(fmt::format("wall[{}].kind", k),
                                        "a plane wall is infinite, and SPH makes it of particles: expected [sph] domain_min and domain_max, the box it fills"));
+    if (s.dynamic_boundary)
+        for (const auto& m : sc.materials)
+            if (m.model == "drucker_prager")
+                throw InputError(sc.locate("sph.boundary_model", fmt::format("dynamic boundary particles carry a pressure only, and material \"{}\" is "
+                                                                             "drucker_prager: expected boundary_model = \"extrapolated\"",
+                                                                             m.name)));
     if (sc.materials.size() > 255) throw InputError(sc.locate("material", "more than 255 materials; the SPH engine indexes them in a byte"));
     m_layers = sc.sph.boundary_layers > 0 ? sc.sph.boundary_layers : static_cast<int>(std::ceil(2 * s.h() / s.dx - 1e-9));
     build_bodies();
@@ -227,6 +291,13 @@ void Engine::build_boundaries() {
         const auto tag = static_cast<std::uint8_t>(m_boundaries.size());
         BoundaryInfo info;
         info.name = w.name;
+        if (w.kind == "mesh") {
+            auto mesh = std::make_shared<geometry::TriangleMesh>(geometry::read_stl(w.file));
+            mesh_sites(*mesh, tag, dim, dx, depth, sites);
+            info.mesh = std::move(mesh);
+            m_boundaries.push_back(info);
+            continue;
+        }
         Vec3 lo, hi;
         if (w.kind == "box") {
             lo = w.min - Vec3{depth, depth, depth};
@@ -320,6 +391,10 @@ void Engine::build_boundaries() {
             const auto lost = static_cast<std::size_t>(std::count(keep.begin() + static_cast<std::ptrdiff_t>(at),
                                                                   keep.begin() + static_cast<std::ptrdiff_t>(at + b.particles), std::uint8_t{0}));
             at += b.particles;
+            if (lost > b.particles / 10)
+                spdlog::warn("body \"{}\": {} of its {} lattice sites lie on boundary particles and are dropped; is a mesh wall's winding "
+                             "inverted (its faces' normals must point to the material)?",
+                             b.name, lost, b.particles);
             b.removed = lost;
             b.particles -= lost;
             b.particle_volume = static_cast<Real>(b.particles) * (dim == 2 ? dx * dx : dx * dx * dx);
@@ -488,6 +563,7 @@ std::vector<run::Boundary> Engine::boundaries() const {
         b.plane_point = info.plane_point;
         b.plane_normal = info.plane_normal;
         if (info.terrain && m_terrain_mesh) b.mesh = &*m_terrain_mesh;
+        if (info.mesh) b.mesh = info.mesh.get();
         b.force = -1.0 * m_solver.wall_force(static_cast<int>(t));
         out.push_back(b);
     }
@@ -503,6 +579,8 @@ void Engine::describe(run::Json& j) const {
                 {"wave_speed", m_solver.wave_speed()},
                 {"cfl", s.cfl},
                 {"boundary", s.no_slip ? "no_slip" : "free_slip"},
+                {"boundary_model", s.dynamic_boundary ? "dynamic" : "extrapolated"},
+                {"gradient_correction", s.gradient_correction},
                 {"boundary_particles", m_solver.position.size() - m_solver.fluid_count()},
                 {"boundary_layers", m_layers},
                 {"domain_min", {m_domain_lo.x, m_domain_lo.y, m_domain_lo.z}},

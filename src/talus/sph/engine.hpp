@@ -3,6 +3,7 @@
 // into an sph::Solver (bodies on the lattice at [sph] dx, geostatic; walls and the terrain as
 // layers of boundary particles) answering the run loop's and the observers' questions.
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -54,6 +55,7 @@ private:
         std::string name;
         std::optional<Vec3> plane_point, plane_normal;
         bool terrain = false;
+        std::shared_ptr<const geometry::TriangleMesh> mesh;  // a mesh wall's (walls.vtp)
     };
     void build_bodies();
     void build_boundaries();

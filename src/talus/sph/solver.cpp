@@ -106,6 +106,7 @@ void Solver::initialize() {
     m_mid_velocity.assign(velocity.begin(), velocity.begin() + static_cast<std::ptrdiff_t>(m_fluid));
     m_wall_force.assign(m_fluid * static_cast<std::size_t>(m_tags), Vec3{});
     m_wall_velocity.assign(n - m_fluid, Vec3{});
+    m_boundary_active.assign(n - m_fluid, 0);
     m_strain_rate.assign(m_fluid, Sym3{});
     m_stress_rate.assign(m_fluid, Sym3{});
     m_spin.assign(m_fluid, Spin{});
@@ -127,6 +128,19 @@ void Solver::neighbours() {
     m_cells.set_grid(geometry::grid_for_points(lo, hi, m_support, position.size(), settings.dimension));
     const geometry::CellGrid grid = m_cells.grid();
     m_cells.file(backend::Host{settings.threads}, position.size(), [&](std::size_t i) { return grid.index_of(position[i]); });
+    m_fluid_cell.assign(grid.cell_count(), 0);
+    for (std::size_t i = 0; i < m_fluid; ++i) m_fluid_cell[grid.index_of(position[i])] = 1;
+}
+
+bool Solver::near_material(const Vec3& x) const {
+    if (settings.periodic_length > 0) return true;  // the images' cells are elsewhere
+    const geometry::CellGrid& grid = m_cells.grid();
+    const std::array<int, 3> c = grid.coordinates(x);
+    for (int k = std::max(0, c[2] - 1); k <= std::min(grid.cells_along(2) - 1, c[2] + 1); ++k)
+        for (int j = std::max(0, c[1] - 1); j <= std::min(grid.cells_along(1) - 1, c[1] + 1); ++j)
+            for (int i = std::max(0, c[0] - 1); i <= std::min(grid.cells_along(0) - 1, c[0] + 1); ++i)
+                if (m_fluid_cell[grid.index(i, j, k)]) return true;
+    return false;
 }
 
 template <class K>
@@ -185,9 +199,36 @@ void Solver::evaluate(const K& kernel) {
     // (zero stress). Their density is the one that pressure needs. The velocity the velocity
     // gradient sees there: the material's kernel average, mirrored (no-slip) or with its normal
     // part mirrored (free slip: no shear across the wall, no flow into it).
+    // With dynamic boundary particles, their density rate instead (continuity, the wall at rest).
+    // A boundary particle with no material in the cells around it has nothing to extrapolate.
     const EquationOfState wall_eos{settings.rho0, m_wave, settings.linear_eos};
     backend::for_each(host, n - m_fluid, [&](std::size_t k) {
         const std::size_t w = m_fluid + k;
+        m_boundary_active[k] = near_material(position[w]) ? 1 : 0;
+        if (!m_boundary_active[k]) {
+            m_drho[w] = 0;
+            m_wall_velocity[k] = Vec3{};
+            if (!settings.dynamic_boundary) {
+                stress[w] = Sym3{};
+                pressure[w] = 0;
+                density[w] = settings.rho0;
+            }
+            return;
+        }
+        if (settings.dynamic_boundary) {
+            Real drho = 0;
+            for_each_near(cells, position[w], [&](std::int32_t jj, const Vec3& image) {
+                const auto f = static_cast<std::size_t>(jj);
+                if (f >= m_fluid) return;
+                const Vec3 d = position[w] + image - position[f];
+                const Real r2 = norm2(d);
+                if (r2 >= support2) return;
+                drho -= mass[f] * dot(m_mid_velocity[f], kernel.gradient_over_r(std::sqrt(r2)) * d);
+            });
+            m_drho[w] = drho;
+            m_wall_velocity[k] = Vec3{};
+            return;
+        }
         Real sum_w = 0, sum_g = 0;
         Sym3 sum_s;
         Vec3 sum_v;
@@ -226,6 +267,10 @@ void Solver::evaluate(const K& kernel) {
     const Real dx_kernel = kernel.value(settings.dx);
     if (artificial)
         backend::for_each(host, n, [&](std::size_t i) {
+            if (i >= m_fluid && !m_boundary_active[i - m_fluid]) {  // no stress there
+                m_artificial[i] = Sym3{};
+                return;
+            }
             const bool dp = i >= m_fluid || settings.materials[material[i]].model == Model::drucker_prager;
             m_artificial[i] = dp ? scaled(artificial_stress(stress[i], settings.artificial_stress, planar), 1 / (density[i] * density[i])) : Sym3{};
         });
@@ -365,7 +410,10 @@ void Solver::step() {
     const Real dt = m_dt, half = 0.5 * dt;
     const bool planar = settings.dimension == 2;
     const backend::Host host{settings.threads};
-    m_start_density.assign(density.begin(), density.begin() + static_cast<std::ptrdiff_t>(m_fluid));  // kept: no allocation a step
+    const bool dbc = settings.dynamic_boundary;
+    const std::size_t evolving = dbc ? position.size() : m_fluid;  // particles whose density follows continuity
+    m_start_density.assign(density.begin(), density.begin() + static_cast<std::ptrdiff_t>(evolving));  // kept: no allocation a step
+    if (dbc) boundary_density(half);
     if (m_plastic)  // only Drucker-Prager integrates its stress from the step's start
         m_start_stress.assign(stress.begin(), stress.begin() + static_cast<std::ptrdiff_t>(m_fluid));
     backend::for_each(host, m_fluid, [&](std::size_t i) {
@@ -396,8 +444,21 @@ void Solver::step() {
         density[i] = m_start_density[i] + dt * m_drho[i];
         update_stress(i, dt);
     });
+    if (dbc) boundary_density(dt);
     m_time += dt;
     ++m_steps;
+}
+
+void Solver::boundary_density(Real dt) {
+    // DBC: density by continuity from the step's start, never below the reference (a wall that
+    // the material leaves does not pull it back, as DualSPHysics'), pressure from it.
+    const EquationOfState wall_eos{settings.rho0, m_wave, settings.linear_eos};
+    backend::for_each(backend::Host{settings.threads}, position.size() - m_fluid, [&](std::size_t k) {
+        const std::size_t w = m_fluid + k;
+        density[w] = std::max(settings.rho0, m_start_density[w] + dt * m_drho[w]);
+        pressure[w] = wall_eos.pressure(density[w]);
+        stress[w] = isotropic(-pressure[w]);
+    });
 }
 
 Vec3 Solver::wall_force(int tag) const {

@@ -47,6 +47,10 @@ struct Settings {
     Real cfl = 0.2;               // dt = cfl h / c, c the fastest wave of any material
     bool no_slip = true;          // boundary particles mirror the material's velocity (free slip: its normal part only)
     bool gradient_correction = true;  // stress divergence and velocity gradient through L_i = (sum_j V_j grad W_ij x_ji^T)^-1
+    // Dynamic boundary particles (Crespo et al. 2007, DualSPHysics' DBC): their density follows
+    // continuity and their pressure the equation of state, instead of the extrapolation from the
+    // material (Adami et al. 2012). For fluids; a wall in DBC carries no shear stress.
+    bool dynamic_boundary = false;
     std::vector<Material> materials{Material{}};
     Real periodic_length = 0;  // > 0: x is periodic over [periodic_origin, periodic_origin + periodic_length)
     Real periodic_origin = 0;
@@ -148,8 +152,10 @@ private:
         x.x -= length * std::floor((x.x - settings.periodic_origin) / length);
     }
     void neighbours();
+    bool near_material(const Vec3& x) const;  // material particles in the cells around x (a support or closer: maybe)
     EquationOfState eos(std::uint8_t mat) const { return {settings.materials[mat].density, settings.c0, settings.linear_eos}; }
-    void update_stress(std::size_t i, Real dt);  // from the step's strain rate and spin
+    void update_stress(std::size_t i, Real dt);
+    void boundary_density(Real dt);  // DBC: from the step's start by the last density rates  // from the step's strain rate and spin
 
     std::size_t m_fluid = 0;
     bool m_adding_boundary = false;
@@ -159,7 +165,9 @@ private:
     int m_tags = 1;
     Real m_support = 0;
     geometry::CellList m_cells;
-    std::vector<Real> m_drho, m_start_density;
+    std::vector<Real> m_drho, m_start_density;  // density rates of every particle; the step's start (material, and boundary with DBC)
+    std::vector<std::uint8_t> m_boundary_active;  // per boundary particle: material in the cells around it this step
+    std::vector<std::uint8_t> m_fluid_cell;    // per cell: material particles in it (boundary particles far from any are skipped)
     std::vector<Vec3> m_accel;
     std::vector<Vec3> m_wall_force;  // per material particle and boundary tag
     std::vector<Vec3> m_mid_velocity;   // the velocity the rates see: v + dt/2 a of the last rates
