@@ -41,12 +41,15 @@ def slide_scenario(mu):
 
 
 def frame_positions(path):
-    """Particle positions of a talus frame (VTK PolyData, base64 binary with a UInt32 header)."""
-    for arr in ET.parse(path).iter("DataArray"):
+    """Particle positions of a talus frame (VTK PolyData, base64 binary with a byte-count
+    header of the file's header_type: UInt64 since 2026-12-18, UInt32 before)."""
+    root = ET.parse(path).getroot()
+    head, kind = (8, "<u8") if root.get("header_type") == "UInt64" else (4, "<u4")
+    for arr in root.iter("DataArray"):
         if arr.get("Name") == "position":
             raw = base64.b64decode(arr.text.strip())
-            n = int(np.frombuffer(raw[:4], dtype="<u4")[0])
-            return np.frombuffer(raw[4:4 + n], dtype="<f8").reshape(-1, 3)
+            n = int(np.frombuffer(raw[:head], dtype=kind)[0])
+            return np.frombuffer(raw[head:head + n], dtype="<f8").reshape(-1, 3)
     raise ValueError(f"{path}: no positions")
 
 

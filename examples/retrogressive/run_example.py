@@ -45,15 +45,17 @@ def talus():
 
 
 def read_vtp_arrays(path):
-    """The binary (base64, UInt32 header) DataArrays of a talus frame, by name."""
+    """The binary (base64) DataArrays of a talus frame, by name; each starts with its byte
+    count, a UInt64 since 2026-12-18 (the file's header_type), a UInt32 before."""
     text = pathlib.Path(path).read_text()
+    head = 8 if 'header_type="UInt64"' in text[:300] else 4
     out = {}
     for m in re.finditer(r'<DataArray type="(\w+)" Name="([^"]+)" NumberOfComponents="(\d+)" format="binary">\s*(\S+)\s*</DataArray>', text):
         kind, name, comps, payload = m.group(1), m.group(2), int(m.group(3)), base64.b64decode(m.group(4))
-        n = struct.unpack("<I", payload[:4])[0]
+        n = struct.unpack("<Q" if head == 8 else "<I", payload[:head])[0]
         dtype = {"Float64": "<f8", "Int64": "<i8", "Int32": "<i4", "UInt8": "u1", "Float32": "<f4"}.get(kind)
         if dtype:
-            out[name] = np.frombuffer(payload[4:4 + n], dtype=dtype).reshape(-1, comps) if comps > 1 else np.frombuffer(payload[4:4 + n], dtype=dtype)
+            out[name] = np.frombuffer(payload[head:head + n], dtype=dtype).reshape(-1, comps) if comps > 1 else np.frombuffer(payload[head:head + n], dtype=dtype)
     return out
 
 
