@@ -116,7 +116,8 @@ public:
 
     /// Files items 0..n-1, item i in cell cell_of(i) (a cell index), by a stable sort on the
     /// cells (backend::sort_by_key): within a cell in increasing i. sorted_cells() are then the
-    /// items' cells in their new order.
+    /// items' cells in their new order. cell_of(i) == grid().cell_count() leaves item i out of
+    /// every cell (it sorts after the last one, and start[cells] counts only those filed).
     template <class Policy, class CellOf>
     void file(const Policy& exec, std::size_t n, CellOf&& cell_of) {
         const std::size_t cells = m_grid.cell_count();
@@ -126,7 +127,7 @@ public:
             m_sorted_cell[i] = static_cast<std::int32_t>(cell_of(i));
             m_items[i] = static_cast<std::int32_t>(i);
         });
-        backend::sort_by_key(exec, m_sorted_cell.data(), m_items.data(), n, static_cast<std::int32_t>(cells));
+        backend::sort_by_key(exec, m_sorted_cell.data(), m_items.data(), n, static_cast<std::int32_t>(cells + 1));
         m_start.resize(cells + 1);
         backend::for_each(exec, n + 1, CellStarts{m_sorted_cell.data(), n, cells, m_start.data()});
     }

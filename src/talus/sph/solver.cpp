@@ -119,26 +119,43 @@ void Solver::initialize() {
 }
 
 void Solver::neighbours() {
+    // The cells cover the material and a support around it: a boundary particle beyond that
+    // cannot be a neighbour of anything and is left out of the cells (a terrain's boundary is
+    // mostly such particles, and a grid over all of it would be mostly empty cells). With a
+    // periodic x the images need the whole scene.
+    const bool all = m_fluid == 0 || settings.periodic_length > 0;
+    const std::size_t boxed = all ? position.size() : m_fluid;
     Vec3 lo{std::numeric_limits<Real>::max(), std::numeric_limits<Real>::max(), std::numeric_limits<Real>::max()}, hi = -1.0 * lo;
-    for (const Vec3& x : position)
+    for (std::size_t i = 0; i < boxed; ++i)
         for (int a = 0; a < 3; ++a) {
-            lo[a] = std::min(lo[a], x[a]);
-            hi[a] = std::max(hi[a], x[a]);
+            lo[a] = std::min(lo[a], position[i][a]);
+            hi[a] = std::max(hi[a], position[i][a]);
         }
-    m_cells.set_grid(geometry::grid_for_points(lo, hi, m_support, position.size(), settings.dimension));
+    if (!all) {
+        const Vec3 margin{m_support, m_support, m_support};
+        lo -= margin;
+        hi += margin;
+    }
+    m_cells_lo = lo;
+    m_cells_hi = hi;
+    m_cells.set_grid(geometry::grid_for_points(lo, hi, m_support / cell_reach, position.size(), settings.dimension));
     const geometry::CellGrid grid = m_cells.grid();
-    m_cells.file(backend::Host{settings.threads}, position.size(), [&](std::size_t i) { return grid.index_of(position[i]); });
+    const std::size_t unfiled = grid.cell_count();
+    m_cells.file(backend::Host{settings.threads}, position.size(),
+                 [&](std::size_t i) { return in_cells(position[i]) ? grid.index_of(position[i]) : unfiled; });
     m_fluid_cell.assign(grid.cell_count(), 0);
     for (std::size_t i = 0; i < m_fluid; ++i) m_fluid_cell[grid.index_of(position[i])] = 1;
 }
 
 bool Solver::near_material(const Vec3& x) const {
     if (settings.periodic_length > 0) return true;  // the images' cells are elsewhere
+    if (!in_cells(x)) return false;
     const geometry::CellGrid& grid = m_cells.grid();
     const std::array<int, 3> c = grid.coordinates(x);
-    for (int k = std::max(0, c[2] - 1); k <= std::min(grid.cells_along(2) - 1, c[2] + 1); ++k)
-        for (int j = std::max(0, c[1] - 1); j <= std::min(grid.cells_along(1) - 1, c[1] + 1); ++j)
-            for (int i = std::max(0, c[0] - 1); i <= std::min(grid.cells_along(0) - 1, c[0] + 1); ++i)
+    const int r = cell_reach;
+    for (int k = std::max(0, c[2] - r); k <= std::min(grid.cells_along(2) - 1, c[2] + r); ++k)
+        for (int j = std::max(0, c[1] - r); j <= std::min(grid.cells_along(1) - 1, c[1] + r); ++j)
+            for (int i = std::max(0, c[0] - r); i <= std::min(grid.cells_along(0) - 1, c[0] + r); ++i)
                 if (m_fluid_cell[grid.index(i, j, k)]) return true;
     return false;
 }
@@ -167,17 +184,22 @@ void Solver::evaluate(const K& kernel) {
         backend::for_each(host, m_fluid, [&](std::size_t i) {
             std::array<Real, 9> m{};
             const Vec3 xi = position[i];
-            for_each_near(cells, xi, [&](std::int32_t jj, const Vec3& image) {
-                const auto j = static_cast<std::size_t>(jj);
-                if (j == i) return;
-                const Vec3 xji = position[j] - (xi + image);
-                const Real r2 = norm2(xji);
-                if (r2 >= support2) return;
-                const Vec3 g = kernel.gradient_over_r(std::sqrt(r2)) * (-1.0 * xji);
-                const Real v = mass[j] / density[j];
-                for (int a = 0; a < 3; ++a)
-                    for (int b = 0; b < 3; ++b) m[static_cast<std::size_t>(3 * a + b)] += v * g[a] * xji[b];
-            });
+            Rows rows;
+            rows_near(cells, xi, rows);
+            for (int row = 0; row < rows.count; ++row) {
+                const Vec3 image = rows.image[row];
+                for (std::int32_t slot = rows.begin[row]; slot < rows.end[row]; ++slot) {
+                    const auto j = static_cast<std::size_t>(cells.items[slot]);
+                    if (j == i) continue;
+                    const Vec3 xji = position[j] - (xi + image);
+                    const Real r2 = norm2(xji);
+                    if (r2 >= support2) continue;
+                    const Vec3 g = kernel.gradient_over_r(std::sqrt(r2)) * (-1.0 * xji);
+                    const Real v = mass[j] / density[j];
+                    for (int a = 0; a < 3; ++a)
+                        for (int b = 0; b < 3; ++b) m[static_cast<std::size_t>(3 * a + b)] += v * g[a] * xji[b];
+                }
+            }
             std::array<Real, 9> l{1, 0, 0, 0, 1, 0, 0, 0, 1};
             if (planar) {  // the x-z block
                 const Real a = m[0], b = m[2], c = m[6], d = m[8], det = a * d - b * c;
@@ -217,14 +239,19 @@ void Solver::evaluate(const K& kernel) {
         }
         if (settings.dynamic_boundary) {
             Real drho = 0;
-            for_each_near(cells, position[w], [&](std::int32_t jj, const Vec3& image) {
-                const auto f = static_cast<std::size_t>(jj);
-                if (f >= m_fluid) return;
-                const Vec3 d = position[w] + image - position[f];
-                const Real r2 = norm2(d);
-                if (r2 >= support2) return;
-                drho -= mass[f] * dot(m_mid_velocity[f], kernel.gradient_over_r(std::sqrt(r2)) * d);
-            });
+            Rows rows;
+            rows_near(cells, position[w], rows);
+            for (int row = 0; row < rows.count; ++row) {
+                const Vec3 image = rows.image[row];
+                for (std::int32_t slot = rows.begin[row]; slot < rows.end[row]; ++slot) {
+                    const auto f = static_cast<std::size_t>(cells.items[slot]);
+                    if (f >= m_fluid) continue;
+                    const Vec3 d = position[w] + image - position[f];
+                    const Real r2 = norm2(d);
+                    if (r2 >= support2) continue;
+                    drho -= mass[f] * dot(m_mid_velocity[f], kernel.gradient_over_r(std::sqrt(r2)) * d);
+                }
+            }
             m_drho[w] = drho;
             m_wall_velocity[k] = Vec3{};
             return;
@@ -232,18 +259,23 @@ void Solver::evaluate(const K& kernel) {
         Real sum_w = 0, sum_g = 0;
         Sym3 sum_s;
         Vec3 sum_v;
-        for_each_near(cells, position[w], [&](std::int32_t jj, const Vec3& image) {
-            const auto f = static_cast<std::size_t>(jj);
-            if (f >= m_fluid) return;
-            const Vec3 d = position[w] + image - position[f];
-            const Real r2 = norm2(d);
-            if (r2 >= support2) return;
-            const Real wk = kernel.value(std::sqrt(r2));
-            sum_w += wk;
-            sum_s = plus(sum_s, scaled(stress[f], wk));
-            sum_g += density[f] * dot(settings.gravity, d) * wk;
-            sum_v += wk * m_mid_velocity[f];
-        });
+        Rows rows;
+        rows_near(cells, position[w], rows);
+        for (int row = 0; row < rows.count; ++row) {
+            const Vec3 image = rows.image[row];
+            for (std::int32_t slot = rows.begin[row]; slot < rows.end[row]; ++slot) {
+                const auto f = static_cast<std::size_t>(cells.items[slot]);
+                if (f >= m_fluid) continue;
+                const Vec3 d = position[w] + image - position[f];
+                const Real r2 = norm2(d);
+                if (r2 >= support2) continue;
+                const Real wk = kernel.value(std::sqrt(r2));
+                sum_w += wk;
+                sum_s = plus(sum_s, scaled(stress[f], wk));
+                sum_g += density[f] * dot(settings.gravity, d) * wk;
+                sum_v += wk * m_mid_velocity[f];
+            }
+        }
         Sym3 s;
         if (sum_w > 0) {
             s = scaled(sum_s, 1 / sum_w);
@@ -293,61 +325,69 @@ void Solver::evaluate(const K& kernel) {
         const std::uint8_t mi = material[i];
         const Real rho0i = settings.materials[mi].density;
         const std::array<Real, 9> l = correct ? m_correction[i] : std::array<Real, 9>{1, 0, 0, 0, 1, 0, 0, 0, 1};
-        for_each_near(cells, xi, [&](std::int32_t jj, const Vec3& image) {
-            const auto j = static_cast<std::size_t>(jj);
-            if (j == i) return;
-            const Vec3 xij = xi + image - position[j];
-            const Real r2 = norm2(xij);
-            if (r2 >= support2) return;
-            const Real r = std::sqrt(r2);
-            const Vec3 grad = kernel.gradient_over_r(r) * xij;
-            const bool boundary = j >= m_fluid;
-            const Vec3 vij = boundary ? vi : vi - m_mid_velocity[j];  // boundary particles are at rest
-            const Real mj = mass[j], rhoj = density[j];
-            drho += mj * dot(vij, grad);
-            // delta-SPH with Fourtakas et al.'s (2019) psi_ij = 2 (rho_ji - rho_ji^H) x_ji / r^2: the
-            // density difference less its hydrostatic part rho0 g . x_ji / c^2, so that a column
-            // at rest diffuses nothing (Molteni and Colagrossi's psi, without it, moves density up
-            // the column: -3 % at the floor, +2 % mid-depth in the tank test). Within one material.
-            if (!boundary && material[j] == mi) {
-                const Vec3 xji = -1.0 * xij;
-                const Real hydrostatic = rho0i * dot(settings.gravity, xji) / (c * c);
-                drho += delta * h * c * (mj / rhoj) * 2 * ((rhoj - rhoi) - hydrostatic) * dot(xji, grad) / r2;
-            }
-            Real pi_visc = 0;
-            const Real vx = dot(vij, xij);
-            if (vx < 0) {  // Monaghan (1992): approaching pairs only
-                const Real mu = h * vx / (r2 + eta2);
-                pi_visc = -alpha * c * mu / (0.5 * (rhoi + rhoj));
-            }
-            const Vec3 cgrad{l[0] * grad.x + l[1] * grad.y + l[2] * grad.z, l[3] * grad.x + l[4] * grad.y + l[5] * grad.z,
-                             l[6] * grad.x + l[7] * grad.y + l[8] * grad.z};
-            Vec3 a = deviatoric ? (mj / (rhoi * rhoj)) * times(plus(si, stress[j]), cgrad) : (-mj * (pi + pressure[j]) / (rhoi * rhoj)) * cgrad;
-            a -= (mj * pi_visc) * grad;
-            if (artificial) {
-                const Real f = kernel.value(r) / dx_kernel, fn = f * f * f * f;
-                static_assert(artificial_stress_exponent == 4);
-                a += (mj * fn) * times(plus(ri, m_artificial[j]), grad);
-            }
-            acc += a;
-            if (boundary) {
-                const std::size_t w = j - m_fluid;
-                wall[boundary_tag[w]] += a;
-                if (mu_wall > 0 && m_wall_no_slip[w]) {
-                    wall_push += dot(a, m_wall_normal[w]);
-                    wall_normal += m_wall_normal[w];
-                    wall_total += a;
-                    wall_tag = boundary_tag[w];
+        // A plain loop over the rows of cells around xi (not a callback): the sums below then
+        // stay in registers; through a lambda GCC kept them in memory, and the loop was bound
+        // by their store-to-load latency.
+        Rows rows;
+        rows_near(cells, xi, rows);
+        for (int row = 0; row < rows.count; ++row) {
+            const Vec3 image = rows.image[row];
+            for (std::int32_t slot = rows.begin[row]; slot < rows.end[row]; ++slot) {
+                const auto j = static_cast<std::size_t>(cells.items[slot]);
+                if (j == i) continue;
+                const Vec3 xij = xi + image - position[j];
+                const Real r2 = norm2(xij);
+                if (r2 >= support2) continue;
+                const Real r = std::sqrt(r2);
+                const Vec3 grad = kernel.gradient_over_r(r) * xij;
+                const bool boundary = j >= m_fluid;
+                const Vec3 vij = boundary ? vi : vi - m_mid_velocity[j];  // boundary particles are at rest
+                const Real mj = mass[j], rhoj = density[j];
+                drho += mj * dot(vij, grad);
+                // delta-SPH with Fourtakas et al.'s (2019) psi_ij = 2 (rho_ji - rho_ji^H) x_ji / r^2: the
+                // density difference less its hydrostatic part rho0 g . x_ji / c^2, so that a column
+                // at rest diffuses nothing (Molteni and Colagrossi's psi, without it, moves density up
+                // the column: -3 % at the floor, +2 % mid-depth in the tank test). Within one material.
+                if (!boundary && material[j] == mi) {
+                    const Vec3 xji = -1.0 * xij;
+                    const Real hydrostatic = rho0i * dot(settings.gravity, xji) / (c * c);
+                    drho += delta * h * c * (mj / rhoj) * 2 * ((rhoj - rhoi) - hydrostatic) * dot(xji, grad) / r2;
+                }
+                Real pi_visc = 0;
+                const Real vx = dot(vij, xij);
+                if (vx < 0) {  // Monaghan (1992): approaching pairs only
+                    const Real mu = h * vx / (r2 + eta2);
+                    pi_visc = -alpha * c * mu / (0.5 * (rhoi + rhoj));
+                }
+                const Vec3 cgrad{l[0] * grad.x + l[1] * grad.y + l[2] * grad.z, l[3] * grad.x + l[4] * grad.y + l[5] * grad.z,
+                                 l[6] * grad.x + l[7] * grad.y + l[8] * grad.z};
+                Vec3 a = deviatoric ? (mj / (rhoi * rhoj)) * times(plus(si, stress[j]), cgrad) : (-mj * (pi + pressure[j]) / (rhoi * rhoj)) * cgrad;
+                a -= (mj * pi_visc) * grad;
+                if (artificial) {
+                    const Real f = kernel.value(r) / dx_kernel, fn = f * f * f * f;
+                    static_assert(artificial_stress_exponent == 4);
+                    a += (mj * fn) * times(plus(ri, m_artificial[j]), grad);
+                }
+                acc += a;
+                if (boundary) {
+                    const std::size_t w = j - m_fluid;
+                    wall[boundary_tag[w]] += a;
+                    if (mu_wall > 0 && m_wall_no_slip[w]) {
+                        wall_push += dot(a, m_wall_normal[w]);
+                        wall_normal += m_wall_normal[w];
+                        wall_total += a;
+                        wall_tag = boundary_tag[w];
+                    }
+                }
+                if (deviatoric) {
+                    const Vec3 vj = boundary ? m_wall_velocity[j - m_fluid] : m_mid_velocity[j];
+                    const Vec3 dv = vj - vi;
+                    const Real vol = mj / rhoj;
+                    for (int p = 0; p < 3; ++p)
+                        for (int q = 0; q < 3; ++q) grad_v[p][q] += vol * dv[p] * grad[q];
                 }
             }
-            if (deviatoric) {
-                const Vec3 vj = boundary ? m_wall_velocity[j - m_fluid] : m_mid_velocity[j];
-                const Vec3 dv = vj - vi;
-                const Real vol = mj / rhoj;
-                for (int p = 0; p < 3; ++p)
-                    for (int q = 0; q < 3; ++q) grad_v[p][q] += vol * dv[p] * grad[q];
-            }
-        });
+        }
         // A rough (no-slip) boundary holds a frictional material by Coulomb friction at the
         // material's own angle: it pushes along its normals through the stress, and resists
         // sliding with mu times that push (against the sliding velocity, at most what stops the
@@ -376,7 +416,8 @@ void Solver::evaluate(const K& kernel) {
                 for (int q = 0; q < 3; ++q)
                     g[p][q] = grad_v[p][0] * l[static_cast<std::size_t>(3 * q)] + grad_v[p][1] * l[static_cast<std::size_t>(3 * q + 1)] +
                               grad_v[p][2] * l[static_cast<std::size_t>(3 * q + 2)];
-            m_strain_rate[i] = {g[0][0], g[1][1], g[2][2], Real(0.5) * (g[0][1] + g[1][0]), Real(0.5) * (g[0][2] + g[2][0]), Real(0.5) * (g[1][2] + g[2][1])};
+            m_strain_rate[i] = {
+                g[0][0], g[1][1], g[2][2], Real(0.5) * (g[0][1] + g[1][0]), Real(0.5) * (g[0][2] + g[2][0]), Real(0.5) * (g[1][2] + g[2][1])};
             m_spin[i] = {Real(0.5) * (g[0][1] - g[1][0]), Real(0.5) * (g[0][2] - g[2][0]), Real(0.5) * (g[1][2] - g[2][1])};
         }
     });
@@ -411,7 +452,7 @@ void Solver::step() {
     const bool planar = settings.dimension == 2;
     const backend::Host host{settings.threads};
     const bool dbc = settings.dynamic_boundary;
-    const std::size_t evolving = dbc ? position.size() : m_fluid;  // particles whose density follows continuity
+    const std::size_t evolving = dbc ? position.size() : m_fluid;                                      // particles whose density follows continuity
     m_start_density.assign(density.begin(), density.begin() + static_cast<std::ptrdiff_t>(evolving));  // kept: no allocation a step
     if (dbc) boundary_density(half);
     if (m_plastic)  // only Drucker-Prager integrates its stress from the step's start

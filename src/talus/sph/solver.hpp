@@ -7,6 +7,7 @@
 // rheological DP with a deviator 2 eta e'), Bui et al.'s (2008) elastoplastic update for DP. The
 // boundary particles' stress and velocity are extrapolated from the material (Adami et al.
 // 2012); a symplectic (position Verlet) step. sph::Engine puts it behind the engine seam.
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -25,27 +26,27 @@ enum class Model : std::uint8_t { inviscid, newtonian, drucker_prager, rheologic
 
 struct Material {
     Model model = Model::inviscid;
-    Real density = 1000;   // reference density rho0 [kg/m3]
-    Real viscosity = 0;    // newtonian [Pa s]
-    DruckerPrager dp;      // drucker_prager
-    RheologicalDP rdp;     // rheological_dp (max_viscosity 0: the largest the step resolves)
+    Real density = 1000;     // reference density rho0 [kg/m3]
+    Real viscosity = 0;      // newtonian [Pa s]
+    DruckerPrager dp;        // drucker_prager
+    RheologicalDP rdp;       // rheological_dp (max_viscosity 0: the largest the step resolves)
     Real wall_friction = 0;  // Coulomb coefficient against no-slip boundaries (the engine: tan phi for DP)
     bool has_eos() const { return model != Model::drucker_prager; }
 };
 
 struct Settings {
     int dimension = 3;
-    Real dx = 0.1;                // particle spacing [m]
-    Real h_over_dx = 1.35;        // the seed's
-    bool cubic_spline = false;    // else Wendland C2
-    Real rho0 = 1000;             // the boundary particles' reference density [kg/m3]
-    Real c0 = 20;                 // the equation of state's sound speed [m/s]
-    bool linear_eos = false;      // else Tait's (gamma = 7)
-    Real delta = 0.1;             // delta-SPH coefficient
-    Real alpha = 0.1;             // Monaghan's artificial viscosity
-    Real artificial_stress = 0.3; // epsilon of Gray et al. (2001), for drucker_prager (0: none)
-    Real cfl = 0.2;               // dt = cfl h / c, c the fastest wave of any material
-    bool no_slip = true;          // boundary particles mirror the material's velocity (free slip: its normal part only)
+    Real dx = 0.1;                    // particle spacing [m]
+    Real h_over_dx = 1.35;            // the seed's
+    bool cubic_spline = false;        // else Wendland C2
+    Real rho0 = 1000;                 // the boundary particles' reference density [kg/m3]
+    Real c0 = 20;                     // the equation of state's sound speed [m/s]
+    bool linear_eos = false;          // else Tait's (gamma = 7)
+    Real delta = 0.1;                 // delta-SPH coefficient
+    Real alpha = 0.1;                 // Monaghan's artificial viscosity
+    Real artificial_stress = 0.3;     // epsilon of Gray et al. (2001), for drucker_prager (0: none)
+    Real cfl = 0.2;                   // dt = cfl h / c, c the fastest wave of any material
+    bool no_slip = true;              // boundary particles mirror the material's velocity (free slip: its normal part only)
     bool gradient_correction = true;  // stress divergence and velocity gradient through L_i = (sum_j V_j grad W_ij x_ji^T)^-1
     // Dynamic boundary particles (Crespo et al. 2007, DualSPHysics' DBC): their density follows
     // continuity and their pressure the equation of state, instead of the extrapolation from the
@@ -129,22 +130,37 @@ public:
 private:
     template <class K>
     void evaluate(const K& kernel);  // boundary state and rates at the current state
-    /// f(j, image) for every particle j in the cells around x, and with a periodic x also
-    /// around x's images within a support of the ends: j is then at position[j] - image from x.
-    template <class F>
-    void for_each_near(const geometry::CellView& cells, const Vec3& x, F&& f) const {
-        cells.for_each_around(cells.grid.coordinates(x), [&](std::int32_t j) { f(j, Vec3{}); });
+    /// The cells are half a support wide (at least): the support around x lies within two of
+    /// x's cell on every side. Against cells a support wide and one on every side, that scans
+    /// (5/2)^3 = 15.6 instead of 3^3 = 27 support-cubed volumes for the same neighbours.
+    static constexpr int cell_reach = 2;
+    /// The runs of cell slots around x (and around its periodic images): row q holds the items
+    /// cells.items[begin[q], end[q]), at position[j] - image[q] from x.
+    struct Rows {
+        static constexpr int max = 3 * 25;
+        int count = 0;
+        std::int32_t begin[max], end[max];
+        Vec3 image[max];
+    };
+    void rows_near(const geometry::CellView& cells, const Vec3& x, Rows& rows) const {
+        auto add = [&](const Vec3& at, const Vec3& image) {
+            const std::array<int, 3> c = cells.grid.coordinates(at);
+            const int r = cell_reach, i0 = std::max(0, c[0] - r), i1 = std::min(cells.grid.cells_along(0) - 1, c[0] + r);
+            for (int k = std::max(0, c[2] - r); k <= std::min(cells.grid.cells_along(2) - 1, c[2] + r); ++k)
+                for (int j = std::max(0, c[1] - r); j <= std::min(cells.grid.cells_along(1) - 1, c[1] + r); ++j) {
+                    rows.begin[rows.count] = cells.start[cells.grid.index(i0, j, k)];
+                    rows.end[rows.count] = cells.start[cells.grid.index(i1, j, k) + 1];
+                    rows.image[rows.count] = image;
+                    ++rows.count;
+                }
+        };
+        rows.count = 0;
+        add(x, Vec3{});
         const Real length = settings.periodic_length;
         if (length <= 0) return;
         const Real from_start = x.x - settings.periodic_origin;
-        if (from_start < m_support) {
-            const Vec3 image{length, 0, 0};
-            cells.for_each_around(cells.grid.coordinates(x + image), [&](std::int32_t j) { f(j, image); });
-        }
-        if (length - from_start < m_support) {
-            const Vec3 image{-length, 0, 0};
-            cells.for_each_around(cells.grid.coordinates(x + image), [&](std::int32_t j) { f(j, image); });
-        }
+        if (from_start < m_support) add(x + Vec3{length, 0, 0}, Vec3{length, 0, 0});
+        if (length - from_start < m_support) add(x - Vec3{length, 0, 0}, Vec3{-length, 0, 0});
     }
     void wrap(Vec3& x) const {
         const Real length = settings.periodic_length;
@@ -152,10 +168,13 @@ private:
         x.x -= length * std::floor((x.x - settings.periodic_origin) / length);
     }
     void neighbours();
-    bool near_material(const Vec3& x) const;  // material particles in the cells around x (a support or closer: maybe)
+    bool near_material(const Vec3& x) const;
+    bool in_cells(const Vec3& x) const {  // within the box the cells cover
+        return x.x >= m_cells_lo.x && x.x <= m_cells_hi.x && x.y >= m_cells_lo.y && x.y <= m_cells_hi.y && x.z >= m_cells_lo.z && x.z <= m_cells_hi.z;
+    }  // material particles in the cells around x (a support or closer: maybe)
     EquationOfState eos(std::uint8_t mat) const { return {settings.materials[mat].density, settings.c0, settings.linear_eos}; }
-    void update_stress(std::size_t i, Real dt);
-    void boundary_density(Real dt);  // DBC: from the step's start by the last density rates  // from the step's strain rate and spin
+    void update_stress(std::size_t i, Real dt);  // from the step's strain rate and spin
+    void boundary_density(Real dt);              // DBC: from the step's start by the last density rates
 
     std::size_t m_fluid = 0;
     bool m_adding_boundary = false;
@@ -165,11 +184,12 @@ private:
     int m_tags = 1;
     Real m_support = 0;
     geometry::CellList m_cells;
-    std::vector<Real> m_drho, m_start_density;  // density rates of every particle; the step's start (material, and boundary with DBC)
+    Vec3 m_cells_lo, m_cells_hi;                  // the box the cells cover: the material and a support around it
+    std::vector<Real> m_drho, m_start_density;    // density rates of every particle; the step's start (material, and boundary with DBC)
     std::vector<std::uint8_t> m_boundary_active;  // per boundary particle: material in the cells around it this step
-    std::vector<std::uint8_t> m_fluid_cell;    // per cell: material particles in it (boundary particles far from any are skipped)
+    std::vector<std::uint8_t> m_fluid_cell;       // per cell: material particles in it (boundary particles far from any are skipped)
     std::vector<Vec3> m_accel;
-    std::vector<Vec3> m_wall_force;  // per material particle and boundary tag
+    std::vector<Vec3> m_wall_force;     // per material particle and boundary tag
     std::vector<Vec3> m_mid_velocity;   // the velocity the rates see: v + dt/2 a of the last rates
     std::vector<Vec3> m_wall_velocity;  // boundary particles: the velocity the velocity gradient sees
     std::vector<Vec3> m_wall_normal;
