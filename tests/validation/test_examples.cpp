@@ -8,6 +8,7 @@
 #include <cmath>
 #include <fstream>
 #include <map>
+#include <sstream>
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
@@ -177,4 +178,122 @@ TEST(Examples, RetrogressiveSlopeCracksBehindTheFace) {
     const double distance = (face_x - foot.x) / std::cos(25 * M_PI / 180);
     EXPECT_GT(distance, 0);
     EXPECT_LT(distance, 8) << fmt::format("the first crack's foot, {:.2f} m from the face", distance);
+}
+
+namespace {
+
+// The Baige-like SPH example (examples/baige_like) at spacing dx for `duration`, with its
+// material replaced by `material` when given: a copy of its scenario and rasters in a temporary
+// directory. Returns the run's directory.
+fs::path run_baige_like(const std::string& name, const std::string& dx, const std::string& duration, const std::string& material = "",
+                        const std::string& sph_extra = "") {
+    const fs::path src = examples / "baige_like";
+    const auto dir = test::temp_dir("example_baige_" + name);
+    for (const char* f : {"bed.asc", "top.asc"}) fs::copy_file(src / f, dir / f, fs::copy_options::overwrite_existing);
+    std::string toml = test::read_file(src / "scenario.toml");
+    auto replace_line = [&](const std::string& key, const std::string& line) {
+        const auto at = toml.find("\n" + key);
+        ASSERT_NE(at, std::string::npos) << key;
+        toml.replace(at + 1, toml.find('\n', at + 1) - at - 1, line);
+    };
+    replace_line("dx ", "dx = \"" + dx + "\"" + sph_extra);
+    replace_line("duration ", "duration = \"" + duration + "\"");
+    if (!material.empty()) {
+        const auto start = toml.find("[[material]]");
+        toml.replace(start, toml.find("\n\n", start) - start, material);
+    }
+    std::ofstream(dir / "scenario.toml") << toml;
+    EXPECT_EQ(test::run_cli(fmt::format("-q run {} --out {} --no-progress", (dir / "scenario.toml").string(), (dir / "out").string()), dir / "log.txt"),
+              0)
+        << test::read_file(dir / "log.txt");
+    return dir / "out";
+}
+
+double column_max(const fs::path& csv, const std::string& column) {
+    std::ifstream in(csv);
+    std::string line;
+    std::getline(in, line);
+    std::size_t index = 0;
+    for (std::size_t a = 0, b; a <= line.size(); a = b + 1, ++index) {
+        b = std::min(line.find(',', a), line.size());
+        if (line.substr(a, b - a) == column) break;
+    }
+    double best = -1e300;
+    while (std::getline(in, line)) {
+        std::size_t a = 0;
+        for (std::size_t k = 0; k < index; ++k) a = line.find(',', a) + 1;
+        best = std::max(best, std::stod(line.substr(a)));
+    }
+    return best;
+}
+
+}  // namespace
+
+TEST(Examples, BaigeLikeSphSlideReachesTheRiverFast) {
+    // The coarse smoke run (30 m, the first 40 s, DP at the seed's best fit): the 24 Mm3 lens
+    // on its lattice, sliding at tens of m/s into the river valley, its boundary force balanced
+    // by its momentum.
+    const fs::path out = run_baige_like("fast", "30 m", "40 s");
+    const Json s = test::read_json(out / "summary.json");
+    EXPECT_NEAR(s["bodies"][0]["volume_from_particles_m3"].get<double>(), 24e6, 0.1 * 24e6);  // a lens 68 m thick sampled at 30 m
+    EXPECT_LT(s["sph"]["removed_out_of_domain"].get<double>(), 0.02 * s["bodies"][0]["particles"].get<double>());
+    // Seed 004: peak speeds over 60 m/s; on a 24 deg slope with tan phi = 0.19 the mass gains
+    // about 2.3 m/s each second until it meets the valley (the 20 m run: 88 m/s at 40 s).
+    const double peak = column_max(out / "history.csv", "max_speed");
+    EXPECT_GT(peak, 40);
+    EXPECT_LT(peak, 120);
+    // forces.csv: the ground's force and the momentum balance agree (1 % of the weight, as in
+    // docs/sph.md); the slide presses on the ground with about its weight.
+    std::ifstream in(out / "forces.csv");
+    std::string line;
+    std::getline(in, line);
+    const double weight = s["bodies"][0]["particles"].get<double>() * 27000 * 2000 * 9.81;
+    int rows = 0;
+    while (std::getline(in, line)) {
+        std::vector<double> v;
+        std::stringstream ss(line);
+        for (std::string c; std::getline(ss, c, ',');) v.push_back(std::stod(c));
+        ASSERT_GE(v.size(), 7u);
+        EXPECT_NEAR(v[3], v[6], 0.02 * weight) << line;
+        EXPECT_LT(std::fabs(v[3]), 1.5 * weight) << line;
+        ++rows;
+    }
+    EXPECT_GE(rows, 39);
+    const auto t = terrain::read_raster(out / "deposit_thickness.tif");
+    EXPECT_EQ(t.cols, 360);
+}
+
+TEST(Examples, BaigeLikeDruckerPragerRunsFasterWiderAndHigherThanRheologicalLong) {
+    // Seed 004's comparison of its two best fits (section 4.3, Figs. 9-10): the DP mass moves
+    // faster (peak over 60 m/s), spreads wider and climbs higher on the opposite slope than the
+    // RDP one. 20 m, 100 s (about 2 x 2 minutes on 2 cores).
+    const fs::path dp = run_baige_like("dp", "20 m", "100 s");
+    const fs::path rdp = run_baige_like("rdp", "20 m", "100 s",
+                                        "[[material]]\nname = \"debris\"\nmodel = \"rheological_dp\"\ndensity = \"2000 kg/m3\"\n"
+                                        "cohesion = \"15 kPa\"\nfriction_angle = \"8.531 deg\"",
+                                        "\nsound_speed = \"400 m/s\"");
+    const double v_dp = column_max(dp / "history.csv", "max_speed"), v_rdp = column_max(rdp / "history.csv", "max_speed");
+    EXPECT_GT(v_dp, 60);
+    EXPECT_GT(v_dp, v_rdp);
+    // The deposit's extent across the valley and the highest point reached on the far bank
+    // (x > 2259 m), from the final state.
+    auto extent = [](const fs::path& out) {
+        std::ifstream in(out / "final_particles.csv");
+        std::string line;
+        std::getline(in, line);
+        double ylo = 1e300, yhi = -1e300, zfar = 0;
+        while (std::getline(in, line)) {
+            std::vector<double> v;
+            std::stringstream ss(line);
+            for (std::string c; std::getline(ss, c, ',') && v.size() < 4;) v.push_back(std::stod(c));
+            ylo = std::min(ylo, v[2]);
+            yhi = std::max(yhi, v[2]);
+            if (v[1] > 2259) zfar = std::max(zfar, v[3] - 2900);
+        }
+        return std::pair{yhi - ylo, zfar};
+    };
+    const auto [width_dp, up_dp] = extent(dp);
+    const auto [width_rdp, up_rdp] = extent(rdp);
+    EXPECT_GT(width_dp, width_rdp);
+    EXPECT_GT(up_dp, up_rdp);
 }

@@ -81,9 +81,11 @@ void Solver::initialize() {
     if (settings.periodic_length > 0 && settings.periodic_length < 3 * m_support)
         throw std::logic_error("sph::Solver: the periodic length must be at least three kernel supports");
     m_wave = 0;
-    m_plastic = false;
+    m_plastic = m_deviatoric = m_artificial_stress = false;
     for (const Material& m : settings.materials) {
         m_plastic = m_plastic || m.model == Model::drucker_prager;
+        m_deviatoric = m_deviatoric || m.model != Model::inviscid;
+        m_artificial_stress = m_artificial_stress || (m.model == Model::drucker_prager && settings.artificial_stress > 0);
         if (m.has_eos())
             m_wave = std::max(m_wave, settings.c0);
         else
@@ -107,15 +109,21 @@ void Solver::initialize() {
     m_wall_force.assign(m_fluid * static_cast<std::size_t>(m_tags), Vec3{});
     m_wall_velocity.assign(n - m_fluid, Vec3{});
     m_boundary_active.assign(n - m_fluid, 0);
-    m_strain_rate.assign(m_fluid, Sym3{});
     m_stress_rate.assign(m_fluid, Sym3{});
-    m_spin.assign(m_fluid, Spin{});
-    m_artificial.assign(n, Sym3{});
+    size_rate_arrays();
     neighbours();
     if (settings.cubic_spline)
         evaluate(CubicSpline{h, settings.dimension});
     else
         evaluate(WendlandC2{h, settings.dimension});
+}
+
+void Solver::size_rate_arrays() {
+    // Only what the materials use: an inviscid fluid has no deviator and no artificial stress
+    // (120 bytes a particle saved).
+    m_strain_rate.assign(m_deviatoric ? m_fluid : 0, Sym3{});
+    m_spin.assign(m_deviatoric ? m_fluid : 0, Spin{});
+    m_artificial.assign(m_artificial_stress ? position.size() : 0, Sym3{});
 }
 
 void Solver::neighbours() {
@@ -167,11 +175,7 @@ void Solver::evaluate(const K& kernel) {
     const Real support2 = m_support * m_support;
     const bool planar = settings.dimension == 2;
     const backend::Host host{settings.threads};
-    bool deviatoric = false, artificial = false;
-    for (const Material& m : settings.materials) {
-        deviatoric = deviatoric || m.model != Model::inviscid;
-        artificial = artificial || (m.model == Model::drucker_prager && settings.artificial_stress > 0);
-    }
+    const bool deviatoric = m_deviatoric, artificial = m_artificial_stress;
 
     if (settings.gradient_correction) {
         // Bonet and Lok (1999): L_i = M_i^-1, M_i = sum_j V_j grad W_ij (x_j - x_i)^T, which makes the
@@ -321,7 +325,7 @@ void Solver::evaluate(const K& kernel) {
         Real grad_v[3][3] = {};
         const Vec3 xi = position[i], vi = m_mid_velocity[i];
         const Real rhoi = density[i], pi = pressure[i];
-        const Sym3 si = stress[i], ri = m_artificial[i];
+        const Sym3 si = stress[i], ri = artificial ? m_artificial[i] : Sym3{};
         const std::uint8_t mi = material[i];
         const Real rho0i = settings.materials[mi].density;
         const std::array<Real, 9> l = correct ? m_correction[i] : std::array<Real, 9>{1, 0, 0, 0, 1, 0, 0, 0, 1};
@@ -592,9 +596,7 @@ void Solver::load(std::istream& in) {
         m_wall_force.size() != m_fluid * static_cast<std::size_t>(m_tags))
         throw std::runtime_error("the SPH state does not match the scenario's boundaries");
     m_mid_velocity.assign(m_fluid, Vec3{});
-    m_strain_rate.assign(m_fluid, Sym3{});
-    m_spin.assign(m_fluid, Spin{});
-    m_artificial.assign(n, Sym3{});
+    size_rate_arrays();
     m_correction.clear();
 }
 

@@ -168,6 +168,7 @@ private:
         x.x -= length * std::floor((x.x - settings.periodic_origin) / length);
     }
     void neighbours();
+    void size_rate_arrays();  // strain rate, spin and artificial stress, for the materials that use them
     bool near_material(const Vec3& x) const;
     bool in_cells(const Vec3& x) const {  // within the box the cells cover
         return x.x >= m_cells_lo.x && x.x <= m_cells_hi.x && x.y >= m_cells_lo.y && x.y <= m_cells_hi.y && x.z >= m_cells_lo.z && x.z <= m_cells_hi.z;
@@ -180,7 +181,9 @@ private:
     bool m_adding_boundary = false;
     Real m_time = 0, m_dt = 0, m_wave = 0;
     std::int64_t m_steps = 0;
-    bool m_plastic = false;  // a drucker_prager material is present
+    bool m_plastic = false;            // a drucker_prager material is present
+    bool m_deviatoric = false;         // a material with a deviatoric stress (anything but inviscid)
+    bool m_artificial_stress = false;  // Gray et al.'s term is on (drucker_prager)
     int m_tags = 1;
     Real m_support = 0;
     geometry::CellList m_cells;
