@@ -365,3 +365,69 @@ TEST(SphRun, DynamicBoundaryParticlesHoldAColumnAndRefuseDruckerPrager) {
         EXPECT_NE(std::string(e.what()).find("sph.boundary_model: dynamic boundary particles carry a pressure only"), std::string::npos) << e.what();
     }
 }
+
+TEST(SphRun, APeriodicXCarriesAFlowAroundAndKeepsEveryParticle) {
+    const auto dir = test::temp_dir("sph_periodic");
+    // tank()'s water, 0.2 m long, moving at 1 m/s along a free-slip floor that is periodic over
+    // the same 0.2 m: after 0.3 s it has gone round 1.5 times, every particle inside the range,
+    // none removed, its momentum kept (free slip, no wall across x).
+    std::string toml = R"([simulation]
+method = "sph"
+dimension = 2
+duration = "0.3 s"
+[sph]
+dx = "0.01 m"
+boundary = "free_slip"
+periodic_x_min = "0 m"
+periodic_x_max = "0.2 m"
+domain_min = [0, 0, -0.1]
+domain_max = [0.2, 0, 0.4]
+[output]
+every = "0.1 s"
+[[material]]
+name = "water"
+density = "1000 kg/m3"
+model = "newtonian"
+[[wall]]
+kind = "plane"
+point = [0, 0, 0]
+normal = [0, 0, 1]
+[[body]]
+material = "water"
+region = { kind = "box", min = [0, 0, 0], max = [0.2, 0, 0.1] }
+fill = { kind = "lattice" }
+velocity = [1, 0, 0]
+)";
+    std::ofstream(dir / "p.toml") << toml;
+    ASSERT_EQ(test::run_cli(fmt::format("run {} --out {}", (dir / "p.toml").string(), (dir / "out").string()), dir / "log.txt"), 0)
+        << test::read_file(dir / "log.txt");
+    const Json s = test::read_json(dir / "out" / "summary.json");
+    EXPECT_EQ(s["particles"], 200);
+    EXPECT_EQ(s["sph"]["removed_out_of_domain"], 0);
+    std::ifstream in(dir / "out" / "final_particles.csv");  // id,x,y,z,vx,... (then text columns)
+    std::string line;
+    std::getline(in, line);
+    int count = 0;
+    double vx = 0;
+    while (std::getline(in, line)) {
+        std::vector<double> r;
+        std::stringstream ss(line);
+        for (std::string cell; r.size() < 5 && std::getline(ss, cell, ',');) r.push_back(std::stod(cell));
+        EXPECT_GE(r[1], 0.0);
+        EXPECT_LT(r[1], 0.2);
+        vx += r[4] / 200;
+        ++count;
+    }
+    EXPECT_EQ(count, 200);
+    EXPECT_NEAR(vx, 1.0, 0.02);  // artificial viscosity and the floor take a little
+    // A periodic range too short for the kernel, and a body outside the range, are located errors.
+    std::string shorter = toml;
+    shorter.replace(shorter.find("periodic_x_max = \"0.2 m\""), 24, "periodic_x_max = \"0.05 m\"");
+    std::ofstream(dir / "short.toml") << shorter;
+    try {
+        run::build_engine(scenario::parse_scenario_file(dir / "short.toml"), 1);
+        ADD_FAILURE() << "a periodic length under three supports was accepted";
+    } catch (const InputError& e) {
+        EXPECT_NE(std::string(e.what()).find("sph.periodic_x_max: the periodic length 0.05 m is under three kernel supports"), std::string::npos) << e.what();
+    }
+}

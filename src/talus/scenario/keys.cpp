@@ -181,6 +181,12 @@ std::vector<KeyTable> declare() {
                   "the fluids' pressure: Tait's (gamma = 7) or linear, p = c^2 (rho - rho0); drucker_prager has its own stress"),
              integer("boundary_layers", {1.0, 20.0, false, "a layer count >= 1"}, std::nullopt,
                      "layers of boundary particles behind walls and below the terrain", "ceil(2 h / dx): the kernel's support"),
+             quantity("periodic_x_min", D::length, {}, std::nullopt,
+                      "with `periodic_x_max`: x is periodic over [periodic_x_min, periodic_x_max) (a particle leaving one end comes back at the "
+                      "other, and the ends see each other's particles); the length must be at least three kernel supports, best a multiple "
+                      "of dx",
+                      "none"),
+             quantity("periodic_x_max", D::length, {}, std::nullopt, "with `periodic_x_min`", "none"),
              vector("domain_min", D::length, "the scene's box, widened",
                     "particles leaving the box [domain_min, domain_max] are removed (and counted in summary.json)"),
              vector("domain_max", D::length, "the scene's box, widened", "with `domain_min`"),
@@ -314,7 +320,8 @@ std::vector<KeyTable> declare() {
          {
              pick(
                  "kind", {"plane", "box", "mesh"}, "",
-                 "`\"plane\"` (`point`, `normal`), `\"box\"` (`min`, `max`: six inward planes; four in 2D), `\"mesh\"` (`file`: ASCII or binary STL)",
+                 "`\"plane\"` (`point`, `normal`), `\"box\"` (`min`, `max`: six inward planes; four in 2D), `\"mesh\"` (`file`: ASCII or binary STL; "
+                 "for SPH its faces' normals, by the winding, point to the material)",
                  true),
              text("name", "wall<N>", "for summary.json, `remove_walls` and `[[contact]]`"),
              text("material", "", "walls have their own material (stiffness in series with the particle's)", true),

@@ -50,6 +50,13 @@ void sph(TableReader& r, SphSpec& s) {
     s.dynamic_boundary = r.text("boundary_model") == "dynamic";
     s.gradient_correction = r.boolean("gradient_correction").value_or(true);
     s.boundary_layers = static_cast<int>(r.integer("boundary_layers").value_or(0));
+    s.periodic_x_min = r.quantity("periodic_x_min");
+    s.periodic_x_max = r.quantity("periodic_x_max");
+    if (s.periodic_x_min.has_value() != s.periodic_x_max.has_value())
+        r.diagnostics().error(r.where(), r.key_path(s.periodic_x_min ? "periodic_x_max" : "periodic_x_min"),
+                              "missing; a periodic x needs both ends: expected periodic_x_min and periodic_x_max");
+    if (s.periodic_x_min && s.periodic_x_max && !(*s.periodic_x_max > *s.periodic_x_min))
+        r.diagnostics().error(r.where("periodic_x_max"), r.key_path("periodic_x_max"), "must exceed periodic_x_min");
     s.domain_min = r.vec3("domain_min");
     s.domain_max = r.vec3("domain_max");
     if (s.domain_min.has_value() != s.domain_max.has_value())

@@ -46,6 +46,7 @@ struct SphSpec {
     bool dynamic_boundary = false;      // boundary_model = "dynamic" (DBC) | "extrapolated"
     bool gradient_correction = true;
     int boundary_layers = 0;            // 0: enough for the kernel's support
+    std::optional<Real> periodic_x_min, periodic_x_max;  // x periodic over [min, max)
     std::optional<Vec3> domain_min, domain_max;  // particles leaving it are removed; default: the scene's box, widened
 };
 

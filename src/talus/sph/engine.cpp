@@ -47,6 +47,10 @@ Settings settings_of(const Scenario& sc, int threads) {
     s.cfl = k.cfl;
     s.no_slip = k.no_slip;
     s.dynamic_boundary = k.dynamic_boundary;
+    if (k.periodic_x_min && k.periodic_x_max) {
+        s.periodic_origin = *k.periodic_x_min;
+        s.periodic_length = *k.periodic_x_max - *k.periodic_x_min;
+    }
     s.gradient_correction = k.gradient_correction;
     s.gravity = sc.simulation.gravity;
     s.threads = threads;
@@ -156,6 +160,16 @@ Engine::Engine(const Scenario& sc, int threads) : m_sc(sc), m_solver(settings_of
                 throw InputError(sc.locate("sph.boundary_model", fmt::format("dynamic boundary particles carry a pressure only, and material \"{}\" is "
                                                                              "drucker_prager: expected boundary_model = \"extrapolated\"",
                                                                              m.name)));
+    if (s.periodic_length > 0) {
+        const Real least = 3 * 2 * s.h();
+        if (s.periodic_length < least)
+            throw InputError(sc.locate("sph.periodic_x_max", fmt::format("the periodic length {:g} m is under three kernel supports ({:g} m at "
+                                                                         "h = {:g} m): expected a longer one, or a smaller dx",
+                                                                         s.periodic_length, least, s.h())));
+        const Real cells = s.periodic_length / s.dx;
+        if (std::fabs(cells - std::round(cells)) > 1e-6 * cells)
+            spdlog::warn("the periodic length {:g} m is not a multiple of dx = {:g} m: the lattice does not close across the ends", s.periodic_length, s.dx);
+    }
     if (sc.materials.size() > 255) throw InputError(sc.locate("material", "more than 255 materials; the SPH engine indexes them in a byte"));
     m_layers = sc.sph.boundary_layers > 0 ? sc.sph.boundary_layers : static_cast<int>(std::ceil(2 * s.h() / s.dx - 1e-9));
     build_bodies();
@@ -232,6 +246,11 @@ void Engine::build_bodies() {
                 for (long long i = i0; i <= i1; ++i) {
                     const Vec3 x{(static_cast<Real>(i) + 0.5) * dx, dim == 2 ? 0 : (static_cast<Real>(j) + 0.5) * dx, (static_cast<Real>(k) + 0.5) * dx};
                     if (!r.contains(x) || !taken.insert({i, j, k}).second) continue;
+                    if (s.periodic_length > 0 && (x.x < s.periodic_origin || x.x >= s.periodic_origin + s.periodic_length))
+                        throw InputError(sc.locate(fmt::format("body[{}].region", bi),
+                                                   fmt::format("has particles at x = {:g} m, outside the periodic range [{:g}, {:g}) m; expected a "
+                                                               "body within it",
+                                                               x.x, s.periodic_origin, s.periodic_origin + s.periodic_length)));
                     bodies[bi].x.push_back(x);
                 }
     }
@@ -361,6 +380,10 @@ void Engine::build_boundaries() {
     if (m_boundaries.size() > static_cast<std::size_t>(Solver::max_boundary_tags))
         throw InputError(sc.locate("wall", fmt::format("{} walls and terrain; the SPH engine takes at most {}", m_boundaries.size(), Solver::max_boundary_tags)));
 
+    // With a periodic x, the boundary's particles beyond the range are the images of those
+    // within it: dropped, or the ends would see the wall twice.
+    if (s.periodic_length > 0)
+        std::erase_if(sites, [&](const Site& b) { return b.x.x < s.periodic_origin || b.x.x >= s.periodic_origin + s.periodic_length; });
     // Material sites closer than half a spacing to a boundary particle are dropped (a body cut
     // along the terrain would otherwise overlap its top layer).
     const std::size_t n = m_solver.fluid_count();

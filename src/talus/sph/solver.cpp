@@ -357,8 +357,17 @@ void Solver::evaluate(const K& kernel) {
                     const Real hydrostatic = rho0i * dot(settings.gravity, xji) / (c * c);
                     drho += delta * h * c * (mj / rhoj) * 2 * ((rhoj - rhoi) - hydrostatic) * dot(xji, grad) / r2;
                 }
+                // Against a free-slip boundary particle only the normal part of the relative
+                // velocity is viscous: the tangential part would be a friction the wall must not
+                // have (a layer sliding at 1 m/s on a free-slip floor lost 15 % of its speed in
+                // 0.3 s to it; tests/unit/test_sph_engine.cpp).
                 Real pi_visc = 0;
-                const Real vx = dot(vij, xij);
+                Vec3 v_visc = vij;
+                if (boundary && !m_wall_no_slip[j - m_fluid]) {
+                    const Vec3 nw = m_wall_normal[j - m_fluid];
+                    v_visc = dot(vij, nw) * nw;
+                }
+                const Real vx = dot(v_visc, xij);
                 if (vx < 0) {  // Monaghan (1992): approaching pairs only
                     const Real mu = h * vx / (r2 + eta2);
                     pi_visc = -alpha * c * mu / (0.5 * (rhoi + rhoj));
