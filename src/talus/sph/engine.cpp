@@ -175,6 +175,11 @@ Engine::Engine(const Scenario& sc, int threads) : m_sc(sc), m_solver(settings_of
     build_bodies();
     build_boundaries();
     m_solver.initialize();
+    // The fluids' sound speed c0, and the wave that sets the step (a Drucker-Prager material's
+    // elastic wave where it is faster, or alone: then c0 only sets the boundary's equation of state).
+    spdlog::info("SPH: {} material particles, {} boundary particles ({} layers), dx = {:g} m, h = {:g} m, c0 = {:.4g} m/s, fastest wave {:.4g} m/s",
+                 m_solver.fluid_count(), m_solver.position.size() - m_solver.fluid_count(), m_layers, s.dx, s.h(), m_sound_speed,
+                 m_solver.wave_speed());
     m_scene.critical_dt = m_solver.dt() / s.cfl;
     m_scene.dt_auto = true;
     m_scene.dt_rule = fmt::format("cfl {}", s.cfl);
@@ -446,8 +451,6 @@ void Engine::build_boundaries() {
         m_domain_hi = hi + Vec3{margin, margin, margin + size.z};
         if (dim == 2) m_domain_lo.y = m_domain_hi.y = 0;
     }
-    spdlog::info("SPH: {} material particles, {} boundary particles ({} layers), dx = {:g} m, h = {:g} m, c0 = {:.4g} m/s", m_solver.fluid_count(),
-                 m_solver.position.size() - m_solver.fluid_count(), layers, dx, s.h(), m_sound_speed);
 }
 
 void Engine::initialize() {}  // built and evaluated in the constructor; a resumed run loads over it
