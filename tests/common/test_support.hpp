@@ -12,6 +12,7 @@
 #include <vector>
 #include <fstream>
 #include <iterator>
+#include <sstream>
 #include <sys/wait.h>
 #include <filesystem>
 #include <string>
@@ -187,6 +188,34 @@ inline std::string read_file(const std::filesystem::path& p) {
 inline Json read_json(const std::filesystem::path& p) {
     const std::string text = read_file(p);
     return text.empty() ? Json::object() : Json::parse(text);
+}
+
+/// A CSV file's rows after its header, as numbers: the first `columns` fields of each row (all
+/// of them when 0), for files whose later columns are text (final_particles.csv's groups).
+inline std::vector<std::vector<double>> csv_numbers(const std::filesystem::path& file, std::size_t columns = 0) {
+    std::ifstream in(file);
+    std::string line;
+    std::getline(in, line);
+    std::vector<std::vector<double>> rows;
+    while (std::getline(in, line)) {
+        std::vector<double> row;
+        std::stringstream ss(line);
+        for (std::string cell; (columns == 0 || row.size() < columns) && std::getline(ss, cell, ',');) row.push_back(std::stod(cell));
+        rows.push_back(row);
+    }
+    return rows;
+}
+
+/// Where the column `name` is in a CSV file's header (the header's size when it is not there).
+inline std::size_t csv_column(const std::filesystem::path& file, const std::string& name) {
+    std::ifstream in(file);
+    std::string header;
+    std::getline(in, header);
+    std::stringstream ss(header);
+    std::size_t index = 0;
+    for (std::string cell; std::getline(ss, cell, ','); ++index)
+        if (cell == name) return index;
+    return index;
 }
 
 }  // namespace talus::test

@@ -59,21 +59,6 @@ std::string error_of(const std::string& toml) {
     return "";
 }
 
-std::vector<std::vector<double>> csv(const fs::path& file) {
-    std::ifstream in(file);
-    std::string line;
-    std::getline(in, line);
-    std::vector<std::vector<double>> rows;
-    while (std::getline(in, line)) {
-        std::vector<double> row;
-        std::stringstream ss(line);
-        std::string cell;
-        while (std::getline(ss, cell, ',')) row.push_back(std::stod(cell));
-        rows.push_back(row);
-    }
-    return rows;
-}
-
 }  // namespace
 
 TEST(SphScenario, KeysOfTheOtherEngineAreLocatedErrors) {
@@ -144,7 +129,7 @@ TEST(SphRun, TankAtRestCarriesItsWeightOnTheGroundAndWritesItsFields) {
     // compression's p / c0^2, under 0.1 %): the floor carries 19.62 N. Each forces.csv row is the
     // mean over its interval, so at rest it is the weight; the momentum balance agrees.
     const double weight = 200 * 0.1 * 9.81;
-    const auto rows = csv(out / "forces.csv");
+    const auto rows = test::csv_numbers(out / "forces.csv");
     ASSERT_GE(rows.size(), 6u);
     for (std::size_t r = 1; r < rows.size(); ++r) {
         EXPECT_NEAR(rows[r][3], -weight, 0.01 * weight) << "row " << r;  // fz on the ground: down
@@ -325,7 +310,7 @@ TEST(SphRun, WaterInAnOpenMeshTankRestsOnItsFloor) {
     ASSERT_EQ(test::run_cli(fmt::format("run {} --out {}", (dir / "tank.toml").string(), (dir / "out").string()), dir / "log.txt"), 0)
         << test::read_file(dir / "log.txt");
     const double weight = 200 * 0.1 * 9.81;
-    const auto rows = csv(dir / "out" / "forces.csv");
+    const auto rows = test::csv_numbers(dir / "out" / "forces.csv");
     ASSERT_GE(rows.size(), 6u);
     for (std::size_t r = 1; r < rows.size(); ++r) EXPECT_NEAR(rows[r][3], -weight, 0.01 * weight) << "row " << r;
     const Json s = test::read_json(dir / "out" / "summary.json");
@@ -352,7 +337,7 @@ TEST(SphRun, DynamicBoundaryParticlesHoldAColumnAndRefuseDruckerPrager) {
     EXPECT_EQ(s["sph"]["boundary_model"], "dynamic");
     EXPECT_EQ(s["sph"]["gradient_correction"], false);
     const double weight = 200 * 0.1 * 9.81;
-    const auto rows = csv(dir / "out" / "forces.csv");
+    const auto rows = test::csv_numbers(dir / "out" / "forces.csv");
     ASSERT_GE(rows.size(), 6u);
     EXPECT_NEAR(rows.back()[3], -weight, 0.05 * weight);
     std::string soil = tank("", "model = \"drucker_prager\"\nfriction_angle = \"30 deg\"\nyoungs_modulus = \"1 MPa\"");
@@ -404,21 +389,14 @@ velocity = [1, 0, 0]
     const Json s = test::read_json(dir / "out" / "summary.json");
     EXPECT_EQ(s["particles"], 200);
     EXPECT_EQ(s["sph"]["removed_out_of_domain"], 0);
-    std::ifstream in(dir / "out" / "final_particles.csv");  // id,x,y,z,vx,... (then text columns)
-    std::string line;
-    std::getline(in, line);
-    int count = 0;
+    const auto rows = test::csv_numbers(dir / "out" / "final_particles.csv", 5);  // id, x, y, z, vx
+    EXPECT_EQ(rows.size(), 200u);
     double vx = 0;
-    while (std::getline(in, line)) {
-        std::vector<double> r;
-        std::stringstream ss(line);
-        for (std::string cell; r.size() < 5 && std::getline(ss, cell, ',');) r.push_back(std::stod(cell));
+    for (const auto& r : rows) {
         EXPECT_GE(r[1], 0.0);
         EXPECT_LT(r[1], 0.2);
         vx += r[4] / 200;
-        ++count;
     }
-    EXPECT_EQ(count, 200);
     EXPECT_NEAR(vx, 1.0, 0.02);  // artificial viscosity and the floor take a little
     // A periodic range too short for the kernel, and a body outside the range, are located errors.
     std::string shorter = toml;

@@ -210,20 +210,9 @@ fs::path run_baige_like(const std::string& name, const std::string& dx, const st
 }
 
 double column_max(const fs::path& csv, const std::string& column) {
-    std::ifstream in(csv);
-    std::string line;
-    std::getline(in, line);
-    std::size_t index = 0;
-    for (std::size_t a = 0, b; a <= line.size(); a = b + 1, ++index) {
-        b = std::min(line.find(',', a), line.size());
-        if (line.substr(a, b - a) == column) break;
-    }
+    const std::size_t c = test::csv_column(csv, column);
     double best = -1e300;
-    while (std::getline(in, line)) {
-        std::size_t a = 0;
-        for (std::size_t k = 0; k < index; ++k) a = line.find(',', a) + 1;
-        best = std::max(best, std::stod(line.substr(a)));
-    }
+    for (const auto& row : test::csv_numbers(csv, c + 1)) best = std::max(best, row.at(c));
     return best;
 }
 
@@ -244,21 +233,14 @@ TEST(Examples, BaigeLikeSphSlideReachesTheRiverFast) {
     EXPECT_LT(peak, 120);
     // forces.csv: the ground's force and the momentum balance agree (1 % of the weight, as in
     // docs/sph.md); the slide presses on the ground with about its weight.
-    std::ifstream in(out / "forces.csv");
-    std::string line;
-    std::getline(in, line);
     const double weight = s["bodies"][0]["particles"].get<double>() * 27000 * 2000 * 9.81;
-    int rows = 0;
-    while (std::getline(in, line)) {
-        std::vector<double> v;
-        std::stringstream ss(line);
-        for (std::string c; std::getline(ss, c, ',');) v.push_back(std::stod(c));
+    const auto rows = test::csv_numbers(out / "forces.csv");  // time, fx, fy, fz, then the momentum balance's
+    for (const auto& v : rows) {
         ASSERT_GE(v.size(), 7u);
-        EXPECT_NEAR(v[3], v[6], 0.02 * weight) << line;
-        EXPECT_LT(std::fabs(v[3]), 1.5 * weight) << line;
-        ++rows;
+        EXPECT_NEAR(v[3], v[6], 0.02 * weight) << "t = " << v[0];
+        EXPECT_LT(std::fabs(v[3]), 1.5 * weight) << "t = " << v[0];
     }
-    EXPECT_GE(rows, 39);
+    EXPECT_GE(rows.size(), 39u);
     const auto t = terrain::read_raster(out / "deposit_thickness.tif");
     EXPECT_EQ(t.cols, 360);
 }
@@ -278,14 +260,8 @@ TEST(Examples, BaigeLikeDruckerPragerRunsFasterWiderAndHigherThanRheologicalLong
     // The deposit's extent across the valley and the highest point reached on the far bank
     // (x > 2259 m), from the final state.
     auto extent = [](const fs::path& out) {
-        std::ifstream in(out / "final_particles.csv");
-        std::string line;
-        std::getline(in, line);
         double ylo = 1e300, yhi = -1e300, zfar = 0;
-        while (std::getline(in, line)) {
-            std::vector<double> v;
-            std::stringstream ss(line);
-            for (std::string c; std::getline(ss, c, ',') && v.size() < 4;) v.push_back(std::stod(c));
+        for (const auto& v : test::csv_numbers(out / "final_particles.csv", 4)) {  // id, x, y, z
             ylo = std::min(ylo, v[2]);
             yhi = std::max(yhi, v[2]);
             if (v[1] > 2259) zfar = std::max(zfar, v[3] - 2900);

@@ -87,6 +87,12 @@ Real equivalent_radius(Real dx, int dimension) {
     return dimension == 2 ? dx / std::sqrt(std::numbers::pi) : dx * std::cbrt(3 / (4 * std::numbers::pi));
 }
 
+// The lattice site (i, j, k): the centre of its cell of the grid of spacing dx anchored at the
+// origin, ((i + 1/2) dx, (j + 1/2) dx, (k + 1/2) dx); y = 0 in 2D.
+Vec3 lattice_site(long long i, long long j, long long k, Real dx, int dim) {
+    return {(static_cast<Real>(i) + 0.5) * dx, dim == 2 ? 0 : (static_cast<Real>(j) + 0.5) * dx, (static_cast<Real>(k) + 0.5) * dx};
+}
+
 // The lattice sites behind a triangle mesh, up to `depth` from it: behind is the side its
 // faces' normals (counter-clockwise winding, as STL's right-hand rule) point away from, so that
 // the normals point to the material. A site's nearest triangle decides; where several are
@@ -117,7 +123,7 @@ void mesh_sites(const geometry::TriangleMesh& mesh, std::uint8_t tag, int dim, R
         for (long long k = index(lo.z - depth); k <= index(hi.z + depth); ++k)
             for (long long j = j0; j <= j1; ++j)
                 for (long long i = index(lo.x - depth); i <= index(hi.x + depth); ++i) {
-                    const Vec3 x{(static_cast<Real>(i) + 0.5) * dx, dim == 2 ? 0 : (static_cast<Real>(j) + 0.5) * dx, (static_cast<Real>(k) + 0.5) * dx};
+                    const Vec3 x = lattice_site(i, j, k, dx, dim);
                     const Vec3 q = geometry::closest_point_on_triangle(x, a, b, c).point;
                     const Real d2 = norm2(x - q);
                     if (d2 > depth * depth) continue;
@@ -134,7 +140,7 @@ void mesh_sites(const geometry::TriangleMesh& mesh, std::uint8_t tag, int dim, R
     for (const auto& [key, e] : nearest)
         if (e.side < 0) {
             const auto& [i, j, k] = key;
-            const Vec3 x{(static_cast<Real>(i) + 0.5) * dx, dim == 2 ? 0 : (static_cast<Real>(j) + 0.5) * dx, (static_cast<Real>(k) + 0.5) * dx};
+            const Vec3 x = lattice_site(i, j, k, dx, dim);
             sites.push_back({x, normalized(e.toward), tag});
         }
 }
@@ -249,7 +255,7 @@ void Engine::build_bodies() {
         for (long long k = k0; k <= k1; ++k)
             for (long long j = j0; j <= j1; ++j)
                 for (long long i = i0; i <= i1; ++i) {
-                    const Vec3 x{(static_cast<Real>(i) + 0.5) * dx, dim == 2 ? 0 : (static_cast<Real>(j) + 0.5) * dx, (static_cast<Real>(k) + 0.5) * dx};
+                    const Vec3 x = lattice_site(i, j, k, dx, dim);
                     if (!r.contains(x) || !taken.insert({i, j, k}).second) continue;
                     if (s.periodic_length > 0 && (x.x < s.periodic_origin || x.x >= s.periodic_origin + s.periodic_length))
                         throw InputError(sc.locate(fmt::format("body[{}].region", bi),

@@ -169,10 +169,10 @@ private:
     }
     void neighbours();
     void size_rate_arrays();  // strain rate, spin and artificial stress, for the materials that use them
-    bool near_material(const Vec3& x) const;
-    bool in_cells(const Vec3& x) const {  // within the box the cells cover
+    bool near_material(const Vec3& x) const;  // material particles in the cells around x (a support or closer: maybe)
+    bool in_cells(const Vec3& x) const {      // within the box the cells cover
         return x.x >= m_cells_lo.x && x.x <= m_cells_hi.x && x.y >= m_cells_lo.y && x.y <= m_cells_hi.y && x.z >= m_cells_lo.z && x.z <= m_cells_hi.z;
-    }  // material particles in the cells around x (a support or closer: maybe)
+    }
     EquationOfState eos(std::uint8_t mat) const { return {settings.materials[mat].density, settings.c0, settings.linear_eos}; }
     void update_stress(std::size_t i, Real dt);  // from the step's strain rate and spin
     void boundary_density(Real dt);              // DBC: from the step's start by the last density rates
