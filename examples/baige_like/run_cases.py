@@ -33,21 +33,20 @@ Figures:
   peak |F|           largest force of the slide on the ground (forces.csv) and its vertical part
 """
 import argparse
-import base64
 import csv
 import json
 import math
 import pathlib
 import re
 import shutil
-import struct
 import subprocess
 import sys
-import xml.etree.ElementTree as ET
 
 import numpy as np
 
 HERE = pathlib.Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent))
+from talus_frames import frames  # noqa: E402  (examples/talus_frames.py)
 RIVER_Z, OPPOSITE_X = 2900.0, 2259.0       # make_rasters.py: the river, where the far bank starts
 SECTION_A_Y, SECTION_B_X = 1400.0, 1800.0   # A-A: the slide's axis; B-B: across the lower slope
 
@@ -105,28 +104,6 @@ def case_scenario(case, dx):
     path = HERE / f"scenario_{case}_{dx:g}m.toml"
     path.write_text(text)
     return path
-
-
-def read_vtp_arrays(path):
-    """The binary (base64, with a UInt32 or UInt64 byte-count header) DataArrays of a talus
-    frame, by name."""
-    text = pathlib.Path(path).read_text()
-    head = 8 if 'header_type="UInt64"' in text[:300] else 4
-    out = {}
-    for m in re.finditer(r'<DataArray type="(\w+)" Name="([^"]+)" NumberOfComponents="(\d+)" format="binary">\s*(\S+)\s*</DataArray>', text):
-        kind, name, comps, payload = m.group(1), m.group(2), int(m.group(3)), base64.b64decode(m.group(4))
-        n = struct.unpack("<Q" if head == 8 else "<I", payload[:head])[0]
-        dtype = {"Float64": "<f8", "Int64": "<i8", "Int32": "<i4", "UInt8": "u1", "Float32": "<f4"}.get(kind)
-        if dtype:
-            a = np.frombuffer(payload[head:head + n], dtype=dtype)
-            out[name] = a.reshape(-1, comps) if comps > 1 else a
-    return out
-
-
-def frames(out):
-    """(time, arrays) of every frame of a run, in order."""
-    for ds in ET.parse(out / "frames.pvd").getroot().iter("DataSet"):
-        yield float(ds.get("timestep")), read_vtp_arrays(out / ds.get("file"))
 
 
 def read_csv(path):

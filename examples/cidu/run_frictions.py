@@ -17,14 +17,16 @@ Figures, from the run's own files:
   stop_time_s      time after the slide began when the mean speed fell below 0.1 m/s for good
 """
 import argparse
-import base64
 import csv
 import pathlib
 import re
 import subprocess
+import sys
 import xml.etree.ElementTree as ET
 
-import numpy as np
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent.parent))
+from talus_frames import read_vtp_arrays  # noqa: E402  (examples/talus_frames.py)
 
 HERE = pathlib.Path(__file__).resolve().parent
 TOE_X, VALLEY_FLOOR, OPPOSITE_START = 306.1, 95.0, 390.0
@@ -41,17 +43,8 @@ def slide_scenario(mu):
 
 
 def frame_positions(path):
-    """Particle positions of a talus frame (VTK PolyData, base64 binary with a byte-count
-    header of the file's header_type: UInt64 since 2026-12-18, UInt32 before)."""
-    root = ET.parse(path).getroot()
-    head, kind = (8, "<u8") if root.get("header_type") == "UInt64" else (4, "<u4")
-    for arr in root.iter("DataArray"):
-        if arr.get("Name") == "position":
-            raw = base64.b64decode(arr.text.strip())
-            n = int(np.frombuffer(raw[:head], dtype=kind)[0])
-            return np.frombuffer(raw[head:head + n], dtype="<f8").reshape(-1, 3)
-    raise ValueError(f"{path}: no positions")
-
+    """Particle positions of a talus frame."""
+    return read_vtp_arrays(path)["position"]
 
 def figures(out, mu):
     hist = list(csv.DictReader(open(out / "history.csv")))

@@ -12,14 +12,12 @@ properties (`talus traction-length`). Writes results/ (or results_full/):
 Needs numpy and matplotlib (scripts/install-deps.sh installs them) and talus on PATH or in
 ../../build/apps/talus/talus."""
 import argparse
-import base64
 import csv
 import json
 import math
 import pathlib
 import re
 import shutil
-import struct
 import subprocess
 import sys
 
@@ -33,6 +31,8 @@ import numpy as np
 HERE = pathlib.Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 import make_model as model  # noqa: E402  (the geometry and properties the scenarios were written with)
+sys.path.insert(0, str(HERE.parent))
+from talus_frames import read_vtp_arrays  # noqa: E402  (examples/talus_frames.py)
 
 DEPTH = model.LAYERS[0][2]                     # the sliding surface: the upper layer's base [m below the ground]
 FACE_X = model.interlayer_at_face()            # where it daylights in the cut face
@@ -42,21 +42,6 @@ H_NORMAL = DEPTH * math.cos(model.DIP)         # the upper layer's thickness nor
 def talus():
     built = HERE.parent.parent / "build" / "apps" / "talus" / "talus"
     return str(built) if built.exists() else (shutil.which("talus") or sys.exit("talus not found: build it (make build) or put it on PATH"))
-
-
-def read_vtp_arrays(path):
-    """The binary (base64) DataArrays of a talus frame, by name; each starts with its byte
-    count, a UInt64 since 2026-12-18 (the file's header_type), a UInt32 before."""
-    text = pathlib.Path(path).read_text()
-    head = 8 if 'header_type="UInt64"' in text[:300] else 4
-    out = {}
-    for m in re.finditer(r'<DataArray type="(\w+)" Name="([^"]+)" NumberOfComponents="(\d+)" format="binary">\s*(\S+)\s*</DataArray>', text):
-        kind, name, comps, payload = m.group(1), m.group(2), int(m.group(3)), base64.b64decode(m.group(4))
-        n = struct.unpack("<Q" if head == 8 else "<I", payload[:head])[0]
-        dtype = {"Float64": "<f8", "Int64": "<i8", "Int32": "<i4", "UInt8": "u1", "Float32": "<f4"}.get(kind)
-        if dtype:
-            out[name] = np.frombuffer(payload[head:head + n], dtype=dtype).reshape(-1, comps) if comps > 1 else np.frombuffer(payload[head:head + n], dtype=dtype)
-    return out
 
 
 def along_bedding_from_face(crack):
