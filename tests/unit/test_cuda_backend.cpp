@@ -10,6 +10,7 @@
 #include "talus/backend/cuda.hpp"
 #include "talus/dem/contact_models.hpp"
 #include "talus/geometry/solid.hpp"
+#include "talus/sph/solver.hpp"
 
 using namespace talus;
 
@@ -380,6 +381,86 @@ TEST(CudaBackend, PrimitivesMatchTheHost) {
     if (!check.ran) GTEST_SKIP() << "no CUDA device here; the device primitives were compiled";
     for (const auto& m : check.mismatches) ADD_FAILURE() << m;
 }
+
+namespace {
+
+/// Three small SPH states that between them take every branch of the passes: a 3D
+/// Drucker-Prager block sliding on a no-slip floor (Wendland C2, gradient correction,
+/// artificial stress, basal friction); a 2D rheological DP layer on a periodic free-slip floor
+/// (cubic spline); 3D water in a box of dynamic boundary particles (linear equation of state, no
+/// correction, two boundary tags). Each has taken three steps.
+sph::Solver sph_case(int which) {
+    sph::Settings s;
+    s.dx = 0.02;
+    s.rho0 = 2000;
+    sph::Material m;
+    m.density = 2000;
+    if (which == 0) {
+        m.model = sph::Model::drucker_prager;
+        m.dp = sph::DruckerPrager::from(5e6, 0.3, 200, 0.5, 0.05);
+        m.wall_friction = std::tan(0.5);
+    } else if (which == 1) {
+        s.dimension = 2;
+        s.cubic_spline = true;
+        s.no_slip = false;
+        s.periodic_origin = 0;
+        s.periodic_length = 20 * s.dx;
+        m.model = sph::Model::rheological_dp;
+        m.rdp = sph::RheologicalDP{50, 0.3, 100, 0};
+    } else {
+        s.dynamic_boundary = true;
+        s.gradient_correction = false;
+        s.linear_eos = true;
+        s.rho0 = m.density = 1000;
+        m.model = sph::Model::newtonian;
+        m.viscosity = 1e-3;
+    }
+    s.c0 = 20;
+    s.materials = {m};
+    sph::Solver solver(s);
+    const int nx = which == 1 ? 20 : 6, ny = which == 1 ? 1 : 6, nz = which == 2 ? 8 : 5;
+    auto y = [&](int j) { return which == 1 ? 0.0 : (j + 0.5) * s.dx; };
+    for (int k = 0; k < nz; ++k)
+        for (int j = 0; j < ny; ++j)
+            for (int i = 0; i < nx; ++i) {
+                const double depth = (nz - k - 0.5) * s.dx, p = m.density * 9.81 * depth;
+                solver.add_particle({(i + 0.5) * s.dx, y(j), (k + 0.5) * s.dx}, 0, {-0.5 * p, -0.5 * p, -p, 0, 0, 0});
+            }
+    for (std::size_t i = 0; i < solver.fluid_count(); ++i) solver.velocity[i] = {0.5 + 0.01 * (i % 7), 0, -0.02 * (i % 3)};
+    const int layers = which == 2 ? 1 : 3, wide = which == 1 ? 0 : 4;
+    for (int k = -layers; k < (which == 2 ? nz + 2 : 0); ++k)
+        for (int j = (which == 1 ? 0 : -wide); j < (which == 1 ? 1 : ny + wide); ++j)
+            for (int i = (which == 1 ? 0 : -wide); i < (which == 1 ? nx : nx + wide); ++i) {
+                const bool inside = k >= 0 && i >= 0 && i < nx && j >= 0 && j < ny;
+                if (!inside) solver.add_boundary({(i + 0.5) * s.dx, y(j), (k + 0.5) * s.dx}, {0, 0, 1}, static_cast<std::uint8_t>(k < 0 ? 0 : 1));
+            }
+    solver.initialize();
+    for (int n = 0; n < 3; ++n) solver.step();
+    return solver;
+}
+
+}  // namespace
+
+TEST(CudaBackend, EverySphPassMatchesTheHost) {
+    // One run of each pass on each side from the same arrays: equal to the last places of
+    // the device's pow, exp and trigonometric functions (1e-12 of each array's magnitude).
+    // The cases are built first, so that without a device their host steps still run.
+    std::vector<sph::Solver> cases;
+    for (int which = 0; which < 3; ++which) {
+        cases.push_back(sph_case(which));
+        for (std::size_t i = 0; i < cases.back().fluid_count(); ++i) ASSERT_TRUE(std::isfinite(norm(cases.back().velocity[i])));
+    }
+    if (cuda::device_count() == 0) GTEST_SKIP() << "no CUDA device here; the SPH kernels were compiled";
+    const int expected[3] = {7, 6, 6};  // the passes each case's settings use
+    for (int which = 0; which < 3; ++which) {
+        const auto check = cuda::check_sph_passes_on_device(cases[static_cast<std::size_t>(which)]);
+        ASSERT_TRUE(check.ran);
+        EXPECT_EQ(check.passes, expected[which]) << "case " << which;
+        for (const auto& m : check.mismatches) ADD_FAILURE() << "case " << which << ": " << m;
+        std::printf("SPH case %d: %d passes, worst difference %.2e of an array's magnitude\n", which, check.passes, check.worst);
+    }
+}
+
 #else
 TEST(CudaBackend, NotCompiled) { GTEST_SKIP() << "configure with -DTALUS_CUDA=ON to build the CUDA backend"; }
 #endif

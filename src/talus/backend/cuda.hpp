@@ -16,6 +16,7 @@
 #include "talus/dem/parallel_bond.hpp"
 #include "talus/friction/law.hpp"
 #include "talus/geometry/triangle.hpp"
+#include "talus/sph/solver.hpp"
 
 namespace talus::cuda {
 
@@ -158,5 +159,21 @@ struct PrimitiveCheck {
     std::vector<std::string> mismatches;
 };
 PrimitiveCheck check_primitives_on_device();
+
+/// The SPH step's passes (sph/passes.hpp) on a solver's state, one after the other in a step's
+/// order (the cell keys, Correction, Boundary, ArtificialStress, Rates, Corrector,
+/// BoundaryDensity, Predictor; those the settings use): each pass runs on the device and on the
+/// host from the same arrays (the host's result is the next pass's input), and every array it
+/// may write is compared, integers exactly and reals within `tolerance` of the array's largest
+/// magnitude (std::pow, std::exp and the trigonometric functions of the device's math library
+/// may differ from the host's in the last place). The solver must have taken a step (its arrays
+/// sized). `ran` is false without a device.
+struct SphPassCheck {
+    bool ran = false;
+    int passes = 0;            // passes compared
+    double worst = 0;          // the largest difference found, relative as above
+    std::vector<std::string> mismatches;
+};
+SphPassCheck check_sph_passes_on_device(const sph::Solver& solver, double tolerance = 1e-12);
 
 }  // namespace talus::cuda

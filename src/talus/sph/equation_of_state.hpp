@@ -26,4 +26,12 @@ struct LinearEquation {
     TALUS_HD Real density(Real p) const { return rho0 + p / (c0 * c0); }
 };
 
+/// A material's equation of state: p(rho) and rho(p) with the shared sound speed.
+struct EquationOfState {
+    Real rho0 = 1000, c0 = 10;
+    bool linear = false;
+    TALUS_HD Real pressure(Real rho) const { return linear ? LinearEquation{rho0, c0}.pressure(rho) : TaitEquation{rho0, c0, 7}.pressure(rho); }
+    TALUS_HD Real density(Real p) const { return linear ? LinearEquation{rho0, c0}.density(p) : TaitEquation{rho0, c0, 7}.density(p); }
+};
+
 }  // namespace talus::sph

@@ -11,6 +11,7 @@
 //    regularization (100 1/s in the seed), capped at max_viscosity.
 // Stress is positive in tension; p = -tr(sigma) / 3.
 #include <cmath>
+#include <cstdint>
 
 #include "talus/core/hd.hpp"
 
@@ -137,6 +138,19 @@ struct RheologicalDP {
         const Real eta2 = 2 * viscosity(p, gamma_dot(e));
         return {eta2 * d.xx, eta2 * d.yy, eta2 * d.zz, eta2 * d.xy, eta2 * d.xz, eta2 * d.yz};
     }
+};
+
+/// The materials the step knows, by how their stress comes about.
+enum class Model : std::uint8_t { inviscid, newtonian, drucker_prager, rheological_dp };
+
+struct Material {
+    Model model = Model::inviscid;
+    Real density = 1000;     // reference density rho0 [kg/m3]
+    Real viscosity = 0;      // newtonian [Pa s]
+    DruckerPrager dp;        // drucker_prager
+    RheologicalDP rdp;       // rheological_dp (max_viscosity 0: the largest the step resolves)
+    Real wall_friction = 0;  // Coulomb coefficient against no-slip boundaries (the engine: tan phi for DP)
+    TALUS_HD bool has_eos() const { return model != Model::drucker_prager; }
 };
 
 }  // namespace talus::sph

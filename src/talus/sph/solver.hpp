@@ -6,33 +6,21 @@
 // (rheology.hpp): the equation of state's pressure for the fluids (inviscid, Newtonian,
 // rheological DP with a deviator 2 eta e'), Bui et al.'s (2008) elastoplastic update for DP. The
 // boundary particles' stress and velocity are extrapolated from the material (Adami et al.
-// 2012); a symplectic (position Verlet) step. sph::Engine puts it behind the engine seam.
+// 2012); a midpoint predictor-corrector step. The particle passes are TALUS_HD functors
+// (passes.hpp), run here on the host; sph::Engine puts the solver behind the engine seam.
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
 #include <iosfwd>
+#include <utility>
 #include <vector>
 
 #include "talus/core/vec3.hpp"
 #include "talus/geometry/cell_list.hpp"
-#include "talus/sph/equation_of_state.hpp"
-#include "talus/sph/kernel.hpp"
-#include "talus/sph/rheology.hpp"
+#include "talus/sph/passes.hpp"
 
 namespace talus::sph {
-
-enum class Model : std::uint8_t { inviscid, newtonian, drucker_prager, rheological_dp };
-
-struct Material {
-    Model model = Model::inviscid;
-    Real density = 1000;     // reference density rho0 [kg/m3]
-    Real viscosity = 0;      // newtonian [Pa s]
-    DruckerPrager dp;        // drucker_prager
-    RheologicalDP rdp;       // rheological_dp (max_viscosity 0: the largest the step resolves)
-    Real wall_friction = 0;  // Coulomb coefficient against no-slip boundaries (the engine: tan phi for DP)
-    bool has_eos() const { return model != Model::drucker_prager; }
-};
 
 struct Settings {
     int dimension = 3;
@@ -58,14 +46,6 @@ struct Settings {
     Vec3 gravity{0, 0, -9.81};
     int threads = 1;
     Real h() const { return h_over_dx * dx; }
-};
-
-/// A material's equation of state: p(rho) and rho(p) with the shared sound speed.
-struct EquationOfState {
-    Real rho0 = 1000, c0 = 10;
-    bool linear = false;
-    TALUS_HD Real pressure(Real rho) const { return linear ? LinearEquation{rho0, c0}.pressure(rho) : TaitEquation{rho0, c0, 7}.pressure(rho); }
-    TALUS_HD Real density(Real p) const { return linear ? LinearEquation{rho0, c0}.density(p) : TaitEquation{rho0, c0, 7}.density(p); }
 };
 
 /// Keeps the entries of v (`per` values each) whose flag in `keep` is set, in order. A vector not
@@ -95,7 +75,7 @@ public:
     std::vector<std::uint8_t> material;
     std::vector<std::uint8_t> boundary_tag;  // per boundary particle: which wall or terrain it makes
     std::size_t fluid_count() const { return m_fluid; }
-    static constexpr int max_boundary_tags = 16;
+    static constexpr int max_boundary_tags = sph::max_boundary_tags;
 
     /// A fluid particle at rest whose density holds pressure p (a hydrostatic start), material 0.
     void add_fluid(const Vec3& x, Real p = 0);
@@ -127,55 +107,75 @@ public:
     void save(std::ostream& out) const;
     void load(std::istream& in);
 
+    /// The passes' view (passes.hpp) of this solver's constants and arrays, each array's pointer
+    /// from place(name, vector): its own memory for the host step (view()), a device copy's for
+    /// the CUDA check (backend/cuda/sph_checks.cu). Sized as the last step left them.
+    template <class Place>
+    StepView view(Place&& place) {
+        StepView v{};
+        v.materials = place("materials", std::as_const(settings.materials));
+        v.dimension = settings.dimension;
+        v.dx = settings.dx;
+        v.h = settings.h();
+        v.support = m_support;
+        v.c0 = settings.c0;
+        v.wave = m_wave;
+        v.delta = settings.delta;
+        v.alpha = settings.alpha;
+        v.artificial_epsilon = settings.artificial_stress;
+        v.rho0 = settings.rho0;
+        v.dt = m_dt;
+        v.gravity = settings.gravity;
+        v.linear_eos = settings.linear_eos;
+        v.dynamic_boundary = settings.dynamic_boundary;
+        v.gradient_correction = settings.gradient_correction;
+        v.deviatoric = m_deviatoric;
+        v.artificial = m_artificial_stress;
+        v.tags = m_tags;
+        v.periodic_length = settings.periodic_length;
+        v.periodic_origin = settings.periodic_origin;
+        v.cells = {m_cells.grid(), place("cell_start", m_cells.starts()), place("cell_items", m_cells.items())};
+        v.cells_lo = m_cells_lo;
+        v.cells_hi = m_cells_hi;
+        v.fluid_cell = place("fluid_cell", std::as_const(m_fluid_cell));
+        v.fluid = m_fluid;
+        v.count = position.size();
+        v.position = place("position", position);
+        v.velocity = place("velocity", velocity);
+        v.density = place("density", density);
+        v.mass = place("mass", std::as_const(mass));
+        v.pressure = place("pressure", pressure);
+        v.stress = place("stress", stress);
+        v.plastic_strain = place("plastic_strain", plastic_strain);
+        v.material = place("material", std::as_const(material));
+        v.drho = place("drho", m_drho);
+        v.start_density = place("start_density", m_start_density);
+        v.artificial_stress_over_rho2 = place("artificial_stress_over_rho2", m_artificial);
+        v.accel = place("accel", m_accel);
+        v.mid_velocity = place("mid_velocity", m_mid_velocity);
+        v.wall_force = place("wall_force", m_wall_force);
+        v.strain_rate = place("strain_rate", m_strain_rate);
+        v.spin = place("spin", m_spin);
+        v.start_stress = place("start_stress", m_start_stress);
+        v.stress_rate = place("stress_rate", m_stress_rate);
+        v.correction = place("correction", m_correction);
+        v.boundary_tag = place("boundary_tag", std::as_const(boundary_tag));
+        v.wall_normal = place("wall_normal", std::as_const(m_wall_normal));
+        v.wall_no_slip = place("wall_no_slip", std::as_const(m_wall_no_slip));
+        v.boundary_active = place("boundary_active", m_boundary_active);
+        v.wall_velocity = place("wall_velocity", m_wall_velocity);
+        return v;
+    }
+
 private:
     template <class K>
     void evaluate(const K& kernel);  // boundary state and rates at the current state
-    /// The cells are half a support wide (at least): the support around x lies within two of
-    /// x's cell on every side. Against cells a support wide and one on every side, that scans
-    /// (5/2)^3 = 15.6 instead of 3^3 = 27 support-cubed volumes for the same neighbours.
-    static constexpr int cell_reach = 2;
-    /// The runs of cell slots around x (and around its periodic images): row q holds the items
-    /// cells.items[begin[q], end[q]), at position[j] - image[q] from x.
-    struct Rows {
-        static constexpr int max = 3 * 25;
-        int count = 0;
-        std::int32_t begin[max], end[max];
-        Vec3 image[max];
-    };
-    void rows_near(const geometry::CellView& cells, const Vec3& x, Rows& rows) const {
-        auto add = [&](const Vec3& at, const Vec3& image) {
-            const std::array<int, 3> c = cells.grid.coordinates(at);
-            const int r = cell_reach, i0 = std::max(0, c[0] - r), i1 = std::min(cells.grid.cells_along(0) - 1, c[0] + r);
-            for (int k = std::max(0, c[2] - r); k <= std::min(cells.grid.cells_along(2) - 1, c[2] + r); ++k)
-                for (int j = std::max(0, c[1] - r); j <= std::min(cells.grid.cells_along(1) - 1, c[1] + r); ++j) {
-                    rows.begin[rows.count] = cells.start[cells.grid.index(i0, j, k)];
-                    rows.end[rows.count] = cells.start[cells.grid.index(i1, j, k) + 1];
-                    rows.image[rows.count] = image;
-                    ++rows.count;
-                }
-        };
-        rows.count = 0;
-        add(x, Vec3{});
-        const Real length = settings.periodic_length;
-        if (length <= 0) return;
-        const Real from_start = x.x - settings.periodic_origin;
-        if (from_start < m_support) add(x + Vec3{length, 0, 0}, Vec3{length, 0, 0});
-        if (length - from_start < m_support) add(x - Vec3{length, 0, 0}, Vec3{-length, 0, 0});
-    }
-    void wrap(Vec3& x) const {
-        const Real length = settings.periodic_length;
-        if (length <= 0) return;
-        x.x -= length * std::floor((x.x - settings.periodic_origin) / length);
+    StepView view() {  // over this solver's own arrays
+        return view([](const char*, auto& a) { return a.data(); });
     }
     void neighbours();
     void size_rate_arrays();  // strain rate, spin and artificial stress, for the materials that use them
-    bool near_material(const Vec3& x) const;  // material particles in the cells around x (a support or closer: maybe)
-    bool in_cells(const Vec3& x) const {      // within the box the cells cover
-        return x.x >= m_cells_lo.x && x.x <= m_cells_hi.x && x.y >= m_cells_lo.y && x.y <= m_cells_hi.y && x.z >= m_cells_lo.z && x.z <= m_cells_hi.z;
-    }
-    EquationOfState eos(std::uint8_t mat) const { return {settings.materials[mat].density, settings.c0, settings.linear_eos}; }
-    void update_stress(std::size_t i, Real dt);  // from the step's strain rate and spin
-    void boundary_density(Real dt);              // DBC: from the step's start by the last density rates
+    void boundary_density(Real dt);  // DBC: from the step's start by the last density rates
 
     std::size_t m_fluid = 0;
     bool m_adding_boundary = false;
