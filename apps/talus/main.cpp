@@ -35,6 +35,8 @@ int main(int argc, char** argv) {
     run->add_option("--resume", resume_dir, "continue the run in this output directory from its latest checkpoint")->check(CLI::ExistingDirectory);
     run->add_option("--stop-at", stop_at, "stop at this simulated time [s] and write a checkpoint (continue with --resume)");
     run->add_flag("--no-progress", no_progress, "no progress line");
+    std::string device = "cpu";
+    run->add_option("--device", device, "where the steps run: cpu, or cuda (SPH scenarios, in a CUDA build)")->check(CLI::IsMember({"cpu", "cuda"}));
     run->add_flag("--print-default", print_default, "print the embedded default scenario and exit");
 
     std::string check_file;
@@ -246,6 +248,7 @@ int main(int argc, char** argv) {
         }
         run::RunOptions opt;
         opt.threads = threads;
+        opt.device = device == "cuda" ? run::Device::cuda : run::Device::cpu;
         opt.overwrite = overwrite;
         opt.progress = !no_progress;
         if (!out_dir.empty()) opt.output_dir = out_dir;

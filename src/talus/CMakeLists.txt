@@ -1,6 +1,6 @@
 if(TALUS_CUDA)
   add_library(talus_cuda STATIC backend/cuda/kernel_checks.cu backend/cuda/neighbour_checks.cu backend/cuda/pass_checks.cu backend/cuda/primitives.cu
-            backend/cuda/sph_checks.cu)
+            backend/cuda/sph.cu)
   target_include_directories(talus_cuda PUBLIC ${PROJECT_SOURCE_DIR}/src)
   set_target_properties(talus_cuda PROPERTIES CUDA_ARCHITECTURES "${TALUS_CUDA_ARCH}" POSITION_INDEPENDENT_CODE ON)
   # A host function called from device code is an error here, not a warning (20011, 20014): the

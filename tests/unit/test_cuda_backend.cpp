@@ -6,11 +6,16 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <filesystem>
+#include <fstream>
+
+#include <fmt/format.h>
 
 #include "talus/backend/cuda.hpp"
 #include "talus/dem/contact_models.hpp"
 #include "talus/geometry/solid.hpp"
 #include "talus/sph/solver.hpp"
+#include "test_support.hpp"
 
 using namespace talus;
 
@@ -461,6 +466,117 @@ TEST(CudaBackend, EverySphPassMatchesTheHost) {
     }
 }
 
+
+TEST(CudaBackend, SphDeviceStepsMatchTheHost) {
+    // Twenty steps of each case on the device and on the host from the same state: the device
+    // files its own cells and runs every pass, so the states agree to the device math library's
+    // last places as twenty steps amplify them (1e-9 of each field's magnitude); the wall force
+    // and the count of escaped particles as the host's.
+    std::vector<sph::Solver> cases;
+    for (int which = 0; which < 3; ++which) cases.push_back(sph_case(which));
+    if (cuda::device_count() == 0) GTEST_SKIP() << "no CUDA device here; the SPH device step was compiled";
+    for (int which = 0; which < 3; ++which) {
+        sph::Solver host = cases[static_cast<std::size_t>(which)], device_copy = host;
+        cuda::SphDevice device(device_copy);
+        for (int n = 0; n < 20; ++n) {
+            host.step();
+            device.step();
+        }
+        EXPECT_EQ(device.steps(), host.steps());
+        EXPECT_DOUBLE_EQ(device.time(), host.time());
+        device.download(device_copy);
+        auto worst = [](const auto& a, const auto& b, auto magnitude) {
+            double scale = 0, diff = 0;
+            for (std::size_t i = 0; i < a.size(); ++i) {
+                scale = std::max(scale, magnitude(a[i]));
+                diff = std::max(diff, magnitude(a[i] - b[i]));
+            }
+            return scale > 0 ? diff / scale : diff;
+        };
+        auto vec = [](const Vec3& v) { return norm(v); };
+        auto real = [](double x) { return std::fabs(x); };
+        EXPECT_LT(worst(host.position, device_copy.position, vec), 1e-9) << "case " << which;
+        EXPECT_LT(worst(host.velocity, device_copy.velocity, vec), 1e-9) << "case " << which;
+        EXPECT_LT(worst(host.density, device_copy.density, real), 1e-9) << "case " << which;
+        EXPECT_LT(worst(host.pressure, device_copy.pressure, real), 1e-9) << "case " << which;
+        EXPECT_LT(worst(host.plastic_strain, device_copy.plastic_strain, real), 1e-9) << "case " << which;
+        double stress_scale = 0, stress_diff = 0;
+        for (std::size_t i = 0; i < host.stress.size(); ++i) {
+            const sph::Sym3 &a = host.stress[i], &b = device_copy.stress[i];
+            stress_scale = std::max({stress_scale, std::fabs(a.xx), std::fabs(a.zz), std::fabs(a.xz)});
+            stress_diff = std::max({stress_diff, std::fabs(a.xx - b.xx), std::fabs(a.zz - b.zz), std::fabs(a.xz - b.xz), std::fabs(a.xy - b.xy)});
+        }
+        EXPECT_LT(stress_diff, 1e-9 * stress_scale) << "case " << which;
+        for (int tag = 0; tag < 2; ++tag) {
+            const Vec3 h = host.wall_force(tag), d = device.wall_force(tag);
+            EXPECT_LT(norm(h - d), 1e-9 * (1 + norm(h))) << "case " << which << ", tag " << tag;
+        }
+        // A domain that cuts the material in half: the same particles escape on both sides.
+        Vec3 lo{-1, -1, -1}, hi{1, 1, 1};
+        hi.x = 0.5 * (host.position.front().x + host.position[host.fluid_count() - 1].x);
+        const sph::Escaped e{lo, hi, host.settings.dimension == 2, host.position.data(), host.density.data(), host.material.data(),
+                             host.settings.materials.data()};
+        std::size_t count = 0;
+        for (std::size_t i = 0; i < host.fluid_count(); ++i) count += e(i) != 0 ? 1 : 0;
+        EXPECT_GT(count, 0u);
+        EXPECT_EQ(device.escaped(lo, hi), count) << "case " << which;
+    }
+}
+
+TEST(CudaBackend, AnSphRunOnTheDeviceMatchesTheCpuRun) {
+    // The program end to end: the same scenario with --device cpu and --device cuda. Without a
+    // device, --device cuda is a located error (exit 2) and nothing is written.
+    const auto dir = test::temp_dir("cuda_sph_run");
+    std::ofstream(dir / "s.toml") << R"([simulation]
+method = "sph"
+dimension = 2
+duration = "0.1 s"
+[sph]
+dx = "0.01 m"
+domain_min = [-0.05, 0, -0.05]
+domain_max = [0.6, 0, 0.4]
+[output]
+every = "0.05 s"
+[[material]]
+name = "water"
+density = "1000 kg/m3"
+model = "newtonian"
+viscosity = "1 mPa s"
+[[wall]]
+kind = "plane"
+point = [0, 0, 0]
+normal = [0, 0, 1]
+[[wall]]
+kind = "plane"
+point = [0, 0, 0]
+normal = [1, 0, 0]
+[[body]]
+material = "water"
+region = { kind = "box", min = [0, 0, 0], max = [0.2, 0, 0.2] }
+fill = { kind = "lattice" }
+)";
+    const std::string scenario = (dir / "s.toml").string();
+    if (cuda::device_count() == 0) {
+        EXPECT_EQ(test::run_cli(fmt::format("run {} --device cuda --out {}", scenario, (dir / "gpu").string()), dir / "gpu.log"), 2);
+        EXPECT_NE(test::read_file(dir / "gpu.log").find("error: --device: cuda: no CUDA device found"), std::string::npos) << test::read_file(dir / "gpu.log");
+        EXPECT_FALSE(std::filesystem::exists(dir / "gpu"));
+        GTEST_SKIP() << "no CUDA device here: only the refusal was checked";
+    }
+    ASSERT_EQ(test::run_cli(fmt::format("run {} --out {}", scenario, (dir / "cpu").string()), dir / "cpu.log"), 0) << test::read_file(dir / "cpu.log");
+    ASSERT_EQ(test::run_cli(fmt::format("run {} --device cuda --out {}", scenario, (dir / "gpu").string()), dir / "gpu.log"), 0)
+        << test::read_file(dir / "gpu.log");
+    const auto cpu = test::read_json(dir / "cpu" / "summary.json"), gpu = test::read_json(dir / "gpu" / "summary.json");
+    EXPECT_EQ(gpu["sph"]["device"], "cuda");
+    EXPECT_EQ(cpu["sph"]["device"], "cpu");
+    EXPECT_EQ(gpu["particles"], cpu["particles"]);
+    EXPECT_EQ(gpu["steps"], cpu["steps"]);
+    const auto a = test::csv_numbers(dir / "cpu" / "final_particles.csv", 5), b = test::csv_numbers(dir / "gpu" / "final_particles.csv", 5);
+    ASSERT_EQ(a.size(), b.size());
+    double worst = 0;
+    for (std::size_t i = 0; i < a.size(); ++i)
+        for (int k = 1; k < 5; ++k) worst = std::max(worst, std::fabs(a[i][k] - b[i][k]));
+    EXPECT_LT(worst, 1e-6) << "positions and speeds [m, m/s] after 0.1 s of a dam break";
+}
 #else
 TEST(CudaBackend, NotCompiled) { GTEST_SKIP() << "configure with -DTALUS_CUDA=ON to build the CUDA backend"; }
 #endif

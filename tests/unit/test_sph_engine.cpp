@@ -409,3 +409,24 @@ velocity = [1, 0, 0]
         EXPECT_NE(std::string(e.what()).find("sph.periodic_x_max: the periodic length 0.05 m is under three kernel supports"), std::string::npos) << e.what();
     }
 }
+
+TEST(SphRun, DeviceCudaIsRefusedWhereItCannotRun) {
+    // --device cuda: a DEM scenario is refused (its device step is not built), and so is an SPH
+    // one in a build without CUDA (in a CUDA build without a GPU: test_cuda_backend.cpp). Exit
+    // code 2 before anything is written.
+    const auto dir = test::temp_dir("sph_device_refused");
+    std::ofstream(dir / "tank.toml") << tank();
+    ASSERT_EQ(test::run_cli(fmt::format("run --device cuda --out {}", (dir / "dem").string()), dir / "dem.log"), 2) << test::read_file(dir / "dem.log");
+    EXPECT_NE(test::read_file(dir / "dem.log").find("error: --device: cuda: the DEM step runs on the CPU only"), std::string::npos) << test::read_file(dir / "dem.log");
+    EXPECT_FALSE(fs::exists(dir / "dem"));
+#ifndef TALUS_HAVE_CUDA
+    ASSERT_EQ(test::run_cli(fmt::format("run {} --device cuda --out {}", (dir / "tank.toml").string(), (dir / "sph").string()), dir / "sph.log"), 2);
+    EXPECT_NE(test::read_file(dir / "sph.log").find("error: --device: cuda: this build has no CUDA backend"), std::string::npos) << test::read_file(dir / "sph.log");
+    EXPECT_FALSE(fs::exists(dir / "sph"));
+#endif
+    EXPECT_EQ(test::run_cli(fmt::format("run {} --device gpu --out {}", (dir / "tank.toml").string(), (dir / "typo").string()), dir / "typo.log"), 2)
+        << test::read_file(dir / "typo.log");
+    ASSERT_EQ(test::run_cli(fmt::format("run {} --device cpu --out {}", (dir / "tank.toml").string(), (dir / "cpu").string()), dir / "cpu.log"), 0)
+        << test::read_file(dir / "cpu.log");
+    EXPECT_EQ(test::read_json(dir / "cpu" / "summary.json")["sph"]["device"], "cpu");
+}

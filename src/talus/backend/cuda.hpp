@@ -4,6 +4,7 @@
 // bond, the friction laws, the triangle and solid geometry); the checks below evaluate each on
 // the device for cases a test gives, so that the test can compare them with the host's.
 #include <array>
+#include <memory>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -175,5 +176,32 @@ struct SphPassCheck {
     std::vector<std::string> mismatches;
 };
 SphPassCheck check_sph_passes_on_device(const sph::Solver& solver, double tolerance = 1e-12);
+
+/// An SPH solver's state on device 0, stepped there by the same passes in Solver::step's order,
+/// the cells filed on the device too. Results equal the host's to the device math library's
+/// last places (then as a flow amplifies them). The host solver is untouched until download().
+class SphDevice {
+public:
+    /// Copies the state over; std::runtime_error without a device or device memory.
+    explicit SphDevice(const sph::Solver& solver);
+    ~SphDevice();
+    SphDevice(const SphDevice&) = delete;
+    SphDevice& operator=(const SphDevice&) = delete;
+
+    void step();
+    Real time() const;
+    std::int64_t steps() const;
+    /// Every array a step writes, and the clock, into `solver` (the one this was made from, with
+    /// the same particles).
+    void download(sph::Solver& solver) const;
+    /// Solver::wall_force on the device (summed in the device's order: equal to round-off).
+    Vec3 wall_force(int tag) const;
+    /// How many material particles sph::Escaped would remove (the domain [lo, hi]).
+    std::size_t escaped(const Vec3& lo, const Vec3& hi) const;
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> m;
+};
 
 }  // namespace talus::cuda

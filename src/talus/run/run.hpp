@@ -15,8 +15,12 @@ struct Scenario;
 
 namespace talus::run {
 
+/// Where the steps run: the CPU (OpenMP), or CUDA device 0 (SPH, in a CUDA build).
+enum class Device { cpu, cuda };
+
 struct RunOptions {
     int threads = 0;                                  // > 0 overrides the scenario
+    Device device = Device::cpu;
     std::optional<std::filesystem::path> output_dir;  // overrides output.dir
     bool overwrite = false;                           // as output.overwrite = true
     std::optional<double> stop_at;                    // stop (with a checkpoint) at this simulated time
@@ -33,8 +37,8 @@ struct RunResult {
 };
 
 /// The engine of the scenario's method, built and checked (every error located in the
-/// scenario). `sc` must outlive it. threads: 0 = all cores.
-std::unique_ptr<Engine> build_engine(const scenario::Scenario& sc, int threads);
+/// scenario, or on --device). `sc` must outlive it. threads: 0 = all cores.
+std::unique_ptr<Engine> build_engine(const scenario::Scenario& sc, int threads, Device device = Device::cpu);
 
 RunResult run_scenario(const scenario::Scenario& sc, const RunOptions& options);
 

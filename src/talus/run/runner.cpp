@@ -398,8 +398,10 @@ fs::path output_dir_for(const scenario::Scenario& sc, const RunOptions& opt) {
 
 }  // namespace
 
-std::unique_ptr<Engine> build_engine(const scenario::Scenario& sc, int threads) {
-    if (sc.simulation.method == "sph") return std::make_unique<sph::Engine>(sc, threads);
+std::unique_ptr<Engine> build_engine(const scenario::Scenario& sc, int threads, Device device) {
+    if (sc.simulation.method == "sph") return std::make_unique<sph::Engine>(sc, threads, device == Device::cuda);
+    if (device == Device::cuda)
+        throw InputError(Diagnostic{"", 0, 0, "--device", "cuda: the DEM step runs on the CPU only (its device step is issue 21's); expected --device cpu"});
     return std::make_unique<dem::Engine>(sc, scenario::build_simulation(sc, threads));
 }
 
@@ -411,7 +413,7 @@ RunResult run_scenario(const scenario::Scenario& sc, const RunOptions& opt) {
     // Refused before the build (which can take minutes), and nothing is written or removed until
     // the build and every check on the built model have passed.
     io::RunDirectory::check_new_run(dir, overwrite, inputs, where);
-    auto engine = build_engine(sc, scenario::resolve_threads(opt.threads, sc.simulation.threads));
+    auto engine = build_engine(sc, scenario::resolve_threads(opt.threads, sc.simulation.threads), opt.device);
     throw_if_interrupted();
     Runner runner(sc, opt, io::RunDirectory::create(dir, overwrite, inputs, where), std::move(engine), std::nullopt);
     return runner.run();
@@ -428,7 +430,7 @@ RunResult resume_run(const fs::path& dir, const RunOptions& opt) {
     // for a large random fill takes minutes.
     const int threads = opt.threads > 0 ? opt.threads : from.threads;
     check_resumable(from, sc, threads);
-    auto engine = build_engine(sc, threads);
+    auto engine = build_engine(sc, threads, opt.device);
     throw_if_interrupted();
     Runner runner(sc, opt, std::move(held), std::move(engine), std::move(from));
     return runner.run();

@@ -27,6 +27,10 @@
 #include "talus/terrain/heightfield.hpp"
 #include "talus/terrain/raster.hpp"
 
+#ifdef TALUS_HAVE_CUDA
+#include "talus/backend/cuda.hpp"
+#endif
+
 namespace talus::sph {
 
 namespace {
@@ -147,8 +151,15 @@ void mesh_sites(const geometry::TriangleMesh& mesh, std::uint8_t tag, int dim, R
 
 }  // namespace
 
-Engine::Engine(const Scenario& sc, int threads) : m_sc(sc), m_solver(settings_of(sc, threads)) {
+Engine::Engine(const Scenario& sc, int threads, bool on_device) : m_sc(sc), m_solver(settings_of(sc, threads)) {
     Settings& s = m_solver.settings;
+#ifdef TALUS_HAVE_CUDA
+    if (on_device && cuda::device_count() == 0)
+        throw InputError(Diagnostic{"", 0, 0, "--device", "cuda: no CUDA device found (talus info lists them); expected --device cpu"});
+#else
+    if (on_device)
+        throw InputError(Diagnostic{"", 0, 0, "--device", "cuda: this build has no CUDA backend (configure with -DTALUS_CUDA=ON: make cuda); expected --device cpu"});
+#endif
     if (sc.simulation.dt)
         throw InputError(sc.locate("simulation.dt", "the SPH engine sets its step from [sph] cfl and the fastest wave; expected no dt with method = \"sph\""));
     for (const std::string& f : sc.output.fields)
@@ -192,9 +203,18 @@ Engine::Engine(const Scenario& sc, int threads) : m_sc(sc), m_solver(settings_of
     m_scene.gravity = s.gravity;
     m_scene.intervals = scenario::output_intervals(sc, m_solver.dt());
     m_scene.monitors = scenario::monitor_targets(sc, m_scene, particles(), m_solver.dt());
-    m_force.assign(m_solver.fluid_count(), Vec3{});
-    for (std::size_t i = 0; i < m_force.size(); ++i) m_force[i] = m_solver.mass[i] * m_solver.acceleration()[i];
+    update_forces();
     m_ground_force = ground_force();
+#ifdef TALUS_HAVE_CUDA
+    if (on_device) {
+        try {
+            m_device = std::make_shared<cuda::SphDevice>(m_solver);
+        } catch (const std::runtime_error& e) {
+            throw InputError(Diagnostic{"", 0, 0, "--device", fmt::format("cuda: {}; expected --device cpu", e.what())});
+        }
+        spdlog::info("SPH: the steps run on {}", cuda::device_description(0));
+    }
+#endif
 }
 
 void Engine::build_bodies() {
@@ -462,40 +482,84 @@ void Engine::build_boundaries() {
 void Engine::initialize() {}  // built and evaluated in the constructor; a resumed run loads over it
 
 void Engine::step() {
+#ifdef TALUS_HAVE_CUDA
+    if (m_device) {
+        m_device->step();
+        m_stale = true;
+        m_ground_force = ground_force();
+        m_impulse += m_solver.dt() * m_ground_force;
+        if (m_device->escaped(m_domain_lo, m_domain_hi) > 0) {  // rare: removed on the host, and the state goes over again
+            sync();
+            remove_escaped();
+            m_device = std::make_shared<cuda::SphDevice>(m_solver);
+        }
+        return;
+    }
+#endif
     m_solver.step();
     m_ground_force = ground_force();
     m_impulse += m_solver.dt() * m_ground_force;  // the kick's own rule: the force is the step's midpoint
     remove_escaped();
+    update_forces();
+}
+
+double Engine::time() const {
+#ifdef TALUS_HAVE_CUDA
+    if (m_device) return m_device->time();
+#endif
+    return m_solver.time();
+}
+
+std::int64_t Engine::steps() const {
+#ifdef TALUS_HAVE_CUDA
+    if (m_device) return m_device->steps();
+#endif
+    return m_solver.steps();
+}
+
+void Engine::update_forces() const {
     const std::size_t n = m_solver.fluid_count();
     m_force.resize(n);
     for (std::size_t i = 0; i < n; ++i) m_force[i] = m_solver.mass[i] * m_solver.acceleration()[i];
 }
 
+void Engine::sync() const {
+#ifdef TALUS_HAVE_CUDA
+    if (!m_device || !m_stale) return;
+    m_device->download(m_solver);
+    update_forces();
+    m_stale = false;
+#endif
+}
+
 Vec3 Engine::ground_force() const {
     Vec3 f;
-    for (std::size_t t = 0; t < m_boundaries.size(); ++t) f -= m_solver.wall_force(static_cast<int>(t));
+    for (std::size_t t = 0; t < m_boundaries.size(); ++t) {
+#ifdef TALUS_HAVE_CUDA
+        if (m_device) {
+            f -= m_device->wall_force(static_cast<int>(t));
+            continue;
+        }
+#endif
+        f -= m_solver.wall_force(static_cast<int>(t));
+    }
     return f;
 }
 
 void Engine::remove_escaped() {
     const std::size_t n = m_solver.fluid_count();
-    const bool planar = m_solver.settings.dimension == 2;
+    const Escaped escaped{m_domain_lo, m_domain_hi, m_solver.settings.dimension == 2, m_solver.position.data(), m_solver.density.data(),
+                          m_solver.material.data(), m_solver.settings.materials.data()};
     std::vector<std::uint8_t> keep;  // made at the first removal: most steps remove nothing
     for (std::size_t i = 0; i < n; ++i) {
-        const Vec3 x = m_solver.position[i];
-        const Real rho = m_solver.density[i], rho0 = m_solver.settings.materials[m_solver.material[i]].density;
-        if (!std::isfinite(x.x + x.y + x.z + rho)) continue;  // a NaN stops the run (the run loop's check), it is not removed
-        const bool out = x.x < m_domain_lo.x || x.x > m_domain_hi.x || x.z < m_domain_lo.z || x.z > m_domain_hi.z ||
-                         (!planar && (x.y < m_domain_lo.y || x.y > m_domain_hi.y));
-        const bool unphysical = rho < 0.1 * rho0 || rho > 10 * rho0;
-        if (out || unphysical) {
-            if (keep.empty()) keep.assign(n, 1);
-            keep[i] = 0;
-            if (out)
-                ++m_removed_domain;
-            else
-                ++m_removed_density;
-        }
+        const int why = escaped(i);
+        if (why == 0) continue;
+        if (keep.empty()) keep.assign(n, 1);
+        keep[i] = 0;
+        if (why == 1)
+            ++m_removed_domain;
+        else
+            ++m_removed_density;
     }
     if (!keep.empty()) remove_particles(keep);
 }
@@ -510,6 +574,7 @@ void Engine::remove_particles(const std::vector<std::uint8_t>& keep) {
 }
 
 run::ParticleView Engine::particles() const {
+    sync();
     run::ParticleView v;
     v.count = m_solver.fluid_count();
     v.position = m_solver.position.data();
@@ -538,6 +603,7 @@ std::vector<std::string> Engine::frame_fields(const std::vector<std::string>& as
 }
 
 run::Field Engine::field(const std::string& name) const {
+    sync();
     const std::size_t n = m_solver.fluid_count();
     run::Field f;
     f.name = name;
@@ -574,6 +640,7 @@ std::int64_t Engine::index_of(std::int64_t id) const {
 }
 
 std::vector<run::Scalar> Engine::energy() const {
+    sync();
     double kinetic = 0, potential = 0;
     for (std::size_t i = 0; i < m_solver.fluid_count(); ++i) {
         kinetic += 0.5 * m_solver.mass[i] * norm2(m_solver.velocity[i]);
@@ -587,6 +654,7 @@ std::vector<double> Engine::counters() const {
 }
 
 std::vector<run::Boundary> Engine::boundaries() const {
+    sync();
     std::vector<run::Boundary> out;
     for (std::size_t t = 0; t < m_boundaries.size(); ++t) {
         const BoundaryInfo& info = m_boundaries[t];
@@ -603,6 +671,7 @@ std::vector<run::Boundary> Engine::boundaries() const {
 }
 
 void Engine::describe(run::Json& j) const {
+    sync();
     const Settings& s = m_solver.settings;
     j["sph"] = {{"dx", s.dx},
                 {"h", s.h()},
@@ -613,6 +682,7 @@ void Engine::describe(run::Json& j) const {
                 {"boundary", s.no_slip ? "no_slip" : "free_slip"},
                 {"boundary_model", s.dynamic_boundary ? "dynamic" : "extrapolated"},
                 {"gradient_correction", s.gradient_correction},
+                {"device", m_device ? "cuda" : "cpu"},
                 {"boundary_particles", m_solver.position.size() - m_solver.fluid_count()},
                 {"boundary_layers", m_layers},
                 {"domain_min", {m_domain_lo.x, m_domain_lo.y, m_domain_lo.z}},
@@ -637,6 +707,7 @@ std::string Engine::resolved_scenario() const {
 }
 
 void Engine::save(std::ostream& out) const {
+    sync();
     write_value(out, m_impulse);
     write_value(out, m_ground_force);
     write_value(out, m_removed_domain);
@@ -663,6 +734,12 @@ void Engine::load(std::istream& in) {
     if (m_id.size() != n || m_group.size() != n || m_initial.size() != n || m_force.size() != n)
         throw std::runtime_error("the SPH checkpoint's particle arrays disagree in length");
     m_radius.assign(n, equivalent_radius(m_solver.settings.dx, m_solver.settings.dimension));
+#ifdef TALUS_HAVE_CUDA
+    if (m_device) {
+        m_device = std::make_shared<cuda::SphDevice>(m_solver);
+        m_stale = false;
+    }
+#endif
 }
 
 }  // namespace talus::sph

@@ -13,20 +13,26 @@
 #include "talus/scenario/scenario.hpp"
 #include "talus/sph/solver.hpp"
 
+namespace talus::cuda {
+class SphDevice;
+}
+
 namespace talus::sph {
 
 class Engine final : public run::Engine {
 public:
     /// Builds and checks the scene (errors located in the scenario). `sc` must outlive it.
-    Engine(const scenario::Scenario& sc, int threads);
+    /// on_device: the steps run on CUDA device 0 (a CUDA build; an InputError on --device
+    /// otherwise), the host's arrays refreshed only when an observer reads them.
+    Engine(const scenario::Scenario& sc, int threads, bool on_device = false);
 
     const run::Scene& scene() const override { return m_scene; }
     std::string resolved_scenario() const override;
     void initialize() override;
     void step() override;
-    double time() const override { return m_solver.time(); }
+    double time() const override;
     double dt() const override { return m_solver.dt(); }
-    std::int64_t steps() const override { return m_solver.steps(); }
+    std::int64_t steps() const override;
     int threads() const override { return m_solver.settings.threads; }
     run::ParticleView particles() const override;
     std::vector<std::string> frame_fields(const std::vector<std::string>& asked) const override;
@@ -48,7 +54,10 @@ public:
     void save(std::ostream& out) const override;
     void load(std::istream& in) override;
 
-    const Solver& solver() const { return m_solver; }
+    const Solver& solver() const {
+        sync();
+        return m_solver;
+    }
 
 private:
     struct BoundaryInfo {
@@ -62,10 +71,14 @@ private:
     void remove_escaped();  // particles out of the domain or at a non-physical density
     void remove_particles(const std::vector<std::uint8_t>& keep);  // from the solver and the engine's arrays
     Vec3 ground_force() const;
+    void sync() const;           // a device run's state into m_solver and m_force, where a step has moved it
+    void update_forces() const;  // m_force from the last rates
 
     const scenario::Scenario& m_sc;
     run::Scene m_scene;
-    Solver m_solver;
+    mutable Solver m_solver;  // a device run's host copy, refreshed by sync() on reading
+    std::shared_ptr<cuda::SphDevice> m_device;  // a device run's state (shared_ptr: the type is complete in CUDA builds only)
+    mutable bool m_stale = false;                // m_solver is behind m_device
     int m_layers = 3;
     Real m_sound_speed = 0;  // the equation of state's, as resolved
     std::vector<BoundaryInfo> m_boundaries;
@@ -74,7 +87,8 @@ private:
     // Per material particle, in the solver's order.
     std::vector<std::int64_t> m_id;
     std::vector<std::int32_t> m_group;
-    std::vector<Vec3> m_initial, m_force;
+    std::vector<Vec3> m_initial;
+    mutable std::vector<Vec3> m_force;
     std::vector<Real> m_radius;
     std::int64_t m_removed_domain = 0, m_removed_density = 0;
     Vec3 m_ground_force, m_impulse;

@@ -1,7 +1,7 @@
 #pragma once
 // The SPH step's particle passes (docs/sph.md), as TALUS_HD functors over plain views, so that
 // sph::Solver runs them on the host through backend::for_each and the CUDA build runs the same
-// code on a device (backend/cuda/sph_checks.cu). One functor per pass, in the order a step
+// code on a device (backend/cuda/sph.cu). One functor per pass, in the order a step
 // calls them:
 //   Predictor (half drift and half kicks), the cells, Correction (L_i), Boundary (the boundary
 //   particles' extrapolated stress or DBC density rate), ArtificialStress, Rates (continuity and
@@ -172,10 +172,63 @@ TALUS_HD inline bool StepView::near_material(const Vec3& x) const {
     return false;
 }
 
+/// An axis-aligned box, and the box of points (a reduction: PointBox maps, BoxUnion combines,
+/// from Box::empty()).
+struct Box {
+    Vec3 lo, hi;
+    static TALUS_HD Box empty() {
+        const Real big = 1.7976931348623157e308;
+        return {{big, big, big}, {-big, -big, -big}};
+    }
+};
+struct PointBox {
+    const Vec3* position;
+    TALUS_HD Box operator()(std::size_t i) const { return {position[i], position[i]}; }
+};
+struct BoxUnion {
+    TALUS_HD Box operator()(const Box& a, const Box& b) const {
+        Box u;
+        for (int k = 0; k < 3; ++k) {
+            u.lo[k] = b.lo[k] < a.lo[k] ? b.lo[k] : a.lo[k];
+            u.hi[k] = a.hi[k] < b.hi[k] ? b.hi[k] : a.hi[k];
+        }
+        return u;
+    }
+};
+
 /// The cell a particle is filed in, or cell_count() (not filed) outside the box the cells cover.
 struct CellOfParticle {
     StepView v;
     TALUS_HD std::size_t operator()(std::size_t i) const { return v.in_cells(v.position[i]) ? v.cells.grid.index_of(v.position[i]) : v.cells.grid.cell_count(); }
+};
+
+/// Marks the cells that hold material particle i (fluid_cell zeroed first; every writer of a
+/// cell writes the same 1).
+struct MarkMaterialCells {
+    geometry::CellGrid grid;
+    const Vec3* position;
+    std::uint8_t* fluid_cell;
+    TALUS_HD void operator()(std::size_t i) const { fluid_cell[grid.index_of(position[i])] = 1; }
+};
+
+/// Why a material particle leaves the run: 0 it stays, 1 it is outside the domain [lo, hi] (y
+/// not checked in 2D), 2 its density is non-physical (outside 0.1-10 rho0). A NaN is not removed
+/// (0): it stops the run through the run loop's check.
+struct Escaped {
+    Vec3 lo, hi;
+    bool planar;
+    const Vec3* position;
+    const Real* density;
+    const std::uint8_t* material;
+    const Material* materials;
+    TALUS_HD int operator()(std::size_t i) const {
+        const Vec3 x = position[i];
+        const Real rho = density[i], rho0 = materials[material[i]].density;
+        if (!std::isfinite(x.x + x.y + x.z + rho)) return 0;
+        const bool out = x.x < lo.x || x.x > hi.x || x.z < lo.z || x.z > hi.z || (!planar && (x.y < lo.y || x.y > hi.y));
+        if (out) return 1;
+        return rho < Real(0.1) * rho0 || rho > 10 * rho0 ? 2 : 0;
+    }
 };
 
 /// The start of a step (midpoint predictor-corrector with one evaluation a step): half drift

@@ -108,31 +108,35 @@ void Solver::size_rate_arrays() {
     m_artificial.assign(m_artificial_stress ? position.size() : 0, Sym3{});
 }
 
+void Solver::size_step_arrays() {
+    m_start_density.resize(settings.dynamic_boundary ? position.size() : m_fluid);
+    if (m_plastic) m_start_stress.resize(m_fluid);
+    if (settings.gradient_correction) m_correction.resize(m_fluid);
+}
+
 void Solver::neighbours() {
     // The cells cover the material and a support around it: a boundary particle beyond that
     // cannot be a neighbour of anything and is left out of the cells (a terrain's boundary is
     // mostly such particles, and a grid over all of it would be mostly empty cells). With a
     // periodic x the images need the whole scene.
-    const bool all = m_fluid == 0 || settings.periodic_length > 0;
-    const std::size_t boxed = all ? position.size() : m_fluid;
-    Vec3 lo{std::numeric_limits<Real>::max(), std::numeric_limits<Real>::max(), std::numeric_limits<Real>::max()}, hi = -1.0 * lo;
-    for (std::size_t i = 0; i < boxed; ++i)
-        for (int a = 0; a < 3; ++a) {
-            lo[a] = std::min(lo[a], position[i][a]);
-            hi[a] = std::max(hi[a], position[i][a]);
-        }
-    if (!all) {
-        const Vec3 margin{m_support, m_support, m_support};
-        lo -= margin;
-        hi += margin;
-    }
-    m_cells_lo = lo;
-    m_cells_hi = hi;
-    m_cells.set_grid(geometry::grid_for_points(lo, hi, m_support / cell_reach, position.size(), settings.dimension));
+    const bool all = covers_everything();
+    const backend::Host host{settings.threads};
+    set_cells_box(backend::reduce(host, all ? position.size() : m_fluid, Box::empty(), PointBox{position.data()}, BoxUnion{}));
+    m_cells.file(host, position.size(), CellOfParticle{view()});
     const geometry::CellGrid grid = m_cells.grid();
-    m_cells.file(backend::Host{settings.threads}, position.size(), CellOfParticle{view()});
     m_fluid_cell.assign(grid.cell_count(), 0);
-    for (std::size_t i = 0; i < m_fluid; ++i) m_fluid_cell[grid.index_of(position[i])] = 1;
+    backend::for_each(backend::Serial{}, m_fluid, MarkMaterialCells{grid, position.data(), m_fluid_cell.data()});
+}
+
+void Solver::set_cells_box(Box box) {
+    if (!covers_everything()) {
+        const Vec3 margin{m_support, m_support, m_support};
+        box.lo -= margin;
+        box.hi += margin;
+    }
+    m_cells_lo = box.lo;
+    m_cells_hi = box.hi;
+    m_cells.set_grid(geometry::grid_for_points(box.lo, box.hi, m_support / cell_reach, position.size(), settings.dimension));
 }
 
 template <class K>

@@ -20,6 +20,10 @@
 #include "talus/geometry/cell_list.hpp"
 #include "talus/sph/passes.hpp"
 
+namespace talus::cuda {
+class SphDevice;
+}
+
 namespace talus::sph {
 
 struct Settings {
@@ -109,7 +113,7 @@ public:
 
     /// The passes' view (passes.hpp) of this solver's constants and arrays, each array's pointer
     /// from place(name, vector): its own memory for the host step (view()), a device copy's for
-    /// the CUDA check (backend/cuda/sph_checks.cu). Sized as the last step left them.
+    /// the CUDA step and check (backend/cuda/sph.cu). Sized as the last step left them.
     template <class Place>
     StepView view(Place&& place) {
         StepView v{};
@@ -168,12 +172,18 @@ public:
     }
 
 private:
+    friend class cuda::SphDevice;  // steps this solver's state on a CUDA device
     template <class K>
     void evaluate(const K& kernel);  // boundary state and rates at the current state
     StepView view() {  // over this solver's own arrays
         return view([](const char*, auto& a) { return a.data(); });
     }
     void neighbours();
+    /// The cells over the box of the points filed (the material, or everything where
+    /// covers_everything()) and a support around it.
+    void set_cells_box(Box box);
+    bool covers_everything() const { return m_fluid == 0 || settings.periodic_length > 0; }
+    void size_step_arrays();  // the step's start and L_i, as a step leaves them (the device step's upload)
     void size_rate_arrays();  // strain rate, spin and artificial stress, for the materials that use them
     void boundary_density(Real dt);  // DBC: from the step's start by the last density rates
 

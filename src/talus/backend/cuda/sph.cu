@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <stdexcept>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -191,6 +192,173 @@ SphPassCheck check_sph_passes_on_device(const sph::Solver& solver, double tolera
     else
         check_passes(c, sph::WendlandC2{s.h(), s.dimension});
     return out;
+}
+
+}  // namespace talus::cuda
+
+// ---- The device step ----------------------------------------------------------------------
+
+namespace talus::cuda {
+
+namespace {
+
+void check(cudaError_t e, const char* what) {
+    if (e == cudaSuccess) return;
+    cudaGetLastError();
+    throw std::runtime_error(std::string("CUDA, ") + what + ": " + cudaGetErrorString(e));
+}
+
+/// Device memory that only grows (the cell arrays, whose size follows the material's box).
+template <class T>
+struct Buffer {
+    T* data = nullptr;
+    std::size_t capacity = 0;
+    Buffer() = default;
+    Buffer(const Buffer&) = delete;
+    Buffer& operator=(const Buffer&) = delete;
+    ~Buffer() { cudaFree(data); }
+    void reserve(std::size_t n) {
+        if (n <= capacity) return;
+        cudaFree(data);
+        data = nullptr;
+        capacity = 0;
+        check(cudaMalloc(&data, n * sizeof(T)), "device memory for the cells");
+        capacity = n;
+    }
+};
+
+struct Iota32 {
+    std::int32_t* out;
+    TALUS_HD void operator()(std::size_t i) const { out[i] = static_cast<std::int32_t>(i); }
+};
+struct WallForceOf {
+    const Vec3* wall_force;
+    std::size_t tags, tag;
+    TALUS_HD Vec3 operator()(std::size_t i) const { return wall_force[i * tags + tag]; }
+};
+struct Vec3Sum {
+    TALUS_HD Vec3 operator()(const Vec3& a, const Vec3& b) const { return a + b; }
+};
+struct EscapedCount {
+    sph::Escaped escaped;
+    TALUS_HD std::size_t operator()(std::size_t i) const { return escaped(i) != 0 ? 1 : 0; }
+};
+struct CountSum {
+    TALUS_HD std::size_t operator()(std::size_t a, std::size_t b) const { return a + b; }
+};
+
+}  // namespace
+
+struct SphDevice::Impl {
+    explicit Impl(const sph::Solver& s) : shadow(s) {}
+    ~Impl() {
+        for (Placed& p : arrays) cudaFree(p.device);
+    }
+    sph::Solver shadow;          // the constants, the clock and the grid; its arrays are the device's start
+    std::vector<Placed> arrays;  // the solver's arrays on the device, in Solver::view's order
+    sph::StepView v{};           // over them
+    Buffer<std::int32_t> sorted_cell, items, start;
+    Buffer<std::uint8_t> fluid_cell;
+
+    template <class K>
+    void step(const K& kernel);
+};
+
+template <class K>
+void SphDevice::Impl::step(const K& kernel) {
+    // Solver::step and Solver::neighbours, pass for pass, on the device.
+    sph::Solver& s = shadow;
+    const backend::Device dev{};
+    const Real dt = s.m_dt, half = 0.5 * dt;
+    const bool dbc = s.settings.dynamic_boundary;
+    const std::size_t n = v.count, fluid = v.fluid, boundary = n - fluid, evolving = dbc ? n : fluid;
+    if (evolving > 0) check(cudaMemcpy(v.start_density, v.density, evolving * sizeof(Real), cudaMemcpyDeviceToDevice), "the step's start");
+    if (dbc) check(backend::for_each(dev, boundary, sph::BoundaryDensity{v, half}), "BoundaryDensity");
+    if (s.m_plastic && fluid > 0) check(cudaMemcpy(v.start_stress, v.stress, fluid * sizeof(sph::Sym3), cudaMemcpyDeviceToDevice), "the step's start");
+    check(backend::for_each(dev, fluid, sph::Predictor{v}), "Predictor");
+
+    const std::size_t boxed = s.covers_everything() ? n : fluid;
+    s.set_cells_box(backend::reduce(dev, boxed, sph::Box::empty(), sph::PointBox{v.position}, sph::BoxUnion{}));
+    const geometry::CellGrid grid = s.m_cells.grid();
+    const std::size_t cells = grid.cell_count();
+    sorted_cell.reserve(n);
+    items.reserve(n);
+    start.reserve(cells + 1);
+    fluid_cell.reserve(cells);
+    v.cells = {grid, start.data, items.data};
+    v.cells_lo = s.m_cells_lo;
+    v.cells_hi = s.m_cells_hi;
+    v.fluid_cell = fluid_cell.data;
+    check(backend::for_each(dev, n, CellKeys{sph::CellOfParticle{v}, sorted_cell.data}), "the cell keys");
+    check(backend::for_each(dev, n, Iota32{items.data}), "the cell items");
+    backend::sort_by_key(dev, sorted_cell.data, items.data, n);
+    check(backend::for_each(dev, n + 1, geometry::CellStarts{sorted_cell.data, n, cells, start.data}), "the cell starts");
+    check(cudaMemset(fluid_cell.data, 0, cells), "the material cells");
+    check(backend::for_each(dev, fluid, sph::MarkMaterialCells{grid, v.position, fluid_cell.data}), "the material cells");
+
+    if (s.settings.gradient_correction) check(backend::for_each(dev, fluid, sph::Correction<K>{v, kernel}), "Correction");
+    check(backend::for_each(dev, boundary, sph::Boundary<K>{v, kernel}), "Boundary");
+    if (v.artificial) check(backend::for_each(dev, n, sph::ArtificialStress{v}), "ArtificialStress");
+    check(backend::for_each(dev, fluid, sph::Rates<K>{v, kernel}), "Rates");
+    check(backend::for_each(dev, fluid, sph::Corrector{v}), "Corrector");
+    if (dbc) check(backend::for_each(dev, boundary, sph::BoundaryDensity{v, dt}), "BoundaryDensity");
+    s.m_time += dt;
+    ++s.m_steps;
+}
+
+SphDevice::SphDevice(const sph::Solver& solver) {
+    if (device_count() == 0) throw std::runtime_error("no CUDA device found");
+    m = std::make_unique<Impl>(solver);
+    sph::Solver& s = m->shadow;
+    s.size_step_arrays();
+    bool ok = true;
+    m->v = s.view(DevicePlace{&m->arrays, &ok});
+    if (!ok) {
+        cudaGetLastError();
+        throw std::runtime_error("CUDA: the SPH state does not fit in the device's memory");
+    }
+}
+
+SphDevice::~SphDevice() = default;
+
+void SphDevice::step() {
+    const sph::Settings& s = m->shadow.settings;
+    if (s.cubic_spline)
+        m->step(sph::CubicSpline{s.h(), s.dimension});
+    else
+        m->step(sph::WendlandC2{s.h(), s.dimension});
+}
+
+Real SphDevice::time() const { return m->shadow.m_time; }
+std::int64_t SphDevice::steps() const { return m->shadow.m_steps; }
+
+void SphDevice::download(sph::Solver& solver) const {
+    const sph::Solver& s = m->shadow;
+    solver.size_step_arrays();
+    std::vector<Placed> host;
+    solver.view(HostPlace{&host});
+    if (host.size() != m->arrays.size()) throw std::logic_error("SphDevice::download: not the solver it was made from");
+    for (std::size_t a = 0; a < host.size(); ++a) {
+        const Placed& d = m->arrays[a];
+        if (!d.writable || d.bytes == 0) continue;
+        if (host[a].bytes != d.bytes) throw std::logic_error("SphDevice::download: " + d.name + " has another size on the host");
+        check(cudaMemcpy(host[a].host, d.device, d.bytes, cudaMemcpyDeviceToHost), "copying the state back");
+    }
+    solver.m_time = s.m_time;
+    solver.m_steps = s.m_steps;
+}
+
+Vec3 SphDevice::wall_force(int tag) const {
+    const sph::StepView& v = m->v;
+    if (tag < 0 || tag >= v.tags) return {};
+    return backend::reduce(backend::Device{}, v.fluid, Vec3{},
+                           WallForceOf{v.wall_force, static_cast<std::size_t>(v.tags), static_cast<std::size_t>(tag)}, Vec3Sum{});
+}
+
+std::size_t SphDevice::escaped(const Vec3& lo, const Vec3& hi) const {
+    const sph::StepView& v = m->v;
+    const sph::Escaped e{lo, hi, v.dimension == 2, v.position, v.density, v.material, v.materials};
+    return backend::reduce(backend::Device{}, v.fluid, std::size_t{0}, EscapedCount{e}, CountSum{});
 }
 
 }  // namespace talus::cuda
