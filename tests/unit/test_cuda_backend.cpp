@@ -507,7 +507,7 @@ TEST(CudaBackend, SphDeviceStepsMatchTheHost) {
             stress_diff = std::max({stress_diff, std::fabs(a.xx - b.xx), std::fabs(a.zz - b.zz), std::fabs(a.xz - b.xz), std::fabs(a.xy - b.xy)});
         }
         EXPECT_LT(stress_diff, 1e-9 * stress_scale) << "case " << which;
-        for (int tag = 0; tag < 2; ++tag) {
+        for (int tag = 0; tag < (which == 2 ? 2 : 1); ++tag) {  // the water's box has a floor (0) and walls (1)
             const Vec3 h = host.wall_force(tag), d = device.wall_force(tag);
             EXPECT_LT(norm(h - d), 1e-9 * (1 + norm(h))) << "case " << which << ", tag " << tag;
         }
@@ -537,6 +537,7 @@ domain_min = [-0.05, 0, -0.05]
 domain_max = [0.6, 0, 0.4]
 [output]
 every = "0.05 s"
+forces_every = "0.01 s"
 [[material]]
 name = "water"
 density = "1000 kg/m3"
@@ -570,13 +571,28 @@ fill = { kind = "lattice" }
     EXPECT_EQ(cpu["sph"]["device"], "cpu");
     EXPECT_EQ(gpu["particles"], cpu["particles"]);
     EXPECT_EQ(gpu["steps"], cpu["steps"]);
-    const auto a = test::csv_numbers(dir / "cpu" / "final_particles.csv", 5), b = test::csv_numbers(dir / "gpu" / "final_particles.csv", 5);
-    ASSERT_EQ(a.size(), b.size());
-    double worst = 0;
-    for (std::size_t i = 0; i < a.size(); ++i)
-        for (int k = 1; k < 5; ++k) worst = std::max(worst, std::fabs(a[i][k] - b[i][k]));
-    EXPECT_LT(worst, 1e-6) << "positions and speeds [m, m/s] after 0.1 s of a dam break";
+    // The force and energy histories, and every particle's position and velocity after 0.1 s of
+    // a dam break: within 1e-5 of each column's largest magnitude (the files print 6 to 10
+    // digits; a wrong pass on the device misses by the quantity itself). final_particles.csv is
+    // read up to its first text column (group), after id, x, y, z, vx, vy, vz.
+    auto compare = [&](const std::string& name, std::size_t columns) {
+        const auto a = test::csv_numbers(dir / "cpu" / name, columns), b = test::csv_numbers(dir / "gpu" / name, columns);
+        ASSERT_EQ(a.size(), b.size()) << name;
+        ASSERT_FALSE(a.empty()) << name;
+        for (std::size_t k = 1; k < a.front().size(); ++k) {
+            double scale = 0, diff = 0;
+            for (std::size_t i = 0; i < a.size(); ++i) {
+                scale = std::max(scale, std::fabs(a[i][k]));
+                diff = std::max(diff, std::fabs(a[i][k] - b[i][k]));
+            }
+            EXPECT_LE(diff, 1e-5 * scale) << name << ", column " << k;
+        }
+    };
+    compare("forces.csv", 0);
+    compare("history.csv", 0);
+    compare("final_particles.csv", 7);
 }
+
 #else
 TEST(CudaBackend, NotCompiled) { GTEST_SKIP() << "configure with -DTALUS_CUDA=ON to build the CUDA backend"; }
 #endif

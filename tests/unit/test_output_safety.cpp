@@ -6,9 +6,12 @@
 
 #include <cstdlib>
 #include <fstream>
+#include <csignal>
 #include <sys/mount.h>
+#include <sys/resource.h>
 
 #include "talus/core/error.hpp"
+#include "talus/core/files.hpp"
 #include "talus/io/run_directory.hpp"
 #include "talus/terrain/raster.hpp"
 #include "test_support.hpp"
@@ -370,4 +373,52 @@ TEST(Checkpoints, ResumeRefusesAnInputFileThatChanged) {
     EXPECT_EQ(talus_cli("run --no-progress --resume " + (dir / "out").string(), dir / "r3.log"), 0) << test::read_file(dir / "r3.log");
     EXPECT_FALSE(fs::exists(dir / "out" / "frame_00002.vtp.tmp"));
     EXPECT_FALSE(fs::exists(dir / "out" / "checkpoints" / "checkpoint_000000000099.bin.tmp"));
+}
+
+TEST(OutputSafety, AStreamedFileIsWholeOrAbsent) {
+    // AtomicFile (frames): pieces through stream() and append() in order, renamed over the old
+    // file at commit(); never committed, nothing is left; a write that fails (EFBIG under a
+    // file-size limit, as a quota) throws at commit() naming the file, keeps the old version
+    // and leaves no temporary.
+    const auto dir = test::temp_dir("atomic_file");
+    const fs::path file = dir / "frame.vtp", tmp = dir / "frame.vtp.tmp";
+    {
+        AtomicFile f(file);
+        f.stream() << "head ";
+        f.append("middle ");
+        f.stream() << std::string(200'000, 'x') << " tail";
+        f.commit();
+    }
+    const std::string whole = test::read_file(file);
+    EXPECT_EQ(whole.substr(0, 12), "head middle ");
+    EXPECT_EQ(whole.size(), 12u + 200'000u + 5u);
+    EXPECT_FALSE(fs::exists(tmp));
+    {
+        AtomicFile f(dir / "abandoned.vtp");
+        f.stream() << "never committed";
+    }
+    EXPECT_FALSE(fs::exists(dir / "abandoned.vtp"));
+    EXPECT_FALSE(fs::exists(dir / "abandoned.vtp.tmp"));
+    // Writes beyond 1 MB fail with EFBIG (SIGXFSZ ignored so that the write returns the error).
+    rlimit old{};
+    ASSERT_EQ(getrlimit(RLIMIT_FSIZE, &old), 0);
+    const auto previous = std::signal(SIGXFSZ, SIG_IGN);
+    rlimit small = old;
+    small.rlim_cur = 1'000'000;
+    ASSERT_EQ(setrlimit(RLIMIT_FSIZE, &small), 0);
+    std::string message;
+    try {
+        AtomicFile f(file);
+        f.stream() << std::string(3'000'000, 'y');
+        f.commit();
+    } catch (const OutputError& e) {
+        message = e.what();
+    }
+    setrlimit(RLIMIT_FSIZE, &old);
+    std::signal(SIGXFSZ, previous);
+    EXPECT_NE(message.find(file.string()), std::string::npos) << message;
+    EXPECT_NE(message.find("File too large"), std::string::npos) << message;
+    EXPECT_EQ(test::read_file(file), whole);
+    EXPECT_FALSE(fs::exists(tmp));
+    EXPECT_THROW(AtomicFile(dir / "no_such_dir" / "f.vtp"), OutputError);
 }

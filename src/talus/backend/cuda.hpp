@@ -192,7 +192,7 @@ public:
     Real time() const;
     std::int64_t steps() const;
     /// Every array a step writes, and the clock, into `solver` (the one this was made from, with
-    /// the same particles).
+    /// the same particles). Its cell list is not brought back: a host step files its own first.
     void download(sph::Solver& solver) const;
     /// Solver::wall_force on the device (summed in the device's order: equal to round-off).
     Vec3 wall_force(int tag) const;

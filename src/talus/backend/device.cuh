@@ -20,12 +20,14 @@ namespace talus::backend {
 
 /// The CUDA device this process uses (cudaSetDevice is the caller's).
 struct Device {
-    int block = 256;  // threads a block
+    // Threads a block, and the kernels' launch bound: the SPH Rates pass needs 255 registers a
+    // thread, so 256 threads fill an sm_90 block's 65,536; the bound keeps the compiler to it.
+    static constexpr int block = 256;
 };
 
 namespace detail {
 template <class Index, class F>
-__global__ void for_each_kernel(Index n, F f) {
+__global__ void __launch_bounds__(Device::block) for_each_kernel(Index n, F f) {
     const Index i = static_cast<Index>(blockIdx.x) * blockDim.x + threadIdx.x;
     if (i < n) f(i);
 }

@@ -7,6 +7,7 @@
 #include <sstream>
 #include <unistd.h>
 #include <utility>
+#include <vector>
 
 #include "talus/core/error.hpp"
 
@@ -38,16 +39,84 @@ int write_all(int fd, std::string_view bytes) {
 }  // namespace
 
 void write_file_atomically(const fs::path& file, std::string_view bytes, Durability durability) {
-    const fs::path tmp = file.string() + ".tmp";
-    const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-    if (fd < 0) fail(file, errno);
-    int error = write_all(fd, bytes);
-    if (!error && durability == Durability::synced && ::fsync(fd) != 0) error = errno;
-    if (::close(fd) != 0 && !error) error = errno;
-    if (!error && ::rename(tmp.c_str(), file.c_str()) != 0) error = errno;
+    AtomicFile f(file);
+    f.append(bytes);
+    f.commit(durability);
+}
+
+/// stream()'s buffer: whole chunks to write_all, the first failure kept for commit().
+class AtomicFile::Buffer : public std::streambuf {
+public:
+    explicit Buffer(AtomicFile& file) : m_file(file), m_chunk(64 * 1024) { setp(m_chunk.data(), m_chunk.data() + m_chunk.size()); }
+    int sync() override {
+        const std::string_view pending(pbase(), static_cast<std::size_t>(pptr() - pbase()));
+        setp(m_chunk.data(), m_chunk.data() + m_chunk.size());
+        if (m_file.m_error) return -1;
+        if (const int error = write_all(m_file.m_fd, pending)) {
+            m_file.m_error = error;
+            return -1;
+        }
+        return 0;
+    }
+    int_type overflow(int_type c) override {
+        if (sync() != 0) return traits_type::eof();
+        if (!traits_type::eq_int_type(c, traits_type::eof())) {
+            *pptr() = traits_type::to_char_type(c);
+            pbump(1);
+        }
+        return traits_type::not_eof(c);
+    }
+
+private:
+    AtomicFile& m_file;
+    std::vector<char> m_chunk;
+};
+
+AtomicFile::AtomicFile(const fs::path& file) : m_file(file), m_tmp(file.string() + ".tmp") {
+    m_fd = ::open(m_tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    if (m_fd < 0) fail(file, errno);
+}
+
+AtomicFile::~AtomicFile() {
+    if (m_fd < 0) return;  // committed, or failed and cleaned up
+    ::close(m_fd);
+    ::unlink(m_tmp.c_str());
+}
+
+void AtomicFile::fail_now(int error) {
+    ::close(m_fd);
+    m_fd = -1;
+    ::unlink(m_tmp.c_str());
+    fail(m_file, error);
+}
+
+std::ostream& AtomicFile::stream() {
+    if (!m_stream) {
+        m_buffer = std::make_unique<Buffer>(*this);
+        m_stream = std::make_unique<std::ostream>(m_buffer.get());
+    }
+    return *m_stream;
+}
+
+void AtomicFile::append(std::string_view bytes) {
+    if (m_fd < 0) throw OutputError(m_file.string(), "the file is already written");
+    if (m_stream) m_stream->flush();  // what went through stream() comes first
+    if (m_error) fail_now(m_error);
+    if (const int error = write_all(m_fd, bytes)) fail_now(error);
+}
+
+void AtomicFile::commit(Durability durability) {
+    if (m_fd < 0) throw OutputError(m_file.string(), "the file is already written");
+    if (m_stream) m_stream->flush();
+    int error = m_error;
+    if (!error && durability == Durability::synced && ::fsync(m_fd) != 0) error = errno;
+    if (error) fail_now(error);
+    const int fd = std::exchange(m_fd, -1);
+    if (::close(fd) != 0) error = errno;
+    if (!error && ::rename(m_tmp.c_str(), m_file.c_str()) != 0) error = errno;
     if (error) {
-        ::unlink(tmp.c_str());
-        fail(file, error);
+        ::unlink(m_tmp.c_str());
+        fail(m_file, error);
     }
 }
 

@@ -22,6 +22,7 @@ void write_final_particles(const fs::path& dir, const run::Engine& engine, const
     const auto fields = engine.frame_fields({});
     for (const char* name : {"pressure", "density", "stress", "plastic_strain"})
         if (std::find(fields.begin(), fields.end(), name) != fields.end()) extra.push_back(engine.field(name));
+    AtomicFile file(dir / "final_particles.csv");  // streamed a chunk of rows at a time: never whole in memory
     fmt::memory_buffer out;
     fmt::format_to(std::back_inserter(out), "id,x,y,z,vx,vy,vz,radius,group,x0,y0,z0,mass,fixed");
     for (const run::Field& f : extra) {
@@ -40,8 +41,13 @@ void write_final_particles(const fs::path& dir, const run::Engine& engine, const
             for (int c = 0; c < f.components; ++c)
                 fmt::format_to(std::back_inserter(out), ",{:.9g}", f.real[i * static_cast<std::size_t>(f.components) + static_cast<std::size_t>(c)]);
         out.push_back('\n');
+        if (out.size() > (1u << 20)) {
+            file.append(std::string_view(out.data(), out.size()));
+            out.clear();
+        }
     }
-    write_file_atomically(dir / "final_particles.csv", fmt::to_string(out));
+    file.append(std::string_view(out.data(), out.size()));
+    file.commit();
 }
 
 void write_tables(const fs::path& dir, const run::Engine& engine) {

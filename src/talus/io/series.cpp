@@ -105,14 +105,20 @@ void MonitorWriter::open(const fs::path& dir, const std::vector<scenario::Monito
 }
 
 void MonitorWriter::write(const run::Engine& engine, bool force, std::vector<double>& next) {
-    const run::ParticleView p = engine.particles();
     const double t = engine.time(), dt = engine.dt();
-    std::vector<run::Field> fields;  // computed once for all monitors due now
+    // The particles and fields once for all monitors due now, and only then: called every step,
+    // and on a device run reading them brings the state back from the device.
+    run::ParticleView p;
+    bool read = false;
+    std::vector<run::Field> fields;
     for (std::size_t k = 0; k < m_monitors.size(); ++k) {
         Monitor& m = m_monitors[k];
         if (!force && t + 0.5 * dt < next[k]) continue;
-        if (fields.empty())
+        if (!read) {
+            p = engine.particles();
             for (const auto& name : m_fields) fields.push_back(engine.field(name));
+            read = true;
+        }
         next[k] = next_after(next[k] + m.target.every, m.target.every, t);
         auto spin = [&](std::size_t i) { return p.spin ? p.spin[i] : Vec3{}; };
         auto force_on = [&](std::size_t i) { return p.force ? p.force[i] : Vec3{}; };

@@ -109,7 +109,8 @@ void field_array(std::ostream& out, const run::Field& f) {
 
 void write_particles_vtp(const std::filesystem::path& file, const run::ParticleView& p, const std::vector<run::Field>& fields) {
     const std::size_t n = p.count;
-    std::ostringstream out;
+    AtomicFile file_out(file);  // streamed: the frame is never whole in memory
+    std::ostream& out = file_out.stream();
     out << "<?xml version=\"1.0\"?>\n" << vtk_file_tag;
     out << fmt::format("  <PolyData>\n    <Piece NumberOfPoints=\"{}\" NumberOfVerts=\"{}\">\n", n, n);
     out << "      <Points>\n";
@@ -132,7 +133,7 @@ void write_particles_vtp(const std::filesystem::path& file, const run::ParticleV
     data_array(out, "Int32", "group", 1, std::vector<std::int32_t>(p.group, p.group + n));
     for (const run::Field& f : fields) field_array(out, f);
     out << "      </PointData>\n    </Piece>\n  </PolyData>\n</VTKFile>\n";
-    write_file_atomically(file, out.str());
+    file_out.commit();
 }
 
 void write_walls_vtp(const std::filesystem::path& file, const std::vector<run::Boundary>& boundaries, double extent) {

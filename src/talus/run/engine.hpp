@@ -108,6 +108,9 @@ public:
     virtual int threads() const = 0;
 
     virtual ParticleView particles() const = 0;
+    /// particles().count, for callers that need only it (every step's progress line): an engine
+    /// whose state is elsewhere (a device) answers without bringing it back.
+    virtual std::size_t particle_count() const { return particles().count; }
     /// The extra fields frames carry (after id, radius, velocity, displacement, group), in
     /// order, given output.fields; the engine adds those it always writes.
     virtual std::vector<std::string> frame_fields(const std::vector<std::string>& asked) const = 0;

@@ -336,7 +336,7 @@ RunResult Runner::run() {
                 stopped_by = "interrupted";
                 interrupted = true;
             }
-            progress.update(t, e.steps(), static_cast<double>(e.particles().count));
+            progress.update(t, e.steps(), static_cast<double>(e.particle_count()));
         }
         progress.finish();
         clear_interrupt();

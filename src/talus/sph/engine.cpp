@@ -491,6 +491,7 @@ void Engine::step() {
         if (m_device->escaped(m_domain_lo, m_domain_hi) > 0) {  // rare: removed on the host, and the state goes over again
             sync();
             remove_escaped();
+            m_device.reset();  // the old state's device memory first
             m_device = std::make_shared<cuda::SphDevice>(m_solver);
         }
         return;
@@ -736,6 +737,7 @@ void Engine::load(std::istream& in) {
     m_radius.assign(n, equivalent_radius(m_solver.settings.dx, m_solver.settings.dimension));
 #ifdef TALUS_HAVE_CUDA
     if (m_device) {
+        m_device.reset();
         m_device = std::make_shared<cuda::SphDevice>(m_solver);
         m_stale = false;
     }

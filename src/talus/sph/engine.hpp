@@ -35,6 +35,7 @@ public:
     std::int64_t steps() const override;
     int threads() const override { return m_solver.settings.threads; }
     run::ParticleView particles() const override;
+    std::size_t particle_count() const override { return m_solver.fluid_count(); }
     std::vector<std::string> frame_fields(const std::vector<std::string>& asked) const override;
     run::Field field(const std::string& name) const override;
     std::vector<std::string> monitor_fields() const override { return {"pressure", "density"}; }
