@@ -20,14 +20,15 @@ namespace talus::backend {
 
 /// The CUDA device this process uses (cudaSetDevice is the caller's).
 struct Device {
-    // Threads a block, and the kernels' launch bound: the SPH Rates pass needs 255 registers a
-    // thread, so 256 threads fill an sm_90 block's 65,536; the bound keeps the compiler to it.
-    static constexpr int block = 256;
+    // The kernels' launch bound: the SPH Rates pass needs 255 registers a thread, so 256 threads
+    // fill an sm_90 block's 65,536; the bound keeps the compiler to it.
+    static constexpr int max_block = 256;
+    int block = max_block;  // threads a block, at most max_block
 };
 
 namespace detail {
 template <class Index, class F>
-__global__ void __launch_bounds__(Device::block) for_each_kernel(Index n, F f) {
+__global__ void __launch_bounds__(Device::max_block) for_each_kernel(Index n, F f) {
     const Index i = static_cast<Index>(blockIdx.x) * blockDim.x + threadIdx.x;
     if (i < n) f(i);
 }
@@ -45,6 +46,7 @@ struct Map {
 template <class Index, class F>
 cudaError_t for_each(const Device& exec, Index n, F f) {
     if (n == 0) return cudaSuccess;
+    if (exec.block <= 0 || exec.block > Device::max_block) return cudaErrorInvalidConfiguration;
     const auto blocks = static_cast<unsigned>((n + exec.block - 1) / exec.block);
     detail::for_each_kernel<<<blocks, exec.block>>>(n, f);
     const cudaError_t launched = cudaGetLastError();
