@@ -100,7 +100,12 @@ struct StepView {
 
 /// The cells are half a support wide (at least): the support around x lies within two of x's
 /// cell on every side. Against cells a support wide and one on every side, that scans
-/// (5/2)^3 = 15.6 instead of 3^3 = 27 support-cubed volumes for the same neighbours.
+/// (5/2)^3 = 15.6 instead of 3^3 = 27 support-cubed volumes for the same neighbours. Finer
+/// cells scan fewer candidates (the dense 3D dam break at 0.012 m, 1 thread: 14.1 s at reach 2,
+/// 13.4 s at 3, 12.8 s at 4, 13.1 s at 5) but cost more per cell: the Baige-like slide, 3,000
+/// material particles over 99,000 terrain particles, went from 4.1 to 5.0 s at reach 4
+/// (near_material's scan of 729 cells a boundary particle), and to 7.2 s with the material cells
+/// dilated by passes over every cell instead. Reach 2 serves both.
 constexpr int cell_reach = 2;
 
 /// The runs of cell slots around x and around its periodic images, one row of cells at a time:
