@@ -13,7 +13,9 @@
 #include <numbers>
 #include <sstream>
 
+#include "talus/dem/engine.hpp"
 #include "talus/run/run.hpp"
+#include "talus/scenario/build.hpp"
 #include "talus/stability/strength_reduction.hpp"
 #include "test_support.hpp"
 
@@ -404,4 +406,119 @@ duration = "0.2 s"
     const double g = 9.81, expected = 0.5 * (g / 2) * 0.16 + (g / 2 * 0.4) * 0.2 + 0.5 * g * 0.04;
     EXPECT_NEAR(10 - run.x.z, expected, 0.01 * expected);
     EXPECT_NE(test::read_file(run.out / "scenario.resolved.toml").find("local_damping = 0.5"), std::string::npos);
+}
+
+namespace {
+// The bonded block twice as tall (2 x 2 x 2 spheres: it stands on four sphere bottoms 0.2 m
+// apart with its centre 0.2 m up, tan 20 deg < 0.1 / 0.2, so it does not topple, and friction
+// 0.6 holds it), settling on the incline from its lattice: an elastic body whose equilibrium
+// under gravity is found by cycling, with and without density scaling.
+std::string settle_stages(const std::string& scaling) {
+    return R"(
+[[stage]]
+name = "settle"
+duration = 4
+ratio_below = 1e-5
+)" + scaling + R"(
+[[stage]]
+name = "hold"
+duration = 0.02
+)";
+}
+std::string tall_block(const std::string& extra) {
+    std::string toml = block(0.6, extra);  // friction 0.6 > tan 20 deg: it stays
+    const std::string box = "max = [0.4, 0.4, 0.2]";
+    toml.replace(toml.find(box), box.size(), "max = [0.4, 0.4, 0.4]");
+    return toml;
+}
+}  // namespace
+
+TEST(Stages, DensityScalingSwitchesBackToTheTrueInertiaAndStep) {
+    // The engine's stage changes: a density-scaled stage steps at its factor x dt with each free
+    // particle's inertia raised (never lowered); the next stage has dt and 1/m, 1/I back exactly.
+    auto sc = test::parse(tall_block(settle_stages("density_scaling = 10")));
+    dem::Engine engine(sc, scenario::build_simulation(sc, 1));
+    engine.initialize();
+    dem::Solver& s = engine.solver();
+    const double dt = s.settings.dt;
+    engine.begin_stage(sc.stages[0]);
+    EXPECT_EQ(s.settings.dt, 10 * dt);
+    EXPECT_TRUE(s.settings.density_scaled);
+    int heavier = 0;
+    for (std::size_t i = 0; i < s.particles.size(); ++i) {
+        EXPECT_LE(s.particles.inv_mass[i], 1 / s.particles.mass[i]);
+        EXPECT_LE(s.particles.inv_inertia[i], 1 / s.particles.inertia[i]);
+        heavier += s.particles.inv_mass[i] < 1 / s.particles.mass[i] ? 1 : 0;
+    }
+    EXPECT_EQ(heavier, static_cast<int>(s.particles.size()));  // at 10 x dt every one needs it
+    for (int k = 0; k < 200; ++k) engine.step();                // rescaled every 10 steps, stable at 2 x the critical step
+    for (std::size_t i = 0; i < s.particles.size(); ++i) EXPECT_LT(norm(s.particles.velocity[i]), 0.1);
+    engine.begin_stage(sc.stages[1]);
+    EXPECT_EQ(s.settings.dt, dt);
+    EXPECT_FALSE(s.settings.density_scaled);
+    for (std::size_t i = 0; i < s.particles.size(); ++i) {
+        EXPECT_EQ(s.particles.inv_mass[i], 1 / s.particles.mass[i]);
+        EXPECT_EQ(s.particles.inv_inertia[i], 1 / s.particles.inertia[i]);
+    }
+}
+
+TEST(Stages, DensityScalingReachesTheSameEquilibriumInFewerSteps) {
+    // The tall bonded block cycled to an unbalanced ratio of 1e-5 with its true inertia, and at
+    // 4 x dt with scaled inertia: both in equilibrium, the scaled one in fewer steps, and the
+    // same state: every sphere where the unscaled run left it within 2 % of the largest
+    // settlement (the floor's tangential springs remember the path a little).
+    const auto dir = test::temp_dir("stages_density_scaling");
+    auto run = [&](const std::string& name, const std::string& scaling) {
+        auto sc = test::parse(tall_block(settle_stages(scaling)), dir);
+        sc.output.dir = (dir / name).string();
+        run::RunOptions opt;
+        opt.threads = 1;
+        opt.progress = false;
+        run::run_scenario(sc, opt);
+        return test::read_json(dir / name / "summary.json");
+    };
+    const Json plain = run("plain", ""), scaled = run("scaled", "density_scaling = 4");
+    ASSERT_EQ(plain["stages"][0]["ended_by"], "equilibrium");
+    ASSERT_EQ(scaled["stages"][0]["ended_by"], "equilibrium");
+    const double steps_plain = plain["stages"][0]["steps"], steps_scaled = scaled["stages"][0]["steps"];
+    EXPECT_LT(steps_scaled, 0.6 * steps_plain) << steps_scaled << " against " << steps_plain;
+    // final_particles.csv: id, x, y, z, ..., group (text), x0, y0, z0, ...: positions now and at the start.
+    auto positions = [](const std::filesystem::path& file) {
+        std::vector<std::pair<Vec3, Vec3>> out;
+        std::istringstream in(test::read_file(file));
+        std::string line;
+        std::getline(in, line);
+        while (std::getline(in, line)) {
+            std::vector<std::string> c;
+            std::stringstream ss(line);
+            for (std::string cell; std::getline(ss, cell, ',');) c.push_back(cell);
+            out.push_back({{std::stod(c[1]), std::stod(c[2]), std::stod(c[3])}, {std::stod(c[9]), std::stod(c[10]), std::stod(c[11])}});
+        }
+        return out;
+    };
+    const auto a = positions(dir / "plain" / "final_particles.csv"), b = positions(dir / "scaled" / "final_particles.csv");
+    ASSERT_EQ(a.size(), b.size());
+    ASSERT_EQ(a.size(), 8u);
+    double settlement = 0, diff = 0;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+        const Vec3 xa = a[i].first, xb = b[i].first, x0 = a[i].second;
+        settlement = std::max(settlement, norm(xa - x0));
+        diff = std::max(diff, norm(xa - xb));
+    }
+    EXPECT_GT(settlement, 0.0);
+    EXPECT_LT(diff, 0.02 * settlement) << "settlement " << settlement << " m";
+    std::printf("settle to 1e-5: %.0f steps with the true inertia, %.0f with density scaling at 4 x dt; states within %.2e m (settlement %.2e m)\n",
+                steps_plain, steps_scaled, diff, settlement);
+    // Stopped inside the scaled stage and resumed: the same run bit for bit (the scaled inertia
+    // and dt are in the checkpoint, the true dt beside them).
+    { std::ofstream(dir / "scaled.toml") << tall_block(settle_stages("density_scaling = 4")); }
+    auto sc = scenario::parse_scenario_file(dir / "scaled.toml");  // a file: the resume reads it again
+    sc.output.dir = (dir / "whole").string();
+    run::RunOptions opt;
+    opt.threads = 1;
+    opt.progress = false;
+    const auto whole = run::run_scenario(sc, opt);
+    const auto split = test::run_stopped_and_resumed(sc, dir / "split", opt, 0.5);
+    EXPECT_EQ(split.state_checksum, whole.state_checksum);
+    EXPECT_EQ(test::read_file(dir / "split" / "stages.csv"), test::read_file(dir / "whole" / "stages.csv"));
 }

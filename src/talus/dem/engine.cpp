@@ -257,6 +257,11 @@ void Engine::describe(run::Json& j) const {
 void Engine::begin_stage(const scenario::StageSpec& st) {
     Solver& s = solver();
     m_ratio.reset();
+    if (s.settings.density_scaled) {  // the last stage's density scaling ends: true inertia and dt again
+        s.settings.density_scaled = false;
+        s.settings.dt = m_unscaled_dt;
+        s.restore_inertia();
+    }
     if (st.install) {
         scenario::install_bonds_and_anchors(m_built, m_sc);
         spdlog::info("stage \"{}\": {} bonds and {} anchors installed", st.name, s.bonds.size(), s.anchors.size());
@@ -282,18 +287,30 @@ void Engine::begin_stage(const scenario::StageSpec& st) {
     scenario::apply_strengths(m_built, st.strengths);
     scenario::apply_stage_motion(m_built, st);
     if (st.reset_displacement) s.reset_friction_history();  // the laws' d counts from here too
+    if (st.density_scaling) {
+        m_unscaled_dt = s.settings.dt;
+        s.settings.dt *= *st.density_scaling;
+        s.settings.density_scaled = true;
+        s.scale_inertia();
+        spdlog::info("stage \"{}\": density scaling, dt = {:.4g} s ({} x {:.4g} s)", st.name, s.settings.dt, *st.density_scaling, m_unscaled_dt);
+    }
 }
 
 void Engine::resume_stages(const scenario::Scenario& sc, int current) {
     for (int k = 0; k <= current && k < static_cast<int>(sc.stages.size()); ++k)
         if (sc.stages[static_cast<std::size_t>(k)].install) m_built.installed = true;
-    if (current >= 0 && current < static_cast<int>(sc.stages.size()))  // not in the state: the stage's settings
-        scenario::apply_stage_motion(m_built, sc.stages[static_cast<std::size_t>(current)]);
+    if (current >= 0 && current < static_cast<int>(sc.stages.size())) {  // not in the state: the stage's settings
+        const scenario::StageSpec& st = sc.stages[static_cast<std::size_t>(current)];
+        scenario::apply_stage_motion(m_built, st);
+        // The scaled inertia and dt are in the checkpoint, the true dt beside them (save()).
+        solver().settings.density_scaled = st.density_scaling.has_value();
+    }
 }
 
 void Engine::save(std::ostream& out) const {
-    const double step = solver().settings.dt;  // a stage may have lowered it
+    const double step = solver().settings.dt;  // a stage may have lowered it, or scaled it
     out.write(reinterpret_cast<const char*>(&step), sizeof step);
+    out.write(reinterpret_cast<const char*>(&m_unscaled_dt), sizeof m_unscaled_dt);
     solver().save_state(out);
 }
 
@@ -301,6 +318,7 @@ void Engine::load(std::istream& in) {
     m_ratio.reset();
     double step = 0;
     in.read(reinterpret_cast<char*>(&step), sizeof step);
+    in.read(reinterpret_cast<char*>(&m_unscaled_dt), sizeof m_unscaled_dt);
     if (!in || !(step > 0)) throw std::runtime_error("the checkpoint's time step is missing or not positive");
     solver().settings.dt = step;
     solver().load_state(in);

@@ -56,6 +56,7 @@ public:
 
 private:
     const scenario::Scenario& m_sc;
+    Real m_unscaled_dt = 0;  // a density-scaled stage's dt before its scaling
     scenario::BuiltSimulation m_built;
     // The unbalanced force ratio costs a pass over the contacts: computed once a step, however
     // many observers ask (history, stop rules, stages).

@@ -112,6 +112,7 @@ void Solver::rebuild() {
     m_reference_position = p.position;
     map_bond_contacts();
     find_mesh_candidates();
+    if (settings.density_scaled) scale_inertia();  // the new list's possible contacts
 
     // Thread partition balanced on a deterministic cost model, never on timings, so that
     // results depend on `threads` only.

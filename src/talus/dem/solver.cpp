@@ -2,6 +2,7 @@
 #include "talus/dem/solver.hpp"
 
 #include <algorithm>
+#include <stdexcept>
 #include <cmath>
 #include <limits>
 
@@ -164,6 +165,79 @@ Real Solver::critical_time_step() const {
         }
     }
     return dt;
+}
+
+void Solver::scale_inertia() {
+    const std::size_t n = particles.size();
+    if (m_offsets.size() != n + 1) throw std::logic_error("dem::Solver::scale_inertia: the neighbour list is not built (initialize() first)");
+    const int nc = class_count();
+    // Per class, its stiffest contact with any class (walls are classes too), as critical_time_step.
+    // And its most damped: a dashpot of damping ratio beta lowers velocity Verlet's stable step by
+    // sqrt(1 + beta^2) - beta (0.74 at the usual 0.3). Without it, scaling to the undamped bound
+    // left the retrogressive settle ringing at an unbalanced ratio of 0.3, as the same dt does
+    // unscaled.
+    std::vector<Real> k_class(static_cast<std::size_t>(nc), 0), damped(static_cast<std::size_t>(nc), 1);
+    for (int a = 0; a < nc; ++a)
+        for (int b = 0; b < nc; ++b) {
+            const ContactParams& p = contact_params(a, b);
+            const auto c = static_cast<std::size_t>(a);
+            k_class[c] = std::max(k_class[c], p.normal_stiffness + p.shear_stiffness);
+            const Real beta = p.damping_is_rate ? 0 : std::max(p.normal_damping, p.shear_damping);
+            damped[c] = std::min(damped[c], std::sqrt(1 + beta * beta) - beta);
+        }
+    auto k_of = [&](std::size_t i) {
+        const ContactParams& p = contact_params(particles.contact_class[i], particles.contact_class[i]);
+        const Real hertz = 10 * std::max(p.modulus, p.shear_modulus) * particles.radius[i] * std::sqrt(HertzMindlinContact::reference_overlap);
+        return std::max(k_class[static_cast<std::size_t>(particles.contact_class[i])], hertz);
+    };
+    std::vector<Real> kt(n, 0), kr(n, 0);
+    // The listed pairs that touch, or may before the next scaling: a gap under half their radii,
+    // or closing within density_scaling_interval steps at their relative speed; and the wall
+    // features touched now. A particle with none keeps its true inertia, and falls as it should.
+    // (A margin of a twentieth of the radii missed contacts that formed between scalings: the
+    // retrogressive settle's unbalanced ratio then rose to 0.1 after 10 s; at half the radii it
+    // follows the unscaled run's.)
+    const Real horizon = density_scaling_interval * settings.dt;
+    for (std::size_t i = 0; i < n; ++i) {
+        const Vec3 xi = particles.position[i], vi = particles.velocity[i];
+        const Real ri = particles.radius[i];
+        for (std::int32_t e = m_offsets[i]; e < m_offsets[i + 1]; ++e) {
+            const auto j = static_cast<std::size_t>(m_partners[static_cast<std::size_t>(e)]);
+            const Real gap = norm(particles.position[j] - xi) - ri - particles.radius[j];
+            if (gap > horizon * norm(particles.velocity[j] - vi) + 0.5 * (ri + particles.radius[j])) continue;
+            kt[i] += k_of(i);
+            kt[j] += k_of(j);
+        }
+        kt[i] += static_cast<Real>(i < m_wall_count.size() ? m_wall_count[i] : 0) * k_of(i);
+    }
+    for (std::size_t i = 0; i < n; ++i) kr[i] = kt[i] * particles.radius[i] * particles.radius[i];
+    for (const Bond& b : bonds) {
+        if (b.broken) continue;
+        const ParallelBond::Params& bp = bond_params[static_cast<std::size_t>(b.params)];
+        const auto sec = ParallelBond::section(bp, particles.radius[static_cast<std::size_t>(b.i)], particles.radius[static_cast<std::size_t>(b.j)],
+                                               settings.dimension);
+        for (const std::int32_t k : {b.i, b.j}) {
+            const auto q = static_cast<std::size_t>(k);
+            const Real r = particles.radius[q];
+            kt[q] += (sec.kn + sec.ks) * sec.area;
+            kr[q] += r * r * sec.ks * sec.area + sec.kn * sec.inertia;
+        }
+    }
+    for (const Anchor& a : anchors) kt[static_cast<std::size_t>(a.i)] += a.stiffness;
+    const Real scale = settings.dt * settings.dt / (2 * density_scaling_safety * density_scaling_safety);
+    for (std::size_t i = 0; i < n; ++i) {
+        const bool translation = !(particles.fixed[i] & fixed_translation), rotation = !(particles.fixed[i] & fixed_rotation);
+        const Real d = damped[static_cast<std::size_t>(particles.contact_class[i])], k = scale / (d * d);
+        particles.inv_mass[i] = translation ? 1 / std::max(particles.mass[i], k * kt[i]) : 0;
+        particles.inv_inertia[i] = rotation ? 1 / std::max(particles.inertia[i], k * kr[i]) : 0;
+    }
+}
+
+void Solver::restore_inertia() {
+    for (std::size_t i = 0; i < particles.size(); ++i) {
+        particles.inv_mass[i] = particles.fixed[i] & fixed_translation ? 0 : 1 / particles.mass[i];
+        particles.inv_inertia[i] = particles.fixed[i] & fixed_rotation ? 0 : 1 / particles.inertia[i];
+    }
 }
 
 void Solver::update_walls() {

@@ -30,6 +30,7 @@ struct Settings {
     Real skin = 0;                 // neighbour-list skin [m]; 0 = 0.2 x the mean diameter
     int threads = 1;               // OpenMP threads used by the step
     bool rotation_frozen = false;  // no particle turns (a stage's fix_rotation)
+    bool density_scaled = false;   // a quasi-static stage's density scaling: scale_inertia() at every rebuild
 };
 
 /// Energy figures [J]. Dissipated terms are cumulative since the start of the run.
@@ -78,6 +79,19 @@ public:
     /// Largest stable step: min over contact pairs of sqrt(m / k) (translation and rotation); a
     /// Hertz pair's k at an overlap of HertzMindlinContact::reference_overlap of the radius.
     Real critical_time_step() const;
+    /// PFC's density scaling, for stages that only seek equilibrium: each free particle's inertia
+    /// (inv_mass, inv_inertia; mass and inertia stay, and gravity uses them) raised to what the
+    /// step settings.dt needs against the sum of its contacts' stiffnesses (the listed pairs within
+    /// half their radii or closing within density_scaling_interval steps, its wall contacts,
+    /// bonds and anchors): m' = max(m, dt^2 sum k / (2 (f d)^2)), f = density_scaling_safety, d
+    /// the contact dashpots' reduction sqrt(1 + beta^2) - beta (the Gershgorin bound of velocity
+    /// Verlet's stable step is sqrt(2 m / sum k)). Recomputed every
+    /// density_scaling_interval steps and at rebuilds while settings.density_scaled;
+    /// restore_inertia() undoes it.
+    void scale_inertia();
+    void restore_inertia();
+    static constexpr Real density_scaling_safety = 0.8;
+    static constexpr std::int64_t density_scaling_interval = 10;
     Energy energy() const;
     const std::vector<WallLoad>& plane_loads() const { return m_plane_loads; }
     const std::vector<WallLoad>& mesh_loads() const { return m_mesh_loads; }

@@ -505,6 +505,11 @@ std::vector<KeyTable> declare() {
                   "no particle turns in this stage (PFC's `ball fix spin`), so an unbonded packing settles on slopes its disks would roll down. "
                   "Whatever the frozen rotations held is released when a later stage frees them: bonds made meanwhile carry those moments then "
                   "(examples/retrogressive/README.md measures it)"),
+             quantity("density_scaling", D::dimensionless, Bounds{1.0, 100.0, false, "a factor on dt in [1, 100]"}, std::nullopt,
+                      "PFC's density scaling, for a stage that only seeks equilibrium (settling, cycling to a ratio): the stage steps at this "
+                      "factor times dt, each particle's inertia raised to what that step needs against its contacts' stiffness (gravity keeps "
+                      "the true mass); the next stage without it has the true inertia and dt again (below)",
+                      "none"),
              quantity("anchor_capacity", D::dimensionless, non_negative("a factor >= 0 on the anchors' capacity"), 1,
                       "factor on every anchor's capacity"),
              quantity("bond_strength", D::dimensionless, non_negative("a factor >= 0 on the bond strengths"), 1,

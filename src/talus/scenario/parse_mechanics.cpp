@@ -222,6 +222,7 @@ void stage(TableReader& r, std::size_t i, Context& c) {
     }
     st.local_damping = r.quantity("local_damping");
     st.fix_rotation = r.boolean("fix_rotation").value_or(false);
+    st.density_scaling = r.quantity("density_scaling");
     auto& k = st.strengths;
     k.anchor_capacity = r.number("anchor_capacity");
     k.bond_strength = r.number("bond_strength");

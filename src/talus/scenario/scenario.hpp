@@ -232,6 +232,7 @@ struct StageSpec {
     std::vector<std::string> remove_walls;  // [[wall]] names removed at the stage start (PFC's "delete the constraint wall")
     std::optional<Real> local_damping;      // every particle's local damping in this stage (else its material's)
     bool fix_rotation = false;              // no particle turns in this stage: unbonded disks then settle where they would roll
+    std::optional<Real> density_scaling;    // the stage steps at this factor x dt with scaled inertia (quasi-static stages)
     StrengthScaling strengths;
 };
 
