@@ -176,6 +176,67 @@ install = true
 }
 BENCHMARK(BM_BondedRandomPackingSteps)->Args({0, 1})->Args({1, 1})->Args({0, 2})->Args({1, 2})->Unit(benchmark::kMillisecond)->UseRealTime();
 
+/// The retrogressive example's 2D bonded path (examples/retrogressive, issue 21): a random packing
+/// of about 20,000 disks of its full model's sizes (0.08-0.13 m) and properties (k_n = k_s, contact
+/// dashpots 0.3, local damping 0.7, bonds from a modulus) in a box under gravity, bonded where
+/// the disks touch (arg 0 = 1) or not (0); arg 1 = threads. The bonds are strong enough not to
+/// break, so every step does the same work. The packing is made once and shared.
+static void BM_Bonded2DPackingSteps(benchmark::State& state) {
+    static const scenario::Scenario sc = scenario::parse_scenario_text(R"(
+[simulation]
+dimension = 2
+dt_safety = 0.3
+[[material]]
+name = "rock"
+density = 2600
+contact_normal_stiffness = 2.0e9
+friction = 0.3839
+local_damping = 0.7
+normal_damping = 0.3
+shear_damping = 0.3
+[[wall]]
+kind = "box"
+min = [0, -1, 0]
+max = [60, 1, 20]
+material = "rock"
+[[body]]
+name = "slope"
+material = "rock"
+region = { kind = "box", min = [0, -0.5, 0], max = [60, 0.5, 15] }
+fill = { kind = "random", radius_min = 0.08, radius_max = 0.13, porosity = 0.2 }
+[[bond]]
+groups = ["slope"]
+gap = 0.015
+effective_modulus = "0.5 GPa"
+tensile_strength = "100 MPa"
+cohesion = "100 MPa"
+friction_angle = "30 deg"
+[[stage]]
+name = "bond"
+duration = 1
+install = true
+)",
+                                                                       "bench.toml", ".");
+    static const scenario::BuiltSimulation packed = [] {
+        scenario::BuiltSimulation sim = scenario::build_simulation(sc, 1);  // bonds deferred to the stage
+        sim.solver.initialize();
+        for (int k = 0; k < 2000; ++k) sim.solver.step();  // the fill's overlaps relaxed under gravity
+        return sim;
+    }();
+    scenario::BuiltSimulation sim = packed;
+    sim.solver.settings.threads = static_cast<int>(state.range(1));
+    if (state.range(0) != 0) scenario::install_bonds_and_anchors(sim, sc);
+    sim.solver.initialize();
+    for (int k = 0; k < 200; ++k) sim.solver.step();
+    for (auto _ : state) sim.solver.step();
+    state.counters["particles"] = static_cast<double>(sim.solver.particles.size());
+    state.counters["bonds"] = static_cast<double>(sim.solver.bonds.size());
+    state.counters["contacts"] = static_cast<double>(sim.solver.contact_count());
+    state.counters["particle_steps_per_s"] = benchmark::Counter(
+        static_cast<double>(state.iterations() * static_cast<std::int64_t>(sim.solver.particles.size())), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_Bonded2DPackingSteps)->Args({0, 1})->Args({1, 1})->Args({1, 2})->Unit(benchmark::kMillisecond)->UseRealTime();
+
 namespace {
 
 /// The column collapse of size S (10,240 spheres, bench/column_collapse/collapse.toml.in, read
