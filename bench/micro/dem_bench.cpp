@@ -123,6 +123,22 @@ shear_strength = "10 MPa"
 }
 BENCHMARK(BM_BondedBlockSteps)->Args({0, 1})->Args({1, 1})->Args({0, 2})->Args({1, 2})->Unit(benchmark::kMillisecond)->UseRealTime();
 
+/// The bonded-packing benchmarks' timing: a copy of the shared packing, bonded (arg 0 = 1) or
+/// not, on arg 1 threads, 200 steps in, then one step an iteration.
+static void step_packing(benchmark::State& state, const scenario::BuiltSimulation& packing, const scenario::Scenario& sc) {
+    scenario::BuiltSimulation sim = packing;
+    sim.solver.settings.threads = static_cast<int>(state.range(1));
+    if (state.range(0) != 0) scenario::install_bonds_and_anchors(sim, sc);
+    sim.solver.initialize();
+    for (int k = 0; k < 200; ++k) sim.solver.step();
+    for (auto _ : state) sim.solver.step();
+    state.counters["particles"] = static_cast<double>(sim.solver.particles.size());
+    state.counters["bonds"] = static_cast<double>(sim.solver.bonds.size());
+    state.counters["contacts"] = static_cast<double>(sim.solver.contact_count());
+    state.counters["particle_steps_per_s"] = benchmark::Counter(
+        static_cast<double>(state.iterations() * static_cast<std::int64_t>(sim.solver.particles.size())), benchmark::Counter::kIsRate);
+}
+
 /// A random packing poured and settled in a box (the deposit fill), then bonded where particles
 /// touch (arg 1) or left unbonded (arg 0): the usual bonded rock mass, about half as many
 /// bonds per particle as the lattice above. The pour is made once and shared.
@@ -162,17 +178,7 @@ install = true
 )",
                                                                        "bench.toml", ".");
     static const scenario::BuiltSimulation poured = scenario::build_simulation(sc, 1);  // bonds deferred to the stage
-    scenario::BuiltSimulation sim = poured;
-    sim.solver.settings.threads = static_cast<int>(state.range(1));
-    if (state.range(0) != 0) scenario::install_bonds_and_anchors(sim, sc);
-    sim.solver.initialize();
-    for (int k = 0; k < 200; ++k) sim.solver.step();
-    for (auto _ : state) sim.solver.step();
-    state.counters["particles"] = static_cast<double>(sim.solver.particles.size());
-    state.counters["bonds"] = static_cast<double>(sim.solver.bonds.size());
-    state.counters["contacts"] = static_cast<double>(sim.solver.contact_count());
-    state.counters["particle_steps_per_s"] = benchmark::Counter(
-        static_cast<double>(state.iterations() * static_cast<std::int64_t>(sim.solver.particles.size())), benchmark::Counter::kIsRate);
+    step_packing(state, poured, sc);
 }
 BENCHMARK(BM_BondedRandomPackingSteps)->Args({0, 1})->Args({1, 1})->Args({0, 2})->Args({1, 2})->Unit(benchmark::kMillisecond)->UseRealTime();
 
@@ -223,17 +229,7 @@ install = true
         for (int k = 0; k < 2000; ++k) sim.solver.step();  // the fill's overlaps relaxed under gravity
         return sim;
     }();
-    scenario::BuiltSimulation sim = packed;
-    sim.solver.settings.threads = static_cast<int>(state.range(1));
-    if (state.range(0) != 0) scenario::install_bonds_and_anchors(sim, sc);
-    sim.solver.initialize();
-    for (int k = 0; k < 200; ++k) sim.solver.step();
-    for (auto _ : state) sim.solver.step();
-    state.counters["particles"] = static_cast<double>(sim.solver.particles.size());
-    state.counters["bonds"] = static_cast<double>(sim.solver.bonds.size());
-    state.counters["contacts"] = static_cast<double>(sim.solver.contact_count());
-    state.counters["particle_steps_per_s"] = benchmark::Counter(
-        static_cast<double>(state.iterations() * static_cast<std::int64_t>(sim.solver.particles.size())), benchmark::Counter::kIsRate);
+    step_packing(state, packed, sc);
 }
 BENCHMARK(BM_Bonded2DPackingSteps)->Args({0, 1})->Args({1, 1})->Args({1, 2})->Unit(benchmark::kMillisecond)->UseRealTime();
 
