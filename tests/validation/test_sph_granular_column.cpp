@@ -102,8 +102,7 @@ TEST(SphGranularColumn, SliceIn3DLong) {
     // normals, the stress's y components). Until 2026-12-22 the artificial viscosity saw the
     // tangential velocity along free-slip walls too, a side-wall friction that held the slice
     // back: 1.21-1.24 then, against Lube et al.'s 1.20 from channels whose walls do have
-    // friction. Without it the slice runs as the plane-strain continuum does: 1.68, H / H0 = 0.81
-    // (2D: see the printed line). 5 % covers the slice's six particles across.
+    // friction. 5 % covers the slice's six particles across.
     const Deposit slice = collapse(1.0, 1.0, 3), planar = collapse(1.0, 1.0, 2);
     const double l0 = 0.1;
     // Measured 2026-12-22: slice 1.68, H / H0 0.81; 2D 1.23, 0.83. The slice runs 37 % farther,
