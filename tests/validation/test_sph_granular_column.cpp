@@ -107,7 +107,8 @@ TEST(SphGranularColumn, SliceIn3DLong) {
     const double l0 = 0.1;
     // Measured 2026-12-22: slice 1.68, H / H0 0.81; 2D 1.23, 0.83. The slice runs 37 % farther,
     // on out-of-plane motion of its particles: with v_y held at 0 in the 3D step it runs as the
-    // 2D column within 10 % (dx = 10 mm: 0.945 against 0.855, free 1.26); with the stronger
+    // 2D column within 10 % (dx = 10 mm: 0.945 against 0.855, free 1.26; and free with 1, 2, 3, 6
+    // particles across: 0.95, 1.10, 1.26, 1.36, growing with each layer); with the stronger
     // compression-cone constants in both the gap stays (0.81 against 0.62), so it is not only the
     // plane-strain fit's cone yielding out of plane strain. Likely a spurious out-of-plane mode
     // of the 3D discretisation (issue 20's note); this test keeps it in view and fails until fixed.
