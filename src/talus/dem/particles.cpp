@@ -48,8 +48,7 @@ void Particles::set_solid(std::size_t i, Real r, Real density, int dimension, bo
     mass[i] = m;
     inertia[i] = I;
     fixed[i] = is_fixed ? (fixed_translation | fixed_rotation) : fixed_none;
-    inv_mass[i] = is_fixed ? 0 : 1 / m;
-    inv_inertia[i] = is_fixed ? 0 : 1 / I;
+    set_inverse_inertia(i, m, I);
 }
 
 void Particles::permute(const std::vector<std::int32_t>& order, int threads) {

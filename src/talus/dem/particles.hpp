@@ -36,6 +36,13 @@ struct Particles {
     /// thickness; inverse mass and inertia are 0 when it is fixed.
     void set_solid(std::size_t i, Real r, Real density, int dimension, bool is_fixed);
 
+    /// inv_mass and inv_inertia of particle i from inertia m and I (its own, or a density-scaled
+    /// stage's larger ones); 0 where its motion is fixed.
+    void set_inverse_inertia(std::size_t i, Real m, Real I) {
+        inv_mass[i] = fixed[i] & fixed_translation ? 0 : 1 / m;
+        inv_inertia[i] = fixed[i] & fixed_rotation ? 0 : 1 / I;
+    }
+
     /// Reorders every per-particle array: new[i] = old[order[i]].
     void permute(const std::vector<std::int32_t>& order, int threads = 1);
 };

@@ -185,11 +185,13 @@ void Solver::scale_inertia() {
             const Real beta = p.damping_is_rate ? 0 : std::max(p.normal_damping, p.shear_damping);
             damped[c] = std::min(damped[c], std::sqrt(1 + beta * beta) - beta);
         }
-    auto k_of = [&](std::size_t i) {
+    // What one contact of particle i may add: its class's stiffest pair, or a Hertz pair's springs.
+    std::vector<Real> k_one(n);
+    for (std::size_t i = 0; i < n; ++i) {
         const ContactParams& p = contact_params(particles.contact_class[i], particles.contact_class[i]);
         const Real hertz = 10 * std::max(p.modulus, p.shear_modulus) * particles.radius[i] * std::sqrt(HertzMindlinContact::reference_overlap);
-        return std::max(k_class[static_cast<std::size_t>(particles.contact_class[i])], hertz);
-    };
+        k_one[i] = std::max(k_class[static_cast<std::size_t>(particles.contact_class[i])], hertz);
+    }
     std::vector<Real> kt(n, 0), kr(n, 0);
     // The listed pairs that touch, or may before the next scaling: a gap under half their radii,
     // or closing within density_scaling_interval steps at their relative speed; and the wall
@@ -205,10 +207,10 @@ void Solver::scale_inertia() {
             const auto j = static_cast<std::size_t>(m_partners[static_cast<std::size_t>(e)]);
             const Real gap = norm(particles.position[j] - xi) - ri - particles.radius[j];
             if (gap > horizon * norm(particles.velocity[j] - vi) + 0.5 * (ri + particles.radius[j])) continue;
-            kt[i] += k_of(i);
-            kt[j] += k_of(j);
+            kt[i] += k_one[i];
+            kt[j] += k_one[j];
         }
-        kt[i] += static_cast<Real>(i < m_wall_count.size() ? m_wall_count[i] : 0) * k_of(i);
+        kt[i] += static_cast<Real>(i < m_wall_count.size() ? m_wall_count[i] : 0) * k_one[i];
     }
     for (std::size_t i = 0; i < n; ++i) kr[i] = kt[i] * particles.radius[i] * particles.radius[i];
     for (const Bond& b : bonds) {
@@ -226,18 +228,13 @@ void Solver::scale_inertia() {
     for (const Anchor& a : anchors) kt[static_cast<std::size_t>(a.i)] += a.stiffness;
     const Real scale = settings.dt * settings.dt / (2 * density_scaling_safety * density_scaling_safety);
     for (std::size_t i = 0; i < n; ++i) {
-        const bool translation = !(particles.fixed[i] & fixed_translation), rotation = !(particles.fixed[i] & fixed_rotation);
         const Real d = damped[static_cast<std::size_t>(particles.contact_class[i])], k = scale / (d * d);
-        particles.inv_mass[i] = translation ? 1 / std::max(particles.mass[i], k * kt[i]) : 0;
-        particles.inv_inertia[i] = rotation ? 1 / std::max(particles.inertia[i], k * kr[i]) : 0;
+        particles.set_inverse_inertia(i, std::max(particles.mass[i], k * kt[i]), std::max(particles.inertia[i], k * kr[i]));
     }
 }
 
 void Solver::restore_inertia() {
-    for (std::size_t i = 0; i < particles.size(); ++i) {
-        particles.inv_mass[i] = particles.fixed[i] & fixed_translation ? 0 : 1 / particles.mass[i];
-        particles.inv_inertia[i] = particles.fixed[i] & fixed_rotation ? 0 : 1 / particles.inertia[i];
-    }
+    for (std::size_t i = 0; i < particles.size(); ++i) particles.set_inverse_inertia(i, particles.mass[i], particles.inertia[i]);
 }
 
 void Solver::update_walls() {
