@@ -184,7 +184,7 @@ std::vector<Vec3> icosahedron() {
 }  // namespace
 
 TEST(WallContacts, AParticleTouchingMoreWallsThanItsSlotsKeepsEveryContact) {
-    // Twelve planes around one sphere (a particle starts with 8 wall-contact slots): each must
+    // Twelve planes around one sphere (a particle starts with 2 wall-contact slots): each must
     // push with k_n x overlap, k_n = 1e6 / 2 (the two bodies in series), overlap 0.1 m. Before,
     // the contacts past the eighth were dropped without a word.
     auto sim = test::build(caged(planes_around(icosahedron())));
@@ -225,6 +225,41 @@ TEST(WallContacts, AMeshOfManyTouchingFacetsKeepsEveryContact) {
     EXPECT_NEAR(f.z, -40 * 5e4 * 0.5, 1e6 * 1e-6);
     EXPECT_NEAR(f.x, 0, 1e6 * 1e-6);
     EXPECT_NEAR(f.y, 0, 1e6 * 1e-6);
+}
+
+TEST(WallContacts, AContactBeyondTheSlotsAdvancesItsFrictionLaw) {
+    // A sphere sliding along a channel of three planes at 120 deg around its path, under a
+    // slip-weakening contact law: the three contacts are alike (the same overlap, sliding speed,
+    // slip and friction), so the three planes' drag along the path must be equal. A particle
+    // starts with 2 wall-contact slots, so the third contact is parked in the first pass; until
+    // 2026-12-22 its law was not advanced in that pass, and its slip lagged the others' by one
+    // step's sliding for the rest of the run.
+    std::vector<Vec3> dirs;
+    for (int k = 0; k < 3; ++k) dirs.push_back({0, std::cos(2 * std::acos(-1.0) * k / 3), std::sin(2 * std::acos(-1.0) * k / 3)});
+    std::string text = caged(planes_around(dirs), false);
+    text.replace(text.find("gravity = [0, 0, -9.81]"), 23, "gravity = [0, 0, 0]");
+    text.replace(text.find("fixed = false"), 13, "fixed = false\nvelocity = [1, 0, 0]\ngroup = \"ball\"");
+    for (std::size_t at = text.find("material = \"rock\"\n", text.find("[[wall]]")); at != std::string::npos && at < text.find("[[particle]]");
+         at = text.find("material = \"rock\"\n", at + 1))
+        text.insert(at, "group = \"channel\"\n"), at += 18;
+    text += R"(
+[[friction_law]]
+name = "weak"
+law  = "slip_weakening"
+mode = "contact"
+mu_s = 0.5
+mu_d = 0.2
+d_c  = 0.1
+[[contact]]
+groups   = ["ball", "channel"]
+friction = "weak"
+)";
+    auto sim = test::build(text);
+    test::run_for(sim.solver, 0.1);  // 6 steps, the slip short of d_c
+    ASSERT_EQ(sim.solver.plane_loads().size(), 3u);
+    const double drag0 = sim.solver.plane_loads()[0].force.x;
+    EXPECT_GT(drag0, 0);  // the sphere drags each plane along +x
+    for (std::size_t k = 1; k < 3; ++k) EXPECT_NEAR(sim.solver.plane_loads()[k].force.x, drag0, 1e-9 * drag0) << "plane " << k;
 }
 
 TEST(WallContacts, GrownSlotsResumeBitForBit) {

@@ -223,7 +223,8 @@ private:
         // The law's inputs in float, as its transcendentals are (fast_math.hpp): 16 lanes a vector.
         std::array<float, capacity> rate2, normal_force, r_min;  // rate2: |v_t|^2
     };
-    std::vector<LawBatch> m_thread_law_batch;  // per thread: [2t] pair contacts, [2t + 1] wall contacts
+    std::vector<LawBatch> m_thread_law_batch;   // per thread: [2t] pair contacts, [2t + 1] wall contacts
+    std::vector<LawBatch> m_thread_law_single;  // per thread: one parked wall contact's law
     /// Queues a contact (its entry in the contact-law arrays) with its slip so far, its normal
     /// force and the smaller radius of its two bodies.
     static void queue_law(LawBatch& batch, std::size_t entry, std::int32_t model, Real slip, const Vec3& vt, Real normal_force, Real r_min);
@@ -236,7 +237,10 @@ private:
     // feature kind, feature index); m_wall_count[i] slots are in use. A particle that touches
     // more features than there are slots keeps them all: the pass parks the extra contacts in
     // m_thread_wall_overflow and grow_wall_slots() widens every particle's slots after it.
-    static constexpr int initial_wall_slots = 8;  // up to max_wall_slots (wall_pass.hpp)
+    // Two to start: most particles touch no wall and few touch more than two features, and each
+    // slot costs 56 B a particle twice over (the slots and the reorder's scratch). At 8 the
+    // slots were 0.9 kB of the column collapse's 2.3 kB a particle.
+    static constexpr int initial_wall_slots = 2;  // up to max_wall_slots (wall_pass.hpp)
     int m_wall_slots = initial_wall_slots;
     struct WallOverflow {
         std::int32_t particle = 0, slot = 0;  // slot >= m_wall_slots

@@ -6,6 +6,8 @@
 // is shared goes to Out:
 //   wall_load(wall, force, point)     the force a wall receives (wall: planes first, then meshes)
 //   queue_law(slot, model, slip, v_t, normal_force, r_min)   a contact-mode law's inputs
+//   evaluate_law(model, slip, v_t, normal_force, r_min, slip_out, mu_out)   the same law at once,
+//                                     for a contact beyond the slots (no slot to write back to)
 //   park(i, slot, contact)            a contact beyond the particle's slots (they grow after the pass)
 //   damping_work, friction_work       Real members the pass adds to
 #include <array>
@@ -160,8 +162,12 @@ struct WallPass {
             if (law.model >= 0) {
                 if (law.contact) {  // as in the pair pass; the slot is this contact's after the copy below
                     mu = prior_mu == prior_mu ? prior_mu : law.rest_mu;
-                    // A parked contact's law waits for its slot: slip and mu stay as they were for this step.
-                    if (in_slot) out.queue_law(base + static_cast<std::size_t>(nn), law.model, slip, vt, springs.normal * overlap, ri);
+                    // A parked contact has no slot for the batch to write to: its law is evaluated
+                    // at once, into what the park keeps (the force below uses the prior mu either way).
+                    if (in_slot)
+                        out.queue_law(base + static_cast<std::size_t>(nn), law.model, slip, vt, springs.normal * overlap, ri);
+                    else
+                        out.evaluate_law(law.model, slip, vt, springs.normal * overlap, ri, slip, prior_mu);
                 } else {
                     mu = w.body.particle_mu[i];
                 }

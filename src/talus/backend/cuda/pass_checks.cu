@@ -52,6 +52,7 @@ struct AtomicOut {
         add_to(torque[p], t);
     }
     TALUS_HD void queue_law(std::size_t, std::int32_t, Real, const Vec3&, Real, Real) { count(totals->queued); }
+    TALUS_HD void evaluate_law(std::int32_t, Real, const Vec3&, Real, Real, Real&, Real&) { count(totals->queued); }
     TALUS_HD void bond_broke(const dem::Bond&, const Vec3&, int) { count(totals->breaks); }
     TALUS_HD void excess_overlap(Real, std::int32_t, std::int32_t) {}
     TALUS_HD void wall_load(int wall, const Vec3& f, const Vec3& point) {
