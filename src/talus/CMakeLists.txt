@@ -35,6 +35,7 @@ add_library(talus
   dem/diagnostics.cpp
   dem/state_io.cpp
   dem/damping.cpp
+  dem/clump.cpp
   scenario/scenario.cpp
   scenario/keys.cpp
   scenario/parse_model.cpp

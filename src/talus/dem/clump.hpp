@@ -1,0 +1,39 @@
+#pragma once
+// Clumps (rigid bodies of member spheres, issue 22): the mass properties of the union of the
+// members, overlaps counted once.
+//
+// How the union is integrated: on a regular grid of columns along z over the union's bounding
+// box in x and y, each column's stretch inside the union is the union of the members' chords
+// through it (intervals, merged), and the integrals of 1, z and z^2 along it are exact; across
+// the columns the midpoint rule (with a column's own x and y spread, h^2 / 12, in the second
+// moments). The error comes from the columns at the silhouettes, errs upwards and falls about
+// as h^1.5: tests/unit/test_clump.cpp measures it against a sphere, a box-shaped clump and an
+// overlapping dumbbell (1e-5 in the volume, 1e-5 to 3e-5 in the moments, at 400 columns).
+#include <array>
+#include <vector>
+
+#include "talus/core/vec3.hpp"
+#include "talus/dem/rigid_body.hpp"
+
+namespace talus::dem {
+
+struct ClumpMember {
+    Vec3 centre;
+    Real radius = 0;
+};
+
+/// The union's geometry, per unit density.
+struct UnionProperties {
+    Real volume = 0;  // [m3]
+    Vec3 centroid;    // [m]
+    /// About the centroid, on the space axes: xx, yy, zz, xy, xz, yz [m5] (the tensor's own
+    /// entries: I_xy = -integral of x y).
+    std::array<Real, 6> inertia{};
+    Vec3 principal_moments;   // I_1 <= I_2 <= I_3 [m5]
+    Quaternion orientation;   // principal axes (body frame) to space
+};
+
+/// `columns`: grid columns across the larger of the union's x and y extents (at least 8).
+UnionProperties union_properties(const std::vector<ClumpMember>& members, int columns = 400);
+
+}  // namespace talus::dem

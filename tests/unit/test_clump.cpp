@@ -1,0 +1,187 @@
+// Clumps' mass properties and rigid rotation (src/talus/dem/clump.hpp, rigid_body.hpp):
+// - the union of member spheres against closed forms: one sphere, a box-shaped clump of 24
+//   spheres that touch but do not overlap (turned by a known rotation, so that the principal
+//   axes must come back as that rotation's), and a dumbbell of two overlapping spheres, its lens
+//   counted once (a body of revolution whose profile is a polynomial, integrated exactly);
+// - the free rotation: a tumbling asymmetric body keeps its angular momentum to round-off and
+//   its energy to the splitting's second-order error, a symmetric top precesses at
+//   (I_3 - I_1) / I_1 omega_3, and a spin about a principal axis turns the body as it should.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <stdexcept>
+#include <vector>
+
+#include "talus/dem/clump.hpp"
+#include "talus/dem/rigid_body.hpp"
+
+using namespace talus;
+using dem::ClumpMember;
+using dem::Quaternion;
+
+namespace {
+
+const double pi = std::numbers::pi;
+
+double sphere_volume(double r) { return 4.0 / 3.0 * pi * r * r * r; }
+
+/// Three-point Gauss-Legendre on [a, b]: exact for polynomials up to degree 5.
+template <class F>
+double gauss3(F f, double a, double b) {
+    const double m = 0.5 * (a + b), h = 0.5 * (b - a), t = std::sqrt(0.6);
+    return h * (5.0 / 9.0 * f(m - h * t) + 8.0 / 9.0 * f(m) + 5.0 / 9.0 * f(m + h * t));
+}
+
+}  // namespace
+
+TEST(ClumpUnion, OneSphere) {
+    const double r = 0.7;
+    const auto u = dem::union_properties({{{1.0, -2.0, 3.0}, r}});
+    const double v = sphere_volume(r);
+    std::printf("sphere: volume %.3g, inertia %.3g %.3g %.3g\n", u.volume / v - 1, u.inertia[0] / (0.4 * v * r * r) - 1, u.inertia[1] / (0.4 * v * r * r) - 1,
+                u.inertia[2] / (0.4 * v * r * r) - 1);
+    // Measured 2026-12-22 at the default 400 columns: volume 8.4e-6 over, inertia 1.6e-5 and
+    // 3.2e-5 over (the midpoint rule across the silhouette columns errs upwards, and I_zz takes
+    // it from both x and y; z is exact along each column). The tolerances: twice that.
+    EXPECT_NEAR(u.volume / v, 1, 2e-5);
+    EXPECT_NEAR(u.centroid.x, 1.0, 1e-12);
+    EXPECT_NEAR(u.centroid.y, -2.0, 1e-12);
+    EXPECT_NEAR(u.centroid.z, 3.0, 1e-12);
+    for (int k = 0; k < 3; ++k) {
+        EXPECT_NEAR(u.inertia[static_cast<std::size_t>(k)] / (0.4 * v * r * r), 1, 6e-5);
+        EXPECT_NEAR(u.inertia[static_cast<std::size_t>(k + 3)] / (v * r * r), 0, 1e-9);
+    }
+}
+
+TEST(ClumpUnion, ErrorFallsWithTheColumns) {
+    // The silhouette columns' error: at least halved from 50 to 200 columns (h^1.5 gives 8x).
+    const double v = sphere_volume(1);
+    const double coarse = std::fabs(dem::union_properties({{{0, 0, 0}, 1}}, 50).volume / v - 1);
+    const double fine = std::fabs(dem::union_properties({{{0, 0, 0}, 1}}, 200).volume / v - 1);
+    EXPECT_LT(fine, 0.5 * coarse);
+    EXPECT_LT(coarse, 1e-3);
+}
+
+TEST(ClumpUnion, BoxOfTouchingSpheresTurned) {
+    // 4 x 3 x 2 spheres of radius r at spacing 2 r (touching, no overlap), then turned by q.
+    const double r = 0.5;
+    const Quaternion q = Quaternion::about(normalized(Vec3{1, 2, 3}), 0.7);
+    const Vec3 shift{10, -4, 2};
+    std::vector<ClumpMember> members;
+    std::vector<Vec3> local;
+    for (int i = 0; i < 4; ++i)
+        for (int j = 0; j < 3; ++j)
+            for (int k = 0; k < 2; ++k) {
+                const Vec3 p{(i - 1.5) * 2 * r, (j - 1.0) * 2 * r, (k - 0.5) * 2 * r};
+                local.push_back(p);
+                members.push_back({shift + q.rotate(p), r});
+            }
+    const auto u = dem::union_properties(members);
+    const double vs = sphere_volume(r), v = 24 * vs;
+    std::printf("box: volume %.3g\n", u.volume / v - 1);
+    // The closed form on the box's own axes: each sphere's 2/5 m r^2 plus its parallel axis.
+    std::array<double, 3> moments{};
+    for (const Vec3& p : local)
+        for (int a = 0; a < 3; ++a) moments[static_cast<std::size_t>(a)] += 0.4 * vs * r * r + vs * (norm2(p) - p[a] * p[a]);
+    EXPECT_NEAR(u.volume / v, 1, 2e-5);
+    EXPECT_NEAR(norm(u.centroid - shift), 0, 1e-5 * r);
+    // Ascending: x (the long side) has the smallest moment, then y, then z.
+    for (int a = 0; a < 3; ++a) {
+        std::printf("box: moment %d %.3g\n", a, u.principal_moments[a] / moments[static_cast<std::size_t>(a)] - 1);
+        EXPECT_NEAR(u.principal_moments[a] / moments[static_cast<std::size_t>(a)], 1, 5e-5) << "axis " << a;  // measured 1.9e-5 to 2.4e-5
+    }
+    // The principal axes are the box's axes, turned by q (each up to its sign).
+    for (int a = 0; a < 3; ++a) {
+        Vec3 e{};
+        e[a] = 1;
+        EXPECT_NEAR(std::fabs(dot(u.orientation.rotate(e), q.rotate(e))), 1, 1e-6) << "axis " << a;
+    }
+}
+
+TEST(ClumpUnion, DumbbellCountsItsLensOnce) {
+    // Two spheres of radius r, centres d apart on x (d < 2 r): a body of revolution with the
+    // profile rho^2(x) = r^2 - (|x| - d/2)^2, so V = 2 int pi rho^2, I_xx = 2 int pi rho^4 / 2 and
+    // I_yy = 2 int (pi rho^4 / 4 + pi rho^2 x^2) over [0, d/2 + r]: polynomials, integrated exactly.
+    const double r = 1.0, d = 1.2;
+    const auto u = dem::union_properties({{{-0.5 * d, 0, 0}, r}, {{0.5 * d, 0, 0}, r}});
+    const auto rho2 = [&](double x) { return r * r - (x - 0.5 * d) * (x - 0.5 * d); };
+    const double end = 0.5 * d + r;
+    const double v = 2 * gauss3([&](double x) { return pi * rho2(x); }, 0, end);
+    const double ixx = 2 * gauss3([&](double x) { return 0.5 * pi * rho2(x) * rho2(x); }, 0, end);
+    const double iyy = 2 * gauss3([&](double x) { return 0.25 * pi * rho2(x) * rho2(x) + pi * rho2(x) * x * x; }, 0, end);
+    // The lens formula agrees: two spheres less pi (4 r + d) (2 r - d)^2 / 12.
+    EXPECT_NEAR(v, 2 * sphere_volume(r) - pi * (4 * r + d) * (2 * r - d) * (2 * r - d) / 12, 1e-12);
+    std::printf("dumbbell: volume %.3g, inertia %.3g %.3g %.3g\n", u.volume / v - 1, u.inertia[0] / ixx - 1, u.inertia[1] / iyy - 1, u.inertia[2] / iyy - 1);
+    // Measured: volume 6.8e-6, inertia 2.5e-5, 1.4e-5, 2.4e-5 over.
+    EXPECT_NEAR(u.volume / v, 1, 2e-5);
+    EXPECT_NEAR(u.inertia[0] / ixx, 1, 5e-5);
+    EXPECT_NEAR(u.inertia[1] / iyy, 1, 5e-5);
+    EXPECT_NEAR(u.inertia[2] / iyy, 1, 5e-5);
+    EXPECT_NEAR(norm(u.centroid), 0, 1e-9);
+}
+
+TEST(ClumpUnion, BadMembersAreRefused) {
+    EXPECT_THROW(dem::union_properties({}), std::invalid_argument);
+    EXPECT_THROW(dem::union_properties({{{0, 0, 0}, 0}}), std::invalid_argument);
+    EXPECT_THROW(dem::union_properties({{{0, 0, 0}, 1}, {{std::nan(""), 0, 0}, 1}}), std::invalid_argument);
+}
+
+namespace {
+
+double energy(const Vec3& momentum, const Vec3& inverse) {
+    return 0.5 * (momentum.x * momentum.x * inverse.x + momentum.y * momentum.y * inverse.y + momentum.z * momentum.z * inverse.z);
+}
+
+}  // namespace
+
+TEST(RigidRotation, TumblingBodyKeepsItsAngularMomentumAndEnergy) {
+    // I = 1, 2, 3, spun nearly about the intermediate axis: the unstable case, which flips over
+    // and over (Dzhanibekov). 100,000 steps of 1e-3 s.
+    const Vec3 inverse{1, 0.5, 1.0 / 3};
+    Quaternion q = Quaternion::about(normalized(Vec3{0.3, -1, 0.5}), 1.1);
+    Vec3 pi_body{0.02, 2, 0.01};
+    const Vec3 l0 = q.rotate(pi_body);
+    const double e0 = energy(pi_body, inverse);
+    int flips = 0;
+    double worst_energy = 0;
+    for (int step = 0; step < 100000; ++step) {
+        const double before = pi_body.y;
+        dem::rotate_freely(q, pi_body, inverse, 1e-3);
+        flips += (before > 0) != (pi_body.y > 0);
+        worst_energy = std::max(worst_energy, std::fabs(energy(pi_body, inverse) / e0 - 1));
+    }
+    std::printf("tumbling: %d flips, worst energy error %.3g, momentum error %.3g\n", flips, worst_energy, norm(q.rotate(pi_body) - l0) / norm(l0));
+    EXPECT_GE(flips, 3) << "the body must tumble for the test to mean anything";
+    EXPECT_NEAR(norm(q.rotate(pi_body) - l0) / norm(l0), 0, 1e-11);
+    EXPECT_LT(worst_energy, 1e-7);  // measured: 7e-9 (second order in dt, bounded: no drift)
+    EXPECT_NEAR(q.norm(), 1, 1e-14);
+}
+
+TEST(RigidRotation, SymmetricTopPrecesses) {
+    // I_1 = I_2 = 1, I_3 = 2: the body-frame (omega_1, omega_2) turns at
+    // Omega = (I_3 - I_1) / I_1 omega_3 = 0.5 rad/s about axis 3, omega_3 = pi_3 / I_3 = 0.5.
+    const Vec3 inverse{1, 1, 0.5};
+    Quaternion q;
+    Vec3 pi_body{0.3, 0, 1};
+    for (int step = 0; step < 10000; ++step) dem::rotate_freely(q, pi_body, inverse, 1e-3);
+    const double angle = 0.5 * 10;
+    EXPECT_NEAR(pi_body.x, 0.3 * std::cos(angle), 1e-6);
+    EXPECT_NEAR(pi_body.y, 0.3 * std::sin(angle), 1e-6);
+    EXPECT_NEAR(pi_body.z, 1, 1e-9);  // kept by the exact flow; the splitting's sub-steps move it at O(dt^2)
+}
+
+TEST(RigidRotation, SpinAboutAPrincipalAxisTurnsTheBody) {
+    // Spinning at 2 rad/s about body axis 3 (aligned with z) for 0.5 s: 1 rad about z.
+    const Vec3 inverse{1, 0.5, 0.25};
+    Quaternion q;
+    Vec3 pi_body{0, 0, 8};  // omega_3 = 8 / 4 = 2 rad/s
+    for (int step = 0; step < 500; ++step) dem::rotate_freely(q, pi_body, inverse, 1e-3);
+    const Vec3 x = q.rotate({1, 0, 0});
+    EXPECT_NEAR(x.x, std::cos(1.0), 1e-12);
+    EXPECT_NEAR(x.y, std::sin(1.0), 1e-12);
+    EXPECT_NEAR(x.z, 0, 1e-12);
+    EXPECT_NEAR(norm(q.unrotate(x) - Vec3{1, 0, 0}), 0, 1e-14);
+}
