@@ -36,6 +36,7 @@ add_library(talus
   dem/state_io.cpp
   dem/damping.cpp
   dem/clump.cpp
+  dem/clump_step.cpp
   scenario/scenario.cpp
   scenario/keys.cpp
   scenario/parse_model.cpp

@@ -5,7 +5,10 @@
 //   counted once (a body of revolution whose profile is a polynomial, integrated exactly);
 // - the free rotation: a tumbling asymmetric body keeps its angular momentum to round-off and
 //   its energy to the splitting's second-order error, a symmetric top precesses at
-//   (I_3 - I_1) / I_1 omega_3, and a spin about a principal axis turns the body as it should.
+//   (I_3 - I_1) / I_1 omega_3, and a spin about a principal axis turns the body as it should;
+// - in the solver: a free clump keeps its momentum, energy and shape (its members never touch
+//   each other), a sphere striking one conserves linear and angular momentum, one rests on a
+//   floor with the union's weight, and a checkpoint resumes it bit for bit.
 #include <gtest/gtest.h>
 
 #include <array>
@@ -15,8 +18,15 @@
 #include <stdexcept>
 #include <vector>
 
+#include <fmt/format.h>
+
+#include <sstream>
+#include <utility>
+
 #include "talus/dem/clump.hpp"
 #include "talus/dem/rigid_body.hpp"
+#include "talus/dem/solver.hpp"
+#include "test_support.hpp"
 
 using namespace talus;
 using dem::ClumpMember;
@@ -184,4 +194,163 @@ TEST(RigidRotation, SpinAboutAPrincipalAxisTurnsTheBody) {
     EXPECT_NEAR(x.y, std::sin(1.0), 1e-12);
     EXPECT_NEAR(x.z, 0, 1e-12);
     EXPECT_NEAR(norm(q.unrotate(x) - Vec3{1, 0, 0}), 0, 1e-14);
+}
+
+// ---- Clumps in the solver -------------------------------------------------------------------
+
+namespace {
+
+/// A scenario of one material ("rock", k_n = 1e7 N/m, no contact damping, friction 0.5), `extra` TOML
+/// (walls, particles), dt 1e-4 s; the clumps are added to the built solver by the caller.
+scenario::BuiltSimulation clump_model(const std::string& extra, const Vec3& gravity, double local_damping = 0, double friction = 0.5) {
+    const std::string text = fmt::format(R"(
+[simulation]
+duration = "1 s"
+dt = "1e-4 s"
+gravity = [{}, {}, {}]
+threads = 1
+[[material]]
+name = "rock"
+density = 2000
+normal_stiffness = 1e7
+friction = {}
+local_damping = {}
+)",
+                                         gravity.x, gravity.y, gravity.z, friction, local_damping) +
+                             extra;
+    return scenario::build_simulation(test::parse(text), 1);
+}
+
+const char* const floor_wall = R"(
+[[wall]]
+name = "floor"
+kind = "plane"
+point = [0, 0, 0]
+normal = [0, 0, 1]
+material = "rock"
+)";
+
+/// Three unequal overlapping spheres: an asymmetric body.
+std::vector<ClumpMember> lump(const Vec3& at) {
+    return {{at + Vec3{0, 0, 0}, 0.30}, {at + Vec3{0.35, 0.05, 0}, 0.22}, {at + Vec3{-0.1, 0.3, 0.15}, 0.18}};
+}
+
+}  // namespace
+
+TEST(ClumpInSolver, FreeTumblingKeepsMomentumEnergyAndShape) {
+    // No gravity, nothing to touch: the clump drifts at its velocity and tumbles freely; its
+    // overlapping members must not push each other apart.
+    auto sim = clump_model("[[particle]]\nposition = [50, 50, 50]\nradius = 0.1\nmaterial = \"rock\"\n", {0, 0, 0});
+    dem::Solver& s = sim.solver;
+    const auto members = lump({0, 0, 0});
+    const std::size_t c = s.add_clump(members, 2000, {0.5, -0.2, 0.1}, 0, 0, 0);
+    s.clumps[c].momentum = {0.3, 2.0, -0.5};  // about an axis near none of the principal ones
+    s.initialize();
+    const Vec3 l0 = s.clumps[c].momentum, x0 = s.clumps[c].position;
+    const double e0 = s.energy().kinetic;
+    auto distance = [&](int a, int b) { return norm(s.particles.position[static_cast<std::size_t>(s.clumps[c].members[static_cast<std::size_t>(a)])] - s.particles.position[static_cast<std::size_t>(s.clumps[c].members[static_cast<std::size_t>(b)])]); };
+    const double d01 = distance(0, 1), d02 = distance(0, 2), d12 = distance(1, 2);
+    EXPECT_EQ(s.contact_count(), 0u) << "members of one clump never touch";
+    test::run_for(s, 0.5);
+    EXPECT_NEAR(norm(s.clumps[c].momentum - l0) / norm(l0), 0, 1e-12);
+    EXPECT_NEAR(s.energy().kinetic / e0, 1, 1e-6);
+    EXPECT_NEAR(norm(s.clumps[c].position - (x0 + 0.5 * Vec3{0.5, -0.2, 0.1})), 0, 1e-9);
+    EXPECT_NEAR(distance(0, 1), d01, 1e-12);
+    EXPECT_NEAR(distance(0, 2), d02, 1e-12);
+    EXPECT_NEAR(distance(1, 2), d12, 1e-12);
+    // The members move with the body: v = V + w x r.
+    const Vec3 w = s.clumps[c].angular_velocity();
+    for (const std::int32_t i : s.clumps[c].members) {
+        const Vec3 r = s.particles.position[static_cast<std::size_t>(i)] - s.clumps[c].position;
+        EXPECT_NEAR(norm(s.particles.velocity[static_cast<std::size_t>(i)] - (s.clumps[c].velocity + cross(w, r))), 0, 1e-12);
+    }
+}
+
+TEST(ClumpInSolver, ASphereStrikingAClumpConservesMomentum) {
+    // A free sphere thrown at the clump, no gravity: the contact acts on one member, the body
+    // takes its force and moment; linear and angular momentum (about the origin) are kept to
+    // round-off. Frictionless: with friction the pair law's moments use the radii as lever arms,
+    // not the contact point, and angular momentum drifts by the overlap's share (4e-4 here).
+    auto sim = clump_model("[[particle]]\nposition = [1.2, 0.1, 0.05]\nradius = 0.2\nmaterial = \"rock\"\n", {0, 0, 0}, 0, 0);
+    dem::Solver& s = sim.solver;
+    s.particles.velocity[0] = {-3, 0, 0};
+    const std::size_t c = s.add_clump(lump({0, 0, 0}), 2000, {0, 0, 0}, 0, 0, 0);
+    s.initialize();
+    auto momenta = [&] {
+        const dem::Clump& b = s.clumps[c];
+        const auto ball = static_cast<std::size_t>(s.index_of_id(0));  // the scenario's particle (the rebuild reorders)
+        const double m = s.particles.mass[ball];
+        const Vec3 p = m * s.particles.velocity[ball] + b.mass * b.velocity;
+        const Vec3 l = cross(s.particles.position[ball], m * s.particles.velocity[ball]) + s.particles.inertia[ball] * s.particles.angular_velocity[ball] +
+                       cross(b.position, b.mass * b.velocity) + b.momentum;
+        return std::pair{p, l};
+    };
+    const auto [p0, l0] = momenta();
+    test::run_for(s, 0.4);
+    const auto [p1, l1] = momenta();
+    EXPECT_GT(norm(s.clumps[c].velocity), 0.5) << "the sphere must have struck the clump";
+    EXPECT_NEAR(norm(p1 - p0) / norm(p0), 0, 1e-12);
+    EXPECT_NEAR(norm(l1 - l0), 0, 1e-9 * (norm(l0) + norm(p0)));
+}
+
+TEST(ClumpInSolver, RestsOnAFloorWithItsOwnWeight) {
+    // A dumbbell of two overlapping spheres dropped onto a floor, local damping 0.7: it comes to
+    // rest on it, and the floor carries the clump's weight, the union's mass (the lens once) -
+    // not the two spheres' masses.
+    auto sim = clump_model(std::string(floor_wall) + R"(
+[[particle]]
+position = [50, 50, 50]
+radius = 0.1
+material = "rock"
+fixed = true
+)",
+                           {0, 0, -9.81}, 0.7);
+    dem::Solver& s = sim.solver;
+    const double r = 0.3, d = 0.36;
+    const std::size_t c = s.add_clump({{{-0.5 * d, 0, 0.31}, r}, {{0.5 * d, 0, 0.31}, r}}, 2000, {0, 0, 0}, 0, 0, 0);
+    s.initialize();
+    test::run_for(s, 2.0);
+    const double lens = pi * (4 * r + d) * (2 * r - d) * (2 * r - d) / 12, union_mass = 2000 * (2 * sphere_volume(r) - lens);
+    EXPECT_NEAR(s.clumps[c].mass / union_mass, 1, 3e-5);
+    EXPECT_LT(norm(s.clumps[c].velocity), 1e-4);
+    EXPECT_NEAR(-s.plane_loads()[0].force.z / (union_mass * 9.81), 1, 1e-3);
+    EXPECT_NEAR(s.clumps[c].position.z, r - union_mass * 9.81 / 2 / 1e7, 2e-4);  // both members on the floor, each k_n = 1e7
+}
+
+TEST(ClumpInSolver, CheckpointResumesBitForBit) {
+    auto make = [] {
+        auto sim = clump_model(std::string(floor_wall) + R"(
+[[particle]]
+position = [0.1, 0.0, 1.2]
+radius = 0.2
+material = "rock"
+)",
+                               {0, 0, -9.81}, 0.2);
+        sim.solver.add_clump(lump({0, 0, 0.4}), 2000, {0.3, 0, 0}, 0, 0, 0);
+        sim.solver.clumps[0].momentum = {0.1, -0.2, 0.3};
+        sim.solver.initialize();
+        return sim;
+    };
+    auto whole = make();
+    test::run_for(whole.solver, 0.3);
+    std::stringstream state;
+    whole.solver.save_state(state);
+    test::run_for(whole.solver, 0.3);
+    auto resumed = make();
+    resumed.solver.load_state(state);
+    test::run_for(resumed.solver, 0.3);
+    ASSERT_EQ(resumed.solver.particles.size(), whole.solver.particles.size());
+    for (std::size_t i = 0; i < whole.solver.particles.size(); ++i) {
+        EXPECT_EQ(resumed.solver.particles.position[i].x, whole.solver.particles.position[i].x) << i;
+        EXPECT_EQ(resumed.solver.particles.position[i].z, whole.solver.particles.position[i].z) << i;
+    }
+    EXPECT_EQ(resumed.solver.clumps[0].orientation.w, whole.solver.clumps[0].orientation.w);
+    EXPECT_EQ(resumed.solver.clumps[0].momentum.y, whole.solver.clumps[0].momentum.y);
+}
+
+TEST(ClumpInSolver, BadClumpsAreRefused) {
+    auto sim = clump_model("[[particle]]\nposition = [0, 0, 0]\nradius = 0.1\nmaterial = \"rock\"\n", {0, 0, 0});
+    EXPECT_THROW(sim.solver.add_clump({}, 2000, {}, 0, 0, 0), std::invalid_argument);
+    EXPECT_THROW(sim.solver.add_clump({{{1, 1, 1}, 0.2}}, 0, {}, 0, 0, 0), std::invalid_argument);
+    EXPECT_THROW(sim.solver.add_clump({{{1, 1, 1}, -0.2}}, 2000, {}, 0, 0, 0), std::invalid_argument);
 }

@@ -10,6 +10,7 @@
 // as h^1.5: tests/unit/test_clump.cpp measures it against a sphere, a box-shaped clump and an
 // overlapping dumbbell (1e-5 in the volume, 1e-5 to 3e-5 in the moments, at 400 columns).
 #include <array>
+#include <cstdint>
 #include <vector>
 
 #include "talus/core/vec3.hpp"
@@ -35,5 +36,26 @@ struct UnionProperties {
 
 /// `columns`: grid columns across the larger of the union's x and y extents (at least 8).
 UnionProperties union_properties(const std::vector<ClumpMember>& members, int columns = 400);
+
+/// A clump in the solver: a rigid body whose member spheres are particles (Particles::body).
+/// Contacts act on the members; their forces and moments, gravity on the clump's own mass (the
+/// union's, overlaps once) and local damping make the body's; the members move with it.
+struct Clump {
+    std::vector<std::int32_t> members;  // particle indices, in the solver's current order
+    std::vector<Vec3> offsets;          // each member's centre in the body frame [m]
+    Real mass = 0;                      // density x the union's volume [kg]
+    Vec3 moments;                       // principal moments of inertia [kg m2]
+    Vec3 position, velocity;            // centroid [m], its velocity [m/s]
+    Quaternion orientation;             // body frame (principal axes) to space
+    Vec3 momentum;                      // angular momentum about the centroid, space frame [kg m2/s]
+    Vec3 force, torque;                 // the last force pass's, gravity and local damping included
+    std::int32_t contact_class = 0;     // whose local damping applies
+
+    Vec3 inverse_moments() const { return {1 / moments.x, 1 / moments.y, 1 / moments.z}; }
+    Vec3 angular_velocity() const {
+        const Vec3 pi = orientation.unrotate(momentum), inv = inverse_moments();
+        return orientation.rotate({pi.x * inv.x, pi.y * inv.y, pi.z * inv.z});
+    }
+};
 
 }  // namespace talus::dem

@@ -89,6 +89,18 @@ Energy Solver::energy() const {
     sums = backend::accumulate(backend::Serial{}, bonds.size(), sums,
                                BondEnergy{bonds.data(), bond_params.data(), particles.radius.data(), settings.dimension});
     Energy e{sums.kinetic, sums.potential, sums.elastic};
+    // A clump's energy is its body's, not its members' (whose masses count overlaps twice).
+    const Particles& p = particles;
+    for (const Clump& c : clumps) {
+        for (const std::int32_t m : c.members) {
+            const auto i = static_cast<std::size_t>(m);
+            e.kinetic -= 0.5 * p.mass[i] * norm2(p.velocity[i]) + 0.5 * p.inertia[i] * norm2(p.angular_velocity[i]);
+            e.potential += p.mass[i] * dot(settings.gravity, p.position[i]);
+        }
+        const Vec3 pi = c.orientation.unrotate(c.momentum), inv = c.inverse_moments();
+        e.kinetic += 0.5 * c.mass * norm2(c.velocity) + 0.5 * (pi.x * pi.x * inv.x + pi.y * pi.y * inv.y + pi.z * pi.z * inv.z);
+        e.potential -= c.mass * dot(settings.gravity, c.position);
+    }
     for (const Anchor& a : anchors)
         if (!a.broken && a.stiffness > 0) e.elastic += 0.5 * a.tension * a.tension / a.stiffness;
     e.friction_dissipated = m_friction_work;
@@ -108,6 +120,15 @@ Real Solver::unbalanced_force_ratio() const {
     const ParticleUnbalance per_particle{contact_state(wall_class), particles.force.data(), particles.fixed.data()};
     UnbalancedSums u = backend::accumulate(backend::Serial{}, static_cast<std::int32_t>(particles.size()), UnbalancedSums{}, per_particle);
     u = backend::accumulate(backend::Serial{}, bonds.size(), u, BondUnbalance{bonds.data()});
+    // A clump is one free body: its net force, not its members' contact forces.
+    for (const Clump& c : clumps) {
+        for (const std::int32_t m : c.members) {
+            u.unbalanced -= norm(particles.force[static_cast<std::size_t>(m)]);
+            --u.free;
+        }
+        u.unbalanced += norm(c.force);
+        ++u.free;
+    }
     if (u.free == 0) return 0;
     // Nothing touches: free particles that are pushed are not in equilibrium (a falling cloud).
     if (u.contacts == 0 || u.contact <= 0) return u.unbalanced > 0 ? infinity : 0;

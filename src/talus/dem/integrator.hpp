@@ -65,8 +65,10 @@ struct FinishForces {
     Vec3 gravity;
     Real dt, half_dt;
     bool planar, kick, rotation_frozen;
+    const std::int32_t* body = nullptr;  // with clumps: a member's forces stay its contacts' (its clump adds the rest)
 
     TALUS_HD void operator()(std::size_t i, Real& damping_work) const {
+        if (body && body[i] >= 0) return;
         Vec3& f = force[i];
         f += mass[i] * gravity;
         const Real alpha = classes[contact_class[i]].local_damping;

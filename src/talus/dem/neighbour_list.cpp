@@ -61,11 +61,13 @@ void Solver::rebuild() {
         m_wall_slip.swap(m_scratch_slip);
         m_wall_mu.swap(m_scratch_mu);
         m_wall_count.swap(m_scratch_count);
-        if (!bonds.empty() || !anchors.empty()) {
+        if (!bonds.empty() || !anchors.empty() || !clumps.empty()) {
             std::vector<std::int32_t> new_index(n);
             backend::for_each(exec, n, InvertPermutation{order.data(), new_index.data()});
             backend::for_each(exec, bonds.size(), RenumberBonds{new_index.data(), bonds.data()});
             backend::for_each(exec, anchors.size(), RenumberParticle<Anchor>{new_index.data(), anchors.data()});
+            for (Clump& c : clumps)
+                for (std::int32_t& i : c.members) i = new_index[static_cast<std::size_t>(i)];
         }
         m_history_map.assign(order.begin(), order.end());
         cells.number_items_by_slot();  // the arrays are in cell order now
@@ -82,7 +84,8 @@ void Solver::rebuild() {
     m_old_shear.swap(m_shear);
     m_old_rolling.swap(m_rolling);
     m_old_contact_law.swap(m_contact_law);
-    const NeighbourSearch search{cells.view(), m_cell_of.data(), p.position.data(), p.radius.data(), settings.skin};
+    const NeighbourSearch search{cells.view(), m_cell_of.data(), p.position.data(), p.radius.data(), settings.skin,
+                                 clumps.empty() ? nullptr : p.body.data()};
     m_offsets.resize(n + 1);
     m_offsets[n] = 0;
     backend::for_each(exec, n, CountNeighbours{search, m_offsets.data()});

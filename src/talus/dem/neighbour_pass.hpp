@@ -61,13 +61,15 @@ struct NeighbourSearch {
     const Vec3* x;
     const Real* radius;
     Real skin;
+    const std::int32_t* body = nullptr;  // with clumps: members of one clump never touch each other
 
     template <class Visit>
     TALUS_HD void operator()(std::int32_t i, Visit&& visit) const {
         const Vec3 xi = x[i];
         const Real ri = radius[i];
+        const std::int32_t bi = body ? body[i] : -1;
         cells.for_each_around(cells.grid.coordinates(static_cast<std::size_t>(cell_of[i])), [&](std::int32_t j) {
-            if (j <= i) return;
+            if (j <= i || (bi >= 0 && body[j] == bi)) return;
             const Real cut = ri + radius[j] + skin;
             if (norm2(xi - x[j]) < cut * cut) visit(j);
         });

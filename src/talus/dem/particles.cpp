@@ -34,10 +34,12 @@ void for_each_array(Particles& p, F&& f) {
     f(p.contact_class);
     f(p.fixed);
     f(p.id);
+    f(p.body);
 }
 }  // namespace
 
 void Particles::resize(std::size_t n) {
+    body.resize(n, -1);  // first: a new particle is free (the zero below would make it clump 0's)
     for_each_array(*this, [n](auto& v) { v.resize(n); });
 }
 

@@ -27,6 +27,7 @@ struct Particles {
     std::vector<std::int32_t> contact_class;  // index into the contact property table
     std::vector<std::uint8_t> fixed;          // FixedFlags
     std::vector<std::int64_t> id;             // stable id (0-based, order of creation)
+    std::vector<std::int32_t> body;           // the clump it is a member of (Solver::clumps), or -1
 
     std::size_t size() const { return position.size(); }
 
@@ -37,10 +38,12 @@ struct Particles {
     void set_solid(std::size_t i, Real r, Real density, int dimension, bool is_fixed);
 
     /// inv_mass and inv_inertia of particle i from inertia m and I (its own, or a density-scaled
-    /// stage's larger ones); 0 where its motion is fixed.
+    /// stage's larger ones); 0 where its motion is fixed, and for a clump's member (its clump
+    /// moves it).
     void set_inverse_inertia(std::size_t i, Real m, Real I) {
-        inv_mass[i] = fixed[i] & fixed_translation ? 0 : 1 / m;
-        inv_inertia[i] = fixed[i] & fixed_rotation ? 0 : 1 / I;
+        const bool member = body[i] >= 0;
+        inv_mass[i] = member || (fixed[i] & fixed_translation) ? 0 : 1 / m;
+        inv_inertia[i] = member || (fixed[i] & fixed_rotation) ? 0 : 1 / I;
     }
 
     /// Reorders every per-particle array: new[i] = old[order[i]].

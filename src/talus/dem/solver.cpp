@@ -246,6 +246,7 @@ void Solver::update_walls() {
 }
 
 void Solver::keep_particles(const std::vector<char>& keep) {
+    if (!clumps.empty()) throw std::logic_error("keep_particles: a model with clumps cannot drop particles yet");
     std::vector<std::int32_t> order, new_index(particles.size(), -1);
     for (std::size_t i = 0; i < particles.size(); ++i)
         if (keep[i]) {
@@ -288,6 +289,7 @@ void Solver::rest_here() {
         particles.initial_position[i] = particles.position[i];
         particles.velocity[i] = particles.angular_velocity[i] = Vec3{};
     }
+    for (Clump& c : clumps) c.velocity = c.momentum = Vec3{};
 }
 
 int Solver::remove_wall(const std::string& name) {

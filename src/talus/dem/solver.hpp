@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "talus/dem/anchor.hpp"
+#include "talus/dem/clump.hpp"
 #include "talus/dem/contact_models.hpp"
 #include "talus/dem/diagnostics_pass.hpp"
 #include "talus/dem/integrator.hpp"
@@ -59,6 +60,7 @@ public:
     std::vector<ParallelBond::Params> bond_params;
     std::vector<Bond> bonds;
     std::vector<Anchor> anchors;
+    std::vector<Clump> clumps;
     std::vector<friction::Model> friction_models;
     /// Per class pair, as contact_table: index into friction_models, or -1 for the table's
     /// constant friction. Empty: no pair uses a law. A class may take part in pairs of at most
@@ -127,6 +129,11 @@ public:
     /// Every particle at rest where it is, which becomes its initial position (displacements
     /// are measured from here).
     void rest_here();
+    /// A clump of member spheres (3D), before initialize: its members become particles of
+    /// `material`, `group` and contact class `contact_class` at rest but for `velocity`; its
+    /// mass and inertia are `density` times the union's (union_properties). Returns its index.
+    std::size_t add_clump(const std::vector<ClumpMember>& members, Real density, const Vec3& velocity, std::int32_t material, std::int32_t group,
+                          std::int32_t contact_class);
 
     /// Removes the wall of this name now (a box's planes are "name.xmin" ...), with its contact
     /// history, as `until` would: a stage releasing a constraint. Returns the planes and meshes removed.
@@ -176,6 +183,14 @@ private:
     struct SerialForceOut;           // the Out of the serial passes below (step.cpp)
     void bond_forces(bool advance);  // bonds whose pair is not in the neighbour list (serial, in bond order)
     void anchor_forces();
+    /// The clumps' first half kick and drift (velocity Verlet, the rotation by rotate_freely),
+    /// their members placed and given the body's velocity; whether a member moved more than
+    /// half the skin since the last rebuild (`trigger` = (skin / 2)^2).
+    bool advance_clumps(Real trigger);
+    /// The clumps' forces from their members', gravity, local damping, the second half kick
+    /// (with `kick`), and the members' velocities from the body's. Adds local damping's work.
+    void finish_clumps(bool kick);
+    void move_members(const Clump& c, bool place);  // the members' velocities (and, with place, positions) from the body's
     void map_bond_contacts();     // m_entry_bond and m_unlisted_bonds from the bonds and the neighbour list
     void find_mesh_candidates();  // m_mesh_cand_offsets and m_mesh_candidates: the triangles within reach of each particle
     /// The contacts as the diagnostics read them (diagnostics_pass.hpp); wall_class: the walls'

@@ -17,10 +17,10 @@ namespace talus::dem {
 
 namespace {
 
-constexpr std::uint64_t state_magic = 0x74616c7573444541ULL;
-// "talusDEA": format 9's content (bonds and their breaks, the staged property tables and friction
-// laws, contacts' lagged mu with their shear springs, written field by field: no struct padding)
-// and the force on the ground with its impulse.
+constexpr std::uint64_t state_magic = 0x74616c7573444542ULL;
+// "talusDEB": format A's content (bonds and their breaks, the staged property tables and friction
+// laws, contacts' lagged mu with their shear springs, written field by field: no struct padding;
+// the force on the ground with its impulse) and the clumps with their members' body index.
 
 /// Writes the state (StateVisitor's `loading` is false).
 struct StateWriter {
@@ -142,6 +142,23 @@ void visit(V& v, BondBreak& b) {
     v.value(b.mode);
 }
 
+template <class V, class T>
+void list(V& v, std::vector<T>& items);
+template <class V>
+void visit(V& v, Clump& c) {
+    list(v, c.members);
+    list(v, c.offsets);
+    v.value(c.mass);
+    v.value(c.moments);
+    v.value(c.position);
+    v.value(c.velocity);
+    for (Real* q : {&c.orientation.w, &c.orientation.x, &c.orientation.y, &c.orientation.z}) v.value(*q);
+    v.value(c.momentum);
+    v.value(c.force);
+    v.value(c.torque);
+    v.value(c.contact_class);
+}
+
 /// A list of plain numbers, or of records with a visit().
 template <class V, class T>
 void list(V& v, std::vector<T>& items) {
@@ -210,6 +227,8 @@ void visit_state(Solver& s, V& v, std::vector<std::int32_t>& thread_begin, std::
     list(v, s.m_wall_mu);
     list(v, s.friction_model_of_pair);
     list(v, s.m_bond_breaks);
+    list(v, p.body);
+    list(v, s.clumps);
 }
 
 void Solver::save_state(std::ostream& out) const {
@@ -238,8 +257,12 @@ void Solver::load_state(std::istream& in) {
     Particles& p = particles;
     const std::size_t n_loaded = p.position.size();
     m_wall_slots = n_loaded ? static_cast<int>(m_wall_key.size() / n_loaded) : initial_wall_slots;  // slots may have grown
-    for (std::size_t size : {p.velocity.size(), p.radius.size(), p.mass.size(), p.id.size(), m_wall_count.size(), m_reference_position.size()})
+    for (std::size_t size : {p.velocity.size(), p.radius.size(), p.mass.size(), p.id.size(), p.body.size(), m_wall_count.size(), m_reference_position.size()})
         if (size != n_loaded) throw std::runtime_error("checkpoint particle arrays differ in length: it is corrupt");
+    for (const Clump& c : clumps)
+        for (const std::int32_t i : c.members)
+            if (i < 0 || static_cast<std::size_t>(i) >= n_loaded || c.members.size() != c.offsets.size() || !(c.mass > 0))
+                throw std::runtime_error("checkpoint clumps do not match its particles: it is corrupt");
     if (m_offsets.size() != n_loaded + 1 || m_partners.size() != static_cast<std::size_t>(m_offsets.back()) ||
         m_wall_key.size() != n_loaded * static_cast<std::size_t>(m_wall_slots) || m_wall_slots < 1 || m_wall_slots > max_wall_slots)
         throw std::runtime_error("checkpoint contact lists do not match its particles: it is corrupt");

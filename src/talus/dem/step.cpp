@@ -79,7 +79,8 @@ void Solver::compute_forces(bool kick) {
                               half_dt,
                               planar,
                               kick,
-                              settings.rotation_frozen};
+                              settings.rotation_frozen,
+                              clumps.empty() ? nullptr : particles.body.data()};
     backend::for_each(backend::Host{threads}, threads, [&](int t) {
         const std::int32_t lo = m_thread_begin[static_cast<std::size_t>(t)];
         const std::int32_t hi = m_thread_begin[static_cast<std::size_t>(t) + 1];
@@ -106,6 +107,7 @@ void Solver::compute_forces(bool kick) {
         m_damping_work += dwork[t * 8];
         m_friction_work += fwork[t * 8];
     }
+    if (!clumps.empty()) finish_clumps(kick);
     for (std::size_t w = 0; w < planes.size(); ++w) {
         WallLoad sum{};
         for (std::size_t t = 0; t < nt; ++t) {
@@ -205,7 +207,8 @@ void Solver::step() {
                                trigger,
                                planar,
                                settings.rotation_frozen};
-    const bool need_rebuild = backend::for_each_any(backend::Host{settings.threads}, n, kick_drift);
+    bool need_rebuild = backend::for_each_any(backend::Host{settings.threads}, n, kick_drift);
+    if (!clumps.empty()) need_rebuild = advance_clumps(trigger) || need_rebuild;
     m_time += dt;
     ++m_steps;
     update_walls();

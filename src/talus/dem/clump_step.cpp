@@ -1,0 +1,115 @@
+// Clumps in the step: built from member spheres, moved as rigid bodies around the force pass
+// (velocity Verlet for the centroid, the symplectic free rotation of rigid_body.hpp between
+// the half kicks of the angular momentum), their members placed on them.
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include <fmt/format.h>
+
+#include "talus/dem/solver.hpp"
+
+namespace talus::dem {
+
+std::size_t Solver::add_clump(const std::vector<ClumpMember>& members, Real density, const Vec3& velocity, std::int32_t material,
+                              std::int32_t group, std::int32_t contact_class) {
+    if (settings.dimension != 3) throw std::invalid_argument("clumps are 3D only: a 2D model takes bonded disks instead");
+    if (!(density > 0)) throw std::invalid_argument(fmt::format("a clump's density must be > 0, got {}", density));
+    const UnionProperties u = union_properties(members);
+    Clump c;
+    c.mass = density * u.volume;
+    c.moments = density * u.principal_moments;
+    c.position = u.centroid;
+    c.velocity = velocity;
+    c.orientation = u.orientation;
+    c.contact_class = contact_class;
+    const std::size_t index = clumps.size(), first = particles.size();
+    Particles& p = particles;
+    p.resize(first + members.size());
+    for (std::size_t k = 0; k < members.size(); ++k) {
+        const std::size_t i = first + k;
+        p.body[i] = static_cast<std::int32_t>(index);
+        p.set_solid(i, members[k].radius, density, 3, false);  // the member's own mass: its contacts' damping
+        p.position[i] = p.initial_position[i] = members[k].centre;
+        p.velocity[i] = velocity;
+        p.material[i] = material;
+        p.group[i] = group;
+        p.contact_class[i] = contact_class;
+        p.friction[i] = std::numeric_limits<Real>::quiet_NaN();
+        p.id[i] = static_cast<std::int64_t>(i);
+        c.members.push_back(static_cast<std::int32_t>(i));
+        c.offsets.push_back(c.orientation.unrotate(members[k].centre - c.position));
+    }
+    clumps.push_back(std::move(c));
+    return index;
+}
+
+void Solver::move_members(const Clump& c, bool place) {
+    Particles& p = particles;
+    const Vec3 w = c.angular_velocity();
+    for (std::size_t k = 0; k < c.members.size(); ++k) {
+        const auto i = static_cast<std::size_t>(c.members[k]);
+        if (place) p.position[i] = c.position + c.orientation.rotate(c.offsets[k]);
+        p.velocity[i] = c.velocity + cross(w, p.position[i] - c.position);
+        p.angular_velocity[i] = w;
+    }
+}
+
+bool Solver::advance_clumps(Real trigger) {
+    const Real dt = settings.dt, half = 0.5 * dt;
+    bool moved = false;
+    for (Clump& c : clumps) {
+        c.velocity += (half / c.mass) * c.force;
+        c.position += dt * c.velocity;
+        if (!settings.rotation_frozen) {
+            c.momentum += half * c.torque;
+            Vec3 pi = c.orientation.unrotate(c.momentum);
+            rotate_freely(c.orientation, pi, c.inverse_moments(), dt);
+            c.momentum = c.orientation.rotate(pi);
+        }
+        move_members(c, true);
+        for (const std::int32_t i : c.members)
+            moved = moved || norm2(particles.position[static_cast<std::size_t>(i)] - m_reference_position[static_cast<std::size_t>(i)]) > trigger;
+    }
+    return moved;
+}
+
+void Solver::finish_clumps(bool kick) {
+    const Particles& p = particles;
+    const Real half = 0.5 * settings.dt;
+    for (Clump& c : clumps) {
+        Vec3 f = c.mass * settings.gravity, m;
+        for (const std::int32_t i : c.members) {
+            const auto q = static_cast<std::size_t>(i);
+            f += p.force[q];
+            m += p.torque[q] + cross(p.position[q] - c.position, p.force[q]);
+        }
+        // PFC local damping on the body, as FinishForces on a particle: -alpha |F| sign(v) per
+        // component, and on the moment against the angular velocity.
+        const Real alpha = classes[static_cast<std::size_t>(c.contact_class)].local_damping;
+        if (alpha > 0) {
+            const Vec3 w = c.angular_velocity();
+            for (int k = 0; k < 3; ++k) {
+                if (c.velocity[k] != 0) {
+                    const Real fd = alpha * std::fabs(f[k]);
+                    f[k] -= std::copysign(fd, c.velocity[k]);
+                    m_damping_work += fd * std::fabs(c.velocity[k]) * settings.dt;
+                }
+                if (w[k] != 0 && !settings.rotation_frozen) {
+                    const Real md = alpha * std::fabs(m[k]);
+                    m[k] -= std::copysign(md, w[k]);
+                    m_damping_work += md * std::fabs(w[k]) * settings.dt;
+                }
+            }
+        }
+        c.force = f;
+        c.torque = m;
+        if (kick) {
+            c.velocity += (half / c.mass) * f;
+            if (!settings.rotation_frozen) c.momentum += half * m;
+            move_members(c, false);
+        }
+    }
+}
+
+}  // namespace talus::dem
