@@ -421,3 +421,47 @@ static void BM_TerrainSteps(benchmark::State& state) {
 BENCHMARK(BM_TerrainSteps)->Arg(10'000)->Arg(100'000)->Arg(1'000'000)->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();
+
+/// Clumps against plain spheres: 8,000 spheres of radius 1 cm falling into a box and settling,
+/// as 4,000 dumbbell clumps of two touching spheres (arg 1) or as the same spheres free (arg 0);
+/// timed over 500 steps after 1,500, per sphere-step.
+static void BM_ClumpSteps(benchmark::State& state) {
+    const bool clumps = state.range(0) != 0;
+    std::string text = R"(
+[simulation]
+duration = "1 s"
+dt = "8e-5 s"
+[[material]]
+name = "glass"
+density = 2600
+contact_normal_stiffness = 2e4
+contact_shear_stiffness = 5714.285714
+normal_damping_rate = 825.8156
+shear_damping_rate = 412.9078
+friction = 0.5
+[[wall]]
+kind = "box"
+min = [0, 0, 0]
+max = [0.5, 0.5, 2]
+material = "glass"
+)";
+    Rng rng(7);
+    for (int i = 0; i < 10; ++i)
+        for (int j = 0; j < 20; ++j)
+            for (int k = 0; k < 20; ++k) {
+                const double x = 0.025 + 0.05 * i + rng.uniform(-0.002, 0.002), y = 0.0125 + 0.025 * j, z = 0.0125 + 0.025 * k;
+                if (clumps)
+                    text += fmt::format("[[clump]]\nmaterial = \"glass\"\nmembers = [{{ position = [{}, {}, {}], radius = 0.01 }}, {{ position = [{}, {}, {}], radius = 0.01 }}]\n",
+                                        x - 0.01, y, z, x + 0.01, y, z);
+                else
+                    for (double s : {-0.01, 0.01}) text += fmt::format("[[particle]]\nposition = [{}, {}, {}]\nradius = 0.01\nmaterial = \"glass\"\n", x + s, y, z);
+            }
+    const auto sc = scenario::parse_scenario_text(text, "bench.toml", ".");
+    auto sim = scenario::build_simulation(sc, static_cast<int>(state.range(1)));
+    sim.solver.initialize();
+    for (int k = 0; k < 1500; ++k) sim.solver.step();
+    for (auto _ : state) sim.solver.step();
+    const auto spheres = static_cast<std::int64_t>(sim.solver.particles.size());
+    state.counters["sphere_steps_per_s"] = benchmark::Counter(static_cast<double>(state.iterations() * spheres), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_ClumpSteps)->Args({0, 1})->Args({1, 1})->Args({0, 2})->Args({1, 2})->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(500);

@@ -20,6 +20,7 @@
 
 #include <fmt/format.h>
 
+#include <fstream>
 #include <sstream>
 #include <utility>
 
@@ -353,4 +354,47 @@ TEST(ClumpInSolver, BadClumpsAreRefused) {
     EXPECT_THROW(sim.solver.add_clump({}, 2000, {}, 0, 0, 0), std::invalid_argument);
     EXPECT_THROW(sim.solver.add_clump({{{1, 1, 1}, 0.2}}, 0, {}, 0, 0, 0), std::invalid_argument);
     EXPECT_THROW(sim.solver.add_clump({{{1, 1, 1}, -0.2}}, 2000, {}, 0, 0, 0), std::invalid_argument);
+}
+
+TEST(ClumpInSolver, AScenarioClumpRunsStopsAndResumesBitForBit) {
+    // [[clump]] from a scenario: a dumbbell thrown along a floor against a sphere, stopped
+    // half-way and resumed from its checkpoint.
+    const auto dir = test::temp_dir("clump_resume");
+    std::ofstream(dir / "s.toml") << R"(
+[simulation]
+duration = "1 s"
+threads = 1
+[checkpoint]
+every = "0.25 s"
+[[material]]
+name = "rock"
+density = 2600
+normal_stiffness = 1e7
+friction = 0.5
+local_damping = 0.1
+[[wall]]
+name = "floor"
+kind = "plane"
+point = [0, 0, 0]
+normal = [0, 0, 1]
+material = "rock"
+[[clump]]
+material = "rock"
+group = "block"
+members = [{ position = [0, 0, 0.6], radius = 0.5 }, { position = [0.6, 0, 0.6], radius = 0.5 }]
+velocity = [2, 0, 0]
+[[particle]]
+position = [2.5, 0, 0.5]
+radius = 0.5
+material = "rock"
+)";
+    auto sc = scenario::parse_scenario_file(dir / "s.toml");
+    run::RunOptions opt;
+    opt.progress = false;
+    sc.output.dir = (dir / "whole").string();
+    const auto whole = run::run_scenario(sc, opt);
+    EXPECT_EQ(whole.stopped_by, "duration");
+    const auto resumed = test::run_stopped_and_resumed(sc, dir / "resumed", opt, 0.5);
+    EXPECT_EQ(resumed.state_checksum, whole.state_checksum);
+    EXPECT_EQ(resumed.steps, whole.steps);
 }

@@ -372,3 +372,26 @@ TEST(ScenarioErrors, SlopeNeedsAngleAndAzimuth) {
     EXPECT_NE(e2.find("expected an angle"), std::string::npos) << e2;
     EXPECT_EQ(errors_of(base + "\n[output]\nslope_azimuth = \"95 deg\"\nslope_angle = \"24 deg\"\nforces_every = \"0.1 s\"\n"), "");
 }
+
+TEST(ScenarioErrors, ClumpsAreChecked) {
+    const std::string good = "\n[[clump]]\nmaterial = \"rock\"\nmembers = [{ position = [0, 0, 2], radius = 0.2 }, { position = [0.3, 0, 2], radius = 0.2 }]\n";
+    EXPECT_EQ(errors_of(base + good), "");
+    const std::string none = errors_of(base + "\n[[clump]]\nmaterial = \"rock\"\n");
+    EXPECT_NE(none.find("clump[0].members: missing"), std::string::npos) << none;
+    const std::string empty = errors_of(base + "\n[[clump]]\nmaterial = \"rock\"\nmembers = []\n");
+    EXPECT_NE(empty.find("clump[0].members: a clump needs at least one member sphere"), std::string::npos) << empty;
+    const std::string radius =
+        errors_of(base + "\n[[clump]]\nmaterial = \"rock\"\nmembers = [{ position = [0, 0, 2], radius = 0.2 }, { position = [0.3, 0, 2], radius = -1 }]\n");
+    EXPECT_NE(radius.find("clump[0].members[1].radius"), std::string::npos) << radius;
+    EXPECT_NE(radius.find("test.toml:"), std::string::npos) << radius;
+    const std::string typo = errors_of(base + "\n[[clump]]\nmaterial = \"rock\"\nmembers = [{ position = [0, 0, 2], radus = 0.2 }]\n");
+    EXPECT_NE(typo.find("clump[0].members[0].radus: unknown key; did you mean \"radius\"?"), std::string::npos) << typo;
+    const std::string not_table = errors_of(base + "\n[[clump]]\nmaterial = \"rock\"\nmembers = [1, 2]\n");
+    EXPECT_NE(not_table.find("clump[0].members[0]: expected a table"), std::string::npos) << not_table;
+    const std::string material = errors_of(base + "\n[[clump]]\nmaterial = \"granite\"\nmembers = [{ position = [0, 0, 2], radius = 0.2 }]\n");
+    EXPECT_NE(material.find("clump[0].material"), std::string::npos) << material;
+    std::string planar = base + good;
+    planar.replace(planar.find("duration = \"1 s\""), 16, "duration = \"1 s\"\ndimension = 2");
+    const std::string flat = errors_of(planar);
+    EXPECT_NE(flat.find("clumps are 3D"), std::string::npos) << flat;
+}

@@ -242,6 +242,17 @@ void Engine::describe(run::Json& j) const {
                         {"broken_percent", percent(static_cast<double>(s.anchors_broken()), static_cast<double>(s.anchors.size()))},
                         {"max_tension_N", max_tension}};
     }
+    if (!s.clumps.empty()) {
+        // A clump's mass is its union's; the members' spheres together would count overlaps twice.
+        std::size_t members = 0;
+        double mass = 0, sphere_mass = 0;
+        for (const Clump& c : s.clumps) {
+            members += c.members.size();
+            mass += c.mass;
+            for (const std::int32_t i : c.members) sphere_mass += s.particles.mass[static_cast<std::size_t>(i)];
+        }
+        j["clumps"] = {{"count", s.clumps.size()}, {"member_spheres", members}, {"mass_kg", mass}, {"members_sphere_mass_kg", sphere_mass}};
+    }
     if (!m_sc.bonds.empty()) {
         run::Json b = {{"made", s.bonds.size()}, {"broken_tension", s.bonds_broken_tension()}, {"broken_shear", s.bonds_broken_shear()}};
         // Bonds on a joint use the parameter set of their (bond table, joint set) pair.

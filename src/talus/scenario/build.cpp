@@ -219,6 +219,18 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
         P.contact_class[i] = class_of(c.material, c.group);
         P.id[i] = static_cast<std::int64_t>(i);
     }
+    // Clumps: their members are particles after the others.
+    for (std::size_t k = 0; k < sc.clumps.size(); ++k) {
+        const ClumpSpec& spec = sc.clumps[k];
+        std::vector<dem::ClumpMember> members;
+        for (const auto& m : spec.members) members.push_back({m.position, m.radius});
+        const int mat = material_index.at(spec.material), grp = group_of(spec.group);
+        try {
+            solver.add_clump(members, sc.materials[static_cast<std::size_t>(mat)].density, spec.velocity, mat, grp, class_of(mat, grp));
+        } catch (const std::invalid_argument& e) {
+            throw InputError(sc.locate(fmt::format("clump[{}].members", k), e.what()));
+        }
+    }
 
     // Walls.
     for (const auto& w : sc.walls) {

@@ -394,6 +394,19 @@ std::vector<KeyTable> declare() {
                      vector("angular_velocity", D::rate, "[0, 0, 0]", "initial spin [rad/s]"),
                      flag("fixed", "false", "keeps its velocity and does not spin"),
                  }});
+    t.push_back({"clump",
+                 {
+                     any("members", "", "`[{ position = [x, y, z], radius = r }, ...]`: the member spheres (overlaps allowed: the mass counts them once)",
+                         true),
+                     text("material", "", "its material (density, stiffness, friction, local damping)", true),
+                     text("group", "\"clumps\"", "its group"),
+                     vector("velocity", D::velocity, "[0, 0, 0]", "initial velocity of its centre of mass"),
+                 }});
+    t.push_back({"clump.members",
+                 {
+                     vector("position", D::length, "", "the member's centre", true),
+                     required_quantity("radius", D::length, positive("a radius > 0"), "its radius"),
+                 }});
     t.push_back({"zone",
                  {
                      text("group", "", "the group the particles take (for `[[contact]]`, `[[bond]]`, monitors, outputs)", true),
@@ -623,7 +636,7 @@ void check_table(const toml::table& t, const std::string& path, const std::strin
         if (std::none_of(keys.begin(), keys.end(), [&](const Key& key) { return key.name == name; }))
             throw std::logic_error(fmt::format("{}.{} is written but not a declared key of [{}] (scenario/keys.cpp)", where, name, path));
         // Sub-tables are declared by their own name (region, fill, target) or path (stage.contacts).
-        const std::string sub = path == "stage" ? "stage.contacts" : name;
+        const std::string sub = path == "stage" ? "stage.contacts" : path == "clump" ? "clump.members" : name;
         if (const toml::table* st = v.as_table())
             check_table(*st, sub, where + "." + name);
         else if (const toml::array* a = v.as_array())

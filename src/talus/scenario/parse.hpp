@@ -68,6 +68,7 @@ void material(TableReader& r, Context& c);
 void wall(TableReader& r, std::size_t i, Context& c);
 void body(TableReader& r, std::size_t i, Context& c);
 void particle(TableReader& r, Context& c);
+void clump(TableReader& r, std::size_t index, Context& c);
 void zone(TableReader& r, Context& c);
 void contact(TableReader& r, Context& c);
 void bond(TableReader& r, Context& c);

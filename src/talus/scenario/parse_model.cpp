@@ -64,6 +64,7 @@ void Context::collect_groups() {
     for (const auto& b : sc.bodies) groups.push_back(b.group);
     for (const auto& z : sc.zones) groups.push_back(z.group);
     for (const auto& p : sc.particles) groups.push_back(p.group);
+    for (const auto& k : sc.clumps) groups.push_back(k.group);
     for (const auto& w : sc.walls) groups.push_back(w.group);
     if (sc.terrain) groups.push_back(sc.terrain->group);
     std::sort(groups.begin(), groups.end());
@@ -430,6 +431,41 @@ void particle(TableReader& r, Context& c) {
     p.fixed = r.boolean("fixed").value_or(false);
     r.check_unknown();
     c.sc.particles.push_back(p);
+}
+
+void clump(TableReader& r, std::size_t index, Context& c) {
+    ClumpSpec k;
+    k.line = static_cast<int>(r.where().begin.line);
+    k.material = r.string("material").value_or("");
+    c.check_material(r);
+    k.group = r.text("group");
+    k.velocity = r.vec3("velocity").value_or(Vec3{});
+    if (c.sc.simulation.dimension == 2)
+        r.diagnostics().error(r.where(), fmt::format("clump[{}]", index), "clumps are 3D; a 2D model (simulation.dimension = 2) takes bonded disks instead");
+    const toml::node* n = r.node("members");
+    const toml::array* a = n ? n->as_array() : nullptr;
+    if (!n) r.diagnostics().error(r.where(), r.key_path("members"), "missing; expected the member spheres, e.g. [{ position = [0, 0, 1], radius = 0.5 }]");
+    if (n && !a)
+        r.diagnostics().error(n->source(), r.key_path("members"), "expected an array of tables, e.g. [{ position = [0, 0, 1], radius = 0.5 }]");
+    if (a) {
+        if (a->empty()) r.diagnostics().error(n->source(), r.key_path("members"), "a clump needs at least one member sphere");
+        for (std::size_t i = 0; i < a->size(); ++i) {
+            const toml::table* t = a->get(i)->as_table();
+            const std::string path = fmt::format("{}[{}]", r.key_path("members"), i);
+            if (!t) {
+                r.diagnostics().error(a->get(i)->source(), path, "expected a table { position = [x, y, z], radius = r }");
+                continue;
+            }
+            TableReader mr(*t, path, r.diagnostics(), &keys_of("clump.members"));
+            ClumpSpec::Member m;
+            m.position = mr.vec3("position").value_or(Vec3{});
+            m.radius = mr.quantity("radius").value_or(1);
+            mr.check_unknown();
+            k.members.push_back(m);
+        }
+    }
+    r.check_unknown();
+    c.sc.clumps.push_back(k);
 }
 
 void zone(TableReader& r, Context& c) {

@@ -27,7 +27,7 @@ std::vector<std::string> keys_of_model(const std::string& model) {
 }  // namespace
 
 const std::vector<std::string>& dem_only_tables() {
-    static const std::vector<std::string> t{"contact", "friction_law", "bond", "joint_set", "anchor", "particle", "zone", "stage"};
+    static const std::vector<std::string> t{"contact", "friction_law", "bond", "joint_set", "anchor", "particle", "clump", "zone", "stage"};
     return t;
 }
 

@@ -276,6 +276,15 @@ std::string resolved_scenario_toml(const Scenario& sc, const BuiltSimulation& bu
                                             {"fixed", p.fixed}});
         root.insert("particle", particles);
     }
+    if (!sc.clumps.empty()) {
+        toml::array clumps;
+        for (const auto& k : sc.clumps) {
+            toml::array members;
+            for (const auto& m : k.members) members.push_back(toml::table{{"position", vec(m.position)}, {"radius", m.radius}});
+            clumps.push_back(toml::table{{"members", members}, {"material", k.material}, {"group", k.group}, {"velocity", vec(k.velocity)}});
+        }
+        root.insert("clump", clumps);
+    }
     if (!sc.stops.empty()) {
         toml::array stops;
         for (const auto& st : sc.stops) {

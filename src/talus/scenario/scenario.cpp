@@ -68,7 +68,7 @@ namespace {
 
 const std::vector<std::string> top_level{"simulation", "sph",       "output", "material", "contact", "friction_law", "terrain",    "wall",
                                          "body",       "zone",      "particle", "bond",    "joint_set", "anchor",      "monitor",    "stop",
-                                         "stage",      "checkpoint", "deposit"};
+                                         "stage",      "checkpoint", "deposit", "clump"};
 
 }  // namespace
 
@@ -128,6 +128,7 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
     for_each_table(root, "body", d, [&](TableReader& r, std::size_t i) { parse::body(r, i, c); });
     if (!sph) {
         for_each_table(root, "particle", d, [&](TableReader& r, std::size_t) { parse::particle(r, c); });
+        for_each_table(root, "clump", d, [&](TableReader& r, std::size_t i) { parse::clump(r, i, c); });
         for_each_table(root, "zone", d, [&](TableReader& r, std::size_t) { parse::zone(r, c); });
     }
     c.collect_groups();
@@ -151,8 +152,8 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
         if (installs > 1)
             d.error(root.get("stage")->source(), "stage", "more than one stage has install = true; bonds and anchors are installed once");
     }
-    if (sc.bodies.empty() && sc.particles.empty() && d.empty())
-        d.error("body", "the scenario has no particles; expected at least one [[body]] or [[particle]]");
+    if (sc.bodies.empty() && sc.particles.empty() && sc.clumps.empty() && d.empty())
+        d.error("body", "the scenario has no particles; expected at least one [[body]], [[particle]] or [[clump]]");
     d.throw_if_any();
     sc.positions = d.positions();
     return sc;

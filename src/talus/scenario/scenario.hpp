@@ -243,6 +243,18 @@ struct ParticleSpec {
     bool fixed = false;
 };
 
+/// A rigid body of member spheres ([[clump]]).
+struct ClumpSpec {
+    struct Member {
+        Vec3 position;
+        Real radius = 0;
+    };
+    std::vector<Member> members;
+    std::string material, group;
+    Vec3 velocity;
+    int line = 0;
+};
+
 struct MonitorSpec {
     std::string name;
     std::optional<std::int64_t> id;
@@ -286,6 +298,7 @@ struct Scenario {
     std::vector<BodySpec> bodies;
     std::vector<ZoneSpec> zones;
     std::vector<ParticleSpec> particles;
+    std::vector<ClumpSpec> clumps;
     std::vector<BondSpec> bonds;
     std::vector<JointSetSpec> joint_sets;
     std::vector<AnchorSpec> anchors;
