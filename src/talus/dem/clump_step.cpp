@@ -7,6 +7,7 @@
 
 #include <fmt/format.h>
 
+#include "talus/backend/backend.hpp"
 #include "talus/dem/solver.hpp"
 
 namespace talus::dem {
@@ -57,8 +58,9 @@ void Solver::move_members(const Clump& c, bool place) {
 
 bool Solver::advance_clumps(Real trigger) {
     const Real dt = settings.dt, half = 0.5 * dt;
-    bool moved = false;
-    for (Clump& c : clumps) {
+    // Each clump writes only its own members: in parallel, the same result for any thread count.
+    return backend::for_each_any(backend::Host{settings.threads}, clumps.size(), [&](std::size_t b) {
+        Clump& c = clumps[b];
         c.velocity += (half / c.mass) * c.force;
         c.position += dt * c.velocity;
         if (!settings.rotation_frozen) {
@@ -68,16 +70,19 @@ bool Solver::advance_clumps(Real trigger) {
             c.momentum = c.orientation.rotate(pi);
         }
         move_members(c, true);
+        bool moved = false;
         for (const std::int32_t i : c.members)
             moved = moved || norm2(particles.position[static_cast<std::size_t>(i)] - m_reference_position[static_cast<std::size_t>(i)]) > trigger;
-    }
-    return moved;
+        return moved;
+    });
 }
 
 void Solver::finish_clumps(bool kick) {
     const Particles& p = particles;
     const Real half = 0.5 * settings.dt;
-    for (Clump& c : clumps) {
+    m_clump_damping.resize(clumps.size());
+    backend::for_each(backend::Host{settings.threads}, clumps.size(), [&](std::size_t b) {
+        Clump& c = clumps[b];
         Vec3 f = c.mass * settings.gravity, m;
         for (const std::int32_t i : c.members) {
             const auto q = static_cast<std::size_t>(i);
@@ -86,6 +91,7 @@ void Solver::finish_clumps(bool kick) {
         }
         // PFC local damping on the body, as FinishForces on a particle: -alpha |F| sign(v) per
         // component, and on the moment against the angular velocity.
+        Real work = 0;
         const Real alpha = classes[static_cast<std::size_t>(c.contact_class)].local_damping;
         if (alpha > 0) {
             const Vec3 w = c.angular_velocity();
@@ -93,15 +99,16 @@ void Solver::finish_clumps(bool kick) {
                 if (c.velocity[k] != 0) {
                     const Real fd = alpha * std::fabs(f[k]);
                     f[k] -= std::copysign(fd, c.velocity[k]);
-                    m_damping_work += fd * std::fabs(c.velocity[k]) * settings.dt;
+                    work += fd * std::fabs(c.velocity[k]) * settings.dt;
                 }
                 if (w[k] != 0 && !settings.rotation_frozen) {
                     const Real md = alpha * std::fabs(m[k]);
                     m[k] -= std::copysign(md, w[k]);
-                    m_damping_work += md * std::fabs(w[k]) * settings.dt;
+                    work += md * std::fabs(w[k]) * settings.dt;
                 }
             }
         }
+        m_clump_damping[b] = work;
         c.force = f;
         c.torque = m;
         if (kick) {
@@ -109,7 +116,8 @@ void Solver::finish_clumps(bool kick) {
             if (!settings.rotation_frozen) c.momentum += half * m;
             move_members(c, false);
         }
-    }
+    });
+    for (const Real work : m_clump_damping) m_damping_work += work;  // in clump order: deterministic
 }
 
 }  // namespace talus::dem

@@ -53,16 +53,19 @@ TALUS_HD inline Quaternion operator*(const Quaternion& a, const Quaternion& b) {
 TALUS_HD inline void rotate_freely(Quaternion& orientation, Vec3& momentum, const Vec3& inverse_moments, Real dt) {
     // One exact rotation about body axis k for time tau: the body turns by theta = pi_k tau / I_k
     // about e_k, so pi, seen from the body, turns by -theta about it.
+    // The half angle's sine and cosine give both the quaternion and, by the double-angle
+    // formulas, the rotation of pi: one sincos a turn.
     auto turn = [&](int k, Real tau) {
-        const Real theta = momentum[k] * inverse_moments[k] * tau;
-        const Real c = std::cos(theta), s = std::sin(theta);
+        const Real half_theta = Real(0.5) * momentum[k] * inverse_moments[k] * tau;
+        const Real sh = std::sin(half_theta), ch = std::cos(half_theta);
+        const Real c = ch * ch - sh * sh, s = 2 * sh * ch;
         const int a = (k + 1) % 3, b = (k + 2) % 3;
         const Real pa = momentum[a], pb = momentum[b];
         momentum[a] = c * pa + s * pb;
         momentum[b] = -s * pa + c * pb;
-        Vec3 axis{};
-        axis[k] = 1;
-        orientation = orientation * Quaternion::about(axis, theta);
+        Quaternion q{ch, 0, 0, 0};
+        (k == 0 ? q.x : k == 1 ? q.y : q.z) = sh;
+        orientation = orientation * q;
     };
     const Real half = Real(0.5) * dt;
     turn(0, half);
