@@ -349,6 +349,53 @@ material = "rock"
     EXPECT_EQ(resumed.solver.clumps[0].momentum.y, whole.solver.clumps[0].momentum.y);
 }
 
+TEST(ClumpInSolver, FrozenRotationStopsASpinningClump) {
+    // A stage's fix_rotation: a clump that was turning stops turning, its members keep their
+    // places on it and carry no spin (they would otherwise slide on their contacts at w x r).
+    auto sim = clump_model("[[particle]]\nposition = [50, 50, 50]\nradius = 0.1\nmaterial = \"rock\"\n", {0, 0, 0});
+    dem::Solver& s = sim.solver;
+    const std::size_t c = s.add_clump(lump({0, 0, 0}), 2000, {0.1, 0, 0}, 0, 0, 0);
+    s.clumps[c].momentum = {0.3, 2.0, -0.5};
+    s.initialize();
+    test::run_for(s, 0.1);
+    s.settings.rotation_frozen = true;
+    const dem::Quaternion q = s.clumps[c].orientation;
+    test::run_for(s, 0.1);
+    EXPECT_EQ(norm(s.clumps[c].momentum), 0);
+    EXPECT_EQ(s.clumps[c].orientation.w, q.w);
+    for (const std::int32_t i : s.clumps[c].members) {
+        EXPECT_EQ(norm(s.particles.angular_velocity[static_cast<std::size_t>(i)]), 0);
+        EXPECT_NEAR(norm(s.particles.velocity[static_cast<std::size_t>(i)] - s.clumps[c].velocity), 0, 1e-15);
+    }
+}
+
+TEST(ClumpInSolver, ManyClumpsOnTwoThreadsAreDeterministicAndKeepTheirShapes) {
+    // 27 lumps dropped in a heap on a floor, 2 threads: the particles are reordered at the
+    // rebuilds (the members' indices renumbered), the clump loops run in parallel; two runs
+    // agree bit for bit, and every clump keeps its members' distances.
+    auto run = [] {
+        auto sim = clump_model(std::string(floor_wall) + "[[particle]]\nposition = [50, 50, 50]\nradius = 0.1\nmaterial = \"rock\"\nfixed = true\n",
+                               {0, 0, -9.81}, 0.2);
+        sim.solver.settings.threads = 2;
+        for (int i = 0; i < 3; ++i)
+            for (int j = 0; j < 3; ++j)
+                for (int k = 0; k < 3; ++k) sim.solver.add_clump(lump({0.9 * i + 0.05 * k, 0.9 * j, 0.4 + 0.9 * k}), 2000, {}, 0, 0, 0);
+        sim.solver.initialize();
+        test::run_for(sim.solver, 0.6);
+        return sim;
+    };
+    const auto a = run(), b = run();
+    EXPECT_GT(a.solver.rebuilds(), 3);
+    for (std::size_t i = 0; i < a.solver.particles.size(); ++i) EXPECT_EQ(a.solver.particles.position[i].z, b.solver.particles.position[i].z) << i;
+    const auto shape = lump({0, 0, 0});
+    for (const dem::Clump& c : a.solver.clumps) {
+        const auto& x = a.solver.particles.position;
+        EXPECT_NEAR(norm(x[static_cast<std::size_t>(c.members[0])] - x[static_cast<std::size_t>(c.members[1])]), norm(shape[0].centre - shape[1].centre), 1e-12);
+        EXPECT_NEAR(norm(x[static_cast<std::size_t>(c.members[1])] - x[static_cast<std::size_t>(c.members[2])]), norm(shape[1].centre - shape[2].centre), 1e-12);
+        EXPECT_NEAR(a.solver.particles.radius[static_cast<std::size_t>(c.members[2])], shape[2].radius, 0);
+    }
+}
+
 TEST(ClumpInSolver, BadClumpsAreRefused) {
     auto sim = clump_model("[[particle]]\nposition = [0, 0, 0]\nradius = 0.1\nmaterial = \"rock\"\n", {0, 0, 0});
     EXPECT_THROW(sim.solver.add_clump({}, 2000, {}, 0, 0, 0), std::invalid_argument);

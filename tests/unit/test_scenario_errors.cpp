@@ -394,4 +394,9 @@ TEST(ScenarioErrors, ClumpsAreChecked) {
     planar.replace(planar.find("duration = \"1 s\""), 16, "duration = \"1 s\"\ndimension = 2");
     const std::string flat = errors_of(planar);
     EXPECT_NE(flat.find("clumps are 3D"), std::string::npos) << flat;
+    // A density-scaled stage would run a clump at a time step its true inertia cannot take.
+    std::string staged = base + good + "\n[[stage]]\nname = \"settle\"\nduration = 1\ndensity_scaling = 3\n";
+    staged.erase(staged.find("duration = \"1 s\"\n"), 17);
+    const std::string scaled = errors_of(staged);
+    EXPECT_NE(scaled.find("stage[0].density_scaling: density scaling does not scale clumps yet"), std::string::npos) << scaled;
 }

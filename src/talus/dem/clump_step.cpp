@@ -63,7 +63,9 @@ bool Solver::advance_clumps(Real trigger) {
         Clump& c = clumps[b];
         c.velocity += (half / c.mass) * c.force;
         c.position += dt * c.velocity;
-        if (!settings.rotation_frozen) {
+        if (settings.rotation_frozen) {
+            c.momentum = Vec3{};  // a stage's fix_rotation: no clump turns, as no particle spins
+        } else {
             c.momentum += half * c.torque;
             Vec3 pi = c.orientation.unrotate(c.momentum);
             rotate_freely(c.orientation, pi, c.inverse_moments(), dt);

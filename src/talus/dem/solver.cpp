@@ -170,6 +170,7 @@ Real Solver::critical_time_step() const {
 void Solver::scale_inertia() {
     const std::size_t n = particles.size();
     if (m_offsets.size() != n + 1) throw std::logic_error("dem::Solver::scale_inertia: the neighbour list is not built (initialize() first)");
+    if (!clumps.empty()) throw std::logic_error("dem::Solver::scale_inertia: clumps are not density-scaled (the scenario refuses density_scaling with clumps)");
     const int nc = class_count();
     // Per class, its stiffest contact with any class (walls are classes too), as critical_time_step.
     // And its most damped: a dashpot of damping ratio beta lowers velocity Verlet's stable step by

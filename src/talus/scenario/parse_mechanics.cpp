@@ -223,6 +223,10 @@ void stage(TableReader& r, std::size_t i, Context& c) {
     st.local_damping = r.quantity("local_damping");
     st.fix_rotation = r.boolean("fix_rotation").value_or(false);
     st.density_scaling = r.quantity("density_scaling");
+    if (st.density_scaling && *st.density_scaling != 1 && !c.sc.clumps.empty())
+        c.d.error(r.where("density_scaling"), r.key_path("density_scaling"),
+                  "density scaling does not scale clumps yet, and a clump at the scaled time step would be unstable; "
+                  "expected no density_scaling (or 1) in a scenario with [[clump]]");
     auto& k = st.strengths;
     k.anchor_capacity = r.number("anchor_capacity");
     k.bond_strength = r.number("bond_strength");

@@ -103,7 +103,7 @@ void install_bonds_and_anchors(BuiltSimulation& built, const Scenario& sc, bool 
         for (std::size_t i = 0; i < P.size(); ++i) {
             const std::string& gi = built.scene.group_names[static_cast<std::size_t>(P.group[i])];
             grid.for_each_near(P.position[i], [&](std::size_t jj) {
-                if (jj <= i) return;
+                if (jj <= i || (P.body[i] >= 0 && P.body[i] == P.body[jj])) return;  // one clump's members are one rigid body
                 const Real surface_gap = norm(P.position[jj] - P.position[i]) - P.radius[i] - P.radius[jj];
                 const std::string& gj = built.scene.group_names[static_cast<std::size_t>(P.group[jj])];
                 for (std::size_t k = 0; k < sc.bonds.size(); ++k) {
@@ -187,7 +187,10 @@ void apply_stage_motion(BuiltSimulation& built, const StageSpec& stage) {
     for (std::size_t c = 0; c < solver.classes.size(); ++c)
         solver.classes[c].local_damping = stage.local_damping.value_or(built.base_local_damping[c]);
     solver.settings.rotation_frozen = stage.fix_rotation;
-    if (stage.fix_rotation) std::fill(solver.particles.angular_velocity.begin(), solver.particles.angular_velocity.end(), Vec3{});
+    if (stage.fix_rotation) {
+        std::fill(solver.particles.angular_velocity.begin(), solver.particles.angular_velocity.end(), Vec3{});
+        for (dem::Clump& c : solver.clumps) c.momentum = Vec3{};
+    }
 }
 
 void apply_strengths(BuiltSimulation& built, const StrengthScaling& k) {
