@@ -1,6 +1,7 @@
 // Clumps in the step: built from member spheres, moved as rigid bodies around the force pass
 // (velocity Verlet for the centroid, the symplectic free rotation of rigid_body.hpp between
 // the half kicks of the angular momentum), their members placed on them.
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -56,11 +57,21 @@ void Solver::move_members(const Clump& c, bool place) {
     }
 }
 
+void Solver::order_clumps() {
+    m_clump_order.resize(clumps.size());
+    for (std::size_t b = 0; b < clumps.size(); ++b) m_clump_order[b] = static_cast<std::int32_t>(b);
+    auto first = [&](std::int32_t b) { return *std::min_element(clumps[static_cast<std::size_t>(b)].members.begin(), clumps[static_cast<std::size_t>(b)].members.end()); };
+    std::sort(m_clump_order.begin(), m_clump_order.end(), [&](std::int32_t a, std::int32_t b) { return first(a) < first(b); });
+}
+
 bool Solver::advance_clumps(Real trigger) {
     const Real dt = settings.dt, half = 0.5 * dt;
-    // Each clump writes only its own members: in parallel, the same result for any thread count.
-    return backend::for_each_any(backend::Host{settings.threads}, clumps.size(), [&](std::size_t b) {
-        Clump& c = clumps[b];
+    if (m_clump_order.size() != clumps.size()) order_clumps();
+    // Each clump writes only its own members: in parallel, the same result for any thread count
+    // (and any order: the clumps are visited by where their members lie, so that two threads
+    // seldom write to one cache line of the particle arrays).
+    return backend::for_each_any(backend::Host{settings.threads}, clumps.size(), [&](std::size_t k) {
+        Clump& c = clumps[static_cast<std::size_t>(m_clump_order[k])];
         c.velocity += (half / c.mass) * c.force;
         c.position += dt * c.velocity;
         if (settings.rotation_frozen) {
@@ -83,7 +94,9 @@ void Solver::finish_clumps(bool kick) {
     const Particles& p = particles;
     const Real half = 0.5 * settings.dt;
     m_clump_damping.resize(clumps.size());
-    backend::for_each(backend::Host{settings.threads}, clumps.size(), [&](std::size_t b) {
+    if (m_clump_order.size() != clumps.size()) order_clumps();
+    backend::for_each(backend::Host{settings.threads}, clumps.size(), [&](std::size_t k) {
+        const auto b = static_cast<std::size_t>(m_clump_order[k]);
         Clump& c = clumps[b];
         Vec3 f = c.mass * settings.gravity, m;
         for (const std::int32_t i : c.members) {

@@ -68,6 +68,7 @@ void Solver::rebuild() {
             backend::for_each(exec, anchors.size(), RenumberParticle<Anchor>{new_index.data(), anchors.data()});
             for (Clump& c : clumps)
                 for (std::int32_t& i : c.members) i = new_index[static_cast<std::size_t>(i)];
+            if (!clumps.empty()) order_clumps();
         }
         m_history_map.assign(order.begin(), order.end());
         cells.number_items_by_slot();  // the arrays are in cell order now

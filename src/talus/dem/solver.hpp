@@ -190,7 +190,9 @@ private:
     /// The clumps' forces from their members', gravity, local damping, the second half kick
     /// (with `kick`), and the members' velocities from the body's. Adds local damping's work.
     void finish_clumps(bool kick);
-    std::vector<Real> m_clump_damping;  // per clump: local damping's work this pass
+    std::vector<Real> m_clump_damping;      // per clump: local damping's work this pass
+    std::vector<std::int32_t> m_clump_order;  // the clumps by their first member's index: a thread's clumps' members lie together
+    void order_clumps();
     void move_members(const Clump& c, bool place);  // the members' velocities (and, with place, positions) from the body's
     void map_bond_contacts();     // m_entry_bond and m_unlisted_bonds from the bonds and the neighbour list
     void find_mesh_candidates();  // m_mesh_cand_offsets and m_mesh_candidates: the triangles within reach of each particle
