@@ -3,7 +3,6 @@
 // the half kicks of the angular momentum), their members placed on them.
 #include <algorithm>
 #include <cmath>
-#include <limits>
 #include <stdexcept>
 
 #include <fmt/format.h>
@@ -37,7 +36,6 @@ std::size_t Solver::add_clump(const std::vector<ClumpMember>& members, Real dens
         p.material[i] = material;
         p.group[i] = group;
         p.contact_class[i] = contact_class;
-        p.friction[i] = std::numeric_limits<Real>::quiet_NaN();
         p.id[i] = static_cast<std::int64_t>(i);
         c.members.push_back(static_cast<std::int32_t>(i));
         c.offsets.push_back(c.orientation.unrotate(members[k].centre - c.position));
@@ -104,23 +102,14 @@ void Solver::finish_clumps(bool kick) {
             f += p.force[q];
             m += p.torque[q] + cross(p.position[q] - c.position, p.force[q]);
         }
-        // PFC local damping on the body, as FinishForces on a particle: -alpha |F| sign(v) per
-        // component, and on the moment against the angular velocity.
+        // PFC local damping on the body, as FinishForces on a particle.
         Real work = 0;
         const Real alpha = classes[static_cast<std::size_t>(c.contact_class)].local_damping;
         if (alpha > 0) {
             const Vec3 w = c.angular_velocity();
             for (int k = 0; k < 3; ++k) {
-                if (c.velocity[k] != 0) {
-                    const Real fd = alpha * std::fabs(f[k]);
-                    f[k] -= std::copysign(fd, c.velocity[k]);
-                    work += fd * std::fabs(c.velocity[k]) * settings.dt;
-                }
-                if (w[k] != 0 && !settings.rotation_frozen) {
-                    const Real md = alpha * std::fabs(m[k]);
-                    m[k] -= std::copysign(md, w[k]);
-                    work += md * std::fabs(w[k]) * settings.dt;
-                }
+                damp_component(alpha, f[k], c.velocity[k], settings.dt, work);
+                if (!settings.rotation_frozen) damp_component(alpha, m[k], w[k], settings.dt, work);
             }
         }
         m_clump_damping[b] = work;

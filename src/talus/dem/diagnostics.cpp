@@ -84,19 +84,14 @@ std::vector<Real> Solver::friction_field() const {
 
 Energy Solver::energy() const {
     std::vector<std::int32_t> wall_class;
-    const ParticleEnergy per_particle{contact_state(wall_class), particles.inertia.data(), settings.gravity};
+    const ParticleEnergy per_particle{contact_state(wall_class), particles.inertia.data(), settings.gravity,
+                                      clumps.empty() ? nullptr : particles.body.data()};
     EnergySums sums = backend::accumulate(backend::Serial{}, static_cast<std::int32_t>(particles.size()), EnergySums{}, per_particle);
     sums = backend::accumulate(backend::Serial{}, bonds.size(), sums,
                                BondEnergy{bonds.data(), bond_params.data(), particles.radius.data(), settings.dimension});
     Energy e{sums.kinetic, sums.potential, sums.elastic};
-    // A clump's energy is its body's, not its members' (whose masses count overlaps twice).
-    const Particles& p = particles;
+    // A clump's motion is its body's, not its members' (whose masses count overlaps twice).
     for (const Clump& c : clumps) {
-        for (const std::int32_t m : c.members) {
-            const auto i = static_cast<std::size_t>(m);
-            e.kinetic -= 0.5 * p.mass[i] * norm2(p.velocity[i]) + 0.5 * p.inertia[i] * norm2(p.angular_velocity[i]);
-            e.potential += p.mass[i] * dot(settings.gravity, p.position[i]);
-        }
         const Vec3 pi = c.orientation.unrotate(c.momentum), inv = c.inverse_moments();
         e.kinetic += 0.5 * c.mass * norm2(c.velocity) + 0.5 * (pi.x * pi.x * inv.x + pi.y * pi.y * inv.y + pi.z * pi.z * inv.z);
         e.potential -= c.mass * dot(settings.gravity, c.position);
@@ -117,15 +112,12 @@ std::size_t Solver::contact_count() const {
 
 Real Solver::unbalanced_force_ratio() const {
     std::vector<std::int32_t> wall_class;
-    const ParticleUnbalance per_particle{contact_state(wall_class), particles.force.data(), particles.fixed.data()};
+    const ParticleUnbalance per_particle{contact_state(wall_class), particles.force.data(), particles.fixed.data(),
+                                         clumps.empty() ? nullptr : particles.body.data()};
     UnbalancedSums u = backend::accumulate(backend::Serial{}, static_cast<std::int32_t>(particles.size()), UnbalancedSums{}, per_particle);
     u = backend::accumulate(backend::Serial{}, bonds.size(), u, BondUnbalance{bonds.data()});
     // A clump is one free body: its net force, not its members' contact forces.
     for (const Clump& c : clumps) {
-        for (const std::int32_t m : c.members) {
-            u.unbalanced -= norm(particles.force[static_cast<std::size_t>(m)]);
-            --u.free;
-        }
         u.unbalanced += norm(c.force);
         ++u.free;
     }

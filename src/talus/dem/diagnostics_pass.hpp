@@ -71,10 +71,13 @@ struct ParticleEnergy {
     ContactState c;
     const Real* inertia;
     Vec3 gravity;
+    const std::int32_t* body = nullptr;  // with clumps: a member's motion is its clump's energy (Solver::energy adds it)
     TALUS_HD void operator()(EnergySums& e, std::int32_t i) const {
         const ContactBodies& b = c.body;
-        e.kinetic += 0.5 * b.mass[i] * norm2(b.velocity[i]) + 0.5 * inertia[i] * norm2(b.angular_velocity[i]);
-        e.potential -= b.mass[i] * dot(gravity, b.position[i]);
+        if (!body || body[i] < 0) {
+            e.kinetic += 0.5 * b.mass[i] * norm2(b.velocity[i]) + 0.5 * inertia[i] * norm2(b.angular_velocity[i]);
+            e.potential -= b.mass[i] * dot(gravity, b.position[i]);
+        }
         c.for_each_contact(
             i, [&](std::int32_t j, std::int32_t k, Real overlap) { e.elastic += LinearContact::elastic_energy(c.pair_springs(i, j, overlap), overlap, c.spring(k)); },
             [&](std::int64_t slot, std::int32_t wall_class) {
@@ -108,8 +111,9 @@ struct ParticleUnbalance {
     ContactState c;
     const Vec3* force;
     const std::uint8_t* fixed;
+    const std::int32_t* body = nullptr;  // with clumps: a member's force is part of its clump's (Solver adds that)
     TALUS_HD void operator()(UnbalancedSums& u, std::int32_t i) const {
-        if (!(fixed[i] & fixed_translation)) {
+        if (!(fixed[i] & fixed_translation) && (!body || body[i] < 0)) {
             u.unbalanced += norm(force[i]);
             ++u.free;
         }

@@ -47,6 +47,15 @@ struct KickDrift {
     }
 };
 
+/// PFC local damping of one component of a load (force or moment) against its rate (velocity
+/// or angular velocity): -alpha |load| sign(rate); adds the work it does over dt.
+TALUS_HD inline void damp_component(Real alpha, Real& load, Real rate, Real dt, Real& work) {
+    if (rate == 0) return;
+    const Real d = alpha * std::fabs(load);
+    load -= std::copysign(d, rate);
+    work += d * std::fabs(rate) * dt;
+}
+
 /// Particle i's own terms once its contact forces are summed: gravity, PFC local damping (a
 /// force -alpha |F| sign(v) per component, on moments too, not on prescribed motion, where the
 /// force is the reaction a platen measures), the 2D constraint, and the second half kick.
@@ -79,16 +88,8 @@ struct FinishForces {
             const bool free_translation = !(fixed[i] & fixed_translation);
             const bool free_rotation = !(fixed[i] & fixed_rotation);
             for (int k = 0; k < 3; ++k) {
-                if (v[k] != 0 && free_translation) {
-                    const Real fd = alpha * std::fabs(f[k]);
-                    f[k] -= std::copysign(fd, v[k]);
-                    damping_work += fd * std::fabs(v[k]) * dt;
-                }
-                if (w[k] != 0 && free_rotation) {
-                    const Real md = alpha * std::fabs(m[k]);
-                    m[k] -= std::copysign(md, w[k]);
-                    damping_work += md * std::fabs(w[k]) * dt;
-                }
+                if (free_translation) damp_component(alpha, f[k], v[k], dt, damping_work);
+                if (free_rotation) damp_component(alpha, m[k], w[k], dt, damping_work);
             }
         }
         if (planar) {

@@ -141,7 +141,6 @@ void Solver::rebuild() {
     m_thread_wall_overflow.assign(static_cast<std::size_t>(threads), {});
     m_thread_wall_scratch.resize(static_cast<std::size_t>(threads));
     m_thread_law_batch.resize(2 * static_cast<std::size_t>(threads));  // per thread: pairs, walls
-    m_thread_law_single.resize(static_cast<std::size_t>(threads));
     for (int t = 0; t < threads; ++t) {
         if (threads > 1) {
             m_thread_force[static_cast<std::size_t>(t)].resize(n);

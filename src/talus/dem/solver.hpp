@@ -241,8 +241,7 @@ private:
         // The law's inputs in float, as its transcendentals are (fast_math.hpp): 16 lanes a vector.
         std::array<float, capacity> rate2, normal_force, r_min;  // rate2: |v_t|^2
     };
-    std::vector<LawBatch> m_thread_law_batch;   // per thread: [2t] pair contacts, [2t + 1] wall contacts
-    std::vector<LawBatch> m_thread_law_single;  // per thread: one parked wall contact's law
+    std::vector<LawBatch> m_thread_law_batch;  // per thread: [2t] pair contacts, [2t + 1] wall contacts
     /// Queues a contact (its entry in the contact-law arrays) with its slip so far, its normal
     /// force and the smaller radius of its two bodies.
     static void queue_law(LawBatch& batch, std::size_t entry, std::int32_t model, Real slip, const Vec3& vt, Real normal_force, Real r_min);

@@ -42,8 +42,7 @@ void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& dam
     // batches (evaluated between particles, once a particle's slots are in place), contacts
     // beyond the slots parked for grow_wall_slots().
     struct HostWallOut {
-        Solver& solver;
-        std::size_t thread;
+        const Solver& solver;
         WallLoad* plane_loads;
         WallLoad* mesh_loads;
         int plane_count;
@@ -62,8 +61,7 @@ void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& dam
             solver.queue_law(batch, slot, model, slip, vt, normal_force, r_min);
         }
         void evaluate_law(std::int32_t model, Real slip, const Vec3& vt, Real normal_force, Real r_min, Real& slip_out, Real& mu_out) {
-            LawBatch& one = solver.m_thread_law_single[thread];
-            one.size = 0;
+            LawBatch one;  // uninitialised arrays: cheap, and a parked contact is rare
             solver.queue_law(one, 0, model, slip, vt, normal_force, r_min);
             solver.evaluate_law_batch(one);  // lane by lane as a full batch: the same result
             slip_out = one.slip[0];
@@ -85,7 +83,6 @@ void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& dam
     };
     const auto t = static_cast<std::size_t>(thread);
     HostWallOut out{*this,
-                    t,
                     m_thread_plane_loads[t].data(),
                     m_thread_mesh_loads[t].data(),
                     arrays.plane_count,

@@ -635,8 +635,11 @@ void check_table(const toml::table& t, const std::string& path, const std::strin
         const std::string name(k.str());
         if (std::none_of(keys.begin(), keys.end(), [&](const Key& key) { return key.name == name; }))
             throw std::logic_error(fmt::format("{}.{} is written but not a declared key of [{}] (scenario/keys.cpp)", where, name, path));
-        // Sub-tables are declared by their own name (region, fill, target) or path (stage.contacts).
-        const std::string sub = path == "stage" ? "stage.contacts" : path == "clump" ? "clump.members" : name;
+        // Sub-tables are declared by their path (stage.contacts, clump.members) or their own name
+        // (region, fill, target).
+        const std::string by_path = path + "." + name;
+        const bool declared_by_path = std::any_of(key_tables().begin(), key_tables().end(), [&](const KeyTable& t) { return t.path == by_path; });
+        const std::string sub = declared_by_path ? by_path : name;
         if (const toml::table* st = v.as_table())
             check_table(*st, sub, where + "." + name);
         else if (const toml::array* a = v.as_array())

@@ -58,6 +58,33 @@ void for_each_table(const toml::table& root, std::string_view name, Diagnostics&
     }
 }
 
+/// Runs f(reader) for each table of the array of tables at r's `key` (a stage's `contacts`, a
+/// clump's `members`), read with the declared keys of `sub_table`; the errors show
+/// `array_example` and `item_example`. Returns the array (null where the key is absent or not
+/// an array).
+template <class F>
+const toml::array* for_each_listed_table(TableReader& r, std::string_view key, std::string_view sub_table, std::string_view array_example,
+                                         std::string_view item_example, F&& f) {
+    const toml::node* n = r.node(key);
+    if (!n) return nullptr;
+    const toml::array* a = n->as_array();
+    if (!a) {
+        r.diagnostics().error(n->source(), r.key_path(key), "expected an array of tables, e.g. " + std::string(array_example));
+        return nullptr;
+    }
+    for (std::size_t i = 0; i < a->size(); ++i) {
+        const toml::table* t = a->get(i)->as_table();
+        const std::string path = r.key_path(key) + "[" + std::to_string(i) + "]";
+        if (!t) {
+            r.diagnostics().error(a->get(i)->source(), path, "expected a table " + std::string(item_example));
+            continue;
+        }
+        TableReader item(*t, path, r.diagnostics(), &keys_of(sub_table));
+        f(item);
+    }
+    return a;
+}
+
 void simulation(TableReader& r, SimulationSpec& s, bool staged);
 void output(TableReader& r, OutputSpec& o);
 void checkpoint(TableReader& r, CheckpointSpec& c);

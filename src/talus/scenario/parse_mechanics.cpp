@@ -165,21 +165,8 @@ namespace {
 
 /// A stage's `contacts`: friction for pairs of groups, a coefficient or a [[friction_law]].
 void stage_contacts(TableReader& r, StrengthScaling& k, Context& c) {
-    const toml::node* n = r.node("contacts");
-    if (!n) return;
-    const toml::array* a = n->as_array();
-    if (!a) {
-        c.d.error(n->source(), r.key_path("contacts"), "expected an array of tables, e.g. [{ groups = [\"slab\", \"terrain\"], friction = 0.1 }]");
-        return;
-    }
-    for (std::size_t i = 0; i < a->size(); ++i) {
-        const toml::table* t = a->get(i)->as_table();
-        const std::string path = fmt::format("{}[{}]", r.key_path("contacts"), i);
-        if (!t) {
-            c.d.error(a->get(i)->source(), path, "expected a table { groups = [\"a\", \"b\"], friction = ... }");
-            continue;
-        }
-        TableReader cr(*t, path, c.d, &keys_of("stage.contacts"));
+    for_each_listed_table(r, "contacts", "stage.contacts", "[{ groups = [\"slab\", \"terrain\"], friction = 0.1 }]",
+                          "{ groups = [\"a\", \"b\"], friction = ... }", [&](TableReader& cr) {
         StrengthScaling::Pair pair;
         c.group_pair(cr, pair.group_a, pair.group_b);
         pair.line = static_cast<int>(cr.where().begin.line);
@@ -191,7 +178,7 @@ void stage_contacts(TableReader& r, StrengthScaling& k, Context& c) {
                     .value_or(0);
         cr.check_unknown();
         k.contacts.push_back(pair);
-    }
+    });
 }
 
 }  // namespace

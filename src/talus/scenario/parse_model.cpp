@@ -442,28 +442,16 @@ void clump(TableReader& r, std::size_t index, Context& c) {
     k.velocity = r.vec3("velocity").value_or(Vec3{});
     if (c.sc.simulation.dimension == 2)
         r.diagnostics().error(r.where(), fmt::format("clump[{}]", index), "clumps are 3D; a 2D model (simulation.dimension = 2) takes bonded disks instead");
-    const toml::node* n = r.node("members");
-    const toml::array* a = n ? n->as_array() : nullptr;
-    if (!n) r.diagnostics().error(r.where(), r.key_path("members"), "missing; expected the member spheres, e.g. [{ position = [0, 0, 1], radius = 0.5 }]");
-    if (n && !a)
-        r.diagnostics().error(n->source(), r.key_path("members"), "expected an array of tables, e.g. [{ position = [0, 0, 1], radius = 0.5 }]");
-    if (a) {
-        if (a->empty()) r.diagnostics().error(n->source(), r.key_path("members"), "a clump needs at least one member sphere");
-        for (std::size_t i = 0; i < a->size(); ++i) {
-            const toml::table* t = a->get(i)->as_table();
-            const std::string path = fmt::format("{}[{}]", r.key_path("members"), i);
-            if (!t) {
-                r.diagnostics().error(a->get(i)->source(), path, "expected a table { position = [x, y, z], radius = r }");
-                continue;
-            }
-            TableReader mr(*t, path, r.diagnostics(), &keys_of("clump.members"));
-            ClumpSpec::Member m;
-            m.position = mr.vec3("position").value_or(Vec3{});
-            m.radius = mr.quantity("radius").value_or(1);
-            mr.check_unknown();
-            k.members.push_back(m);
-        }
-    }
+    const char* example = "[{ position = [0, 0, 1], radius = 0.5 }]";
+    if (!r.node("members")) r.diagnostics().error(r.where(), r.key_path("members"), fmt::format("missing; expected the member spheres, e.g. {}", example));
+    const toml::array* a = for_each_listed_table(r, "members", "clump.members", example, "{ position = [x, y, z], radius = r }", [&](TableReader& mr) {
+        ClumpSpec::Member m;
+        m.position = mr.vec3("position").value_or(Vec3{});
+        m.radius = mr.quantity("radius").value_or(1);
+        mr.check_unknown();
+        k.members.push_back(m);
+    });
+    if (a && a->empty()) r.diagnostics().error(a->source(), r.key_path("members"), "a clump needs at least one member sphere");
     r.check_unknown();
     c.sc.clumps.push_back(k);
 }
