@@ -42,8 +42,8 @@ static void BM_LinearContact(benchmark::State& state) {
 }
 BENCHMARK(BM_LinearContact)->Arg(0)->Arg(1);
 
-static void BM_ColumnSteps(benchmark::State& state) {
-    const auto sc = scenario::parse_scenario_text(R"(
+/// The column collapse benchmark's glass beads and time step (bench/column_collapse).
+static const std::string glass_beads = R"(
 [simulation]
 duration = "1 s"
 dt = "8e-5 s"
@@ -55,7 +55,10 @@ contact_shear_stiffness = 5714.285714
 normal_damping_rate = 825.8156
 shear_damping_rate = 412.9078
 friction = 0.5
-[[wall]]
+)";
+
+static void BM_ColumnSteps(benchmark::State& state) {
+    const auto sc = scenario::parse_scenario_text(glass_beads + R"([[wall]]
 kind = "box"
 min = [0, 0, 0]
 max = [0.352, 0.44, 1]
@@ -427,19 +430,7 @@ BENCHMARK_MAIN();
 /// timed over 500 steps after 1,500, per sphere-step.
 static void BM_ClumpSteps(benchmark::State& state) {
     const bool clumps = state.range(0) != 0;
-    std::string text = R"(
-[simulation]
-duration = "1 s"
-dt = "8e-5 s"
-[[material]]
-name = "glass"
-density = 2600
-contact_normal_stiffness = 2e4
-contact_shear_stiffness = 5714.285714
-normal_damping_rate = 825.8156
-shear_damping_rate = 412.9078
-friction = 0.5
-[[wall]]
+    std::string text = glass_beads + R"([[wall]]
 kind = "box"
 min = [0, 0, 0]
 max = [0.5, 0.5, 2]

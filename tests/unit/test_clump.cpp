@@ -201,10 +201,10 @@ TEST(RigidRotation, SpinAboutAPrincipalAxisTurnsTheBody) {
 
 namespace {
 
-/// A scenario of one material ("rock", k_n = 1e7 N/m, no contact damping, friction 0.5), `extra` TOML
-/// (walls, particles), dt 1e-4 s; the clumps are added to the built solver by the caller.
-scenario::BuiltSimulation clump_model(const std::string& extra, const Vec3& gravity, double local_damping = 0, double friction = 0.5) {
-    const std::string text = fmt::format(R"(
+/// A scenario of one material ("rock", k_n = 1e7 N/m, no contact damping, friction 0.5) and
+/// `extra` TOML (walls, particles, clumps), dt 1e-4 s.
+std::string clump_text(const std::string& extra, const Vec3& gravity, double local_damping = 0, double friction = 0.5) {
+    return fmt::format(R"(
 [simulation]
 duration = "1 s"
 dt = "1e-4 s"
@@ -217,9 +217,13 @@ normal_stiffness = 1e7
 friction = {}
 local_damping = {}
 )",
-                                         gravity.x, gravity.y, gravity.z, friction, local_damping) +
-                             extra;
-    return scenario::build_simulation(test::parse(text), 1);
+                       gravity.x, gravity.y, gravity.z, friction, local_damping) +
+           extra;
+}
+
+/// clump_text's model, built; the clumps are added to the solver by the caller.
+scenario::BuiltSimulation clump_model(const std::string& extra, const Vec3& gravity, double local_damping = 0, double friction = 0.5) {
+    return scenario::build_simulation(test::parse(clump_text(extra, gravity, local_damping, friction)), 1);
 }
 
 const char* const floor_wall = R"(
@@ -407,24 +411,9 @@ TEST(ClumpInSolver, AScenarioClumpRunsStopsAndResumesBitForBit) {
     // [[clump]] from a scenario: a dumbbell thrown along a floor against a sphere, stopped
     // half-way and resumed from its checkpoint.
     const auto dir = test::temp_dir("clump_resume");
-    std::ofstream(dir / "s.toml") << R"(
-[simulation]
-duration = "1 s"
-threads = 1
+    std::ofstream(dir / "s.toml") << clump_text(std::string(floor_wall) + R"(
 [checkpoint]
 every = "0.25 s"
-[[material]]
-name = "rock"
-density = 2600
-normal_stiffness = 1e7
-friction = 0.5
-local_damping = 0.1
-[[wall]]
-name = "floor"
-kind = "plane"
-point = [0, 0, 0]
-normal = [0, 0, 1]
-material = "rock"
 [[clump]]
 material = "rock"
 group = "block"
@@ -434,7 +423,8 @@ velocity = [2, 0, 0]
 position = [2.5, 0, 0.5]
 radius = 0.5
 material = "rock"
-)";
+)",
+                                                {0, 0, -9.81}, 0.1);
     auto sc = scenario::parse_scenario_file(dir / "s.toml");
     run::RunOptions opt;
     opt.progress = false;
