@@ -24,9 +24,12 @@
 #include <sstream>
 #include <utility>
 
+#include "talus/analysis/runout.hpp"
 #include "talus/dem/clump.hpp"
 #include "talus/dem/rigid_body.hpp"
 #include "talus/dem/solver.hpp"
+#include "talus/io/table.hpp"
+#include "talus/terrain/raster.hpp"
 #include "test_support.hpp"
 
 using namespace talus;
@@ -434,4 +437,113 @@ material = "rock"
     const auto resumed = test::run_stopped_and_resumed(sc, dir / "resumed", opt, 0.5);
     EXPECT_EQ(resumed.state_checksum, whole.state_checksum);
     EXPECT_EQ(resumed.steps, whole.steps);
+}
+
+TEST(ClumpInResults, AClumpIsOneBodyInMonitorsHistoryForcesDepositsAndAnalysis) {
+    // A dumbbell of two equal overlapping spheres (ids 1 and 2) and a free sphere (id 0) dropped
+    // onto a flat terrain. Everything that counts particles counts the clump once; what sums
+    // masses gets the clump's (its union's), not its members' spheres.
+    const auto dir = test::temp_dir("clump_results");
+    terrain::Raster flat;
+    flat.cols = flat.rows = 20;
+    flat.dx = 0.25;
+    flat.dy = -0.25;
+    flat.x0 = -2;
+    flat.y0 = 3;
+    flat.values.assign(400, 0.0);
+    terrain::write_geotiff(dir / "flat.tif", flat);
+    std::ofstream(dir / "s.toml") << clump_text(fmt::format(R"(
+[output]
+dir = "{}"
+every = "0.1 s"
+history_every = "0.01 s"
+[terrain]
+file = "{}"
+material = "rock"
+[deposit]
+porosity = 0
+[[clump]]
+material = "rock"
+group = "block"
+members = [{{ position = [0, 0, 0.8], radius = 0.3 }}, {{ position = [0.4, 0, 0.8], radius = 0.3 }}]
+velocity = [0.5, 0, 0]
+[[particle]]
+position = [1.5, 0.5, 0.5]
+radius = 0.25
+material = "rock"
+group = "probe"
+[[monitor]]
+name = "by_member"
+target = {{ id = 2 }}
+every = "0.01 s"
+[[monitor]]
+name = "blocks"
+target = {{ group = "block" }}
+every = "0.01 s"
+)",
+                                                            (dir / "out").string(), (dir / "flat.tif").string()),
+                                                {0, 0, -9.81});  // no local damping: it would take a share of the weight that no wall carries
+    auto sc = scenario::parse_scenario_file(dir / "s.toml");
+    sc.simulation.duration = 0.4;
+    run::RunOptions opt;
+    opt.progress = false;
+    run::run_scenario(sc, opt);
+    const auto out = dir / "out";
+
+    // final_particles.csv: the members carry the clump's id, and their masses sum to its mass.
+    const Json summary = test::read_json(out / "summary.json");
+    const double clump_mass = summary["clumps"]["mass_kg"];
+    const auto table = io::read_text_table(out / "final_particles.csv");
+    const int col_id = table.column("id", true), col_clump = table.column("clump", true), col_mass = table.column("mass", true);
+    ASSERT_EQ(table.rows.size(), 3u);
+    double member_mass = 0;
+    Vec3 mid;
+    for (std::size_t r = 0; r < 3; ++r) {
+        const bool member = table.number(r, col_id) > 0;
+        EXPECT_EQ(table.number(r, col_clump), member ? 1 : -1);  // the clump's id: its first member's
+        if (member) {
+            member_mass += table.number(r, col_mass);
+            for (int c = 0; c < 3; ++c) mid[c] += 0.5 * table.number(r, table.column(std::string(1, "xyz"[c]), true));
+        }
+    }
+    EXPECT_NEAR(member_mass, clump_mass, 1e-8 * clump_mass);
+
+    // A monitor on a member's id follows the clump: its centroid (the members' midpoint here).
+    const auto by_member = test::csv_numbers(out / "monitor_by_member.csv"), blocks = test::csv_numbers(out / "monitor_blocks.csv");
+    ASSERT_FALSE(by_member.empty());
+    EXPECT_NEAR(by_member.back()[0], 0.4, 1e-9);
+    EXPECT_NEAR(norm(Vec3{by_member.back()[1], by_member.back()[2], by_member.back()[3]} - mid), 0, 1e-6);
+    for (std::size_t k = 1; k <= 3; ++k) EXPECT_DOUBLE_EQ(blocks.back()[k], by_member.back()[k]);  // the group's one body
+
+    // kinematics.csv: the block group is one body.
+    const auto kin = io::read_text_table(out / "kinematics.csv");
+    const int group = kin.column("group", true), count = kin.column("particles", true);
+    for (std::size_t r = 0; r < kin.rows.size(); ++r)
+        EXPECT_EQ(kin.number(r, count), 1) << kin.rows[r][static_cast<std::size_t>(group)];
+
+    // forces.csv: the force on the terrain and the moving mass's momentum balance m g - dP/dt
+    // agree, which needs the clump's own mass, momentum and force.
+    const auto forces = test::csv_numbers(out / "forces.csv");
+    ASSERT_GT(forces.size(), 10u);
+    double worst = 0, largest = 0;
+    for (std::size_t r = 1; r < forces.size(); ++r) {
+        worst = std::max(worst, std::fabs(forces[r][3] - forces[r][6]));
+        largest = std::max(largest, std::fabs(forces[r][3]));
+    }
+    EXPECT_GT(largest, 100.0);  // it has landed
+    EXPECT_LT(worst, 1e-6 * largest);
+
+    // The deposit: the clump's union once (the members' spheres overlap) and the sphere.
+    const double density = 2000, sphere = 4.0 / 3.0 * std::numbers::pi * std::pow(0.25, 3);
+    EXPECT_NEAR(summary["deposit"]["volume_method"]["volume_m3"].get<double>(), clump_mass / density + sphere, 1e-9);
+
+    // Frames: the member spheres, with their clump's id.
+    EXPECT_NE(test::read_file(out / "frame_00004.vtp").find("Name=\"clump\""), std::string::npos);
+
+    // talus analyze: two bodies.
+    const auto run = analysis::read_run(out);
+    ASSERT_EQ(run.particles.size(), 2u);
+    EXPECT_EQ(run.particles[1].id, 1);
+    EXPECT_NEAR(run.particles[1].mass, clump_mass, 1e-8 * clump_mass);
+    EXPECT_NEAR(norm(run.particles[1].position - mid), 0, 1e-6);
 }

@@ -37,8 +37,17 @@ RunRecord read_run(const fs::path& dir) {
     const int id = t.column("id", true), x = t.column("x", true), y = t.column("y", true), z = t.column("z", true);
     const int vx = t.column("vx", true), vy = t.column("vy", true), vz = t.column("vz", true), r = t.column("radius", true);
     const int group = t.column("group", true), x0 = t.column("x0", true), y0 = t.column("y0", true), z0 = t.column("z0", true);
-    const int mass = t.column("mass", false), fixed = t.column("fixed", false);
+    const int mass = t.column("mass", false), fixed = t.column("fixed", false), clump = t.column("clump", false);
     run.masses = mass >= 0;
+    // A clump is one particle here: its members (rows with its id in `clump`) are merged, by
+    // their masses (their shares of the clump's), into one record at their centre of mass, with
+    // the clump's id and the radius of a sphere of their spheres' volume (overlaps twice).
+    struct Merge {
+        ParticleRecord p;
+        double r3 = 0;
+    };
+    std::map<std::int64_t, Merge> clumps;
+    std::vector<std::int64_t> clump_order;
     for (std::size_t k = 0; k < t.rows.size(); ++k) {
         ParticleRecord p;
         p.id = static_cast<std::int64_t>(t.number(k, id));
@@ -49,7 +58,33 @@ RunRecord read_run(const fs::path& dir) {
         p.mass = mass >= 0 ? t.number(k, mass) : p.radius * p.radius * p.radius;
         p.group = t.rows[k][static_cast<std::size_t>(group)];
         p.fixed = fixed >= 0 && t.number(k, fixed) != 0;
-        run.particles.push_back(std::move(p));
+        const auto body = clump >= 0 ? static_cast<std::int64_t>(t.number(k, clump)) : -1;
+        if (body < 0) {
+            run.particles.push_back(std::move(p));
+            continue;
+        }
+        auto [it, fresh] = clumps.try_emplace(body);
+        Merge& m = it->second;
+        if (fresh) {
+            clump_order.push_back(body);
+            m.p.id = body;
+            m.p.group = p.group;
+        }
+        m.p.position += p.mass * p.position;
+        m.p.initial_position += p.mass * p.initial_position;
+        m.p.velocity += p.mass * p.velocity;
+        m.p.mass += p.mass;
+        m.p.fixed = m.p.fixed || p.fixed;
+        m.r3 += p.radius * p.radius * p.radius;
+    }
+    for (const std::int64_t body : clump_order) {
+        Merge& m = clumps[body];
+        const double inv = m.p.mass > 0 ? 1 / m.p.mass : 0.0;
+        m.p.position *= inv;
+        m.p.initial_position *= inv;
+        m.p.velocity *= inv;
+        m.p.radius = std::cbrt(m.r3);
+        run.particles.push_back(std::move(m.p));
     }
     if (run.particles.empty()) bad(final_file, 0, "has no particles");
     const fs::path kin_file = dir / "kinematics.csv";

@@ -43,9 +43,12 @@ UnionProperties union_properties(const std::vector<ClumpMember>& members, int co
 struct Clump {
     std::vector<std::int32_t> members;  // particle indices, in the solver's current order
     std::vector<Vec3> offsets;          // each member's centre in the body frame [m]
-    Real mass = 0;                      // density x the union's volume [kg]
+    std::int64_t id = -1;               // its first member's id: the clump's in monitors, frames and results
+    Real volume = 0;                    // the union's [m3]
+    Real mass = 0;                      // density x volume [kg]
     Vec3 moments;                       // principal moments of inertia [kg m2]
     Vec3 position, velocity;            // centroid [m], its velocity [m/s]
+    Vec3 initial_position;              // the centroid as built [m]
     Quaternion orientation;             // body frame (principal axes) to space
     Vec3 momentum;                      // angular momentum about the centroid, space frame [kg m2/s]
     Vec3 force, torque;                 // the last force pass's, gravity and local damping included

@@ -18,13 +18,15 @@ std::size_t Solver::add_clump(const std::vector<ClumpMember>& members, Real dens
     if (!(density > 0)) throw std::invalid_argument(fmt::format("a clump's density must be > 0, got {}", density));
     const UnionProperties u = union_properties(members);
     Clump c;
+    c.volume = u.volume;
     c.mass = density * u.volume;
     c.moments = density * u.principal_moments;
-    c.position = u.centroid;
+    c.position = c.initial_position = u.centroid;
     c.velocity = velocity;
     c.orientation = u.orientation;
     c.contact_class = contact_class;
     const std::size_t index = clumps.size(), first = particles.size();
+    c.id = static_cast<std::int64_t>(first);
     Particles& p = particles;
     p.resize(first + members.size());
     for (std::size_t k = 0; k < members.size(); ++k) {
@@ -107,9 +109,9 @@ void Solver::finish_clumps(bool kick) {
         const Real alpha = classes[static_cast<std::size_t>(c.contact_class)].local_damping;
         if (alpha > 0) {
             const Vec3 w = c.angular_velocity();
-            for (int k = 0; k < 3; ++k) {
-                damp_component(alpha, f[k], c.velocity[k], settings.dt, work);
-                if (!settings.rotation_frozen) damp_component(alpha, m[k], w[k], settings.dt, work);
+            for (int a = 0; a < 3; ++a) {
+                damp_component(alpha, f[a], c.velocity[a], settings.dt, work);
+                if (!settings.rotation_frozen) damp_component(alpha, m[a], w[a], settings.dt, work);
             }
         }
         m_clump_damping[b] = work;

@@ -1,8 +1,10 @@
 #include "talus/dem/engine.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <fmt/format.h>
 #include <istream>
+#include <numbers>
 #include <ostream>
 #include <spdlog/spdlog.h>
 #include <stdexcept>
@@ -54,7 +56,127 @@ run::ParticleView Engine::particles() const {
     v.id = p.id.data();
     v.group = p.group.data();
     v.fixed = p.fixed.data();
+    if (!solver().clumps.empty()) {
+        const ClumpViews& c = clump_views();
+        v.mass = c.mass.data();
+        v.clump = c.clump.data();
+    }
     return v;
+}
+
+const Engine::ClumpViews& Engine::clump_views() const {
+    ClumpViews& c = m_views;
+    const Solver& s = solver();
+    if (c.steps == s.steps() && c.generation == m_generation) return c;
+    c.steps = s.steps();
+    c.generation = m_generation;
+    const Particles& p = s.particles;
+    const std::size_t n = p.size();
+    c.clump.assign(n, -1);
+    c.mass = p.mass;
+    c.body_of.assign(n, -1);
+    for (auto* v : {&c.position, &c.velocity, &c.initial_position, &c.spin, &c.force}) v->clear();
+    for (auto* v : {&c.body_mass, &c.radius}) v->clear();
+    c.id.clear();
+    c.group.clear();
+    c.fixed.clear();
+    auto add = [&](const Vec3& x, const Vec3& v, const Vec3& x0, const Vec3& w, const Vec3& f, Real m, Real r, std::int64_t id, std::int32_t g,
+                   std::uint8_t fixed) {
+        c.position.push_back(x);
+        c.velocity.push_back(v);
+        c.initial_position.push_back(x0);
+        c.spin.push_back(w);
+        c.force.push_back(f);
+        c.body_mass.push_back(m);
+        c.radius.push_back(r);
+        c.id.push_back(id);
+        c.group.push_back(g);
+        c.fixed.push_back(fixed);
+    };
+    for (std::size_t i = 0; i < n; ++i) {
+        if (p.body[i] >= 0) continue;
+        c.body_of[i] = static_cast<std::int64_t>(c.id.size());
+        add(p.position[i], p.velocity[i], p.initial_position[i], p.angular_velocity[i], p.force[i], p.mass[i], p.radius[i], p.id[i], p.group[i],
+            p.fixed[i]);
+    }
+    for (const Clump& b : s.clumps) {
+        // A member's share of the clump's mass goes by its sphere's volume (overlaps once in the whole).
+        Real spheres = 0;
+        for (const std::int32_t i : b.members) spheres += std::pow(p.radius[static_cast<std::size_t>(i)], 3);
+        const auto body = static_cast<std::int64_t>(c.id.size());
+        for (const std::int32_t i : b.members) {
+            const auto q = static_cast<std::size_t>(i);
+            c.clump[q] = b.id;
+            c.mass[q] = b.mass * std::pow(p.radius[q], 3) / spheres;
+            c.body_of[q] = body;
+        }
+        const auto first = static_cast<std::size_t>(b.members.front());
+        add(b.position, b.velocity, b.initial_position, b.angular_velocity(), b.force, b.mass, std::cbrt(3 * b.volume / (4 * std::numbers::pi)), b.id, p.group[first],
+            0);
+    }
+    return c;
+}
+
+run::ParticleView Engine::bodies() const {
+    if (solver().clumps.empty()) return particles();
+    const ClumpViews& c = clump_views();
+    run::ParticleView v;
+    v.count = c.id.size();
+    v.position = c.position.data();
+    v.velocity = c.velocity.data();
+    v.initial_position = c.initial_position.data();
+    v.spin = c.spin.data();
+    v.force = c.force.data();
+    v.mass = c.body_mass.data();
+    v.radius = c.radius.data();
+    v.id = c.id.data();
+    v.group = c.group.data();
+    v.fixed = c.fixed.data();
+    return v;
+}
+
+std::int64_t Engine::body_index_of(std::int64_t id) const {
+    const std::int64_t i = index_of(id);
+    if (i < 0 || solver().clumps.empty()) return i;
+    return clump_views().body_of[static_cast<std::size_t>(i)];
+}
+
+run::Field Engine::body_field(const std::string& name) const {
+    run::Field f = field(name);
+    if (solver().clumps.empty()) return f;
+    const ClumpViews& c = clump_views();
+    const Solver& s = solver();
+    const auto k = static_cast<std::size_t>(f.components);
+    run::Field out;
+    out.name = f.name;
+    out.components = f.components;
+    out.integral = f.integral;
+    const std::size_t bodies = c.id.size();
+    (f.integral ? out.integer.resize(bodies * k) : out.real.resize(bodies * k));
+    for (std::size_t i = 0; i < s.particles.size(); ++i) {
+        if (s.particles.body[i] >= 0) continue;
+        const auto b = static_cast<std::size_t>(c.body_of[i]);
+        for (std::size_t q = 0; q < k; ++q) {
+            if (f.integral)
+                out.integer[b * k + q] = f.integer[i * k + q];
+            else
+                out.real[b * k + q] = f.real[i * k + q];
+        }
+    }
+    for (const Clump& cl : s.clumps) {
+        const auto first = static_cast<std::size_t>(cl.members.front());
+        const auto b = static_cast<std::size_t>(c.body_of[first]);
+        for (std::size_t q = 0; q < k; ++q) {
+            if (f.integral) {
+                out.integer[b * k + q] = f.integer[first * k + q];
+                continue;
+            }
+            double sum = 0;
+            for (const std::int32_t i : cl.members) sum += f.real[static_cast<std::size_t>(i) * k + q];
+            out.real[b * k + q] = sum / static_cast<double>(cl.members.size());
+        }
+    }
+    return out;
 }
 
 std::vector<std::string> Engine::frame_fields(const std::vector<std::string>& asked) const {
@@ -65,6 +187,7 @@ std::vector<std::string> Engine::frame_fields(const std::vector<std::string>& as
         if (wants(f)) out.emplace_back(f);
     if (laws || wants("friction")) out.emplace_back("friction");
     if (laws || wants("normal_stress")) out.emplace_back("normal_stress");
+    if (!solver().clumps.empty()) out.emplace_back("clump");  // which block a member sphere is of
     return out;
 }
 
@@ -76,6 +199,15 @@ run::Field Engine::field(const std::string& name) const {
         f.name = name;
         f.integral = true;
         f.integer = p.material;
+        return f;
+    }
+    if (name == "clump") {
+        run::Field f;
+        f.name = name;
+        f.integral = true;
+        f.integer.assign(p.size(), -1);
+        for (const Clump& c : s.clumps)
+            for (const std::int32_t i : c.members) f.integer[static_cast<std::size_t>(i)] = static_cast<std::int32_t>(c.id);
         return f;
     }
     if (name == "angular_velocity") return real_field(name, 3, flat(p.angular_velocity));
@@ -268,6 +400,7 @@ void Engine::describe(run::Json& j) const {
 void Engine::begin_stage(const scenario::StageSpec& st) {
     Solver& s = solver();
     m_ratio.reset();
+    ++m_generation;
     if (s.settings.density_scaled) {  // the last stage's density scaling ends: true inertia and dt again
         s.settings.density_scaled = false;
         s.settings.dt = m_unscaled_dt;
@@ -294,8 +427,10 @@ void Engine::begin_stage(const scenario::StageSpec& st) {
             s.particles.initial_position[i] = s.particles.position[i];
             s.particles.path_length[i] = 0;
         }
+        for (Clump& c : s.clumps) c.initial_position = c.position;
     }
     scenario::apply_strengths(m_built, st.strengths);
+    s.set_new_contact_friction(st.new_contact_friction);  // on the contacts as they are now; a stage without it ends the rule
     scenario::apply_stage_motion(m_built, st);
     if (st.reset_displacement) s.reset_friction_history();  // the laws' d counts from here too
     if (st.density_scaling) {
@@ -327,6 +462,7 @@ void Engine::save(std::ostream& out) const {
 
 void Engine::load(std::istream& in) {
     m_ratio.reset();
+    ++m_generation;
     double step = 0;
     in.read(reinterpret_cast<char*>(&step), sizeof step);
     in.read(reinterpret_cast<char*>(&m_unscaled_dt), sizeof m_unscaled_dt);

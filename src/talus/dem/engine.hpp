@@ -27,6 +27,9 @@ public:
     int threads() const override { return solver().settings.threads; }
 
     run::ParticleView particles() const override;
+    run::ParticleView bodies() const override;
+    std::int64_t body_index_of(std::int64_t id) const override;
+    run::Field body_field(const std::string& name) const override;
     std::vector<std::string> frame_fields(const std::vector<std::string>& asked) const override;
     run::Field field(const std::string& name) const override;
     std::vector<std::string> monitor_fields() const override;
@@ -61,6 +64,24 @@ private:
     // The unbalanced force ratio costs a pass over the contacts: computed once a step, however
     // many observers ask (history, stop rules, stages).
     mutable std::optional<std::pair<std::int64_t, double>> m_ratio;
+
+    // With clumps: what the particle view adds (members' clump ids and mass shares) and the
+    // bodies view, built when asked after the state changed (a step, a stage, a load).
+    struct ClumpViews {
+        std::int64_t steps = -1;
+        std::uint64_t generation = 0;
+        std::vector<std::int64_t> clump;    // per particle: its clump's id, or -1
+        std::vector<Real> mass;             // per particle: a member's share of its clump's mass
+        std::vector<std::int64_t> body_of;  // per particle: its body's index in the bodies view
+        std::vector<Vec3> position, velocity, initial_position, spin, force;  // per body
+        std::vector<Real> body_mass, radius;
+        std::vector<std::int64_t> id;
+        std::vector<std::int32_t> group;
+        std::vector<std::uint8_t> fixed;
+    };
+    mutable ClumpViews m_views;
+    std::uint64_t m_generation = 0;  // raised where the state changes other than by a step
+    const ClumpViews& clump_views() const;
 };
 
 }  // namespace talus::dem

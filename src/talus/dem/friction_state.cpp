@@ -95,4 +95,28 @@ void Solver::reset_friction_history() {
     refresh_friction();
 }
 
+void Solver::set_new_contact_friction(std::optional<Real> mu) {
+    m_hold = mu.has_value();
+    m_new_mu = mu.value_or(0);
+    if (!m_hold) {
+        m_held.clear();
+        m_wall_held.clear();
+        return;
+    }
+    // What touches now is held; anything else is new when it touches.
+    const Particles& p = particles;
+    const std::size_t n = p.size();
+    m_held.assign(m_partners.size(), 0);
+    for (std::size_t i = 0; i < n && !m_offsets.empty(); ++i)
+        for (auto k = static_cast<std::size_t>(m_offsets[i]); k < static_cast<std::size_t>(m_offsets[i + 1]); ++k) {
+            const auto j = static_cast<std::size_t>(m_partners[k]);
+            const Real reach = p.radius[i] + p.radius[j];
+            m_held[k] = norm2(p.position[i] - p.position[j]) < reach * reach ? 1 : 0;
+        }
+    m_wall_held.assign(m_wall_key.size(), 0);
+    const auto slots = static_cast<std::size_t>(m_wall_slots);
+    for (std::size_t i = 0; i < n; ++i)  // a particle's slots hold the wall contacts it touched in the last pass
+        for (std::size_t q = 0; q < m_wall_count[i]; ++q) m_wall_held[i * slots + q] = 1;
+}
+
 }  // namespace talus::dem

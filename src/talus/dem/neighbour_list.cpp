@@ -48,11 +48,12 @@ void Solver::rebuild() {
         m_scratch_overlap.resize(m_wall_overlap.size());
         m_scratch_slip.resize(m_wall_slip.size());
         m_scratch_mu.resize(m_wall_mu.size());
+        m_scratch_held.resize(m_wall_held.size());
         m_scratch_count.resize(n);
         const WallSlotArrays from{m_wall_key.data(), m_wall_shear.data(), m_wall_rolling.data(), m_wall_overlap.data(),
-                                  m_wall_slip.data(), m_wall_mu.data(),    m_wall_count.data()};
+                                  m_wall_slip.data(), m_wall_mu.data(),    m_wall_count.data(), m_hold ? m_wall_held.data() : nullptr};
         const WallSlotArrays to{m_scratch_key.data(),     m_scratch_shear.data(), m_scratch_rolling.data(), m_scratch_overlap.data(),
-                                m_scratch_slip.data(),    m_scratch_mu.data(),    m_scratch_count.data()};
+                                m_scratch_slip.data(),    m_scratch_mu.data(),    m_scratch_count.data(), m_hold ? m_scratch_held.data() : nullptr};
         backend::for_each(exec, n, GatherWallSlots{from, to, order.data(), static_cast<std::size_t>(m_wall_slots), m_contact_laws, m_rolling_enabled});
         m_wall_key.swap(m_scratch_key);
         m_wall_shear.swap(m_scratch_shear);
@@ -60,6 +61,7 @@ void Solver::rebuild() {
         m_wall_overlap.swap(m_scratch_overlap);
         m_wall_slip.swap(m_scratch_slip);
         m_wall_mu.swap(m_scratch_mu);
+        m_wall_held.swap(m_scratch_held);
         m_wall_count.swap(m_scratch_count);
         if (!bonds.empty() || !anchors.empty() || !clumps.empty()) {
             std::vector<std::int32_t> new_index(n);
@@ -85,6 +87,7 @@ void Solver::rebuild() {
     m_old_shear.swap(m_shear);
     m_old_rolling.swap(m_rolling);
     m_old_contact_law.swap(m_contact_law);
+    m_old_held.swap(m_held);
     const NeighbourSearch search{cells.view(), m_cell_of.data(), p.position.data(), p.radius.data(), settings.skin,
                                  clumps.empty() ? nullptr : p.body.data()};
     m_offsets.resize(n + 1);
@@ -103,16 +106,18 @@ void Solver::rebuild() {
         m_contact_law.clear();
     }
     if (m_rolling_enabled) m_rolling.resize(entries);
+    if (m_hold) m_held.resize(entries);
     const bool have_history = !m_old_partners.empty();
     const ListHistory old{have_history ? m_old_offsets.data() : nullptr,
                           m_old_partners.data(),
                           m_old_shear.data(),
                           m_old_contact_law.data(),
                           m_old_rolling.data(),
-                          m_history_map.empty() ? nullptr : m_history_map.data()};
+                          m_history_map.empty() ? nullptr : m_history_map.data(),
+                          m_old_held.data()};
     backend::for_each(exec, n,
                       FillNeighbours{search, m_offsets.data(), m_partners.data(), m_shear.data(), laws ? m_contact_law.data() : nullptr,
-                                     m_rolling_enabled ? m_rolling.data() : nullptr, old});
+                                     m_rolling_enabled ? m_rolling.data() : nullptr, old, m_hold ? m_held.data() : nullptr});
     m_reference_position = p.position;
     map_bond_contacts();
     find_mesh_candidates();

@@ -95,6 +95,7 @@ struct ListHistory {
     const ContactLaw* contact_law;  // while a contact-mode law is in use
     const Vec3* rolling;            // with rolling resistance
     const std::int32_t* old_index;  // new particle index -> index in the previous list; null: the same
+    const std::uint8_t* held = nullptr;  // with a new-contact friction rule (PairArrays::held)
 };
 
 /// Row i of the new list: its partners, each with the pair's history from the previous list
@@ -107,6 +108,7 @@ struct FillNeighbours {
     ContactLaw* contact_law;  // while a contact-mode law is in use
     Vec3* rolling;            // with rolling resistance, else null
     ListHistory old;
+    std::uint8_t* held = nullptr;  // with a new-contact friction rule: carried by pair, 0 for a new pair
 
     TALUS_HD void operator()(std::size_t ii) const {
         const auto i = static_cast<std::int32_t>(ii);
@@ -119,6 +121,7 @@ struct FillNeighbours {
             else
                 shear[k] = Vec3{};
             if (rolling) rolling[k] = Vec3{};
+            if (held) held[k] = 0;
             if (old.offsets) {
                 const std::int32_t oj = old.old_index ? old.old_index[j] : j;
                 const std::int32_t owner = oi < oj ? oi : oj, other = oi < oj ? oj : oi;
@@ -134,6 +137,7 @@ struct FillNeighbours {
                         shear[k] = sign * old.shear[e];
                     }
                     if (rolling) rolling[k] = sign * old.rolling[e];
+                    if (held) held[k] = old.held[e];
                     break;
                 }
             }
@@ -151,6 +155,7 @@ struct WallSlotArrays {
     Real* slip;  // with contact-mode laws
     Real* mu;    // with contact-mode laws
     std::uint8_t* count;
+    std::uint8_t* held = nullptr;  // with a new-contact friction rule
 };
 
 /// Particle i's wall slots from those of particle order[i] (only the slots in use).
@@ -171,6 +176,7 @@ struct GatherWallSlots {
                 to.mu[i * slots + k] = from.mu[o * slots + k];
             }
             if (rolling) to.rolling[i * slots + k] = from.rolling[o * slots + k];
+            if (to.held) to.held[i * slots + k] = from.held[o * slots + k];
         }
     }
 };

@@ -104,7 +104,9 @@ void Solver::pair_forces(int thread, std::int32_t lo, std::int32_t hi, bool adva
                                                 .pass = m_force_pass,
                                                 .rolling_enabled = m_rolling_enabled,
                                                 .advance_bonds = advance_bonds,
-                                                .normal_sums = m_particle_laws}};
+                                                .normal_sums = m_particle_laws,
+                                                .held = m_hold ? m_held.data() : nullptr,
+                                                .new_mu = m_new_mu}};
     const auto t = static_cast<std::size_t>(thread);
     HostPairOut out{*this,
                     particles.force.data(),

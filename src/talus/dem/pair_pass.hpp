@@ -117,6 +117,11 @@ struct PairArrays {
     int dimension;
     std::uint64_t pass;  // this force pass's number (contact-mode laws: does a contact go on?)
     bool rolling_enabled, advance_bonds, normal_sums;
+    // A stage's new_contact_friction: per entry, 1 while the pair has touched ever since the stage
+    // began (it keeps its pair's friction); a contact that begins later takes new_mu. Null: no
+    // such rule.
+    std::uint8_t* held = nullptr;
+    Real new_mu = 0;
 };
 
 template <class Out>
@@ -147,6 +152,7 @@ struct PairPass {
             if (!touching) {
                 spring(k) = Vec3{};
                 if (a.rolling_enabled) a.rolling[k] = Vec3{};
+                if (a.held) a.held[k] = 0;  // should it touch again, it is a new contact
                 if (!bonded) continue;
             }
             const Real r = std::sqrt(rsq);
@@ -177,6 +183,7 @@ struct PairPass {
                         mu = mu_j < mu_i ? mu_j : mu_i;
                     }
                 }
+                if (a.held && !a.held[k] && joint_mu < 0) mu = a.new_mu;  // a contact made since the rule began
                 const Real mj = a.body.mass[j];
                 const Real m_eff = mi * mj / (mi + mj);
                 // Blow-up guard: an overlap beyond the smaller radius means the step is unstable.

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <iosfwd>
 #include <limits>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -146,6 +147,12 @@ public:
     /// Call after changing friction_models or friction_model_of_pair outside the solver. A
     /// particle that starts using a particle-mode law takes the law's value now.
     void refresh_friction();
+    /// Seed 003's rule for contacts made after the release: from now, a contact that begins
+    /// (a pair or a wall feature that starts to touch, or touches again) has friction `mu`,
+    /// whatever its pair's; those touching now keep their pair's as long as they touch (a
+    /// contact across a joint keeps the joint's). None: no such rule, every contact its pair's.
+    void set_new_contact_friction(std::optional<Real> mu);
+    std::optional<Real> new_contact_friction() const { return m_hold ? std::optional<Real>(m_new_mu) : std::nullopt; }
     /// Starts the friction laws' memory afresh (with a displacement reset): particle mu is the
     /// law's value now, not the smallest so far, and contacts' accumulated slip is zero.
     void reset_friction_history();
@@ -270,6 +277,11 @@ private:
     std::vector<std::int64_t> m_wall_key;
     std::vector<Vec3> m_wall_shear, m_wall_rolling;
     std::vector<Real> m_wall_overlap, m_wall_slip, m_wall_mu;
+    // set_new_contact_friction: per list entry and per wall slot, 1 while the contact has touched
+    // since the rule began (PairArrays::held); empty without the rule.
+    bool m_hold = false;
+    Real m_new_mu = 0;
+    std::vector<std::uint8_t> m_held, m_old_held, m_wall_held, m_scratch_held;
     std::vector<std::int32_t> m_mesh_cand_offsets, m_mesh_candidates;  // (wall << 24 | triangle)
     std::vector<PlaneView> m_plane_views;                              // the walls as the wall pass sees them, refreshed every pass
     std::vector<MeshView> m_mesh_views;

@@ -17,10 +17,12 @@ namespace talus::dem {
 
 namespace {
 
-constexpr std::uint64_t state_magic = 0x74616c7573444542ULL;
-// "talusDEB": format A's content (bonds and their breaks, the staged property tables and friction
+constexpr std::uint64_t state_magic = 0x74616c7573444543ULL;
+// "talusDEC": format A's content (bonds and their breaks, the staged property tables and friction
 // laws, contacts' lagged mu with their shear springs, written field by field: no struct padding;
-// the force on the ground with its impulse) and the clumps with their members' body index.
+// the force on the ground with its impulse) and the clumps (with their id, volume and initial
+// centroid since format C) with their members' body index, and the new-contact friction rule
+// with its per-contact flags.
 
 /// Writes the state (StateVisitor's `loading` is false).
 struct StateWriter {
@@ -148,10 +150,13 @@ template <class V>
 void visit(V& v, Clump& c) {
     list(v, c.members);
     list(v, c.offsets);
+    v.value(c.id);
+    v.value(c.volume);
     v.value(c.mass);
     v.value(c.moments);
     v.value(c.position);
     v.value(c.velocity);
+    v.value(c.initial_position);
     for (Real* q : {&c.orientation.w, &c.orientation.x, &c.orientation.y, &c.orientation.z}) v.value(*q);
     v.value(c.momentum);
     v.value(c.force);
@@ -229,6 +234,10 @@ void visit_state(Solver& s, V& v, std::vector<std::int32_t>& thread_begin, std::
     list(v, s.m_bond_breaks);
     list(v, p.body);
     list(v, s.clumps);
+    v.value(s.m_hold);
+    v.value(s.m_new_mu);
+    list(v, s.m_held);
+    list(v, s.m_wall_held);
 }
 
 void Solver::save_state(std::ostream& out) const {

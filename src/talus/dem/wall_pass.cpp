@@ -36,7 +36,9 @@ void Solver::wall_forces(std::int32_t lo, std::int32_t hi, int thread, Real& dam
                       .dt = settings.dt,
                       .rolling_enabled = m_rolling_enabled,
                       .contact_laws = m_contact_laws,
-                      .particle_laws = m_particle_laws};
+                      .particle_laws = m_particle_laws,
+                      .slot_held = m_hold ? m_wall_held.data() : nullptr,
+                      .new_mu = m_new_mu};
     set_fast_planes(arrays);  // the fast-plane arrays left out above
     // One thread's particles: the walls' loads in its own sums, the contact-mode laws in
     // batches (evaluated between particles, once a particle's slots are in place), contacts
@@ -149,6 +151,7 @@ void Solver::grow_wall_slots() {
     widen(m_wall_overlap, Real{0});
     widen(m_wall_slip, Real{0});
     widen(m_wall_mu, std::numeric_limits<Real>::quiet_NaN());
+    widen(m_wall_held, std::uint8_t{0});
     m_wall_slots = static_cast<int>(new_w);
     for (auto& parked : m_thread_wall_overflow) {
         for (const WallOverflow& o : parked) {
@@ -159,6 +162,7 @@ void Solver::grow_wall_slots() {
             if (!m_wall_slip.empty()) m_wall_slip[slot] = o.contact.slip;
             if (!m_wall_mu.empty()) m_wall_mu[slot] = o.contact.mu;
             if (!m_wall_rolling.empty()) m_wall_rolling[slot] = o.contact.rolling;
+            if (!m_wall_held.empty()) m_wall_held[slot] = o.contact.held;
             auto& count = m_wall_count[static_cast<std::size_t>(o.particle)];
             count = static_cast<std::uint8_t>(std::max<int>(count, o.slot + 1));
         }

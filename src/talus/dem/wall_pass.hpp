@@ -35,6 +35,7 @@ struct WallSlot {
     std::int64_t key = -1;
     Vec3 shear, rolling;
     Real overlap = 0, slip = 0, mu = std::numeric_limits<Real>::quiet_NaN();
+    std::uint8_t held = 0;
 };
 
 /// A wall as the pass sees it.
@@ -85,6 +86,8 @@ struct WallArrays {
     const PairLaw* pair_law;  // null when no pair uses a law
     Real dt;
     bool rolling_enabled, contact_laws, particle_laws;
+    std::uint8_t* slot_held = nullptr;  // a new-contact friction rule, as PairArrays::held
+    Real new_mu = 0;
 };
 
 /// Fills the fast-plane arrays from a.planes: the active ones among the first fast_planes.
@@ -116,6 +119,7 @@ struct WallScratch {
     std::int64_t key[max_wall_slots];
     Vec3 shear[max_wall_slots], rolling[max_wall_slots];
     Real overlap[max_wall_slots], slip[max_wall_slots], mu[max_wall_slots];
+    std::uint8_t held[max_wall_slots];
     Touch touches[max_wall_touches];
 };
 
@@ -141,9 +145,11 @@ struct WallPass {
             const bool in_slot = nn < w.slots;  // else parked until the slots grow
             Vec3 shear{}, rolling{};
             Real slip = 0, prior_mu = std::numeric_limits<Real>::quiet_NaN();
+            std::uint8_t held = 0;  // a contact not in the slots is new
             for (int q = 0; q < old_count; ++q)
                 if (w.slot_key[base + static_cast<std::size_t>(q)] == key) {
                     shear = w.slot_shear[base + static_cast<std::size_t>(q)];
+                    if (w.slot_held) held = w.slot_held[base + static_cast<std::size_t>(q)];
                     if (w.rolling_enabled) rolling = w.slot_rolling[base + static_cast<std::size_t>(q)];
                     if (w.contact_laws) {
                         slip = w.slot_slip[base + static_cast<std::size_t>(q)];
@@ -172,6 +178,7 @@ struct WallPass {
                     mu = w.body.particle_mu[i];
                 }
             }
+            if (w.slot_held && !held) mu = w.new_mu;  // a contact made since the rule began
             const auto res = LinearContact::evaluate(p, springs, mu, overlap, nrm, vn, vt, w.body.mass[i], shear, w.dt);
             out.damping_work += res.damping_work;
             out.friction_work += res.friction_work;
@@ -191,6 +198,7 @@ struct WallPass {
             s.overlap[nn] = overlap;
             s.slip[nn] = slip;
             s.mu[nn] = prior_mu;
+            s.held[nn] = held;
             ++nn;
         };
         // Distances to the fast planes first (a tight loop on local copies), contacts after.
@@ -230,8 +238,10 @@ struct WallPass {
                 w.slot_mu[slot] = s.mu[q];
             }
             if (w.rolling_enabled) w.slot_rolling[slot] = s.rolling[q];
+            if (w.slot_held) w.slot_held[slot] = s.held[q];
         }
-        for (int q = kept; q < nn; ++q) out.park(ii, q, WallSlot{s.key[q], s.shear[q], s.rolling[q], s.overlap[q], s.slip[q], s.mu[q]});  // rare
+        for (int q = kept; q < nn; ++q)
+            out.park(ii, q, WallSlot{s.key[q], s.shear[q], s.rolling[q], s.overlap[q], s.slip[q], s.mu[q], s.held[q]});  // rare
         for (int q = kept; q < old_count; ++q) w.slot_key[base + static_cast<std::size_t>(q)] = -1;
         w.slot_count[i] = static_cast<std::uint8_t>(kept);
     }

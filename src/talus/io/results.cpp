@@ -1,7 +1,9 @@
 #include "talus/io/results.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <fmt/format.h>
+#include <map>
 #include <numeric>
 
 #include "talus/core/files.hpp"
@@ -24,7 +26,7 @@ void write_final_particles(const fs::path& dir, const run::Engine& engine, const
         if (std::find(fields.begin(), fields.end(), name) != fields.end()) extra.push_back(engine.field(name));
     AtomicFile file(dir / "final_particles.csv");  // streamed a chunk of rows at a time: never whole in memory
     fmt::memory_buffer out;
-    fmt::format_to(std::back_inserter(out), "id,x,y,z,vx,vy,vz,radius,group,x0,y0,z0,mass,fixed");
+    fmt::format_to(std::back_inserter(out), "id,x,y,z,vx,vy,vz,radius,group,x0,y0,z0,mass,fixed{}", p.clump ? ",clump" : "");
     for (const run::Field& f : extra) {
         if (f.components == 6)
             for (const char* c : {"xx", "yy", "zz", "xy", "yz", "xz"}) fmt::format_to(std::back_inserter(out), ",{}_{}", f.name, c);
@@ -37,6 +39,7 @@ void write_final_particles(const fs::path& dir, const run::Engine& engine, const
                        p.position[i].x, p.position[i].y, p.position[i].z, p.velocity[i].x, p.velocity[i].y, p.velocity[i].z, p.radius[i],
                        scene.group_names[static_cast<std::size_t>(p.group[i])], p.initial_position[i].x, p.initial_position[i].y,
                        p.initial_position[i].z, p.mass[i], p.translation_fixed(i) ? 1 : 0);
+        if (p.clump) fmt::format_to(std::back_inserter(out), ",{}", p.clump[i]);
         for (const run::Field& f : extra)
             for (int c = 0; c < f.components; ++c)
                 fmt::format_to(std::back_inserter(out), ",{:.9g}", f.real[i * static_cast<std::size_t>(f.components) + static_cast<std::size_t>(c)]);
@@ -58,13 +61,26 @@ std::optional<run::Json> write_deposit_maps(const fs::path& dir, const run::Engi
     if (!scene.terrain) return std::nullopt;
     const int dim = sc.simulation.dimension;
     const run::ParticleView p = engine.particles();
+    // A clump's volume is its union's: its members' spheres, where they overlap, would count it
+    // twice. Each member stands for its share, a sphere shrunk so that the members' volumes sum
+    // to the clump's (the clump's own radius in bodies() is that of a sphere of its volume).
+    std::map<std::int64_t, double> spheres;  // per clump: the sum of its members' r^3
+    if (p.clump)
+        for (std::size_t i = 0; i < p.count; ++i)
+            if (p.clump[i] >= 0) spheres[p.clump[i]] += std::pow(p.radius[i], 3);
+    std::map<std::int64_t, double> shrink;
+    if (!spheres.empty()) {
+        const run::ParticleView b = engine.bodies();
+        for (const auto& [id, sum] : spheres)
+            shrink[id] = std::cbrt(std::pow(b.radius[static_cast<std::size_t>(engine.body_index_of(id))], 3) / sum);
+    }
     std::vector<Vec3> pos;
     std::vector<Real> rad;
     double mean_r = 0;
     for (std::size_t i = 0; i < p.count; ++i) {
         if (p.translation_fixed(i)) continue;
         pos.push_back(p.position[i]);
-        rad.push_back(p.radius[i]);
+        rad.push_back(p.clump && p.clump[i] >= 0 ? p.radius[i] * shrink[p.clump[i]] : p.radius[i]);
         mean_r += p.radius[i];
     }
     if (pos.empty()) return std::nullopt;

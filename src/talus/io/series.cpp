@@ -64,7 +64,7 @@ void HistoryWriter::write(const run::Engine& engine, int stage) {
     const double t = engine.time();
     if (t <= m_last_time) return;
     m_last_time = t;
-    const run::ParticleView p = engine.particles();
+    const run::ParticleView p = engine.bodies();  // a clump counts once
     double sum_speed = 0, max_speed = 0;
     for (std::size_t i = 0; i < p.count; ++i) {
         const double sp = norm(p.velocity[i]);
@@ -115,8 +115,8 @@ void MonitorWriter::write(const run::Engine& engine, bool force, std::vector<dou
         Monitor& m = m_monitors[k];
         if (!force && t + 0.5 * dt < next[k]) continue;
         if (!read) {
-            p = engine.particles();
-            for (const auto& name : m_fields) fields.push_back(engine.field(name));
+            p = engine.bodies();  // a clump is one body: its centroid's motion, its members' mean fields
+            for (const auto& name : m_fields) fields.push_back(engine.body_field(name));
             read = true;
         }
         next[k] = next_after(next[k] + m.target.every, m.target.every, t);
@@ -126,7 +126,7 @@ void MonitorWriter::write(const run::Engine& engine, bool force, std::vector<dou
         std::vector<double> extra(fields.size(), 0.0);
         double max_speed = 0, max_displacement = 0;
         if (m.target.group < 0) {
-            const auto i = static_cast<std::size_t>(engine.index_of(m.target.id));
+            const auto i = static_cast<std::size_t>(engine.body_index_of(m.target.id));
             x = p.position[i];
             v = p.velocity[i];
             d = p.position[i] - p.initial_position[i];
@@ -178,7 +178,7 @@ void KinematicsWriter::write(const run::Engine& engine) {
     const double t = engine.time();
     if (t <= m_last_time) return;
     m_last_time = t;
-    const run::ParticleView p = engine.particles();
+    const run::ParticleView p = engine.bodies();
     struct Sums {
         double count = 0, mass = 0, speed = 0, max_speed = 0, displacement = 0, max_displacement = 0;
         Vec3 moment;  // sum m x
@@ -226,7 +226,7 @@ void ForceWriter::open(const fs::path& dir, const scenario::OutputSpec& spec, co
 void ForceWriter::write(const run::Engine& engine, ForceSample& last) {
     const double t = engine.time();
     if (last.time >= 0 && t <= last.time) return;
-    const run::ParticleView p = engine.particles();
+    const run::ParticleView p = engine.bodies();  // a clump's mass, momentum and force are its own, not its members'
     double mass = 0;
     Vec3 momentum, net;  // of the free particles; net: the force on them now
     for (std::size_t i = 0; i < p.count; ++i) {

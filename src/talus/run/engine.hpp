@@ -37,6 +37,10 @@ struct ParticleView {
     const std::int64_t* id = nullptr;
     const std::int32_t* group = nullptr;  // index into Scene::group_names
     const std::uint8_t* fixed = nullptr;  // bit 1: the particle's translation is prescribed
+    /// With clumps (DEM rigid bodies): the id of the clump each particle is a member of, -1 for a
+    /// free particle; null where there are none. A member's mass is its share of the clump's
+    /// (split by member volume), so that masses sum to the model's.
+    const std::int64_t* clump = nullptr;
 
     bool translation_fixed(std::size_t i) const { return fixed && (fixed[i] & 1u); }
 };
@@ -108,6 +112,16 @@ public:
     virtual int threads() const = 0;
 
     virtual ParticleView particles() const = 0;
+    /// The moving units as the observers count them (history, monitors, kinematics, forces, stop
+    /// rules, stages): a clump is one entry (its centroid, velocity, angular velocity, mass, the
+    /// total force on it, the radius of a sphere of its volume, its id) after the free particles.
+    /// Without clumps, particles().
+    virtual ParticleView bodies() const { return particles(); }
+    /// The current index in bodies() of the body with this id (a clump member's id gives its
+    /// clump), or -1.
+    virtual std::int64_t body_index_of(std::int64_t id) const { return index_of(id); }
+    /// A field over bodies(): a clump's is its members' mean (an integer field: its first member's).
+    virtual Field body_field(const std::string& name) const { return field(name); }
     /// particles().count, for callers that need only it (every step's progress line): an engine
     /// whose state is elsewhere (a device) answers without bringing it back.
     virtual std::size_t particle_count() const { return particles().count; }

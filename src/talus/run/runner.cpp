@@ -93,7 +93,7 @@ void Runner::begin_stage(int k) {
 }
 
 void Runner::finish_stage(std::int32_t ended_by) {
-    const ParticleView p = m_engine->particles();
+    const ParticleView p = m_engine->bodies();
     StageReport r;
     r.start = m_stages.start;
     r.end = m_engine->time();
@@ -307,7 +307,7 @@ RunResult Runner::run() {
                 write_history();
                 m_sched.next_history = io::next_after(m_sched.next_history, every.history, t + eps);
                 // Stop rules are checked at history intervals.
-                const ParticleView p = e.particles();
+                const ParticleView p = e.bodies();
                 double vmax = 0;
                 for (std::size_t i = 0; i < p.count; ++i) vmax = std::max(vmax, norm2(p.velocity[i]));
                 vmax = std::sqrt(vmax);

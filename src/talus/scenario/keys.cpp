@@ -531,6 +531,11 @@ std::vector<KeyTable> declare() {
                       "factor on every contact friction coefficient (walls too) and on tan(bond friction angle)"),
              quantity("joint_friction", D::dimensionless, friction_bounds, std::nullopt, "the friction coefficient of contacts across joints",
                       "the joints'"),
+             quantity("new_contact_friction", D::dimensionless, friction_bounds, std::nullopt,
+                      "seed 003's rule for the release: every contact that begins during this stage (a pair or a wall feature that starts to "
+                      "touch, or touches again) has this friction coefficient, whatever its pair; contacts touching at the stage start keep "
+                      "their pair's (with `friction` and `contacts`) while they touch. Not scaled by `friction`",
+                      "none"),
              any("contacts", "[]",
                  "`[{ groups = [\"slab\", \"terrain\"], friction = 0.1 }, ...]`: that friction for the pair (after `friction`); `friction = "
                  "\"NAME\"` switches the pair to that `[[friction_law]]` (a number switches it back)"),
@@ -638,7 +643,7 @@ void check_table(const toml::table& t, const std::string& path, const std::strin
         // Sub-tables are declared by their path (stage.contacts, clump.members) or their own name
         // (region, fill, target).
         const std::string by_path = path + "." + name;
-        const bool declared_by_path = std::any_of(key_tables().begin(), key_tables().end(), [&](const KeyTable& t) { return t.path == by_path; });
+        const bool declared_by_path = std::any_of(key_tables().begin(), key_tables().end(), [&](const KeyTable& other) { return other.path == by_path; });
         const std::string sub = declared_by_path ? by_path : name;
         if (const toml::table* st = v.as_table())
             check_table(*st, sub, where + "." + name);

@@ -214,6 +214,7 @@ void stage(TableReader& r, std::size_t i, Context& c) {
         c.d.error(r.where("density_scaling"), r.key_path("density_scaling"),
                   "density scaling does not scale clumps yet, and a clump at the scaled time step would be unstable; "
                   "expected no density_scaling (or 1) in a scenario with [[clump]]");
+    st.new_contact_friction = r.quantity("new_contact_friction");
     auto& k = st.strengths;
     k.anchor_capacity = r.number("anchor_capacity");
     k.bond_strength = r.number("bond_strength");

@@ -318,6 +318,7 @@ std::string resolved_scenario_toml(const Scenario& sc, const BuiltSimulation& bu
             if (st.local_damping) t.insert("local_damping", *st.local_damping);
             if (st.fix_rotation) t.insert("fix_rotation", true);
             if (st.density_scaling) t.insert("density_scaling", *st.density_scaling);
+            if (st.new_contact_friction) t.insert("new_contact_friction", *st.new_contact_friction);
             if (k.joint_friction) t.insert("joint_friction", *k.joint_friction);
             if (!k.contacts.empty()) {
                 toml::array contacts;

@@ -233,6 +233,7 @@ struct StageSpec {
     std::optional<Real> local_damping;      // every particle's local damping in this stage (else its material's)
     bool fix_rotation = false;              // no particle turns in this stage: unbonded disks then settle where they would roll
     std::optional<Real> density_scaling;    // the stage steps at this factor x dt with scaled inertia (quasi-static stages)
+    std::optional<Real> new_contact_friction;  // contacts made in this stage have this friction; those touching at its start keep theirs
     StrengthScaling strengths;
 };
 
