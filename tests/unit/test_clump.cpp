@@ -547,3 +547,153 @@ every = "0.01 s"
     EXPECT_NEAR(run.particles[1].mass, clump_mass, 1e-8 * clump_mass);
     EXPECT_NEAR(norm(run.particles[1].position - mid), 0, 1e-6);
 }
+
+// ---- Blocks cut by joint sets (body.cut_by) -----------------------------------------------
+
+namespace {
+
+/// A 10 m cube of cubic-packed spheres (r = 0.5 m) cut by `sets` ([[joint_set]] TOML).
+std::string cube_cut(const std::string& sets, const std::string& cut_by) {
+    return std::string(R"(
+[simulation]
+duration = "0.01 s"
+gravity = [0, 0, 0]
+threads = 1
+[[material]]
+name = "rock"
+density = 2600
+normal_stiffness = 1e8
+friction = 0.5
+[[body]]
+name = "source"
+material = "rock"
+region = { kind = "box", min = [0, 0, 0], max = [10, 10, 10] }
+fill = { kind = "lattice", packing = "cubic", radius = 0.5 }
+cut_by = )") + cut_by + "\n" +
+           sets;
+}
+
+const char* const three_orthogonal = R"(
+[[joint_set]]
+name = "ns"
+dip_direction = "090/90"
+spacing = "5 m"
+[[joint_set]]
+name = "ew"
+dip_direction = "000/90"
+spacing = "5 m"
+[[joint_set]]
+name = "bedding"
+dip_direction = "000/0"
+spacing = "5 m"
+)";
+
+}  // namespace
+
+TEST(JointCutBlocks, ThreeOrthogonalSetsCutACubeIntoEightBlocks) {
+    auto sim = scenario::build_simulation(test::parse(cube_cut(three_orthogonal, R"(["ns", "ew", "bedding"])")), 1);
+    const auto& clumps = sim.solver.clumps;
+    ASSERT_EQ(clumps.size(), 8u);
+    const double density = 2600, block = 125;  // 5 m cubes [m3]
+    for (const dem::Clump& c : clumps) {
+        EXPECT_EQ(c.members.size(), 125u);  // 5 x 5 x 5 spheres
+        // The mass is the block's (the spheres fill pi / 6 of it); the inertia the spheres' scaled to it.
+        EXPECT_NEAR(c.mass, density * block, 1e-9 * density * block);
+        // A cube's m a^2 / 6 = 4.167 m; the spheres' lattice: m (2 + 2 + 0.4 x 0.25) = 4.1 m, 1.6 % less.
+        for (int a = 0; a < 3; ++a) EXPECT_NEAR(c.moments[a] / (c.mass * 25.0 / 6.0), 4.1 / (25.0 / 6.0), 1e-9);
+        // Each block is a cube's quarter-octant: its centroid at 2.5 or 7.5 on each axis.
+        for (int a = 0; a < 3; ++a) EXPECT_NEAR(std::fabs(c.position[a] - 5), 2.5, 1e-9);
+    }
+    ASSERT_EQ(sim.scene.bodies.size(), 1u);
+    EXPECT_EQ(sim.scene.bodies[0].blocks, 8u);
+    EXPECT_EQ(sim.scene.bodies[0].block_spheres_min, 125u);
+    EXPECT_EQ(sim.scene.bodies[0].block_spheres_max, 125u);
+}
+
+TEST(JointCutBlocks, TheXinmoSetsCutCellsOfTheirParallelepipedsVolume) {
+    // Seed 003's three sets at 20 m: a block between two planes of each is a parallelepiped of
+    // volume s^3 / |n1 . (n2 x n3)|. In a 120 m cube of 2 m spheres the largest blocks are
+    // whole cells; their share of the region's volume is their spheres' (the lattice's cells).
+    const std::string sets = R"(
+[[joint_set]]
+name = "j1"
+strike_dip = "N70W/51SW"
+spacing = "20 m"
+[[joint_set]]
+name = "j2"
+strike_dip = "N7E/71NW"
+spacing = "20 m"
+[[joint_set]]
+name = "j3"
+strike_dip = "N40E/29NW"
+spacing = "20 m"
+)";
+    std::string toml = cube_cut(sets, R"(["j1", "j2", "j3"])");
+    toml.replace(toml.find("max = [10, 10, 10]"), 18, "max = [120, 120, 120]");
+    toml.replace(toml.find("radius = 0.5"), 12, "radius = 1.0");
+    auto sc = test::parse(toml);
+    auto sim = scenario::build_simulation(sc, 1);
+    Vec3 n[3];
+    for (int k = 0; k < 3; ++k) n[k] = sc.joint_sets[static_cast<std::size_t>(k)].normal;
+    const double cell = 8000 / std::fabs(dot(n[0], cross(n[1], n[2])));
+    double largest = 0, total = 0;
+    for (const dem::Clump& c : sim.solver.clumps) {
+        largest = std::max(largest, c.volume);
+        total += c.volume;
+    }
+    std::printf("xinmo sets: %zu blocks, cell %.0f m3, largest %.0f m3\n", sim.solver.clumps.size(), cell, largest);
+    EXPECT_NEAR(total, 120.0 * 120 * 120, 1e-6 * total);  // the mass is the region's
+    EXPECT_NEAR(largest / cell, 1, 0.1);                  // a whole cell, to the lattice's 2 m grain
+    EXPECT_GT(sim.solver.clumps.size(), 0.8 * 120.0 * 120 * 120 / cell);
+}
+
+TEST(JointCutBlocks, BadCutsAreLocatedErrors) {
+    auto error = [](const std::string& toml) {
+        try {
+            scenario::build_simulation(test::parse(toml), 1);
+        } catch (const InputError& e) { return std::string(e.what()); }
+        return std::string();
+    };
+    // A spacing wider than the body: the set cuts nothing.
+    std::string wide(three_orthogonal);
+    wide.replace(wide.rfind("spacing = \"5 m\""), 15, "spacing = \"50 m\"");
+    const std::string none = error(cube_cut(wide, R"(["ns", "ew", "bedding"])"));
+    EXPECT_NE(none.find("joint_set[2].spacing: joint set \"bedding\" cuts no block of body \"source\""), std::string::npos) << none;
+    EXPECT_NE(none.find("test.toml:"), std::string::npos) << none;
+    // One plane (no spacing) that misses the body.
+    const std::string miss = error(cube_cut("[[joint_set]]\nname = \"far\"\ndip_direction = \"000/0\"\norigin = [0, 0, 50]\n", R"(["far"])"));
+    EXPECT_NE(miss.find("joint_set[0].origin: joint set \"far\" cuts no block"), std::string::npos) << miss;
+    // A name that is no joint set.
+    const std::string typo = error(cube_cut(three_orthogonal, R"(["ns", "ew", "beding"])"));
+    EXPECT_NE(typo.find("body[0].cut_by: no [[joint_set]] named \"beding\""), std::string::npos) << typo;
+    // An attitude that cannot be parsed.
+    const std::string attitude = error(cube_cut("[[joint_set]]\nname = \"j\"\nstrike_dip = \"N70W/SW51x\"\nspacing = \"5 m\"\n", R"(["j"])"));
+    EXPECT_NE(attitude.find("joint_set[0].strike_dip"), std::string::npos) << attitude;
+    // Bond strengths on a set that only cuts blocks; a set that does neither.
+    const std::string strength = error(cube_cut(std::string(three_orthogonal) + "tensile_strength = \"1 MPa\"\n", R"(["ns", "ew", "bedding"])"));
+    EXPECT_NE(strength.find("joint_set[2].tensile_strength: is a strength or stiffness of the joint's bonds"), std::string::npos) << strength;
+    const std::string idle = error(cube_cut(three_orthogonal, R"(["ns", "ew"])"));
+    EXPECT_NE(idle.find("joint_set[2]: joint set \"bedding\" weakens no bond"), std::string::npos) << idle;
+    // Blocks are clumps: 3D only.
+    std::string planar = cube_cut(three_orthogonal, R"(["ns", "ew", "bedding"])");
+    planar.replace(planar.find("threads = 1"), 11, "threads = 1\ndimension = 2");
+    const std::string flat = error(planar);
+    EXPECT_NE(flat.find("body[0].cut_by: rigid blocks are clumps, which are 3D"), std::string::npos) << flat;
+}
+
+TEST(JointCutBlocks, ARunReportsItsBlocks) {
+    const auto dir = test::temp_dir("blocks_run");
+    std::ofstream(dir / "s.toml") << cube_cut(three_orthogonal, R"(["ns", "ew", "bedding"])");
+    auto sc = scenario::parse_scenario_file(dir / "s.toml");
+    sc.output.dir = (dir / "out").string();
+    run::RunOptions opt;
+    opt.progress = false;
+    run::run_scenario(sc, opt);
+    const Json s = test::read_json(dir / "out" / "summary.json");
+    const Json& b = s["bodies"][0]["blocks"];
+    EXPECT_EQ(b["count"].get<int>(), 8);
+    EXPECT_DOUBLE_EQ(b["spheres_mean"].get<double>(), 125);
+    EXPECT_NEAR(b["volume_lost_percent"].get<double>(), 100 * (1 - std::numbers::pi / 6), 1e-6);
+    EXPECT_EQ(s["clumps"]["count"].get<int>(), 8);
+    EXPECT_NEAR(s["clumps"]["mass_kg"].get<double>(), 2600.0 * 1000, 1e-3);
+}

@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <stdexcept>
 #include <utility>
 
@@ -10,13 +11,35 @@
 
 namespace talus::dem {
 
-UnionProperties union_properties(const std::vector<ClumpMember>& members, int columns) {
+namespace {
+
+void check_members(const std::vector<ClumpMember>& members) {
     if (members.empty()) throw std::invalid_argument("a clump needs at least one member sphere");
-    Vec3 lo = members[0].centre, hi = members[0].centre;
     for (std::size_t k = 0; k < members.size(); ++k) {
         const ClumpMember& m = members[k];
         if (!(m.radius > 0) || !std::isfinite(m.radius) || !std::isfinite(m.centre.x + m.centre.y + m.centre.z))
             throw std::invalid_argument(fmt::format("clump member {}: expected a finite centre and a radius > 0, got radius {}", k + 1, m.radius));
+    }
+}
+
+/// The principal moments and axes from u.inertia.
+void principal_axes(UnionProperties& u) {
+    Eigen::Matrix3d tensor;
+    tensor << u.inertia[0], u.inertia[3], u.inertia[4], u.inertia[3], u.inertia[1], u.inertia[5], u.inertia[4], u.inertia[5], u.inertia[2];
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(tensor);
+    Eigen::Matrix3d axes = eigen.eigenvectors();  // columns: the principal axes, ascending moments
+    if (axes.determinant() < 0) axes.col(2) = -axes.col(2);  // a rotation, not a reflection
+    const Eigen::Quaterniond q(axes);
+    u.principal_moments = {eigen.eigenvalues()[0], eigen.eigenvalues()[1], eigen.eigenvalues()[2]};
+    u.orientation = Quaternion{q.w(), q.x(), q.y(), q.z()}.normalized();
+}
+
+}  // namespace
+
+UnionProperties union_properties(const std::vector<ClumpMember>& members, int columns) {
+    check_members(members);
+    Vec3 lo = members[0].centre, hi = members[0].centre;
+    for (const ClumpMember& m : members) {
         for (int a = 0; a < 3; ++a) {
             lo[a] = std::min(lo[a], m.centre[a] - m.radius);
             hi[a] = std::max(hi[a], m.centre[a] + m.radius);
@@ -101,14 +124,46 @@ UnionProperties union_properties(const std::vector<ClumpMember>& members, int co
     const Real mxy = sxy - v * c.x * c.y, mxz = sxz - v * c.x * c.z, myz = syz - v * c.y * c.z;
     u.inertia = {myy + mzz, mxx + mzz, mxx + myy, -mxy, -mxz, -myz};
 
-    Eigen::Matrix3d tensor;
-    tensor << u.inertia[0], u.inertia[3], u.inertia[4], u.inertia[3], u.inertia[1], u.inertia[5], u.inertia[4], u.inertia[5], u.inertia[2];
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(tensor);
-    Eigen::Matrix3d axes = eigen.eigenvectors();  // columns: the principal axes, ascending moments
-    if (axes.determinant() < 0) axes.col(2) = -axes.col(2);  // a rotation, not a reflection
-    const Eigen::Quaterniond q(axes);
-    u.principal_moments = {eigen.eigenvalues()[0], eigen.eigenvalues()[1], eigen.eigenvalues()[2]};
-    u.orientation = Quaternion{q.w(), q.x(), q.y(), q.z()}.normalized();
+    principal_axes(u);
+    return u;
+}
+
+UnionProperties clump_properties(const std::vector<ClumpMember>& members) {
+    check_members(members);
+    // Overlaps, by a sweep along x (a block has hundreds of members).
+    std::vector<std::size_t> by_x(members.size());
+    for (std::size_t k = 0; k < members.size(); ++k) by_x[k] = k;
+    std::sort(by_x.begin(), by_x.end(), [&](std::size_t a, std::size_t b) { return members[a].centre.x < members[b].centre.x; });
+    Real r_max = 0;
+    for (const ClumpMember& m : members) r_max = std::max(r_max, m.radius);
+    for (std::size_t a = 0; a < by_x.size(); ++a) {
+        const ClumpMember& p = members[by_x[a]];
+        for (std::size_t b = a + 1; b < by_x.size() && members[by_x[b]].centre.x - p.centre.x < p.radius + r_max; ++b) {
+            const ClumpMember& q = members[by_x[b]];
+            const Real reach = p.radius + q.radius;
+            // Touching counts as apart, within round-off of a lattice's spacing.
+            if (norm2(p.centre - q.centre) < reach * reach * (1 - 1e-9)) return union_properties(members);
+        }
+    }
+    UnionProperties u;
+    Vec3 moment;
+    for (const ClumpMember& m : members) {
+        const Real v = 4.0 / 3.0 * std::numbers::pi * m.radius * m.radius * m.radius;
+        u.volume += v;
+        moment += v * m.centre;
+    }
+    u.centroid = (1 / u.volume) * moment;
+    for (const ClumpMember& m : members) {
+        const Real v = 4.0 / 3.0 * std::numbers::pi * m.radius * m.radius * m.radius, own = 0.4 * v * m.radius * m.radius;
+        const Vec3 d = m.centre - u.centroid;
+        u.inertia[0] += own + v * (d.y * d.y + d.z * d.z);
+        u.inertia[1] += own + v * (d.x * d.x + d.z * d.z);
+        u.inertia[2] += own + v * (d.x * d.x + d.y * d.y);
+        u.inertia[3] -= v * d.x * d.y;
+        u.inertia[4] -= v * d.x * d.z;
+        u.inertia[5] -= v * d.y * d.z;
+    }
+    principal_axes(u);
     return u;
 }
 

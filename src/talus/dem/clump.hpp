@@ -37,6 +37,11 @@ struct UnionProperties {
 /// `columns`: grid columns across the larger of the union's x and y extents (at least 8).
 UnionProperties union_properties(const std::vector<ClumpMember>& members, int columns = 400);
 
+/// A clump's: exact where no two members overlap (touching is allowed: the spheres' own
+/// volumes and moments, moved by the parallel-axis theorem), as a lattice-filled block's are;
+/// else union_properties.
+UnionProperties clump_properties(const std::vector<ClumpMember>& members);
+
 /// A clump in the solver: a rigid body whose member spheres are particles (Particles::body).
 /// Contacts act on the members; their forces and moments, gravity on the clump's own mass (the
 /// union's, overlaps once) and local damping make the body's; the members move with it.
@@ -44,7 +49,7 @@ struct Clump {
     std::vector<std::int32_t> members;  // particle indices, in the solver's current order
     std::vector<Vec3> offsets;          // each member's centre in the body frame [m]
     std::int64_t id = -1;               // its first member's id: the clump's in monitors, frames and results
-    Real volume = 0;                    // the union's [m3]
+    Real volume = 0;                    // what it stands for [m3]: the union's, or a joint-cut block's
     Real mass = 0;                      // density x volume [kg]
     Vec3 moments;                       // principal moments of inertia [kg m2]
     Vec3 position, velocity;            // centroid [m], its velocity [m/s]

@@ -13,14 +13,15 @@
 namespace talus::dem {
 
 std::size_t Solver::add_clump(const std::vector<ClumpMember>& members, Real density, const Vec3& velocity, std::int32_t material,
-                              std::int32_t group, std::int32_t contact_class) {
+                              std::int32_t group, std::int32_t contact_class, std::optional<Real> volume) {
     if (settings.dimension != 3) throw std::invalid_argument("clumps are 3D only: a 2D model takes bonded disks instead");
     if (!(density > 0)) throw std::invalid_argument(fmt::format("a clump's density must be > 0, got {}", density));
-    const UnionProperties u = union_properties(members);
+    if (volume && !(*volume > 0)) throw std::invalid_argument(fmt::format("a clump's volume must be > 0, got {}", *volume));
+    const UnionProperties u = clump_properties(members);
     Clump c;
-    c.volume = u.volume;
-    c.mass = density * u.volume;
-    c.moments = density * u.principal_moments;
+    c.volume = volume.value_or(u.volume);
+    c.mass = density * c.volume;
+    c.moments = (density * c.volume / u.volume) * u.principal_moments;
     c.position = c.initial_position = u.centroid;
     c.velocity = velocity;
     c.orientation = u.orientation;

@@ -132,9 +132,11 @@ public:
     void rest_here();
     /// A clump of member spheres (3D), before initialize: its members become particles of
     /// `material`, `group` and contact class `contact_class` at rest but for `velocity`; its
-    /// mass and inertia are `density` times the union's (union_properties). Returns its index.
+    /// mass and inertia are `density` times the union's (clump_properties). Returns its index.
+    /// `volume`: what the clump stands for, where not its members' union (a joint-cut block's):
+    /// its mass is density x volume, its inertia the union's scaled to that mass.
     std::size_t add_clump(const std::vector<ClumpMember>& members, Real density, const Vec3& velocity, std::int32_t material, std::int32_t group,
-                          std::int32_t contact_class);
+                          std::int32_t contact_class, std::optional<Real> volume = std::nullopt);
 
     /// Removes the wall of this name now (a box's planes are "name.xmin" ...), with its contact
     /// history, as `until` would: a stage releasing a constraint. Returns the planes and meshes removed.

@@ -193,6 +193,17 @@ void Runner::write_summary(const std::string& stopped_by, double wall) {
                 {"volume_difference", (b.volume_from_particles - b.region_volume) / b.region_volume},
                 {"max_overlap_ratio", b.max_overlap}};
         if (b.porosity_target) bj["porosity_target"] = *b.porosity_target;
+        if (b.blocks > 0) {
+            // Each block's mass is its share of the region's (by its spheres' volume): what the
+            // spheres leave out of the region is lost to the contacts' shape, not to the mass.
+            const double lost = b.region_volume - b.particle_volume;
+            bj["blocks"] = {{"count", b.blocks},
+                            {"spheres_min", b.block_spheres_min},
+                            {"spheres_mean", static_cast<double>(b.particles) / static_cast<double>(b.blocks)},
+                            {"spheres_max", b.block_spheres_max},
+                            {"volume_lost_m3", lost},
+                            {"volume_lost_percent", 100 * lost / b.region_volume}};
+        }
         if (b.fill != "lattice" || b.removed > 0) bj["removed"] = b.removed;  // SPH lattices drop sites at boundaries
         if (b.fill == "deposit") {
             bj["settle_time_s"] = b.settle_time;

@@ -24,6 +24,8 @@ struct BodyReport {
     std::size_t removed = 0;              // deposit: particles cut away; random: jammed particles dropped
     Real settle_time = 0;                 // deposit fills: settling time [s]
     bool settled = true;                  // deposit fills: came to rest before fill.max_time
+    // cut_by: the rigid blocks the joint sets cut the body into, each its particles as one clump.
+    std::size_t blocks = 0, block_spheres_min = 0, block_spheres_max = 0;
 };
 
 /// What a [[monitor]] follows: one particle (by id) or the mean of a group.

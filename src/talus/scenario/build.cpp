@@ -39,6 +39,52 @@ struct NewParticle {
     bool fixed;
 };
 
+/// Body bi's spheres cut into blocks by its cut_by joint sets: each block the spheres whose
+/// centres lie between the same two planes of every set (a set without spacing: on the same
+/// side of its plane), in order of their first sphere. A set all of whose spheres lie between
+/// the same two planes cuts nothing: a located error.
+std::vector<std::vector<std::size_t>> cut_into_blocks(const Scenario& sc, std::size_t bi, const std::vector<Sphere>& spheres) {
+    const BodySpec& body = sc.bodies[bi];
+    std::vector<std::vector<std::int64_t>> slab(spheres.size());
+    for (const std::string& name : body.cut_by) {
+        const auto it = std::find_if(sc.joint_sets.begin(), sc.joint_sets.end(), [&](const JointSetSpec& j) { return j.name == name; });
+        const JointSetSpec& j = *it;  // the parse checked the names
+        Real lo = std::numeric_limits<Real>::infinity(), hi = -lo;
+        std::int64_t first = 0;
+        bool cuts = false;
+        for (std::size_t k = 0; k < spheres.size(); ++k) {
+            const Real h = dot(j.normal, spheres[k].position - j.origin);
+            const std::int64_t s = j.spacing ? static_cast<std::int64_t>(std::floor(h / *j.spacing)) : (h >= 0 ? 1 : 0);
+            if (k == 0) first = s;
+            cuts = cuts || s != first;
+            lo = std::min(lo, h);
+            hi = std::max(hi, h);
+            slab[k].push_back(s);
+        }
+        if (!cuts) {
+            const auto k = static_cast<std::size_t>(it - sc.joint_sets.begin());
+            throw InputError(sc.locate(
+                fmt::format("joint_set[{}].{}", k, j.spacing ? "spacing" : "origin"),
+                j.spacing ? fmt::format("joint set \"{}\" cuts no block of body \"{}\": the body's particles span {:.4g} m along the set's "
+                                        "normal, all between two of its planes {:.4g} m apart; expected a smaller spacing, or an origin "
+                                        "that puts a plane through the body",
+                                        j.name, body.name, hi - lo, *j.spacing)
+                          : fmt::format("joint set \"{}\" cuts no block of body \"{}\": its one plane (no spacing) misses the body, "
+                                        "whose particles lie {:.4g} to {:.4g} m from it along its normal; expected an origin (a point on "
+                                        "the plane) within the body, or a spacing",
+                                        j.name, body.name, lo, hi)));
+        }
+    }
+    std::map<std::vector<std::int64_t>, std::size_t> block_of;
+    std::vector<std::vector<std::size_t>> blocks;
+    for (std::size_t k = 0; k < spheres.size(); ++k) {
+        const auto [it, fresh] = block_of.try_emplace(slab[k], blocks.size());
+        if (fresh) blocks.emplace_back();
+        blocks[it->second].push_back(k);
+    }
+    return blocks;
+}
+
 
 /// Mesh contacts pack (wall, triangle) into 32 bits: 24 bits for the triangle.
 void require_indexable(const geometry::TriangleMesh& mesh, const std::string& file, const std::string& remedy) {
@@ -107,6 +153,13 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
         });
     check_scene_size(sc, regions);
     std::vector<NewParticle> created;
+    struct NewBlock {  // a body's block (cut_by): its spheres as one clump
+        std::vector<dem::ClumpMember> members;
+        Real volume = 0;  // its share of the region's
+        Vec3 velocity;
+        int material = 0, group = 0;
+    };
+    std::vector<NewBlock> blocks;
     for (std::size_t bi = 0; bi < sc.bodies.size(); ++bi) {
         const BodySpec& b = sc.bodies[bi];
         const int mat = material_index.at(b.material), grp = group_of(b.group);
@@ -137,9 +190,24 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
         rep.fill = b.fill.kind;
         rep.particles = fill.spheres.size();
         rep.region_volume = region.volume();
-        for (const Sphere& s : fill.spheres) {
-            rep.particle_volume += geometry::ball_volume(s.radius, dim);
-            created.push_back({s.position, b.velocity, {}, s.radius, mat, grp, b.fixed});
+        for (const Sphere& s : fill.spheres) rep.particle_volume += geometry::ball_volume(s.radius, dim);
+        if (b.cut_by.empty()) {
+            for (const Sphere& s : fill.spheres) created.push_back({s.position, b.velocity, {}, s.radius, mat, grp, b.fixed});
+        } else {
+            auto cut = cut_into_blocks(sc, bi, fill.spheres);
+            for (const auto& members : cut) {
+                NewBlock blk{{}, 0, b.velocity, mat, grp};
+                Real spheres = 0;
+                for (const std::size_t k : members) {
+                    blk.members.push_back({fill.spheres[k].position, fill.spheres[k].radius});
+                    spheres += geometry::ball_volume(fill.spheres[k].radius, dim);
+                }
+                blk.volume = rep.region_volume * spheres / rep.particle_volume;
+                rep.block_spheres_min = rep.blocks ? std::min(rep.block_spheres_min, members.size()) : members.size();
+                rep.block_spheres_max = std::max(rep.block_spheres_max, members.size());
+                ++rep.blocks;
+                blocks.push_back(std::move(blk));
+            }
         }
         rep.porosity = sampled_porosity(region, fill.spheres, seed ^ 0x5eedULL);
         if (b.fill.kind == "random") rep.porosity_target = b.fill.porosity;
@@ -231,6 +299,9 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
             throw InputError(sc.locate(fmt::format("clump[{}].members", k), e.what()));
         }
     }
+    for (const NewBlock& blk : blocks)
+        solver.add_clump(blk.members, sc.materials[static_cast<std::size_t>(blk.material)].density, blk.velocity, blk.material, blk.group,
+                         class_of(blk.material, blk.group), blk.volume);
 
     // Walls.
     for (const auto& w : sc.walls) {

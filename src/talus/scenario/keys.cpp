@@ -344,6 +344,9 @@ std::vector<KeyTable> declare() {
                      table("fill", "how it is packed (below)", true),
                      vector("velocity", D::velocity, "[0, 0, 0]", "initial velocity"),
                      flag("fixed", "false", "every particle keeps `velocity` and does not spin: a clamp, a base layer, a moving grip"),
+                     names("cut_by", "[]",
+                           "[[joint_set]] names: the sets' planes cut the body into rigid blocks, each block's particles one clump (3D; "
+                           "below)"),
                  }});
     t.push_back({"region",
                  {
@@ -445,7 +448,8 @@ std::vector<KeyTable> declare() {
              vector("origin", D::length, "[0, 0, 0]", "a point on one plane (x east, y north, z up)"),
              quantity("spacing", D::length, positive("a spacing > 0"), std::nullopt, "planes every `spacing` along the normal", "one plane"),
              names("groups", "all", "only bonds between particles of these groups"),
-             required_quantity("tensile_strength", D::stress, positive("a strength > 0"), "the joint's bond tensile strength (Cidu: 0.3 MPa)"),
+             quantity("tensile_strength", D::stress, positive("a strength > 0"), std::nullopt,
+                      "the joint's bond tensile strength (Cidu: 0.3 MPa)", "required with [[bond]]"),
              quantity("shear_strength", D::stress, positive("a strength > 0"), std::nullopt,
                       "the joint's bond shear strength (Cidu: 0.1 MPa); or `cohesion` with `friction_angle`"),
              quantity("cohesion", D::stress, positive("a cohesion > 0"), std::nullopt, "as for [[bond]]"),

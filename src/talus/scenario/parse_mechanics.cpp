@@ -88,7 +88,19 @@ void joint_set(TableReader& r, std::size_t i, Context& c) {
     j.spacing = r.quantity("spacing");
     j.groups = r.strings("groups").value_or(std::vector<std::string>{});
     for (const auto& g : j.groups) c.check_group(r, "groups", g);
-    bond_strength(r, j.tensile_strength, j.cohesion, j.shear_friction);
+    if (!c.sc.bonds.empty()) {  // the set weakens bonds: their strengths are needed
+        bond_strength(r, j.tensile_strength, j.cohesion, j.shear_friction);
+        if (!r.has("tensile_strength"))
+            c.d.error(r.where(), r.key_path("tensile_strength"), "missing; a joint set in a scenario with [[bond]]s gives its bonds' tensile strength");
+    } else {  // only cuts blocks (cut_by): residual joints, no strength
+        for (const char* key : {"tensile_strength", "shear_strength", "cohesion", "friction_angle", "normal_stiffness", "shear_stiffness", "friction"})
+            if (r.has(key)) {
+                r.quantity(key);
+                c.d.error(r.where(key), r.key_path(key),
+                          "is a strength or stiffness of the joint's bonds, and the scenario has no [[bond]]; a set that cuts blocks "
+                          "(body.cut_by) takes none: blocks touch by their materials' contacts");
+            }
+    }
     j.normal_stiffness = r.quantity("normal_stiffness");
     j.shear_stiffness = r.quantity("shear_stiffness");
     j.friction = r.quantity("friction");
@@ -210,10 +222,11 @@ void stage(TableReader& r, std::size_t i, Context& c) {
     st.local_damping = r.quantity("local_damping");
     st.fix_rotation = r.boolean("fix_rotation").value_or(false);
     st.density_scaling = r.quantity("density_scaling");
-    if (st.density_scaling && *st.density_scaling != 1 && !c.sc.clumps.empty())
+    const bool clumps = !c.sc.clumps.empty() || std::any_of(c.sc.bodies.begin(), c.sc.bodies.end(), [](const BodySpec& b) { return !b.cut_by.empty(); });
+    if (st.density_scaling && *st.density_scaling != 1 && clumps)
         c.d.error(r.where("density_scaling"), r.key_path("density_scaling"),
                   "density scaling does not scale clumps yet, and a clump at the scaled time step would be unstable; "
-                  "expected no density_scaling (or 1) in a scenario with [[clump]]");
+                  "expected no density_scaling (or 1) in a scenario with [[clump]]s or blocks (body.cut_by)");
     st.new_contact_friction = r.quantity("new_contact_friction");
     auto& k = st.strengths;
     k.anchor_capacity = r.number("anchor_capacity");

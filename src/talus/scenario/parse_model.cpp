@@ -414,6 +414,15 @@ void body(TableReader& r, std::size_t i, Context& c) {
     b.fixed = r.boolean("fixed").value_or(false);
     if (b.fixed && c.sc.simulation.method == "sph")
         c.d.error(r.where("fixed"), r.key_path("fixed"), "is a DEM key; an SPH scenario's fixed ground is a [[wall]] or the [terrain]");
+    b.cut_by = r.strings("cut_by").value_or(std::vector<std::string>{});
+    if (!b.cut_by.empty()) {
+        if (c.sc.simulation.method == "sph")
+            c.d.error(r.where("cut_by"), r.key_path("cut_by"), "is a DEM key: SPH has no rigid blocks");
+        else if (c.sc.simulation.dimension == 2)
+            c.d.error(r.where("cut_by"), r.key_path("cut_by"), "rigid blocks are clumps, which are 3D; a 2D model takes bonded disks with joints instead");
+        else if (b.fixed)
+            c.d.error(r.where("cut_by"), r.key_path("cut_by"), "is given with fixed = true; expected one or the other (fixed blocks are fixed particles)");
+    }
     r.check_unknown();
     c.body_groups.push_back(b.group);
     c.sc.bodies.push_back(b);

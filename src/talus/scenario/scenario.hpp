@@ -152,6 +152,7 @@ struct BodySpec {
     FillSpec fill;
     Vec3 velocity;
     bool fixed = false;  // every particle keeps `velocity` and no spin (a clamp, a moving grip)
+    std::vector<std::string> cut_by;  // [[joint_set]]s cutting it into rigid blocks (clumps)
     int line = 0;
 };
 
