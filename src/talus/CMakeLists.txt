@@ -53,6 +53,7 @@ add_library(talus
   io/run_directory.cpp
   io/vtk.cpp
   io/series.cpp
+  io/entrainment.cpp
   io/frames.cpp
   io/results.cpp
   io/table.cpp

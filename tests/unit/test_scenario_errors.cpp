@@ -400,3 +400,23 @@ TEST(ScenarioErrors, ClumpsAreChecked) {
     const std::string scaled = errors_of(staged);
     EXPECT_NE(scaled.find("stage[0].density_scaling: density scaling does not scale clumps yet"), std::string::npos) << scaled;
 }
+
+TEST(ScenarioErrors, EntrainmentIsChecked) {
+    const std::string wall = "\n[[wall]]\nname = \"floor\"\nkind = \"plane\"\npoint = [0, 0, 0]\nnormal = [0, 0, 1]\nmaterial = \"rock\"\ngroup = \"ground\"\n";
+    const std::string bed = "\n[[particle]]\nposition = [1, 0, 1]\nradius = 0.1\nmaterial = \"rock\"\ngroup = \"colluvium\"\n";
+    EXPECT_EQ(errors_of(base + wall + bed + "[entrainment]\nbed = [\"colluvium\"]\n"), "");
+    // A bed of no particles: a wall's group.
+    const std::string empty = errors_of(base + wall + bed + "[entrainment]\nbed = [\"ground\"]\n");
+    EXPECT_NE(empty.find("entrainment.bed: group \"ground\" has no free particle"), std::string::npos) << empty;
+    EXPECT_NE(empty.find("test.toml:"), std::string::npos) << empty;
+    const std::string unknown = errors_of(base + bed + "[entrainment]\nbed = [\"coluvium\"]\n");
+    EXPECT_NE(unknown.find("entrainment.bed"), std::string::npos) << unknown;
+    const std::string both = errors_of(base + bed + "[entrainment]\nbed = [\"colluvium\"]\nsource = [\"colluvium\"]\n");
+    EXPECT_NE(both.find("entrainment.source: group \"colluvium\" is in both bed and source"), std::string::npos) << both;
+    const std::string section = errors_of(base + bed + "[entrainment]\nbed = [\"colluvium\"]\nsection_point = [0, 0, 0]\n");
+    EXPECT_NE(section.find("entrainment.section_point: needs `direction`"), std::string::npos) << section;
+    const std::string vertical = errors_of(base + bed + "[entrainment]\nbed = [\"colluvium\"]\nsection_point = [0, 0, 0]\ndirection = [0, 0, -1]\n");
+    EXPECT_NE(vertical.find("entrainment.direction: is vertical"), std::string::npos) << vertical;
+    const std::string typo = errors_of(base + bed + "[entrainment]\nbed = [\"colluvium\"]\nthreshhold = \"1 m\"\n");
+    EXPECT_NE(typo.find("entrainment.threshhold: unknown key; did you mean \"threshold\"?"), std::string::npos) << typo;
+}

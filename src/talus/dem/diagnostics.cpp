@@ -82,6 +82,32 @@ std::vector<Real> Solver::friction_field() const {
     return out;
 }
 
+std::vector<Solver::GroupContact> Solver::contacts_between(const std::vector<char>& a, const std::vector<char>& b) const {
+    std::vector<GroupContact> out;
+    const Particles& p = particles;
+    std::vector<std::int32_t> wall_class;
+    const ContactState state = contact_state(wall_class);
+    auto in = [](const std::vector<char>& flags, std::int32_t g) { return g >= 0 && static_cast<std::size_t>(g) < flags.size() && flags[static_cast<std::size_t>(g)]; };
+    for (std::size_t i = 0; i + 1 < m_offsets.size(); ++i)
+        for (auto k = m_offsets[i]; k < m_offsets[i + 1]; ++k) {
+            const auto j = static_cast<std::size_t>(m_partners[static_cast<std::size_t>(k)]);
+            const bool ab = in(a, p.group[i]) && in(b, p.group[j]), ba = in(b, p.group[i]) && in(a, p.group[j]);
+            if (!ab && !ba) continue;
+            const Vec3 d = p.position[i] - p.position[j];
+            const Real r = norm(d), overlap = p.radius[i] + p.radius[j] - r;
+            if (overlap <= 0 || r <= 0) continue;
+            const Vec3 n = (1 / r) * d;  // j towards i
+            const Springs springs = state.pair_springs(static_cast<std::int32_t>(i), static_cast<std::int32_t>(j), overlap);
+            const Vec3 on_i = springs.normal * overlap * n - springs.shear * state.spring(k);
+            const Vec3 point = p.position[i] - (p.radius[i] - 0.5 * overlap) * n;
+            if (ab)
+                out.push_back({point, -1.0 * n, -1.0 * on_i});  // b is j
+            else
+                out.push_back({point, n, on_i});
+        }
+    return out;
+}
+
 Energy Solver::energy() const {
     std::vector<std::int32_t> wall_class;
     const ParticleEnergy per_particle{contact_state(wall_class), particles.inertia.data(), settings.gravity,

@@ -263,6 +263,16 @@ std::optional<double> Engine::equilibrium() const {
     return m_ratio->second;
 }
 
+std::vector<run::GroupContact> Engine::contacts_between(const std::vector<int>& a, const std::vector<int>& b) const {
+    const std::size_t groups = m_built.scene.group_names.size();
+    std::vector<char> in_a(groups, 0), in_b(groups, 0);
+    for (const int g : a) in_a[static_cast<std::size_t>(g)] = 1;
+    for (const int g : b) in_b[static_cast<std::size_t>(g)] = 1;
+    std::vector<run::GroupContact> out;
+    for (const auto& c : solver().contacts_between(in_a, in_b)) out.push_back({c.point, c.normal, c.force});
+    return out;
+}
+
 std::vector<run::Boundary> Engine::boundaries() const {
     const Solver& s = solver();
     std::vector<run::Boundary> out;

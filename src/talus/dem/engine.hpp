@@ -40,6 +40,7 @@ public:
     std::vector<double> counters() const override;
     std::optional<double> equilibrium() const override;
 
+    std::vector<run::GroupContact> contacts_between(const std::vector<int>& a, const std::vector<int>& b) const override;
     std::vector<run::Boundary> boundaries() const override;
     run::GroundLoad ground_load() const override;
     std::vector<run::LineSeries> line_series() const override;

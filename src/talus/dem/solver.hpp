@@ -166,6 +166,14 @@ public:
     /// Each particle's friction coefficient: its law's mu (particle mode), the mean mu of its
     /// contacts under a contact-mode law, else the constant friction of its class with itself.
     std::vector<Real> friction_field() const;
+    /// The touching pairs between a particle whose group is flagged in `a` and one flagged in `b`
+    /// (flags by group index): the contact point, the unit normal from the a particle towards the
+    /// b particle, and the contact's elastic force on the b particle (k_n x overlap along the
+    /// normal and k_t x the shear spring; the dashpots' part, which the step does not keep, left out).
+    struct GroupContact {
+        Vec3 point, normal, force;
+    };
+    std::vector<GroupContact> contacts_between(const std::vector<char>& a, const std::vector<char>& b) const;
 
     /// Binary state for checkpoints: everything the next step depends on, bit for bit.
     void save_state(std::ostream& out) const;

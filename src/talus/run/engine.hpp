@@ -92,6 +92,12 @@ struct Table {
     std::string file, text;
 };
 
+/// A contact between a particle of one set of groups (a) and one of another (b): where, its
+/// unit normal from the a particle towards the b particle, and the force on the b particle.
+struct GroupContact {
+    Vec3 point, normal, force;
+};
+
 struct Scene;
 
 class Engine {
@@ -144,6 +150,13 @@ public:
     /// and stop rules; none where the engine has no such measure.
     virtual std::optional<double> equilibrium() const = 0;
 
+    /// The contacts now between particles of groups `a` and of groups `b` (indices into
+    /// Scene::group_names); none where the engine has no contacts (SPH).
+    virtual std::vector<GroupContact> contacts_between(const std::vector<int>& a, const std::vector<int>& b) const {
+        (void)a;
+        (void)b;
+        return {};
+    }
     virtual std::vector<Boundary> boundaries() const = 0;
     /// forces.csv takes differences of the impulse: the mean force over each interval, which
     /// (for a constant mass) the momentum balance m g - dP/dt reproduces to round-off.

@@ -12,6 +12,7 @@
 #include "talus/core/progress.hpp"
 #include "talus/dem/engine.hpp"
 #include "talus/sph/engine.hpp"
+#include "talus/io/entrainment.hpp"
 #include "talus/io/frames.hpp"
 #include "talus/io/results.hpp"
 #include "talus/io/run_directory.hpp"
@@ -64,6 +65,7 @@ private:
     io::MonitorWriter m_monitors;
     io::ForceWriter m_forces;
     io::KinematicsWriter m_kinematics;
+    io::EntrainmentWriter m_entrainment;
     std::string m_last_checkpoint;  // the newest whole checkpoint's file name, for messages
     double m_resumed_from = -1;
     std::optional<Json> m_deposit;  // deposit figures, once the maps are written
@@ -78,6 +80,7 @@ void Runner::write_frame() {
 void Runner::write_history() {
     m_history.write(*m_engine, m_stages.current);
     m_kinematics.write(*m_engine);
+    m_entrainment.write(*m_engine);
 }
 
 void Runner::write_checkpoint() { m_last_checkpoint = run::write_checkpoint(m_dir, m_sc, *m_engine, m_sched, m_stages, m_sc.checkpoint.keep); }
@@ -214,6 +217,7 @@ void Runner::write_summary(const std::string& stopped_by, double wall) {
     j["bodies"] = bodies;
     e.describe(j);
     if (m_deposit) j["deposit"] = *m_deposit;
+    if (auto en = m_entrainment.summary(m_dir)) j["entrainment"] = *en;
     if (!m_sc.stages.empty()) {
         Json stages = Json::array();
         for (std::size_t k = 0; k < m_stages.done.size(); ++k) {
@@ -265,6 +269,7 @@ RunResult Runner::run() {
     m_monitors.open(m_dir, m_sc.monitors, m_scene, e, resuming);
     m_forces.open(m_dir, m_sc.output, m_scene, e, resuming);
     m_kinematics.open(m_dir, m_scene, e, resuming);
+    m_entrainment.open(m_dir, m_sc, m_scene, e, resuming);
     if (m_sched.monitor_next.size() != m_sc.monitors.size()) m_sched.monitor_next.assign(m_sc.monitors.size(), 0);
     const OutputIntervals& every = m_scene.intervals;
     if (staged && !resuming) begin_stage(0);

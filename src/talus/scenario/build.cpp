@@ -483,6 +483,17 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
         view.group = p.group.data();
         built.scene.monitors = monitor_targets(sc, built.scene, view, solver.settings.dt);
     }
+    if (sc.entrainment)  // an empty bed (a group of walls, or of fixed particles) would measure nothing
+        for (const std::string& name : sc.entrainment->bed) {
+            const int g = group_of(name);
+            bool free = false;
+            for (std::size_t i = 0; i < solver.particles.size() && !free; ++i)
+                free = solver.particles.group[i] == g && !(solver.particles.fixed[i] & dem::fixed_translation);
+            if (!free)
+                throw InputError(sc.locate("entrainment.bed", fmt::format("group \"{}\" has no free particle: the bed would be empty; expected "
+                                                                          "the groups of the erodible bed's particles (a [[body]]'s group)",
+                                                                          name)));
+        }
     if (deferred) {
         solver.bonds.clear();
         solver.anchors.clear();

@@ -230,6 +230,22 @@ std::vector<KeyTable> declare() {
                      quantity("porosity", D::dimensionless, {0.0, 1.0, false, "a porosity in [0, 1)"}, std::nullopt, "for the volume method",
                               "the bodies' sampled porosity, by volume"),
                  }});
+    t.push_back({"entrainment",
+                 {
+                     names("bed", "", "the erodible bed's groups (seed 003's colluvium)", true),
+                     names("source", "every other group",
+                           "the moving mass's groups; by default every group with free particles that is not in `bed`"),
+                     quantity("threshold", D::length, positive("a displacement > 0"), std::nullopt,
+                              "bed material displaced farther than this is entrained", "2 mean bed radii"),
+                     vector("direction", D::dimensionless, "the source's mean velocity",
+                            "the direction of travel [x, y, z] (any length) along which thrust and shear are taken, and the section's"),
+                     vector("section_point", D::length, "none",
+                            "a point at the bed's base: the failure surface is measured in a vertical strip through it along `direction` "
+                            "(needs `direction`)"),
+                     quantity("section_width", D::length, positive("a width > 0"), std::nullopt, "the strip's width", "4 mean bed radii"),
+                     quantity("failed_speed", D::velocity, positive("a speed > 0"), std::nullopt,
+                              "bed material faster than this has failed (for the failure surface)", "a tenth of the source's mean speed"),
+                 }});
     t.push_back({"terrain",
                  {
                      text("file", "", "any raster GDAL reads (GeoTIFF, ESRI ASCII grid, ...), north-up; a rotated geotransform is an error", true),

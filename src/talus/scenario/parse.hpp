@@ -89,6 +89,7 @@ void simulation(TableReader& r, SimulationSpec& s, bool staged);
 void output(TableReader& r, OutputSpec& o);
 void checkpoint(TableReader& r, CheckpointSpec& c);
 void deposit(TableReader& r, DepositSpec& s);
+void entrainment(TableReader& r, Context& c);
 void terrain(TableReader& r, Context& c);
 void friction_law(TableReader& r, std::size_t i, Context& c);
 void material(TableReader& r, Context& c);

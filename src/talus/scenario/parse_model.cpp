@@ -4,6 +4,7 @@
 #include <fmt/ranges.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 
 #include "talus/dem/contact_models.hpp"
@@ -274,6 +275,42 @@ void deposit(TableReader& r, DepositSpec& s) {
     s.porosity = r.quantity("porosity");
     s.method = r.text("method");
     r.check_unknown();
+}
+
+void entrainment(TableReader& r, Context& c) {
+    EntrainmentSpec e;
+    e.line = static_cast<int>(r.where().begin.line);
+    if (c.sc.simulation.method == "sph") {
+        c.d.error(r.where(), "entrainment", "[entrainment] measures contacts between DEM particles; expected none with method = \"sph\"");
+        return;
+    }
+    e.bed = r.strings("bed").value_or(std::vector<std::string>{});
+    e.source = r.strings("source").value_or(std::vector<std::string>{});
+    for (const auto& g : e.bed) c.check_group(r, "bed", g);
+    for (const auto& g : e.source) {
+        c.check_group(r, "source", g);
+        if (std::find(e.bed.begin(), e.bed.end(), g) != e.bed.end())
+            c.d.error(r.where("source"), r.key_path("source"), fmt::format("group \"{}\" is in both bed and source; expected one or the other", g));
+    }
+    if (r.has("bed") && e.bed.empty()) c.d.error(r.where("bed"), r.key_path("bed"), "is empty; expected the bed's groups");
+    e.threshold = r.quantity("threshold");
+    if (auto d = r.vec3("direction")) {
+        if (!(norm(*d) > 0))
+            c.d.error(r.where("direction"), r.key_path("direction"), "is the zero vector; expected a direction of travel");
+        else
+            e.direction = normalized(*d);
+    }
+    e.section_point = r.vec3("section_point");
+    e.section_width = r.quantity("section_width").value_or(0);
+    if (e.section_point && !e.direction)
+        c.d.error(r.where("section_point"), r.key_path("section_point"), "needs `direction`: the section runs along the direction of travel");
+    if (e.section_point && e.direction && std::fabs(e.direction->z) > 0.999)
+        c.d.error(r.where("direction"), r.key_path("direction"), "is vertical: a vertical section along it is not defined; expected a direction of travel along the slope");
+    if (!e.section_point && r.has("section_width"))
+        c.d.error(r.where("section_width"), r.key_path("section_width"), "is given without section_point; expected both or neither");
+    e.failed_speed = r.quantity("failed_speed");
+    r.check_unknown();
+    c.sc.entrainment = e;
 }
 
 void terrain(TableReader& r, Context& c) {

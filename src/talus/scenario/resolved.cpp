@@ -150,6 +150,24 @@ std::string resolved_scenario_toml(const Scenario& sc, const BuiltSimulation& bu
         if (sc.deposit.porosity) d.insert("porosity", *sc.deposit.porosity);
         if (sc.terrain) root.insert("deposit", d);
     }
+    if (sc.entrainment) {
+        const EntrainmentSpec& e = *sc.entrainment;
+        auto names = [](const std::vector<std::string>& v) {
+            toml::array a;
+            for (const auto& name : v) a.push_back(name);
+            return a;
+        };
+        toml::table t{{"bed", names(e.bed)}};
+        if (!e.source.empty()) t.insert("source", names(e.source));
+        if (e.threshold) t.insert("threshold", *e.threshold);
+        if (e.direction) t.insert("direction", vec(*e.direction));
+        if (e.section_point) {
+            t.insert("section_point", vec(*e.section_point));
+            if (e.section_width > 0) t.insert("section_width", e.section_width);
+        }
+        if (e.failed_speed) t.insert("failed_speed", *e.failed_speed);
+        root.insert("entrainment", t);
+    }
     if (sc.terrain) {
         toml::table t{{"file", sc.terrain->file.string()}, {"material", sc.terrain->material}, {"group", sc.terrain->group}};
         if (sc.terrain->cell_size) t.insert("cell_size", *sc.terrain->cell_size);
@@ -183,6 +201,11 @@ std::string resolved_scenario_toml(const Scenario& sc, const BuiltSimulation& bu
             toml::table t{{"name", body.name},  {"group", body.group}, {"material", body.material},
                           {"region", region},   {"fill", fill},        {"velocity", vec(body.velocity)},
                           {"fixed", body.fixed}};
+            if (!body.cut_by.empty()) {
+                toml::array cuts;
+                for (const auto& name : body.cut_by) cuts.push_back(name);
+                t.insert("cut_by", cuts);
+            }
             bodies.push_back(std::move(t));
         }
         root.insert("body", bodies);
@@ -248,18 +271,20 @@ std::string resolved_scenario_toml(const Scenario& sc, const BuiltSimulation& bu
             if (dd < 0) dd += 360;
             toml::table t{{"name", j.name},
                           {"dip_direction", fmt::format("{:.6f}/{:.6f}", dd, dip)},
-                          {"origin", vec(j.origin)},
-                          {"tensile_strength", j.tensile_strength}};
+                          {"origin", vec(j.origin)}};
             if (j.spacing) t.insert("spacing", *j.spacing);
             if (!j.groups.empty()) {
                 toml::array g;
                 for (const auto& name : j.groups) g.push_back(name);
                 t.insert("groups", g);
             }
-            insert_shear_strength(t, j.cohesion, j.shear_friction);
-            if (j.normal_stiffness) t.insert("normal_stiffness", *j.normal_stiffness);
-            if (j.shear_stiffness) t.insert("shear_stiffness", *j.shear_stiffness);
-            if (j.friction) t.insert("friction", *j.friction);
+            if (!sc.bonds.empty()) {  // a set that only cuts blocks takes no strength
+                t.insert("tensile_strength", j.tensile_strength);
+                insert_shear_strength(t, j.cohesion, j.shear_friction);
+                if (j.normal_stiffness) t.insert("normal_stiffness", *j.normal_stiffness);
+                if (j.shear_stiffness) t.insert("shear_stiffness", *j.shear_stiffness);
+                if (j.friction) t.insert("friction", *j.friction);
+            }
             joints.push_back(std::move(t));
         }
         root.insert("joint_set", joints);

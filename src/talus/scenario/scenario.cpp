@@ -68,7 +68,7 @@ namespace {
 
 const std::vector<std::string> top_level{"simulation", "sph",       "output", "material", "contact", "friction_law", "terrain",    "wall",
                                          "body",       "zone",      "particle", "bond",    "joint_set", "anchor",      "monitor",    "stop",
-                                         "stage",      "checkpoint", "deposit", "clump"};
+                                         "stage",      "checkpoint", "deposit", "clump",   "entrainment"};
 
 }  // namespace
 
@@ -155,6 +155,7 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
         }
     if (!sph) for_each_table(root, "anchor", d, [&](TableReader& r, std::size_t i) { parse::anchor(r, i, c); });
     for_each_table(root, "monitor", d, [&](TableReader& r, std::size_t i) { parse::monitor(r, i, c); });
+    if (auto r = single("entrainment", false)) parse::entrainment(*r, c);
     for_each_table(root, "stop", d, [&](TableReader& r, std::size_t) { parse::stop(r, c); });
     if (!sph) for_each_table(root, "stage", d, [&](TableReader& r, std::size_t i) { parse::stage(r, i, c); });
     if (!sc.stages.empty()) {

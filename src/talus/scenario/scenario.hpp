@@ -279,6 +279,19 @@ struct DepositSpec {
     std::string method = "volume";  // which map is deposit_thickness.tif: volume | surface
 };
 
+/// [entrainment]: how much of an erodible bed the moving mass takes along, and how (seed 003):
+/// entrainment.csv at each history time, figures in summary.json (docs/analysis.md).
+struct EntrainmentSpec {
+    std::vector<std::string> bed;     // the erodible bed's groups
+    std::vector<std::string> source;  // the moving mass's; empty: every group with free particles not in `bed`
+    std::optional<Real> threshold;    // bed material displaced farther is entrained [m]; default 2 mean bed radii
+    std::optional<Vec3> direction;    // of travel (unit); default: the source's mean velocity at each time
+    std::optional<Vec3> section_point;  // the failure surface is measured in a vertical strip through here, along `direction`
+    Real section_width = 0;             // [m]
+    std::optional<Real> failed_speed;   // bed material faster than this has failed [m/s]; default a tenth of the source's mean speed
+    int line = 0;
+};
+
 struct CheckpointSpec {
     Real every = 0;  // 0 = no checkpoints [s of simulated time]
     int keep = 2;
@@ -309,6 +322,7 @@ struct Scenario {
     std::vector<StageSpec> stages;  // empty: one run of simulation.duration
     CheckpointSpec checkpoint;
     DepositSpec deposit;
+    std::optional<EntrainmentSpec> entrainment;
 
     std::filesystem::path resolve(const std::filesystem::path& p) const;  // relative to the file
     /// An error about `key` found after parsing (in the built model), located where the key was
