@@ -70,6 +70,18 @@ threshold = "0.02 m"
                        walls, source, section);
 }
 
+/// The source of the ploughing tests: a blade of fixed spheres driven along x at 0.5 m/s.
+const char* const blade = R"(
+[[body]]
+name = "blade"
+group = "source"
+material = "sand"
+region = { kind = "box", min = [-0.08, 0, 0], max = [-0.04, 0.3, 0.45] }
+fill = { kind = "lattice", packing = "cubic", radius = 0.01 }
+fixed = true
+velocity = [0.5, 0, 0]
+)";
+
 struct Series {
     std::vector<std::vector<double>> rows;  // entrainment.csv
     Json summary;
@@ -89,16 +101,6 @@ Series run_case(const std::string& toml, const std::string& name) {
 }  // namespace
 
 TEST(Entrainment, ABladeThrustsAndTheBedFailsAlongARisingSurface) {
-    const std::string blade = R"(
-[[body]]
-name = "blade"
-group = "source"
-material = "sand"
-region = { kind = "box", min = [-0.08, 0, 0], max = [-0.04, 0.3, 0.45] }
-fill = { kind = "lattice", packing = "cubic", radius = 0.01 }
-fixed = true
-velocity = [0.5, 0, 0]
-)";
     // An end wall: the bed's far end would slump, and fail, without it.
     const std::string end = "[[wall]]\nname = \"end\"\nkind = \"plane\"\npoint = [2, 0, 0]\nnormal = [-1, 0, 0]\nmaterial = \"sand\"\n";
     const auto s =
@@ -163,20 +165,8 @@ origin = [1, 0, 0]
 }
 
 TEST(Entrainment, AResumedRunWritesTheSameSeries) {
-    const std::string blade = R"(
-[[body]]
-name = "blade"
-group = "source"
-material = "sand"
-region = { kind = "box", min = [-0.08, 0, 0], max = [-0.04, 0.3, 0.45] }
-fill = { kind = "lattice", packing = "cubic", radius = 0.01 }
-fixed = true
-velocity = [0.5, 0, 0]
-[checkpoint]
-every = "0.1 s"
-)";
     const auto dir = test::temp_dir("entrainment_resume");
-    std::string toml = bed_with(blade, "section_point = [0, 0.15, 0]\nfailed_speed = \"0.05 m/s\"");
+    std::string toml = bed_with(std::string(blade) + "[checkpoint]\nevery = \"0.1 s\"\n", "section_point = [0, 0.15, 0]\nfailed_speed = \"0.05 m/s\"");
     toml.replace(toml.find("duration = \"0.8 s\""), 18, "duration = \"0.3 s\"");  // in the text: a resume reads the run's copy
     std::ofstream(dir / "s.toml") << toml;
     auto sc = scenario::parse_scenario_file(dir / "s.toml");

@@ -13,6 +13,7 @@
 #include <fmt/ranges.h>
 
 #include "talus/analysis/cracks.hpp"
+#include "talus/io/table.hpp"
 #include "talus/scenario/region.hpp"
 #include "talus/terrain/deposit.hpp"
 #include "talus/terrain/raster.hpp"
@@ -270,4 +271,71 @@ TEST(Examples, BaigeLikeDruckerPragerRunsFasterWiderAndHigherThanRheologicalLong
     const auto [width_rdp, up_rdp] = extent(rdp);
     EXPECT_GT(width_dp, width_rdp);
     EXPECT_GT(up_dp, up_rdp);
+}
+
+namespace {
+/// examples/xinmo_like at run.py's coarse scale (8 m source spheres, 7-9 m colluvium, 25 s of
+/// release) in a temporary copy; returns its output directory.
+fs::path run_xinmo_coarse(const std::string& scenario, const std::string& name) {
+    const auto dir = test::temp_dir("xinmo_" + name);
+    for (const char* f : {"bedrock.asc", "pre_event.asc", "rigid_bed.asc", "source.geojson", "apron.geojson"})
+        fs::copy_file(examples / "xinmo_like" / f, dir / f, fs::copy_options::overwrite_existing);
+    std::string text = test::read_file(examples / "xinmo_like" / scenario);
+    auto replace = [&](const std::string& from, const std::string& to) {
+        const auto at = text.find(from);
+        ASSERT_NE(at, std::string::npos) << from;
+        text.replace(at, from.size(), to);
+    };
+    replace("radius = \"2.5 m\"", "radius = \"8 m\"");
+    if (text.find("radius_min = \"2.0 m\"") != std::string::npos) replace("radius_min = \"2.0 m\", radius_max = \"3.2 m\"", "radius_min = \"7 m\", radius_max = \"9 m\"");
+    replace("duration = \"120 s\"", "duration = \"25 s\"");
+    std::ofstream(dir / "s.toml") << text;
+    EXPECT_EQ(test::run_cli(fmt::format("-q run {} --out {} --no-progress", (dir / "s.toml").string(), (dir / "out").string()), dir / "log.txt"), 0)
+        << test::read_file(dir / "log.txt");
+    return dir / "out";
+}
+}  // namespace
+
+TEST(Examples, XinmoLikeCoarseEntrainsTheApronByThrust) {
+    // Seed 003 at a demonstration scale: the trends, not the seed's figures (the README's table
+    // is the full-scale run's).
+    const fs::path out = run_xinmo_coarse("scenario.toml", "erodible");
+    const Json s = test::read_json(out / "summary.json");
+    // The source: cut into blocks by the three sets, its mass the region's (4.59 million m3 x 2,600).
+    const Json& source = s["bodies"][0];
+    EXPECT_GT(source["blocks"]["count"].get<int>(), 100);
+    EXPECT_NEAR(s["clumps"]["mass_kg"].get<double>(), 2600 * source["region_volume_m3"].get<double>(), 1e-6 * s["clumps"]["mass_kg"].get<double>());
+    // The colluvium is taken along (the seed: entirely), mostly by thrust in the first 17 s.
+    const Json& e = s["entrainment"];
+    const Json& bed = s["bodies"][1];
+    EXPECT_GT(e["entrained_volume_m3"].get<double>(), 0.9 * bed["particle_volume_m3"].get<double>());
+    EXPECT_GT(e["volume_amplification"].get<double>(), 1.2);
+    const auto rows = test::csv_numbers(out / "entrainment.csv");
+    double release = 0;
+    for (const auto& st : io::read_text_table(out / "stages.csv").rows)
+        if (st[1] == "\"release\"" || st[1] == "release") release = std::stod(st[2]);
+    ASSERT_GT(release, 0);
+    double thrust = 0, shear = 0;
+    for (const auto& r : rows)
+        if (r[0] >= release && r[0] <= release + 17) {
+            thrust = std::max(thrust, r[4]);
+            shear = std::max(shear, r[5]);
+        }
+    EXPECT_GT(thrust, shear);
+    EXPECT_GT(shear, 0);
+    // talus analyze: the mass went down and far.
+    ASSERT_EQ(test::run_cli(fmt::format("-q analyze {} --groups source --bed colluvium", out.string()), out / "analyze.txt"), 0);
+    const Json a = test::read_json(out / "analysis.json");
+    EXPECT_GT(a["runout_m"].get<double>(), 1000);
+    EXPECT_GT(a["equivalent_friction"].get<double>(), 0.3);
+    EXPECT_LT(a["equivalent_friction"].get<double>(), 0.9);
+}
+
+TEST(Examples, XinmoLikeCoarseRigidBedEntrainsNothing) {
+    const fs::path out = run_xinmo_coarse("scenario_rigid.toml", "rigid");
+    const Json s = test::read_json(out / "summary.json");
+    EXPECT_FALSE(s.contains("entrainment"));
+    EXPECT_FALSE(fs::exists(out / "entrainment.csv"));
+    ASSERT_EQ(test::run_cli(fmt::format("-q analyze {} --groups source", out.string()), out / "analyze.txt"), 0);
+    EXPECT_GT(test::read_json(out / "analysis.json")["runout_m"].get<double>(), 1000);
 }

@@ -74,24 +74,29 @@ std::optional<run::Json> write_deposit_maps(const fs::path& dir, const run::Engi
         for (const auto& [id, sum] : spheres)
             shrink[id] = std::cbrt(std::pow(b.radius[static_cast<std::size_t>(engine.body_index_of(id))], 3) / sum);
     }
+    // Porosity: as given, or the bodies' (weighted by region volume; a body cut into blocks is
+    // solid rock block by block, and has none).
+    double porosity = 0, weight = 0;
+    for (const auto& b : scene.bodies) {
+        if (b.blocks > 0) continue;
+        porosity += b.porosity * b.region_volume;
+        weight += b.region_volume;
+    }
+    porosity = sc.deposit.porosity.value_or(weight > 0 ? porosity / weight : 0);
+    // A clump is solid: the volume method's division by (1 - porosity) must give back its own
+    // volume, so its members shrink by the cube root of (1 - porosity) more.
+    const double solid = std::cbrt(1 - porosity);
     std::vector<Vec3> pos;
     std::vector<Real> rad;
     double mean_r = 0;
     for (std::size_t i = 0; i < p.count; ++i) {
         if (p.translation_fixed(i)) continue;
         pos.push_back(p.position[i]);
-        rad.push_back(p.clump && p.clump[i] >= 0 ? p.radius[i] * shrink[p.clump[i]] : p.radius[i]);
+        rad.push_back(p.clump && p.clump[i] >= 0 ? p.radius[i] * shrink[p.clump[i]] * solid : p.radius[i]);
         mean_r += p.radius[i];
     }
     if (pos.empty()) return std::nullopt;
     mean_r /= static_cast<double>(pos.size());
-    // Porosity: as given, or the bodies' (weighted by region volume).
-    double porosity = 0, weight = 0;
-    for (const auto& b : scene.bodies) {
-        porosity += b.porosity * b.region_volume;
-        weight += b.region_volume;
-    }
-    porosity = sc.deposit.porosity.value_or(weight > 0 ? porosity / weight : 0);
     const double threshold = sc.deposit.threshold.value_or(mean_r);
     const auto maps = terrain::deposit_maps(*scene.terrain, pos, rad, porosity, dim);
     const bool by_volume = sc.deposit.method == "volume";

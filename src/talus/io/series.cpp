@@ -171,7 +171,7 @@ void KinematicsWriter::open(const fs::path& dir, const run::Scene& scene, const 
         m_last_time = engine.time();  // its rows are there (history rows are written at the same times)
     }
     m_file.open(file, !resuming);
-    if (!resuming) m_file.append("time,group,particles,mean_speed,max_speed,x,y,z,mean_displacement,max_displacement\n");
+    if (!resuming) m_file.append("time,group,particles,mean_speed,max_speed,x,y,z,mean_displacement,max_displacement,mass_kg,mean_speed_by_mass\n");
 }
 
 void KinematicsWriter::write(const run::Engine& engine) {
@@ -181,7 +181,8 @@ void KinematicsWriter::write(const run::Engine& engine) {
     const run::ParticleView p = engine.bodies();
     struct Sums {
         double count = 0, mass = 0, speed = 0, max_speed = 0, displacement = 0, max_displacement = 0;
-        Vec3 moment;  // sum m x
+        double mass_speed = 0;  // sum m |v|
+        Vec3 moment;            // sum m x
     };
     std::vector<Sums> g(m_groups.size());
     for (std::size_t i = 0; i < p.count; ++i) {
@@ -192,6 +193,7 @@ void KinematicsWriter::write(const run::Engine& engine) {
         s.mass += p.mass[i];
         s.moment += p.mass[i] * p.position[i];
         s.speed += v;
+        s.mass_speed += p.mass[i] * v;
         s.max_speed = std::max(s.max_speed, v);
         s.displacement += d;
         s.max_displacement = std::max(s.max_displacement, d);
@@ -201,8 +203,9 @@ void KinematicsWriter::write(const run::Engine& engine) {
         const Sums& s = g[k];
         if (s.count == 0) continue;  // a wall's group, or one of fixed particles
         const Vec3 c = (s.mass > 0 ? 1 / s.mass : 0.0) * s.moment;
-        fmt::format_to(std::back_inserter(out), "{:.10g},{},{},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g}\n", t, m_groups[k],
-                       static_cast<long long>(s.count), s.speed / s.count, s.max_speed, c.x, c.y, c.z, s.displacement / s.count, s.max_displacement);
+        fmt::format_to(std::back_inserter(out), "{:.10g},{},{},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g}\n", t, m_groups[k],
+                       static_cast<long long>(s.count), s.speed / s.count, s.max_speed, c.x, c.y, c.z, s.displacement / s.count, s.max_displacement,
+                       s.mass, s.mass > 0 ? s.mass_speed / s.mass : 0.0);
     }
     m_file.append(fmt::to_string(out));
 }
