@@ -137,6 +137,7 @@ def figures(results):
             ent = [r for r in rows(d / "entrainment.csv") if 0 <= float(r["time"]) - t0 <= 17.0]
             f["thrust"] = max(ent, key=lambda r: float(r["thrust_N"]))
             f["shear"] = max(ent, key=lambda r: float(r["shear_N"]))
+            f["impulse_ratio"] = sum(float(r["thrust_N"]) for r in ent) / max(1e-9, sum(float(r["shear_N"]) for r in ent))
             late = [r for r in ent if float(r["time"]) - t0 >= 10.0]
             f["late_ratio"] = (sum(float(r["thrust_N"]) for r in late) / max(1e-9, sum(float(r["shear_N"]) for r in late))) if late else None
             early = [float(r["failure_surface_deg"]) for r in ent if float(r["time"]) - t0 <= 5.0 and r["failure_surface_deg"] != "nan"]
@@ -196,9 +197,9 @@ def write_tables(results, scale):
                          f"amplification {en['volume_amplification']:.2f} | {'yes' if frac > 0.9 else 'no'} |")
         if "thrust" in e:
             th, sh = e["thrust"], e["shear"]
-            lines.append(f"| first 17 s: thrust dominates, shear zero at first | peak thrust {float(th['thrust_N']) / 1e9:.2f} GN at "
-                         f"{float(th['time']) - e['release']:.1f} s, peak shear {float(sh['shear_N']) / 1e9:.2f} GN at {float(sh['time']) - e['release']:.1f} s | "
-                         f"{'yes' if float(th['thrust_N']) > float(sh['shear_N']) else 'no'} |")
+            lines.append(f"| first 17 s: thrust dominates, shear zero at first | thrust's impulse {e['impulse_ratio']:.1f} x shear's; peak thrust "
+                         f"{float(th['thrust_N']) / 1e9:.2f} GN at {float(th['time']) - e['release']:.1f} s, peak shear {float(sh['shear_N']) / 1e9:.2f} GN "
+                         f"at {float(sh['time']) - e['release']:.1f} s | {'yes' if e['impulse_ratio'] > 1 else 'no'} |")
             if e["late_ratio"] is not None:
                 lines.append(f"| after the colluvium fails, thrust falls but stays slightly above shear | thrust / shear over 10-17 s: {e['late_ratio']:.2f} | "
                              f"{'yes' if 1 <= e['late_ratio'] <= 3 else 'no'} |")

@@ -156,3 +156,67 @@ TEST(ContactAge, ARunUnderTheRuleResumesBitForBit) {
     const auto resumed = test::run_stopped_and_resumed(sc, dir / "resumed", opt, 0.25);
     EXPECT_EQ(resumed.state_checksum, whole.state_checksum);
 }
+
+TEST(ContactAge, FlagsSurviveRebuildsReordersAndThreads) {
+    // A packing settled on a floor under gravity tilted 15 deg (tan 15 = 0.27 < friction 0.6),
+    // then a stage whose new contacts have no friction at all: its held contacts keep 0.6, and
+    // only what touches anew slides (grains of the still-settling top). Run once on one thread
+    // with the list rebuilt 48 times, and once on two threads with a tiny skin that rebuilds it
+    // (and reorders the particles) at almost every step: a flag lost on the way would free its
+    // contact, and the two would part. Without the rule, friction 0 everywhere, it slides off.
+    auto scenario = [](const std::string& stage, int threads, bool tiny_skin) {
+        return std::string(R"(
+[simulation]
+dt = "1e-4 s"
+gravity = [2.539, 0, -9.476]
+threads = )") + std::to_string(threads) + (tiny_skin ? "\nskin = \"1e-6 m\"" : "") + R"(
+[output]
+every = "0.5 s"
+[[material]]
+name = "rock"
+density = 2000
+normal_stiffness = 1e6
+normal_damping = 0.5
+friction = 0.6
+[[wall]]
+name = "floor"
+kind = "plane"
+point = [0, 0, 0]
+normal = [0, 0, 1]
+material = "rock"
+[[body]]
+name = "pack"
+material = "rock"
+region = { kind = "box", min = [0, 0, 0], max = [1.2, 0.8, 0.6] }
+fill = { kind = "lattice", packing = "hexagonal", radius = 0.05 }
+[[stage]]
+name = "settle"
+duration = "0.4 s"
+fix_rotation = true
+local_damping = 0.7
+[[stage]]
+name = "rest"
+duration = "0.4 s"
+fix_rotation = true
+reset_displacement = true
+)" + stage;
+    };
+    auto mean_displacement = [](const std::string& toml, const std::string& name, double min_rebuilds) {
+        const auto dir = test::temp_dir("contact_age_" + name);
+        std::ofstream(dir / "s.toml") << toml;
+        auto sc = scenario::parse_scenario_file(dir / "s.toml");
+        sc.output.dir = (dir / "out").string();
+        run::RunOptions opt;
+        opt.progress = false;
+        run::run_scenario(sc, opt);
+        const Json s = test::read_json(dir / "out" / "summary.json");
+        EXPECT_GT(s["neighbour_rebuilds"].get<double>(), min_rebuilds);
+        return test::read_json(dir / "out" / "summary.json")["stages"][1]["mean_displacement_m"].get<double>();
+    };
+    const double once = mean_displacement(scenario("new_contact_friction = 0\n", 1, false), "held_pack_1", 10);
+    const double often = mean_displacement(scenario("new_contact_friction = 0\n", 2, true), "held_pack_2", 5000);
+    const double sliding = mean_displacement(scenario("friction = 0\n", 1, false), "sliding_pack", 10);
+    std::printf("resting pack: %.6g m (1 thread), %.6g m (2 threads, rebuilt every step), %.3g m without friction\n", once, often, sliding);
+    EXPECT_NEAR(often, once, 1e-6 * once);  // measured: 1e-11 apart (0.06386 m)
+    EXPECT_LT(once, 0.3 * sliding);
+}

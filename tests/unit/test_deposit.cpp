@@ -6,6 +6,7 @@
 #include <fstream>
 #include <numbers>
 
+#include "talus/io/table.hpp"
 #include "talus/terrain/deposit.hpp"
 #include "talus/terrain/raster.hpp"
 #include "test_support.hpp"
@@ -103,4 +104,56 @@ threshold = "0.05 m"
     // 3 x 3 m of 0.6 m of cubic packing: the volume method returns the bulk volume 5.4 m3.
     const auto f = terrain::deposit_figures(t, 0.05, 3);
     EXPECT_NEAR(f.volume, 3 * 3 * 0.6, 0.03 * 5.4);
+}
+
+TEST(Deposit, WhatSlidesOffTheTerrainIsParkedAtItsEdge) {
+    // A sphere and a two-sphere clump thrown off a 5 m square of flat terrain at 4 m/s: beyond
+    // the terrain's box widened by a tenth of its size they are parked, at rest, out of the
+    // results, instead of falling for ever (and stretching the neighbour grid with them).
+    const auto dir = test::temp_dir("deposit_domain");
+    terrain::write_geotiff(dir / "flat.tif", flat(10, 0.5, 0));
+    std::ofstream(dir / "s.toml") << fmt::format(R"(
+[simulation]
+duration = "3 s"
+[output]
+dir = "{}"
+[[material]]
+name = "rock"
+density = 2600
+normal_stiffness = 1e6
+friction = 0.0
+[terrain]
+file = "{}"
+material = "rock"
+[[particle]]
+position = [2.5, 2.5, 0.2]
+radius = 0.2
+velocity = [4, 0, 0]
+material = "rock"
+group = "ball"
+[[clump]]
+material = "rock"
+group = "block"
+members = [{{ position = [2.5, 1.0, 0.2], radius = 0.2 }}, {{ position = [2.5, 1.4, 0.2], radius = 0.2 }}]
+velocity = [-4, 0, 0]
+[[particle]]
+position = [2.5, 4.0, 0.2]
+radius = 0.2
+material = "rock"
+group = "stays"
+)",
+                                                 (dir / "out").string(), (dir / "flat.tif").string());
+    ASSERT_EQ(test::run_cli("-q run " + (dir / "s.toml").string(), dir / "log.txt"), 0) << test::read_file(dir / "log.txt");
+    const Json s = test::read_json(dir / "out" / "summary.json");
+    ASSERT_TRUE(s.contains("domain")) << s.dump(1);
+    EXPECT_EQ(s["domain"]["left_particles"].get<int>(), 3);  // the ball and the clump's two members
+    const double mass = 2600 * 4.0 / 3.0 * std::numbers::pi * 0.008;
+    EXPECT_NEAR(s["domain"]["left_mass_kg"].get<double>(), 3 * mass, 1e-6 * mass);  // the ball and the clump (two touching balls)
+    const double floor = s["domain"]["min"][2].get<double>();
+    EXPECT_NEAR(floor, -0.5, 1e-9);  // the terrain and particles span 5 x 5 x 0.2 m: widened by a tenth of 5 m
+    for (const auto& r : io::read_text_table(dir / "out" / "final_particles.csv").rows) {
+        const double z = std::stod(r[3]);
+        EXPECT_GT(z, floor - 1.0) << "parked near where it left, not fallen on";
+    }
+    EXPECT_EQ(s["stopped_by"], "duration");
 }

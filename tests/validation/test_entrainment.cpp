@@ -125,8 +125,11 @@ TEST(Entrainment, ABladeThrustsAndTheBedFailsAlongARisingSurface) {
     EXPECT_GT(s.rows.back()[1], 0.3 * 0.3 * 0.4 * 0.58);
     // Once the blade is in the bed the entrained volume only grows (before, a grain or two of
     // the settling bed may cross the threshold and come back).
-    for (std::size_t k = 1; k < s.rows.size(); ++k)
-        if (s.rows[k - 1][0] >= 0.2) EXPECT_GE(s.rows[k][1], 0.98 * s.rows[k - 1][1]) << "t = " << s.rows[k][0];
+    for (std::size_t k = 1; k < s.rows.size(); ++k) {
+        if (s.rows[k - 1][0] >= 0.2) {
+            EXPECT_GE(s.rows[k][1], 0.98 * s.rows[k - 1][1]) << "t = " << s.rows[k][0];
+        }
+    }
     ASSERT_GT(surfaces, 5);
     // Rankine's passive wedge: 45 - phi / 2, some 30 deg for a packing's phi of 25-35 deg; a
     // random packing only 7 layers deep has a rough front: 15 to 50 deg (measured 38.5 deg).

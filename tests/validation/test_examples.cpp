@@ -315,13 +315,15 @@ TEST(Examples, XinmoLikeCoarseEntrainsTheApronByThrust) {
     for (const auto& st : io::read_text_table(out / "stages.csv").rows)
         if (st[1] == "\"release\"" || st[1] == "release") release = std::stod(st[2]);
     ASSERT_GT(release, 0);
+    // Their impulses over the first 17 s (peaks are single rows, and at this scale a block's
+    // knock can make either the larger): measured 2.4 to 2.7 times.
     double thrust = 0, shear = 0;
     for (const auto& r : rows)
         if (r[0] >= release && r[0] <= release + 17) {
-            thrust = std::max(thrust, r[4]);
-            shear = std::max(shear, r[5]);
+            thrust += r[4];
+            shear += r[5];
         }
-    EXPECT_GT(thrust, shear);
+    EXPECT_GT(thrust, 1.5 * shear);
     EXPECT_GT(shear, 0);
     // talus analyze: the mass went down and far.
     ASSERT_EQ(test::run_cli(fmt::format("-q analyze {} --groups source --bed colluvium", out.string()), out / "analyze.txt"), 0);

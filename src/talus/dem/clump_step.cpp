@@ -21,7 +21,7 @@ std::size_t Solver::add_clump(const std::vector<ClumpMember>& members, Real dens
     Clump c;
     c.volume = volume.value_or(u.volume);
     c.mass = density * c.volume;
-    c.moments = (density * c.volume / u.volume) * u.principal_moments;
+    c.moments = (volume ? density * (*volume / u.volume) : density) * u.principal_moments;
     c.position = c.initial_position = u.centroid;
     c.velocity = velocity;
     c.orientation = u.orientation;
@@ -73,6 +73,7 @@ bool Solver::advance_clumps(Real trigger) {
     // seldom write to one cache line of the particle arrays).
     return backend::for_each_any(backend::Host{settings.threads}, clumps.size(), [&](std::size_t k) {
         Clump& c = clumps[static_cast<std::size_t>(m_clump_order[k])];
+        if (particles.fixed[static_cast<std::size_t>(c.members.front())] & fixed_left_domain) return false;  // parked: it stays
         c.velocity += (half / c.mass) * c.force;
         c.position += dt * c.velocity;
         if (settings.rotation_frozen) {
@@ -99,6 +100,10 @@ void Solver::finish_clumps(bool kick) {
     backend::for_each(backend::Host{settings.threads}, clumps.size(), [&](std::size_t k) {
         const auto b = static_cast<std::size_t>(m_clump_order[k]);
         Clump& c = clumps[b];
+        if (p.fixed[static_cast<std::size_t>(c.members.front())] & fixed_left_domain) {
+            m_clump_damping[b] = 0;
+            return;
+        }
         Vec3 f = c.mass * settings.gravity, m;
         for (const std::int32_t i : c.members) {
             const auto q = static_cast<std::size_t>(i);

@@ -112,7 +112,7 @@ const Engine::ClumpViews& Engine::clump_views() const {
         }
         const auto first = static_cast<std::size_t>(b.members.front());
         add(b.position, b.velocity, b.initial_position, b.angular_velocity(), b.force, b.mass, std::cbrt(3 * b.volume / (4 * std::numbers::pi)), b.id, p.group[first],
-            0);
+            p.fixed[first]);  // a parked clump is fixed, as its members
     }
     return c;
 }
@@ -375,6 +375,17 @@ std::vector<run::Scalar> Engine::stage_figures() const {
 void Engine::describe(run::Json& j) const {
     const Solver& s = solver();
     j["neighbour_rebuilds"] = s.rebuilds();
+    if (s.settings.domain) {
+        auto box = [](const Vec3& v) {  // null where unbounded (y in 2D)
+            run::Json a = run::Json::array();
+            for (int k = 0; k < 3; ++k) a.push_back(std::isfinite(v[k]) ? run::Json(v[k]) : run::Json(nullptr));
+            return a;
+        };
+        j["domain"] = {{"min", box(s.settings.domain_lo)},
+                       {"max", box(s.settings.domain_hi)},
+                       {"left_particles", s.parked_particles()},
+                       {"left_mass_kg", s.parked_mass()}};
+    }
     j["skin"] = s.settings.skin;
     if (!s.anchors.empty()) {
         double max_tension = 0;
@@ -432,13 +443,7 @@ void Engine::begin_stage(const scenario::StageSpec& st) {
         }
     }
     for (const auto& name : st.remove_walls) s.remove_wall(name);
-    if (st.reset_displacement) {
-        for (std::size_t i = 0; i < s.particles.size(); ++i) {
-            s.particles.initial_position[i] = s.particles.position[i];
-            s.particles.path_length[i] = 0;
-        }
-        for (Clump& c : s.clumps) c.initial_position = c.position;
-    }
+    if (st.reset_displacement) s.displacements_from_here(true);
     scenario::apply_strengths(m_built, st.strengths);
     s.set_new_contact_friction(st.new_contact_friction);  // on the contacts as they are now; a stage without it ends the rule
     scenario::apply_stage_motion(m_built, st);
@@ -453,6 +458,7 @@ void Engine::begin_stage(const scenario::StageSpec& st) {
 }
 
 void Engine::resume_stages(const scenario::Scenario& sc, int current) {
+    ++m_generation;  // a stage's motion may set velocities
     for (int k = 0; k <= current && k < static_cast<int>(sc.stages.size()); ++k)
         if (sc.stages[static_cast<std::size_t>(k)].install) m_built.installed = true;
     if (current >= 0 && current < static_cast<int>(sc.stages.size())) {  // not in the state: the stage's settings

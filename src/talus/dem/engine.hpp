@@ -19,7 +19,10 @@ public:
 
     const run::Scene& scene() const override { return m_built.scene; }
     std::string resolved_scenario() const override;
-    void initialize() override { solver().initialize(); }
+    void initialize() override {
+        solver().initialize();  // the first rebuild reorders the particles
+        ++m_generation;
+    }
     void step() override { solver().step(); }
     double time() const override { return solver().time(); }
     double dt() const override { return solver().settings.dt; }
@@ -27,6 +30,7 @@ public:
     int threads() const override { return solver().settings.threads; }
 
     run::ParticleView particles() const override;
+    std::size_t particle_count() const override { return solver().particles.size(); }  // every step: not the clump views
     run::ParticleView bodies() const override;
     std::int64_t body_index_of(std::int64_t id) const override;
     run::Field body_field(const std::string& name) const override;

@@ -96,6 +96,7 @@ void Solver::reset_friction_history() {
 }
 
 void Solver::set_new_contact_friction(std::optional<Real> mu) {
+    const bool was_on = m_hold;
     m_hold = mu.has_value();
     m_new_mu = mu.value_or(0);
     if (!m_hold) {
@@ -103,6 +104,7 @@ void Solver::set_new_contact_friction(std::optional<Real> mu) {
         m_wall_held.clear();
         return;
     }
+    if (was_on) return;  // a later stage that keeps the rule: contacts made since it began stay new
     // What touches now is held; anything else is new when it touches.
     const Particles& p = particles;
     const std::size_t n = p.size();

@@ -12,6 +12,7 @@ enum FixedFlags : std::uint8_t {
     fixed_none = 0,
     fixed_translation = 1,  // velocity kept as given (zero for a fixed particle)
     fixed_rotation = 2,     // angular velocity kept as given
+    fixed_left_domain = 4,  // parked where it left the domain (with both of the above)
 };
 
 struct Particles {

@@ -286,11 +286,59 @@ void Solver::set_contact_params(int a, int b, const ContactParams& p) {
 }
 
 void Solver::rest_here() {
+    displacements_from_here(false);
+    for (std::size_t i = 0; i < particles.size(); ++i) particles.velocity[i] = particles.angular_velocity[i] = Vec3{};
+    for (Clump& c : clumps) c.velocity = c.momentum = Vec3{};
+}
+
+std::size_t Solver::park_escapees() {
+    Particles& p = particles;
+    auto outside = [&](const Vec3& x) {
+        for (int a = 0; a < 3; ++a)
+            if (!(x[a] >= settings.domain_lo[a] && x[a] <= settings.domain_hi[a])) return true;  // NaN counts as outside
+        return false;
+    };
+    auto park = [&](std::size_t i) {
+        p.fixed[i] = fixed_translation | fixed_rotation | fixed_left_domain;
+        p.velocity[i] = p.angular_velocity[i] = Vec3{};
+        p.set_inverse_inertia(i, p.mass[i], p.inertia[i]);
+    };
+    std::size_t parked = 0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+        if (p.body[i] >= 0 || (p.fixed[i] & fixed_translation) || !outside(p.position[i])) continue;
+        park(i);
+        ++parked;
+    }
+    for (Clump& c : clumps) {
+        const auto first = static_cast<std::size_t>(c.members.front());
+        if ((p.fixed[first] & fixed_left_domain) || !outside(c.position)) continue;
+        c.velocity = c.momentum = c.force = c.torque = Vec3{};
+        for (const std::int32_t i : c.members) park(static_cast<std::size_t>(i));
+        parked += c.members.size();
+    }
+    if (parked > 0) m_fixed_count = -1;
+    return parked;
+}
+
+std::size_t Solver::parked_particles() const {
+    return static_cast<std::size_t>(std::count_if(particles.fixed.begin(), particles.fixed.end(), [](std::uint8_t f) { return (f & fixed_left_domain) != 0; }));
+}
+
+Real Solver::parked_mass() const {
+    Real m = 0;
+    for (std::size_t i = 0; i < particles.size(); ++i)
+        if ((particles.fixed[i] & fixed_left_domain) && particles.body[i] < 0) m += particles.mass[i];
+    for (const Clump& c : clumps)
+        if (particles.fixed[static_cast<std::size_t>(c.members.front())] & fixed_left_domain) m += c.mass;
+    return m;
+}
+
+void Solver::displacements_from_here(bool path_lengths) {
     for (std::size_t i = 0; i < particles.size(); ++i) {
         particles.initial_position[i] = particles.position[i];
-        particles.velocity[i] = particles.angular_velocity[i] = Vec3{};
+        if (path_lengths) particles.path_length[i] = 0;
     }
-    for (Clump& c : clumps) c.velocity = c.momentum = Vec3{};
+    for (Clump& c : clumps) c.initial_position = c.position;
 }
 
 int Solver::remove_wall(const std::string& name) {

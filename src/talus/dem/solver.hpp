@@ -33,6 +33,10 @@ struct Settings {
     int threads = 1;               // OpenMP threads used by the step
     bool rotation_frozen = false;  // no particle turns (a stage's fix_rotation)
     bool density_scaled = false;   // a quasi-static stage's density scaling: scale_inertia() at every rebuild
+    // The domain: a free particle (or clump) whose centre leaves the box is parked where it is,
+    // at rest and fixed, out of the results (Solver::park_escapees).
+    bool domain = false;
+    Vec3 domain_lo, domain_hi;
 };
 
 /// Energy figures [J]. Dissipated terms are cumulative since the start of the run.
@@ -130,6 +134,16 @@ public:
     /// Every particle at rest where it is, which becomes its initial position (displacements
     /// are measured from here).
     void rest_here();
+    /// Parks every free particle and clump whose centre is outside settings' domain: at rest,
+    /// fixed (fixed_left_domain), so that it neither falls forever nor stretches the neighbour
+    /// grid. Returns how many particles it parked now. At each rebuild.
+    std::size_t park_escapees();
+    /// Particles parked so far, and their mass (a clump's own).
+    std::size_t parked_particles() const;
+    Real parked_mass() const;
+    /// Displacements count from here: every particle's and clump's initial position is where it
+    /// is now (and, with `path_lengths`, the path lengths start again).
+    void displacements_from_here(bool path_lengths);
     /// A clump of member spheres (3D), before initialize: its members become particles of
     /// `material`, `group` and contact class `contact_class` at rest but for `velocity`; its
     /// mass and inertia are `density` times the union's (clump_properties). Returns its index.

@@ -276,6 +276,8 @@ void Solver::load_state(std::istream& in) {
         m_wall_key.size() != n_loaded * static_cast<std::size_t>(m_wall_slots) || m_wall_slots < 1 || m_wall_slots > max_wall_slots)
         throw std::runtime_error("checkpoint contact lists do not match its particles: it is corrupt");
     if (active.size() != walls) throw std::runtime_error("checkpoint walls do not match the scenario");
+    if (m_hold && (m_held.size() != m_partners.size() || m_wall_held.size() != m_wall_key.size()))
+        throw std::runtime_error("checkpoint contact flags do not match its contact lists: it is corrupt");
     for (std::size_t w = 0; w < planes.size(); ++w) planes[w].active = active[w];
     for (std::size_t w = 0; w < meshes.size(); ++w) meshes[w].active = active[planes.size() + w];
     if (contact_table.size() != class_pairs) throw std::runtime_error("checkpoint contact classes do not match the scenario");

@@ -212,7 +212,10 @@ void Solver::step() {
     m_time += dt;
     ++m_steps;
     update_walls();
-    if (need_rebuild) rebuild();  // rescales a density-scaled stage's inertia
+    if (need_rebuild) {
+        if (settings.domain) park_escapees();
+        rebuild();  // rescales a density-scaled stage's inertia
+    }
     else if (settings.density_scaled && m_steps % density_scaling_interval == 0) scale_inertia();
     compute_forces(true);
     for (const Trouble& t : m_thread_trouble) {

@@ -5,8 +5,10 @@
 #include <fmt/format.h>
 #include <map>
 #include <numeric>
+#include <stdexcept>
 
 #include "talus/core/files.hpp"
+#include "talus/geometry/solid.hpp"
 #include "talus/scenario/scenario.hpp"
 #include "talus/terrain/deposit.hpp"
 
@@ -61,19 +63,6 @@ std::optional<run::Json> write_deposit_maps(const fs::path& dir, const run::Engi
     if (!scene.terrain) return std::nullopt;
     const int dim = sc.simulation.dimension;
     const run::ParticleView p = engine.particles();
-    // A clump's volume is its union's: its members' spheres, where they overlap, would count it
-    // twice. Each member stands for its share, a sphere shrunk so that the members' volumes sum
-    // to the clump's (the clump's own radius in bodies() is that of a sphere of its volume).
-    std::map<std::int64_t, double> spheres;  // per clump: the sum of its members' r^3
-    if (p.clump)
-        for (std::size_t i = 0; i < p.count; ++i)
-            if (p.clump[i] >= 0) spheres[p.clump[i]] += std::pow(p.radius[i], 3);
-    std::map<std::int64_t, double> shrink;
-    if (!spheres.empty()) {
-        const run::ParticleView b = engine.bodies();
-        for (const auto& [id, sum] : spheres)
-            shrink[id] = std::cbrt(std::pow(b.radius[static_cast<std::size_t>(engine.body_index_of(id))], 3) / sum);
-    }
     // Porosity: as given, or the bodies' (weighted by region volume; a body cut into blocks is
     // solid rock block by block, and has none).
     double porosity = 0, weight = 0;
@@ -83,22 +72,37 @@ std::optional<run::Json> write_deposit_maps(const fs::path& dir, const run::Engi
         weight += b.region_volume;
     }
     porosity = sc.deposit.porosity.value_or(weight > 0 ? porosity / weight : 0);
-    // A clump is solid: the volume method's division by (1 - porosity) must give back its own
-    // volume, so its members shrink by the cube root of (1 - porosity) more.
-    const double solid = std::cbrt(1 - porosity);
+    // A clump is solid and counts once: its own volume (bodies() gives it as the radius of a
+    // sphere of that volume), shared among its members by their spheres' volume, not divided by
+    // the porosity; the members' spheres, which may overlap, give the surface.
+    std::map<std::int64_t, double> spheres;  // per clump: the sum of its members' r^3
+    if (p.clump)
+        for (std::size_t i = 0; i < p.count; ++i)
+            if (p.clump[i] >= 0) spheres[p.clump[i]] += std::pow(p.radius[i], 3);
+    std::map<std::int64_t, double> per_r3;  // per clump: its volume over that sum
+    if (!spheres.empty()) {
+        const run::ParticleView b = engine.bodies();
+        for (const auto& [id, sum] : spheres) {
+            const std::int64_t k = engine.body_index_of(id);
+            if (k < 0) throw std::logic_error("write_deposit_maps: a clump without its body");
+            per_r3[id] = geometry::ball_volume(b.radius[static_cast<std::size_t>(k)], dim) / sum;
+        }
+    }
     std::vector<Vec3> pos;
-    std::vector<Real> rad;
+    std::vector<Real> rad, bulk;
     double mean_r = 0;
     for (std::size_t i = 0; i < p.count; ++i) {
         if (p.translation_fixed(i)) continue;
         pos.push_back(p.position[i]);
-        rad.push_back(p.clump && p.clump[i] >= 0 ? p.radius[i] * shrink[p.clump[i]] * solid : p.radius[i]);
+        rad.push_back(p.radius[i]);
+        if (p.clump)  // else none: the balls' volumes over (1 - porosity)
+            bulk.push_back(p.clump[i] >= 0 ? per_r3[p.clump[i]] * std::pow(p.radius[i], 3) : geometry::ball_volume(p.radius[i], dim) / (1 - porosity));
         mean_r += p.radius[i];
     }
     if (pos.empty()) return std::nullopt;
     mean_r /= static_cast<double>(pos.size());
     const double threshold = sc.deposit.threshold.value_or(mean_r);
-    const auto maps = terrain::deposit_maps(*scene.terrain, pos, rad, porosity, dim);
+    const auto maps = terrain::deposit_maps(*scene.terrain, pos, rad, porosity, dim, bulk);
     const bool by_volume = sc.deposit.method == "volume";
     terrain::write_geotiff(dir / "deposit_thickness.tif", by_volume ? maps.volume : maps.surface);
     terrain::write_geotiff(dir / (by_volume ? "deposit_thickness_surface.tif" : "deposit_thickness_volume.tif"),

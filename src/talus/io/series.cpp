@@ -6,6 +6,7 @@
 #include <fmt/ranges.h>
 #include <fstream>
 #include <limits>
+#include <stdexcept>
 
 #include "talus/scenario/scenario.hpp"
 
@@ -126,7 +127,10 @@ void MonitorWriter::write(const run::Engine& engine, bool force, std::vector<dou
         std::vector<double> extra(fields.size(), 0.0);
         double max_speed = 0, max_displacement = 0;
         if (m.target.group < 0) {
-            const auto i = static_cast<std::size_t>(engine.body_index_of(m.target.id));
+            const std::int64_t found = engine.body_index_of(m.target.id);
+            if (found < 0)
+                throw std::logic_error(fmt::format("monitor \"{}\": particle {} is not in the model (the build checks every target)", m.name, m.target.id));
+            const auto i = static_cast<std::size_t>(found);
             x = p.position[i];
             v = p.velocity[i];
             d = p.position[i] - p.initial_position[i];

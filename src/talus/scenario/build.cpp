@@ -357,6 +357,36 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
         solver.meshes.push_back(std::move(m));
     }
 
+    // The domain: given, or with a terrain its box (and the particles') widened by a tenth of its
+    // size, and by its whole size upward; a particle that leaves it has fallen off the terrain.
+    if (sc.simulation.domain_min) {
+        solver.settings.domain = true;
+        solver.settings.domain_lo = *sc.simulation.domain_min;
+        solver.settings.domain_hi = *sc.simulation.domain_max;
+    } else if (built.scene.terrain) {
+        const terrain::Raster& t = *built.scene.terrain;
+        Vec3 lo{t.xmin(), t.ymin(), std::numeric_limits<Real>::infinity()}, hi{t.xmax(), t.ymax(), -std::numeric_limits<Real>::infinity()};
+        for (const double z : t.values)
+            if (!t.is_nodata(z)) {
+                lo.z = std::min(lo.z, z);
+                hi.z = std::max(hi.z, z);
+            }
+        for (const Vec3& x : solver.particles.position)
+            for (int a = 0; a < 3; ++a) {
+                lo[a] = std::min(lo[a], x[a]);
+                hi[a] = std::max(hi[a], x[a]);
+            }
+        const Vec3 size = hi - lo;
+        const Real margin = 0.1 * std::max({size.x, size.y, size.z});
+        solver.settings.domain = std::isfinite(margin);
+        solver.settings.domain_lo = lo - Vec3{margin, margin, margin};
+        solver.settings.domain_hi = hi + Vec3{margin, margin, margin + size.z};
+        if (dim == 2) {  // disks stay on y = 0
+            solver.settings.domain_lo.y = -std::numeric_limits<Real>::infinity();
+            solver.settings.domain_hi.y = std::numeric_limits<Real>::infinity();
+        }
+    }
+
     // Pair table: stiffness in series (seed 000 Eq. 1), friction the smaller, damping the mean.
     const int nc = static_cast<int>(class_key.size());
     solver.contact_table.assign(static_cast<std::size_t>(nc * nc), {});

@@ -151,6 +151,10 @@ std::vector<KeyTable> declare() {
                      "particles); raise it for a larger model"),
              quantity("skin", D::length, positive("a neighbour skin > 0"), std::nullopt,
                       "neighbour-list skin; the list is rebuilt when a particle moved more than skin / 2", "0.8 x mean radius"),
+             vector("domain_min", D::length, "with a terrain: its box, widened",
+                    "DEM: a free particle or clump whose centre leaves the box [domain_min, domain_max] is parked there, at rest and out "
+                    "of the results (counted in summary.json `domain`); without a terrain and these keys, no box"),
+             vector("domain_max", D::length, "with a terrain: its box, widened", "with `domain_min`"),
          }});
     t.push_back(
         {"sph",

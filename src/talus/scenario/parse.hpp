@@ -20,6 +20,7 @@ struct Context {
     Diagnostics& d;
     std::vector<std::string> body_groups;  // bodies' and zones' groups, as they are read
     std::vector<std::string> groups;       // every group, once the scene's tables are read
+    std::vector<toml::source_region> cut_by_where;  // per body: where its cut_by is (checked once the joint sets are read)
 
     /// A material name given under `key` must name a [[material]] (a missing or mistyped key
     /// is the reader's to report).

@@ -229,6 +229,16 @@ void simulation(TableReader& r, SimulationSpec& s, bool staged) {
     s.skin = r.quantity("skin");
     if (s.method == "sph" && s.skin)
         r.diagnostics().error(r.where("skin"), r.key_path("skin"), "is a DEM key (the neighbour list's skin), and this scenario's method is \"sph\"");
+    s.domain_min = r.vec3("domain_min");
+    s.domain_max = r.vec3("domain_max");
+    if (s.method == "sph" && (s.domain_min || s.domain_max))
+        r.diagnostics().error(r.where(s.domain_min ? "domain_min" : "domain_max"), r.key_path(s.domain_min ? "domain_min" : "domain_max"),
+                              "is the DEM's; an SPH scenario's domain is [sph] domain_min and domain_max");
+    else if (s.domain_min.has_value() != s.domain_max.has_value())
+        r.diagnostics().error(r.where(), r.key_path(s.domain_min ? "domain_max" : "domain_min"),
+                              "missing; the domain is a box: expected both domain_min and domain_max");
+    else if (s.domain_min && !(s.domain_max->x > s.domain_min->x && s.domain_max->y > s.domain_min->y && s.domain_max->z > s.domain_min->z))
+        r.diagnostics().error(r.where("domain_max"), r.key_path("domain_max"), "must exceed domain_min in x, y and z");
     r.check_unknown();
 }
 
@@ -452,6 +462,7 @@ void body(TableReader& r, std::size_t i, Context& c) {
     if (b.fixed && c.sc.simulation.method == "sph")
         c.d.error(r.where("fixed"), r.key_path("fixed"), "is a DEM key; an SPH scenario's fixed ground is a [[wall]] or the [terrain]");
     b.cut_by = r.strings("cut_by").value_or(std::vector<std::string>{});
+    c.cut_by_where.push_back(r.where("cut_by"));
     if (!b.cut_by.empty()) {
         if (c.sc.simulation.method == "sph")
             c.d.error(r.where("cut_by"), r.key_path("cut_by"), "is a DEM key: SPH has no rigid blocks");

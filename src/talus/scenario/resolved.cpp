@@ -52,6 +52,10 @@ std::string resolved_scenario_toml(const Scenario& sc, const BuiltSimulation& bu
                            {"dt_safety", sc.simulation.dt_safety}, {"gravity", vec(s.settings.gravity)},           {"seed", sc.simulation.seed},
                            {"threads", s.settings.threads},        {"max_particles", sc.simulation.max_particles}, {"skin", s.settings.skin}};
     if (sc.stages.empty()) simulation.insert("duration", sc.simulation.duration);  // staged: the stages' sum
+    if (s.settings.domain && sc.simulation.method != "sph" && std::isfinite(s.settings.domain_lo.y)) {
+        simulation.insert("domain_min", vec(s.settings.domain_lo));
+        simulation.insert("domain_max", vec(s.settings.domain_hi));
+    }
     root.insert("simulation", simulation);
     toml::array fields;
     for (const auto& f : sc.output.fields) fields.push_back(f);

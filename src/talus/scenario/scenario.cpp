@@ -103,7 +103,7 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
         }
         return TableReader(*n->as_table(), std::string(name), d, &keys_of(name));
     };
-    parse::Context c{sc, d, {}, {}};
+    parse::Context c{sc, d, {}, {}, {}};
     using parse::for_each_table;
     // In this order: a table's checks need the names of those before it (materials, groups, laws).
     if (auto r = single("simulation", true)) parse::simulation(*r, sc.simulation, root.contains("stage"));
@@ -137,18 +137,18 @@ Scenario parse_scenario_text(const std::string& text, const std::string& display
         for_each_table(root, "bond", d, [&](TableReader& r, std::size_t) { parse::bond(r, c); });
         for_each_table(root, "joint_set", d, [&](TableReader& r, std::size_t i) { parse::joint_set(r, i, c); });
     }
-    for (std::size_t bi = 0; bi < sc.bodies.size(); ++bi)
+    for (std::size_t bi = 0; bi < sc.bodies.size() && !sph; ++bi)  // (SPH reports cut_by itself)
         for (const std::string& name : sc.bodies[bi].cut_by)
             if (std::none_of(sc.joint_sets.begin(), sc.joint_sets.end(), [&](const JointSetSpec& j) { return j.name == name; }))
-                d.error(root["body"][bi]["cut_by"].node()->source(), fmt::format("body[{}].cut_by", bi),
-                        fmt::format("no [[joint_set]] named \"{}\"; expected the names of joint sets (with a spacing) that cut the body", name));
+                d.error(c.cut_by_where[bi], fmt::format("body[{}].cut_by", bi),
+                        fmt::format("no [[joint_set]] named \"{}\"; expected the names of the joint sets that cut the body", name));
     if (sc.bonds.empty())
         for (std::size_t k = 0; k < sc.joint_sets.size(); ++k) {
             const std::string& name = sc.joint_sets[k].name;
             const bool cuts = std::any_of(sc.bodies.begin(), sc.bodies.end(),
                                           [&](const BodySpec& b) { return std::find(b.cut_by.begin(), b.cut_by.end(), name) != b.cut_by.end(); });
             if (!cuts)
-                d.error(root["joint_set"][k].node()->source(), fmt::format("joint_set[{}]", k),
+                d.error(root.get("joint_set")->source(), fmt::format("joint_set[{}]", k),
                         fmt::format("joint set \"{}\" weakens no bond (the scenario has no [[bond]]) and cuts no body (no body.cut_by names it); "
                                     "expected [[bond]] tables, or its name in a body's cut_by",
                                     name));

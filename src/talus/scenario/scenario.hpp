@@ -29,6 +29,7 @@ struct SimulationSpec {
     int threads = 0;                          // 0 = all cores
     std::int64_t max_particles = 50'000'000;  // a scene estimated larger is refused before it is filled (a typo'd radius)
     std::optional<Real> skin;                 // neighbour skin [m]
+    std::optional<Vec3> domain_min, domain_max;  // DEM: particles leaving the box are parked (default with a terrain: its box, widened)
 };
 
 /// [sph]: the SPH engine's discretisation (docs/sph.md); with method = "sph" only.

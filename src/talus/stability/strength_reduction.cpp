@@ -104,7 +104,7 @@ ReductionResult strength_reduction(const scenario::Scenario& sc, const Reduction
         std::istringstream in(state, std::ios::binary);
         s.load_state(in);
         scenario::apply_strengths(built, reduction_scaling(factor, o));
-        for (std::size_t i = 0; i < s.particles.size(); ++i) s.particles.initial_position[i] = s.particles.position[i];
+        s.displacements_from_here(false);
         const Cycled c = cycle(s, o.ratio_below, limit, max_time);
         ReductionTrial t{factor, c.reason == "equilibrium", c.reason, c.time, c.max_displacement, c.ratio};
         spdlog::info("F = {:.4f}: {} ({}, {:.4g} s, max displacement {:.4g} m, unbalanced ratio {:.3g})", factor, t.stable ? "stable" : "fails",

@@ -8,7 +8,8 @@
 
 namespace talus::terrain {
 
-DepositMaps deposit_maps(const Raster& terrain, const std::vector<Vec3>& positions, const std::vector<Real>& radii, double porosity, int dimension) {
+DepositMaps deposit_maps(const Raster& terrain, const std::vector<Vec3>& positions, const std::vector<Real>& radii, double porosity, int dimension,
+                         const std::vector<Real>& bulk) {
     DepositMaps maps;
     Raster top = terrain;  // highest particle top per cell; starts below everything
     std::fill(top.values.begin(), top.values.end(), -std::numeric_limits<double>::infinity());
@@ -54,7 +55,8 @@ DepositMaps deposit_maps(const Raster& terrain, const std::vector<Vec3>& positio
             double& t = top.at(col, row);
             t = std::max(t, x.z + r);
         }
-        for (const Hit& h : hits) maps.volume.at(h.col, h.row) += solid * (h.chord / chord_sum) / (1 - porosity) / cell_area;
+        for (const Hit& h : hits)
+            maps.volume.at(h.col, h.row) += bulk.empty() ? solid * (h.chord / chord_sum) / (1 - porosity) / cell_area : bulk[p] * (h.chord / chord_sum) / cell_area;
     }
     maps.surface = terrain;
     for (std::size_t k = 0; k < top.values.size(); ++k) {

@@ -28,7 +28,10 @@ struct DepositFigures {
     double volume = 0;          // sum of thickness x cell area over all cells [m3]
 };
 
-DepositMaps deposit_maps(const Raster& terrain, const std::vector<Vec3>& positions, const std::vector<Real>& radii, double porosity, int dimension);
+/// `bulk`, where given: the volume each particle adds to the volume map [m3] in place of its
+/// ball's / (1 - porosity) (a rigid block's share of its own volume: it is solid).
+DepositMaps deposit_maps(const Raster& terrain, const std::vector<Vec3>& positions, const std::vector<Real>& radii, double porosity, int dimension,
+                         const std::vector<Real>& bulk = {});
 
 DepositFigures deposit_figures(const Raster& thickness, double threshold, int dimension);
 
