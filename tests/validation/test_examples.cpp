@@ -296,7 +296,7 @@ fs::path run_xinmo_coarse(const std::string& scenario, const std::string& name) 
 }
 }  // namespace
 
-TEST(Examples, XinmoLikeCoarseEntrainsTheApronByThrust) {
+TEST(Examples, XinmoLikeCoarseEntrainsTheApron) {
     // Seed 003 at a demonstration scale: the trends, not the seed's figures (the README's table
     // is the full-scale run's).
     const fs::path out = run_xinmo_coarse("scenario.toml", "erodible");
@@ -305,7 +305,9 @@ TEST(Examples, XinmoLikeCoarseEntrainsTheApronByThrust) {
     const Json& source = s["bodies"][0];
     EXPECT_GT(source["blocks"]["count"].get<int>(), 100);
     EXPECT_NEAR(s["clumps"]["mass_kg"].get<double>(), 2600 * source["region_volume_m3"].get<double>(), 1e-6 * s["clumps"]["mass_kg"].get<double>());
-    // The colluvium is taken along (the seed: entirely), mostly by thrust in the first 17 s.
+    // The colluvium is taken along (the seed: entirely). Today it fails on its own at the
+    // release, before the source arrives (examples/xinmo_like/README.md, "Why they differ"):
+    // this asserts what is measured, not yet seed 003's ploughing.
     const Json& e = s["entrainment"];
     const Json& bed = s["bodies"][1];
     EXPECT_GT(e["entrained_volume_m3"].get<double>(), 0.9 * bed["particle_volume_m3"].get<double>());
