@@ -5,7 +5,9 @@ In seed 003's own frame: x east 0 .. 1,480 m, y north 0 .. 2,910 m, z up; the ma
 south (-y), from a rear edge at 3,460 m down a 47 deg slip surface to a shear outlet at about
 3,100 m, then over a colluvium apron on a 30 deg slope, down a path that flattens and bends
 east (the seed's pre-existing gully turns the mass), onto a valley floor and against the
-opposite slope.
+opposite slope. The apron lies on 26 deg, below its 29 deg friction: on this smooth bedrock
+an apron on 30 deg slid off on its own at the release, before the source reached it (the
+seed's colluvium is "in critical stable" on its real, rough bed).
 
   bedrock.asc      the sliding bed: the slip surface under the source, the bedrock under the
                    colluvium, the path (the post-event surface of seed 003, Fig. 5)
@@ -32,7 +34,7 @@ REAR_Y, REAR_Z = 2700.0, 3460.0  # the source's rear edge
 SLIP = math.radians(47)
 OUTLET_Y = REAR_Y - (REAR_Z - 3100.0) / math.tan(SLIP)  # the shear outlet at 3,100 m: y = 2,364 m
 # The path below the outlet, south: (y where the stretch ends, its slope).
-PATH = [(1900.0, math.radians(30)), (1000.0, math.radians(20)), (350.0, math.radians(10)), (150.0, math.radians(2))]
+PATH = [(1900.0, math.radians(26)), (1000.0, math.radians(20)), (350.0, math.radians(10)), (150.0, math.radians(2))]
 OPPOSITE = math.radians(25)  # the opposite slope, south of the valley floor
 RIDGE = math.radians(20)     # behind the rear edge
 

@@ -140,8 +140,10 @@ def figures(results):
             f["impulse_ratio"] = sum(float(r["thrust_N"]) for r in ent) / max(1e-9, sum(float(r["shear_N"]) for r in ent))
             late = [r for r in ent if float(r["time"]) - t0 >= 10.0]
             f["late_ratio"] = (sum(float(r["thrust_N"]) for r in late) / max(1e-9, sum(float(r["shear_N"]) for r in late))) if late else None
-            early = [float(r["failure_surface_deg"]) for r in ent if float(r["time"]) - t0 <= 5.0 and r["failure_surface_deg"] != "nan"]
-            f["surface"] = sorted(early)[len(early) // 2] if early else None
+            # While the source ploughs the apron (thrust, within the first 17 s), as the seed's Fig. 13A.
+            ploughing = sorted(float(r["failure_surface_deg"]) for r in ent if float(r["thrust_N"]) > 0 and r["failure_surface_deg"] != "nan")
+            f["surface"] = ploughing[len(ploughing) // 2] if ploughing else None
+            f["surface_range"] = (ploughing[0], ploughing[-1], len(ploughing)) if ploughing else None
             f["entrained_first_17s"] = float(ent[-1]["entrained_volume_m3"]) if ent else 0.0
         out[name] = f
     return out
@@ -203,7 +205,8 @@ def write_tables(results, scale):
             if e["late_ratio"] is not None:
                 lines.append(f"| after the colluvium fails, thrust falls but stays slightly above shear | thrust / shear over 10-17 s: {e['late_ratio']:.2f} | "
                              f"{'yes' if 1 <= e['late_ratio'] <= 3 else 'no'} |")
-            surface = f"{e['surface']:.0f} deg (median, first 5 s)" if e["surface"] is not None else "not measured"
+            lo, hi, n = e["surface_range"] if e["surface_range"] else (0, 0, 0)
+            surface = f"{e['surface']:.0f} deg (median of {n} rows while the source ploughs: {lo:.0f} to {hi:.0f} deg)" if e["surface"] is not None else "not measured"
             lines.append(f"| failure surface about 28 deg to the base (section through the apron) | {surface} | {agree(e['surface'], 28, 0.2)} |")
     r = F.get("rigid")
     if e and r:

@@ -283,3 +283,44 @@ region = { kind = "box", min = [-1, -1, -1], max = [0.4, 2, 2] }
     EXPECT_THROW(test::build(base + "[[zone]]\ngroup = \"x\"\nof = [\"nope\"]\nregion = { kind = \"box\", min = [0, 0, 0], max = [1, 1, 1] }\n"),
                  InputError);
 }
+
+TEST(Fills, ABodyWithFixedRotationSlidesWithoutTurning) {
+    // Two spheres on a plane tilted by gravity 20 deg off the normal, friction 0.5 (> tan 20):
+    // a free sphere rolls down; one of a body with fix_rotation (PFC's ball fix spin) stays,
+    // held by friction, and never turns.
+    auto run_body = [](bool no_spin) {
+        const std::string toml = fmt::format(R"(
+[simulation]
+duration = "1 s"
+gravity = [3.355, 0, -9.218]
+[[material]]
+name = "rock"
+density = 2000
+normal_stiffness = 1e6
+normal_damping = 0.5
+friction = 0.5
+[[wall]]
+name = "floor"
+kind = "plane"
+point = [0, 0, 0]
+normal = [0, 0, 1]
+material = "rock"
+[[body]]
+name = "grain"
+material = "rock"
+region = {{ kind = "box", min = [0, 0, 0], max = [0.2, 0.2, 0.2] }}
+fill = {{ kind = "lattice", packing = "cubic", radius = 0.1 }}
+fix_rotation = {}
+)",
+                                             no_spin);
+        auto sim = test::build(toml);
+        test::run_for(sim.solver, 1.0);
+        return std::pair{sim.solver.particles.position[0].x - 0.1, norm(sim.solver.particles.angular_velocity[0])};
+    };
+    const auto [rolled, spin] = run_body(false);
+    const auto [held, no_spin] = run_body(true);
+    EXPECT_GT(rolled, 0.5);  // rolling down at 5/7 g sin 20 deg: 1.2 m in a second
+    EXPECT_GT(spin, 1.0);
+    EXPECT_LT(std::fabs(held), 1e-3);
+    EXPECT_EQ(no_spin, 0.0);
+}

@@ -674,6 +674,11 @@ TEST(JointCutBlocks, BadCutsAreLocatedErrors) {
     EXPECT_NE(strength.find("joint_set[2].tensile_strength: is a strength or stiffness of the joint's bonds"), std::string::npos) << strength;
     const std::string idle = error(cube_cut(three_orthogonal, R"(["ns", "ew"])"));
     EXPECT_NE(idle.find("joint_set[2]: joint set \"bedding\" weakens no bond"), std::string::npos) << idle;
+    // Blocks turn as bodies: no fix_rotation with cut_by.
+    std::string spinless = cube_cut(three_orthogonal, R"(["ns", "ew", "bedding"])");
+    spinless.replace(spinless.find("cut_by ="), 8, "fix_rotation = true\ncut_by =");
+    const std::string frozen = error(spinless);
+    EXPECT_NE(frozen.find("body[0].fix_rotation: is given with cut_by"), std::string::npos) << frozen;
     // Blocks are clumps: 3D only.
     std::string planar = cube_cut(three_orthogonal, R"(["ns", "ew", "bedding"])");
     planar.replace(planar.find("threads = 1"), 11, "threads = 1\ndimension = 2");

@@ -296,7 +296,7 @@ fs::path run_xinmo_coarse(const std::string& scenario, const std::string& name) 
 }
 }  // namespace
 
-TEST(Examples, XinmoLikeCoarseEntrainsTheApron) {
+TEST(Examples, XinmoLikeCoarseSourceEntrainsTheApron) {
     // Seed 003 at a demonstration scale: the trends, not the seed's figures (the README's table
     // is the full-scale run's).
     const fs::path out = run_xinmo_coarse("scenario.toml", "erodible");
@@ -305,9 +305,9 @@ TEST(Examples, XinmoLikeCoarseEntrainsTheApron) {
     const Json& source = s["bodies"][0];
     EXPECT_GT(source["blocks"]["count"].get<int>(), 100);
     EXPECT_NEAR(s["clumps"]["mass_kg"].get<double>(), 2600 * source["region_volume_m3"].get<double>(), 1e-6 * s["clumps"]["mass_kg"].get<double>());
-    // The colluvium is taken along (the seed: entirely). Today it fails on its own at the
-    // release, before the source arrives (examples/xinmo_like/README.md, "Why they differ"):
-    // this asserts what is measured, not yet seed 003's ploughing.
+    // The colluvium is taken along (the seed: entirely), by the source: nothing of it has moved
+    // in the first 5 s after the release, before the source reaches it (an apron of spheres
+    // free to roll failed on its own within 3 s).
     const Json& e = s["entrainment"];
     const Json& bed = s["bodies"][1];
     EXPECT_GT(e["entrained_volume_m3"].get<double>(), 0.9 * bed["particle_volume_m3"].get<double>());
@@ -319,6 +319,8 @@ TEST(Examples, XinmoLikeCoarseEntrainsTheApron) {
     ASSERT_GT(release, 0);
     // Their impulses over the first 17 s (peaks are single rows, and at this scale a block's
     // knock can make either the larger): measured 2.4 to 2.7 times.
+    for (const auto& r : rows)
+        if (r[0] >= release && r[0] <= release + 5) EXPECT_LT(r[1], 0.01 * bed["particle_volume_m3"].get<double>()) << "t = " << r[0] - release;
     double thrust = 0, shear = 0;
     for (const auto& r : rows)
         if (r[0] >= release && r[0] <= release + 17) {

@@ -37,6 +37,7 @@ struct NewParticle {
     Real radius;
     int material, group;
     bool fixed;
+    bool no_spin = false;  // body.fix_rotation
 };
 
 /// Body bi's spheres cut into blocks by its cut_by joint sets: each block the spheres whose
@@ -192,7 +193,7 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
         rep.region_volume = region.volume();
         for (const Sphere& s : fill.spheres) rep.particle_volume += geometry::ball_volume(s.radius, dim);
         if (b.cut_by.empty()) {
-            for (const Sphere& s : fill.spheres) created.push_back({s.position, b.velocity, {}, s.radius, mat, grp, b.fixed});
+            for (const Sphere& s : fill.spheres) created.push_back({s.position, b.velocity, {}, s.radius, mat, grp, b.fixed, b.fix_rotation});
         } else {
             auto cut = cut_into_blocks(sc, bi, fill.spheres);
             for (const auto& members : cut) {
@@ -276,6 +277,10 @@ BuiltSimulation build_simulation(const Scenario& sc, int threads) {
             P.angular_velocity[i].x = P.angular_velocity[i].z = 0;
         }
         P.set_solid(i, c.radius, m.density, dim, c.fixed);
+        if (c.no_spin) {
+            P.fixed[i] |= dem::fixed_rotation;
+            P.set_inverse_inertia(i, P.mass[i], P.inertia[i]);
+        }
         if (!(std::isfinite(P.mass[i]) && P.mass[i] > 0 && std::isfinite(P.inertia[i]) && P.inertia[i] > 0))
             throw InputError(
                 sc.locate(fmt::format("material[{}].density", c.material),

@@ -364,6 +364,9 @@ std::vector<KeyTable> declare() {
                      table("fill", "how it is packed (below)", true),
                      vector("velocity", D::velocity, "[0, 0, 0]", "initial velocity"),
                      flag("fixed", "false", "every particle keeps `velocity` and does not spin: a clamp, a base layer, a moving grip"),
+                     flag("fix_rotation", "false",
+                          "its particles move but never turn (PFC's `ball fix spin` for a group): spheres standing in for angular "
+                          "grains that cannot roll"),
                      names("cut_by", "[]",
                            "[[joint_set]] names: the sets' planes cut the body into rigid blocks, each block's particles one clump (3D; "
                            "below)"),

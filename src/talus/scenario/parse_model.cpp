@@ -461,7 +461,12 @@ void body(TableReader& r, std::size_t i, Context& c) {
     b.fixed = r.boolean("fixed").value_or(false);
     if (b.fixed && c.sc.simulation.method == "sph")
         c.d.error(r.where("fixed"), r.key_path("fixed"), "is a DEM key; an SPH scenario's fixed ground is a [[wall]] or the [terrain]");
+    b.fix_rotation = r.boolean("fix_rotation").value_or(false);
+    if (b.fix_rotation && c.sc.simulation.method == "sph")
+        c.d.error(r.where("fix_rotation"), r.key_path("fix_rotation"), "is a DEM key: SPH particles do not turn");
     b.cut_by = r.strings("cut_by").value_or(std::vector<std::string>{});
+    if (b.fix_rotation && !b.cut_by.empty())
+        c.d.error(r.where("fix_rotation"), r.key_path("fix_rotation"), "is given with cut_by; blocks turn as bodies: expected one or the other");
     c.cut_by_where.push_back(r.where("cut_by"));
     if (!b.cut_by.empty()) {
         if (c.sc.simulation.method == "sph")

@@ -205,6 +205,7 @@ std::string resolved_scenario_toml(const Scenario& sc, const BuiltSimulation& bu
             toml::table t{{"name", body.name},  {"group", body.group}, {"material", body.material},
                           {"region", region},   {"fill", fill},        {"velocity", vec(body.velocity)},
                           {"fixed", body.fixed}};
+            if (body.fix_rotation) t.insert("fix_rotation", true);
             if (!body.cut_by.empty()) {
                 toml::array cuts;
                 for (const auto& name : body.cut_by) cuts.push_back(name);

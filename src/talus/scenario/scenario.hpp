@@ -154,6 +154,7 @@ struct BodySpec {
     Vec3 velocity;
     bool fixed = false;  // every particle keeps `velocity` and no spin (a clamp, a moving grip)
     std::vector<std::string> cut_by;  // [[joint_set]]s cutting it into rigid blocks (clumps)
+    bool fix_rotation = false;        // its particles never turn
     int line = 0;
 };
 
