@@ -319,8 +319,11 @@ TEST(Examples, XinmoLikeCoarseSourceEntrainsTheApron) {
     ASSERT_GT(release, 0);
     // Their impulses over the first 17 s (peaks are single rows, and at this scale a block's
     // knock can make either the larger): measured 2.4 to 2.7 times.
-    for (const auto& r : rows)
-        if (r[0] >= release && r[0] <= release + 5) EXPECT_LT(r[1], 0.01 * bed["particle_volume_m3"].get<double>()) << "t = " << r[0] - release;
+    for (const auto& r : rows) {
+        if (r[0] >= release && r[0] <= release + 5) {
+            EXPECT_LT(r[1], 0.01 * bed["particle_volume_m3"].get<double>()) << "t = " << r[0] - release;
+        }
+    }
     double thrust = 0, shear = 0;
     for (const auto& r : rows)
         if (r[0] >= release && r[0] <= release + 17) {

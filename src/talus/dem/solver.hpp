@@ -168,7 +168,6 @@ public:
     /// whatever its pair's; those touching now keep their pair's as long as they touch (a
     /// contact across a joint keeps the joint's). None: no such rule, every contact its pair's.
     void set_new_contact_friction(std::optional<Real> mu);
-    std::optional<Real> new_contact_friction() const { return m_hold ? std::optional<Real>(m_new_mu) : std::nullopt; }
     /// Starts the friction laws' memory afresh (with a displacement reset): particle mu is the
     /// law's value now, not the smallest so far, and contacts' accumulated slip is zero.
     void reset_friction_history();

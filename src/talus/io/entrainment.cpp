@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
-#include <fstream>
 #include <limits>
 #include <map>
 #include <numbers>
@@ -188,36 +187,30 @@ void EntrainmentWriter::write(const run::Engine& engine) {
 
 std::optional<Json> EntrainmentWriter::summary(const fs::path& dir) const {
     if (!m_spec) return std::nullopt;
-    std::ifstream in(dir / "entrainment.csv");
-    std::string line;
-    std::getline(in, line);  // the header
+    // The project's table reader; a row's failure surface may be "nan", which number() refuses.
+    const io::TextTable t = io::read_text_table(dir / "entrainment.csv");
+    const int time = t.column("time", true), thrust_col = t.column("thrust_N", true), shear_col = t.column("shear_N", true);
+    const int surface_col = t.column("failure_surface_deg", true);
     struct Peak {
         double value = 0, time = 0;
     };
     Peak thrust, shear;
-    std::vector<double> last;
     std::optional<double> surface_at_thrust;
-    while (std::getline(in, line)) {
-        std::vector<double> v;
-        std::size_t start = 0;
-        while (start <= line.size()) {
-            const std::size_t end = std::min(line.find(',', start), line.size());
-            v.push_back(std::strtod(line.substr(start, end - start).c_str(), nullptr));  // "nan" reads as NaN
-            start = end + 1;
+    for (std::size_t k = 0; k < t.rows.size(); ++k) {
+        const double when = t.number(k, time), th = t.number(k, thrust_col), sh = t.number(k, shear_col);
+        if (th > thrust.value) {
+            thrust = {th, when};
+            const double surface = std::strtod(t.rows[k][static_cast<std::size_t>(surface_col)].c_str(), nullptr);
+            surface_at_thrust = std::isnan(surface) ? std::nullopt : std::optional<double>(surface);
         }
-        if (v.size() < 10) continue;
-        if (v[4] > thrust.value) {
-            thrust = {v[4], v[0]};
-            surface_at_thrust = std::isnan(v[9]) ? std::nullopt : std::optional<double>(v[9]);
-        }
-        if (v[5] > shear.value) shear = {v[5], v[0]};
-        last = v;
+        if (sh > shear.value) shear = {sh, when};
     }
     Json j{{"file", "entrainment.csv"}, {"threshold_m", m_threshold}};
-    if (!last.empty()) {
-        j["entrained_volume_m3"] = last[1];
-        j["entrained_mass_kg"] = last[2];
-        j["volume_amplification"] = last[3];
+    if (!t.rows.empty()) {
+        const std::size_t k = t.rows.size() - 1;
+        j["entrained_volume_m3"] = t.number(k, t.column("entrained_volume_m3", true));
+        j["entrained_mass_kg"] = t.number(k, t.column("entrained_mass_kg", true));
+        j["volume_amplification"] = t.number(k, t.column("volume_amplification", true));
     }
     j["peak_thrust_N"] = thrust.value;
     j["time_of_peak_thrust_s"] = thrust.time;
